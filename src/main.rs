@@ -1,0 +1,409 @@
+//! The `glovetwin` command line: a thin layer over the library.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Parser, Subcommand};
+
+use glovetwin::robot::{Chain, PackagePaths, Robot, RobotConfig, Urdf};
+use glovetwin::scenario::Scenario;
+use glovetwin::session::{demo, placement};
+use glovetwin::world::SceneConfig;
+
+#[derive(Parser)]
+#[command(
+    name = "glovetwin",
+    version,
+    about = "Digital twin of a glove-driven assistive robot arm"
+)]
+struct Cli {
+    /// Log filter, e.g. `info` or `glovetwin=debug` (also RUST_LOG).
+    #[arg(long, global = true, default_value = "warn")]
+    log: String,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Scripted reach, grasp and lift of a ball; exit 0 when the grasp succeeds.
+    Demo(DemoArgs),
+    /// Robot description tools.
+    #[command(subcommand)]
+    Robot(RobotCommand),
+}
+
+#[derive(Args)]
+struct DemoArgs {
+    /// Randomise the ball's place within the reachable part of the table.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Ball place on the table, `X,Y` in metres (world frame).
+    #[arg(long, value_parser = parse_xy, conflicts_with = "seed")]
+    ball: Option<[f64; 2]>,
+    /// URDF of another robot (default: the embedded assist6).
+    #[arg(long)]
+    robot: Option<PathBuf>,
+    /// Robot config (TOML) for --robot (default: NAME.toml beside the URDF).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Scene settings (TOML: physics rate, table, ball, mount).
+    #[arg(long)]
+    scene: Option<PathBuf>,
+    /// Scenario (TOML waypoints) instead of the embedded reach-grasp-lift.
+    #[arg(long)]
+    scenario: Option<PathBuf>,
+    /// Never close the gripper (a negative check: there must be no grasp).
+    #[arg(long)]
+    no_close: bool,
+    /// Control-loop rate (Hz).
+    #[arg(long, default_value_t = 100.0)]
+    control_hz: f64,
+    /// Directories holding `package://` packages.
+    #[arg(long = "package-path")]
+    package_paths: Vec<PathBuf>,
+    /// Print the outcome as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Subcommand)]
+enum RobotCommand {
+    /// Print a URDF's kinematic tree, joints and limits, and the tool pose for given joints.
+    Check(CheckArgs),
+}
+
+#[derive(Args)]
+struct CheckArgs {
+    urdf: PathBuf,
+    /// Robot config naming base and tool frames.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Joint values in the URDF's movable-joint order (printed), comma-separated.
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    fk: Option<Vec<f64>>,
+    /// Report the pose of this link instead of the tool frame.
+    #[arg(long)]
+    link: Option<String>,
+    #[arg(long = "package-path")]
+    package_paths: Vec<PathBuf>,
+    #[arg(long)]
+    json: bool,
+}
+
+fn parse_xy(s: &str) -> Result<[f64; 2], String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    let [x, y] = parts.as_slice() else {
+        return Err(format!("expected X,Y, got '{s}'"));
+    };
+    let p = |v: &str| v.trim().parse::<f64>().map_err(|e| format!("'{v}': {e}"));
+    let (x, y) = (p(x)?, p(y)?);
+    if !x.is_finite() || !y.is_finite() {
+        return Err("coordinates must be finite".into());
+    }
+    Ok([x, y])
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(&cli.log));
+    tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .init();
+    let result = match cli.command {
+        Command::Demo(args) => run_demo(args),
+        Command::Robot(RobotCommand::Check(args)) => run_check(args).map(|()| ExitCode::SUCCESS),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn run_demo(args: DemoArgs) -> Result<ExitCode> {
+    let robot = match (&args.robot, &args.config) {
+        (None, None) => Robot::default_arm()?,
+        (u, c) => Robot::load(u.as_deref(), c.as_deref(), &args.package_paths)?,
+    };
+    let scenario = match &args.scenario {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("cannot read {}", path.display()))?;
+            Scenario::from_toml(&text, &path.display().to_string())?
+        }
+        None => Scenario::default_scenario()?,
+    };
+    let scenario = if args.no_close {
+        scenario.never_closing()
+    } else {
+        scenario
+    };
+    let mut options = demo::DemoOptions::new(scenario);
+    options.control_hz = args.control_hz;
+    if let Some(path) = &args.scene {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        options.scene = toml::from_str::<SceneConfig>(&text)
+            .with_context(|| format!("scene {}", path.display()))?;
+    }
+    if let Some(seed) = args.seed {
+        options.scene.ball.position = placement::random_ball_place(&options.scene, seed);
+    }
+    if let Some(xy) = args.ball {
+        options.scene.ball.position = xy;
+    }
+    let report = demo::run(robot, &options)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print_report(&report);
+    }
+    Ok(if report.grasp.success && report.world_sane {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
+}
+
+fn print_report(r: &demo::DemoReport) {
+    let g = &r.grasp;
+    println!("glovetwin demo: {} on {}", r.scenario, r.robot);
+    println!(
+        "  ball start     ({:.3}, {:.3}, {:.3}) m",
+        r.ball_start[0], r.ball_start[1], r.ball_start[2]
+    );
+    println!(
+        "  ball end       ({:.3}, {:.3}, {:.3}) m",
+        r.ball_end[0], r.ball_end[1], r.ball_end[2]
+    );
+    for e in &g.events {
+        println!(
+            "  {:>7.3} s  {:<9} lift {:+.3} m",
+            e.t,
+            format!("{:?}", e.kind).to_lowercase(),
+            e.lift
+        );
+    }
+    println!("  grasp success  {}", if g.success { "yes" } else { "NO" });
+    println!("  lift height    {:.3} m (max, while grasped)", g.max_lift);
+    println!("  hold time      {:.2} s (longest)", g.max_hold);
+    println!("  drops          {}", g.drops);
+    println!(
+        "  IK             {} of {} ticks unreachable, closest-pose error up to {:.1} mm; tracking error up to {:.1} mm",
+        r.ik_unreachable_ticks,
+        r.control_ticks,
+        r.max_ik_position_error * 1e3,
+        r.max_tracking_error * 1e3
+    );
+    println!(
+        "  world          {}",
+        if r.world_sane {
+            "stable (all bodies finite and bounded)"
+        } else {
+            "UNSTABLE"
+        }
+    );
+    println!(
+        "  sim time       {:.2} s at {} Hz physics / {} Hz control ({} steps)",
+        r.sim_time, r.physics_hz, r.control_hz, r.physics_steps
+    );
+    println!("  wall time      {:.3} s", r.wall_time);
+    println!("  real-time      {:.1}x", r.real_time_factor);
+}
+
+fn run_check(args: CheckArgs) -> Result<()> {
+    let config = args
+        .config
+        .as_deref()
+        .map(RobotConfig::from_file)
+        .transpose()?;
+    let packages = PackagePaths {
+        packages: config
+            .as_ref()
+            .map(|c| c.packages.clone())
+            .unwrap_or_default(),
+        roots: args.package_paths.clone(),
+    }
+    .with_env();
+    let urdf = Urdf::from_file(&args.urdf, &packages)?;
+    let model = &urdf.model;
+    let config_origin = args
+        .config
+        .as_ref()
+        .map(|p| p.display().to_string())
+        .unwrap_or_default();
+    if let Some(c) = &config {
+        c.validate(model, &config_origin)?;
+    }
+    let (base, tool, tool_offset) = match &config {
+        Some(c) => (
+            model.link_index(&c.base_link).unwrap_or(model.root),
+            model.link_index(&c.tool_link).unwrap_or(model.root),
+            c.tool_offset(),
+        ),
+        None => (
+            model.root,
+            model.deepest_leaf(),
+            glovetwin::robot::Pose::identity(),
+        ),
+    };
+    let chain = Chain::between(model, base, tool, tool_offset)?;
+    let fk = match &args.fk {
+        Some(q) => {
+            let target = args.link.as_deref().unwrap_or(&model.links[tool].name);
+            let index = model
+                .link_index(target)
+                .with_context(|| format!("no link named '{target}'"))?;
+            if q.len() != model.dofs.len() {
+                bail!(
+                    "--fk has {} values; the robot has {} movable joints: {}",
+                    q.len(),
+                    model.dofs.len(),
+                    model.dof_names().join(", ")
+                );
+            }
+            let root_from_link = model.link_pose(target, q)?;
+            let root_from_tool = if args.link.is_none() {
+                root_from_link * tool_offset
+            } else {
+                root_from_link
+            };
+            Some((model.links[index].name.clone(), root_from_tool))
+        }
+        None => None,
+    };
+    if args.json {
+        let joints: Vec<_> = model
+            .joints
+            .iter()
+            .map(|j| {
+                serde_json::json!({
+                    "name": j.name,
+                    "type": j.kind,
+                    "parent": model.links[j.parent_link].name,
+                    "child": model.links[j.child_link].name,
+                    "dof": j.dof,
+                    "limits": {"lower": finite_or_null(j.limits.lower), "upper": finite_or_null(j.limits.upper),
+                               "effort": j.limits.effort, "velocity": j.limits.velocity},
+                    "mimic": j.mimic.map(|m| serde_json::json!({"joint": model.joints[m.leader].name, "multiplier": m.multiplier, "offset": m.offset})),
+                })
+            })
+            .collect();
+        let mut out = serde_json::json!({
+            "robot": model.name,
+            "root": model.links[model.root].name,
+            "dof": model.dofs.len(),
+            "movable_joints": model.dof_names(),
+            "joints": joints,
+            "base_link": model.links[base].name,
+            "tool_link": model.links[tool].name,
+            "chain_joints": chain.names,
+        });
+        if let Some((link, pose)) = fk {
+            let t = pose.translation.vector;
+            let q = pose.rotation.quaternion();
+            let (r, p, y) = pose.rotation.euler_angles();
+            out["fk"] = serde_json::json!({
+                "link": link,
+                "position": [t.x, t.y, t.z],
+                "quaternion_xyzw": [q.i, q.j, q.k, q.w],
+                "rpy": [r, p, y],
+            });
+        }
+        println!("{}", serde_json::to_string_pretty(&out)?);
+        return Ok(());
+    }
+    println!(
+        "robot '{}' ({}): {} links, {} joints, {} DOF",
+        model.name,
+        urdf.origin,
+        model.links.len(),
+        model.joints.len(),
+        model.dofs.len()
+    );
+    println!("kinematic tree:");
+    print_tree(model, model.root, 1);
+    println!("movable joints (order of --fk values):");
+    for (i, &j) in model.dofs.iter().enumerate() {
+        let joint = &model.joints[j];
+        let l = &joint.limits;
+        let unit = if joint.kind == glovetwin::robot::JointKind::Prismatic {
+            ("m", "N", "m/s")
+        } else {
+            ("rad", "N·m", "rad/s")
+        };
+        let range = if l.is_bounded() {
+            format!("[{:.4}, {:.4}] {}", l.lower, l.upper, unit.0)
+        } else {
+            "unbounded".into()
+        };
+        println!(
+            "  {i}: {:<20} {:<10} {range}, effort {} {}, velocity {} {}",
+            joint.name,
+            format!("{:?}", joint.kind).to_lowercase(),
+            l.effort,
+            unit.1,
+            l.velocity,
+            unit.2
+        );
+    }
+    for joint in model.joints.iter().filter(|j| j.mimic.is_some()) {
+        if let Some(m) = joint.mimic {
+            println!(
+                "  -: {:<20} mimics {} × {} + {}",
+                joint.name, model.joints[m.leader].name, m.multiplier, m.offset
+            );
+        }
+    }
+    println!(
+        "tool frame: {} (base {}){}",
+        model.links[tool].name,
+        model.links[base].name,
+        if config.is_none() {
+            ", the leaf of the longest chain (no config given)"
+        } else {
+            ""
+        }
+    );
+    if let Some((link, pose)) = fk {
+        let t = pose.translation.vector;
+        let q = pose.rotation.quaternion();
+        let (r, p, y) = pose.rotation.euler_angles();
+        println!("pose of {link} in {}:", model.links[model.root].name);
+        println!("  position       {:.9} {:.9} {:.9} m", t.x, t.y, t.z);
+        println!(
+            "  quaternion xyzw {:.9} {:.9} {:.9} {:.9}",
+            q.i, q.j, q.k, q.w
+        );
+        println!("  rpy            {:.9} {:.9} {:.9} rad", r, p, y);
+    }
+    Ok(())
+}
+
+fn finite_or_null(v: f64) -> serde_json::Value {
+    if v.is_finite() {
+        serde_json::json!(v)
+    } else {
+        serde_json::Value::Null
+    }
+}
+
+fn print_tree(model: &glovetwin::robot::RobotModel, link: usize, depth: usize) {
+    println!("{}{}", "  ".repeat(depth), model.links[link].name);
+    for &j in &model.links[link].child_joints {
+        let joint = &model.joints[j];
+        println!(
+            "{}└─ {} ({:?})",
+            "  ".repeat(depth + 1),
+            joint.name,
+            joint.kind
+        );
+        print_tree(model, joint.child_link, depth + 2);
+    }
+}

@@ -1,0 +1,250 @@
+//! The robot config: what a URDF cannot say (which link is the base and which the tool, which
+//! joints form the arm and which the fingers, the home pose, gripper positions, motor gains).
+//! Writing one of these is all it takes to drive another URDF arm.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use super::RobotError;
+use super::model::{JointKind, Pose, RobotModel};
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotConfig {
+    /// The URDF, relative to the config file, used when no URDF is given on the command line.
+    pub urdf: Option<PathBuf>,
+    pub base_link: String,
+    pub tool_link: String,
+    /// Tool centre point relative to `tool_link` (default: identity).
+    #[serde(default)]
+    pub tool_offset: Option<OriginConfig>,
+    pub arm_joints: Vec<String>,
+    pub finger_joints: Vec<String>,
+    /// Home pose, in `arm_joints` order.
+    pub home: Vec<f64>,
+    pub gripper: GripperConfig,
+    #[serde(default)]
+    pub motors: MotorConfig,
+    /// `package://NAME` → directory, relative to the config file.
+    #[serde(default)]
+    pub packages: HashMap<String, PathBuf>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OriginConfig {
+    #[serde(default)]
+    pub xyz: [f64; 3],
+    #[serde(default)]
+    pub rpy: [f64; 3],
+}
+
+impl OriginConfig {
+    pub fn pose(&self) -> Pose {
+        Pose::from_parts(
+            nalgebra::Translation3::new(self.xyz[0], self.xyz[1], self.xyz[2]),
+            nalgebra::UnitQuaternion::from_euler_angles(self.rpy[0], self.rpy[1], self.rpy[2]),
+        )
+    }
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GripperConfig {
+    /// Finger joint values when open, in `finger_joints` order.
+    pub open: Vec<f64>,
+    /// Finger joint values when closed (on nothing), in `finger_joints` order.
+    pub closed: Vec<f64>,
+}
+
+/// Position-motor gains. Acceleration-based motors make the gains independent of link mass,
+/// so one pair fits every arm joint.
+#[derive(Clone, Copy, Debug, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotorConfig {
+    #[serde(default = "MotorConfig::arm_stiffness")]
+    pub arm_stiffness: f64,
+    #[serde(default = "MotorConfig::arm_damping")]
+    pub arm_damping: f64,
+    #[serde(default = "MotorConfig::finger_stiffness")]
+    pub finger_stiffness: f64,
+    #[serde(default = "MotorConfig::finger_damping")]
+    pub finger_damping: f64,
+}
+
+impl MotorConfig {
+    fn arm_stiffness() -> f64 {
+        1.0e4
+    }
+    fn arm_damping() -> f64 {
+        200.0
+    }
+    fn finger_stiffness() -> f64 {
+        2.0e3
+    }
+    fn finger_damping() -> f64 {
+        100.0
+    }
+}
+
+impl Default for MotorConfig {
+    fn default() -> Self {
+        Self {
+            arm_stiffness: Self::arm_stiffness(),
+            arm_damping: Self::arm_damping(),
+            finger_stiffness: Self::finger_stiffness(),
+            finger_damping: Self::finger_damping(),
+        }
+    }
+}
+
+impl RobotConfig {
+    pub fn from_toml(text: &str, origin: &str) -> Result<Self, RobotError> {
+        toml::from_str(text).map_err(|e| RobotError::Config {
+            origin: origin.to_string(),
+            message: e.to_string(),
+        })
+    }
+
+    pub fn from_file(path: &Path) -> Result<Self, RobotError> {
+        let text = std::fs::read_to_string(path).map_err(|source| RobotError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let mut config = Self::from_toml(&text, &path.display().to_string())?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        config.urdf = config.urdf.map(|u| dir.join(u));
+        for p in config.packages.values_mut() {
+            *p = dir.join(&*p);
+        }
+        Ok(config)
+    }
+
+    pub fn tool_offset(&self) -> Pose {
+        self.tool_offset
+            .as_ref()
+            .map(OriginConfig::pose)
+            .unwrap_or_else(Pose::identity)
+    }
+
+    /// Checks the config against the robot it is meant for: names exist, the arm joints are
+    /// exactly the movable joints between base and tool, values are within the URDF limits.
+    pub fn validate(&self, model: &RobotModel, origin: &str) -> Result<(), RobotError> {
+        let err = |message: String| RobotError::Config {
+            origin: origin.to_string(),
+            message,
+        };
+        let link = |name: &str, role: &str| {
+            model.link_index(name).ok_or_else(|| {
+                err(format!(
+                    "{role} '{name}' is not a link of robot '{}'",
+                    model.name
+                ))
+            })
+        };
+        let base = link(&self.base_link, "base_link")?;
+        let tool = link(&self.tool_link, "tool_link")?;
+        let chain = model.chain_joints(base, tool).ok_or_else(|| {
+            err(format!(
+                "tool_link '{}' is not below base_link '{}'",
+                self.tool_link, self.base_link
+            ))
+        })?;
+        let movable: Vec<&str> = chain
+            .iter()
+            .filter(|&&j| model.joints[j].kind.is_movable())
+            .map(|&j| model.joints[j].name.as_str())
+            .collect();
+        if movable
+            != self
+                .arm_joints
+                .iter()
+                .map(String::as_str)
+                .collect::<Vec<_>>()
+        {
+            return Err(err(format!(
+                "arm_joints must be the movable joints from base_link to tool_link, in order: [{}]",
+                movable.join(", ")
+            )));
+        }
+        for name in &self.arm_joints {
+            let j = &model.joints[model
+                .joint_index(name)
+                .ok_or_else(|| err(format!("no joint '{name}'")))?];
+            if j.mimic.is_some() {
+                return Err(err(format!("arm joint '{name}' is a mimic joint")));
+            }
+        }
+        if self.home.len() != self.arm_joints.len() {
+            return Err(err(format!(
+                "home has {} values for {} arm joints",
+                self.home.len(),
+                self.arm_joints.len()
+            )));
+        }
+        for (name, &q) in self.arm_joints.iter().zip(&self.home) {
+            let j = &model.joints[model.joint_index(name).unwrap_or_default()];
+            if !q.is_finite() || j.limits.clamp(q) != q {
+                return Err(err(format!(
+                    "home value {q} of '{name}' is outside its limits [{}, {}]",
+                    j.limits.lower, j.limits.upper
+                )));
+            }
+        }
+        if self.finger_joints.is_empty() {
+            return Err(err(
+                "finger_joints is empty: a gripper needs at least one finger joint".into(),
+            ));
+        }
+        for (what, values) in [
+            ("gripper.open", &self.gripper.open),
+            ("gripper.closed", &self.gripper.closed),
+        ] {
+            if values.len() != self.finger_joints.len() {
+                return Err(err(format!(
+                    "{what} has {} values for {} finger joints",
+                    values.len(),
+                    self.finger_joints.len()
+                )));
+            }
+        }
+        for (i, name) in self.finger_joints.iter().enumerate() {
+            let index = model
+                .joint_index(name)
+                .ok_or_else(|| err(format!("finger joint '{name}' is not a joint of the robot")))?;
+            let j = &model.joints[index];
+            if j.kind == JointKind::Fixed {
+                return Err(err(format!("finger joint '{name}' is fixed")));
+            }
+            if self.arm_joints.contains(name) {
+                return Err(err(format!(
+                    "'{name}' is listed both as arm and as finger joint"
+                )));
+            }
+            for q in [self.gripper.open[i], self.gripper.closed[i]] {
+                if !q.is_finite() || j.limits.clamp(q) != q {
+                    return Err(err(format!(
+                        "gripper value {q} of '{name}' is outside its limits [{}, {}]",
+                        j.limits.lower, j.limits.upper
+                    )));
+                }
+            }
+        }
+        let m = &self.motors;
+        for (name, v) in [
+            ("arm_stiffness", m.arm_stiffness),
+            ("arm_damping", m.arm_damping),
+            ("finger_stiffness", m.finger_stiffness),
+            ("finger_damping", m.finger_damping),
+        ] {
+            if !v.is_finite() || v < 0.0 {
+                return Err(err(format!(
+                    "motors.{name} must be a finite, non-negative number, not {v}"
+                )));
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,325 @@
+//! Inverse kinematics: a tool pose target → arm joint values.
+//!
+//! Levenberg–Marquardt (damped least squares with adaptive damping) on a weighted pose error,
+//! projected onto the joint limits after every step, warm-started from the given joints, with
+//! seeded random restarts when a start gets stuck. It never returns NaN: when the target cannot
+//! be reached it returns the closest pose it found (in the weighted error) and says so.
+
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector6};
+use rand::{Rng, SeedableRng, rngs::SmallRng};
+
+use super::kinematics::Chain;
+use super::model::Pose;
+
+/// Per-axis weights of the pose error, expressed in the target's frame: a position-only target
+/// has zero rotation weights; a top-down grasp that does not care about yaw has a zero weight
+/// on the rotation about the tool's z axis.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct IkWeights {
+    pub position: [f64; 3],
+    pub rotation: [f64; 3],
+}
+
+impl IkWeights {
+    pub const FULL: Self = Self {
+        position: [1.0; 3],
+        rotation: [1.0; 3],
+    };
+    pub const POSITION_ONLY: Self = Self {
+        position: [1.0; 3],
+        rotation: [0.0; 3],
+    };
+}
+
+impl Default for IkWeights {
+    fn default() -> Self {
+        Self::FULL
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct IkOptions {
+    pub max_iterations: usize,
+    /// Converged when the weighted position error is below this (m)…
+    pub position_tolerance: f64,
+    /// …and the weighted rotation error below this (rad).
+    pub rotation_tolerance: f64,
+    /// Random restarts tried after the warm start fails.
+    pub restarts: usize,
+    pub seed: u64,
+}
+
+impl Default for IkOptions {
+    fn default() -> Self {
+        Self {
+            max_iterations: 60,
+            position_tolerance: 1e-4,
+            rotation_tolerance: 1e-3,
+            restarts: 12,
+            seed: 0x9e37_79b9,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum IkStatus {
+    Converged,
+    /// No joint vector within the limits reaches the target: `q` is the closest found.
+    Unreachable,
+}
+
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct IkSolution {
+    pub q: Vec<f64>,
+    pub status: IkStatus,
+    /// Weighted position error left (m).
+    pub position_error: f64,
+    /// Weighted rotation error left (rad).
+    pub rotation_error: f64,
+    pub iterations: usize,
+    pub restarts: usize,
+}
+
+impl IkSolution {
+    pub fn converged(&self) -> bool {
+        self.status == IkStatus::Converged
+    }
+}
+
+/// Weighted error (target frame) between the current and target tool pose.
+fn weighted_error(
+    current: &Pose,
+    target: &Pose,
+    target_from_base: &Matrix3<f64>,
+    w: &IkWeights,
+) -> Vector6<f64> {
+    let dp = target.translation.vector - current.translation.vector;
+    let dr = (target.rotation * current.rotation.inverse()).scaled_axis();
+    let dp = target_from_base * dp;
+    let dr = target_from_base * dr;
+    Vector6::new(
+        dp.x * w.position[0],
+        dp.y * w.position[1],
+        dp.z * w.position[2],
+        dr.x * w.rotation[0],
+        dr.y * w.rotation[1],
+        dr.z * w.rotation[2],
+    )
+}
+
+pub struct IkSolver {
+    chain: Chain,
+    options: IkOptions,
+}
+
+struct Attempt {
+    q: Vec<f64>,
+    cost: f64,
+    error: Vector6<f64>,
+    iterations: usize,
+}
+
+impl IkSolver {
+    pub fn new(chain: Chain, options: IkOptions) -> Self {
+        Self { chain, options }
+    }
+
+    pub fn chain(&self) -> &Chain {
+        &self.chain
+    }
+
+    /// Solves for `base_from_tool_target`, starting from `q_start` (the arm's current joints).
+    pub fn solve(
+        &self,
+        base_from_tool_target: &Pose,
+        weights: &IkWeights,
+        q_start: &[f64],
+    ) -> IkSolution {
+        let n = self.chain.dof();
+        let mut start: Vec<f64> = (0..n)
+            .map(|i| {
+                q_start
+                    .get(i)
+                    .copied()
+                    .filter(|v| v.is_finite())
+                    .unwrap_or(0.0)
+            })
+            .collect();
+        self.chain.clamp(&mut start);
+        let target_ok = base_from_tool_target
+            .translation
+            .vector
+            .iter()
+            .all(|v| v.is_finite())
+            && base_from_tool_target
+                .rotation
+                .coords
+                .iter()
+                .all(|v| v.is_finite());
+        if !target_ok {
+            let error = Vector6::repeat(f64::INFINITY);
+            return self.finish(
+                Attempt {
+                    q: start,
+                    cost: f64::INFINITY,
+                    error,
+                    iterations: 0,
+                },
+                0,
+                false,
+            );
+        }
+        let mut rng = SmallRng::seed_from_u64(self.options.seed);
+        let mut best: Option<Attempt> = None;
+        let mut total_iterations = 0;
+        for restart in 0..=self.options.restarts {
+            if restart > 0 {
+                for (qi, limits) in start.iter_mut().zip(&self.chain.limits) {
+                    let (lo, hi) = if limits.is_bounded() {
+                        (limits.lower, limits.upper)
+                    } else {
+                        (-std::f64::consts::PI, std::f64::consts::PI)
+                    };
+                    *qi = if hi > lo {
+                        rng.random_range(lo..=hi)
+                    } else {
+                        lo
+                    };
+                }
+            }
+            let (attempt, converged) = self.descend(base_from_tool_target, weights, start.clone());
+            total_iterations += attempt.iterations;
+            let better = best.as_ref().is_none_or(|b| attempt.cost < b.cost);
+            if better {
+                best = Some(attempt);
+            }
+            if converged {
+                let mut b = best.unwrap_or_else(|| unreachable!());
+                b.iterations = total_iterations;
+                return self.finish(b, restart, true);
+            }
+        }
+        let mut b = best.unwrap_or_else(|| unreachable!());
+        b.iterations = total_iterations;
+        self.finish(b, self.options.restarts, false)
+    }
+
+    fn finish(&self, a: Attempt, restarts: usize, converged: bool) -> IkSolution {
+        let position_error = a.error.fixed_rows::<3>(0).norm();
+        let rotation_error = a.error.fixed_rows::<3>(3).norm();
+        IkSolution {
+            q: a.q,
+            status: if converged {
+                IkStatus::Converged
+            } else {
+                IkStatus::Unreachable
+            },
+            position_error,
+            rotation_error,
+            iterations: a.iterations,
+            restarts,
+        }
+    }
+
+    fn is_converged(&self, e: &Vector6<f64>) -> bool {
+        e.fixed_rows::<3>(0).norm() < self.options.position_tolerance
+            && e.fixed_rows::<3>(3).norm() < self.options.rotation_tolerance
+    }
+
+    /// One Levenberg–Marquardt descent from `q`.
+    fn descend(&self, target: &Pose, w: &IkWeights, mut q: Vec<f64>) -> (Attempt, bool) {
+        let n = self.chain.dof();
+        let target_from_base = target.rotation.inverse().to_rotation_matrix().into_inner();
+        let mut jacobian = DMatrix::zeros(6, n);
+        let mut current = self.chain.forward_with_jacobian(&q, &mut jacobian);
+        let mut error = weighted_error(&current, target, &target_from_base, w);
+        let mut cost = error.norm_squared();
+        let mut lambda = 1e-3;
+        let mut trial = vec![0.0; n];
+        let wrow = [
+            w.position[0],
+            w.position[1],
+            w.position[2],
+            w.rotation[0],
+            w.rotation[1],
+            w.rotation[2],
+        ];
+        let mut iterations = 0;
+        while iterations < self.options.max_iterations {
+            if self.is_converged(&error) {
+                return (
+                    Attempt {
+                        q,
+                        cost,
+                        error,
+                        iterations,
+                    },
+                    true,
+                );
+            }
+            iterations += 1;
+            // The Jacobian of the weighted error, in the target frame.
+            let mut jw = DMatrix::zeros(6, n);
+            for c in 0..n {
+                let lin = target_from_base
+                    * Vector3::new(jacobian[(0, c)], jacobian[(1, c)], jacobian[(2, c)]);
+                let ang = target_from_base
+                    * Vector3::new(jacobian[(3, c)], jacobian[(4, c)], jacobian[(5, c)]);
+                for r in 0..3 {
+                    jw[(r, c)] = lin[r] * wrow[r];
+                    jw[(r + 3, c)] = ang[r] * wrow[r + 3];
+                }
+            }
+            let jt = jw.transpose();
+            let gradient: DVector<f64> = &jt * DVector::from_column_slice(error.as_slice());
+            let normal = &jt * &jw;
+            let mut improved = false;
+            while lambda < 1e8 {
+                let mut a = normal.clone();
+                for i in 0..n {
+                    a[(i, i)] += lambda * (1.0 + normal[(i, i)]);
+                }
+                let Some(chol) = a.cholesky() else {
+                    lambda *= 10.0;
+                    continue;
+                };
+                let dq = chol.solve(&gradient);
+                if dq.iter().any(|v| !v.is_finite()) {
+                    lambda *= 10.0;
+                    continue;
+                }
+                for i in 0..n {
+                    trial[i] = self.chain.limits[i].clamp(q[i] + dq[i]);
+                }
+                let candidate = self.chain.forward(&trial);
+                let candidate_error = weighted_error(&candidate, target, &target_from_base, w);
+                let candidate_cost = candidate_error.norm_squared();
+                if candidate_cost < cost {
+                    q.copy_from_slice(&trial);
+                    current = self.chain.forward_with_jacobian(&q, &mut jacobian);
+                    error = candidate_error;
+                    cost = candidate_cost;
+                    lambda = (lambda * 0.3).max(1e-9);
+                    improved = true;
+                    break;
+                }
+                lambda *= 4.0;
+            }
+            if !improved {
+                break; // A local minimum (or a limit) that no damping gets out of.
+            }
+        }
+        let _ = current;
+        let converged = self.is_converged(&error);
+        (
+            Attempt {
+                q,
+                cost,
+                error,
+                iterations,
+            },
+            converged,
+        )
+    }
+}

@@ -1,0 +1,98 @@
+//! The robot stage: a URDF arm as data (kinematic tree, limits, config), forward kinematics
+//! and inverse kinematics. Nothing here knows about physics: the world stage builds its bodies
+//! from the same description.
+
+mod config;
+mod controller;
+mod error;
+mod ik;
+mod kinematics;
+mod model;
+mod urdf;
+
+pub use config::{GripperConfig, MotorConfig, OriginConfig, RobotConfig};
+pub use controller::{ArmController, ControlOutput, GripperCommand};
+pub use error::RobotError;
+pub use ik::{IkOptions, IkSolution, IkSolver, IkStatus, IkWeights};
+pub use kinematics::Chain;
+pub use model::{Joint, JointKind, JointLimits, Link, Mimic, Pose, RobotModel};
+pub use urdf::{PackagePaths, Urdf};
+
+use std::path::{Path, PathBuf};
+
+/// The default robot, embedded so `glovetwin demo` runs from anywhere.
+pub const DEFAULT_URDF: &str = include_str!("../../robots/assist6/assist6.urdf");
+pub const DEFAULT_CONFIG: &str = include_str!("../../robots/assist6/assist6.toml");
+
+/// A URDF with its config, validated together: everything the later stages need.
+#[derive(Clone, Debug)]
+pub struct Robot {
+    pub urdf: Urdf,
+    pub config: RobotConfig,
+    pub chain: Chain,
+}
+
+impl Robot {
+    /// The embedded default arm (assist6).
+    pub fn default_arm() -> Result<Self, RobotError> {
+        let urdf = Urdf::from_str(
+            DEFAULT_URDF,
+            "assist6.urdf (embedded)",
+            Path::new("."),
+            &PackagePaths::default(),
+        )?;
+        let config = RobotConfig::from_toml(DEFAULT_CONFIG, "assist6.toml (embedded)")?;
+        Self::new(urdf, config, "assist6.toml (embedded)")
+    }
+
+    /// Loads a robot from files. With no URDF, the config's `urdf` entry is used; with no config,
+    /// `NAME.toml` beside the URDF.
+    pub fn load(
+        urdf_path: Option<&Path>,
+        config_path: Option<&Path>,
+        extra_packages: &[PathBuf],
+    ) -> Result<Self, RobotError> {
+        let config_path: PathBuf = match (config_path, urdf_path) {
+            (Some(c), _) => c.to_path_buf(),
+            (None, Some(u)) => u.with_extension("toml"),
+            (None, None) => {
+                return Err(RobotError::Config {
+                    origin: "command line".into(),
+                    message: "give a URDF, a config, or neither (for the default robot)".into(),
+                });
+            }
+        };
+        let config = RobotConfig::from_file(&config_path)?;
+        let urdf_path = match (urdf_path, &config.urdf) {
+            (Some(u), _) => u.to_path_buf(),
+            (None, Some(u)) => u.clone(),
+            (None, None) => {
+                return Err(RobotError::Config {
+                    origin: config_path.display().to_string(),
+                    message: "no `urdf` entry and no URDF given on the command line".into(),
+                });
+            }
+        };
+        let packages = PackagePaths {
+            packages: config.packages.clone(),
+            roots: extra_packages.to_vec(),
+        }
+        .with_env();
+        let urdf = Urdf::from_file(&urdf_path, &packages)?;
+        Self::new(urdf, config, &config_path.display().to_string())
+    }
+
+    pub fn new(urdf: Urdf, config: RobotConfig, config_origin: &str) -> Result<Self, RobotError> {
+        config.validate(&urdf.model, config_origin)?;
+        let chain = Chain::from_config(&urdf.model, &config)?;
+        Ok(Self {
+            urdf,
+            config,
+            chain,
+        })
+    }
+
+    pub fn model(&self) -> &RobotModel {
+        &self.urdf.model
+    }
+}

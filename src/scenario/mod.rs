@@ -1,0 +1,245 @@
+//! Scripted hand motion: timed tool waypoints and gripper commands, as data.
+//!
+//! This is the stand-in for the glove until the inertial stage exists, and later the script the
+//! synthetic glove plays: the same waypoints describe where the hand goes. A scenario is
+//! relative to an anchor (the ball's starting place), so one script serves every ball position.
+
+use nalgebra::{Translation3, UnitQuaternion, Vector3};
+use serde::Deserialize;
+
+use crate::robot::{GripperCommand, IkWeights, Pose};
+
+pub const DEFAULT_SCENARIO: &str = include_str!("../../assets/scenarios/reach-grasp-lift.toml");
+
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    #[error("scenario {origin}: {message}")]
+    Invalid { origin: String, message: String },
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    pub name: String,
+    /// Leave the tool's rotation about the vertical to the IK.
+    #[serde(default)]
+    pub yaw_free: bool,
+    #[serde(rename = "waypoint")]
+    pub waypoints: Vec<Waypoint>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Waypoint {
+    /// Time of arrival (s from the start).
+    pub t: f64,
+    pub phase: String,
+    /// Tool position relative to the anchor, in world axes (m).
+    #[serde(default)]
+    pub at: Option<[f64; 3]>,
+    /// The arm's home tool pose instead of `at`.
+    #[serde(default)]
+    pub home: bool,
+    pub gripper: GripperCommand,
+}
+
+/// Where the tool should be at one instant, in the world frame.
+#[derive(Clone, Debug)]
+pub struct ToolTarget {
+    pub world_from_tool: Pose,
+    pub weights: IkWeights,
+    pub gripper: GripperCommand,
+    pub phase: String,
+}
+
+impl Scenario {
+    pub fn default_scenario() -> Result<Self, ScenarioError> {
+        Self::from_toml(DEFAULT_SCENARIO, "reach-grasp-lift (embedded)")
+    }
+
+    pub fn from_toml(text: &str, origin: &str) -> Result<Self, ScenarioError> {
+        let scenario: Self = toml::from_str(text).map_err(|e| ScenarioError::Invalid {
+            origin: origin.to_string(),
+            message: e.to_string(),
+        })?;
+        scenario.validate(origin)?;
+        Ok(scenario)
+    }
+
+    fn validate(&self, origin: &str) -> Result<(), ScenarioError> {
+        let err = |message: String| ScenarioError::Invalid {
+            origin: origin.to_string(),
+            message,
+        };
+        if self.waypoints.is_empty() {
+            return Err(err("no waypoints".into()));
+        }
+        let mut last = f64::NEG_INFINITY;
+        for w in &self.waypoints {
+            if !w.t.is_finite() || w.t < last {
+                return Err(err(format!(
+                    "waypoint '{}': times must be finite and non-decreasing",
+                    w.phase
+                )));
+            }
+            last = w.t;
+            match (w.home, w.at) {
+                (true, Some(_)) => {
+                    return Err(err(format!("waypoint '{}': both `home` and `at`", w.phase)));
+                }
+                (false, None) => {
+                    return Err(err(format!(
+                        "waypoint '{}': needs `at` or `home = true`",
+                        w.phase
+                    )));
+                }
+                (false, Some(at)) if at.iter().any(|v| !v.is_finite()) => {
+                    return Err(err(format!("waypoint '{}': `at` is not finite", w.phase)));
+                }
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+
+    pub fn duration(&self) -> f64 {
+        self.waypoints.last().map(|w| w.t).unwrap_or(0.0)
+    }
+
+    /// Every gripper command replaced by `open`: the "gripper never closes" variant.
+    pub fn never_closing(mut self) -> Self {
+        for w in &mut self.waypoints {
+            w.gripper = GripperCommand::Open;
+        }
+        self
+    }
+}
+
+/// A scenario bound to one world: anchor and home pose known, so it can be sampled.
+#[derive(Clone, Debug)]
+pub struct ScriptedDriver {
+    scenario: Scenario,
+    world_from_anchor: Vector3<f64>,
+    world_from_home_tool: Pose,
+}
+
+/// Tool pointing straight down (tool z = world −z).
+fn top_down() -> UnitQuaternion<f64> {
+    UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+}
+
+/// Minimum-jerk time scaling: zero velocity and acceleration at both ends.
+fn min_jerk(u: f64) -> f64 {
+    let u = u.clamp(0.0, 1.0);
+    u * u * u * (10.0 - 15.0 * u + 6.0 * u * u)
+}
+
+impl ScriptedDriver {
+    pub fn new(scenario: Scenario, anchor: Vector3<f64>, world_from_home_tool: Pose) -> Self {
+        Self {
+            scenario,
+            world_from_anchor: anchor,
+            world_from_home_tool,
+        }
+    }
+
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    fn pose_of(&self, w: &Waypoint) -> Pose {
+        match w.at {
+            Some(at) if !w.home => Pose::from_parts(
+                Translation3::from(self.world_from_anchor + Vector3::from(at)),
+                top_down(),
+            ),
+            _ => self.world_from_home_tool,
+        }
+    }
+
+    /// The tool target at time `t` (clamped to the scenario's span).
+    pub fn sample(&self, t: f64) -> ToolTarget {
+        let wps = &self.scenario.waypoints;
+        let next = wps.iter().position(|w| w.t > t).unwrap_or(wps.len());
+        let (pose, current) = if next == 0 {
+            (self.pose_of(&wps[0]), &wps[0])
+        } else if next == wps.len() {
+            let last = &wps[wps.len() - 1];
+            (self.pose_of(last), last)
+        } else {
+            let (a, b) = (&wps[next - 1], &wps[next]);
+            let s = min_jerk((t - a.t) / (b.t - a.t));
+            let (pa, pb) = (self.pose_of(a), self.pose_of(b));
+            let translation = pa.translation.vector.lerp(&pb.translation.vector, s);
+            let rotation = pa
+                .rotation
+                .try_slerp(&pb.rotation, s, 1e-9)
+                .unwrap_or(pb.rotation);
+            (
+                Pose::from_parts(Translation3::from(translation), rotation),
+                a,
+            )
+        };
+        let weights = if self.scenario.yaw_free {
+            // Rotation about the tool's own z (the vertical, when pointing down) is free.
+            IkWeights {
+                position: [1.0; 3],
+                rotation: [1.0, 1.0, 0.0],
+            }
+        } else {
+            IkWeights::FULL
+        };
+        ToolTarget {
+            world_from_tool: pose,
+            weights,
+            gripper: current.gripper,
+            phase: current.phase.clone(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn driver() -> ScriptedDriver {
+        let scenario = Scenario::default_scenario().unwrap_or_else(|e| panic!("{e}"));
+        ScriptedDriver::new(
+            scenario,
+            Vector3::new(0.5, 0.1, 0.755),
+            Pose::translation(0.3, 0.0, 1.0),
+        )
+    }
+
+    #[test]
+    fn waypoints_are_hit_exactly_and_motion_is_smooth() {
+        let d = driver();
+        let at = |t| d.sample(t).world_from_tool.translation.vector;
+        assert!((at(0.0) - Vector3::new(0.3, 0.0, 1.0)).norm() < 1e-12);
+        assert!((at(3.5) - Vector3::new(0.5, 0.1, 0.755)).norm() < 1e-12);
+        assert!((at(6.5) - Vector3::new(0.5, 0.1, 0.875)).norm() < 1e-12);
+        // Minimum jerk: the speed at a waypoint is zero.
+        assert!((at(3.5 + 1e-4) - at(3.5)).norm() < 1e-6);
+        assert_eq!(d.sample(4.2).gripper, GripperCommand::Closed);
+        assert_eq!(d.sample(3.9).gripper, GripperCommand::Open);
+        assert_eq!(d.sample(99.0).phase, "end");
+    }
+
+    #[test]
+    fn bad_scenarios_are_rejected_with_the_waypoint_named() {
+        let text = "name='x'\n[[waypoint]]\nt=1.0\nphase='a'\nat=[0,0,0]\ngripper='open'\n[[waypoint]]\nt=0.5\nphase='b'\nat=[0,0,0]\ngripper='open'\n";
+        let err = Scenario::from_toml(text, "t")
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        assert!(err.contains("'b'"), "{err}");
+        let err = Scenario::from_toml(
+            "name='x'\n[[waypoint]]\nt=0\nphase='p'\ngripper='open'\n",
+            "t",
+        )
+        .err()
+        .map(|e| e.to_string())
+        .unwrap_or_default();
+        assert!(err.contains("needs `at`"), "{err}");
+    }
+}

@@ -1,0 +1,5 @@
+//! Sessions: one run of the pipeline from its input to its outcome. The stages do the work;
+//! a session only wires them together at their rates and collects what happened.
+
+pub mod demo;
+pub mod placement;

@@ -1,0 +1,349 @@
+//! The arm as rapier bodies: the URDF inserted as one multibody (reduced coordinates, like the
+//! real arm's joint space) whose joints are driven by position motors, under gravity.
+//!
+//! rapier3d-urdf builds bodies, colliders and joint frames; it ignores effort and velocity
+//! limits and mimic, so those are applied here from the validated model. Multibody joints start
+//! at zero, so the home pose is written into the joint coordinates before the first step.
+
+use std::path::Path;
+
+use rapier3d::prelude::*;
+use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
+
+use super::WorldError;
+use super::convert::to_rapier;
+use crate::robot::{JointKind, Pose, Robot};
+
+/// One driven joint of the physical arm.
+#[derive(Clone, Debug)]
+struct Drive {
+    /// Index in the robot model's joints.
+    model_joint: usize,
+    handle: MultibodyJointHandle,
+    axis: JointAxis,
+    stiffness: f32,
+    damping: f32,
+    max_force: f32,
+}
+
+/// Handles of the arm's bodies and motors inside a rapier world.
+#[derive(Clone, Debug)]
+pub struct PhysicalArm {
+    drives: Vec<Drive>,
+    /// For each model dof: the drive index.
+    dof_drive: Vec<Option<usize>>,
+    /// `(link name, body)` of every link that has a body.
+    pub links: Vec<(String, RigidBodyHandle)>,
+    /// Colliders of each finger (the finger joint's child link and everything below it).
+    pub finger_colliders: Vec<Vec<ColliderHandle>>,
+    /// Every collider of the arm.
+    pub colliders: Vec<ColliderHandle>,
+    /// Model dof index of each arm joint and each finger joint.
+    arm_dofs: Vec<usize>,
+    finger_dofs: Vec<usize>,
+    ndofs: usize,
+}
+
+/// Effort used when a URDF gives none (0): generous, so the joint still moves.
+const DEFAULT_EFFORT: f64 = 1.0e3;
+
+impl PhysicalArm {
+    /// Inserts `robot` into `world` with its base at `world_from_base`, joints at `home`
+    /// (arm) and the gripper open.
+    pub fn insert(
+        world: &mut PhysicsWorld,
+        robot: &Robot,
+        world_from_base: &Pose,
+    ) -> Result<Self, WorldError> {
+        let model = robot.model();
+        let config = &robot.config;
+        let base = model
+            .link_index(&config.base_link)
+            .ok_or_else(|| WorldError::Robot(format!("no base link '{}'", config.base_link)))?;
+        let above_base = model.chain_joints(model.root, base).unwrap_or_default();
+        if above_base
+            .iter()
+            .any(|&j| model.joints[j].kind.is_movable())
+        {
+            return Err(WorldError::Robot(format!(
+                "base_link '{}' sits below movable joints of the URDF root; mount the arm at its root or at a link rigidly attached to it",
+                config.base_link
+            )));
+        }
+        let zeros = vec![0.0; model.dofs.len()];
+        let poses = model
+            .link_poses(&zeros)
+            .map_err(|e| WorldError::Robot(e.to_string()))?;
+        let world_from_root = world_from_base * poses[base].inverse();
+
+        let options = UrdfLoaderOptions {
+            make_roots_fixed: true,
+            shift: to_rapier(&world_from_root),
+            rigid_body_blueprint: RigidBodyBuilder::dynamic().can_sleep(false),
+            // Rubber-like pads and links; no bounce off the arm.
+            collider_blueprint: ColliderBuilder::default()
+                .density(0.0)
+                .friction(1.0)
+                .restitution(0.0)
+                .restitution_combine_rule(CoefficientCombineRule::Min),
+            ..UrdfLoaderOptions::default()
+        };
+        // Mesh paths are absolute after validation, so the mesh directory is unused.
+        let urdf_robot = UrdfRobot::from_robot(&robot.urdf.description, options, Path::new(""));
+        let link_ids: Vec<usize> = urdf_robot.links.iter().map(|l| l.urdf_link_index).collect();
+        let joint_ids: Vec<usize> = urdf_robot
+            .joints
+            .iter()
+            .map(|j| j.urdf_joint_index)
+            .collect();
+        let handles = urdf_robot.insert_using_multibody_joints(
+            &mut world.bodies,
+            &mut world.colliders,
+            &mut world.multibody_joints,
+            UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
+        );
+
+        let links: Vec<(String, RigidBodyHandle)> = handles
+            .links
+            .iter()
+            .zip(&link_ids)
+            .map(|(h, &l)| (model.links[l].name.clone(), h.body))
+            .collect();
+        let colliders: Vec<ColliderHandle> = handles
+            .links
+            .iter()
+            .flat_map(|l| l.colliders.iter().map(|c| c.handle))
+            .collect();
+
+        let motors = &config.motors;
+        let finger_names: Vec<&str> = config.finger_joints.iter().map(String::as_str).collect();
+        let mut drives = Vec::new();
+        let mut dof_drive = vec![None; model.dofs.len()];
+        let mut mimic_drives = Vec::new();
+        for (h, &j) in handles.joints.iter().zip(&joint_ids) {
+            let joint = &model.joints[j];
+            if !joint.kind.is_movable() {
+                continue;
+            }
+            let Some(handle) = h.joint else {
+                return Err(WorldError::Robot(format!(
+                    "joint '{}' did not become a multibody joint",
+                    joint.name
+                )));
+            };
+            // A mimic follows its leader's role (a mimic finger is a finger).
+            let leader = joint.mimic.map(|m| m.leader).unwrap_or(j);
+            let is_finger = finger_names.contains(&model.joints[leader].name.as_str());
+            let (stiffness, damping) = if is_finger {
+                (motors.finger_stiffness, motors.finger_damping)
+            } else {
+                (motors.arm_stiffness, motors.arm_damping)
+            };
+            let effort = if joint.limits.effort > 0.0 {
+                joint.limits.effort
+            } else {
+                DEFAULT_EFFORT
+            };
+            let axis = match joint.kind {
+                JointKind::Prismatic => JointAxis::LinX,
+                _ => JointAxis::AngX,
+            };
+            if let Some(dof) = joint.dof {
+                dof_drive[dof] = Some(drives.len());
+            } else {
+                mimic_drives.push(drives.len());
+            }
+            drives.push(Drive {
+                model_joint: j,
+                handle,
+                axis,
+                stiffness: stiffness as f32,
+                damping: damping as f32,
+                max_force: effort as f32,
+            });
+        }
+        let _ = mimic_drives;
+
+        let dof_of = |name: &str| -> Result<usize, WorldError> {
+            model
+                .joint_index(name)
+                .and_then(|j| model.joints[j].dof)
+                .ok_or_else(|| {
+                    WorldError::Robot(format!("joint '{name}' is not an independent joint"))
+                })
+        };
+        let arm_dofs = config
+            .arm_joints
+            .iter()
+            .map(|n| dof_of(n))
+            .collect::<Result<Vec<_>, _>>()?;
+        let finger_dofs = config
+            .finger_joints
+            .iter()
+            .map(|n| dof_of(n))
+            .collect::<Result<Vec<_>, _>>()?;
+
+        // Fingers: the colliders of each finger joint's subtree.
+        let finger_colliders = config
+            .finger_joints
+            .iter()
+            .map(|name| {
+                let j = model.joint_index(name).unwrap_or_default();
+                let mut subtree = vec![model.joints[j].child_link];
+                let mut i = 0;
+                while i < subtree.len() {
+                    let l = subtree[i];
+                    subtree.extend(
+                        model.links[l]
+                            .child_joints
+                            .iter()
+                            .map(|&c| model.joints[c].child_link),
+                    );
+                    i += 1;
+                }
+                handles
+                    .links
+                    .iter()
+                    .zip(&link_ids)
+                    .filter(|(_, l)| subtree.contains(l))
+                    .flat_map(|(h, _)| h.colliders.iter().map(|c| c.handle))
+                    .collect()
+            })
+            .collect();
+
+        let arm = Self {
+            drives,
+            dof_drive,
+            links,
+            finger_colliders,
+            colliders,
+            arm_dofs,
+            finger_dofs,
+            ndofs: model.dofs.len(),
+        };
+        let mut q = vec![0.0; arm.ndofs];
+        for (&dof, &v) in arm.arm_dofs.iter().zip(&config.home) {
+            q[dof] = v;
+        }
+        for (&dof, &v) in arm.finger_dofs.iter().zip(&config.gripper.open) {
+            q[dof] = v;
+        }
+        let values = model
+            .joint_values(&q)
+            .map_err(|e| WorldError::Robot(e.to_string()))?;
+        arm.teleport(world, &values);
+        arm.set_targets(world, &values);
+        Ok(arm)
+    }
+
+    /// Writes joint values (one per model joint) straight into the multibody: only for set-up,
+    /// before the first step; afterwards the arm moves through its motors only.
+    fn teleport(&self, world: &mut PhysicsWorld, values: &[f64]) {
+        let mut touched = Vec::new();
+        for drive in &self.drives {
+            let Some((mb, link_id)) = world.multibody_joints.get_mut(drive.handle) else {
+                continue;
+            };
+            if let Some(link) = mb.link_mut(link_id) {
+                let current = link.joint.coords()[coord_index(drive.axis)];
+                let delta = values[drive.model_joint] as f32 - current;
+                link.joint.apply_displacement(&[delta]);
+            }
+            if !touched.contains(&drive.handle) {
+                touched.push(drive.handle);
+            }
+        }
+        for handle in touched {
+            if let Some((mb, _)) = world.multibody_joints.get_mut(handle) {
+                mb.forward_kinematics(&world.bodies, true);
+                mb.update_rigid_bodies(&mut world.bodies, true);
+            }
+        }
+    }
+
+    /// Sets motor position targets, one value per model joint (mimic joints included).
+    fn set_targets(&self, world: &mut PhysicsWorld, values: &[f64]) {
+        for drive in &self.drives {
+            let Some((mb, link_id)) = world.multibody_joints.get_mut(drive.handle) else {
+                continue;
+            };
+            if let Some(link) = mb.link_mut(link_id) {
+                link.joint
+                    .data
+                    .set_motor_model(drive.axis, MotorModel::AccelerationBased)
+                    .set_motor_position(
+                        drive.axis,
+                        values[drive.model_joint] as f32,
+                        drive.stiffness,
+                        drive.damping,
+                    )
+                    .set_motor_max_force(drive.axis, drive.max_force);
+            }
+        }
+    }
+
+    /// Drives the arm joints (config order) and fingers (config order) to these targets;
+    /// mimic joints follow their leaders.
+    pub fn command(&self, world: &mut PhysicsWorld, robot: &Robot, arm: &[f64], fingers: &[f64]) {
+        let mut q = self.dof_values(world);
+        for (&dof, &v) in self.arm_dofs.iter().zip(arm) {
+            q[dof] = v;
+        }
+        for (&dof, &v) in self.finger_dofs.iter().zip(fingers) {
+            q[dof] = v;
+        }
+        // Joints that are neither arm nor finger hold where they are.
+        if let Ok(values) = robot.model().joint_values(&q) {
+            self.set_targets(world, &values);
+        }
+    }
+
+    /// Joint position and velocity of every model dof.
+    fn dof_state(&self, world: &PhysicsWorld) -> (Vec<f64>, Vec<f64>) {
+        let mut q = vec![0.0; self.ndofs];
+        let mut qd = vec![0.0; self.ndofs];
+        for (dof, drive) in self.dof_drive.iter().enumerate() {
+            let Some(drive) = drive.map(|d| &self.drives[d]) else {
+                continue;
+            };
+            if let Some((mb, link_id)) = world.multibody_joints.get(drive.handle)
+                && let Some(link) = mb.link(link_id)
+            {
+                q[dof] = link.joint.coords()[coord_index(drive.axis)] as f64;
+                qd[dof] = mb.joint_velocity(link).get(0).copied().unwrap_or(0.0) as f64;
+            }
+        }
+        (q, qd)
+    }
+
+    fn dof_values(&self, world: &PhysicsWorld) -> Vec<f64> {
+        self.dof_state(world).0
+    }
+
+    /// Arm joint positions and velocities (config order).
+    pub fn arm_state(&self, world: &PhysicsWorld) -> (Vec<f64>, Vec<f64>) {
+        let (q, qd) = self.dof_state(world);
+        (
+            self.arm_dofs.iter().map(|&d| q[d]).collect(),
+            self.arm_dofs.iter().map(|&d| qd[d]).collect(),
+        )
+    }
+
+    /// Finger joint positions (config order).
+    pub fn finger_positions(&self, world: &PhysicsWorld) -> Vec<f64> {
+        let q = self.dof_values(world);
+        self.finger_dofs.iter().map(|&d| q[d]).collect()
+    }
+}
+
+/// The generalized coordinate of a one-dof joint along `axis`.
+fn coord_index(axis: JointAxis) -> usize {
+    match axis {
+        JointAxis::LinX => 0,
+        JointAxis::LinY => 1,
+        JointAxis::LinZ => 2,
+        JointAxis::AngX => 3,
+        JointAxis::AngY => 4,
+        JointAxis::AngZ => 5,
+    }
+}

@@ -1,0 +1,254 @@
+//! The physics stage: a rapier3d world with the arm on its mount, a table and a graspable
+//! ball, stepped at a fixed rate, and grasp detection on top.
+//!
+//! Tuning that keeps a pinched ball still (see the README's physics section): 500 Hz steps,
+//! 8 solver iterations, CCD on the ball, high-friction pads without restitution, a motor force
+//! cap equal to the URDF effort so the fingers squeeze with a bounded, realistic force.
+
+mod arm;
+mod convert;
+pub mod grasp;
+mod scene;
+
+pub use arm::PhysicalArm;
+pub use convert::{from_rapier, to_rapier};
+pub use grasp::{
+    GraspCriteria, GraspEvent, GraspEventKind, GraspMonitor, GraspObservation, GraspSummary,
+};
+pub use scene::{BallConfig, SceneConfig, TableConfig};
+
+use nalgebra::Vector3;
+use rapier3d::prelude::*;
+
+use crate::robot::{Pose, Robot};
+
+#[derive(Debug, thiserror::Error)]
+pub enum WorldError {
+    #[error("scene: {0}")]
+    Scene(String),
+    #[error("robot cannot be placed in the world: {0}")]
+    Robot(String),
+}
+
+/// Joint targets for one control tick: arm joints and finger joints, in config order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct JointTargets {
+    pub arm: Vec<f64>,
+    pub fingers: Vec<f64>,
+}
+
+/// What can be observed of the world after a step: plain data for the later stages.
+#[derive(Clone, Debug)]
+pub struct WorldState {
+    pub t: f64,
+    pub arm_q: Vec<f64>,
+    pub arm_qd: Vec<f64>,
+    pub fingers_q: Vec<f64>,
+    pub world_from_ball: Pose,
+    pub ball_velocity: Vector3<f64>,
+    /// Which fingers touch the ball.
+    pub finger_contacts: Vec<bool>,
+    /// Normal force of each finger on the ball (N).
+    pub finger_forces: Vec<f64>,
+}
+
+pub struct World {
+    physics: PhysicsWorld,
+    pub arm: PhysicalArm,
+    robot: Robot,
+    ball: RigidBodyHandle,
+    ball_collider: ColliderHandle,
+    world_from_base: Pose,
+    scene: SceneConfig,
+    steps: u64,
+}
+
+/// Bodies farther than this from the origin, or faster than [`MAX_SPEED`], count as exploded.
+pub const MAX_EXTENT: f64 = 10.0;
+pub const MAX_SPEED: f64 = 50.0;
+/// A finger touches the ball when it presses with more than this (N).
+pub const CONTACT_FORCE: f64 = 0.01;
+
+impl World {
+    pub fn new(robot: Robot, scene: SceneConfig) -> Result<Self, WorldError> {
+        scene.validate()?;
+        let mut physics = PhysicsWorld::new();
+        physics.gravity = Vector::new(0.0, 0.0, scene.gravity as f32);
+        physics.integration_parameters.dt = (1.0 / scene.physics_hz) as f32;
+        physics.integration_parameters.num_solver_iterations = scene.solver_iterations;
+
+        let table = &scene.table;
+        let table_collider = ColliderBuilder::cuboid(
+            (table.size[0] / 2.0) as f32,
+            (table.size[1] / 2.0) as f32,
+            (table.size[2] / 2.0) as f32,
+        )
+        .translation(Vector::new(
+            table.center[0] as f32,
+            table.center[1] as f32,
+            table.center[2] as f32,
+        ))
+        .friction(table.friction as f32)
+        .restitution(table.restitution as f32);
+        physics.colliders.insert(table_collider);
+        // The floor, so a dropped ball comes to rest instead of falling for ever.
+        physics.colliders.insert(
+            ColliderBuilder::cuboid(20.0, 20.0, 0.05)
+                .translation(Vector::new(0.0, 0.0, -0.05))
+                .friction(0.8)
+                .restitution(0.2),
+        );
+
+        let b = &scene.ball;
+        let ball = physics.bodies.insert(
+            RigidBodyBuilder::dynamic()
+                .translation(Vector::new(
+                    b.position[0] as f32,
+                    b.position[1] as f32,
+                    scene.ball_rest_z() as f32,
+                ))
+                .ccd_enabled(true)
+                .can_sleep(false)
+                // A little rolling resistance, as a real rubber ball on a table has.
+                .angular_damping(0.5),
+        );
+        let ball_collider = physics.colliders.insert_with_parent(
+            ColliderBuilder::ball(b.radius as f32)
+                .mass(b.mass as f32)
+                .friction(b.friction as f32)
+                .restitution(b.restitution as f32)
+                .restitution_combine_rule(CoefficientCombineRule::Min),
+            ball,
+            &mut physics.bodies,
+        );
+
+        let world_from_base = scene.world_from_base();
+        let arm = PhysicalArm::insert(&mut physics, &robot, &world_from_base)?;
+        Ok(Self {
+            physics,
+            arm,
+            robot,
+            ball,
+            ball_collider,
+            world_from_base,
+            scene,
+            steps: 0,
+        })
+    }
+
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+
+    pub fn scene(&self) -> &SceneConfig {
+        &self.scene
+    }
+
+    pub fn world_from_base(&self) -> &Pose {
+        &self.world_from_base
+    }
+
+    pub fn dt(&self) -> f64 {
+        self.physics.integration_parameters.dt as f64
+    }
+
+    /// Session time: steps × dt, never the wall clock.
+    pub fn time(&self) -> f64 {
+        self.steps as f64 * self.dt()
+    }
+
+    pub fn command(&mut self, targets: &JointTargets) {
+        self.arm.command(
+            &mut self.physics,
+            &self.robot,
+            &targets.arm,
+            &targets.fingers,
+        );
+    }
+
+    pub fn step(&mut self) {
+        self.physics.step();
+        self.steps += 1;
+    }
+
+    /// Normal force (N) each finger presses on the ball with, from the last step's contact
+    /// impulses. Predicted (speculative) contacts that carry no impulse count as zero.
+    pub fn finger_forces(&self) -> Vec<f64> {
+        let dt = self.dt();
+        self.arm
+            .finger_colliders
+            .iter()
+            .map(|colliders| {
+                colliders
+                    .iter()
+                    .filter_map(|&c| {
+                        self.physics
+                            .narrow_phase
+                            .contact_pair(c, self.ball_collider)
+                    })
+                    .map(|pair| pair.total_impulse_magnitude() as f64 / dt)
+                    .sum()
+            })
+            .collect()
+    }
+
+    /// Which fingers touch the ball: press on it with more than [`CONTACT_FORCE`].
+    pub fn finger_contacts(&self) -> Vec<bool> {
+        self.finger_forces()
+            .iter()
+            .map(|&f| f > CONTACT_FORCE)
+            .collect()
+    }
+
+    pub fn world_from_ball(&self) -> Pose {
+        from_rapier(self.physics.bodies[self.ball].position())
+    }
+
+    /// Ball centre height above its resting height on the table (m).
+    pub fn ball_lift(&self) -> f64 {
+        self.world_from_ball().translation.z - self.scene.ball_rest_z()
+    }
+
+    pub fn state(&self) -> WorldState {
+        let (arm_q, arm_qd) = self.arm.arm_state(&self.physics);
+        let ball = &self.physics.bodies[self.ball];
+        WorldState {
+            t: self.time(),
+            arm_q,
+            arm_qd,
+            fingers_q: self.arm.finger_positions(&self.physics),
+            world_from_ball: from_rapier(ball.position()),
+            ball_velocity: convert::vec_from_rapier(ball.linvel()),
+            finger_forces: self.finger_forces(),
+            finger_contacts: self.finger_contacts(),
+        }
+    }
+
+    /// `world_from_link` of every arm link with a body.
+    pub fn link_poses(&self) -> Vec<(String, Pose)> {
+        self.arm
+            .links
+            .iter()
+            .map(|(name, h)| {
+                (
+                    name.clone(),
+                    from_rapier(self.physics.bodies[*h].position()),
+                )
+            })
+            .collect()
+    }
+
+    /// True while every body is finite, within [`MAX_EXTENT`] of the origin and slower than
+    /// [`MAX_SPEED`]: the world has not exploded.
+    pub fn is_sane(&self) -> bool {
+        self.physics.bodies.iter().all(|(_, b)| {
+            let p = b.translation();
+            let v = b.linvel();
+            p.is_finite()
+                && v.is_finite()
+                && b.angvel().is_finite()
+                && (p.length() as f64) < MAX_EXTENT
+                && (v.length() as f64) < MAX_SPEED
+        })
+    }
+}

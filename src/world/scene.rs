@@ -1,0 +1,147 @@
+//! What the world holds besides the arm: where the arm is mounted, the table, the ball, and the
+//! physics settings. Plain data with defaults, loadable from TOML.
+
+use serde::{Deserialize, Serialize};
+
+use crate::robot::{OriginConfig, Pose};
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SceneConfig {
+    /// Physics rate (Hz). The control loop runs at its own, lower rate.
+    pub physics_hz: f64,
+    /// Velocity-solver iterations per step.
+    pub solver_iterations: usize,
+    pub gravity: f64,
+    /// Where the arm's base link sits in the world (Z up, floor at z = 0).
+    pub base_xyz: [f64; 3],
+    pub base_rpy: [f64; 3],
+    pub table: TableConfig,
+    pub ball: BallConfig,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TableConfig {
+    /// Centre of the table top's box (m).
+    pub center: [f64; 3],
+    pub size: [f64; 3],
+    pub friction: f64,
+    pub restitution: f64,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BallConfig {
+    pub radius: f64,
+    pub mass: f64,
+    pub friction: f64,
+    pub restitution: f64,
+    /// Where the ball rests on the table (x, y in the world).
+    pub position: [f64; 2],
+}
+
+impl Default for SceneConfig {
+    fn default() -> Self {
+        Self {
+            physics_hz: 500.0,
+            solver_iterations: 8,
+            gravity: -9.81,
+            base_xyz: [0.0, 0.0, 0.74],
+            base_rpy: [0.0, 0.0, 0.0],
+            table: TableConfig::default(),
+            ball: BallConfig::default(),
+        }
+    }
+}
+
+impl Default for TableConfig {
+    fn default() -> Self {
+        // A 0.8 m × 1.2 m table in front of the arm, its top at z = 0.72 m (2 cm below the base).
+        Self {
+            center: [0.62, 0.0, 0.70],
+            size: [0.8, 1.2, 0.04],
+            friction: 0.5,
+            restitution: 0.3,
+        }
+    }
+}
+
+impl Default for BallConfig {
+    fn default() -> Self {
+        // A 7 cm rubber ball of 80 g.
+        Self {
+            radius: 0.035,
+            mass: 0.08,
+            friction: 0.9,
+            restitution: 0.5,
+            position: [0.45, 0.0],
+        }
+    }
+}
+
+impl SceneConfig {
+    pub fn world_from_base(&self) -> Pose {
+        OriginConfig {
+            xyz: self.base_xyz,
+            rpy: self.base_rpy,
+        }
+        .pose()
+    }
+
+    pub fn table_top(&self) -> f64 {
+        self.table.center[2] + self.table.size[2] / 2.0
+    }
+
+    /// The ball centre's height when resting on the table.
+    pub fn ball_rest_z(&self) -> f64 {
+        self.table_top() + self.ball.radius
+    }
+
+    /// Rejects settings the physics cannot run with, naming the field.
+    pub fn validate(&self) -> Result<(), super::WorldError> {
+        let bad = |field: &str, why: &str| Err(super::WorldError::Scene(format!("{field} {why}")));
+        let all = [
+            ("physics_hz", self.physics_hz),
+            ("gravity", self.gravity),
+            ("ball.radius", self.ball.radius),
+            ("ball.mass", self.ball.mass),
+            ("ball.friction", self.ball.friction),
+            ("ball.restitution", self.ball.restitution),
+            ("table.friction", self.table.friction),
+            ("table.restitution", self.table.restitution),
+        ];
+        for (name, v) in all {
+            if !v.is_finite() {
+                return bad(name, "must be finite");
+            }
+        }
+        let vectors = [
+            self.base_xyz,
+            self.base_rpy,
+            self.table.center,
+            self.table.size,
+        ];
+        if vectors
+            .iter()
+            .flatten()
+            .chain(&self.ball.position)
+            .any(|v| !v.is_finite())
+        {
+            return bad("positions and sizes", "must be finite");
+        }
+        if !(50.0..=20_000.0).contains(&self.physics_hz) {
+            return bad("physics_hz", "must be within 50..20000 Hz");
+        }
+        if self.ball.radius <= 0.0 || self.ball.mass <= 0.0 {
+            return bad("ball", "radius and mass must be positive");
+        }
+        if self.table.size.iter().any(|&s| s <= 0.0) {
+            return bad("table.size", "must be positive");
+        }
+        if self.solver_iterations == 0 {
+            return bad("solver_iterations", "must be at least 1");
+        }
+        Ok(())
+    }
+}

@@ -82,7 +82,7 @@ impl MotorConfig {
         200.0
     }
     fn finger_stiffness() -> f64 {
-        2.0e3
+        1.0e4
     }
     fn finger_damping() -> f64 {
         100.0

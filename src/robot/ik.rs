@@ -52,10 +52,10 @@ pub struct IkOptions {
 impl Default for IkOptions {
     fn default() -> Self {
         Self {
-            max_iterations: 60,
+            max_iterations: 100,
             position_tolerance: 1e-4,
             rotation_tolerance: 1e-3,
-            restarts: 12,
+            restarts: 40,
             seed: 0x9e37_79b9,
         }
     }

@@ -143,6 +143,7 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
                 gripper_closed,
                 all_fingers_in_contact: !contacts.is_empty() && contacts.iter().all(|&c| c),
                 lift: world.ball_lift(),
+                ball: world.world_from_ball().translation.vector.into(),
             });
             if !world.is_sane() {
                 sane = false;

@@ -48,6 +48,8 @@ pub struct GraspEvent {
     pub kind: GraspEventKind,
     /// Ball height above its resting height at that moment (m).
     pub lift: f64,
+    /// Ball centre in the world at that moment (m).
+    pub ball: [f64; 3],
 }
 
 /// One observation, at one physics step.
@@ -59,6 +61,8 @@ pub struct GraspObservation {
     pub all_fingers_in_contact: bool,
     /// Ball centre height above its resting height (m).
     pub lift: f64,
+    /// Ball centre in the world (m).
+    pub ball: [f64; 3],
 }
 
 #[derive(Clone, Debug, Default, Serialize)]
@@ -97,6 +101,7 @@ impl GraspMonitor {
             t: o.t,
             kind,
             lift: o.lift,
+            ball: o.ball,
         });
     }
 
@@ -177,6 +182,7 @@ mod tests {
                 gripper_closed: closed,
                 all_fingers_in_contact: contact,
                 lift,
+                ball: [0.0; 3],
             });
         }
         m.into_summary()

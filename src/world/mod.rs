@@ -2,7 +2,7 @@
 //! ball, stepped at a fixed rate, and grasp detection on top.
 //!
 //! Tuning that keeps a pinched ball still (see the README's physics section): 500 Hz steps,
-//! 8 solver iterations, CCD on the ball, high-friction pads without restitution, a motor force
+//! 4 solver iterations, CCD on the ball, high-friction pads without restitution, a motor force
 //! cap equal to the URDF effort so the fingers squeeze with a bounded, realistic force.
 
 mod arm;

@@ -45,7 +45,7 @@ impl Default for SceneConfig {
     fn default() -> Self {
         Self {
             physics_hz: 500.0,
-            solver_iterations: 8,
+            solver_iterations: 4,
             gravity: -9.81,
             base_xyz: [0.0, 0.0, 0.74],
             base_rpy: [0.0, 0.0, 0.0],
@@ -57,9 +57,10 @@ impl Default for SceneConfig {
 
 impl Default for TableConfig {
     fn default() -> Self {
-        // A 0.8 m × 1.2 m table in front of the arm, its top at z = 0.72 m (2 cm below the base).
+        // A 0.8 m × 1.2 m table in front of the arm, from 0.15 m to 0.95 m ahead of the base,
+        // its top at z = 0.72 m (2 cm below the base).
         Self {
-            center: [0.62, 0.0, 0.70],
+            center: [0.55, 0.0, 0.70],
             size: [0.8, 1.2, 0.04],
             friction: 0.5,
             restitution: 0.3,

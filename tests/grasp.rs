@@ -1,0 +1,191 @@
+//! Grasp outcomes of the scripted demo in the real physics world: successes over randomised
+//! ball places, and the negative cases that must not count as a grasp.
+
+use glovetwin::robot::Robot;
+use glovetwin::scenario::Scenario;
+use glovetwin::session::demo::{self, DemoOptions, DemoReport};
+use glovetwin::session::placement::random_ball_place;
+use glovetwin::world::GraspEventKind;
+
+fn options() -> DemoOptions {
+    DemoOptions::new(Scenario::default_scenario().unwrap_or_else(|e| panic!("{e}")))
+}
+
+fn run(options: &DemoOptions) -> DemoReport {
+    let robot = Robot::default_arm().unwrap_or_else(|e| panic!("default robot: {e}"));
+    demo::run(robot, options).unwrap_or_else(|e| panic!("demo: {e}"))
+}
+
+fn assert_sane(r: &DemoReport) {
+    assert!(r.world_sane, "the world exploded");
+    assert!(r.final_arm_q.iter().all(|q| q.is_finite()));
+    assert!(r.ball_end.iter().all(|v| v.is_finite()));
+}
+
+/// 24 ball places drawn over the reachable table area; 4 run per test so the harness can spread
+/// them over the cores.
+fn seeds_succeed(seeds: std::ops::Range<u64>) {
+    for seed in seeds {
+        let mut o = options();
+        o.scene.ball.position = random_ball_place(&o.scene, seed);
+        let r = run(&o);
+        assert_sane(&r);
+        let g = &r.grasp;
+        assert!(
+            g.success,
+            "seed {seed} (ball at {:?}): no grasp; events {:?}",
+            r.ball_start, g.events
+        );
+        assert!(
+            g.max_lift >= 0.05,
+            "seed {seed}: lifted only {:.3} m",
+            g.max_lift
+        );
+        assert!(
+            g.max_hold >= 1.0,
+            "seed {seed}: held only {:.2} s",
+            g.max_hold
+        );
+        assert_eq!(
+            g.drops, 0,
+            "seed {seed}: dropped during lift or carry; events {:?}",
+            g.events
+        );
+        // Carried 8 cm towards the base and let go there: the ball went with the fingers.
+        let expected = [r.ball_start[0] - 0.08, r.ball_start[1]];
+        let release = g
+            .events
+            .iter()
+            .find(|e| e.kind == GraspEventKind::Released)
+            .unwrap_or_else(|| panic!("seed {seed}: never released"));
+        let off = (release.ball[0] - expected[0]).hypot(release.ball[1] - expected[1]);
+        assert!(
+            off < 0.02,
+            "seed {seed}: ball let go {off:.3} m from where it was carried"
+        );
+        assert!(
+            release.lift.abs() < 0.01,
+            "seed {seed}: let go {:.3} m above the table",
+            release.lift
+        );
+        // And it came to rest on the table, not the floor.
+        assert!(
+            (r.ball_end[2] - r.ball_start[2]).abs() < 0.005,
+            "seed {seed}: ball ended at z {:.3}",
+            r.ball_end[2]
+        );
+        assert!(
+            r.ik_unreachable_ticks == 0,
+            "seed {seed}: the scenario should be reachable"
+        );
+    }
+}
+
+#[test]
+fn grasp_succeeds_seeds_0_to_3() {
+    seeds_succeed(0..4);
+}
+#[test]
+fn grasp_succeeds_seeds_4_to_7() {
+    seeds_succeed(4..8);
+}
+#[test]
+fn grasp_succeeds_seeds_8_to_11() {
+    seeds_succeed(8..12);
+}
+#[test]
+fn grasp_succeeds_seeds_12_to_15() {
+    seeds_succeed(12..16);
+}
+#[test]
+fn grasp_succeeds_seeds_16_to_19() {
+    seeds_succeed(16..20);
+}
+#[test]
+fn grasp_succeeds_seeds_20_to_23() {
+    seeds_succeed(20..24);
+}
+
+#[test]
+fn grasp_succeeds_at_the_corners_of_the_reachable_area() {
+    let corners = glovetwin::session::placement::corners(&options().scene);
+    assert_eq!(corners.len(), 4);
+    for xy in corners {
+        let mut o = options();
+        o.scene.ball.position = xy;
+        let report = run(&o);
+        assert!(
+            report.grasp.success,
+            "ball at {xy:?}: {:?}",
+            report.grasp.events
+        );
+        assert_eq!(
+            report.grasp.drops, 0,
+            "ball at {xy:?}: {:?}",
+            report.grasp.events
+        );
+    }
+}
+
+#[test]
+fn a_gripper_that_never_closes_grasps_nothing() {
+    let mut o = options();
+    o.scenario = o.scenario.never_closing();
+    let r = run(&o);
+    assert_sane(&r);
+    assert!(!r.grasp.success);
+    assert!(
+        r.grasp.events.is_empty(),
+        "events without closing: {:?}",
+        r.grasp.events
+    );
+    // The fingers passed around the ball; it may be nudged but stays on the table.
+    assert!((r.ball_end[2] - r.ball_start[2]).abs() < 0.01);
+}
+
+#[test]
+fn closing_on_nothing_grasps_nothing() {
+    let mut o = options();
+    o.scene.ball.position = [0.45, 0.25];
+    o.anchor = Some([0.45, -0.2]);
+    let r = run(&o);
+    assert_sane(&r);
+    assert!(!r.grasp.success);
+    let kinds: Vec<_> = r.grasp.events.iter().map(|e| e.kind).collect();
+    assert_eq!(
+        kinds,
+        vec![GraspEventKind::Closed, GraspEventKind::Released]
+    );
+    let moved = (r.ball_end[0] - 0.45).hypot(r.ball_end[1] - 0.25);
+    assert!(moved < 0.005, "the untouched ball moved {moved:.4} m");
+}
+
+#[test]
+fn a_ball_out_of_reach_is_not_grasped_and_the_arm_stops_at_the_closest_pose() {
+    let mut o = options();
+    // A longer table, the ball 1.3 m out: beyond the arm's ~1.1 m from the base axis.
+    o.scene.table.center = [0.85, 0.0, 0.70];
+    o.scene.table.size = [1.3, 1.2, 0.04];
+    o.scene.ball.position = [1.3, 0.0];
+    let r = run(&o);
+    assert_sane(&r);
+    assert!(!r.grasp.success);
+    assert!(
+        r.ik_unreachable_ticks > 0,
+        "the IK must flag the unreachable targets"
+    );
+    assert!(
+        r.grasp
+            .events
+            .iter()
+            .all(|e| e.kind != GraspEventKind::Contact)
+    );
+    // Closest pose: stretched out towards the ball, the tool still ~0.2–0.5 m short of it.
+    assert!(
+        r.max_ik_position_error > 0.15 && r.max_ik_position_error < 0.6,
+        "closest-pose error {}",
+        r.max_ik_position_error
+    );
+    let moved = (r.ball_end[0] - 1.3).hypot(r.ball_end[1]);
+    assert!(moved < 0.005, "the ball out of reach moved {moved:.4} m");
+}

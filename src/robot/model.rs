@@ -65,6 +65,8 @@ pub struct Link {
     /// The joint whose child this link is; `None` for the root.
     pub parent_joint: Option<usize>,
     pub child_joints: Vec<usize>,
+    /// No mass and no geometry: a named frame (a tool centre point, a sensor mount).
+    pub is_frame: bool,
 }
 
 #[derive(Clone, Debug)]
@@ -194,21 +196,21 @@ impl RobotModel {
         Some(joints)
     }
 
-    /// The leaf at the end of the longest chain from the root (ties: first in URDF order):
-    /// the tool frame when no config names one.
+    /// The leaf at the end of the longest chain from the root: the tool frame when no config
+    /// names one. Between equally deep leaves a pure frame wins (a gripper's `tcp` beside its
+    /// finger links), then the later one in URDF order, where tool frames usually come.
     pub fn deepest_leaf(&self) -> usize {
-        let mut best = (0usize, self.root);
+        let mut best = (0usize, false, self.root);
         let mut stack = vec![(self.root, 0usize)];
         while let Some((link, depth)) = stack.pop() {
-            if self.links[link].child_joints.is_empty()
-                && (depth > best.0 || (depth == best.0 && link < best.1))
-            {
-                best = (depth, link);
+            let candidate = (depth, self.links[link].is_frame, link);
+            if self.links[link].child_joints.is_empty() && candidate > best {
+                best = candidate;
             }
             for &j in &self.links[link].child_joints {
                 stack.push((self.joints[j].child_link, depth + 1));
             }
         }
-        best.1
+        best.2
     }
 }

@@ -231,6 +231,7 @@ fn build_model(robot: &urdf_rs::Robot, origin: &str) -> Result<RobotModel, Robot
             name: l.name.clone(),
             parent_joint: None,
             child_joints: Vec::new(),
+            is_frame: l.visual.is_empty() && l.collision.is_empty() && l.inertial.mass.value == 0.0,
         })
         .collect();
     let mut joint_ids: HashMap<&str, usize> = HashMap::new();

@@ -1,0 +1,213 @@
+//! The binary as a user runs it.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn glovetwin(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_glovetwin"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run glovetwin: {e}"))
+}
+
+fn text(o: &Output) -> (String, String) {
+    (
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn demo_on_its_defaults_grasps_and_reports_the_outcome() {
+    let o = glovetwin(&["demo"]);
+    let (out, err) = text(&o);
+    assert!(
+        o.status.success(),
+        "exit {:?}\n{out}\n{err}",
+        o.status.code()
+    );
+    for needle in [
+        "grasp success  yes",
+        "lift height",
+        "hold time",
+        "sim time",
+        "wall time",
+        "real-time",
+        "held",
+    ] {
+        assert!(out.contains(needle), "'{needle}' missing from:\n{out}");
+    }
+}
+
+#[test]
+fn demo_without_closing_exits_non_zero() {
+    let o = glovetwin(&["demo", "--no-close"]);
+    let (out, _) = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    assert!(out.contains("grasp success  NO"), "{out}");
+}
+
+#[test]
+fn demo_with_a_robot_from_files_and_json_output() {
+    let o = glovetwin(&[
+        "demo",
+        "--robot",
+        "robots/assist6/assist6.urdf",
+        "--seed",
+        "5",
+        "--json",
+    ]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{out}\n{err}");
+    let report: serde_json::Value =
+        serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"));
+    assert_eq!(report["grasp"]["success"], true);
+    assert!(report["grasp"]["max_hold"].as_f64().unwrap_or(0.0) >= 1.0);
+    assert!(report["real_time_factor"].as_f64().unwrap_or(0.0) > 0.0);
+    // --seed moved the ball off its default place.
+    assert_ne!(report["ball_start"][0].as_f64(), Some(0.45));
+}
+
+#[test]
+fn robot_check_prints_the_tree_and_the_tool_pose() {
+    let o = glovetwin(&[
+        "robot",
+        "check",
+        "robots/assist6/assist6.urdf",
+        "--config",
+        "robots/assist6/assist6.toml",
+        "--fk",
+        "0,0.3,1.9,0,0.94,0,0.05,0.05",
+    ]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{out}\n{err}");
+    for needle in [
+        "8 DOF",
+        "shoulder_pan",
+        "finger_right",
+        "tool frame: tcp",
+        "pose of tcp in base_link",
+        "position",
+    ] {
+        assert!(out.contains(needle), "'{needle}' missing from:\n{out}");
+    }
+}
+
+#[test]
+fn robot_check_json_fk_matches_the_library() {
+    let q = [0.1, -0.4, 1.2, 0.5, -0.3, 0.7, 0.02, 0.03];
+    let arg = q.map(|v| v.to_string()).join(",");
+    let o = glovetwin(&[
+        "robot",
+        "check",
+        "robots/assist6/assist6.urdf",
+        "--fk",
+        &arg,
+        "--json",
+    ]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{out}\n{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"));
+    // Without a config the tool frame is the leaf of the longest chain.
+    assert_eq!(v["tool_link"], "tcp");
+    assert_eq!(v["dof"], 8);
+    let urdf = glovetwin::robot::Urdf::from_file(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/assist6/assist6.urdf"),
+        &glovetwin::robot::PackagePaths::default(),
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let expected = urdf
+        .model
+        .link_pose("tcp", &q)
+        .unwrap_or_else(|e| panic!("{e}"));
+    for i in 0..3 {
+        let got = v["fk"]["position"][i].as_f64().unwrap_or(f64::NAN);
+        assert!((got - expected.translation.vector[i]).abs() < 1e-12);
+    }
+    let o = glovetwin(&[
+        "robot",
+        "check",
+        "robots/assist6/assist6.urdf",
+        "--fk",
+        &arg,
+        "--link",
+        "forearm_link",
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&text(&o).0).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(v["fk"]["link"], "forearm_link");
+}
+
+#[test]
+fn robot_check_resolves_package_meshes() {
+    let o = glovetwin(&[
+        "robot",
+        "check",
+        "tests/fixtures/urdf/meshes.urdf",
+        "--package-path",
+        "tests/fixtures/pkg",
+    ]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{out}\n{err}");
+    let o = glovetwin(&["robot", "check", "tests/fixtures/urdf/meshes.urdf"]);
+    let (_, err) = text(&o);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        err.contains("mesh 'package://meshkit/meshes/cube.stl' not found"),
+        "{err}"
+    );
+}
+
+#[test]
+fn bad_input_gets_a_clear_error_and_no_panic() {
+    let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
+    let broken = dir.path().join("broken.urdf");
+    std::fs::write(&broken, "<robot name='x'><link name='a'/><joint name='j' type='revolute'><parent link='a'/><child link='zzz'/></joint></robot>")
+        .unwrap_or_else(|e| panic!("{e}"));
+    let b = broken.to_string_lossy().into_owned();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec!["robot", "check", &b],
+            "joint 'j' names child link 'zzz', which is not defined",
+        ),
+        (
+            vec!["robot", "check", "does/not/exist.urdf"],
+            "cannot read does/not/exist.urdf",
+        ),
+        (
+            vec![
+                "robot",
+                "check",
+                "robots/assist6/assist6.urdf",
+                "--fk",
+                "1,2",
+            ],
+            "--fk has 2 values",
+        ),
+        (
+            vec![
+                "demo",
+                "--robot",
+                &b,
+                "--config",
+                "robots/assist6/assist6.toml",
+            ],
+            "not defined",
+        ),
+        (
+            vec!["demo", "--config", "nope.toml"],
+            "cannot read nope.toml",
+        ),
+    ];
+    for (args, needle) in cases {
+        let o = glovetwin(&args);
+        let (out, err) = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {out}{err}");
+        assert!(err.contains(needle), "{args:?}: '{needle}' not in {err}");
+        assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
+    }
+    let o = glovetwin(&["demo", "--ball", "nan,0"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!text(&o).1.contains("panicked"));
+}

@@ -17,13 +17,21 @@ fn cases(robot: &Robot, n: usize) -> Vec<Case> {
     let mut rng = SmallRng::seed_from_u64(42);
     (0..n)
         .map(|_| {
-            let q: Vec<f64> = robot.chain.limits.iter().map(|l| rng.random_range(l.lower..=l.upper)).collect();
+            let q: Vec<f64> = robot
+                .chain
+                .limits
+                .iter()
+                .map(|l| rng.random_range(l.lower..=l.upper))
+                .collect();
             let warm_start = q
                 .iter()
                 .zip(&robot.chain.limits)
                 .map(|(v, l)| l.clamp(v + rng.random_range(-0.05..0.05)))
                 .collect();
-            Case { target: robot.chain.forward(&q), warm_start }
+            Case {
+                target: robot.chain.forward(&q),
+                warm_start,
+            }
         })
         .collect()
 }
@@ -33,7 +41,11 @@ fn distribution(label: &str, solver: &IkSolver, robot: &Robot, cases: &[Case], w
     let mut times = Vec::with_capacity(cases.len());
     let mut ok = 0;
     for c in cases {
-        let start = if warm { &c.warm_start } else { &robot.config.home };
+        let start = if warm {
+            &c.warm_start
+        } else {
+            &robot.config.home
+        };
         let t0 = Instant::now();
         let s = solver.solve(&c.target, &IkWeights::FULL, start);
         times.push(t0.elapsed().as_secs_f64() * 1e6);

@@ -16,24 +16,40 @@ fn bench(c: &mut Criterion) {
     // Whole demo runs: real-time factor (sim time / wall time), the headline number.
     let mut factors = Vec::new();
     for _ in 0..5 {
-        let report = demo::run(robot.clone(), &DemoOptions::new(scenario.clone())).unwrap_or_else(|e| panic!("{e}"));
+        let report = demo::run(robot.clone(), &DemoOptions::new(scenario.clone()))
+            .unwrap_or_else(|e| panic!("{e}"));
         assert!(report.grasp.success);
         factors.push(report.real_time_factor);
     }
     factors.sort_by(f64::total_cmp);
-    println!("demo real-time factor (5 runs, 500 Hz physics, 100 Hz control): median {:.1}x, min {:.1}x", factors[2], factors[0]);
+    println!(
+        "demo real-time factor (5 runs, 500 Hz physics, 100 Hz control): median {:.1}x, min {:.1}x",
+        factors[2], factors[0]
+    );
 
     let mut group = c.benchmark_group("physics");
     for iterations in [1usize, 2, 4, 8] {
-        let mut scene = SceneConfig::default();
-        scene.solver_iterations = iterations;
+        let scene = SceneConfig {
+            solver_iterations: iterations,
+            ..SceneConfig::default()
+        };
         let mut world = World::new(robot.clone(), scene).unwrap_or_else(|e| panic!("{e}"));
-        world.command(&JointTargets { arm: robot.config.home.clone(), fingers: robot.config.gripper.open.clone() });
-        group.bench_function(format!("step_demo_world_{iterations}_iterations"), |b| b.iter(|| black_box(&mut world).step()));
+        world.command(&JointTargets {
+            arm: robot.config.home.clone(),
+            fingers: robot.config.gripper.open.clone(),
+        });
+        group.bench_function(format!("step_demo_world_{iterations}_iterations"), |b| {
+            b.iter(|| black_box(&mut world).step())
+        });
     }
     group.sample_size(10);
     group.bench_function("demo_13s_scripted_session", |b| {
-        b.iter(|| black_box(demo::run(robot.clone(), &DemoOptions::new(scenario.clone()))))
+        b.iter(|| {
+            black_box(demo::run(
+                robot.clone(),
+                &DemoOptions::new(scenario.clone()),
+            ))
+        })
     });
     group.finish();
 }

@@ -57,7 +57,7 @@ fn fk_matches_hand_computed_poses_including_mimic_joints() {
         assert!(
             roll.abs() < 1e-12
                 && pitch.abs() < 1e-12
-                && (wrapped < 1e-9 || wrapped > std::f64::consts::TAU - 1e-9),
+                && !(1e-9..=std::f64::consts::TAU - 1e-9).contains(&wrapped),
             "q {q:?}: yaw {yaw} vs {phi}"
         );
     }

@@ -171,38 +171,36 @@ impl IkSolver {
             );
         }
         let mut rng = SmallRng::seed_from_u64(self.options.seed);
-        let mut best: Option<Attempt> = None;
-        let mut total_iterations = 0;
-        for restart in 0..=self.options.restarts {
-            if restart > 0 {
-                for (qi, limits) in start.iter_mut().zip(&self.chain.limits) {
-                    let (lo, hi) = if limits.is_bounded() {
-                        (limits.lower, limits.upper)
-                    } else {
-                        (-std::f64::consts::PI, std::f64::consts::PI)
-                    };
-                    *qi = if hi > lo {
-                        rng.random_range(lo..=hi)
-                    } else {
-                        lo
-                    };
-                }
+        let (mut best, converged) = self.descend(base_from_tool_target, weights, start.clone());
+        let mut total_iterations = best.iterations;
+        if converged {
+            return self.finish(best, 0, true);
+        }
+        for restart in 1..=self.options.restarts {
+            for (qi, limits) in start.iter_mut().zip(&self.chain.limits) {
+                let (lo, hi) = if limits.is_bounded() {
+                    (limits.lower, limits.upper)
+                } else {
+                    (-std::f64::consts::PI, std::f64::consts::PI)
+                };
+                *qi = if hi > lo {
+                    rng.random_range(lo..=hi)
+                } else {
+                    lo
+                };
             }
             let (attempt, converged) = self.descend(base_from_tool_target, weights, start.clone());
             total_iterations += attempt.iterations;
-            let better = best.as_ref().is_none_or(|b| attempt.cost < b.cost);
-            if better {
-                best = Some(attempt);
+            if converged || attempt.cost < best.cost {
+                best = attempt;
             }
             if converged {
-                let mut b = best.unwrap_or_else(|| unreachable!());
-                b.iterations = total_iterations;
-                return self.finish(b, restart, true);
+                best.iterations = total_iterations;
+                return self.finish(best, restart, true);
             }
         }
-        let mut b = best.unwrap_or_else(|| unreachable!());
-        b.iterations = total_iterations;
-        self.finish(b, self.options.restarts, false)
+        best.iterations = total_iterations;
+        self.finish(best, self.options.restarts, false)
     }
 
     fn finish(&self, a: Attempt, restarts: usize, converged: bool) -> IkSolution {
@@ -232,7 +230,7 @@ impl IkSolver {
         let n = self.chain.dof();
         let target_from_base = target.rotation.inverse().to_rotation_matrix().into_inner();
         let mut jacobian = DMatrix::zeros(6, n);
-        let mut current = self.chain.forward_with_jacobian(&q, &mut jacobian);
+        let current = self.chain.forward_with_jacobian(&q, &mut jacobian);
         let mut error = weighted_error(&current, target, &target_from_base, w);
         let mut cost = error.norm_squared();
         let mut lambda = 1e-3;
@@ -297,7 +295,7 @@ impl IkSolver {
                 let candidate_cost = candidate_error.norm_squared();
                 if candidate_cost < cost {
                     q.copy_from_slice(&trial);
-                    current = self.chain.forward_with_jacobian(&q, &mut jacobian);
+                    self.chain.forward_with_jacobian(&q, &mut jacobian);
                     error = candidate_error;
                     cost = candidate_cost;
                     lambda = (lambda * 0.3).max(1e-9);
@@ -310,7 +308,6 @@ impl IkSolver {
                 break; // A local minimum (or a limit) that no damping gets out of.
             }
         }
-        let _ = current;
         let converged = self.is_converged(&error);
         (
             Attempt {

@@ -150,3 +150,30 @@ impl Chain {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::Robot;
+
+    #[test]
+    fn jacobian_matches_finite_differences() {
+        let robot = Robot::default_arm().unwrap_or_else(|e| panic!("{e}"));
+        let chain = &robot.chain;
+        let q = [0.3, -0.5, 1.1, 0.7, -0.4, 1.9];
+        let mut j = DMatrix::zeros(6, chain.dof());
+        let pose = chain.forward_with_jacobian(&q, &mut j);
+        let h = 1e-6;
+        for c in 0..chain.dof() {
+            let mut qh = q;
+            qh[c] += h;
+            let ph = chain.forward(&qh);
+            let dp = (ph.translation.vector - pose.translation.vector) / h;
+            let dr = (ph.rotation * pose.rotation.inverse()).scaled_axis() / h;
+            for r in 0..3 {
+                assert!((j[(r, c)] - dp[r]).abs() < 1e-5, "linear ({r}, {c})");
+                assert!((j[(r + 3, c)] - dr[r]).abs() < 1e-5, "angular ({r}, {c})");
+            }
+        }
+    }
+}

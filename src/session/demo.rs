@@ -105,7 +105,6 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
     let mut max_tracking = 0.0f64;
     let mut max_tracking_at = 0.0f64;
     let mut sane = true;
-    let mut gripper_closed = false;
 
     while world.time() < end - 1e-9 {
         let t = world.time();
@@ -130,7 +129,7 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
             max_tracking = tracking;
             max_tracking_at = t;
         }
-        gripper_closed = target.gripper == GripperCommand::Closed;
+        let gripper_closed = target.gripper == GripperCommand::Closed;
         world.command(&JointTargets {
             arm: out.arm,
             fingers: out.fingers,
@@ -154,7 +153,6 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
             break;
         }
     }
-    let _ = gripper_closed;
     let final_state = world.state();
     let ball_end = final_state.world_from_ball.translation.vector;
     let wall_time = wall.elapsed().as_secs_f64();

@@ -119,7 +119,6 @@ impl PhysicalArm {
         let finger_names: Vec<&str> = config.finger_joints.iter().map(String::as_str).collect();
         let mut drives = Vec::new();
         let mut dof_drive = vec![None; model.dofs.len()];
-        let mut mimic_drives = Vec::new();
         for (h, &j) in handles.joints.iter().zip(&joint_ids) {
             let joint = &model.joints[j];
             if !joint.kind.is_movable() {
@@ -150,8 +149,6 @@ impl PhysicalArm {
             };
             if let Some(dof) = joint.dof {
                 dof_drive[dof] = Some(drives.len());
-            } else {
-                mimic_drives.push(drives.len());
             }
             drives.push(Drive {
                 model_joint: j,
@@ -162,7 +159,6 @@ impl PhysicalArm {
                 max_force: effort as f32,
             });
         }
-        let _ = mimic_drives;
 
         let dof_of = |name: &str| -> Result<usize, WorldError> {
             model

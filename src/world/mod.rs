@@ -148,13 +148,14 @@ impl World {
         &self.world_from_base
     }
 
+    /// The physics step (s), exactly 1 / rate (rapier itself steps with its f32 rounding).
     pub fn dt(&self) -> f64 {
-        self.physics.integration_parameters.dt as f64
+        1.0 / self.scene.physics_hz
     }
 
-    /// Session time: steps × dt, never the wall clock.
+    /// Session time: steps / rate, never the wall clock.
     pub fn time(&self) -> f64 {
-        self.steps as f64 * self.dt()
+        self.steps as f64 / self.scene.physics_hz
     }
 
     pub fn command(&mut self, targets: &JointTargets) {
@@ -250,5 +251,81 @@ impl World {
                 && (p.length() as f64) < MAX_EXTENT
                 && (v.length() as f64) < MAX_SPEED
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn world() -> World {
+        let robot = Robot::default_arm().unwrap_or_else(|e| panic!("{e}"));
+        World::new(robot, SceneConfig::default()).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    #[test]
+    fn motors_hold_the_home_pose_against_gravity() {
+        let mut w = world();
+        let home = w.robot().config.home.clone();
+        let fingers = w.robot().config.gripper.open.clone();
+        w.command(&JointTargets {
+            arm: home.clone(),
+            fingers,
+        });
+        for _ in 0..500 {
+            w.step();
+        }
+        let s = w.state();
+        for (q, h) in s.arm_q.iter().zip(&home) {
+            assert!((q - h).abs() < 0.02, "joint sagged to {q} from {h}");
+        }
+        assert!(
+            s.arm_qd.iter().all(|v| v.abs() < 0.05),
+            "arm still moving: {:?}",
+            s.arm_qd
+        );
+        assert!((w.time() - 1.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn motors_move_the_arm_and_the_ball_rests_on_the_table() {
+        let mut w = world();
+        let mut target = w.robot().config.home.clone();
+        target[0] += 0.3;
+        let fingers = w.robot().config.gripper.closed.clone();
+        w.command(&JointTargets {
+            arm: target.clone(),
+            fingers,
+        });
+        for _ in 0..1000 {
+            w.step();
+        }
+        let s = w.state();
+        assert!(
+            (s.arm_q[0] - target[0]).abs() < 0.02,
+            "pan reached {}",
+            s.arm_q[0]
+        );
+        assert!(
+            s.fingers_q.iter().all(|&f| f < 0.005),
+            "fingers closed on nothing: {:?}",
+            s.fingers_q
+        );
+        assert!(w.ball_lift().abs() < 1e-3, "ball at lift {}", w.ball_lift());
+        assert!(s.finger_contacts.iter().all(|c| !c));
+        assert!(w.is_sane());
+    }
+
+    #[test]
+    fn bad_scenes_are_rejected() {
+        let robot = Robot::default_arm().unwrap_or_else(|e| panic!("{e}"));
+        let mut scene = SceneConfig::default();
+        scene.ball.radius = f64::NAN;
+        assert!(World::new(robot.clone(), scene).is_err());
+        let scene = SceneConfig {
+            physics_hz: 0.0,
+            ..SceneConfig::default()
+        };
+        assert!(World::new(robot, scene).is_err());
     }
 }

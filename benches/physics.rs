@@ -28,9 +28,11 @@ fn bench(c: &mut Criterion) {
     );
 
     let mut group = c.benchmark_group("physics");
-    for iterations in [1usize, 2, 4, 8] {
+    // (substeps, PGS iterations): the default (1, 4) and the substep-heavy alternatives.
+    for (substeps, pgs) in [(1usize, 4usize), (1, 1), (2, 2), (4, 1), (8, 1)] {
         let scene = SceneConfig {
-            solver_iterations: iterations,
+            solver_iterations: substeps,
+            pgs_iterations: pgs,
             ..SceneConfig::default()
         };
         let mut world = World::new(robot.clone(), scene).unwrap_or_else(|e| panic!("{e}"));
@@ -38,9 +40,10 @@ fn bench(c: &mut Criterion) {
             arm: robot.config.home.clone(),
             fingers: robot.config.gripper.open.clone(),
         });
-        group.bench_function(format!("step_demo_world_{iterations}_iterations"), |b| {
-            b.iter(|| black_box(&mut world).step())
-        });
+        group.bench_function(
+            format!("step_demo_world_{substeps}_substeps_{pgs}_pgs"),
+            |b| b.iter(|| black_box(&mut world).step()),
+        );
     }
     group.sample_size(10);
     group.bench_function("demo_13s_scripted_session", |b| {

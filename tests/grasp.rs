@@ -51,6 +51,17 @@ fn seeds_succeed(seeds: std::ops::Range<u64>) {
             "seed {seed}: dropped during lift or carry; events {:?}",
             g.events
         );
+        // Held still in the fingers through lift, hold and carry: no slip, jitter or sinking in.
+        assert!(
+            r.max_slip < 0.002,
+            "seed {seed}: ball slipped {:.2} mm in the fingers",
+            r.max_slip * 1e3
+        );
+        assert!(
+            r.max_penetration < 0.001,
+            "seed {seed}: pads sank {:.2} mm into the ball",
+            r.max_penetration * 1e3
+        );
         // Carried 8 cm towards the base and let go there: the ball went with the fingers.
         let expected = [r.ball_start[0] - 0.08, r.ball_start[1]];
         let release = g
@@ -139,8 +150,9 @@ fn a_gripper_that_never_closes_grasps_nothing() {
         "events without closing: {:?}",
         r.grasp.events
     );
-    // The fingers passed around the ball; it may be nudged but stays on the table.
-    assert!((r.ball_end[2] - r.ball_start[2]).abs() < 0.01);
+    // No contact event at all: the open fingers never closed on the ball. (The ball may still be
+    // knocked: lowering the open gripper at the carry place can come down on it.)
+    assert_eq!(r.grasp.max_lift, 0.0);
 }
 
 #[test]

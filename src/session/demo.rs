@@ -61,6 +61,11 @@ pub struct DemoReport {
     pub max_tracking_error: f64,
     /// When that largest tracking error happened (s).
     pub max_tracking_error_at: f64,
+    /// Largest displacement of the ball in the tool frame while grasped and lifted, from where
+    /// it sat when the lift began (m): how far it slipped in the fingers.
+    pub max_slip: f64,
+    /// Deepest finger-ball overlap seen (m).
+    pub max_penetration: f64,
     /// Every body stayed finite, bounded and slower than the explosion limits.
     pub world_sane: bool,
     /// Arm joints at the end (config order).
@@ -105,6 +110,10 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
     let mut max_tracking = 0.0f64;
     let mut max_tracking_at = 0.0f64;
     let mut sane = true;
+    let mut max_slip = 0.0f64;
+    let mut max_penetration = 0.0f64;
+    // The ball in the tool frame when the current lift began.
+    let mut lifted_ball_in_tool: Option<Vector3<f64>> = None;
 
     while world.time() < end - 1e-9 {
         let t = world.time();
@@ -144,6 +153,8 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
                 lift: world.ball_lift(),
                 ball: world.world_from_ball().translation.vector.into(),
             });
+            let pen = world.finger_penetration();
+            max_penetration = max_penetration.max(pen);
             if !world.is_sane() {
                 sane = false;
                 break;
@@ -151,6 +162,18 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
         }
         if !sane {
             break;
+        }
+        // Slip: the ball's place in the tool frame, tracked from the start of each lift.
+        let after = world.state();
+        let world_from_tool = world_from_base * controller.solver().chain().forward(&after.arm_q);
+        let ball_in_tool = world_from_tool
+            .inverse_transform_point(&after.world_from_ball.translation.vector.into())
+            .coords;
+        let lifted = monitor.is_lifted();
+        match (lifted, lifted_ball_in_tool) {
+            (true, None) => lifted_ball_in_tool = Some(ball_in_tool),
+            (true, Some(start)) => max_slip = max_slip.max((ball_in_tool - start).norm()),
+            (false, _) => lifted_ball_in_tool = None,
         }
     }
     let final_state = world.state();
@@ -178,6 +201,8 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
         max_ik_position_error: max_ik_error,
         max_tracking_error: max_tracking,
         max_tracking_error_at: max_tracking_at,
+        max_slip,
+        max_penetration,
         world_sane: sane,
         final_arm_q: final_state.arm_q,
     })

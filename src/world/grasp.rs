@@ -161,6 +161,11 @@ impl GraspMonitor {
         }
     }
 
+    /// The ball is lifted past the threshold with every finger on it right now.
+    pub fn is_lifted(&self) -> bool {
+        self.lifted_since.is_some()
+    }
+
     pub fn summary(&self) -> &GraspSummary {
         &self.summary
     }

@@ -1,9 +1,10 @@
 //! The physics stage: a rapier3d world with the arm on its mount, a table and a graspable
 //! ball, stepped at a fixed rate, and grasp detection on top.
 //!
-//! Tuning that keeps a pinched ball still (see the README's physics section): 500 Hz steps,
-//! 4 solver iterations, CCD on the ball, high-friction pads without restitution, a motor force
-//! cap equal to the URDF effort so the fingers squeeze with a bounded, realistic force.
+//! What keeps a pinched ball still is tuned in [`SceneConfig`] (see the README's physics
+//! section for the measurements): a length unit of the ball's scale, stiff contacts, PGS
+//! iterations rather than substeps, CCD on the ball, high-friction pads without restitution,
+//! and finger motors capped at the URDF effort so they squeeze with a bounded force.
 
 mod arm;
 mod convert;
@@ -76,6 +77,12 @@ impl World {
         physics.gravity = Vector::new(0.0, 0.0, scene.gravity as f32);
         physics.integration_parameters.dt = (1.0 / scene.physics_hz) as f32;
         physics.integration_parameters.num_solver_iterations = scene.solver_iterations;
+        physics.integration_parameters.num_internal_pgs_iterations = scene.pgs_iterations;
+        physics.integration_parameters.length_unit = scene.length_unit as f32;
+        physics
+            .integration_parameters
+            .contact_softness
+            .natural_frequency = scene.contact_hz as f32;
 
         let table = &scene.table;
         let table_collider = ColliderBuilder::cuboid(
@@ -191,6 +198,22 @@ impl World {
                     .sum()
             })
             .collect()
+    }
+
+    /// Deepest overlap (m, ≥ 0) between any finger collider and the ball in the last step.
+    pub fn finger_penetration(&self) -> f64 {
+        self.arm
+            .finger_colliders
+            .iter()
+            .flatten()
+            .filter_map(|&c| {
+                self.physics
+                    .narrow_phase
+                    .contact_pair(c, self.ball_collider)
+            })
+            .flat_map(|pair| pair.manifolds().iter().flat_map(|m| m.points.iter()))
+            .map(|p| -(p.dist as f64))
+            .fold(0.0, f64::max)
     }
 
     /// Which fingers touch the ball: press on it with more than [`CONTACT_FORCE`].

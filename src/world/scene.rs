@@ -10,8 +10,18 @@ use crate::robot::{OriginConfig, Pose};
 pub struct SceneConfig {
     /// Physics rate (Hz). The control loop runs at its own, lower rate.
     pub physics_hz: f64,
-    /// Velocity-solver iterations per step.
+    /// Solver substeps per step (rapier's `num_solver_iterations`). Each one rebuilds the arm's
+    /// joint-space mass matrix, which dominates the step time.
     pub solver_iterations: usize,
+    /// Velocity (PGS) iterations inside each substep: cheaper than substeps, since the mass
+    /// matrix is reused.
+    pub pgs_iterations: usize,
+    /// rapier's `length_unit`: the typical size of the moving objects (m). It scales the allowed
+    /// penetration (0.5 % of it), the contact prediction distance and the corrective velocity;
+    /// rapier's default of 1 m allows 5 mm of overlap, too much for a 7 cm ball in 12 mm pads.
+    pub length_unit: f64,
+    /// Natural frequency of the soft contact constraints (Hz; rapier's default is 30).
+    pub contact_hz: f64,
     pub gravity: f64,
     /// Where the arm's base link sits in the world (Z up, floor at z = 0).
     pub base_xyz: [f64; 3],
@@ -45,7 +55,10 @@ impl Default for SceneConfig {
     fn default() -> Self {
         Self {
             physics_hz: 500.0,
-            solver_iterations: 4,
+            solver_iterations: 1,
+            pgs_iterations: 4,
+            length_unit: 0.1,
+            contact_hz: 480.0,
             gravity: -9.81,
             base_xyz: [0.0, 0.0, 0.74],
             base_rpy: [0.0, 0.0, 0.0],
@@ -105,6 +118,8 @@ impl SceneConfig {
         let all = [
             ("physics_hz", self.physics_hz),
             ("gravity", self.gravity),
+            ("length_unit", self.length_unit),
+            ("contact_hz", self.contact_hz),
             ("ball.radius", self.ball.radius),
             ("ball.mass", self.ball.mass),
             ("ball.friction", self.ball.friction),
@@ -134,14 +149,17 @@ impl SceneConfig {
         if !(50.0..=20_000.0).contains(&self.physics_hz) {
             return bad("physics_hz", "must be within 50..20000 Hz");
         }
+        if self.length_unit <= 0.0 || self.contact_hz <= 0.0 {
+            return bad("length_unit and contact_hz", "must be positive");
+        }
         if self.ball.radius <= 0.0 || self.ball.mass <= 0.0 {
             return bad("ball", "radius and mass must be positive");
         }
         if self.table.size.iter().any(|&s| s <= 0.0) {
             return bad("table.size", "must be positive");
         }
-        if self.solver_iterations == 0 {
-            return bad("solver_iterations", "must be at least 1");
+        if self.solver_iterations == 0 || self.pgs_iterations == 0 {
+            return bad("solver_iterations and pgs_iterations", "must be at least 1");
         }
         Ok(())
     }

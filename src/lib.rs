@@ -12,6 +12,8 @@
 //! Frames are named in variables the way they compose: `world_from_base * base_from_tool`
 //! is `world_from_tool`. The world is Z-up with the floor at z = 0, as URDF is.
 
+pub mod estimate;
+pub mod glove;
 pub mod robot;
 pub mod scenario;
 pub mod session;

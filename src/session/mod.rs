@@ -1,5 +1,6 @@
 //! Sessions: one run of the pipeline from its input to its outcome. The stages do the work;
 //! a session only wires them together at their rates and collects what happened.
 
+pub mod accuracy;
 pub mod demo;
 pub mod placement;

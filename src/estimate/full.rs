@@ -1,0 +1,298 @@
+//! `full`: 3D strapdown inertial navigation for the glove, live (causal).
+//!
+//! - Orientation: quaternion integration of the bias-corrected gyro, with a Mahony-style
+//!   complementary correction towards the accelerometer's gravity direction, applied only when
+//!   the specific force is close to 1 g (otherwise it is mostly linear acceleration).
+//! - Gyro bias: estimated while the hand is still (the gyro should read zero then).
+//! - Position: gravity removed in the start frame, trapezoidal double integration.
+//! - Zero-velocity updates: when the hand is still for a short window, velocity is set to zero.
+//!   The velocity error that reveals is, for a constant acceleration error over the motion,
+//!   `e·T`; the position error it left is `e·T²/2 = v_err·T/2`, which is removed at once, and
+//!   `e` is learnt as a start-frame acceleration bias for the next motion.
+//! - Missing gyro axes (the 2010 glove has only z): those rates are taken as zero; tilt then
+//!   comes from the accelerometer when still, yaw from the single gyro.
+//! - Gaps: a time step that is non-positive or longer than `max_gap` freezes the integration
+//!   for that sample instead of integrating garbage.
+
+use std::collections::VecDeque;
+
+use nalgebra::{UnitQuaternion, Vector3};
+
+use super::{Estimator, HandEstimate};
+use crate::glove::{G, GloveSample, SensorProfile};
+
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct FullOptions {
+    /// Still when every sample of the window has | |f| − g | below this (m/s²)…
+    pub still_accel: f64,
+    /// …and |ω − bias| below this (rad/s).
+    pub still_gyro: f64,
+    /// Stillness window (s).
+    pub still_window: f64,
+    /// …and the mean force within this of where gravity is expected (m/s²)…
+    pub still_direction: f64,
+    /// …or quiet for this long (s).
+    pub trust_quiet: f64,
+    /// Complementary-filter gain towards the accelerometer tilt (1/s) while still, and during
+    /// motion when |f| is within `tilt_gate` of g.
+    pub kp_still: f64,
+    pub kp_moving: f64,
+    pub tilt_gate: f64,
+    /// Gyro-bias learning rate while still (1/s).
+    pub bias_rate: f64,
+    /// Learn a start-frame acceleration bias from each ZUPT (fraction of the revealed error).
+    pub accel_bias_gain: f64,
+    /// Longest time step integrated (s).
+    pub max_gap: f64,
+    /// Calibration: the first this-many seconds of stillness set the initial tilt and bias.
+    pub initial_rest: f64,
+}
+
+impl FullOptions {
+    /// Thresholds scaled to a sensor's noise and resolution.
+    pub fn for_profile(p: &SensorProfile) -> Self {
+        let accel_step = p
+            .accel
+            .iter()
+            .flatten()
+            .map(|a| 1.0 / a.per_unit)
+            .fold(0.0, f64::max);
+        let gyro_step = p
+            .gyro
+            .iter()
+            .flatten()
+            .map(|a| 1.0 / a.per_unit)
+            .fold(0.0, f64::max);
+        Self {
+            still_accel: (6.0 * p.noise.accel_noise).max(2.0 * accel_step).max(0.03),
+            still_gyro: (6.0 * p.noise.gyro_noise)
+                .max(2.0 * gyro_step)
+                .max(0.5f64.to_radians()),
+            still_window: (10.0 / p.rate_hz).max(0.08),
+            still_direction: (6.0 * p.noise.accel_noise)
+                .max(2.0 * accel_step)
+                .max(G * 1f64.to_radians().sin()),
+            trust_quiet: 1.0,
+            kp_still: 2.0,
+            kp_moving: 0.0,
+            tilt_gate: 0.05,
+            bias_rate: 0.5,
+            accel_bias_gain: 0.5,
+            max_gap: (5.0 / p.rate_hz).max(0.1),
+            initial_rest: 0.5,
+        }
+    }
+}
+
+pub struct FullEstimator {
+    o: FullOptions,
+    q: UnitQuaternion<f64>,
+    gyro_bias: Vector3<f64>,
+    accel_bias: Vector3<f64>,
+    v: Vector3<f64>,
+    p: Vector3<f64>,
+    last_t: Option<f64>,
+    last_accel: Vector3<f64>,
+    /// Recent samples: time, specific force, whether the rate was near zero.
+    window: VecDeque<(f64, Vector3<f64>, bool)>,
+    was_still: bool,
+    moving_since: f64,
+    // Initial alignment.
+    aligned: bool,
+    rest_sum_accel: Vector3<f64>,
+    rest_sum_gyro: Vector3<f64>,
+    rest_n: usize,
+    rest_start: Option<f64>,
+    quiet_since: Option<f64>,
+    /// |f| at the initial rest: the stillness reference, since scale errors move it off 1 g.
+    g_ref: f64,
+}
+
+impl FullEstimator {
+    pub fn new(options: FullOptions) -> Self {
+        Self {
+            o: options,
+            q: UnitQuaternion::identity(),
+            gyro_bias: Vector3::zeros(),
+            accel_bias: Vector3::zeros(),
+            v: Vector3::zeros(),
+            p: Vector3::zeros(),
+            last_t: None,
+            last_accel: Vector3::zeros(),
+            window: VecDeque::new(),
+            was_still: true,
+            moving_since: 0.0,
+            aligned: false,
+            rest_sum_accel: Vector3::zeros(),
+            rest_sum_gyro: Vector3::zeros(),
+            rest_n: 0,
+            rest_start: None,
+            g_ref: G,
+            quiet_since: None,
+        }
+    }
+
+    pub fn gyro_bias(&self) -> Vector3<f64> {
+        self.gyro_bias
+    }
+
+    fn estimate(&self, t: f64, still: bool, zupt: bool) -> HandEstimate {
+        HandEstimate {
+            t,
+            position: self.p,
+            orientation: self.q,
+            velocity: self.v,
+            still,
+            zupt,
+            calibrated: self.aligned,
+        }
+    }
+
+    /// Initial alignment from the first rest: tilt from the mean specific force (yaw stays 0,
+    /// the start frame's definition), gyro bias from the mean rate.
+    fn align(&mut self, s: &GloveSample) -> bool {
+        let start = *self.rest_start.get_or_insert(s.t);
+        self.rest_sum_accel += s.accel;
+        self.rest_sum_gyro += s.gyro;
+        self.rest_n += 1;
+        if s.t - start < self.o.initial_rest {
+            return false;
+        }
+        let f = self.rest_sum_accel / self.rest_n as f64;
+        self.g_ref = f.norm();
+        if let Some(tilt) = UnitQuaternion::rotation_between(&f, &Vector3::z()) {
+            self.q = tilt;
+        }
+        let bias = self.rest_sum_gyro / self.rest_n as f64;
+        self.gyro_bias = Vector3::from_fn(|i, _| if s.gyro_axes[i] { bias[i] } else { 0.0 });
+        self.aligned = true;
+        true
+    }
+}
+
+impl Estimator for FullEstimator {
+    fn name(&self) -> &'static str {
+        "full"
+    }
+
+    fn update(&mut self, s: &GloveSample) -> HandEstimate {
+        let finite = s.t.is_finite() && s.gyro.iter().chain(s.accel.iter()).all(|v| v.is_finite());
+        if !finite {
+            return self.estimate(self.last_t.unwrap_or(0.0), false, false);
+        }
+        if !self.aligned {
+            self.last_t = Some(s.t);
+            if !self.align(s) {
+                return self.estimate(s.t, true, false);
+            }
+            self.last_accel = Vector3::zeros();
+            return self.estimate(s.t, true, false);
+        }
+        let dt = self.last_t.map(|l| s.t - l).unwrap_or(0.0);
+        self.last_t = Some(s.t);
+        if dt <= 0.0 || dt > self.o.max_gap {
+            // A gap or a jump: restart the integrators' memory, keep the state.
+            self.last_accel = Vector3::zeros();
+            self.window.clear();
+            return self.estimate(s.t, false, false);
+        }
+
+        let omega = s.gyro - self.gyro_bias;
+        let f_norm = s.accel.norm();
+        // Still, over a short window: the rate is near zero, the specific force does not change
+        // (a horizontal acceleration changes its direction even where it barely changes its
+        // norm) and its norm is 1 g. None of this depends on the orientation estimate, so an
+        // orientation error cannot hide stillness and feed on itself.
+        self.window
+            .push_back((s.t, s.accel, omega.norm() < self.o.still_gyro));
+        while self
+            .window
+            .front()
+            .is_some_and(|&(t, _, _)| s.t - t > self.o.still_window)
+        {
+            self.window.pop_front();
+        }
+        let span = self.window.front().map(|&(t, _, _)| s.t - t).unwrap_or(0.0);
+        let mean =
+            self.window.iter().map(|&(_, f, _)| f).sum::<Vector3<f64>>() / self.window.len() as f64;
+        let steady = self
+            .window
+            .iter()
+            .all(|&(_, f, rate_ok)| rate_ok && (f - mean).norm() < self.o.still_accel);
+        let quiet = span >= self.o.still_window * 0.9
+            && steady
+            && (mean.norm() - self.g_ref).abs() < self.o.still_accel;
+        // At the peak of a smooth horizontal acceleration the force is steady for a moment and
+        // its norm is barely above 1 g; only its direction gives it away. So a quiet window must
+        // also point where gravity is expected (within ~1° of tilt) — unless it stays quiet for
+        // `trust_quiet`, which recovers from an orientation error instead of feeding it.
+        let gravity_body = self.q.inverse() * Vector3::new(0.0, 0.0, self.g_ref);
+        let upright = (mean - gravity_body).norm() < self.o.still_direction;
+        if quiet {
+            self.quiet_since.get_or_insert(s.t);
+        } else {
+            self.quiet_since = None;
+        }
+        let long_quiet = self
+            .quiet_since
+            .is_some_and(|q| s.t - q > self.o.trust_quiet);
+        let still = quiet && (upright || long_quiet);
+
+        // Orientation.
+        let mut correction = Vector3::zeros();
+        let kp = if still {
+            self.o.kp_still
+        } else if (f_norm - self.g_ref).abs() < self.o.tilt_gate * G {
+            self.o.kp_moving
+        } else {
+            0.0
+        };
+        if kp > 0.0 && f_norm > 1e-6 {
+            let up_measured = s.accel / f_norm;
+            let up_estimated = self.q.inverse() * Vector3::z();
+            correction = up_measured.cross(&up_estimated) * kp;
+        }
+        if still {
+            let rate = self.o.bias_rate * dt;
+            for i in 0..3 {
+                if s.gyro_axes[i] {
+                    self.gyro_bias[i] += (s.gyro[i] - self.gyro_bias[i]) * rate.min(1.0);
+                }
+            }
+        }
+        // Rotating the body by +k (f × v) turns the estimated up direction v towards f.
+        let w = omega + correction;
+        self.q *= UnitQuaternion::from_scaled_axis(w * dt);
+        self.q.renormalize();
+
+        // Position.
+        let accel_world = if still {
+            Vector3::zeros()
+        } else {
+            self.q * s.accel - Vector3::new(0.0, 0.0, self.g_ref) - self.accel_bias
+        };
+        let v_before = self.v;
+        self.v += (self.last_accel + accel_world) * 0.5 * dt;
+        self.last_accel = accel_world;
+        let mut zupt = false;
+        if still {
+            if !self.was_still {
+                // ZUPT onset: the velocity left is the integrated error of the motion.
+                let t_move = (s.t - self.moving_since).max(dt);
+                let v_err = self.v;
+                self.p += (v_before + Vector3::zeros()) * 0.5 * dt;
+                self.p -= v_err * (t_move / 2.0);
+                self.accel_bias += v_err / t_move * self.o.accel_bias_gain;
+                zupt = true;
+            }
+            self.v = Vector3::zeros();
+        } else {
+            if self.was_still {
+                self.moving_since = s.t;
+            }
+            self.p += (v_before + self.v) * 0.5 * dt;
+        }
+        self.was_still = still;
+        self.estimate(s.t, still, zupt)
+    }
+}

@@ -1,0 +1,92 @@
+//! The inertial-estimate stage: glove samples → hand pose (orientation + position relative to
+//! where the session started) and grip.
+//!
+//! Two estimators behind one interface, chosen by name: `seed`, the 2010 firmware reproduced
+//! as the baseline, and `full`, a 3D strapdown filter with tilt correction, gyro-bias
+//! estimation and zero-velocity updates. Both run live (causal, sample by sample); `full` also
+//! has an offline mode that may use the whole stream.
+
+mod full;
+mod grip;
+mod offline;
+mod seed;
+pub mod seed_firmware;
+
+pub use full::{FullEstimator, FullOptions};
+pub use grip::{GripCalibration, GripEstimate, GripEstimator};
+pub use offline::estimate_offline;
+pub use seed::SeedEstimator;
+
+use nalgebra::{UnitQuaternion, Vector3};
+use serde::Serialize;
+
+use crate::glove::{GloveSample, SensorProfile};
+
+/// The hand as an estimator sees it, in the session's start frame (gravity-aligned, yaw of the
+/// hand at the start, origin where the hand started).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct HandEstimate {
+    pub t: f64,
+    /// `start_from_hand` position (m).
+    pub position: Vector3<f64>,
+    /// `start_from_hand` rotation.
+    #[serde(serialize_with = "serialize_quat")]
+    pub orientation: UnitQuaternion<f64>,
+    pub velocity: Vector3<f64>,
+    /// The hand is judged still (no motion).
+    pub still: bool,
+    /// A zero-velocity update was applied at this sample.
+    pub zupt: bool,
+    /// Calibration is done; before that the pose is the start pose.
+    pub calibrated: bool,
+}
+
+fn serialize_quat<S: serde::Serializer>(q: &UnitQuaternion<f64>, s: S) -> Result<S::Ok, S::Error> {
+    let c = q.coords;
+    serde::Serialize::serialize(&[c.x, c.y, c.z, c.w], s)
+}
+
+impl HandEstimate {
+    pub fn at_start(t: f64) -> Self {
+        Self {
+            t,
+            position: Vector3::zeros(),
+            orientation: UnitQuaternion::identity(),
+            velocity: Vector3::zeros(),
+            still: true,
+            zupt: false,
+            calibrated: false,
+        }
+    }
+}
+
+/// One estimator, fed one sample at a time.
+pub trait Estimator: Send {
+    fn name(&self) -> &'static str;
+    fn update(&mut self, sample: &GloveSample) -> HandEstimate;
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, serde::Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum EstimatorKind {
+    /// The 2010 firmware, faithfully: planar, dead bands, gravity leaks in under tilt.
+    Seed,
+    /// 3D strapdown with tilt correction, gyro-bias estimation and ZUPT.
+    Full,
+}
+
+impl EstimatorKind {
+    pub fn build(self, profile: &SensorProfile) -> Box<dyn Estimator> {
+        match self {
+            Self::Seed => Box::new(SeedEstimator::new(profile)),
+            Self::Full => Box::new(FullEstimator::new(FullOptions::for_profile(profile))),
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Seed => "seed",
+            Self::Full => "full",
+        }
+    }
+}

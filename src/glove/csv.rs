@@ -1,0 +1,251 @@
+//! Raw glove streams as CSV files: the 2010 fixture's format and glovetwin's own.
+//!
+//! - `seed2010`: `phase,t_us,millis,gyro_z,ax,ay,az,flex_index,flex_thumb` (`cal` rows are the
+//!   calibration burst, `loop` rows the running loop), `#` comment lines allowed;
+//! - `glovetwin`: `t,phase,clock_ms,gx,gy,gz,ax,ay,az,flex...` with a header line of those
+//!   names (flex columns `flex0`, `flex1`, …); `clock_ms` may be empty.
+
+use std::io::{BufRead, Write};
+
+use super::{Phase, RawSample};
+
+#[derive(Debug, thiserror::Error)]
+pub enum CsvError {
+    #[error("{origin}:{line}: {message}")]
+    Bad {
+        origin: String,
+        line: usize,
+        message: String,
+    },
+    #[error("{origin}: {source}")]
+    Io {
+        origin: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{origin}: no header line (expected the seed2010 or glovetwin raw format)")]
+    NoHeader { origin: String },
+}
+
+/// Longest line accepted: anything longer is not a glove sample.
+const MAX_LINE: usize = 4096;
+
+const SEED_HEADER: &str = "phase,t_us,millis,gyro_z,ax,ay,az,flex_index,flex_thumb";
+
+/// Reads a raw stream in either format (told apart by the header).
+pub fn read_raw_csv(reader: impl BufRead, origin: &str) -> Result<Vec<RawSample>, CsvError> {
+    let mut format: Option<bool> = None; // Some(true) = seed2010, Some(false) = glovetwin
+    let mut flex_columns = 0;
+    let mut out = Vec::new();
+    for (i, line) in reader.lines().enumerate() {
+        let n = i + 1;
+        let line = line.map_err(|source| CsvError::Io {
+            origin: origin.to_string(),
+            source,
+        })?;
+        let bad = |message: String| CsvError::Bad {
+            origin: origin.to_string(),
+            line: n,
+            message,
+        };
+        if line.len() > MAX_LINE {
+            return Err(bad(format!("line of {} bytes is too long", line.len())));
+        }
+        let line = line.trim_end_matches('\r').trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let Some(seed) = format else {
+            if line == SEED_HEADER {
+                format = Some(true);
+            } else if line.starts_with("t,phase,clock_ms,gx,gy,gz,ax,ay,az") {
+                flex_columns = line.split(',').count() - 9;
+                format = Some(false);
+            } else {
+                return Err(CsvError::NoHeader {
+                    origin: origin.to_string(),
+                });
+            }
+            continue;
+        };
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        let int = |s: &str, what: &str| {
+            s.parse::<i64>()
+                .map_err(|e| bad(format!("{what} '{s}': {e}")))
+        };
+        if seed {
+            if fields.len() != 9 {
+                return Err(bad(format!("{} fields, expected 9", fields.len())));
+            }
+            let phase = match fields[0] {
+                "cal" => Phase::Calibration,
+                "loop" => Phase::Run,
+                other => return Err(bad(format!("phase '{other}' (expected cal or loop)"))),
+            };
+            let mut v = [0i64; 8];
+            for (k, (slot, name)) in v
+                .iter_mut()
+                .zip([
+                    "t_us",
+                    "millis",
+                    "gyro_z",
+                    "ax",
+                    "ay",
+                    "az",
+                    "flex_index",
+                    "flex_thumb",
+                ])
+                .enumerate()
+            {
+                *slot = int(fields[k + 1], name)?;
+            }
+            if v[2..].iter().any(|&c| !(0..=1023).contains(&c)) {
+                return Err(bad("a count is outside the 10-bit range 0..1023".into()));
+            }
+            let millis =
+                u32::try_from(v[1]).map_err(|_| bad(format!("millis {} out of range", v[1])))?;
+            out.push(RawSample {
+                t: v[0] as f64 * 1e-6,
+                clock_ms: Some(millis),
+                phase,
+                gyro: [0, 0, v[2] as i32],
+                accel: [v[3] as i32, v[4] as i32, v[5] as i32],
+                flex: vec![v[6] as i32, v[7] as i32],
+            });
+        } else {
+            if fields.len() != 9 + flex_columns {
+                return Err(bad(format!(
+                    "{} fields, expected {}",
+                    fields.len(),
+                    9 + flex_columns
+                )));
+            }
+            let t: f64 = fields[0]
+                .parse()
+                .map_err(|e| bad(format!("t '{}': {e}", fields[0])))?;
+            if !t.is_finite() {
+                return Err(bad("t is not finite".into()));
+            }
+            let phase = match fields[1] {
+                "calibration" => Phase::Calibration,
+                "run" => Phase::Run,
+                other => {
+                    return Err(bad(format!(
+                        "phase '{other}' (expected calibration or run)"
+                    )));
+                }
+            };
+            let clock_ms = if fields[2].is_empty() {
+                None
+            } else {
+                Some(
+                    u32::try_from(int(fields[2], "clock_ms")?)
+                        .map_err(|_| bad("clock_ms out of range".into()))?,
+                )
+            };
+            let mut c = Vec::with_capacity(6 + flex_columns);
+            for f in &fields[3..] {
+                c.push(
+                    i32::try_from(int(f, "count")?)
+                        .map_err(|_| bad(format!("count {f} out of range")))?,
+                );
+            }
+            out.push(RawSample {
+                t,
+                clock_ms,
+                phase,
+                gyro: [c[0], c[1], c[2]],
+                accel: [c[3], c[4], c[5]],
+                flex: c[6..].to_vec(),
+            });
+        }
+    }
+    if format.is_none() {
+        return Err(CsvError::NoHeader {
+            origin: origin.to_string(),
+        });
+    }
+    Ok(out)
+}
+
+/// Writes samples in glovetwin's raw format.
+pub fn write_raw_csv(
+    mut w: impl Write,
+    samples: &[RawSample],
+    profile: &str,
+) -> std::io::Result<()> {
+    let flex = samples.first().map(|s| s.flex.len()).unwrap_or(0);
+    writeln!(
+        w,
+        "# glovetwin raw glove stream v1, profile {profile}; counts as received"
+    )?;
+    let flex_names: Vec<String> = (0..flex).map(|i| format!(",flex{i}")).collect();
+    writeln!(
+        w,
+        "t,phase,clock_ms,gx,gy,gz,ax,ay,az{}",
+        flex_names.concat()
+    )?;
+    for s in samples {
+        let phase = match s.phase {
+            Phase::Calibration => "calibration",
+            Phase::Run => "run",
+        };
+        let clock = s.clock_ms.map(|c| c.to_string()).unwrap_or_default();
+        let flex: Vec<String> = s.flex.iter().map(|f| format!(",{f}")).collect();
+        writeln!(
+            w,
+            "{},{phase},{clock},{},{},{},{},{},{}{}",
+            s.t,
+            s.gyro[0],
+            s.gyro[1],
+            s.gyro[2],
+            s.accel[0],
+            s.accel[1],
+            s.accel[2],
+            flex.concat()
+        )?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn both_formats_read_and_ours_round_trips() {
+        let seed = "# comment\nphase,t_us,millis,gyro_z,ax,ay,az,flex_index,flex_thumb\ncal,0,0,337,337,337,405,330,279\r\nloop,226000,225,338,337,337,405,331,279\r\n";
+        let s = read_raw_csv(seed.as_bytes(), "f").unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(s.len(), 2);
+        assert_eq!(s[1].phase, Phase::Run);
+        assert_eq!(s[1].clock_ms, Some(225));
+        assert_eq!(s[1].gyro, [0, 0, 338]);
+        let mut buf = Vec::new();
+        write_raw_csv(&mut buf, &s, "seed2010").unwrap_or_else(|e| panic!("{e}"));
+        let back = read_raw_csv(buf.as_slice(), "ours").unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(back, s);
+    }
+
+    #[test]
+    fn malformed_input_names_the_line() {
+        let head = "phase,t_us,millis,gyro_z,ax,ay,az,flex_index,flex_thumb\n";
+        for (body, needle) in [
+            ("loop,1,1,337,337,337,405,330\n", "8 fields"),
+            ("loop,1,1,337,x,337,405,330,279\n", "ax 'x'"),
+            ("loop,1,1,337,2000,337,405,330,279\n", "10-bit"),
+            ("walk,1,1,337,337,337,405,330,279\n", "phase 'walk'"),
+        ] {
+            let err = read_raw_csv(format!("{head}{body}").as_bytes(), "f")
+                .err()
+                .map(|e| e.to_string())
+                .unwrap_or_default();
+            assert!(err.contains("f:2") && err.contains(needle), "{err}");
+        }
+        assert!(matches!(
+            read_raw_csv("1,2,3\n".as_bytes(), "f"),
+            Err(CsvError::NoHeader { .. })
+        ));
+        let long = format!("{head}{}\n", "9".repeat(10_000));
+        assert!(read_raw_csv(long.as_bytes(), "f").is_err());
+    }
+}

@@ -1,0 +1,293 @@
+//! Sensor profiles: how counts become SI units, what each sensor's range and noise are.
+
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+use super::{G, GloveSample, RawSample};
+
+/// `value = sign × (counts − zero) / per_unit`, for one axis that exists.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AxisCalibration {
+    pub zero: f64,
+    /// Counts per SI unit (per rad/s, per m/s²).
+    pub per_unit: f64,
+    pub sign: f64,
+}
+
+impl AxisCalibration {
+    pub fn to_si(&self, counts: i32) -> f64 {
+        self.sign * (counts as f64 - self.zero) / self.per_unit
+    }
+
+    pub fn to_counts(&self, value: f64) -> f64 {
+        self.zero + self.sign * value * self.per_unit
+    }
+
+    /// An analog sensor read by an ADC: zero level and sensitivity in volts.
+    pub fn analog(adc_bits: u32, vref: f64, zero_volts: f64, volts_per_unit: f64) -> Self {
+        let counts_per_volt = (1u64 << adc_bits) as f64 / vref;
+        Self {
+            zero: zero_volts * counts_per_volt,
+            per_unit: volts_per_unit * counts_per_volt,
+            sign: 1.0,
+        }
+    }
+}
+
+/// White noise, biases and scale errors of a sensor set, per axis (1 σ).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NoiseModel {
+    /// White noise of each sample (rad/s).
+    pub gyro_noise: f64,
+    /// Turn-on bias (rad/s), constant over a session.
+    pub gyro_bias: f64,
+    /// Bias random walk (rad/s per √s).
+    pub gyro_bias_walk: f64,
+    pub accel_noise: f64,
+    /// Residual accelerometer bias after the user's calibration (m/s²).
+    pub accel_bias: f64,
+    pub accel_bias_walk: f64,
+    /// Scale-factor error (fraction).
+    pub scale_error: f64,
+    /// Flex-sensor noise (counts).
+    pub flex_noise: f64,
+}
+
+impl NoiseModel {
+    pub const NONE: Self = Self {
+        gyro_noise: 0.0,
+        gyro_bias: 0.0,
+        gyro_bias_walk: 0.0,
+        accel_noise: 0.0,
+        accel_bias: 0.0,
+        accel_bias_walk: 0.0,
+        scale_error: 0.0,
+        flex_noise: 0.0,
+    };
+}
+
+/// A glove's sensors: how to read them and how they misbehave.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SensorProfile {
+    pub name: String,
+    /// Converter resolution and full scale (a digital IMU: its word size, counts are signed).
+    pub adc_bits: u32,
+    pub signed: bool,
+    pub vref: f64,
+    /// `None` for an axis the glove lacks.
+    pub gyro: [Option<AxisCalibration>; 3],
+    pub accel: [Option<AxisCalibration>; 3],
+    /// Sensor output range (rad/s, m/s²): readings clip there.
+    pub gyro_range: f64,
+    pub accel_range: f64,
+    /// Flex readings (counts) with the hand open and in a fist, per channel.
+    pub flex_open: Vec<f64>,
+    pub flex_closed: Vec<f64>,
+    /// Loop sample rate (Hz).
+    pub rate_hz: f64,
+    /// Calibration burst at power-up: this many reads at `calibration_hz` (0: none).
+    pub calibration_reads: usize,
+    pub calibration_hz: f64,
+    pub noise: NoiseModel,
+}
+
+impl SensorProfile {
+    /// The 2010 glove: LISY300AL yaw gyro (3.3 mV per °/s, ±300 °/s, zero rate at Vs/2) and
+    /// ADXL335 accelerometer (0.33 V/g, zero-g at Vs/2, clipping at ±3.6 g), both at Vs = 3.3 V,
+    /// read by the Arduino's 10-bit ADC at 5 V; two flex sensors (index, thumb). About 15
+    /// loop passes per second (printing at 9600 baud paces the loop), after a 500-read
+    /// calibration burst at ~2.2 kHz in `setup()`.
+    pub fn seed2010() -> Self {
+        let gyro = AxisCalibration::analog(10, 5.0, 1.65, 0.0033 * 180.0 / std::f64::consts::PI);
+        let accel = AxisCalibration::analog(10, 5.0, 1.65, 0.33 / G);
+        Self {
+            name: "seed2010".into(),
+            adc_bits: 10,
+            signed: false,
+            vref: 5.0,
+            gyro: [None, None, Some(gyro)],
+            accel: [Some(accel); 3],
+            gyro_range: 300f64.to_radians(),
+            accel_range: 3.6 * G,
+            // The display program's ranges (index 0…750, thumb 250…655) span more than a real
+            // hand gives; these are the fixture's open and closed readings.
+            flex_open: vec![330.0, 280.0],
+            flex_closed: vec![700.0, 600.0],
+            rate_hz: 15.74,
+            calibration_reads: 500,
+            calibration_hz: 2212.0,
+            noise: NoiseModel {
+                gyro_noise: 0.3f64.to_radians(),
+                gyro_bias: 2f64.to_radians(),
+                gyro_bias_walk: 0.02f64.to_radians(),
+                accel_noise: 0.03,
+                accel_bias: 0.05,
+                accel_bias_walk: 0.001,
+                scale_error: 0.02,
+                flex_noise: 1.0,
+            },
+        }
+    }
+
+    /// A modern 6-axis IMU glove (ICM-42688-class: 16-bit, ±2000 °/s at 16.4 LSB/(°/s),
+    /// ±8 g at 4096 LSB/g) sampled at 200 Hz, with two 12-bit flex channels. Noise as
+    /// datasheets give it, accelerometer bias after a six-position calibration.
+    pub fn imu6() -> Self {
+        let gyro = AxisCalibration {
+            zero: 0.0,
+            per_unit: 16.4 * 180.0 / std::f64::consts::PI,
+            sign: 1.0,
+        };
+        let accel = AxisCalibration {
+            zero: 0.0,
+            per_unit: 4096.0 / G,
+            sign: 1.0,
+        };
+        Self {
+            name: "imu6".into(),
+            adc_bits: 16,
+            signed: true,
+            vref: 0.0,
+            gyro: [Some(gyro); 3],
+            accel: [Some(accel); 3],
+            gyro_range: 2000f64.to_radians(),
+            accel_range: 8.0 * G,
+            flex_open: vec![900.0, 1000.0],
+            flex_closed: vec![3000.0, 2800.0],
+            rate_hz: 200.0,
+            calibration_reads: 0,
+            calibration_hz: 0.0,
+            noise: NoiseModel {
+                gyro_noise: 0.05f64.to_radians(),
+                gyro_bias: 0.5f64.to_radians(),
+                gyro_bias_walk: 0.002f64.to_radians(),
+                accel_noise: 0.007,
+                accel_bias: 0.005,
+                accel_bias_walk: 0.0002,
+                scale_error: 0.003,
+                flex_noise: 3.0,
+            },
+        }
+    }
+
+    pub fn by_name(name: &str) -> Option<Self> {
+        match name {
+            "seed2010" | "seed" => Some(Self::seed2010()),
+            "imu6" => Some(Self::imu6()),
+            _ => None,
+        }
+    }
+
+    pub const NAMES: [&str; 2] = ["seed2010", "imu6"];
+
+    pub fn gyro_axes(&self) -> [bool; 3] {
+        self.gyro.map(|a| a.is_some())
+    }
+
+    /// The count range of the converter.
+    pub fn count_range(&self) -> (i32, i32) {
+        if self.signed {
+            (-(1 << (self.adc_bits - 1)), (1 << (self.adc_bits - 1)) - 1)
+        } else {
+            (0, (1 << self.adc_bits) - 1)
+        }
+    }
+
+    /// Counts → SI.
+    pub fn to_si(&self, raw: &RawSample) -> GloveSample {
+        let axis = |cal: &Option<AxisCalibration>, c: i32| cal.map(|a| a.to_si(c)).unwrap_or(0.0);
+        GloveSample {
+            t: raw.t,
+            gyro: Vector3::new(
+                axis(&self.gyro[0], raw.gyro[0]),
+                axis(&self.gyro[1], raw.gyro[1]),
+                axis(&self.gyro[2], raw.gyro[2]),
+            ),
+            accel: Vector3::new(
+                axis(&self.accel[0], raw.accel[0]),
+                axis(&self.accel[1], raw.accel[1]),
+                axis(&self.accel[2], raw.accel[2]),
+            ),
+            gyro_axes: self.gyro_axes(),
+            flex: raw.flex.iter().map(|&c| c as f64).collect(),
+            raw: raw.clone(),
+        }
+    }
+
+    /// SI → counts, as the sensor and converter would produce them: range clipping, then
+    /// quantisation to whole counts (an ADC truncates; a digital IMU rounds), then the
+    /// converter's own limits.
+    pub fn quantise(&self, gyro: &Vector3<f64>, accel: &Vector3<f64>) -> ([i32; 3], [i32; 3]) {
+        let (lo, hi) = self.count_range();
+        let q = |cal: &Option<AxisCalibration>, v: f64, range: f64| -> i32 {
+            match cal {
+                Some(a) => {
+                    let c = a.to_counts(v.clamp(-range, range));
+                    let c = if self.signed { c.round() } else { c.floor() };
+                    (c as i64).clamp(lo as i64, hi as i64) as i32
+                }
+                None => 0,
+            }
+        };
+        (
+            [0, 1, 2].map(|i| q(&self.gyro[i], gyro[i], self.gyro_range)),
+            [0, 1, 2].map(|i| q(&self.accel[i], accel[i], self.accel_range)),
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn seed_profile_matches_the_2010_hardware_figures() {
+        let p = SensorProfile::seed2010();
+        let gz = p.gyro[2].unwrap_or_else(|| panic!("z gyro"));
+        // Zero rate at Vs/2 = 1.65 V → 337.9 counts; 3.3 mV per °/s → 0.676 counts per °/s.
+        assert!((gz.zero - 337.92).abs() < 0.01);
+        assert!((gz.per_unit * 1f64.to_radians() - 0.6758).abs() < 1e-3);
+        // At rest the accelerometer's z reads +1 g: 337.9 + 67.6 = 405.5, truncated by the ADC
+        // to 405, and the zero levels to 337, as the fixture shows.
+        let (gyro, accel) = p.quantise(&Vector3::zeros(), &Vector3::new(0.0, 0.0, G));
+        assert_eq!(accel, [337, 337, 405]);
+        assert_eq!(gyro[2], 337);
+        assert!(p.gyro[0].is_none() && p.gyro[1].is_none());
+        // ±3.6 g clipping.
+        let (_, clipped) = p.quantise(&Vector3::zeros(), &Vector3::new(100.0, -100.0, 0.0));
+        assert_eq!(clipped[0], (337.92f64 + 3.6 * 67.58).floor() as i32);
+    }
+
+    #[test]
+    fn counts_and_si_round_trip_within_one_count() {
+        for p in [SensorProfile::seed2010(), SensorProfile::imu6()] {
+            let gyro = Vector3::new(0.3, -1.2, 2.0);
+            let accel = Vector3::new(1.0, -3.0, 9.0);
+            let (g, a) = p.quantise(&gyro, &accel);
+            let raw = RawSample {
+                t: 0.0,
+                clock_ms: None,
+                phase: super::super::Phase::Run,
+                gyro: g,
+                accel: a,
+                flex: vec![0, 0],
+            };
+            let s = p.to_si(&raw);
+            for i in 0..3 {
+                if let Some(cal) = p.gyro[i] {
+                    assert!(
+                        (s.gyro[i] - gyro[i]).abs() <= 1.0 / cal.per_unit + 1e-12,
+                        "{} gyro {i}",
+                        p.name
+                    );
+                }
+                let cal = p.accel[i].unwrap_or_else(|| panic!("accel axis"));
+                assert!(
+                    (s.accel[i] - accel[i]).abs() <= 1.0 / cal.per_unit + 1e-12,
+                    "{} accel {i}",
+                    p.name
+                );
+            }
+        }
+    }
+}

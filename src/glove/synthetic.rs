@@ -1,0 +1,395 @@
+//! A synthetic glove: a scripted hand motion turned into what the glove's sensors would read.
+//!
+//! The motion is timed keyframes (position, yaw/pitch/roll, grip) joined by minimum-jerk
+//! segments, so position, velocity, acceleration, orientation and body angular rate are all
+//! analytic. The sensors read body-frame angular rate and specific force (`R⁻¹ (a − g)`, +1 g
+//! up at rest); the sensor model adds scale error, turn-on bias, bias random walk and white
+//! noise, then clips to the sensor range and quantises to counts. Ground truth travels with
+//! every sample. Everything is deterministic for a seed.
+
+use nalgebra::{Rotation3, UnitQuaternion, Vector3};
+use rand::{SeedableRng, rngs::SmallRng};
+use rand_distr::{Distribution, Normal};
+use serde::{Deserialize, Serialize};
+
+use super::{G, GloveSample, Phase, RawSample, SensorProfile};
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct HandKeyframe {
+    /// Arrival time (s from the start of the motion).
+    pub t: f64,
+    /// Hand position relative to where it started, world axes (m).
+    #[serde(default)]
+    pub position: [f64; 3],
+    /// Orientation relative to the start: R = Rz(yaw) · Ry(pitch) · Rx(roll) (degrees).
+    #[serde(default)]
+    pub yaw_deg: f64,
+    #[serde(default)]
+    pub pitch_deg: f64,
+    #[serde(default)]
+    pub roll_deg: f64,
+    /// 0 = open hand, 1 = fist.
+    #[serde(default)]
+    pub grip: f64,
+    #[serde(default)]
+    pub label: String,
+}
+
+/// A scripted hand motion: keyframes with minimum-jerk segments between them.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct HandMotion {
+    pub name: String,
+    #[serde(rename = "keyframe")]
+    pub keyframes: Vec<HandKeyframe>,
+}
+
+/// The true state of the hand at one instant.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HandTruth {
+    pub t: f64,
+    /// `start_from_hand` position (m).
+    pub position: Vector3<f64>,
+    pub velocity: Vector3<f64>,
+    pub acceleration: Vector3<f64>,
+    /// `start_from_hand` rotation.
+    pub orientation: UnitQuaternion<f64>,
+    /// Angular rate in the hand's own frame (rad/s): what a gyro reads.
+    pub angular_velocity: Vector3<f64>,
+    pub grip: f64,
+    pub label: String,
+}
+
+/// Minimum-jerk profile s(u) and its first two derivatives with respect to u.
+fn min_jerk(u: f64) -> (f64, f64, f64) {
+    let u = u.clamp(0.0, 1.0);
+    let (u2, u3) = (u * u, u * u * u);
+    (
+        10.0 * u3 - 15.0 * u3 * u + 6.0 * u3 * u2,
+        30.0 * u2 - 60.0 * u3 + 30.0 * u2 * u2,
+        60.0 * u - 180.0 * u2 + 120.0 * u3,
+    )
+}
+
+impl HandMotion {
+    pub fn duration(&self) -> f64 {
+        self.keyframes.last().map(|k| k.t).unwrap_or(0.0)
+    }
+
+    /// Checks times are finite and increasing, values finite.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.keyframes.is_empty() {
+            return Err(format!("motion '{}' has no keyframes", self.name));
+        }
+        let mut last = f64::NEG_INFINITY;
+        for k in &self.keyframes {
+            let values = [
+                k.t,
+                k.position[0],
+                k.position[1],
+                k.position[2],
+                k.yaw_deg,
+                k.pitch_deg,
+                k.roll_deg,
+                k.grip,
+            ];
+            if values.iter().any(|v| !v.is_finite()) {
+                return Err(format!(
+                    "keyframe '{}' at {} s: values must be finite",
+                    k.label, k.t
+                ));
+            }
+            if k.t < last {
+                return Err(format!("keyframe '{}': times must not decrease", k.label));
+            }
+            last = k.t;
+        }
+        Ok(())
+    }
+
+    /// The hand at time `t` (clamped to the motion's span).
+    pub fn truth(&self, t: f64) -> HandTruth {
+        let k = &self.keyframes;
+        let next = k.iter().position(|f| f.t > t).unwrap_or(k.len());
+        let (a, b, u, span) = if next == 0 {
+            (&k[0], &k[0], 0.0, 1.0)
+        } else if next == k.len() {
+            (&k[k.len() - 1], &k[k.len() - 1], 0.0, 1.0)
+        } else {
+            let (a, b) = (&k[next - 1], &k[next]);
+            let span = b.t - a.t;
+            (a, b, (t - a.t) / span, span)
+        };
+        let (s, ds, dds) = min_jerk(u);
+        let lerp = |x: f64, y: f64| {
+            (
+                x + (y - x) * s,
+                (y - x) * ds / span,
+                (y - x) * dds / (span * span),
+            )
+        };
+        let axes: Vec<(f64, f64, f64)> =
+            (0..3).map(|i| lerp(a.position[i], b.position[i])).collect();
+        let (yaw, dyaw, _) = lerp(a.yaw_deg.to_radians(), b.yaw_deg.to_radians());
+        let (pitch, dpitch, _) = lerp(a.pitch_deg.to_radians(), b.pitch_deg.to_radians());
+        let (roll, droll, _) = lerp(a.roll_deg.to_radians(), b.roll_deg.to_radians());
+        let (grip, _, _) = lerp(a.grip, b.grip);
+        // Body rates of R = Rz(yaw) Ry(pitch) Rx(roll).
+        let angular_velocity = Vector3::new(
+            droll - dyaw * pitch.sin(),
+            dpitch * roll.cos() + dyaw * pitch.cos() * roll.sin(),
+            -dpitch * roll.sin() + dyaw * pitch.cos() * roll.cos(),
+        );
+        HandTruth {
+            t,
+            position: Vector3::new(axes[0].0, axes[1].0, axes[2].0),
+            velocity: Vector3::new(axes[0].1, axes[1].1, axes[2].1),
+            acceleration: Vector3::new(axes[0].2, axes[1].2, axes[2].2),
+            orientation: UnitQuaternion::from_rotation_matrix(&Rotation3::from_euler_angles(
+                roll, pitch, yaw,
+            )),
+            angular_velocity,
+            grip,
+            label: if next == 0 {
+                a.label.clone()
+            } else {
+                b.label.clone()
+            },
+        }
+    }
+}
+
+/// How the synthetic glove reads: with the profile's noise or none, quantised or exact.
+#[derive(Clone, Copy, Debug)]
+pub struct SyntheticOptions {
+    pub seed: u64,
+    /// Apply the profile's noise model (bias, drift, scale error, white noise).
+    pub noise: bool,
+    /// Report SI values as the quantised counts say (true) or exactly (false, for tests).
+    pub quantise: bool,
+}
+
+impl Default for SyntheticOptions {
+    fn default() -> Self {
+        Self {
+            seed: 0,
+            noise: true,
+            quantise: true,
+        }
+    }
+}
+
+/// A generated session: samples as the estimator receives them, and the truth for each.
+#[derive(Clone, Debug)]
+pub struct SyntheticSession {
+    pub profile: SensorProfile,
+    pub samples: Vec<GloveSample>,
+    /// Truth at each sample's time (calibration reads included, at rest).
+    pub truth: Vec<HandTruth>,
+    /// When the motion starts (s): after the calibration burst, if the profile has one.
+    pub motion_start: f64,
+}
+
+struct AxisErrors {
+    scale: Vector3<f64>,
+    bias: Vector3<f64>,
+}
+
+/// Generates the glove stream for `motion` read through `profile`.
+pub fn generate(
+    motion: &HandMotion,
+    profile: &SensorProfile,
+    options: SyntheticOptions,
+) -> SyntheticSession {
+    let mut rng = SmallRng::seed_from_u64(options.seed);
+    let n = if options.noise {
+        profile.noise
+    } else {
+        super::NoiseModel::NONE
+    };
+    let normal = |sigma: f64| {
+        Normal::new(0.0, sigma.max(0.0)).unwrap_or_else(|_| unreachable!("σ ≥ 0 is valid"))
+    };
+    let draw3 = |rng: &mut SmallRng, sigma: f64| {
+        let d = normal(sigma);
+        Vector3::new(d.sample(rng), d.sample(rng), d.sample(rng))
+    };
+    let mut gyro_err = AxisErrors {
+        scale: Vector3::repeat(1.0) + draw3(&mut rng, n.scale_error),
+        bias: draw3(&mut rng, n.gyro_bias),
+    };
+    let mut accel_err = AxisErrors {
+        scale: Vector3::repeat(1.0) + draw3(&mut rng, n.scale_error),
+        bias: draw3(&mut rng, n.accel_bias),
+    };
+    let gravity = Vector3::new(0.0, 0.0, -G);
+    let mut samples = Vec::new();
+    let mut truths = Vec::new();
+
+    let mut times: Vec<(f64, Phase)> = Vec::new();
+    let mut t = 0.0;
+    if profile.calibration_reads > 0 && profile.calibration_hz > 0.0 {
+        for i in 0..profile.calibration_reads {
+            times.push((i as f64 / profile.calibration_hz, Phase::Calibration));
+        }
+        t = profile.calibration_reads as f64 / profile.calibration_hz;
+    }
+    let motion_start = t;
+    let steps = (motion.duration() * profile.rate_hz).floor() as usize;
+    for i in 0..=steps {
+        times.push((motion_start + i as f64 / profile.rate_hz, Phase::Run));
+    }
+
+    let flex_noise = normal(n.flex_noise);
+    let mut last_t: Option<f64> = None;
+    for (t, phase) in times {
+        let dt = last_t.map(|l| t - l).unwrap_or(0.0);
+        last_t = Some(t);
+        gyro_err.bias += draw3(&mut rng, n.gyro_bias_walk * dt.sqrt());
+        accel_err.bias += draw3(&mut rng, n.accel_bias_walk * dt.sqrt());
+        let mut truth = motion.truth((t - motion_start).max(0.0));
+        truth.t = t;
+        let specific_force = truth.orientation.inverse() * (truth.acceleration - gravity);
+        let gyro = gyro_err.scale.component_mul(&truth.angular_velocity)
+            + gyro_err.bias
+            + draw3(&mut rng, n.gyro_noise);
+        let accel = accel_err.scale.component_mul(&specific_force)
+            + accel_err.bias
+            + draw3(&mut rng, n.accel_noise);
+        let (gyro_counts, accel_counts) = profile.quantise(&gyro, &accel);
+        let flex: Vec<i32> = profile
+            .flex_open
+            .iter()
+            .zip(&profile.flex_closed)
+            .map(|(&o, &c)| (o + (c - o) * truth.grip + flex_noise.sample(&mut rng)).round() as i32)
+            .collect();
+        let raw = RawSample {
+            t,
+            clock_ms: Some((t * 1000.0).floor() as u32),
+            phase,
+            gyro: gyro_counts,
+            accel: accel_counts,
+            flex,
+        };
+        let mut sample = profile.to_si(&raw);
+        if !options.quantise {
+            let axes = profile.gyro_axes();
+            sample.gyro = Vector3::from_fn(|i, _| if axes[i] { gyro[i] } else { 0.0 });
+            sample.accel = accel;
+        }
+        samples.push(sample);
+        truths.push(truth);
+    }
+    SyntheticSession {
+        profile: profile.clone(),
+        samples,
+        truth: truths,
+        motion_start,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn motion() -> HandMotion {
+        let k = |t: f64, x: f64, yaw: f64, pitch: f64, roll: f64| HandKeyframe {
+            t,
+            position: [x, 0.5 * x, -0.2 * x],
+            yaw_deg: yaw,
+            pitch_deg: pitch,
+            roll_deg: roll,
+            grip: 0.0,
+            label: String::new(),
+        };
+        HandMotion {
+            name: "t".into(),
+            keyframes: vec![
+                k(0.0, 0.0, 0.0, 0.0, 0.0),
+                k(1.0, 0.2, 45.0, 20.0, -15.0),
+                k(2.0, 0.1, -30.0, 5.0, 10.0),
+            ],
+        }
+    }
+
+    #[test]
+    fn derivatives_agree_with_finite_differences() {
+        let m = motion();
+        let h = 1e-6;
+        for &t in &[0.3, 0.77, 1.4] {
+            let (a, b) = (m.truth(t - h), m.truth(t + h));
+            let here = m.truth(t);
+            assert!(((b.position - a.position) / (2.0 * h) - here.velocity).norm() < 1e-6);
+            assert!(((b.velocity - a.velocity) / (2.0 * h) - here.acceleration).norm() < 1e-5);
+            let omega = (a.orientation.inverse() * b.orientation).scaled_axis() / (2.0 * h);
+            assert!(
+                (omega - here.angular_velocity).norm() < 1e-5,
+                "t {t}: {omega:?} vs {:?}",
+                here.angular_velocity
+            );
+        }
+    }
+
+    #[test]
+    fn at_rest_the_accelerometer_reads_one_g_up_and_sessions_are_deterministic() {
+        let m = HandMotion {
+            name: "rest".into(),
+            keyframes: vec![HandKeyframe {
+                t: 1.0,
+                position: [0.0; 3],
+                yaw_deg: 0.0,
+                pitch_deg: 0.0,
+                roll_deg: 0.0,
+                grip: 0.0,
+                label: "rest".into(),
+            }],
+        };
+        let s = generate(
+            &m,
+            &SensorProfile::imu6(),
+            SyntheticOptions {
+                seed: 1,
+                noise: false,
+                quantise: false,
+            },
+        );
+        assert!(
+            s.samples
+                .iter()
+                .all(|x| (x.accel - Vector3::new(0.0, 0.0, G)).norm() < 1e-12
+                    && x.gyro.norm() < 1e-12)
+        );
+        let a = generate(
+            &motion(),
+            &SensorProfile::seed2010(),
+            SyntheticOptions {
+                seed: 9,
+                ..Default::default()
+            },
+        );
+        let b = generate(
+            &motion(),
+            &SensorProfile::seed2010(),
+            SyntheticOptions {
+                seed: 9,
+                ..Default::default()
+            },
+        );
+        assert_eq!(a.samples, b.samples);
+        let c = generate(
+            &motion(),
+            &SensorProfile::seed2010(),
+            SyntheticOptions {
+                seed: 10,
+                ..Default::default()
+            },
+        );
+        assert_ne!(a.samples, c.samples);
+        assert_eq!(
+            a.samples
+                .iter()
+                .filter(|s| s.raw.phase == Phase::Calibration)
+                .count(),
+            500
+        );
+    }
+}

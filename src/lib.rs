@@ -17,4 +17,5 @@ pub mod glove;
 pub mod robot;
 pub mod scenario;
 pub mod session;
+pub mod teleop;
 pub mod world;

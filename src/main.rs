@@ -6,9 +6,11 @@ use std::process::ExitCode;
 use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
 
+use glovetwin::estimate::EstimatorKind;
+use glovetwin::glove::{SensorProfile, read_raw_stream};
 use glovetwin::robot::{Chain, PackagePaths, Robot, RobotConfig, Urdf};
 use glovetwin::scenario::Scenario;
-use glovetwin::session::{demo, placement};
+use glovetwin::session::{accuracy, demo, offline, placement};
 use glovetwin::world::SceneConfig;
 
 #[derive(Parser)]
@@ -32,6 +34,62 @@ enum Command {
     /// Robot description tools.
     #[command(subcommand)]
     Robot(RobotCommand),
+    /// Glove tools: estimator accuracy, offline estimation of logged streams.
+    #[command(subcommand)]
+    Glove(GloveCommand),
+}
+
+#[derive(Subcommand)]
+enum GloveCommand {
+    /// Estimator accuracy on synthetic sessions (reaches, turns, tilts, rest, motion), for each
+    /// sensor profile and estimator, side by side.
+    Accuracy(AccuracyArgs),
+    /// Estimate hand poses from a logged raw glove stream (CSV).
+    Estimate(EstimateArgs),
+}
+
+#[derive(Args)]
+struct AccuracyArgs {
+    /// Seed of the sensor noise.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Noise-free sensors (quantisation only).
+    #[arg(long)]
+    no_noise: bool,
+    /// Also list every session, not only the summary.
+    #[arg(long)]
+    sessions: bool,
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+struct EstimateArgs {
+    /// Raw stream: the 2010 fixture format or glovetwin's own.
+    file: PathBuf,
+    /// Sensor profile (default: the one the file names).
+    #[arg(long)]
+    profile: Option<String>,
+    #[arg(long, value_enum, default_value_t = EstimatorKind::Full)]
+    estimator: EstimatorKind,
+    /// Causal, sample by sample (`live`), or using the whole stream (`offline`, `full` only).
+    #[arg(long, value_enum, default_value_t = ModeArg::Live)]
+    mode: ModeArg,
+    /// Where to write the poses (CSV); default: standard output.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// With `--estimator seed`: write the lines the 2010 firmware would have printed.
+    #[arg(long)]
+    serial_out: Option<PathBuf>,
+    /// A truth file (`t_s,segment,x_m,y_m,z_m,yaw_deg,...`) to report the errors against.
+    #[arg(long)]
+    truth: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum ModeArg {
+    Live,
+    Offline,
 }
 
 #[derive(Args)]
@@ -60,6 +118,24 @@ struct DemoArgs {
     /// Control-loop rate (Hz).
     #[arg(long, default_value_t = 100.0)]
     control_hz: f64,
+    /// Drive the arm straight from the scenario's tool targets, without the glove.
+    #[arg(long)]
+    direct: bool,
+    /// Estimator turning the glove's readings into a hand pose.
+    #[arg(long, value_enum, default_value_t = EstimatorKind::Full)]
+    estimator: EstimatorKind,
+    /// Sensor profile of the synthetic glove (seed2010, imu6).
+    #[arg(long, default_value = "imu6")]
+    profile: String,
+    /// Seed of the glove's sensor noise (default: --seed, or 0).
+    #[arg(long)]
+    noise_seed: Option<u64>,
+    /// A noise-free glove (quantisation only).
+    #[arg(long)]
+    no_noise: bool,
+    /// Translation scale of the teleop mapping (tool displacement per hand displacement).
+    #[arg(long, default_value_t = 1.0)]
+    scale: f64,
     /// Directories holding `package://` packages.
     #[arg(long = "package-path")]
     package_paths: Vec<PathBuf>,
@@ -116,9 +192,22 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Demo(args) => run_demo(args),
         Command::Robot(RobotCommand::Check(args)) => run_check(args).map(|()| ExitCode::SUCCESS),
+        Command::Glove(GloveCommand::Accuracy(args)) => {
+            run_accuracy(args).map(|()| ExitCode::SUCCESS)
+        }
+        Command::Glove(GloveCommand::Estimate(args)) => {
+            run_estimate(args).map(|()| ExitCode::SUCCESS)
+        }
     };
     match result {
         Ok(code) => code,
+        // A closed pipe (`glovetwin glove estimate FILE | head`) is the reader's choice, not an error.
+        Err(e)
+            if e.downcast_ref::<std::io::Error>()
+                .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe) =>
+        {
+            ExitCode::SUCCESS
+        }
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::from(2)
@@ -146,6 +235,26 @@ fn run_demo(args: DemoArgs) -> Result<ExitCode> {
     };
     let mut options = demo::DemoOptions::new(scenario);
     options.control_hz = args.control_hz;
+    if !args.direct {
+        let profile = SensorProfile::by_name(&args.profile).with_context(|| {
+            format!(
+                "unknown profile '{}' (known: {})",
+                args.profile,
+                SensorProfile::NAMES.join(", ")
+            )
+        })?;
+        if !args.scale.is_finite() || args.scale <= 0.0 {
+            bail!("--scale must be a positive number, not {}", args.scale);
+        }
+        let mut glove = demo::GloveInput::new(
+            profile,
+            args.estimator,
+            args.noise_seed.or(args.seed).unwrap_or(0),
+        );
+        glove.noise = !args.no_noise;
+        glove.mapping.translation_scale = args.scale;
+        options.input = demo::DemoInput::Glove(glove);
+    }
     if let Some(path) = &args.scene {
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("cannot read {}", path.display()))?;
@@ -169,6 +278,103 @@ fn run_demo(args: DemoArgs) -> Result<ExitCode> {
     } else {
         ExitCode::FAILURE
     })
+}
+
+fn run_accuracy(args: AccuracyArgs) -> Result<()> {
+    let scores = accuracy::evaluate(args.seed, !args.no_noise);
+    let summary = accuracy::summarise(&scores);
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(
+                &serde_json::json!({ "summary": summary, "sessions": scores })
+            )?
+        );
+        return Ok(());
+    }
+    if args.sessions {
+        println!(
+            "| session | profile | estimator | mode | orientation RMS / max (°) | endpoint mean / max (cm) | final error (cm) |"
+        );
+        println!("|---|---|---|---|---|---|---|");
+        for s in &scores {
+            println!(
+                "| {} | {} | {} | {:?} | {:.2} / {:.2} | {:.2} / {:.2} | {:.2} |",
+                s.session,
+                s.profile,
+                s.estimator,
+                s.mode,
+                s.orientation_rms_deg,
+                s.orientation_max_deg,
+                s.endpoint_mean_cm,
+                s.endpoint_max_cm,
+                s.final_error_cm
+            );
+        }
+        println!();
+    }
+    print!("{}", accuracy::markdown(&summary));
+    Ok(())
+}
+
+fn run_estimate(args: EstimateArgs) -> Result<()> {
+    let file = std::fs::File::open(&args.file)
+        .with_context(|| format!("cannot read {}", args.file.display()))?;
+    let origin = args.file.display().to_string();
+    let stream = read_raw_stream(std::io::BufReader::new(file), &origin)?;
+    let name = args
+        .profile
+        .clone()
+        .or(stream.profile.clone())
+        .context("the file names no sensor profile: give --profile")?;
+    let profile = SensorProfile::by_name(&name).with_context(|| {
+        format!(
+            "unknown profile '{name}' (known: {})",
+            SensorProfile::NAMES.join(", ")
+        )
+    })?;
+    let mode = match args.mode {
+        ModeArg::Live => accuracy::Mode::Live,
+        ModeArg::Offline => accuracy::Mode::Offline,
+    };
+    if matches!(mode, accuracy::Mode::Offline) && args.estimator == EstimatorKind::Seed {
+        bail!("the seed estimator has no offline mode (it is the 2010 firmware, sample by sample)");
+    }
+    if args.serial_out.is_some() && args.estimator != EstimatorKind::Seed {
+        bail!("--serial-out needs --estimator seed");
+    }
+    let rows = offline::estimate_stream(&stream.samples, &profile, args.estimator, mode);
+    match &args.out {
+        Some(path) => {
+            let f = std::fs::File::create(path)
+                .with_context(|| format!("cannot write {}", path.display()))?;
+            offline::write_poses(std::io::BufWriter::new(f), &rows)?;
+        }
+        None if args.truth.is_none() => offline::write_poses(std::io::stdout().lock(), &rows)?,
+        None => {}
+    }
+    if let Some(path) = &args.serial_out {
+        let text: String = rows.iter().filter_map(|r| r.serial.clone()).collect();
+        std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    if let Some(path) = &args.truth {
+        let f =
+            std::fs::File::open(path).with_context(|| format!("cannot read {}", path.display()))?;
+        let truth = offline::read_truth(std::io::BufReader::new(f), &path.display().to_string())
+            .map_err(anyhow::Error::msg)?;
+        let c = offline::compare_truth(&rows, &truth);
+        eprintln!(
+            "{} estimator ({:?}) vs truth, {} rows: position RMS {:.2} cm, max {:.2} cm, final {:.2} cm; yaw RMS {:.2}°",
+            args.estimator.name(),
+            mode,
+            c.rows,
+            c.position_rms_cm,
+            c.position_max_cm,
+            c.final_position_error_cm,
+            c.yaw_rms_deg
+        );
+    }
+    Ok(())
 }
 
 fn print_report(r: &demo::DemoReport) {
@@ -201,6 +407,25 @@ fn print_report(r: &demo::DemoReport) {
         r.max_ik_position_error * 1e3,
         r.max_tracking_error * 1e3
     );
+    if let Some(gl) = &r.glove {
+        println!(
+            "  glove          {} profile, {} estimator, {} samples",
+            gl.profile, gl.estimator, gl.samples
+        );
+        println!(
+            "  hand tracking  position RMS {:.1} mm (max {:.1}), orientation RMS {:.2}° (max {:.2}°)",
+            gl.hand_position_rms * 1e3,
+            gl.hand_position_max * 1e3,
+            gl.hand_orientation_rms_deg,
+            gl.hand_orientation_max_deg
+        );
+        println!(
+            "  tool target    {:.1} mm RMS from the scripted target (max {:.1}); {} ticks clamped to the workspace",
+            gl.target_error_rms * 1e3,
+            gl.target_error_max * 1e3,
+            gl.clamped_ticks
+        );
+    }
     println!(
         "  world          {}",
         if r.world_sane {

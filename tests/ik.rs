@@ -124,3 +124,35 @@ fn warm_starts_from_a_nearby_pose_stay_on_the_same_branch() {
         assert!(moved < 0.3, "jumped {moved} rad from a nearby start");
     }
 }
+
+#[test]
+fn a_free_roll_axis_is_left_where_it_is() {
+    // A top-down target with the tool's roll free, from starts whose roll is anywhere: the
+    // solver converges without restarts and leaves the last roll joint alone.
+    let robot = robot();
+    let solver = IkSolver::new(robot.chain.clone(), IkOptions::default());
+    let w = IkWeights {
+        position: [1.0; 3],
+        rotation: [1.0, 1.0, 0.0],
+    };
+    let down = nalgebra::UnitQuaternion::from_axis_angle(
+        &nalgebra::Vector3::x_axis(),
+        std::f64::consts::PI,
+    );
+    for roll in [-2.5, -1.0, 0.0, 1.85, 3.0] {
+        let start = [0.68, 0.97, 1.44, 0.0, 0.74, roll];
+        let here = robot.chain.forward(&start);
+        let target = Pose::from_parts(
+            (here.translation.vector + nalgebra::Vector3::new(0.0, 0.0, -0.02)).into(),
+            down,
+        );
+        let s = solver.solve(&target, &w, &start);
+        assert_eq!(s.status, IkStatus::Converged, "roll {roll}");
+        assert_eq!(s.restarts, 0, "roll {roll}: needed restarts");
+        assert!(
+            (s.q[5] - roll).abs() < 0.05,
+            "roll {roll}: the free roll moved to {}",
+            s.q[5]
+        );
+    }
+}

@@ -63,17 +63,22 @@ impl FullOptions {
             .flatten()
             .map(|a| 1.0 / a.per_unit)
             .fold(0.0, f64::max);
+        let full_gyro = p.gyro.iter().all(Option::is_some);
         Self {
             still_accel: (6.0 * p.noise.accel_noise).max(2.0 * accel_step).max(0.03),
             still_gyro: (6.0 * p.noise.gyro_noise)
                 .max(2.0 * gyro_step)
                 .max(0.5f64.to_radians()),
-            still_window: (10.0 / p.rate_hz).max(0.08),
+            // Long enough that a slow reach's nearly constant mid-course velocity still shows a
+            // change of acceleration inside the window.
+            still_window: (10.0 / p.rate_hz).max(0.25),
             still_direction: (6.0 * p.noise.accel_noise)
                 .max(2.0 * accel_step)
-                .max(G * 1f64.to_radians().sin()),
-            trust_quiet: 1.0,
-            kp_still: 2.0,
+                .max(G * 0.5f64.to_radians().sin()),
+            // Without a full gyro the tilt is unobserved while moving, so a quiet hand is trusted
+            // at once and pulled to the accelerometer's tilt fast.
+            trust_quiet: if full_gyro { 1.0 } else { 0.0 },
+            kp_still: if full_gyro { 2.0 } else { 10.0 },
             kp_moving: 0.0,
             tilt_gate: 0.05,
             bias_rate: 0.5,
@@ -93,8 +98,9 @@ pub struct FullEstimator {
     p: Vector3<f64>,
     last_t: Option<f64>,
     last_accel: Vector3<f64>,
-    /// Recent samples: time, specific force, whether the rate was near zero.
-    window: VecDeque<(f64, Vector3<f64>, bool)>,
+    /// Recent samples: time, specific force, whether the rate was near zero, and the
+    /// start-frame linear acceleration.
+    window: VecDeque<(f64, Vector3<f64>, bool, Vector3<f64>)>,
     was_still: bool,
     moving_since: f64,
     // Initial alignment.
@@ -203,22 +209,22 @@ impl Estimator for FullEstimator {
         // (a horizontal acceleration changes its direction even where it barely changes its
         // norm) and its norm is 1 g. None of this depends on the orientation estimate, so an
         // orientation error cannot hide stillness and feed on itself.
+        let linear = self.q * s.accel - Vector3::new(0.0, 0.0, self.g_ref) - self.accel_bias;
         self.window
-            .push_back((s.t, s.accel, omega.norm() < self.o.still_gyro));
+            .push_back((s.t, s.accel, omega.norm() < self.o.still_gyro, linear));
         while self
             .window
             .front()
-            .is_some_and(|&(t, _, _)| s.t - t > self.o.still_window)
+            .is_some_and(|w| s.t - w.0 > self.o.still_window)
         {
             self.window.pop_front();
         }
-        let span = self.window.front().map(|&(t, _, _)| s.t - t).unwrap_or(0.0);
-        let mean =
-            self.window.iter().map(|&(_, f, _)| f).sum::<Vector3<f64>>() / self.window.len() as f64;
+        let span = self.window.front().map(|w| s.t - w.0).unwrap_or(0.0);
+        let mean = self.window.iter().map(|w| w.1).sum::<Vector3<f64>>() / self.window.len() as f64;
         let steady = self
             .window
             .iter()
-            .all(|&(_, f, rate_ok)| rate_ok && (f - mean).norm() < self.o.still_accel);
+            .all(|w| w.2 && (w.1 - mean).norm() < self.o.still_accel);
         let quiet = span >= self.o.still_window * 0.9
             && steady
             && (mean.norm() - self.g_ref).abs() < self.o.still_accel;
@@ -286,10 +292,24 @@ impl Estimator for FullEstimator {
                 zupt = true;
             }
             self.v = Vector3::zeros();
-        } else {
-            if self.was_still {
-                self.moving_since = s.t;
+        } else if self.was_still {
+            // Motion onset: the window's samples were the start of this motion (a smooth start
+            // looks still for a moment), so integrate them instead of starting from rest now.
+            self.moving_since = self.window.front().map(|w| w.0).unwrap_or(s.t);
+            let (mut v, mut p) = (Vector3::zeros(), self.p);
+            let mut prev: Option<(f64, Vector3<f64>)> = None;
+            for &(t, _, _, a) in &self.window {
+                if let Some((pt, pa)) = prev {
+                    let v_new = v + (pa + a) * 0.5 * (t - pt);
+                    p += (v + v_new) * 0.5 * (t - pt);
+                    v = v_new;
+                }
+                prev = Some((t, a));
             }
+            self.v = v;
+            self.p = p;
+            self.last_accel = accel_world;
+        } else {
             self.p += (v_before + self.v) * 0.5 * dt;
         }
         self.was_still = still;

@@ -10,7 +10,7 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 
-use super::seed_firmware::{SeedFirmware, SeedOptions, SeedRaw};
+use super::seed_firmware::{SeedFirmware, SeedOptions, SeedOutput, SeedRaw};
 use super::{Estimator, HandEstimate};
 use crate::glove::{GloveSample, Phase, SensorProfile};
 
@@ -24,6 +24,7 @@ pub struct SeedEstimator {
     calibration: Vec<SeedRaw>,
     burst_seen: bool,
     calibrated: bool,
+    last: Option<SeedOutput>,
 }
 
 impl SeedEstimator {
@@ -46,6 +47,7 @@ impl SeedEstimator {
             calibration: Vec::new(),
             burst_seen: false,
             calibrated: false,
+            last: None,
         }
     }
 
@@ -77,6 +79,13 @@ impl SeedEstimator {
     }
 }
 
+impl SeedEstimator {
+    /// The firmware's own output for the last loop pass (what it would have printed).
+    pub fn last_output(&self) -> Option<&SeedOutput> {
+        self.last.as_ref()
+    }
+}
+
 impl Estimator for SeedEstimator {
     fn name(&self) -> &'static str {
         "seed"
@@ -102,6 +111,7 @@ impl Estimator for SeedEstimator {
             self.finish_calibration();
         }
         let out = self.firmware.step(&raw);
+        self.last = Some(out);
         let p = out.position_cm.map(|c| c as f64 / 100.0);
         HandEstimate {
             t: s.t,

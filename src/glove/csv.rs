@@ -32,8 +32,22 @@ const MAX_LINE: usize = 4096;
 
 const SEED_HEADER: &str = "phase,t_us,millis,gyro_z,ax,ay,az,flex_index,flex_thumb";
 
+/// A raw stream read from a file, and the sensor profile it names (the 2010 format implies
+/// `seed2010`; glovetwin's own names its profile in its first comment line).
+#[derive(Clone, Debug)]
+pub struct RawStream {
+    pub samples: Vec<RawSample>,
+    pub profile: Option<String>,
+}
+
 /// Reads a raw stream in either format (told apart by the header).
 pub fn read_raw_csv(reader: impl BufRead, origin: &str) -> Result<Vec<RawSample>, CsvError> {
+    read_raw_stream(reader, origin).map(|s| s.samples)
+}
+
+/// Reads a raw stream and the profile its file names.
+pub fn read_raw_stream(reader: impl BufRead, origin: &str) -> Result<RawStream, CsvError> {
+    let mut profile: Option<String> = None;
     let mut format: Option<bool> = None; // Some(true) = seed2010, Some(false) = glovetwin
     let mut flex_columns = 0;
     let mut out = Vec::new();
@@ -53,11 +67,15 @@ pub fn read_raw_csv(reader: impl BufRead, origin: &str) -> Result<Vec<RawSample>
         }
         let line = line.trim_end_matches('\r').trim();
         if line.is_empty() || line.starts_with('#') {
+            if let Some(rest) = line.split("profile ").nth(1).filter(|_| format.is_none()) {
+                profile = rest.split([';', ' ', ',']).next().map(str::to_string);
+            }
             continue;
         }
         let Some(seed) = format else {
             if line == SEED_HEADER {
                 format = Some(true);
+                profile = Some("seed2010".into());
             } else if line.starts_with("t,phase,clock_ms,gx,gy,gz,ax,ay,az") {
                 flex_columns = line.split(',').count() - 9;
                 format = Some(false);
@@ -165,7 +183,10 @@ pub fn read_raw_csv(reader: impl BufRead, origin: &str) -> Result<Vec<RawSample>
             origin: origin.to_string(),
         });
     }
-    Ok(out)
+    Ok(RawStream {
+        samples: out,
+        profile,
+    })
 }
 
 /// Writes samples in glovetwin's raw format.

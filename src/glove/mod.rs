@@ -9,7 +9,7 @@ mod csv;
 mod profile;
 pub mod synthetic;
 
-pub use csv::{CsvError, read_raw_csv, write_raw_csv};
+pub use csv::{CsvError, RawStream, read_raw_csv, read_raw_stream, write_raw_csv};
 pub use profile::{AxisCalibration, NoiseModel, SensorProfile};
 
 use nalgebra::Vector3;

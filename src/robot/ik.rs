@@ -5,7 +5,7 @@
 //! seeded random restarts when a start gets stuck. It never returns NaN: when the target cannot
 //! be reached it returns the closest pose it found (in the weighted error) and says so.
 
-use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector6};
+use nalgebra::{DMatrix, DVector, Matrix3, UnitQuaternion, Vector3, Vector6};
 use rand::{Rng, SeedableRng, rngs::SmallRng};
 
 use super::kinematics::Chain;
@@ -88,6 +88,12 @@ impl IkSolution {
 }
 
 /// Weighted error (target frame) between the current and target tool pose.
+///
+/// The rotation error is the relative rotation's axis-angle, in the target frame. When exactly
+/// one rotation axis is free (weight 0: a top-down grasp that leaves the tool's roll about its
+/// own axis free), the twist about that axis is removed first (swing–twist decomposition):
+/// otherwise a roll difference near 180° makes the axis-angle of the whole rotation swing
+/// wildly, and the constrained axes inherit the noise.
 fn weighted_error(
     current: &Pose,
     target: &Pose,
@@ -95,9 +101,25 @@ fn weighted_error(
     w: &IkWeights,
 ) -> Vector6<f64> {
     let dp = target.translation.vector - current.translation.vector;
-    let dr = (target.rotation * current.rotation.inverse()).scaled_axis();
     let dp = target_from_base * dp;
-    let dr = target_from_base * dr;
+    // The rotation from the current tool frame to the target one, in the current tool frame.
+    let relative = current.rotation.inverse() * target.rotation;
+    let free: Vec<usize> = (0..3).filter(|&i| w.rotation[i] == 0.0).collect();
+    let dr = match free.as_slice() {
+        [axis] => {
+            // Only the free axis's direction matters: the shortest rotation taking the current
+            // axis onto the target's (the swing), moved from the current tool frame into the
+            // target frame, where the Jacobian rows are expressed.
+            let a = Vector3::ith(*axis, 1.0);
+            let swing = UnitQuaternion::rotation_between(&a, &(relative * a))
+                .map(|s| s.scaled_axis())
+                .unwrap_or_else(|| Vector3::ith((*axis + 1) % 3, std::f64::consts::PI));
+            relative.inverse() * swing
+        }
+        // The axis-angle of the whole relative rotation is the same vector in the current and
+        // the target frame (a rotation leaves its own axis in place).
+        _ => relative.scaled_axis(),
+    };
     Vector6::new(
         dp.x * w.position[0],
         dp.y * w.position[1],

@@ -147,6 +147,15 @@ impl ScriptedDriver {
         &self.scenario
     }
 
+    /// The tool pose (world) and gripper command at each waypoint, in order.
+    pub fn waypoint_targets(&self) -> Vec<(f64, Pose, GripperCommand)> {
+        self.scenario
+            .waypoints
+            .iter()
+            .map(|w| (w.t, self.pose_of(w), w.gripper))
+            .collect()
+    }
+
     fn pose_of(&self, w: &Waypoint) -> Pose {
         match w.at {
             Some(at) if !w.home => Pose::from_parts(
@@ -216,12 +225,12 @@ mod tests {
         let d = driver();
         let at = |t| d.sample(t).world_from_tool.translation.vector;
         assert!((at(0.0) - Vector3::new(0.3, 0.0, 1.0)).norm() < 1e-12);
-        assert!((at(3.5) - Vector3::new(0.5, 0.1, 0.755)).norm() < 1e-12);
-        assert!((at(6.5) - Vector3::new(0.5, 0.1, 0.875)).norm() < 1e-12);
+        assert!((at(4.0) - Vector3::new(0.5, 0.1, 0.755)).norm() < 1e-12);
+        assert!((at(7.0) - Vector3::new(0.5, 0.1, 0.875)).norm() < 1e-12);
         // Minimum jerk: the speed at a waypoint is zero.
-        assert!((at(3.5 + 1e-4) - at(3.5)).norm() < 1e-6);
-        assert_eq!(d.sample(4.2).gripper, GripperCommand::Closed);
-        assert_eq!(d.sample(3.9).gripper, GripperCommand::Open);
+        assert!((at(4.0 + 1e-4) - at(4.0)).norm() < 1e-6);
+        assert_eq!(d.sample(4.7).gripper, GripperCommand::Closed);
+        assert_eq!(d.sample(4.4).gripper, GripperCommand::Open);
         assert_eq!(d.sample(99.0).phase, "end");
     }
 

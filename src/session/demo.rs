@@ -5,8 +5,12 @@ use std::time::Instant;
 use nalgebra::Vector3;
 use serde::Serialize;
 
-use crate::robot::{ArmController, GripperCommand, IkOptions, Robot};
+use crate::estimate::{EstimatorKind, GripCalibration, GripEstimator, HandEstimate};
+use crate::glove::SensorProfile;
+use crate::glove::synthetic::{HandKeyframe, HandMotion, SyntheticOptions, generate};
+use crate::robot::{ArmController, GripperCommand, IkOptions, IkWeights, Pose, Robot};
 use crate::scenario::{Scenario, ScriptedDriver};
+use crate::teleop::{MappingConfig, Teleop, clutch_gesture};
 use crate::world::{
     GraspCriteria, GraspMonitor, GraspObservation, GraspSummary, JointTargets, SceneConfig, World,
     WorldError,
@@ -23,6 +27,60 @@ pub struct DemoOptions {
     /// Time simulated after the scenario ends, to see whether the ball stays put (s).
     pub tail: f64,
     pub criteria: GraspCriteria,
+    pub input: DemoInput,
+}
+
+/// What drives the arm.
+#[derive(Clone, Debug)]
+pub enum DemoInput {
+    /// Tool targets straight from the scenario, no glove.
+    Direct,
+    /// A hand wearing a synthetic glove performs the scenario; the estimator and the teleop
+    /// mapping turn its sensor readings into tool targets.
+    Glove(GloveInput),
+}
+
+#[derive(Clone, Debug)]
+pub struct GloveInput {
+    pub profile: SensorProfile,
+    pub estimator: EstimatorKind,
+    /// Seed of the sensor noise.
+    pub seed: u64,
+    pub noise: bool,
+    pub mapping: MappingConfig,
+    /// Rest before the scenario starts, for calibration and bias estimation (s).
+    pub rest: f64,
+}
+
+impl GloveInput {
+    pub fn new(profile: SensorProfile, estimator: EstimatorKind, seed: u64) -> Self {
+        Self {
+            profile,
+            estimator,
+            seed,
+            noise: true,
+            mapping: MappingConfig::default(),
+            rest: 3.0,
+        }
+    }
+}
+
+/// How well the glove path tracked the hand and the scripted targets.
+#[derive(Clone, Debug, Serialize)]
+pub struct GloveReport {
+    pub profile: String,
+    pub estimator: String,
+    pub samples: usize,
+    /// Estimated vs true hand position (m) and orientation (°), over the scenario.
+    pub hand_position_rms: f64,
+    pub hand_position_max: f64,
+    pub hand_orientation_rms_deg: f64,
+    pub hand_orientation_max_deg: f64,
+    /// Tool target from the glove vs the scripted tool target (m).
+    pub target_error_rms: f64,
+    pub target_error_max: f64,
+    /// Ticks whose target the workspace clamped.
+    pub clamped_ticks: usize,
 }
 
 impl DemoOptions {
@@ -34,6 +92,7 @@ impl DemoOptions {
             control_hz: 100.0,
             tail: 0.5,
             criteria: GraspCriteria::default(),
+            input: DemoInput::Direct,
         }
     }
 }
@@ -70,6 +129,179 @@ pub struct DemoReport {
     pub world_sane: bool,
     /// Arm joints at the end (config order).
     pub final_arm_q: Vec<f64>,
+    /// Present when a glove drove the arm.
+    pub glove: Option<GloveReport>,
+}
+
+/// The glove path of one demo: synthetic glove → estimator → grip → teleop.
+struct GlovePath {
+    samples: Vec<crate::glove::GloveSample>,
+    truth: Vec<crate::glove::synthetic::HandTruth>,
+    next: usize,
+    estimator: Box<dyn crate::estimate::Estimator>,
+    grip: GripEstimator,
+    teleop: Teleop,
+    last: HandEstimate,
+    channels: Vec<f64>,
+    closed: bool,
+    clutch_threshold: f64,
+    // Scores.
+    pos_sq: f64,
+    pos_max: f64,
+    ori_sq: f64,
+    ori_max: f64,
+    n: usize,
+    target_sq: f64,
+    target_max: f64,
+    ticks: usize,
+    clamped: usize,
+    report_base: (String, String),
+}
+
+impl GlovePath {
+    /// The hand motion that performs the scenario: each waypoint's tool displacement from home,
+    /// divided by the mapping's scale, after `rest` seconds of rest; grip follows the gripper
+    /// command of each waypoint.
+    fn new(
+        input: &GloveInput,
+        driver: &ScriptedDriver,
+        base_from_world: &Pose,
+        base_from_home_tool: &Pose,
+    ) -> Self {
+        let scale = if input.mapping.translation_scale.abs() > 1e-9 {
+            input.mapping.translation_scale
+        } else {
+            1.0
+        };
+        let mut keyframes = vec![HandKeyframe {
+            t: 0.0,
+            position: [0.0; 3],
+            yaw_deg: 0.0,
+            pitch_deg: 0.0,
+            roll_deg: 0.0,
+            grip: 0.0,
+            label: "rest".into(),
+        }];
+        for (t, world_from_tool, gripper) in driver.waypoint_targets() {
+            let d = ((base_from_world * world_from_tool).translation.vector
+                - base_from_home_tool.translation.vector)
+                / scale;
+            keyframes.push(HandKeyframe {
+                t: input.rest + t,
+                position: [d.x, d.y, d.z],
+                yaw_deg: 0.0,
+                pitch_deg: 0.0,
+                roll_deg: 0.0,
+                grip: if gripper == GripperCommand::Closed {
+                    1.0
+                } else {
+                    0.0
+                },
+                label: "waypoint".into(),
+            });
+        }
+        let motion = HandMotion {
+            name: driver.scenario().name.clone(),
+            keyframes,
+        };
+        let session = generate(
+            &motion,
+            &input.profile,
+            SyntheticOptions {
+                seed: input.seed,
+                noise: input.noise,
+                quantise: true,
+            },
+        );
+        let calibration = GripCalibration {
+            open: input.profile.flex_open.clone(),
+            closed: input.profile.flex_closed.clone(),
+        };
+        let mut mapping = input.mapping.clone();
+        mapping.map_orientation = mapping.map_orientation && input.estimator == EstimatorKind::Full;
+        Self {
+            samples: session.samples,
+            truth: session.truth,
+            next: 0,
+            estimator: input.estimator.build(&input.profile),
+            grip: GripEstimator::new(calibration),
+            clutch_threshold: mapping.clutch_threshold,
+            teleop: Teleop::new(mapping, *base_from_home_tool),
+            last: HandEstimate::at_start(0.0),
+            channels: Vec::new(),
+            closed: false,
+            pos_sq: 0.0,
+            pos_max: 0.0,
+            ori_sq: 0.0,
+            ori_max: 0.0,
+            n: 0,
+            target_sq: 0.0,
+            target_max: 0.0,
+            ticks: 0,
+            clamped: 0,
+            report_base: (
+                input.profile.name.clone(),
+                input.estimator.name().to_string(),
+            ),
+        }
+    }
+
+    /// Feeds every sample up to time `t`; returns the tool target and gripper command.
+    fn tick(&mut self, t: f64, scripted: &Pose) -> (Pose, GripperCommand) {
+        while self.next < self.samples.len() && self.samples[self.next].t <= t + 1e-9 {
+            let s = &self.samples[self.next];
+            let truth = &self.truth[self.next];
+            self.last = self.estimator.update(s);
+            let g = self.grip.update(s.t, &s.flex);
+            self.channels = g.channels;
+            self.closed = g.closed;
+            if self.last.calibrated {
+                let dp = (self.last.position - truth.position).norm();
+                let dr = self
+                    .last
+                    .orientation
+                    .angle_to(&truth.orientation)
+                    .to_degrees();
+                self.pos_sq += dp * dp;
+                self.ori_sq += dr * dr;
+                self.pos_max = self.pos_max.max(dp);
+                self.ori_max = self.ori_max.max(dr);
+                self.n += 1;
+            }
+            self.next += 1;
+        }
+        let clutch = clutch_gesture(&self.channels, self.clutch_threshold);
+        let out = self.teleop.update(&self.last, clutch);
+        let e = (out.base_from_tool.translation.vector - scripted.translation.vector).norm();
+        self.target_sq += e * e;
+        self.target_max = self.target_max.max(e);
+        self.ticks += 1;
+        self.clamped += usize::from(out.clamped);
+        (
+            out.base_from_tool,
+            if self.closed {
+                GripperCommand::Closed
+            } else {
+                GripperCommand::Open
+            },
+        )
+    }
+
+    fn report(&self) -> GloveReport {
+        let n = self.n.max(1) as f64;
+        GloveReport {
+            profile: self.report_base.0.clone(),
+            estimator: self.report_base.1.clone(),
+            samples: self.samples.len(),
+            hand_position_rms: (self.pos_sq / n).sqrt(),
+            hand_position_max: self.pos_max,
+            hand_orientation_rms_deg: (self.ori_sq / n).sqrt(),
+            hand_orientation_max_deg: self.ori_max,
+            target_error_rms: (self.target_sq / self.ticks.max(1) as f64).sqrt(),
+            target_error_max: self.target_max,
+            clamped_ticks: self.clamped,
+        }
+    }
 }
 
 /// Runs the demo to the end and reports its outcome.
@@ -97,12 +329,24 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
         world_from_base * base_from_home_tool,
     );
 
+    let (mut glove, offset) = match &options.input {
+        DemoInput::Direct => (None, 0.0),
+        DemoInput::Glove(g) => (
+            Some(GlovePath::new(
+                g,
+                &driver,
+                &base_from_world,
+                &base_from_home_tool,
+            )),
+            g.rest,
+        ),
+    };
     let steps_per_tick = (options.scene.physics_hz / options.control_hz)
         .round()
         .max(1.0) as usize;
     let dt = world.dt();
     let tick_dt = dt * steps_per_tick as f64;
-    let end = driver.scenario().duration() + options.tail.max(0.0);
+    let end = offset + driver.scenario().duration() + options.tail.max(0.0);
     let mut monitor = GraspMonitor::new(options.criteria);
     let mut report_ticks = 0usize;
     let mut unreachable = 0usize;
@@ -117,16 +361,23 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
 
     while world.time() < end - 1e-9 {
         let t = world.time();
-        let target = driver.sample(t);
+        let target = driver.sample(t - offset);
         let state = world.state();
-        let base_from_tool = base_from_world * target.world_from_tool;
-        let out = controller.update(
-            &base_from_tool,
-            &target.weights,
-            target.gripper,
-            &state.arm_q,
-            tick_dt,
-        );
+        let scripted = base_from_world * target.world_from_tool;
+        let (base_from_tool, gripper, weights) = match glove.as_mut() {
+            None => (scripted, target.gripper, target.weights),
+            Some(g) => {
+                let (pose, gripper) = g.tick(t, &scripted);
+                // A top-down grasp leaves the rotation about the tool's axis free, as the
+                // scenario does.
+                let weights = IkWeights {
+                    position: [1.0; 3],
+                    rotation: [1.0, 1.0, 0.0],
+                };
+                (pose, gripper, weights)
+            }
+        };
+        let out = controller.update(&base_from_tool, &weights, gripper, &state.arm_q, tick_dt);
         report_ticks += 1;
         if !out.ik.converged() {
             unreachable += 1;
@@ -138,7 +389,7 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
             max_tracking = tracking;
             max_tracking_at = t;
         }
-        let gripper_closed = target.gripper == GripperCommand::Closed;
+        let gripper_closed = gripper == GripperCommand::Closed;
         world.command(&JointTargets {
             arm: out.arm,
             fingers: out.fingers,
@@ -205,5 +456,6 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
         max_penetration,
         world_sane: sane,
         final_arm_q: final_state.arm_q,
+        glove: glove.as_ref().map(GlovePath::report),
     })
 }

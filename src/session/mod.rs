@@ -3,4 +3,5 @@
 
 pub mod accuracy;
 pub mod demo;
+pub mod offline;
 pub mod placement;

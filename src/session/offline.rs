@@ -1,0 +1,186 @@
+//! `glove estimate`: a logged raw glove stream → hand poses per sample, with either estimator,
+//! live (causal) or offline (whole stream), and a comparison against a truth file.
+
+use std::io::{BufRead, Write};
+
+use nalgebra::Vector3;
+use serde::Serialize;
+
+use crate::estimate::seed_firmware::format_line;
+use crate::estimate::{
+    Estimator, EstimatorKind, FullEstimator, FullOptions, GripCalibration, GripEstimator,
+    HandEstimate, SeedEstimator, estimate_offline,
+};
+use crate::glove::{Phase, RawSample, SensorProfile};
+use crate::session::accuracy::Mode;
+
+/// One output row.
+#[derive(Clone, Debug, Serialize)]
+pub struct PoseRow {
+    pub estimate: HandEstimate,
+    pub grip: f64,
+    /// The 2010 firmware's printed line for this sample (`seed` only).
+    pub serial: Option<String>,
+}
+
+/// Estimates every loop sample of a raw stream (calibration reads feed the estimator but get no
+/// row).
+pub fn estimate_stream(
+    raw: &[RawSample],
+    profile: &SensorProfile,
+    kind: EstimatorKind,
+    mode: Mode,
+) -> Vec<PoseRow> {
+    let samples: Vec<_> = raw.iter().map(|r| profile.to_si(r)).collect();
+    let mut grip = GripEstimator::new(GripCalibration {
+        open: profile.flex_open.clone(),
+        closed: profile.flex_closed.clone(),
+    });
+    let estimates: Vec<(HandEstimate, Option<String>)> = match (kind, mode) {
+        (EstimatorKind::Full, Mode::Offline) => {
+            estimate_offline(&samples, FullOptions::for_profile(profile))
+                .into_iter()
+                .map(|e| (e, None))
+                .collect()
+        }
+        (EstimatorKind::Full, Mode::Live) => {
+            let mut e = FullEstimator::new(FullOptions::for_profile(profile));
+            samples.iter().map(|s| (e.update(s), None)).collect()
+        }
+        (EstimatorKind::Seed, _) => {
+            let mut e = SeedEstimator::new(profile);
+            samples
+                .iter()
+                .map(|s| {
+                    let est = e.update(s);
+                    let line = if s.raw.phase == Phase::Run && est.calibrated {
+                        e.last_output().map(format_line)
+                    } else {
+                        None
+                    };
+                    (est, line)
+                })
+                .collect()
+        }
+    };
+    samples
+        .iter()
+        .zip(estimates)
+        .filter(|(s, _)| s.raw.phase == Phase::Run)
+        .map(|(s, (estimate, serial))| PoseRow {
+            grip: grip.update(s.t, &s.flex).value,
+            estimate,
+            serial,
+        })
+        .collect()
+}
+
+/// Writes the rows as CSV: time, position (m), orientation (quaternion xyzw and yaw/pitch/roll,
+/// rad), velocity (m/s), grip, still flag.
+pub fn write_poses(mut w: impl Write, rows: &[PoseRow]) -> std::io::Result<()> {
+    writeln!(w, "t,x,y,z,qx,qy,qz,qw,yaw,pitch,roll,vx,vy,vz,grip,still")?;
+    for r in rows {
+        let e = &r.estimate;
+        let q = e.orientation.coords;
+        let (roll, pitch, yaw) = e.orientation.euler_angles();
+        writeln!(
+            w,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            e.t,
+            e.position.x,
+            e.position.y,
+            e.position.z,
+            q.x,
+            q.y,
+            q.z,
+            q.w,
+            yaw,
+            pitch,
+            roll,
+            e.velocity.x,
+            e.velocity.y,
+            e.velocity.z,
+            r.grip,
+            u8::from(e.still)
+        )?;
+    }
+    Ok(())
+}
+
+/// One row of a truth file (the fixture's `.truth.csv`).
+#[derive(Clone, Debug)]
+pub struct TruthRow {
+    pub t: f64,
+    pub position: Vector3<f64>,
+    pub yaw_deg: f64,
+}
+
+/// Reads `t_s,segment,x_m,y_m,z_m,yaw_deg,...` rows.
+pub fn read_truth(reader: impl BufRead, origin: &str) -> Result<Vec<TruthRow>, String> {
+    let mut out = Vec::new();
+    for (i, line) in reader.lines().enumerate() {
+        let line = line.map_err(|e| format!("{origin}: {e}"))?;
+        let line = line.trim();
+        if i == 0 || line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let f: Vec<&str> = line.split(',').collect();
+        if f.len() < 6 {
+            return Err(format!(
+                "{origin}:{}: {} fields, expected at least 6",
+                i + 1,
+                f.len()
+            ));
+        }
+        let num = |k: usize| {
+            f[k].trim()
+                .parse::<f64>()
+                .map_err(|e| format!("{origin}:{}: field {} '{}': {e}", i + 1, k + 1, f[k]))
+        };
+        out.push(TruthRow {
+            t: num(0)?,
+            position: Vector3::new(num(2)?, num(3)?, num(4)?),
+            yaw_deg: num(5)?,
+        });
+    }
+    Ok(out)
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct TruthComparison {
+    pub rows: usize,
+    pub position_rms_cm: f64,
+    pub position_max_cm: f64,
+    pub final_position_error_cm: f64,
+    pub yaw_rms_deg: f64,
+}
+
+/// Compares estimates with truth rows, each truth row matched to the estimate nearest in time.
+pub fn compare_truth(rows: &[PoseRow], truth: &[TruthRow]) -> TruthComparison {
+    let (mut sq, mut max, mut yaw_sq, mut n, mut last) = (0.0, 0.0f64, 0.0, 0usize, 0.0);
+    for t in truth {
+        let Some(r) = rows.iter().min_by(|a, b| {
+            (a.estimate.t - t.t)
+                .abs()
+                .total_cmp(&(b.estimate.t - t.t).abs())
+        }) else {
+            continue;
+        };
+        let e = (r.estimate.position - t.position).norm() * 100.0;
+        let yaw = r.estimate.orientation.euler_angles().2.to_degrees();
+        let dyaw = (yaw - t.yaw_deg + 180.0).rem_euclid(360.0) - 180.0;
+        sq += e * e;
+        yaw_sq += dyaw * dyaw;
+        max = max.max(e);
+        last = e;
+        n += 1;
+    }
+    let n_f = n.max(1) as f64;
+    TruthComparison {
+        rows: n,
+        position_rms_cm: (sq / n_f).sqrt(),
+        position_max_cm: max,
+        final_position_error_cm: last,
+        yaw_rms_deg: (yaw_sq / n_f).sqrt(),
+    }
+}

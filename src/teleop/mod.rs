@@ -1,0 +1,244 @@
+//! The teleop stage: hand pose (relative to where the session started) → end-effector target.
+//!
+//! - The hand's start pose maps to the arm's home tool pose.
+//! - Translation: the hand's displacement, in the start frame's axes (gravity-aligned, yaw of
+//!   the hand at the start — the user faces the way the arm's base does), times
+//!   `translation_scale`, added to the anchor tool position; the result is clamped into the
+//!   workspace box (base frame).
+//! - Orientation: the hand's rotation since the anchor, expressed in world axes, applied to the
+//!   tool about its own origin (turn the hand 30° about the vertical and the tool turns 30°
+//!   about the vertical), if `map_orientation`.
+//! - Smoothing: a first-order low-pass on position and rotation.
+//! - Clutch: while engaged the target holds still whatever the hand does; on release the hand's
+//!   pose at that moment becomes the new anchor for the target where it stopped, so the user
+//!   can re-centre (bring the hand back to a comfortable place) and continue. The glove signals
+//!   it by a gesture no grasp makes: the thumb flexed while the index finger stays straight
+//!   (see [`clutch_gesture`]).
+
+use nalgebra::{Translation3, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+
+use crate::estimate::HandEstimate;
+use crate::robot::Pose;
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MappingConfig {
+    pub translation_scale: f64,
+    /// Workspace box of the tool position, in the arm's base frame (m).
+    pub workspace_min: [f64; 3],
+    pub workspace_max: [f64; 3],
+    /// Low-pass time constant (s); 0 = none.
+    pub smoothing_tau: f64,
+    pub map_orientation: bool,
+    /// Clutch gesture: thumb grip above this, index grip below `1 − clutch_threshold`.
+    pub clutch_threshold: f64,
+}
+
+impl Default for MappingConfig {
+    fn default() -> Self {
+        Self {
+            translation_scale: 1.0,
+            // In front of and beside the base, from just above the table to 0.6 m up.
+            workspace_min: [0.1, -0.6, -0.03],
+            workspace_max: [0.85, 0.6, 0.6],
+            smoothing_tau: 0.03,
+            map_orientation: true,
+            clutch_threshold: 0.6,
+        }
+    }
+}
+
+/// The clutch gesture from per-channel grip values (channel 0 index, 1 thumb): thumb flexed,
+/// index straight. A fist (both flexed) is a grasp, not a clutch.
+pub fn clutch_gesture(channels: &[f64], threshold: f64) -> bool {
+    match channels {
+        [index, thumb, ..] => *thumb > threshold && *index < 1.0 - threshold,
+        _ => false,
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct TeleopOutput {
+    pub base_from_tool: Pose,
+    pub clutched: bool,
+    /// The target was clamped to the workspace.
+    pub clamped: bool,
+}
+
+pub struct Teleop {
+    config: MappingConfig,
+    anchor_hand: Option<(Vector3<f64>, UnitQuaternion<f64>)>,
+    anchor_tool: Pose,
+    target: Pose,
+    clutched: bool,
+    last_t: Option<f64>,
+}
+
+impl Teleop {
+    pub fn new(config: MappingConfig, base_from_home_tool: Pose) -> Self {
+        Self {
+            config,
+            anchor_hand: None,
+            anchor_tool: base_from_home_tool,
+            target: base_from_home_tool,
+            clutched: false,
+            last_t: None,
+        }
+    }
+
+    pub fn config(&self) -> &MappingConfig {
+        &self.config
+    }
+
+    pub fn update(&mut self, hand: &HandEstimate, clutch: bool) -> TeleopOutput {
+        let dt = self.last_t.map(|l| (hand.t - l).max(0.0)).unwrap_or(0.0);
+        self.last_t = Some(hand.t);
+        let finite = hand.position.iter().all(|v| v.is_finite())
+            && hand.orientation.coords.iter().all(|v| v.is_finite());
+        if clutch || !finite {
+            self.clutched = clutch;
+            // Holding: the next release re-anchors at the hand's pose then.
+            self.anchor_hand = None;
+            return TeleopOutput {
+                base_from_tool: self.target,
+                clutched: clutch,
+                clamped: false,
+            };
+        }
+        if self.clutched || self.anchor_hand.is_none() {
+            self.clutched = false;
+            self.anchor_hand = Some((hand.position, hand.orientation));
+            self.anchor_tool = self.target;
+        }
+        let (p0, q0) = self
+            .anchor_hand
+            .unwrap_or((hand.position, hand.orientation));
+        let c = &self.config;
+        let displacement = (hand.position - p0) * c.translation_scale;
+        let wanted = self.anchor_tool.translation.vector + displacement;
+        let clamped_pos =
+            Vector3::from_fn(|i, _| wanted[i].clamp(c.workspace_min[i], c.workspace_max[i]));
+        let clamped = (clamped_pos - wanted).norm() > 1e-12;
+        let rotation = if c.map_orientation {
+            let turn_world = hand.orientation * q0.inverse();
+            turn_world * self.anchor_tool.rotation
+        } else {
+            self.anchor_tool.rotation
+        };
+        let alpha = if c.smoothing_tau > 0.0 {
+            dt / (c.smoothing_tau + dt)
+        } else {
+            1.0
+        };
+        let alpha = if dt == 0.0 && c.smoothing_tau > 0.0 {
+            0.0
+        } else {
+            alpha
+        };
+        let position = self.target.translation.vector.lerp(&clamped_pos, alpha);
+        let rotation = self
+            .target
+            .rotation
+            .try_slerp(&rotation, alpha, 1e-9)
+            .unwrap_or(rotation);
+        self.target = Pose::from_parts(Translation3::from(position), rotation);
+        TeleopOutput {
+            base_from_tool: self.target,
+            clutched: false,
+            clamped,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn hand(t: f64, p: [f64; 3], yaw_deg: f64) -> HandEstimate {
+        HandEstimate {
+            t,
+            position: Vector3::from(p),
+            orientation: UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw_deg.to_radians()),
+            velocity: Vector3::zeros(),
+            still: true,
+            zupt: false,
+            calibrated: true,
+        }
+    }
+
+    fn teleop() -> Teleop {
+        let config = MappingConfig {
+            smoothing_tau: 0.0,
+            ..MappingConfig::default()
+        };
+        Teleop::new(config, Pose::translation(0.4, 0.0, 0.2))
+    }
+
+    #[test]
+    fn start_maps_to_home_and_motion_is_scaled() {
+        let mut t = Teleop::new(
+            MappingConfig {
+                translation_scale: 2.0,
+                smoothing_tau: 0.0,
+                ..MappingConfig::default()
+            },
+            Pose::translation(0.4, 0.0, 0.2),
+        );
+        let out = t.update(&hand(0.0, [1.0, 1.0, 1.0], 0.0), false);
+        assert!(
+            (out.base_from_tool.translation.vector - Vector3::new(0.4, 0.0, 0.2)).norm() < 1e-12
+        );
+        let out = t.update(&hand(0.1, [1.05, 1.0, 0.98], 30.0), false);
+        assert!(
+            (out.base_from_tool.translation.vector - Vector3::new(0.5, 0.0, 0.16)).norm() < 1e-12
+        );
+        let yaw = out.base_from_tool.rotation.euler_angles().2;
+        assert!((yaw - 30f64.to_radians()).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_workspace_clamps_the_target() {
+        let mut t = teleop();
+        t.update(&hand(0.0, [0.0; 3], 0.0), false);
+        let out = t.update(&hand(0.1, [5.0, 0.0, -3.0], 0.0), false);
+        assert!(out.clamped);
+        let p = out.base_from_tool.translation.vector;
+        assert!((p.x - 0.85).abs() < 1e-12 && (p.z + 0.03).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_clutch_holds_and_re_centres() {
+        let mut t = teleop();
+        t.update(&hand(0.0, [0.0; 3], 0.0), false);
+        let moved = t
+            .update(&hand(0.1, [0.1, 0.0, 0.0], 0.0), false)
+            .base_from_tool;
+        // Clutched: the hand goes back to the start, the target stays.
+        for i in 0..5 {
+            let out = t.update(
+                &hand(0.2 + 0.1 * i as f64, [0.1 - 0.02 * i as f64, 0.0, 0.0], 0.0),
+                true,
+            );
+            assert!(out.clutched);
+            assert_eq!(out.base_from_tool, moved);
+        }
+        // Released at the start position: moving 5 cm now moves the target 5 cm from where it held.
+        t.update(&hand(1.0, [0.0; 3], 0.0), false);
+        let out = t.update(&hand(1.1, [0.05, 0.0, 0.0], 0.0), false);
+        assert!(
+            (out.base_from_tool.translation.vector
+                - (moved.translation.vector + Vector3::new(0.05, 0.0, 0.0)))
+            .norm()
+                < 1e-12
+        );
+    }
+
+    #[test]
+    fn the_clutch_gesture_is_thumb_without_index() {
+        assert!(clutch_gesture(&[0.1, 0.9], 0.6));
+        assert!(!clutch_gesture(&[0.9, 0.9], 0.6), "a fist is a grasp");
+        assert!(!clutch_gesture(&[0.1, 0.1], 0.6));
+        assert!(!clutch_gesture(&[0.5], 0.6));
+    }
+}

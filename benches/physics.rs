@@ -4,6 +4,8 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use glovetwin::estimate::EstimatorKind;
+use glovetwin::glove::SensorProfile;
 use glovetwin::robot::Robot;
 use glovetwin::scenario::Scenario;
 use glovetwin::session::demo::{self, DemoOptions};
@@ -25,6 +27,24 @@ fn bench(c: &mut Criterion) {
     println!(
         "demo real-time factor (5 runs, 500 Hz physics, 100 Hz control): median {:.1}x, min {:.1}x",
         factors[2], factors[0]
+    );
+
+    let mut glove_factors = Vec::new();
+    for seed in 0..5 {
+        let mut options = DemoOptions::new(scenario.clone());
+        options.input = demo::DemoInput::Glove(Box::new(demo::GloveInput::new(
+            SensorProfile::imu6(),
+            EstimatorKind::Full,
+            seed,
+        )));
+        let report = demo::run(robot.clone(), &options).unwrap_or_else(|e| panic!("{e}"));
+        assert!(report.grasp.success);
+        glove_factors.push(report.real_time_factor);
+    }
+    glove_factors.sort_by(f64::total_cmp);
+    println!(
+        "demo through the synthetic glove (imu6, full; 17 s): median {:.1}x, min {:.1}x",
+        glove_factors[2], glove_factors[0]
     );
 
     let mut group = c.benchmark_group("physics");

@@ -253,7 +253,7 @@ fn run_demo(args: DemoArgs) -> Result<ExitCode> {
         );
         glove.noise = !args.no_noise;
         glove.mapping.translation_scale = args.scale;
-        options.input = demo::DemoInput::Glove(glove);
+        options.input = demo::DemoInput::Glove(Box::new(glove));
     }
     if let Some(path) = &args.scene {
         let text = std::fs::read_to_string(path)

@@ -211,3 +211,156 @@ fn bad_input_gets_a_clear_error_and_no_panic() {
     assert_eq!(o.status.code(), Some(2));
     assert!(!text(&o).1.contains("panicked"));
 }
+
+const FIXTURE: &str = "tests/fixtures/seed2010/seed2010-reach-turn-grasp";
+
+fn rms_from(stderr: &str) -> f64 {
+    stderr
+        .split("position RMS ")
+        .nth(1)
+        .and_then(|s| s.split(' ').next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("no position RMS in: {stderr}"))
+}
+
+#[test]
+fn glove_estimate_seed_reproduces_the_2010_firmware_output_byte_for_byte() {
+    let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
+    let serial = dir.path().join("serial.txt");
+    let poses = dir.path().join("poses.csv");
+    let raw = format!("{FIXTURE}.raw.csv");
+    let o = glovetwin(&[
+        "glove",
+        "estimate",
+        &raw,
+        "--estimator",
+        "seed",
+        "--serial-out",
+        &serial.to_string_lossy(),
+        "--out",
+        &poses.to_string_lossy(),
+    ]);
+    assert!(o.status.success(), "{:?}", text(&o));
+    let ours = std::fs::read(&serial).unwrap_or_else(|e| panic!("{e}"));
+    let theirs = std::fs::read(format!(
+        "{}/{FIXTURE}.serial.txt",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(
+        ours, theirs,
+        "the printed lines differ from the 2010 firmware's"
+    );
+    let csv = std::fs::read_to_string(&poses).unwrap_or_else(|e| panic!("{e}"));
+    assert!(csv.starts_with("t,x,y,z,qx,qy,qz,qw,yaw,pitch,roll,vx,vy,vz,grip,still"));
+    assert_eq!(
+        csv.lines().count(),
+        129,
+        "a header and one row per loop sample"
+    );
+}
+
+#[test]
+fn glove_estimate_full_lands_far_closer_to_the_truth_than_the_2010_algorithm() {
+    let raw = format!("{FIXTURE}.raw.csv");
+    let truth = format!("{FIXTURE}.truth.csv");
+    let seed = glovetwin(&[
+        "glove",
+        "estimate",
+        &raw,
+        "--estimator",
+        "seed",
+        "--truth",
+        &truth,
+    ]);
+    let live = glovetwin(&[
+        "glove",
+        "estimate",
+        &raw,
+        "--estimator",
+        "full",
+        "--truth",
+        &truth,
+    ]);
+    let offline = glovetwin(&[
+        "glove",
+        "estimate",
+        &raw,
+        "--estimator",
+        "full",
+        "--mode",
+        "offline",
+        "--truth",
+        &truth,
+    ]);
+    for o in [&seed, &live, &offline] {
+        assert!(o.status.success(), "{:?}", text(o));
+    }
+    let (s, l, f) = (
+        rms_from(&text(&seed).1),
+        rms_from(&text(&live).1),
+        rms_from(&text(&offline).1),
+    );
+    assert!(l < s / 2.0, "full live {l} cm vs seed {s} cm");
+    assert!(f < s / 4.0, "full offline {f} cm vs seed {s} cm");
+}
+
+#[test]
+fn glove_accuracy_prints_the_side_by_side_table() {
+    let o = glovetwin(&["glove", "accuracy"]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    for needle in [
+        "| seed2010 | seed | Live",
+        "| imu6 | full | Live",
+        "| imu6 | full | Offline",
+        "orientation RMS",
+    ] {
+        assert!(out.contains(needle), "'{needle}' missing from:\n{out}");
+    }
+}
+
+#[test]
+fn glove_estimate_rejects_malformed_streams_with_the_line() {
+    let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
+    let bad = dir.path().join("bad.csv");
+    std::fs::write(&bad, "phase,t_us,millis,gyro_z,ax,ay,az,flex_index,flex_thumb\ncal,0,0,337,337,337,405,330,279\nloop,1,1,337,abc,337,405,330,279\n")
+        .unwrap_or_else(|e| panic!("{e}"));
+    let o = glovetwin(&["glove", "estimate", &bad.to_string_lossy()]);
+    let (_, err) = text(&o);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        err.contains("bad.csv:3") && err.contains("ax 'abc'"),
+        "{err}"
+    );
+    let o = glovetwin(&[
+        "glove",
+        "estimate",
+        &format!("{FIXTURE}.raw.csv"),
+        "--estimator",
+        "seed",
+        "--mode",
+        "offline",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn demo_reports_the_glove_tracking() {
+    let o = glovetwin(&["demo", "--seed", "2"]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{out}{err}");
+    assert!(
+        out.contains("glove          imu6 profile, full estimator"),
+        "{out}"
+    );
+    assert!(out.contains("hand tracking  position RMS"), "{out}");
+    let o = glovetwin(&["demo", "--estimator", "seed"]);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "the 2010 estimator cannot follow the reach"
+    );
+    let o = glovetwin(&["demo", "--profile", "nope"]);
+    assert_eq!(o.status.code(), Some(2));
+}

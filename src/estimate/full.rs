@@ -110,6 +110,7 @@ pub struct FullEstimator {
     rest_n: usize,
     rest_start: Option<f64>,
     quiet_since: Option<f64>,
+    last_omega: Option<Vector3<f64>>,
     /// |f| at the initial rest: the stillness reference, since scale errors move it off 1 g.
     g_ref: f64,
 }
@@ -135,6 +136,7 @@ impl FullEstimator {
             rest_start: None,
             g_ref: G,
             quiet_since: None,
+            last_omega: None,
         }
     }
 
@@ -199,6 +201,7 @@ impl Estimator for FullEstimator {
         if dt <= 0.0 || dt > self.o.max_gap {
             // A gap or a jump: restart the integrators' memory, keep the state.
             self.last_accel = Vector3::zeros();
+            self.last_omega = None;
             self.window.clear();
             return self.estimate(s.t, false, false);
         }
@@ -267,7 +270,9 @@ impl Estimator for FullEstimator {
             }
         }
         // Rotating the body by +k (f × v) turns the estimated up direction v towards f.
-        let w = omega + correction;
+        // The mean of this and the previous rate (trapezoidal): second order in dt.
+        let w = (omega + self.last_omega.unwrap_or(omega)) * 0.5 + correction;
+        self.last_omega = Some(omega);
         self.q *= UnitQuaternion::from_scaled_axis(w * dt);
         self.q.renormalize();
 

@@ -59,15 +59,15 @@ fn builder(rest: f64) -> (Vec<HandKeyframe>, f64) {
     )
 }
 
+/// Where a motion goes: position (m) and yaw, pitch, roll (°).
+type Target = ([f64; 3], f64, f64, f64);
+
 fn motion_to(
     k: &mut Vec<HandKeyframe>,
     t: &mut f64,
     move_s: f64,
     hold_s: f64,
-    p: [f64; 3],
-    yaw: f64,
-    pitch: f64,
-    roll: f64,
+    (p, yaw, pitch, roll): Target,
 ) {
     *t += move_s;
     k.push(kf(*t, p, yaw, pitch, roll, "move"));
@@ -80,33 +80,39 @@ pub fn sessions() -> Vec<HandMotion> {
     let mut out = Vec::new();
     for d in [0.10, 0.20, 0.30] {
         let (mut k, mut t) = builder(3.0);
-        motion_to(&mut k, &mut t, 1.2, 2.0, [d, 0.0, 0.0], 0.0, 0.0, 0.0);
-        motion_to(&mut k, &mut t, 1.2, 2.0, [0.0; 3], 0.0, 0.0, 0.0);
+        motion_to(&mut k, &mut t, 1.2, 2.0, ([d, 0.0, 0.0], 0.0, 0.0, 0.0));
+        motion_to(&mut k, &mut t, 1.2, 2.0, ([0.0; 3], 0.0, 0.0, 0.0));
         out.push(HandMotion {
             name: format!("reach-{:.0}cm", d * 100.0),
             keyframes: k,
         });
     }
     let (mut k, mut t) = builder(3.0);
-    motion_to(&mut k, &mut t, 1.5, 2.0, [0.15, 0.12, 0.10], 0.0, 0.0, 0.0);
-    motion_to(&mut k, &mut t, 1.5, 2.0, [0.0; 3], 0.0, 0.0, 0.0);
+    motion_to(
+        &mut k,
+        &mut t,
+        1.5,
+        2.0,
+        ([0.15, 0.12, 0.10], 0.0, 0.0, 0.0),
+    );
+    motion_to(&mut k, &mut t, 1.5, 2.0, ([0.0; 3], 0.0, 0.0, 0.0));
     out.push(HandMotion {
         name: "reach-diagonal".into(),
         keyframes: k,
     });
     let (mut k, mut t) = builder(3.0);
-    motion_to(&mut k, &mut t, 1.0, 2.0, [0.0; 3], 45.0, 0.0, 0.0);
-    motion_to(&mut k, &mut t, 1.0, 2.0, [0.0; 3], -45.0, 0.0, 0.0);
-    motion_to(&mut k, &mut t, 1.0, 2.0, [0.0; 3], 0.0, 0.0, 0.0);
+    motion_to(&mut k, &mut t, 1.0, 2.0, ([0.0; 3], 45.0, 0.0, 0.0));
+    motion_to(&mut k, &mut t, 1.0, 2.0, ([0.0; 3], -45.0, 0.0, 0.0));
+    motion_to(&mut k, &mut t, 1.0, 2.0, ([0.0; 3], 0.0, 0.0, 0.0));
     out.push(HandMotion {
         name: "wrist-turns".into(),
         keyframes: k,
     });
     for tilt in [10.0, 20.0, 30.0] {
         let (mut k, mut t) = builder(3.0);
-        motion_to(&mut k, &mut t, 1.0, 2.0, [0.0; 3], 0.0, tilt, 0.0);
-        motion_to(&mut k, &mut t, 1.0, 2.0, [0.0; 3], 0.0, 0.0, tilt);
-        motion_to(&mut k, &mut t, 1.0, 2.0, [0.0; 3], 0.0, 0.0, 0.0);
+        motion_to(&mut k, &mut t, 1.0, 2.0, ([0.0; 3], 0.0, tilt, 0.0));
+        motion_to(&mut k, &mut t, 1.0, 2.0, ([0.0; 3], 0.0, 0.0, tilt));
+        motion_to(&mut k, &mut t, 1.0, 2.0, ([0.0; 3], 0.0, 0.0, 0.0));
         out.push(HandMotion {
             name: format!("tilt-{tilt:.0}deg"),
             keyframes: k,
@@ -121,7 +127,7 @@ pub fn sessions() -> Vec<HandMotion> {
     });
     // A minute of mixed motion: reaches, turns and tilts, with short pauses.
     let (mut k, mut t) = builder(3.0);
-    let moves: [([f64; 3], f64, f64, f64); 12] = [
+    let moves: [Target; 12] = [
         ([0.20, 0.0, 0.05], 30.0, 0.0, 0.0),
         ([0.10, 0.15, 0.10], -20.0, 15.0, 0.0),
         ([0.25, -0.10, 0.0], 0.0, 0.0, 20.0),
@@ -135,8 +141,8 @@ pub fn sessions() -> Vec<HandMotion> {
         ([0.15, -0.1, 0.1], -30.0, 0.0, 25.0),
         ([0.0, 0.0, 0.0], 0.0, 0.0, 0.0),
     ];
-    for (p, yaw, pitch, roll) in moves {
-        motion_to(&mut k, &mut t, 3.0, 2.0, p, yaw, pitch, roll);
+    for target in moves {
+        motion_to(&mut k, &mut t, 3.0, 2.0, target);
     }
     out.push(HandMotion {
         name: "motion-60s".into(),

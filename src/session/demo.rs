@@ -37,7 +37,7 @@ pub enum DemoInput {
     Direct,
     /// A hand wearing a synthetic glove performs the scenario; the estimator and the teleop
     /// mapping turn its sensor readings into tool targets.
-    Glove(GloveInput),
+    Glove(Box<GloveInput>),
 }
 
 #[derive(Clone, Debug)]

@@ -1,0 +1,52 @@
+//! Estimator throughput (samples per second on one core: the hot loop of replay and batch
+//! evaluation) and the accuracy table of `glovetwin glove accuracy`.
+
+use std::hint::black_box;
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use glovetwin::estimate::{EstimatorKind, FullOptions, estimate_offline};
+use glovetwin::glove::SensorProfile;
+use glovetwin::glove::synthetic::{SyntheticOptions, generate};
+use glovetwin::session::accuracy::{evaluate, markdown, sessions, summarise};
+
+fn bench(c: &mut Criterion) {
+    println!("{}", markdown(&summarise(&evaluate(1, true))));
+    let motion = sessions()
+        .into_iter()
+        .find(|m| m.name == "motion-60s")
+        .unwrap_or_else(|| panic!("session"));
+    let mut group = c.benchmark_group("estimator");
+    for profile in [SensorProfile::imu6(), SensorProfile::seed2010()] {
+        let session = generate(
+            &motion,
+            &profile,
+            SyntheticOptions {
+                seed: 1,
+                ..Default::default()
+            },
+        );
+        group.throughput(Throughput::Elements(session.samples.len() as u64));
+        for kind in [EstimatorKind::Full, EstimatorKind::Seed] {
+            group.bench_function(format!("{}_{}_live", kind.name(), profile.name), |b| {
+                b.iter(|| {
+                    let mut e = kind.build(&profile);
+                    for s in &session.samples {
+                        black_box(e.update(s));
+                    }
+                })
+            });
+        }
+        group.bench_function(format!("full_{}_offline", profile.name), |b| {
+            b.iter(|| {
+                black_box(estimate_offline(
+                    &session.samples,
+                    FullOptions::for_profile(&profile),
+                ))
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

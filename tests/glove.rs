@@ -1,0 +1,302 @@
+//! Estimators against synthetic gloves with known truth: the accuracy the issue asks for, the
+//! 2010 algorithm's known weaknesses, bias at rest, gaps.
+
+use glovetwin::estimate::{Estimator, EstimatorKind, FullEstimator, FullOptions, HandEstimate};
+use glovetwin::glove::SensorProfile;
+use glovetwin::glove::synthetic::{
+    HandKeyframe, HandMotion, SyntheticOptions, SyntheticSession, generate,
+};
+use glovetwin::session::accuracy::{Mode, run_estimator, score, sessions};
+
+fn session(name: &str) -> HandMotion {
+    sessions()
+        .into_iter()
+        .find(|m| m.name == name)
+        .unwrap_or_else(|| panic!("no session {name}"))
+}
+
+fn kf(t: f64, p: [f64; 3], yaw: f64, pitch: f64) -> HandKeyframe {
+    HandKeyframe {
+        t,
+        position: p,
+        yaw_deg: yaw,
+        pitch_deg: pitch,
+        roll_deg: 0.0,
+        grip: 0.0,
+        label: "hold".into(),
+    }
+}
+
+fn run(kind: EstimatorKind, s: &SyntheticSession) -> Vec<HandEstimate> {
+    run_estimator(s, kind, Mode::Live)
+}
+
+#[test]
+fn noise_free_full_tracks_orientation_to_a_tenth_of_a_degree_and_reaches_to_a_millimetre() {
+    let profile = SensorProfile::imu6();
+    for name in [
+        "reach-10cm",
+        "reach-20cm",
+        "reach-30cm",
+        "reach-diagonal",
+        "wrist-turns",
+        "tilt-10deg",
+        "tilt-20deg",
+        "tilt-30deg",
+    ] {
+        let motion = session(name);
+        let s = generate(
+            &motion,
+            &profile,
+            SyntheticOptions {
+                seed: 0,
+                noise: false,
+                quantise: false,
+            },
+        );
+        let e = run(EstimatorKind::Full, &s);
+        let sc = score(&motion, &s, &e, "full", Mode::Live);
+        assert!(
+            sc.orientation_max_deg < 0.1,
+            "{name}: orientation max {:.3}°",
+            sc.orientation_max_deg
+        );
+        assert!(
+            sc.endpoint_max_cm < 0.1,
+            "{name}: endpoint max {:.3} cm",
+            sc.endpoint_max_cm
+        );
+    }
+}
+
+#[test]
+fn full_meets_its_aims_with_a_modern_imus_noise() {
+    let profile = SensorProfile::imu6();
+    let mut reach_max: f64 = 0.0;
+    let mut ori_sq = 0.0;
+    let names = [
+        "reach-10cm",
+        "reach-20cm",
+        "reach-30cm",
+        "reach-diagonal",
+        "wrist-turns",
+        "tilt-20deg",
+    ];
+    for (i, name) in names.iter().enumerate() {
+        let motion = session(name);
+        let s = generate(
+            &motion,
+            &profile,
+            SyntheticOptions {
+                seed: 40 + i as u64,
+                ..Default::default()
+            },
+        );
+        let sc = score(
+            &motion,
+            &s,
+            &run(EstimatorKind::Full, &s),
+            "full",
+            Mode::Live,
+        );
+        if name.starts_with("reach") {
+            reach_max = reach_max.max(sc.endpoint_max_cm);
+        }
+        ori_sq += sc.orientation_rms_deg.powi(2);
+    }
+    let ori_rms = (ori_sq / names.len() as f64).sqrt();
+    assert!(ori_rms < 1.0, "orientation RMS {ori_rms:.2}°");
+    assert!(
+        reach_max < 1.0,
+        "reach endpoint error up to {reach_max:.2} cm"
+    );
+}
+
+#[test]
+fn at_rest_with_bias_full_holds_orientation_and_zupt_holds_position() {
+    let motion = session("rest-60s");
+    let profile = SensorProfile::imu6();
+    let s = generate(
+        &motion,
+        &profile,
+        SyntheticOptions {
+            seed: 5,
+            ..Default::default()
+        },
+    );
+    let e = run(EstimatorKind::Full, &s);
+    let sc = score(&motion, &s, &e, "full", Mode::Live);
+    // 0.5°/s turn-on bias per axis: integrated blindly it would be 30° after a minute.
+    assert!(
+        sc.orientation_max_deg < 0.3,
+        "orientation drifted {:.2}°",
+        sc.orientation_max_deg
+    );
+    assert!(
+        sc.final_error_cm < 0.1,
+        "position drifted {:.3} cm at rest",
+        sc.final_error_cm
+    );
+    assert!(
+        e.iter().rev().take(100).all(|x| x.still),
+        "the hand at rest must read still"
+    );
+}
+
+#[test]
+fn seed_is_planar_blind_to_motion_before_the_first_turn_and_leaks_gravity_under_tilt() {
+    let profile = SensorProfile::imu6();
+    // Planar: a tilt is invisible to a yaw-only estimator.
+    let tilt = session("tilt-20deg");
+    let s = generate(
+        &tilt,
+        &profile,
+        SyntheticOptions {
+            seed: 1,
+            ..Default::default()
+        },
+    );
+    let seed = score(&tilt, &s, &run(EstimatorKind::Seed, &s), "seed", Mode::Live);
+    let full = score(&tilt, &s, &run(EstimatorKind::Full, &s), "full", Mode::Live);
+    assert!(
+        seed.orientation_max_deg > 18.0,
+        "seed saw the tilt: max error {:.1}°",
+        seed.orientation_max_deg
+    );
+    assert!(full.orientation_max_deg < 1.0);
+    // The printed code's zero projection matrix: a reach before any turn does not register.
+    let reach = session("reach-20cm");
+    let s = generate(
+        &reach,
+        &profile,
+        SyntheticOptions {
+            seed: 2,
+            ..Default::default()
+        },
+    );
+    let seed = score(
+        &reach,
+        &s,
+        &run(EstimatorKind::Seed, &s),
+        "seed",
+        Mode::Live,
+    );
+    assert!(
+        seed.endpoint_max_cm > 19.0,
+        "seed followed the reach: {:.1} cm",
+        seed.endpoint_max_cm
+    );
+    // Gravity leak: after a turn, holding the hand tilted by 10° for 3 s runs the 2010 position
+    // away (g·sin 10° = 1.7 m/s² passes its accelerometer windows), while full stays put.
+    let motion = HandMotion {
+        name: "turn-then-tilt".into(),
+        keyframes: vec![
+            kf(0.0, [0.0; 3], 0.0, 0.0),
+            kf(3.0, [0.0; 3], 0.0, 0.0),
+            kf(4.0, [0.0; 3], 45.0, 0.0),
+            kf(5.0, [0.0; 3], 45.0, 10.0),
+            kf(8.0, [0.0; 3], 45.0, 10.0),
+        ],
+    };
+    let s = generate(
+        &motion,
+        &profile,
+        SyntheticOptions {
+            seed: 3,
+            ..Default::default()
+        },
+    );
+    let seed = score(
+        &motion,
+        &s,
+        &run(EstimatorKind::Seed, &s),
+        "seed",
+        Mode::Live,
+    );
+    let full = score(
+        &motion,
+        &s,
+        &run(EstimatorKind::Full, &s),
+        "full",
+        Mode::Live,
+    );
+    assert!(
+        seed.final_error_cm > 20.0,
+        "seed held still under tilt: {:.1} cm",
+        seed.final_error_cm
+    );
+    assert!(
+        full.final_error_cm < 1.0,
+        "full drifted {:.2} cm",
+        full.final_error_cm
+    );
+}
+
+#[test]
+fn a_gap_in_the_stream_freezes_integration_instead_of_integrating_garbage() {
+    let profile = SensorProfile::imu6();
+    let motion = HandMotion {
+        name: "rest".into(),
+        keyframes: vec![kf(0.0, [0.0; 3], 0.0, 0.0), kf(10.0, [0.0; 3], 0.0, 0.0)],
+    };
+    let s = generate(
+        &motion,
+        &profile,
+        SyntheticOptions {
+            seed: 4,
+            ..Default::default()
+        },
+    );
+    let mut e = FullEstimator::new(FullOptions::for_profile(&profile));
+    let mut last = None;
+    for (i, sample) in s.samples.iter().enumerate() {
+        // Two seconds missing, and a sample whose clock jumped back.
+        if (800..1200).contains(&i) {
+            continue;
+        }
+        let mut sample = sample.clone();
+        if i == 1500 {
+            sample.t -= 5.0;
+        }
+        last = Some(e.update(&sample));
+    }
+    let last = last.unwrap_or_else(|| panic!("no estimate"));
+    assert!(
+        last.position.norm() < 1e-3,
+        "moved {:.4} m across a gap",
+        last.position.norm()
+    );
+    assert!(last.position.iter().all(|v| v.is_finite()));
+}
+
+#[test]
+fn sessions_are_deterministic_per_seed() {
+    let motion = session("reach-diagonal");
+    let p = SensorProfile::seed2010();
+    let a = generate(
+        &motion,
+        &p,
+        SyntheticOptions {
+            seed: 9,
+            ..Default::default()
+        },
+    );
+    let b = generate(
+        &motion,
+        &p,
+        SyntheticOptions {
+            seed: 9,
+            ..Default::default()
+        },
+    );
+    let ea = run(EstimatorKind::Full, &a);
+    let eb = run(EstimatorKind::Full, &b);
+    assert_eq!(ea, eb);
+    let mut full = EstimatorKind::Seed.build(&p);
+    let first: Vec<_> = a.samples.iter().map(|s| full.update(s)).collect();
+    assert!(
+        first
+            .iter()
+            .all(|e| e.position.iter().all(|v| v.is_finite()))
+    );
+}

@@ -66,7 +66,7 @@ fn bench(c: &mut Criterion) {
         );
     }
     group.sample_size(10);
-    group.bench_function("demo_13s_scripted_session", |b| {
+    group.bench_function("demo_direct_scripted_session", |b| {
         b.iter(|| {
             black_box(demo::run(
                 robot.clone(),

@@ -5,13 +5,16 @@ use serde::{Deserialize, Serialize};
 
 use super::{G, GloveSample, RawSample};
 
-/// `value = sign × (counts − zero) / per_unit`, for one axis that exists.
+/// One body axis of a sensor: `value = sign × (counts[channel] − zero) / per_unit`. `channel`
+/// and `sign` map a sensor mounted another way round onto the hand's body axes.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct AxisCalibration {
     pub zero: f64,
     /// Counts per SI unit (per rad/s, per m/s²).
     pub per_unit: f64,
     pub sign: f64,
+    /// Which of the sensor's three raw channels carries this body axis.
+    pub channel: usize,
 }
 
 impl AxisCalibration {
@@ -30,6 +33,7 @@ impl AxisCalibration {
             zero: zero_volts * counts_per_volt,
             per_unit: volts_per_unit * counts_per_volt,
             sign: 1.0,
+            channel: 0,
         }
     }
 }
@@ -105,8 +109,8 @@ impl SensorProfile {
             adc_bits: 10,
             signed: false,
             vref: 5.0,
-            gyro: [None, None, Some(gyro)],
-            accel: [Some(accel); 3],
+            gyro: [None, None, Some(AxisCalibration { channel: 2, ..gyro })],
+            accel: [0, 1, 2].map(|channel| Some(AxisCalibration { channel, ..accel })),
             gyro_range: 300f64.to_radians(),
             accel_range: 3.6 * G,
             // The display program's ranges (index 0…750, thumb 250…655) span more than a real
@@ -137,19 +141,21 @@ impl SensorProfile {
             zero: 0.0,
             per_unit: 16.4 * 180.0 / std::f64::consts::PI,
             sign: 1.0,
+            channel: 0,
         };
         let accel = AxisCalibration {
             zero: 0.0,
             per_unit: 4096.0 / G,
             sign: 1.0,
+            channel: 0,
         };
         Self {
             name: "imu6".into(),
             adc_bits: 16,
             signed: true,
             vref: 0.0,
-            gyro: [Some(gyro); 3],
-            accel: [Some(accel); 3],
+            gyro: [0, 1, 2].map(|channel| Some(AxisCalibration { channel, ..gyro })),
+            accel: [0, 1, 2].map(|channel| Some(AxisCalibration { channel, ..accel })),
             gyro_range: 2000f64.to_radians(),
             accel_range: 8.0 * G,
             flex_open: vec![900.0, 1000.0],
@@ -195,19 +201,16 @@ impl SensorProfile {
 
     /// Counts → SI.
     pub fn to_si(&self, raw: &RawSample) -> GloveSample {
-        let axis = |cal: &Option<AxisCalibration>, c: i32| cal.map(|a| a.to_si(c)).unwrap_or(0.0);
+        let read = |cal: &Option<AxisCalibration>, counts: &[i32; 3]| {
+            cal.map(|a| a.to_si(counts[a.channel.min(2)]))
+                .unwrap_or(0.0)
+        };
+        let g = |i: usize| read(&self.gyro[i], &raw.gyro);
+        let a = |i: usize| read(&self.accel[i], &raw.accel);
         GloveSample {
             t: raw.t,
-            gyro: Vector3::new(
-                axis(&self.gyro[0], raw.gyro[0]),
-                axis(&self.gyro[1], raw.gyro[1]),
-                axis(&self.gyro[2], raw.gyro[2]),
-            ),
-            accel: Vector3::new(
-                axis(&self.accel[0], raw.accel[0]),
-                axis(&self.accel[1], raw.accel[1]),
-                axis(&self.accel[2], raw.accel[2]),
-            ),
+            gyro: Vector3::new(g(0), g(1), g(2)),
+            accel: Vector3::new(a(0), a(1), a(2)),
             gyro_axes: self.gyro_axes(),
             flex: raw.flex.iter().map(|&c| c as f64).collect(),
             raw: raw.clone(),
@@ -219,20 +222,22 @@ impl SensorProfile {
     /// converter's own limits.
     pub fn quantise(&self, gyro: &Vector3<f64>, accel: &Vector3<f64>) -> ([i32; 3], [i32; 3]) {
         let (lo, hi) = self.count_range();
-        let q = |cal: &Option<AxisCalibration>, v: f64, range: f64| -> i32 {
-            match cal {
-                Some(a) => {
-                    let c = a.to_counts(v.clamp(-range, range));
-                    let c = if self.signed { c.round() } else { c.floor() };
-                    (c as i64).clamp(lo as i64, hi as i64) as i32
-                }
-                None => 0,
-            }
+        let q = |cal: &AxisCalibration, v: f64, range: f64| -> i32 {
+            let c = cal.to_counts(v.clamp(-range, range));
+            let c = if self.signed { c.round() } else { c.floor() };
+            (c as i64).clamp(lo as i64, hi as i64) as i32
         };
-        (
-            [0, 1, 2].map(|i| q(&self.gyro[i], gyro[i], self.gyro_range)),
-            [0, 1, 2].map(|i| q(&self.accel[i], accel[i], self.accel_range)),
-        )
+        let mut gyro_counts = [0; 3];
+        let mut accel_counts = [0; 3];
+        for i in 0..3 {
+            if let Some(cal) = &self.gyro[i] {
+                gyro_counts[cal.channel.min(2)] = q(cal, gyro[i], self.gyro_range);
+            }
+            if let Some(cal) = &self.accel[i] {
+                accel_counts[cal.channel.min(2)] = q(cal, accel[i], self.accel_range);
+            }
+        }
+        (gyro_counts, accel_counts)
     }
 }
 
@@ -256,6 +261,44 @@ mod tests {
         // ±3.6 g clipping.
         let (_, clipped) = p.quantise(&Vector3::zeros(), &Vector3::new(100.0, -100.0, 0.0));
         assert_eq!(clipped[0], (337.92f64 + 3.6 * 67.58).floor() as i32);
+    }
+
+    #[test]
+    fn axis_mapping_puts_a_rotated_sensor_on_the_body_axes() {
+        // The IMU mounted turned 90° about z: body x is its −y, body y its x.
+        let mut p = SensorProfile::imu6();
+        for cals in [&mut p.gyro, &mut p.accel] {
+            let base = cals[0].unwrap_or_else(|| panic!("axis"));
+            cals[0] = Some(AxisCalibration {
+                channel: 1,
+                sign: -1.0,
+                ..base
+            });
+            cals[1] = Some(AxisCalibration {
+                channel: 0,
+                sign: 1.0,
+                ..base
+            });
+        }
+        let (g, a) = p.quantise(&Vector3::new(1.0, 0.0, 0.0), &Vector3::new(0.0, 2.0, 9.0));
+        assert!(
+            g[1] < 0 && g[0] == 0,
+            "body x rate reads on the sensor's −y: {g:?}"
+        );
+        assert!(
+            a[0] > 0 && a[1] == 0,
+            "body y force reads on the sensor's x: {a:?}"
+        );
+        let s = p.to_si(&RawSample {
+            t: 0.0,
+            clock_ms: None,
+            phase: super::super::Phase::Run,
+            gyro: g,
+            accel: a,
+            flex: vec![],
+        });
+        assert!((s.gyro - Vector3::new(1.0, 0.0, 0.0)).norm() < 1e-2);
+        assert!((s.accel - Vector3::new(0.0, 2.0, 9.0)).norm() < 1e-2);
     }
 
     #[test]

@@ -35,6 +35,21 @@ pub struct HandKeyframe {
     pub label: String,
 }
 
+impl HandKeyframe {
+    /// The hand at its start pose, open, at time `t`.
+    pub fn at_start(t: f64, label: &str) -> Self {
+        Self {
+            t,
+            position: [0.0; 3],
+            yaw_deg: 0.0,
+            pitch_deg: 0.0,
+            roll_deg: 0.0,
+            grip: 0.0,
+            label: label.into(),
+        }
+    }
+}
+
 /// A scripted hand motion: keyframes with minimum-jerk segments between them.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct HandMotion {
@@ -333,15 +348,7 @@ mod tests {
     fn at_rest_the_accelerometer_reads_one_g_up_and_sessions_are_deterministic() {
         let m = HandMotion {
             name: "rest".into(),
-            keyframes: vec![HandKeyframe {
-                t: 1.0,
-                position: [0.0; 3],
-                yaw_deg: 0.0,
-                pitch_deg: 0.0,
-                roll_deg: 0.0,
-                grip: 0.0,
-                label: "rest".into(),
-            }],
+            keyframes: vec![HandKeyframe::at_start(1.0, "rest")],
         };
         let s = generate(
             &m,

@@ -173,15 +173,7 @@ impl GlovePath {
         } else {
             1.0
         };
-        let mut keyframes = vec![HandKeyframe {
-            t: 0.0,
-            position: [0.0; 3],
-            yaw_deg: 0.0,
-            pitch_deg: 0.0,
-            roll_deg: 0.0,
-            grip: 0.0,
-            label: "rest".into(),
-        }];
+        let mut keyframes = vec![HandKeyframe::at_start(0.0, "rest")];
         for (t, world_from_tool, gripper) in driver.waypoint_targets() {
             let d = ((base_from_world * world_from_tool).translation.vector
                 - base_from_home_tool.translation.vector)

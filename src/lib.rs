@@ -14,6 +14,7 @@
 
 pub mod estimate;
 pub mod glove;
+pub mod record;
 pub mod robot;
 pub mod scenario;
 pub mod session;

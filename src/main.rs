@@ -8,9 +8,10 @@ use clap::{Args, Parser, Subcommand};
 
 use glovetwin::estimate::EstimatorKind;
 use glovetwin::glove::{SensorProfile, read_raw_stream};
+use glovetwin::record;
 use glovetwin::robot::{Chain, PackagePaths, Robot, RobotConfig, Urdf};
 use glovetwin::scenario::Scenario;
-use glovetwin::session::{accuracy, demo, offline, placement};
+use glovetwin::session::{accuracy, demo, offline, placement, replay};
 use glovetwin::world::SceneConfig;
 
 #[derive(Parser)]
@@ -37,6 +38,41 @@ enum Command {
     /// Glove tools: estimator accuracy, offline estimation of logged streams.
     #[command(subcommand)]
     Glove(GloveCommand),
+    /// A short summary of a recording: duration, topics, message counts, robot, outcome.
+    Info(InfoArgs),
+    /// Rewrite a truncated or damaged recording as a well-formed file, keeping all it can read.
+    Recover(RecoverArgs),
+    /// Replay a recording: its recorded states, or (`--resim`) a re-run from its raw glove input.
+    Replay(ReplayArgs),
+}
+
+#[derive(Args)]
+struct InfoArgs {
+    file: PathBuf,
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+struct RecoverArgs {
+    input: PathBuf,
+    output: PathBuf,
+}
+
+#[derive(Args)]
+struct ReplayArgs {
+    file: PathBuf,
+    /// Re-run the session from its recorded raw glove input through the current pipeline.
+    #[arg(long)]
+    resim: bool,
+    /// With --resim: another estimator than the recorded one.
+    #[arg(long, value_enum)]
+    estimator: Option<EstimatorKind>,
+    /// With --resim: record the re-run here.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Subcommand)]
@@ -142,6 +178,16 @@ struct DemoArgs {
     /// Print the outcome as JSON.
     #[arg(long)]
     json: bool,
+    /// Record the session here (default: recordings/<UTC time>-demo.mcap, or the directory in
+    /// GLOVETWIN_RECORDINGS).
+    #[arg(long, conflicts_with = "no_record")]
+    record: Option<PathBuf>,
+    /// Do not record the session.
+    #[arg(long)]
+    no_record: bool,
+    /// Run paced against the wall clock (1 = real time), as a live session would.
+    #[arg(long)]
+    pace: Option<f64>,
 }
 
 #[derive(Subcommand)]
@@ -198,6 +244,9 @@ fn main() -> ExitCode {
         Command::Glove(GloveCommand::Estimate(args)) => {
             run_estimate(args).map(|()| ExitCode::SUCCESS)
         }
+        Command::Info(args) => run_info(args).map(|()| ExitCode::SUCCESS),
+        Command::Recover(args) => run_recover(args),
+        Command::Replay(args) => run_replay(args),
     };
     match result {
         Ok(code) => code,
@@ -267,13 +316,146 @@ fn run_demo(args: DemoArgs) -> Result<ExitCode> {
     if let Some(xy) = args.ball {
         options.scene.ball.position = xy;
     }
+    if !args.no_record {
+        let path = match &args.record {
+            Some(p) => p.clone(),
+            None => default_recording_path("demo"),
+        };
+        options.record = Some(path);
+    }
+    options.pace = args.pace;
+    options.metadata.set(
+        "command_line",
+        std::env::args().collect::<Vec<_>>().join(" "),
+    );
+    options.metadata.set(
+        "ball_seed",
+        args.seed.map(|s| s.to_string()).unwrap_or_default(),
+    );
     let report = demo::run(robot, &options)?;
+    if let Some(e) = &report.recording_error {
+        eprintln!("warning: recording failed: {e}");
+    }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         print_report(&report);
     }
     Ok(if report.grasp.success && report.world_sane {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
+}
+
+/// `recordings/<UTC time>-<kind>.mcap`, or under `GLOVETWIN_RECORDINGS`.
+fn default_recording_path(kind: &str) -> PathBuf {
+    let dir = std::env::var_os("GLOVETWIN_RECORDINGS")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("recordings"));
+    let stamp = humantime::format_rfc3339_millis(std::time::SystemTime::now())
+        .to_string()
+        .replace([':', '-'], "")
+        .replace('.', "-");
+    dir.join(format!("{stamp}-{kind}.mcap"))
+}
+
+fn run_info(args: InfoArgs) -> Result<()> {
+    let rec = record::read(&args.file)?;
+    let summary = replay::summarise(&rec)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&summary)?);
+        return Ok(());
+    }
+    println!("{}", args.file.display());
+    println!("  duration   {:.2} s", summary.duration);
+    println!("  robot      {}", summary.robot);
+    println!("  input      {}", summary.input);
+    if let Some(t) = &summary.truncated {
+        println!("  truncated  yes: {t}");
+    }
+    println!(
+        "  outcome    grasp {}, {} events, {} drops",
+        if summary.grasp_success {
+            "success"
+        } else {
+            "none"
+        },
+        summary.events,
+        summary.drops
+    );
+    println!("  topics");
+    for (name, t) in &rec.topics {
+        println!(
+            "    {:<16} {:>7} msgs  {:<26} {}",
+            name, t.count, t.schema, t.message_encoding
+        );
+    }
+    println!(
+        "  attachments {}",
+        rec.attachments
+            .iter()
+            .map(|a| a.0.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    Ok(())
+}
+
+fn run_recover(args: RecoverArgs) -> Result<ExitCode> {
+    let rec = record::recover(&args.input, &args.output)?;
+    let n = rec.messages.len();
+    match &rec.truncated {
+        Some(why) => println!(
+            "recovered {n} messages ({:.2} s) into {}; the input stopped early: {why}",
+            rec.duration(),
+            args.output.display()
+        ),
+        None => println!(
+            "copied {n} messages ({:.2} s) into {}; the input was complete",
+            rec.duration(),
+            args.output.display()
+        ),
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn run_replay(args: ReplayArgs) -> Result<ExitCode> {
+    let rec = record::read(&args.file)?;
+    if let Some(why) = &rec.truncated {
+        eprintln!(
+            "warning: {} is truncated ({why}); replaying what it holds",
+            args.file.display()
+        );
+    }
+    if !args.resim {
+        for line in replay::playback(&rec)? {
+            println!("{line}");
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
+    let outcome = replay::resim(&rec, args.estimator, args.out.as_deref())?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&outcome)?);
+    } else {
+        println!(
+            "resim of {}: grasp {}; {} joint states compared, {} differ; grasp events {}",
+            args.file.display(),
+            if outcome.report.grasp.success {
+                "success"
+            } else {
+                "none"
+            },
+            outcome.compared,
+            outcome.differing,
+            if outcome.same_events {
+                "identical"
+            } else {
+                "DIFFERENT"
+            }
+        );
+    }
+    Ok(if outcome.identical() {
         ExitCode::SUCCESS
     } else {
         ExitCode::FAILURE

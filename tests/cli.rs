@@ -3,9 +3,15 @@
 use std::path::Path;
 use std::process::{Command, Output};
 
+/// Sessions record by default: keep the tests' recordings out of the repository.
+fn recordings_dir() -> std::path::PathBuf {
+    std::env::temp_dir().join(format!("glovetwin-cli-tests-{}", std::process::id()))
+}
+
 fn glovetwin(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_glovetwin"))
         .args(args)
+        .env("GLOVETWIN_RECORDINGS", recordings_dir())
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
         .unwrap_or_else(|e| panic!("cannot run glovetwin: {e}"))

@@ -5,12 +5,12 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use super::RobotError;
 use super::model::{JointKind, Pose, RobotModel};
 
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RobotConfig {
     /// The URDF, relative to the config file, used when no URDF is given on the command line.
@@ -32,7 +32,7 @@ pub struct RobotConfig {
     pub packages: HashMap<String, PathBuf>,
 }
 
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct OriginConfig {
     #[serde(default)]
@@ -50,7 +50,7 @@ impl OriginConfig {
     }
 }
 
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct GripperConfig {
     /// Finger joint values when open, in `finger_joints` order.

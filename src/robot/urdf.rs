@@ -42,6 +42,8 @@ impl PackagePaths {
 pub struct Urdf {
     /// Where it came from (a path, or a name for an embedded URDF), for messages.
     pub origin: String,
+    /// The URDF text as read (recordings attach it).
+    pub source: String,
     pub model: RobotModel,
     pub description: urdf_rs::Robot,
 }
@@ -74,6 +76,7 @@ impl Urdf {
         resolve_meshes(&mut description, origin, base_dir, packages)?;
         Ok(Self {
             origin: origin.to_string(),
+            source: xml.to_string(),
             model,
             description,
         })

@@ -5,7 +5,7 @@
 //! relative to an anchor (the ball's starting place), so one script serves every ball position.
 
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use crate::robot::{GripperCommand, IkWeights, Pose};
 
@@ -17,7 +17,7 @@ pub enum ScenarioError {
     Invalid { origin: String, message: String },
 }
 
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
     pub name: String,
@@ -28,7 +28,7 @@ pub struct Scenario {
     pub waypoints: Vec<Waypoint>,
 }
 
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Waypoint {
     /// Time of arrival (s from the start).

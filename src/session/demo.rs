@@ -8,6 +8,7 @@ use serde::Serialize;
 use crate::estimate::{EstimatorKind, GripCalibration, GripEstimator, HandEstimate};
 use crate::glove::SensorProfile;
 use crate::glove::synthetic::{HandKeyframe, HandMotion, SyntheticOptions, generate};
+use crate::record::{JointStateMsg, Recorder, SessionMetadata};
 use crate::robot::{ArmController, GripperCommand, IkOptions, IkWeights, Pose, Robot};
 use crate::scenario::{Scenario, ScriptedDriver};
 use crate::teleop::{MappingConfig, Teleop, clutch_gesture};
@@ -28,6 +29,13 @@ pub struct DemoOptions {
     pub tail: f64,
     pub criteria: GraspCriteria,
     pub input: DemoInput,
+    /// Record the session to this MCAP file.
+    pub record: Option<std::path::PathBuf>,
+    /// Extra session metadata for the recording (command line, …).
+    pub metadata: SessionMetadata,
+    /// Pace the session against the wall clock (1.0 = real time; `None` = as fast as it
+    /// runs). Only the pacing uses the clock: the simulation itself never reads it.
+    pub pace: Option<f64>,
 }
 
 /// What drives the arm.
@@ -38,6 +46,14 @@ pub enum DemoInput {
     /// A hand wearing a synthetic glove performs the scenario; the estimator and the teleop
     /// mapping turn its sensor readings into tool targets.
     Glove(Box<GloveInput>),
+    /// A recorded raw glove stream, replayed through the current pipeline (`replay --resim`).
+    Recorded(Box<RecordedInput>),
+}
+
+#[derive(Clone, Debug)]
+pub struct RecordedInput {
+    pub glove: GloveInput,
+    pub samples: Vec<crate::glove::RawSample>,
 }
 
 #[derive(Clone, Debug)]
@@ -93,6 +109,9 @@ impl DemoOptions {
             tail: 0.5,
             criteria: GraspCriteria::default(),
             input: DemoInput::Direct,
+            record: None,
+            metadata: SessionMetadata::new(),
+            pace: None,
         }
     }
 }
@@ -131,11 +150,31 @@ pub struct DemoReport {
     pub final_arm_q: Vec<f64>,
     /// Present when a glove drove the arm.
     pub glove: Option<GloveReport>,
+    /// Where the session was recorded, and why recording stopped if it failed.
+    pub recording: Option<String>,
+    pub recording_error: Option<String>,
+}
+
+/// Records through `recorder` unless it already failed; a failure stops the recording (the
+/// session goes on) and is kept for the report.
+fn record(
+    recorder: &mut Option<Recorder>,
+    error: &mut Option<String>,
+    f: impl FnOnce(&mut Recorder) -> Result<(), crate::record::RecordError>,
+) {
+    if let Some(r) = recorder.as_mut()
+        && let Err(e) = f(r)
+    {
+        tracing::warn!("recording stopped: {e}");
+        *error = Some(e.to_string());
+        *recorder = None;
+    }
 }
 
 /// The glove path of one demo: synthetic glove → estimator → grip → teleop.
 struct GlovePath {
     samples: Vec<crate::glove::GloveSample>,
+    /// Truth per sample, for synthetic gloves (empty for a recorded stream).
     truth: Vec<crate::glove::synthetic::HandTruth>,
     next: usize,
     estimator: Box<dyn crate::estimate::Estimator>,
@@ -205,6 +244,16 @@ impl GlovePath {
                 quantise: true,
             },
         );
+        Self::with_samples(input, session.samples, session.truth, base_from_home_tool)
+    }
+
+    /// A glove path over given samples (a recorded stream; `truth` may be empty).
+    fn with_samples(
+        input: &GloveInput,
+        samples: Vec<crate::glove::GloveSample>,
+        truth: Vec<crate::glove::synthetic::HandTruth>,
+        base_from_home_tool: &Pose,
+    ) -> Self {
         let calibration = GripCalibration {
             open: input.profile.flex_open.clone(),
             closed: input.profile.flex_closed.clone(),
@@ -212,8 +261,8 @@ impl GlovePath {
         let mut mapping = input.mapping.clone();
         mapping.map_orientation = mapping.map_orientation && input.estimator == EstimatorKind::Full;
         Self {
-            samples: session.samples,
-            truth: session.truth,
+            samples,
+            truth,
             next: 0,
             estimator: input.estimator.build(&input.profile),
             grip: GripEstimator::new(calibration),
@@ -239,15 +288,30 @@ impl GlovePath {
     }
 
     /// Feeds every sample up to time `t`; returns the tool target and gripper command.
-    fn tick(&mut self, t: f64, scripted: &Pose) -> (Pose, GripperCommand) {
+    fn tick(
+        &mut self,
+        t: f64,
+        scripted: &Pose,
+        recorder: &mut Option<Recorder>,
+        rec_error: &mut Option<String>,
+    ) -> (Pose, GripperCommand) {
         while self.next < self.samples.len() && self.samples[self.next].t <= t + 1e-9 {
             let s = &self.samples[self.next];
-            let truth = &self.truth[self.next];
             self.last = self.estimator.update(s);
             let g = self.grip.update(s.t, &s.flex);
+            let clutch = clutch_gesture(&g.channels, self.clutch_threshold);
+            let truth = self.truth.get(self.next);
+            record(recorder, rec_error, |r| {
+                r.glove_raw(&s.raw)?;
+                if let Some(truth) = truth {
+                    r.glove_truth(truth)?;
+                }
+                r.hand(&self.last)?;
+                r.grip(s.t, &g, clutch)
+            });
             self.channels = g.channels;
             self.closed = g.closed;
-            if self.last.calibrated {
+            if let Some(truth) = truth.filter(|_| self.last.calibrated) {
                 let dp = (self.last.position - truth.position).norm();
                 let dr = self
                     .last
@@ -296,6 +360,61 @@ impl GlovePath {
     }
 }
 
+/// Everything a replay needs to run the session again, as metadata entries.
+fn describe_session(m: &mut SessionMetadata, o: &DemoOptions, world: &World) {
+    let json = |v: &dyn erased::Json| v.to_json();
+    m.set("session", "demo")
+        .set("physics_hz", o.scene.physics_hz.to_string())
+        .set("control_hz", o.control_hz.to_string())
+        .set("tail", o.tail.to_string())
+        .set("scene", toml::to_string(&o.scene).unwrap_or_default())
+        .set("scenario", json(&o.scenario))
+        .set(
+            "anchor",
+            serde_json::to_string(&o.anchor).unwrap_or_default(),
+        )
+        .set("robot", world.robot().model().name.clone())
+        .set("robot_urdf_origin", world.robot().urdf.origin.clone())
+        .set(
+            "robot_config",
+            toml::to_string(&world.robot().config).unwrap_or_default(),
+        );
+    let glove = match &o.input {
+        DemoInput::Direct => None,
+        DemoInput::Glove(g) => Some((g.as_ref(), "synthetic")),
+        DemoInput::Recorded(r) => Some((&r.glove, "recorded")),
+    };
+    match glove {
+        None => {
+            m.set("input", "direct");
+        }
+        Some((g, kind)) => {
+            m.set("input", kind)
+                .set("profile", g.profile.name.clone())
+                .set("estimator", g.estimator.name())
+                .set("noise_seed", g.seed.to_string())
+                .set("noise", g.noise.to_string())
+                .set("rest", g.rest.to_string())
+                .set(
+                    "mapping",
+                    serde_json::to_string(&g.mapping).unwrap_or_default(),
+                );
+        }
+    }
+}
+
+mod erased {
+    /// JSON of anything serialisable, for metadata entries.
+    pub trait Json {
+        fn to_json(&self) -> String;
+    }
+    impl<T: serde::Serialize> Json for T {
+        fn to_json(&self) -> String {
+            serde_json::to_string(self).unwrap_or_default()
+        }
+    }
+}
+
 /// Runs the demo to the end and reports its outcome.
 pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError> {
     let wall = Instant::now();
@@ -332,6 +451,56 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
             )),
             g.rest,
         ),
+        DemoInput::Recorded(r) => {
+            let samples = r
+                .samples
+                .iter()
+                .map(|raw| r.glove.profile.to_si(raw))
+                .collect();
+            (
+                Some(GlovePath::with_samples(
+                    &r.glove,
+                    samples,
+                    Vec::new(),
+                    &base_from_home_tool,
+                )),
+                r.glove.rest,
+            )
+        }
+    };
+    let mut rec_error: Option<String> = None;
+    let mut recorder = match &options.record {
+        Some(path) => {
+            let mut metadata = options.metadata.clone();
+            describe_session(&mut metadata, options, &world);
+            let urdf = world.robot().urdf.source.clone();
+            match Recorder::create(
+                path,
+                &metadata,
+                &[(
+                    "robot.urdf".into(),
+                    "application/xml".into(),
+                    urdf.into_bytes(),
+                )],
+            ) {
+                Ok(r) => Some(r),
+                Err(e) => {
+                    tracing::warn!("not recording: {e}");
+                    rec_error = Some(e.to_string());
+                    None
+                }
+            }
+        }
+        None => None,
+    };
+    let mut events_recorded = 0usize;
+    let joint_names: Vec<String> = {
+        let c = &world.robot().config;
+        c.arm_joints
+            .iter()
+            .chain(&c.finger_joints)
+            .cloned()
+            .collect()
     };
     let steps_per_tick = (options.scene.physics_hz / options.control_hz)
         .round()
@@ -353,13 +522,19 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
 
     while world.time() < end - 1e-9 {
         let t = world.time();
+        if let Some(pace) = options.pace.filter(|p| *p > 0.0 && p.is_finite()) {
+            let due = std::time::Duration::from_secs_f64(t / pace);
+            if let Some(wait) = due.checked_sub(wall.elapsed()) {
+                std::thread::sleep(wait);
+            }
+        }
         let target = driver.sample(t - offset);
         let state = world.state();
         let scripted = base_from_world * target.world_from_tool;
         let (base_from_tool, gripper, weights) = match glove.as_mut() {
             None => (scripted, target.gripper, target.weights),
             Some(g) => {
-                let (pose, gripper) = g.tick(t, &scripted);
+                let (pose, gripper) = g.tick(t, &scripted, &mut recorder, &mut rec_error);
                 // A top-down grasp leaves the rotation about the tool's axis free, as the
                 // scenario does.
                 let weights = IkWeights {
@@ -382,6 +557,34 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
             max_tracking_at = t;
         }
         let gripper_closed = gripper == GripperCommand::Closed;
+        if recorder.is_some() {
+            let joints = JointStateMsg {
+                t,
+                names: joint_names.clone(),
+                position: state
+                    .arm_q
+                    .iter()
+                    .chain(&state.fingers_q)
+                    .copied()
+                    .collect(),
+                velocity: state
+                    .arm_qd
+                    .iter()
+                    .copied()
+                    .chain(state.fingers_q.iter().map(|_| f64::NAN))
+                    .map(|v| if v.is_finite() { v } else { 0.0 })
+                    .collect(),
+                target: out.arm.iter().chain(&out.fingers).copied().collect(),
+            };
+            let v = state.ball_velocity;
+            let links = world.link_poses();
+            record(&mut recorder, &mut rec_error, |r| {
+                r.tool_target(t, &base_from_tool, &out.ik)?;
+                r.joints(&joints)?;
+                r.tf(t, &links, &state.world_from_ball, [v.x, v.y, v.z])?;
+                r.contacts(t, &state.finger_contacts, &state.finger_forces)
+            });
+        }
         world.command(&JointTargets {
             arm: out.arm,
             fingers: out.fingers,
@@ -403,6 +606,14 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
                 break;
             }
         }
+        let events = &monitor.summary().events;
+        if events.len() > events_recorded {
+            let new: Vec<_> = events[events_recorded..].to_vec();
+            events_recorded = events.len();
+            record(&mut recorder, &mut rec_error, |r| {
+                new.iter().try_for_each(|e| r.grasp_event(e))
+            });
+        }
         if !sane {
             break;
         }
@@ -419,6 +630,16 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
             (false, _) => lifted_ball_in_tool = None,
         }
     }
+    let recording = match recorder.take() {
+        Some(r) => match r.finish() {
+            Ok(()) => options.record.as_ref().map(|p| p.display().to_string()),
+            Err(e) => {
+                rec_error = Some(e.to_string());
+                None
+            }
+        },
+        None => None,
+    };
     let final_state = world.state();
     let ball_end = final_state.world_from_ball.translation.vector;
     let wall_time = wall.elapsed().as_secs_f64();
@@ -449,5 +670,7 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
         world_sane: sane,
         final_arm_q: final_state.arm_q,
         glove: glove.as_ref().map(GlovePath::report),
+        recording,
+        recording_error: rec_error,
     })
 }

@@ -5,3 +5,4 @@ pub mod accuracy;
 pub mod demo;
 pub mod offline;
 pub mod placement;
+pub mod replay;

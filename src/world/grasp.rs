@@ -5,7 +5,7 @@
 //! contact with a lifted ball while the gripper is still closed is a drop; lowering it while
 //! holding is not; opening the gripper is a release.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Copy, Debug)]
 pub struct GraspCriteria {
@@ -24,7 +24,7 @@ impl Default for GraspCriteria {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum GraspEventKind {
     /// The gripper was commanded closed.
@@ -41,7 +41,7 @@ pub enum GraspEventKind {
     Released,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GraspEvent {
     /// Session time (s).
     pub t: f64,

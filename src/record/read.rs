@@ -1,0 +1,199 @@
+//! Reading recordings back, whole or truncated, and rewriting a damaged one.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::de::DeserializeOwned;
+
+use super::RecordError;
+use super::write::{Recorder, SessionMetadata};
+
+const MAGIC: &[u8] = b"\x89MCAP0\r\n";
+
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct TopicInfo {
+    pub schema: String,
+    pub schema_encoding: String,
+    pub message_encoding: String,
+    pub count: usize,
+    pub first_ns: u64,
+    pub last_ns: u64,
+}
+
+/// Everything read from one file.
+#[derive(Clone, Debug)]
+pub struct Recording {
+    pub path: String,
+    /// Metadata records by name (`glovetwin.session` holds the session's parameters).
+    pub metadata: BTreeMap<String, BTreeMap<String, String>>,
+    /// Attachments: name, media type, bytes.
+    pub attachments: Vec<(String, String, Vec<u8>)>,
+    pub topics: BTreeMap<String, TopicInfo>,
+    /// Every message, in file order: topic, log time (ns), payload.
+    pub messages: Vec<(String, u64, Vec<u8>)>,
+    /// Set when reading stopped before the end of a well-formed file: why.
+    pub truncated: Option<String>,
+    /// Schemas by name: encoding and data (for rewriting).
+    schemas: BTreeMap<String, (String, Vec<u8>)>,
+}
+
+impl Recording {
+    /// The session metadata (empty when the file has none).
+    pub fn session(&self) -> BTreeMap<String, String> {
+        self.metadata
+            .get("glovetwin.session")
+            .cloned()
+            .unwrap_or_default()
+    }
+
+    /// Decodes every JSON message of `topic`; a message that does not decode is an error that
+    /// names the topic and its index.
+    pub fn json<T: DeserializeOwned>(&self, topic: &str) -> Result<Vec<T>, RecordError> {
+        self.messages
+            .iter()
+            .filter(|(t, _, _)| t == topic)
+            .enumerate()
+            .map(|(i, (_, _, data))| {
+                serde_json::from_slice(data).map_err(|e| RecordError::Mcap {
+                    path: self.path.clone(),
+                    message: format!("{topic} message {i}: {e}"),
+                })
+            })
+            .collect()
+    }
+
+    /// Session duration covered by messages (s).
+    pub fn duration(&self) -> f64 {
+        let first = self.topics.values().map(|t| t.first_ns).min().unwrap_or(0);
+        let last = self.topics.values().map(|t| t.last_ns).max().unwrap_or(0);
+        last.saturating_sub(first) as f64 * 1e-9
+    }
+}
+
+/// Reads a recording file.
+pub fn read(path: &Path) -> Result<Recording, RecordError> {
+    let bytes = std::fs::read(path).map_err(|source| RecordError::Io {
+        path: path.display().to_string(),
+        source,
+    })?;
+    read_bytes(&bytes, &path.display().to_string())
+}
+
+/// Reads a recording from memory. A file cut off mid-write yields everything up to its last
+/// complete chunk, with `truncated` saying why it stopped; a file that is not MCAP is an error.
+pub fn read_bytes(bytes: &[u8], path: &str) -> Result<Recording, RecordError> {
+    if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
+        return Err(RecordError::NotMcap {
+            path: path.into(),
+            message: "no MCAP magic at the start".into(),
+        });
+    }
+    let mut rec = Recording {
+        path: path.into(),
+        metadata: BTreeMap::new(),
+        attachments: Vec::new(),
+        topics: BTreeMap::new(),
+        messages: Vec::new(),
+        truncated: None,
+        schemas: BTreeMap::new(),
+    };
+    let reader = mcap::read::ChunkFlattener::new_with_options(
+        bytes,
+        mcap::read::Options::IgnoreEndMagic.into(),
+    )
+    .map_err(|e| RecordError::NotMcap {
+        path: path.into(),
+        message: e.to_string(),
+    })?;
+    let mut schemas: BTreeMap<u16, (String, String, Vec<u8>)> = BTreeMap::new();
+    let mut channels: BTreeMap<u16, (String, u16, String)> = BTreeMap::new();
+    let mut ended = false;
+    for record in reader {
+        let record = match record {
+            Ok(r) => r,
+            Err(e) => {
+                rec.truncated = Some(e.to_string());
+                break;
+            }
+        };
+        use mcap::records::Record;
+        match record {
+            Record::Schema { header, data } => {
+                rec.schemas.insert(
+                    header.name.clone(),
+                    (header.encoding.clone(), data.to_vec()),
+                );
+                schemas.insert(header.id, (header.name, header.encoding, data.into_owned()));
+            }
+            Record::Channel(c) => {
+                channels.insert(c.id, (c.topic, c.schema_id, c.message_encoding));
+            }
+            Record::Message { header, data } => {
+                let Some((topic, schema_id, encoding)) = channels.get(&header.channel_id) else {
+                    rec.truncated =
+                        Some(format!("message on unknown channel {}", header.channel_id));
+                    break;
+                };
+                let (schema, schema_encoding) = schemas
+                    .get(schema_id)
+                    .map(|s| (s.0.clone(), s.1.clone()))
+                    .unwrap_or_default();
+                let info = rec.topics.entry(topic.clone()).or_insert(TopicInfo {
+                    schema,
+                    schema_encoding,
+                    message_encoding: encoding.clone(),
+                    count: 0,
+                    first_ns: header.log_time,
+                    last_ns: header.log_time,
+                });
+                info.count += 1;
+                info.first_ns = info.first_ns.min(header.log_time);
+                info.last_ns = info.last_ns.max(header.log_time);
+                rec.messages
+                    .push((topic.clone(), header.log_time, data.into_owned()));
+            }
+            Record::Metadata(m) => {
+                rec.metadata.insert(m.name, m.metadata);
+            }
+            Record::Attachment { header, data, .. } => {
+                rec.attachments
+                    .push((header.name, header.media_type, data.into_owned()))
+            }
+            Record::DataEnd(_) => ended = true,
+            _ => {}
+        }
+    }
+    if rec.truncated.is_none() && !ended {
+        rec.truncated =
+            Some("the file ends before its data-end record (the session did not finish)".into());
+    }
+    if rec.truncated.is_none() && !bytes.ends_with(MAGIC) {
+        rec.truncated = Some("the data is complete but the file does not end with the MCAP magic (its summary or footer is cut)".into());
+    }
+    Ok(rec)
+}
+
+/// Reads a damaged or truncated recording and writes everything that could be read to `out`
+/// as a well-formed, indexed file. Returns what was recovered.
+pub fn recover(input: &Path, out: &Path) -> Result<Recording, RecordError> {
+    let rec = read(input)?;
+    let mut metadata = SessionMetadata {
+        entries: rec.session(),
+    };
+    if let Some(why) = &rec.truncated {
+        metadata
+            .set("recovered_from", input.display().to_string())
+            .set("recovery_reason", why.clone());
+    }
+    let mut writer = Recorder::create(out, &metadata, &rec.attachments)?;
+    for (topic, log_time, data) in &rec.messages {
+        let info = &rec.topics[topic];
+        let schema = rec
+            .schemas
+            .get(&info.schema)
+            .map(|(enc, data)| (info.schema.clone(), enc.clone(), data.clone()));
+        writer.raw(topic, &info.message_encoding, schema, *log_time, data)?;
+    }
+    writer.finish()?;
+    Ok(rec)
+}

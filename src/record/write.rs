@@ -1,0 +1,452 @@
+//! Writing a session to MCAP.
+
+use std::collections::{BTreeMap, HashMap};
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::Path;
+
+use foxglove::Encode;
+use foxglove::messages::{
+    FrameTransform, FrameTransforms, Log, PoseInFrame, Quaternion, Timestamp, Vector3,
+};
+use serde::Serialize;
+
+use super::RecordError;
+use super::messages::{
+    BallMsg, ContactsMsg, GripMsg, HandEstimateMsg, HandTruthMsg, IkMsg, JointStateMsg,
+};
+use super::topics::{self, Topic};
+use crate::estimate::{GripEstimate, HandEstimate};
+use crate::glove::RawSample;
+use crate::glove::synthetic::HandTruth;
+use crate::robot::{IkSolution, Pose};
+use crate::world::GraspEvent;
+
+/// What the `glovetwin.session` metadata record holds: version, git hash, command line and every
+/// parameter a replay needs.
+#[derive(Clone, Debug, Default)]
+pub struct SessionMetadata {
+    pub entries: BTreeMap<String, String>,
+}
+
+impl SessionMetadata {
+    pub fn new() -> Self {
+        let mut entries = BTreeMap::new();
+        entries.insert("glovetwin_version".into(), env!("CARGO_PKG_VERSION").into());
+        entries.insert(
+            "git_hash".into(),
+            option_env!("GLOVETWIN_GIT_HASH")
+                .unwrap_or("unknown")
+                .into(),
+        );
+        Self { entries }
+    }
+
+    pub fn set(&mut self, key: &str, value: impl Into<String>) -> &mut Self {
+        self.entries.insert(key.to_string(), value.into());
+        self
+    }
+}
+
+/// Session time (s) → MCAP nanoseconds (negative and non-finite times clamp to 0).
+fn nanos(t: f64) -> u64 {
+    if t.is_finite() && t > 0.0 {
+        (t * 1e9).round() as u64
+    } else {
+        0
+    }
+}
+
+fn stamp(t: f64) -> Option<Timestamp> {
+    let ns = nanos(t);
+    Timestamp::new_checked(
+        u32::try_from(ns / 1_000_000_000).unwrap_or(u32::MAX),
+        (ns % 1_000_000_000) as u32,
+    )
+}
+
+fn fox_pose(p: &Pose) -> foxglove::messages::Pose {
+    let t = p.translation.vector;
+    let q = p.rotation.coords;
+    foxglove::messages::Pose {
+        position: Some(Vector3 {
+            x: t.x,
+            y: t.y,
+            z: t.z,
+        }),
+        orientation: Some(Quaternion {
+            x: q.x,
+            y: q.y,
+            z: q.z,
+            w: q.w,
+        }),
+    }
+}
+
+fn quat(q: &nalgebra::UnitQuaternion<f64>) -> [f64; 4] {
+    let c = q.coords;
+    [c.x, c.y, c.z, c.w]
+}
+
+/// Writes one session. Dropping it without [`Recorder::finish`] leaves a file whose complete
+/// chunks [`super::read`] still reads.
+pub struct Recorder {
+    path: String,
+    writer: mcap::Writer<BufWriter<File>>,
+    channels: HashMap<&'static str, u16>,
+    raw_channels: HashMap<String, u16>,
+    sequence: u32,
+    last_flush: u64,
+}
+
+/// Close a chunk at least this often (ns of session time): what a crash can lose.
+const FLUSH_EVERY: u64 = 1_000_000_000;
+
+impl Recorder {
+    /// Creates `path` (and its directory) and writes the session metadata and attachments.
+    pub fn create(
+        path: &Path,
+        metadata: &SessionMetadata,
+        attachments: &[(String, String, Vec<u8>)],
+    ) -> Result<Self, RecordError> {
+        let shown = path.display().to_string();
+        let io = |source| RecordError::Io {
+            path: shown.clone(),
+            source,
+        };
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(io)?;
+        }
+        let file = File::create(path).map_err(io)?;
+        let mcap_err = |e: mcap::McapError| RecordError::Mcap {
+            path: shown.clone(),
+            message: e.to_string(),
+        };
+        let options = mcap::WriteOptions::new()
+            .compression(Some(mcap::Compression::Zstd))
+            .profile("")
+            .library(concat!("glovetwin ", env!("CARGO_PKG_VERSION")));
+        let mut writer = options.create(BufWriter::new(file)).map_err(mcap_err)?;
+        writer
+            .write_metadata(&mcap::records::Metadata {
+                name: "glovetwin.session".into(),
+                metadata: metadata.entries.clone(),
+            })
+            .map_err(mcap_err)?;
+        for (name, media_type, data) in attachments {
+            writer
+                .attach(&mcap::Attachment {
+                    log_time: 0,
+                    create_time: 0,
+                    name: name.clone(),
+                    media_type: media_type.clone(),
+                    data: std::borrow::Cow::Borrowed(data),
+                })
+                .map_err(mcap_err)?;
+        }
+        Ok(Self {
+            path: shown,
+            writer,
+            channels: HashMap::new(),
+            raw_channels: HashMap::new(),
+            sequence: 0,
+            last_flush: 0,
+        })
+    }
+
+    fn mcap_err(&self, e: mcap::McapError) -> RecordError {
+        RecordError::Mcap {
+            path: self.path.clone(),
+            message: e.to_string(),
+        }
+    }
+
+    fn channel(
+        &mut self,
+        topic: &'static str,
+        schema: Option<foxglove::Schema>,
+    ) -> Result<u16, RecordError> {
+        if let Some(&id) = self.channels.get(topic) {
+            return Ok(id);
+        }
+        let info: &Topic = topics::find(topic).ok_or_else(|| RecordError::Encode {
+            what: "unknown topic",
+            message: topic.into(),
+        })?;
+        let schema_id = match schema {
+            Some(s) => self.writer.add_schema(&s.name, &s.encoding, &s.data),
+            None => {
+                let json_schema = format!(r#"{{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"{}","description":"{}","type":"object"}}"#, info.schema, info.what);
+                self.writer.add_schema(info.schema, "jsonschema", json_schema.as_bytes())
+            }
+        }
+        .map_err(|e| self.mcap_err(e))?;
+        let id = self
+            .writer
+            .add_channel(schema_id, topic, info.encoding, &BTreeMap::new())
+            .map_err(|e| self.mcap_err(e))?;
+        self.channels.insert(topic, id);
+        Ok(id)
+    }
+
+    fn write_bytes(&mut self, channel_id: u16, t: f64, data: &[u8]) -> Result<(), RecordError> {
+        self.write_at(channel_id, nanos(t), data)
+    }
+
+    fn write_at(&mut self, channel_id: u16, log_time: u64, data: &[u8]) -> Result<(), RecordError> {
+        self.sequence = self.sequence.wrapping_add(1);
+        let header = mcap::records::MessageHeader {
+            channel_id,
+            sequence: self.sequence,
+            log_time,
+            publish_time: log_time,
+        };
+        self.writer
+            .write_to_known_channel(&header, data)
+            .map_err(|e| self.mcap_err(e))?;
+        if log_time >= self.last_flush + FLUSH_EVERY {
+            self.writer.flush().map_err(|e| self.mcap_err(e))?;
+            self.last_flush = log_time;
+        }
+        Ok(())
+    }
+
+    fn json<T: Serialize>(
+        &mut self,
+        topic: &'static str,
+        t: f64,
+        value: &T,
+    ) -> Result<(), RecordError> {
+        let id = self.channel(topic, None)?;
+        let data = serde_json::to_vec(value).map_err(|e| RecordError::Encode {
+            what: "json",
+            message: e.to_string(),
+        })?;
+        self.write_bytes(id, t, &data)
+    }
+
+    fn proto<T: Encode>(
+        &mut self,
+        topic: &'static str,
+        t: f64,
+        value: &T,
+    ) -> Result<(), RecordError> {
+        let id = self.channel(topic, T::get_schema())?;
+        let mut data = Vec::new();
+        value.encode(&mut data).map_err(|e| RecordError::Encode {
+            what: "protobuf",
+            message: e.to_string(),
+        })?;
+        self.write_bytes(id, t, &data)
+    }
+
+    pub fn glove_raw(&mut self, raw: &RawSample) -> Result<(), RecordError> {
+        self.json(topics::GLOVE_RAW, raw.t, raw)
+    }
+
+    pub fn glove_truth(&mut self, truth: &HandTruth) -> Result<(), RecordError> {
+        let p = truth.position;
+        self.json(
+            topics::GLOVE_TRUTH,
+            truth.t,
+            &HandTruthMsg {
+                t: truth.t,
+                position: [p.x, p.y, p.z],
+                orientation: quat(&truth.orientation),
+                grip: truth.grip,
+            },
+        )
+    }
+
+    pub fn hand(&mut self, e: &HandEstimate) -> Result<(), RecordError> {
+        let (p, v) = (e.position, e.velocity);
+        self.json(
+            topics::HAND_ESTIMATE,
+            e.t,
+            &HandEstimateMsg {
+                t: e.t,
+                position: [p.x, p.y, p.z],
+                orientation: quat(&e.orientation),
+                velocity: [v.x, v.y, v.z],
+                still: e.still,
+                zupt: e.zupt,
+                calibrated: e.calibrated,
+            },
+        )?;
+        let pose = Pose::from_parts(nalgebra::Translation3::from(e.position), e.orientation);
+        self.proto(
+            topics::HAND_POSE,
+            e.t,
+            &PoseInFrame {
+                timestamp: stamp(e.t),
+                frame_id: "hand_start".into(),
+                pose: Some(fox_pose(&pose)),
+            },
+        )
+    }
+
+    pub fn grip(&mut self, t: f64, g: &GripEstimate, clutch: bool) -> Result<(), RecordError> {
+        self.json(
+            topics::GRIP,
+            t,
+            &GripMsg {
+                t,
+                value: g.value,
+                channels: g.channels.clone(),
+                closed: g.closed,
+                clutch,
+            },
+        )
+    }
+
+    pub fn tool_target(
+        &mut self,
+        t: f64,
+        base_from_tool: &Pose,
+        ik: &IkSolution,
+    ) -> Result<(), RecordError> {
+        self.proto(
+            topics::TOOL_TARGET,
+            t,
+            &PoseInFrame {
+                timestamp: stamp(t),
+                frame_id: "base_link".into(),
+                pose: Some(fox_pose(base_from_tool)),
+            },
+        )?;
+        self.json(
+            topics::IK,
+            t,
+            &IkMsg {
+                t,
+                converged: ik.converged(),
+                position_error: ik.position_error,
+                rotation_error: ik.rotation_error,
+                iterations: ik.iterations,
+                restarts: ik.restarts,
+            },
+        )
+    }
+
+    pub fn joints(&mut self, msg: &JointStateMsg) -> Result<(), RecordError> {
+        self.json(topics::JOINTS, msg.t, msg)
+    }
+
+    /// World → each link, world → ball.
+    pub fn tf(
+        &mut self,
+        t: f64,
+        links: &[(String, Pose)],
+        world_from_ball: &Pose,
+        ball_velocity: [f64; 3],
+    ) -> Result<(), RecordError> {
+        let transform = |child: &str, p: &Pose| {
+            let fp = fox_pose(p);
+            FrameTransform {
+                timestamp: stamp(t),
+                parent_frame_id: "world".into(),
+                child_frame_id: child.into(),
+                translation: fp.position,
+                rotation: fp.orientation,
+            }
+        };
+        let mut transforms: Vec<FrameTransform> =
+            links.iter().map(|(name, p)| transform(name, p)).collect();
+        transforms.push(transform("ball", world_from_ball));
+        self.proto(topics::TF, t, &FrameTransforms { transforms })?;
+        let b = world_from_ball.translation.vector;
+        self.json(
+            topics::BALL,
+            t,
+            &BallMsg {
+                t,
+                position: [b.x, b.y, b.z],
+                orientation: quat(&world_from_ball.rotation),
+                velocity: ball_velocity,
+            },
+        )?;
+        self.proto(
+            topics::BALL_POSE,
+            t,
+            &PoseInFrame {
+                timestamp: stamp(t),
+                frame_id: "world".into(),
+                pose: Some(fox_pose(world_from_ball)),
+            },
+        )
+    }
+
+    pub fn contacts(
+        &mut self,
+        t: f64,
+        fingers: &[bool],
+        forces: &[f64],
+    ) -> Result<(), RecordError> {
+        self.json(
+            topics::CONTACTS,
+            t,
+            &ContactsMsg {
+                t,
+                fingers: fingers.to_vec(),
+                forces: forces.to_vec(),
+            },
+        )
+    }
+
+    pub fn grasp_event(&mut self, e: &GraspEvent) -> Result<(), RecordError> {
+        self.json(topics::GRASP, e.t, e)?;
+        let text = format!(
+            "{:?} at {:.3} s, ball {:+.3} m above its rest",
+            e.kind, e.t, e.lift
+        )
+        .to_lowercase();
+        self.proto(
+            topics::LOG,
+            e.t,
+            &Log {
+                timestamp: stamp(e.t),
+                level: 2,
+                message: text,
+                name: "grasp".into(),
+                file: String::new(),
+                line: 0,
+            },
+        )
+    }
+
+    /// Writes an already-encoded message (for `recover`), adding its channel on first use.
+    pub fn raw(
+        &mut self,
+        topic: &str,
+        message_encoding: &str,
+        schema: Option<(String, String, Vec<u8>)>,
+        log_time: u64,
+        data: &[u8],
+    ) -> Result<(), RecordError> {
+        let id = match self.raw_channels.get(topic) {
+            Some(&id) => id,
+            None => {
+                let schema_id = match &schema {
+                    Some((name, encoding, bytes)) => self
+                        .writer
+                        .add_schema(name, encoding, bytes)
+                        .map_err(|e| self.mcap_err(e))?,
+                    None => 0,
+                };
+                let id = self
+                    .writer
+                    .add_channel(schema_id, topic, message_encoding, &BTreeMap::new())
+                    .map_err(|e| self.mcap_err(e))?;
+                self.raw_channels.insert(topic.to_string(), id);
+                id
+            }
+        };
+        self.write_at(id, log_time, data)
+    }
+
+    /// Writes the summary and the index, and closes the file.
+    pub fn finish(mut self) -> Result<(), RecordError> {
+        self.writer.finish().map_err(|e| self.mcap_err(e))?;
+        Ok(())
+    }
+}

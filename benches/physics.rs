@@ -47,6 +47,46 @@ fn bench(c: &mut Criterion) {
         glove_factors[2], glove_factors[0]
     );
 
+    // Recording: the same glove sessions written to MCAP, then re-simulated from the file.
+    let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
+    let (mut with_rec, mut without, mut bytes, mut sim, mut ticks) = (0.0, 0.0, 0u64, 0.0, 0usize);
+    let (mut resim_wall, mut resim_sim) = (0.0, 0.0);
+    for seed in 0..5 {
+        let mut options = DemoOptions::new(scenario.clone());
+        options.input = demo::DemoInput::Glove(Box::new(demo::GloveInput::new(
+            SensorProfile::imu6(),
+            EstimatorKind::Full,
+            seed,
+        )));
+        let plain = demo::run(robot.clone(), &options).unwrap_or_else(|e| panic!("{e}"));
+        let path = dir.path().join(format!("s{seed}.mcap"));
+        options.record = Some(path.clone());
+        let recorded = demo::run(robot.clone(), &options).unwrap_or_else(|e| panic!("{e}"));
+        without += plain.wall_time;
+        with_rec += recorded.wall_time;
+        sim += recorded.sim_time;
+        ticks += recorded.control_ticks;
+        bytes += std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
+        let rec = glovetwin::record::read(&path).unwrap_or_else(|e| panic!("{e}"));
+        let t0 = std::time::Instant::now();
+        let out =
+            glovetwin::session::replay::resim(&rec, None, None).unwrap_or_else(|e| panic!("{e}"));
+        assert!(out.identical());
+        resim_wall += t0.elapsed().as_secs_f64();
+        resim_sim += out.report.sim_time;
+    }
+    println!(
+        "recording: {:.1} µs per control tick ({:.0}x real time with it, {:.0}x without), {:.2} MB per minute of session",
+        (with_rec - without) / ticks as f64 * 1e6,
+        sim / with_rec,
+        sim / without,
+        bytes as f64 / 1e6 / (sim / 60.0)
+    );
+    println!(
+        "resim from the recording (read + re-run + compare): {:.0} sim s per wall s",
+        resim_sim / resim_wall
+    );
+
     let mut group = c.benchmark_group("physics");
     // (substeps, PGS iterations): the default (1, 4) and the substep-heavy alternatives.
     for (substeps, pgs) in [(1usize, 4usize), (1, 1), (2, 2), (4, 1), (8, 1)] {

@@ -11,7 +11,7 @@ use glovetwin::glove::{SensorProfile, read_raw_stream};
 use glovetwin::record;
 use glovetwin::robot::{Chain, PackagePaths, Robot, RobotConfig, Urdf};
 use glovetwin::scenario::Scenario;
-use glovetwin::session::{accuracy, demo, offline, placement, replay};
+use glovetwin::session::{accuracy, demo, eval, offline, placement, replay};
 use glovetwin::world::SceneConfig;
 
 #[derive(Parser)]
@@ -44,6 +44,17 @@ enum Command {
     Recover(RecoverArgs),
     /// Replay a recording: its recorded states, or (`--resim`) a re-run from its raw glove input.
     Replay(ReplayArgs),
+    /// Score recordings: grasp, tracking, smoothness, limits, glove stream; many in parallel.
+    Eval(EvalArgs),
+}
+
+#[derive(Args)]
+struct EvalArgs {
+    /// Recordings (files or directories of .mcap files).
+    #[arg(required = true)]
+    files: Vec<PathBuf>,
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Args)]
@@ -247,6 +258,7 @@ fn main() -> ExitCode {
         Command::Info(args) => run_info(args).map(|()| ExitCode::SUCCESS),
         Command::Recover(args) => run_recover(args),
         Command::Replay(args) => run_replay(args),
+        Command::Eval(args) => run_eval(args).map(|()| ExitCode::SUCCESS),
     };
     match result {
         Ok(code) => code,
@@ -460,6 +472,43 @@ fn run_replay(args: ReplayArgs) -> Result<ExitCode> {
     } else {
         ExitCode::FAILURE
     })
+}
+
+fn run_eval(args: EvalArgs) -> Result<()> {
+    let mut files = Vec::new();
+    for path in &args.files {
+        if path.is_dir() {
+            let mut found: Vec<PathBuf> = std::fs::read_dir(path)
+                .with_context(|| format!("cannot list {}", path.display()))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
+                .collect();
+            found.sort();
+            files.extend(found);
+        } else {
+            files.push(path.clone());
+        }
+    }
+    let scores = eval::score_files(&files);
+    let agg = eval::aggregate(&scores);
+    if args.json {
+        let sessions: Vec<serde_json::Value> = scores
+            .iter()
+            .map(|s| match s {
+                Ok(s) => serde_json::to_value(s).unwrap_or_default(),
+                Err(e) => serde_json::json!({ "error": e }),
+            })
+            .collect();
+        println!(
+            "{}",
+            serde_json::to_string_pretty(
+                &serde_json::json!({ "sessions": sessions, "aggregate": agg })
+            )?
+        );
+    } else {
+        print!("{}", eval::markdown(&scores, &agg));
+    }
+    Ok(())
 }
 
 fn run_accuracy(args: AccuracyArgs) -> Result<()> {

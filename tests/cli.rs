@@ -370,3 +370,57 @@ fn demo_reports_the_glove_tracking() {
     let o = glovetwin(&["demo", "--profile", "nope"]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+#[test]
+fn info_recover_replay_and_eval_work_on_a_recorded_demo() {
+    let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
+    let rec = dir.path().join("s.mcap");
+    let r = rec.to_string_lossy().into_owned();
+    let o = glovetwin(&["demo", "--seed", "4", "--record", &r]);
+    assert!(o.status.success(), "{:?}", text(&o));
+    let o = glovetwin(&["info", &r]);
+    let (out, _) = text(&o);
+    assert!(o.status.success());
+    for needle in [
+        "duration",
+        "robot      assist6",
+        "grasp success",
+        "/glove/raw",
+        "foxglove.FrameTransforms",
+        "robot.urdf",
+    ] {
+        assert!(out.contains(needle), "'{needle}' missing from:\n{out}");
+    }
+    let o = glovetwin(&["replay", &r, "--resim"]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{out}{err}");
+    assert!(
+        out.contains("0 differ") && out.contains("identical"),
+        "{out}"
+    );
+    let o = glovetwin(&["replay", &r]);
+    assert!(text(&o).0.contains("event held"));
+    // A cut copy: info says so, recover mends it.
+    let bytes = std::fs::read(&rec).unwrap_or_else(|e| panic!("{e}"));
+    let cut = dir.path().join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).unwrap_or_else(|e| panic!("{e}"));
+    let c = cut.to_string_lossy().into_owned();
+    assert!(text(&glovetwin(&["info", &c])).0.contains("truncated  yes"));
+    let fixed = dir.path().join("fixed.mcap").to_string_lossy().into_owned();
+    let o = glovetwin(&["recover", &c, &fixed]);
+    assert!(
+        o.status.success() && text(&o).0.contains("recovered"),
+        "{:?}",
+        text(&o)
+    );
+    assert!(!text(&glovetwin(&["info", &fixed])).0.contains("truncated"));
+    let o = glovetwin(&["eval", &r, &fixed, "--json"]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"));
+    assert_eq!(v["aggregate"]["sessions"], 2);
+    assert_eq!(v["sessions"][0]["grasp_success"], true);
+    let o = glovetwin(&["info", "Cargo.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o).1.contains("not an MCAP file"));
+}

@@ -327,3 +327,43 @@ fn the_committed_recording_still_reads_and_replays_to_the_same_outcome() {
     assert_eq!(kinds(&out.report.grasp.events), kinds(&recorded));
     assert!(!replay::playback(&rec).unwrap_or_default().is_empty());
 }
+
+#[test]
+fn eval_scores_recordings_in_parallel_and_reports_unreadable_ones() {
+    let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
+    let good = dir.path().join("good.mcap");
+    let report = demo::run(robot(), &glove_options(&good, 2)).unwrap_or_else(|e| panic!("{e}"));
+    let junk = dir.path().join("junk.mcap");
+    std::fs::write(&junk, b"not an mcap file").unwrap_or_else(|e| panic!("{e}"));
+    let committed = manifest().join("tests/fixtures/recordings/quick-grasp.mcap");
+    let scores = glovetwin::session::eval::score_files(&[good.clone(), junk, committed]);
+    assert_eq!(scores.len(), 3);
+    let s = scores[0].as_ref().unwrap_or_else(|e| panic!("{e}"));
+    assert!(s.grasp_success);
+    assert!(
+        (s.time_to_grasp.unwrap_or(0.0) - report.grasp.time_to_grasp.unwrap_or(-1.0)).abs() < 1e-9
+    );
+    assert!(
+        (s.hold_time - report.grasp.max_hold).abs() < 0.02,
+        "{} vs {}",
+        s.hold_time,
+        report.grasp.max_hold
+    );
+    assert!(s.lift_height > 0.1);
+    assert!(s.tracking_rms > 0.0 && s.tracking_max < 0.02);
+    let glove = report
+        .glove
+        .as_ref()
+        .unwrap_or_else(|| panic!("glove report"));
+    assert!((s.hand_error_rms.unwrap_or(0.0) - glove.hand_position_rms).abs() < 1e-3);
+    assert!((s.glove_rate.unwrap_or(0.0) - 200.0).abs() < 0.1);
+    assert_eq!(s.glove_gaps, Some(0));
+    assert_eq!(s.joint_limit_hits, 0);
+    assert!(scores[1].is_err());
+    let direct = scores[2].as_ref().unwrap_or_else(|e| panic!("{e}"));
+    assert!(direct.grasp_success && direct.hand_error_rms.is_none());
+    let agg = glovetwin::session::eval::aggregate(&scores);
+    assert_eq!((agg.sessions, agg.failed_to_read), (2, 1));
+    assert!((agg.grasp_success_rate - 1.0).abs() < 1e-12);
+    assert!(glovetwin::session::eval::markdown(&scores, &agg).contains("| good.mcap | yes |"));
+}

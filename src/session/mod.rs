@@ -3,6 +3,7 @@
 
 pub mod accuracy;
 pub mod demo;
+pub mod eval;
 pub mod offline;
 pub mod placement;
 pub mod replay;

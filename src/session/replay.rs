@@ -130,7 +130,7 @@ fn json<T: serde::de::DeserializeOwned>(s: &str) -> Result<T, String> {
 }
 
 /// The session's options and robot, rebuilt from the recording.
-fn rebuild(
+pub fn rebuild(
     rec: &Recording,
     estimator: Option<EstimatorKind>,
 ) -> Result<(Robot, DemoOptions), ReplayError> {

@@ -1,0 +1,313 @@
+//! `glovetwin eval`: scores recorded sessions — grasp, tracking, smoothness, limits, glove
+//! stream health — one file at a time and aggregated; many files in parallel.
+
+use nalgebra::Vector3;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::glove::RawSample;
+use crate::record::{
+    self, BallMsg, ContactsMsg, HandEstimateMsg, HandTruthMsg, JointStateMsg, Recording,
+};
+use crate::session::replay::{self, ReplayError};
+use crate::world::{GraspEvent, GraspEventKind};
+
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct SessionScore {
+    pub file: String,
+    pub duration: f64,
+    pub grasp_success: bool,
+    pub time_to_grasp: Option<f64>,
+    /// Highest ball lift while every finger touched it (m).
+    pub lift_height: f64,
+    /// Longest time lifted ≥ 5 cm with every finger on the ball (s).
+    pub hold_time: f64,
+    pub drops: usize,
+    /// Tool target vs achieved tool position (m): RMS and max.
+    pub tracking_rms: f64,
+    pub tracking_max: f64,
+    /// Estimated vs true hand position (m), where the session is synthetic.
+    pub hand_error_rms: Option<f64>,
+    pub hand_error_max: Option<f64>,
+    /// Path length (m) and normalised jerk (dimensionless, lower is smoother) of hand and tool.
+    pub hand_path: Option<f64>,
+    pub hand_jerk: Option<f64>,
+    pub tool_path: f64,
+    pub tool_jerk: f64,
+    /// Control ticks with an arm joint within 1 mrad of a limit, or any joint above 98 % of its
+    /// velocity limit.
+    pub joint_limit_hits: usize,
+    pub velocity_limit_hits: usize,
+    /// Glove stream: mean rate (Hz), longest gap (s), gaps longer than twice the mean period.
+    pub glove_rate: Option<f64>,
+    pub glove_max_gap: Option<f64>,
+    pub glove_gaps: Option<usize>,
+    /// Set when the file was truncated or a part could not be scored.
+    pub warnings: Vec<String>,
+}
+
+/// Normalised jerk of a sampled path: √(½ ∫|j|² dt · T⁵ / L²) (Hogan & Sternad), 0 for a path
+/// too short to tell.
+fn normalised_jerk(t: &[f64], p: &[Vector3<f64>]) -> (f64, f64) {
+    let length: f64 = p.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+    if p.len() < 4 || length < 1e-6 {
+        return (length, 0.0);
+    }
+    let mut integral = 0.0;
+    for i in 0..p.len() - 3 {
+        let dt = (t[i + 3] - t[i]) / 3.0;
+        if dt <= 0.0 {
+            continue;
+        }
+        let jerk = (p[i + 3] - p[i + 2] * 3.0 + p[i + 1] * 3.0 - p[i]) / (dt * dt * dt);
+        integral += jerk.norm_squared() * dt;
+    }
+    let duration = t[t.len() - 1] - t[0];
+    (
+        length,
+        (0.5 * integral * duration.powi(5) / (length * length)).sqrt(),
+    )
+}
+
+fn rms_max(errors: &[f64]) -> (f64, f64) {
+    if errors.is_empty() {
+        return (0.0, 0.0);
+    }
+    (
+        (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt(),
+        errors.iter().copied().fold(0.0, f64::max),
+    )
+}
+
+/// Scores one recording.
+pub fn score(rec: &Recording) -> Result<SessionScore, ReplayError> {
+    let mut s = SessionScore {
+        file: rec.path.clone(),
+        duration: rec.duration(),
+        ..SessionScore::default()
+    };
+    if let Some(t) = &rec.truncated {
+        s.warnings.push(format!("truncated: {t}"));
+    }
+    let events: Vec<GraspEvent> = rec.json(record::topics_names::GRASP)?;
+    s.grasp_success = events.iter().any(|e| e.kind == GraspEventKind::Held);
+    s.time_to_grasp = events
+        .iter()
+        .find(|e| e.kind == GraspEventKind::Held)
+        .map(|e| e.t);
+    s.drops = events
+        .iter()
+        .filter(|e| e.kind == GraspEventKind::Dropped)
+        .count();
+
+    let ball: Vec<BallMsg> = rec.json(record::topics_names::BALL)?;
+    let contacts: Vec<ContactsMsg> = rec.json(record::topics_names::CONTACTS)?;
+    if let Some(rest) = ball.first().map(|b| b.position[2]) {
+        let mut since: Option<f64> = None;
+        for (b, c) in ball.iter().zip(&contacts) {
+            let lift = b.position[2] - rest;
+            let held = !c.fingers.is_empty() && c.fingers.iter().all(|&f| f);
+            if held {
+                s.lift_height = s.lift_height.max(lift);
+            }
+            if held && lift >= 0.05 {
+                let start = *since.get_or_insert(b.t);
+                s.hold_time = s.hold_time.max(b.t - start);
+            } else {
+                since = None;
+            }
+        }
+    }
+
+    let joints: Vec<JointStateMsg> = rec.json(record::topics_names::JOINTS)?;
+    match replay::rebuild(rec, None) {
+        Ok((robot, _)) => {
+            let n_arm = robot.config.arm_joints.len();
+            let model = robot.model();
+            let limits: Vec<_> = robot
+                .config
+                .arm_joints
+                .iter()
+                .chain(&robot.config.finger_joints)
+                .filter_map(|n| model.joint_index(n).map(|j| model.joints[j].limits))
+                .collect();
+            let targets = tool_targets(rec);
+            let mut errors = Vec::new();
+            let mut tool = Vec::new();
+            let mut times = Vec::new();
+            for (k, j) in joints.iter().enumerate() {
+                let Some(q) = j.position.get(..n_arm) else {
+                    continue;
+                };
+                let achieved = robot.chain.forward(q).translation.vector;
+                if let Some(target) = targets.get(k) {
+                    errors.push((achieved - target).norm());
+                }
+                tool.push(achieved);
+                times.push(j.t);
+                // Arm joints only: fingers rest against their open stop by design.
+                let at_limit = j
+                    .position
+                    .iter()
+                    .zip(&limits)
+                    .take(n_arm)
+                    .any(|(q, l)| l.is_bounded() && (q - l.lower < 1e-3 || l.upper - q < 1e-3));
+                let too_fast = j
+                    .velocity
+                    .iter()
+                    .zip(&limits)
+                    .any(|(v, l)| l.velocity > 0.0 && v.abs() > 0.98 * l.velocity);
+                s.joint_limit_hits += usize::from(at_limit);
+                s.velocity_limit_hits += usize::from(too_fast);
+            }
+            (s.tracking_rms, s.tracking_max) = rms_max(&errors);
+            (s.tool_path, s.tool_jerk) = normalised_jerk(&times, &tool);
+        }
+        Err(e) => s.warnings.push(format!("tool tracking not scored: {e}")),
+    }
+
+    let hand: Vec<HandEstimateMsg> = rec.json(record::topics_names::HAND_ESTIMATE)?;
+    if !hand.is_empty() {
+        let p: Vec<Vector3<f64>> = hand.iter().map(|h| Vector3::from(h.position)).collect();
+        let t: Vec<f64> = hand.iter().map(|h| h.t).collect();
+        let (len, jerk) = normalised_jerk(&t, &p);
+        s.hand_path = Some(len);
+        s.hand_jerk = Some(jerk);
+        let truth: Vec<HandTruthMsg> = rec.json(record::topics_names::GLOVE_TRUTH)?;
+        if truth.len() == hand.len() {
+            let errors: Vec<f64> = hand
+                .iter()
+                .zip(&truth)
+                .filter(|(h, _)| h.calibrated)
+                .map(|(h, t)| (Vector3::from(h.position) - Vector3::from(t.position)).norm())
+                .collect();
+            let (rms, max) = rms_max(&errors);
+            s.hand_error_rms = Some(rms);
+            s.hand_error_max = Some(max);
+        }
+    }
+    let raw: Vec<RawSample> = rec.json(record::topics_names::GLOVE_RAW)?;
+    if raw.len() > 1 {
+        let gaps: Vec<f64> = raw.windows(2).map(|w| w[1].t - w[0].t).collect();
+        let mean = (raw[raw.len() - 1].t - raw[0].t) / gaps.len() as f64;
+        // The calibration burst runs faster than the loop: rate and gaps are of the loop.
+        let run: Vec<f64> = raw
+            .windows(2)
+            .filter(|w| w[0].phase == crate::glove::Phase::Run)
+            .map(|w| w[1].t - w[0].t)
+            .collect();
+        let run_mean = if run.is_empty() {
+            mean
+        } else {
+            run.iter().sum::<f64>() / run.len() as f64
+        };
+        s.glove_rate = Some(1.0 / run_mean);
+        s.glove_max_gap = Some(run.iter().copied().fold(0.0, f64::max));
+        s.glove_gaps = Some(run.iter().filter(|&&g| g > 2.0 * run_mean).count());
+    }
+    Ok(s)
+}
+
+/// Tool targets (base frame) per control tick, decoded from `/tool/target`.
+fn tool_targets(rec: &Recording) -> Vec<Vector3<f64>> {
+    use prost::Message;
+    rec.messages
+        .iter()
+        .filter(|(t, _, _)| t == record::topics_names::TOOL_TARGET)
+        .filter_map(|(_, _, data)| foxglove::messages::PoseInFrame::decode(data.as_slice()).ok())
+        .filter_map(|p| {
+            p.pose
+                .and_then(|p| p.position)
+                .map(|v| Vector3::new(v.x, v.y, v.z))
+        })
+        .collect()
+}
+
+/// Scores many files in parallel; a file that cannot be read gets a score with its error.
+pub fn score_files(paths: &[std::path::PathBuf]) -> Vec<Result<SessionScore, String>> {
+    paths
+        .par_iter()
+        .map(|p| {
+            let rec = record::read(p).map_err(|e| e.to_string())?;
+            score(&rec).map_err(|e| e.to_string())
+        })
+        .collect()
+}
+
+/// Aggregate over scored sessions.
+#[derive(Clone, Debug, Serialize)]
+pub struct Aggregate {
+    pub sessions: usize,
+    pub failed_to_read: usize,
+    pub grasp_success_rate: f64,
+    pub mean_time_to_grasp: Option<f64>,
+    pub mean_hold_time: f64,
+    pub drops: usize,
+    pub mean_tracking_rms: f64,
+    pub worst_tracking: f64,
+}
+
+pub fn aggregate(scores: &[Result<SessionScore, String>]) -> Aggregate {
+    let ok: Vec<&SessionScore> = scores.iter().filter_map(|s| s.as_ref().ok()).collect();
+    let n = ok.len().max(1) as f64;
+    let ttg: Vec<f64> = ok.iter().filter_map(|s| s.time_to_grasp).collect();
+    Aggregate {
+        sessions: ok.len(),
+        failed_to_read: scores.len() - ok.len(),
+        grasp_success_rate: ok.iter().filter(|s| s.grasp_success).count() as f64 / n,
+        mean_time_to_grasp: if ttg.is_empty() {
+            None
+        } else {
+            Some(ttg.iter().sum::<f64>() / ttg.len() as f64)
+        },
+        mean_hold_time: ok.iter().map(|s| s.hold_time).sum::<f64>() / n,
+        drops: ok.iter().map(|s| s.drops).sum(),
+        mean_tracking_rms: ok.iter().map(|s| s.tracking_rms).sum::<f64>() / n,
+        worst_tracking: ok.iter().map(|s| s.tracking_max).fold(0.0, f64::max),
+    }
+}
+
+/// The Markdown table of `glovetwin eval`.
+pub fn markdown(scores: &[Result<SessionScore, String>], agg: &Aggregate) -> String {
+    let opt = |v: Option<f64>, scale: f64, unit: &str| {
+        v.map(|x| format!("{:.1}{unit}", x * scale))
+            .unwrap_or_else(|| "–".into())
+    };
+    let mut out = String::from(
+        "| file | grasp | time to grasp | lift | hold | drops | tool tracking RMS / max | hand error RMS | tool jerk | limit hits (pos / vel) | glove rate / max gap |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for s in scores {
+        match s {
+            Ok(s) => out.push_str(&format!(
+                "| {} | {} | {} | {:.1} cm | {:.2} s | {} | {:.1} / {:.1} mm | {} | {:.0} | {} / {} | {} / {} |\n",
+                std::path::Path::new(&s.file).file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default(),
+                if s.grasp_success { "yes" } else { "no" },
+                opt(s.time_to_grasp, 1.0, " s"),
+                s.lift_height * 100.0,
+                s.hold_time,
+                s.drops,
+                s.tracking_rms * 1e3,
+                s.tracking_max * 1e3,
+                opt(s.hand_error_rms, 1e3, " mm"),
+                s.tool_jerk,
+                s.joint_limit_hits,
+                s.velocity_limit_hits,
+                opt(s.glove_rate, 1.0, " Hz"),
+                opt(s.glove_max_gap, 1e3, " ms"),
+            )),
+            Err(e) => out.push_str(&format!("| {e} | error | | | | | | | | | |\n")),
+        }
+    }
+    out.push_str(&format!(
+        "\n{} sessions ({} unreadable): grasp success {:.0} %, mean time to grasp {}, mean hold {:.2} s, {} drops, tool tracking RMS {:.1} mm (worst {:.1} mm)\n",
+        agg.sessions,
+        agg.failed_to_read,
+        agg.grasp_success_rate * 100.0,
+        opt(agg.mean_time_to_grasp, 1.0, " s"),
+        agg.mean_hold_time,
+        agg.drops,
+        agg.mean_tracking_rms * 1e3,
+        agg.worst_tracking * 1e3
+    ));
+    out
+}

@@ -336,6 +336,15 @@ fn run_demo(args: DemoArgs) -> Result<ExitCode> {
         options.record = Some(path);
     }
     options.pace = args.pace;
+    // Ctrl-C ends the session at the next control tick and finishes the recording.
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let flag = stop.clone();
+    if let Err(e) =
+        ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::Relaxed))
+    {
+        eprintln!("warning: Ctrl-C will not finish the recording: {e}");
+    }
+    options.stop = Some(stop);
     options.metadata.set(
         "command_line",
         std::env::args().collect::<Vec<_>>().join(" "),
@@ -345,6 +354,12 @@ fn run_demo(args: DemoArgs) -> Result<ExitCode> {
         args.seed.map(|s| s.to_string()).unwrap_or_default(),
     );
     let report = demo::run(robot, &options)?;
+    if report.interrupted {
+        eprintln!(
+            "interrupted at {:.2} s; the recording is complete up to there",
+            report.sim_time
+        );
+    }
     if let Some(e) = &report.recording_error {
         eprintln!("warning: recording failed: {e}");
     }

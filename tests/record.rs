@@ -367,3 +367,36 @@ fn eval_scores_recordings_in_parallel_and_reports_unreadable_ones() {
     assert!((agg.grasp_success_rate - 1.0).abs() < 1e-12);
     assert!(glovetwin::session::eval::markdown(&scores, &agg).contains("| good.mcap | yes |"));
 }
+
+#[test]
+fn ctrl_c_finishes_the_recording_properly() {
+    let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
+    let path = dir.path().join("interrupted.mcap");
+    let child = Command::new(env!("CARGO_BIN_EXE_glovetwin"))
+        .args(["demo", "--pace", "1", "--record"])
+        .arg(&path)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("{e}"));
+    std::thread::sleep(Duration::from_millis(2500));
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap_or_else(|e| panic!("kill: {e}"));
+    assert!(status.success());
+    let out = child.wait_with_output().unwrap_or_else(|e| panic!("{e}"));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("interrupted at"), "{stderr}");
+    let rec = record::read(&path).unwrap_or_else(|e| panic!("{e}"));
+    assert!(
+        rec.truncated.is_none(),
+        "Ctrl-C must leave a finished file: {:?}",
+        rec.truncated
+    );
+    assert!(
+        rec.duration() > 1.0 && rec.duration() < 10.0,
+        "{}",
+        rec.duration()
+    );
+}

@@ -36,6 +36,8 @@ pub struct DemoOptions {
     /// Pace the session against the wall clock (1.0 = real time; `None` = as fast as it
     /// runs). Only the pacing uses the clock: the simulation itself never reads it.
     pub pace: Option<f64>,
+    /// Set from outside (Ctrl-C) to end the session early; the recording is finished properly.
+    pub stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 /// What drives the arm.
@@ -112,6 +114,7 @@ impl DemoOptions {
             record: None,
             metadata: SessionMetadata::new(),
             pace: None,
+            stop: None,
         }
     }
 }
@@ -150,6 +153,8 @@ pub struct DemoReport {
     pub final_arm_q: Vec<f64>,
     /// Present when a glove drove the arm.
     pub glove: Option<GloveReport>,
+    /// The session was stopped early (Ctrl-C).
+    pub interrupted: bool,
     /// Where the session was recorded, and why recording stopped if it failed.
     pub recording: Option<String>,
     pub recording_error: Option<String>,
@@ -520,8 +525,17 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
     // The ball in the tool frame when the current lift began.
     let mut lifted_ball_in_tool: Option<Vector3<f64>> = None;
 
+    let mut interrupted = false;
     while world.time() < end - 1e-9 {
         let t = world.time();
+        if options
+            .stop
+            .as_ref()
+            .is_some_and(|s| s.load(std::sync::atomic::Ordering::Relaxed))
+        {
+            interrupted = true;
+            break;
+        }
         if let Some(pace) = options.pace.filter(|p| *p > 0.0 && p.is_finite()) {
             let due = std::time::Duration::from_secs_f64(t / pace);
             if let Some(wait) = due.checked_sub(wall.elapsed()) {
@@ -670,6 +684,7 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
         world_sane: sane,
         final_arm_q: final_state.arm_q,
         glove: glove.as_ref().map(GlovePath::report),
+        interrupted,
         recording,
         recording_error: rec_error,
     })

@@ -11,7 +11,7 @@ use glovetwin::glove::{SensorProfile, read_raw_stream};
 use glovetwin::record;
 use glovetwin::robot::{Chain, PackagePaths, Robot, RobotConfig, Urdf};
 use glovetwin::scenario::Scenario;
-use glovetwin::session::{accuracy, demo, eval, offline, placement, replay};
+use glovetwin::session::{accuracy, demo, eval, offline, placement, plot, replay};
 use glovetwin::world::SceneConfig;
 
 #[derive(Parser)]
@@ -55,6 +55,9 @@ struct EvalArgs {
     files: Vec<PathBuf>,
     #[arg(long)]
     json: bool,
+    /// Write PNG plots (hand vs tool trajectory, tracking error over time) per session here.
+    #[arg(long)]
+    plots: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -506,6 +509,19 @@ fn run_eval(args: EvalArgs) -> Result<()> {
     }
     let scores = eval::score_files(&files);
     let agg = eval::aggregate(&scores);
+    if let Some(dir) = &args.plots {
+        for file in &files {
+            let drawn = record::read(file)
+                .map_err(anyhow::Error::from)
+                .and_then(|rec| Ok(plot::plot_session(&rec, dir)?));
+            match drawn {
+                Ok(paths) => paths
+                    .iter()
+                    .for_each(|p| eprintln!("wrote {}", p.display())),
+                Err(e) => eprintln!("warning: no plots for {}: {e:#}", file.display()),
+            }
+        }
+    }
     if args.json {
         let sessions: Vec<serde_json::Value> = scores
             .iter()

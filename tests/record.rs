@@ -400,3 +400,32 @@ fn ctrl_c_finishes_the_recording_properly() {
         rec.duration()
     );
 }
+
+#[test]
+fn eval_plots_are_real_pngs() {
+    let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
+    let rec = record::read(&manifest().join("tests/fixtures/recordings/quick-grasp.mcap"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    let paths =
+        glovetwin::session::plot::plot_session(&rec, dir.path()).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(paths.len(), 2);
+    for p in paths {
+        let bytes = std::fs::read(&p).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(
+            &bytes[..8],
+            b"\x89PNG\r\n\x1a\n",
+            "{} is not a PNG",
+            p.display()
+        );
+        let width = u32::from_be_bytes([bytes[16], bytes[17], bytes[18], bytes[19]]);
+        let height = u32::from_be_bytes([bytes[20], bytes[21], bytes[22], bytes[23]]);
+        assert_eq!((width, height), (960, 640));
+        // A white canvas compresses to almost nothing; drawn lines do not.
+        assert!(
+            bytes.len() > 20_000,
+            "{} looks empty ({} bytes)",
+            p.display(),
+            bytes.len()
+        );
+    }
+}

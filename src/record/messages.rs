@@ -48,6 +48,10 @@ pub struct IkMsg {
     pub rotation_error: f64,
     pub iterations: usize,
     pub restarts: usize,
+    /// Wall time of this control tick's glove → estimator → mapping → IK work (µs): the loop
+    /// latency from the newest glove sample to the joint command.
+    #[serde(default)]
+    pub compute_us: f64,
 }
 
 /// `/joints`.

@@ -304,6 +304,7 @@ impl Recorder {
         t: f64,
         base_from_tool: &Pose,
         ik: &IkSolution,
+        compute_us: f64,
     ) -> Result<(), RecordError> {
         self.proto(
             topics::TOOL_TARGET,
@@ -324,6 +325,7 @@ impl Recorder {
                 rotation_error: ik.rotation_error,
                 iterations: ik.iterations,
                 restarts: ik.restarts,
+                compute_us,
             },
         )
     }

@@ -542,6 +542,7 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
                 std::thread::sleep(wait);
             }
         }
+        let tick_start = Instant::now();
         let target = driver.sample(t - offset);
         let state = world.state();
         let scripted = base_from_world * target.world_from_tool;
@@ -559,6 +560,7 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
             }
         };
         let out = controller.update(&base_from_tool, &weights, gripper, &state.arm_q, tick_dt);
+        let compute_us = tick_start.elapsed().as_secs_f64() * 1e6;
         report_ticks += 1;
         if !out.ik.converged() {
             unreachable += 1;
@@ -593,7 +595,7 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
             let v = state.ball_velocity;
             let links = world.link_poses();
             record(&mut recorder, &mut rec_error, |r| {
-                r.tool_target(t, &base_from_tool, &out.ik)?;
+                r.tool_target(t, &base_from_tool, &out.ik, compute_us)?;
                 r.joints(&joints)?;
                 r.tf(t, &links, &state.world_from_ball, [v.x, v.y, v.z])?;
                 r.contacts(t, &state.finger_contacts, &state.finger_forces)

@@ -42,6 +42,8 @@ pub struct SessionScore {
     pub glove_rate: Option<f64>,
     pub glove_max_gap: Option<f64>,
     pub glove_gaps: Option<usize>,
+    /// Control-loop latency (glove → joint command) per tick, µs: median, p99, max.
+    pub latency_us: Option<[f64; 3]>,
     /// Set when the file was truncated or a part could not be scored.
     pub warnings: Vec<String>,
 }
@@ -186,6 +188,17 @@ pub fn score(rec: &Recording) -> Result<SessionScore, ReplayError> {
             s.hand_error_max = Some(max);
         }
     }
+    let ik: Vec<record::IkMsg> = rec.json(record::topics_names::IK)?;
+    let mut lat: Vec<f64> = ik
+        .iter()
+        .map(|m| m.compute_us)
+        .filter(|v| *v > 0.0)
+        .collect();
+    if !lat.is_empty() {
+        lat.sort_by(f64::total_cmp);
+        let at = |p: f64| lat[((lat.len() - 1) as f64 * p).round() as usize];
+        s.latency_us = Some([at(0.5), at(0.99), lat[lat.len() - 1]]);
+    }
     let raw: Vec<RawSample> = rec.json(record::topics_names::GLOVE_RAW)?;
     if raw.len() > 1 {
         let gaps: Vec<f64> = raw.windows(2).map(|w| w[1].t - w[0].t).collect();
@@ -274,12 +287,12 @@ pub fn markdown(scores: &[Result<SessionScore, String>], agg: &Aggregate) -> Str
             .unwrap_or_else(|| "–".into())
     };
     let mut out = String::from(
-        "| file | grasp | time to grasp | lift | hold | drops | tool tracking RMS / max | hand error RMS | tool jerk | limit hits (pos / vel) | glove rate / max gap |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| file | grasp | time to grasp | lift | hold | drops | tool tracking RMS / max | hand error RMS | tool jerk | limit hits (pos / vel) | glove rate / max gap | loop latency p50 / p99 |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for s in scores {
         match s {
             Ok(s) => out.push_str(&format!(
-                "| {} | {} | {} | {:.1} cm | {:.2} s | {} | {:.1} / {:.1} mm | {} | {:.0} | {} / {} | {} / {} |\n",
+                "| {} | {} | {} | {:.1} cm | {:.2} s | {} | {:.1} / {:.1} mm | {} | {:.0} | {} / {} | {} / {} | {} |\n",
                 std::path::Path::new(&s.file).file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default(),
                 if s.grasp_success { "yes" } else { "no" },
                 opt(s.time_to_grasp, 1.0, " s"),
@@ -294,8 +307,9 @@ pub fn markdown(scores: &[Result<SessionScore, String>], agg: &Aggregate) -> Str
                 s.velocity_limit_hits,
                 opt(s.glove_rate, 1.0, " Hz"),
                 opt(s.glove_max_gap, 1e3, " ms"),
+                s.latency_us.map(|l| format!("{:.0} / {:.0} µs", l[0], l[1])).unwrap_or_else(|| "–".into()),
             )),
-            Err(e) => out.push_str(&format!("| {e} | error | | | | | | | | | |\n")),
+            Err(e) => out.push_str(&format!("| {e} | error | | | | | | | | | | |\n")),
         }
     }
     out.push_str(&format!(

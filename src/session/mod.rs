@@ -6,4 +6,5 @@ pub mod demo;
 pub mod eval;
 pub mod offline;
 pub mod placement;
+pub mod plot;
 pub mod replay;

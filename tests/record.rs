@@ -68,6 +68,75 @@ fn every_topic_round_trips_with_its_values() {
     let joints: Vec<JointStateMsg> = rec.json(topic::JOINTS).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(joints.len(), report.control_ticks);
     assert_eq!(joints[0].names.len(), 8);
+    assert!(
+        joints
+            .iter()
+            .all(|j| j.effort.len() == 8 && j.effort.iter().all(|e| e.is_finite()))
+    );
+    // While the ball is held the fingers squeeze at close to their 20 N effort limit, and the
+    // shoulder carries the arm's weight.
+    let held = report
+        .grasp
+        .events
+        .iter()
+        .find(|e| e.kind == glovetwin::world::GraspEventKind::Held)
+        .map(|e| e.t)
+        .unwrap_or(f64::MAX);
+    let j = joints
+        .iter()
+        .find(|j| j.t > held + 0.5)
+        .unwrap_or_else(|| panic!("no state after the grasp"));
+    assert!(
+        j.effort[6] < -10.0 && j.effort[6] >= -20.0,
+        "finger effort {}",
+        j.effort[6]
+    );
+    assert!(j.effort[1].abs() > 2.0, "shoulder effort {}", j.effort[1]);
+    // The scene: every link with visuals, the table and the ball, locked to their frames.
+    {
+        use prost::Message;
+        let data = rec
+            .messages
+            .iter()
+            .find(|m| m.0 == topic::SCENE)
+            .map(|m| m.2.clone())
+            .unwrap_or_default();
+        let scene = foxglove::messages::SceneUpdate::decode(data.as_slice())
+            .unwrap_or_else(|e| panic!("{e}"));
+        let ids: Vec<&str> = scene.entities.iter().map(|e| e.id.as_str()).collect();
+        for id in [
+            "table",
+            "ball",
+            "link/upper_arm_link",
+            "link/finger_left_link",
+            "link/base_link",
+        ] {
+            assert!(ids.contains(&id), "{id} missing from {ids:?}");
+        }
+        let arm = scene
+            .entities
+            .iter()
+            .find(|e| e.id == "link/upper_arm_link")
+            .unwrap_or_else(|| panic!("arm"));
+        assert_eq!(arm.frame_id, "upper_arm_link");
+        assert!(arm.frame_locked && arm.cylinders.len() == 1);
+        // The frames the entities hang on are all in /tf.
+        let tf = rec
+            .messages
+            .iter()
+            .find(|m| m.0 == topic::TF)
+            .map(|m| m.2.clone())
+            .unwrap_or_default();
+        let tf = foxglove::messages::FrameTransforms::decode(tf.as_slice())
+            .unwrap_or_else(|e| panic!("{e}"));
+        for e in scene.entities.iter().filter(|e| e.frame_id != "world") {
+            assert!(
+                tf.transforms.iter().any(|t| t.child_frame_id == e.frame_id),
+                "no transform to {}",
+                e.frame_id
+            );
+        }
+    }
     // Session metadata and the URDF attachment make the file self-contained.
     let session = rec.session();
     for key in [

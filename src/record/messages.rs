@@ -63,6 +63,9 @@ pub struct JointStateMsg {
     pub velocity: Vec<f64>,
     /// Motor position targets.
     pub target: Vec<f64>,
+    /// Estimated motor efforts (N·m or N).
+    #[serde(default)]
+    pub effort: Vec<f64>,
 }
 
 /// `/ball`.

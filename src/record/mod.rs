@@ -20,7 +20,7 @@ pub use topics::{TOPICS, Topic};
 pub mod topics_names {
     pub use super::topics::{
         BALL, BALL_POSE, CONTACTS, GLOVE_RAW, GLOVE_TRUTH, GRASP, GRIP, HAND_ESTIMATE, HAND_POSE,
-        IK, JOINTS, LOG, TF, TOOL_TARGET,
+        IK, JOINTS, LOG, SCENE, TF, TOOL_TARGET,
     };
 }
 pub use write::{Recorder, SessionMetadata};

@@ -24,8 +24,16 @@ pub const BALL_POSE: &str = "/ball/pose";
 pub const CONTACTS: &str = "/contacts";
 pub const GRASP: &str = "/grasp";
 pub const LOG: &str = "/log";
+pub const SCENE: &str = "/scene";
 
 pub const TOPICS: &[Topic] = &[
+    Topic {
+        name: SCENE,
+        schema: "foxglove.SceneUpdate",
+        encoding: "protobuf",
+        rate: "once, at the start",
+        what: "the arm's links (URDF visual primitives, each in its link's frame), the table and the ball, for the 3D panel",
+    },
     Topic {
         name: GLOVE_RAW,
         schema: "glovetwin.GloveRaw",

@@ -446,6 +446,31 @@ impl Recorder {
         self.write_at(id, log_time, data)
     }
 
+    /// The scene's geometry, once: each entity is locked to its frame, so the `/tf` transforms
+    /// move it.
+    pub fn scene(
+        &mut self,
+        t: f64,
+        entities: Vec<foxglove::messages::SceneEntity>,
+    ) -> Result<(), RecordError> {
+        let entities = entities
+            .into_iter()
+            .map(|e| foxglove::messages::SceneEntity {
+                timestamp: stamp(t),
+                frame_locked: true,
+                ..e
+            })
+            .collect();
+        self.proto(
+            topics::SCENE,
+            t,
+            &foxglove::messages::SceneUpdate {
+                deletions: Vec::new(),
+                entities,
+            },
+        )
+    }
+
     /// Writes the summary and the index, and closes the file.
     pub fn finish(mut self) -> Result<(), RecordError> {
         self.writer.finish().map_err(|e| self.mcap_err(e))?;

@@ -365,6 +365,38 @@ impl GlovePath {
     }
 }
 
+/// The robot's mesh files, so the recording is self-contained (named by their resolved path).
+fn mesh_attachments(robot: &Robot) -> Vec<(String, String, Vec<u8>)> {
+    let mut out: Vec<(String, String, Vec<u8>)> = Vec::new();
+    for link in &robot.urdf.description.links {
+        let geometries = link
+            .visual
+            .iter()
+            .map(|v| &v.geometry)
+            .chain(link.collision.iter().map(|c| &c.geometry));
+        for g in geometries {
+            if let rapier3d_urdf::urdf_rs::Geometry::Mesh { filename, .. } = g
+                && !out.iter().any(|a| a.0 == format!("meshes{filename}"))
+                && let Ok(bytes) = std::fs::read(filename)
+            {
+                let media = match std::path::Path::new(filename)
+                    .extension()
+                    .and_then(|e| e.to_str())
+                    .map(str::to_lowercase)
+                    .as_deref()
+                {
+                    Some("stl") => "model/stl",
+                    Some("obj") => "model/obj",
+                    Some("dae") => "model/vnd.collada+xml",
+                    _ => "application/octet-stream",
+                };
+                out.push((format!("meshes{filename}"), media.to_string(), bytes));
+            }
+        }
+    }
+    out
+}
+
 /// Everything a replay needs to run the session again, as metadata entries.
 fn describe_session(m: &mut SessionMetadata, o: &DemoOptions, world: &World) {
     let json = |v: &dyn erased::Json| v.to_json();
@@ -479,15 +511,19 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
             let mut metadata = options.metadata.clone();
             describe_session(&mut metadata, options, &world);
             let urdf = world.robot().urdf.source.clone();
-            match Recorder::create(
-                path,
-                &metadata,
-                &[(
-                    "robot.urdf".into(),
-                    "application/xml".into(),
-                    urdf.into_bytes(),
-                )],
-            ) {
+            let mut attachments = vec![(
+                "robot.urdf".to_string(),
+                "application/xml".to_string(),
+                urdf.into_bytes(),
+            )];
+            attachments.extend(mesh_attachments(world.robot()));
+            match Recorder::create(path, &metadata, &attachments).and_then(|mut r| {
+                r.scene(
+                    0.0,
+                    super::scene_geometry::entities(world.robot(), &options.scene),
+                )?;
+                Ok(r)
+            }) {
                 Ok(r) => Some(r),
                 Err(e) => {
                     tracing::warn!("not recording: {e}");
@@ -574,7 +610,9 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
         }
         let gripper_closed = gripper == GripperCommand::Closed;
         if recorder.is_some() {
+            let effort = world.motor_efforts();
             let joints = JointStateMsg {
+                effort,
                 t,
                 names: joint_names.clone(),
                 position: state

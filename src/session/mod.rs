@@ -8,3 +8,4 @@ pub mod offline;
 pub mod placement;
 pub mod plot;
 pub mod replay;
+pub mod scene_geometry;

@@ -325,6 +325,70 @@ impl PhysicalArm {
         )
     }
 
+    /// Each multibody's per-dof inverse inertia (with the other dofs free): rapier assembles
+    /// and inverts the mass matrix for it, so callers refresh it only now and then.
+    pub fn inverse_inertia(
+        &self,
+        world: &mut PhysicsWorld,
+    ) -> Vec<(MultibodyJointHandle, Vec<f32>)> {
+        let mut out: Vec<(MultibodyJointHandle, Vec<f32>)> = Vec::new();
+        for drive in &self.drives {
+            if out.iter().any(|(h, _)| *h == drive.handle) {
+                continue;
+            }
+            if let Some((mb, _)) = world.multibody_joints.get_mut(drive.handle) {
+                let values = mb
+                    .dof_inverse_inertia(&world.bodies)
+                    .iter()
+                    .copied()
+                    .collect();
+                out.push((drive.handle, values));
+            }
+        }
+        out
+    }
+
+    /// Motor efforts of the arm and finger joints (config order; N·m or N), estimated from the
+    /// motor law and the joint-space inertia: rapier does not report the impulses of a
+    /// multibody's internal motor constraints, so this is `clamp(I·(k·(q* − q) − d·q̇), ±max)`
+    /// with `I` the inertia the joint sees with the others free (from `inverse_inertia`).
+    pub fn efforts(
+        &self,
+        world: &PhysicsWorld,
+        inverse_inertia: &[(MultibodyJointHandle, Vec<f32>)],
+    ) -> Vec<f64> {
+        let (q, qd) = self.dof_state(world);
+        self.arm_dofs
+            .iter()
+            .chain(&self.finger_dofs)
+            .map(|&dof| {
+                let Some(drive) = self.dof_drive[dof].map(|d| &self.drives[d]) else {
+                    return 0.0;
+                };
+                let Some((_, inv)) = inverse_inertia.iter().find(|(h, _)| *h == drive.handle)
+                else {
+                    return 0.0;
+                };
+                let Some((mb, link_id)) = world.multibody_joints.get(drive.handle) else {
+                    return 0.0;
+                };
+                let Some(link) = mb.link(link_id) else {
+                    return 0.0;
+                };
+                let Some(motor) = link.joint.data.motor(drive.axis) else {
+                    return 0.0;
+                };
+                let Some(&inv) = inv.get(link.assembly_id()).filter(|v| **v > 0.0) else {
+                    return 0.0;
+                };
+                let accel = motor.stiffness as f64 * (motor.target_pos as f64 - q[dof])
+                    - motor.damping as f64 * qd[dof];
+                let max = motor.max_force as f64;
+                (accel / inv as f64).clamp(-max, max)
+            })
+            .collect()
+    }
+
     /// Finger joint positions (config order).
     pub fn finger_positions(&self, world: &PhysicsWorld) -> Vec<f64> {
         let q = self.dof_values(world);

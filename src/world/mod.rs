@@ -62,6 +62,8 @@ pub struct World {
     world_from_base: Pose,
     scene: SceneConfig,
     steps: u64,
+    inverse_inertia: Vec<(MultibodyJointHandle, Vec<f32>)>,
+    inertia_at: Option<u64>,
 }
 
 /// Bodies farther than this from the origin, or faster than [`MAX_SPEED`], count as exploded.
@@ -140,6 +142,8 @@ impl World {
             world_from_base,
             scene,
             steps: 0,
+            inverse_inertia: Vec::new(),
+            inertia_at: None,
         })
     }
 
@@ -217,6 +221,20 @@ impl World {
     }
 
     /// Which fingers touch the ball: press on it with more than [`CONTACT_FORCE`].
+    /// Estimated motor efforts, arm then finger joints (see [`PhysicalArm::efforts`]); the
+    /// joint-space inertia behind them is refreshed every 50 ms of session time.
+    pub fn motor_efforts(&mut self) -> Vec<f64> {
+        let refresh_every = (0.05 * self.scene.physics_hz).round().max(1.0) as u64;
+        if self
+            .inertia_at
+            .is_none_or(|at| self.steps >= at + refresh_every)
+        {
+            self.inverse_inertia = self.arm.inverse_inertia(&mut self.physics);
+            self.inertia_at = Some(self.steps);
+        }
+        self.arm.efforts(&self.physics, &self.inverse_inertia)
+    }
+
     pub fn finger_contacts(&self) -> Vec<bool> {
         self.finger_forces()
             .iter()

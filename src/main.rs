@@ -85,6 +85,10 @@ struct ReplayArgs {
     /// With --resim: record the re-run here.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// With --resim: override a recorded parameter, e.g. `mapping.translation_scale=1.5`,
+    /// `mapping.smoothing_tau=0.1`, `rest=2`, `scene.ball.friction=0.5` (repeatable).
+    #[arg(long = "param", value_parser = parse_param)]
+    params: Vec<(String, String)>,
     #[arg(long)]
     json: bool,
 }
@@ -226,6 +230,13 @@ struct CheckArgs {
     package_paths: Vec<PathBuf>,
     #[arg(long)]
     json: bool,
+}
+
+fn parse_param(s: &str) -> Result<(String, String), String> {
+    s.split_once('=')
+        .map(|(k, v)| (k.trim().to_string(), v.trim().to_string()))
+        .filter(|(k, _)| !k.is_empty())
+        .ok_or_else(|| format!("expected KEY=VALUE, got '{s}'"))
 }
 
 fn parse_xy(s: &str) -> Result<[f64; 2], String> {
@@ -464,7 +475,7 @@ fn run_replay(args: ReplayArgs) -> Result<ExitCode> {
         }
         return Ok(ExitCode::SUCCESS);
     }
-    let outcome = replay::resim(&rec, args.estimator, args.out.as_deref())?;
+    let outcome = replay::resim_with(&rec, args.estimator, &args.params, args.out.as_deref())?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&outcome)?);
     } else {

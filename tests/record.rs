@@ -498,3 +498,21 @@ fn eval_plots_are_real_pngs() {
         );
     }
 }
+
+#[test]
+fn resim_takes_parameter_overrides() {
+    let rec = record::read(&manifest().join("tests/fixtures/recordings/quick-grasp.mcap"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    // A slipperier ball: still grasped, but not the same trajectory.
+    let params = [("scene.ball.friction".to_string(), "0.3".to_string())];
+    let out = replay::resim_with(&rec, None, &params, None).unwrap_or_else(|e| panic!("{e}"));
+    assert!(out.differing > 0, "a changed parameter must change the run");
+    let bad = [("scene.ball.colour".to_string(), "red".to_string())];
+    let err = replay::resim_with(&rec, None, &bad, None)
+        .err()
+        .map(|e| e.to_string())
+        .unwrap_or_default();
+    assert!(err.contains("no field 'colour'"), "{err}");
+    let unknown = [("warp".to_string(), "9".to_string())];
+    assert!(replay::resim_with(&rec, None, &unknown, None).is_err());
+}

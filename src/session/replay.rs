@@ -134,6 +134,83 @@ pub fn rebuild(
     rec: &Recording,
     estimator: Option<EstimatorKind>,
 ) -> Result<(Robot, DemoOptions), ReplayError> {
+    rebuild_with(rec, estimator, &[])
+}
+
+/// Applies `key=value` overrides to the recorded parameters: `mapping.<field>` (the teleop
+/// mapping), `rest`, `control_hz`, `tail`, and `scene.<field>` / `scene.<table|ball>.<field>`.
+fn apply_params(
+    rec: &Recording,
+    session: &mut std::collections::BTreeMap<String, String>,
+    params: &[(String, String)],
+) -> Result<(), ReplayError> {
+    let bad = |m: String| ReplayError::Recording {
+        path: rec.path.clone(),
+        message: m,
+    };
+    for (key, value) in params {
+        let (group, field) = key.split_once('.').unwrap_or((key.as_str(), ""));
+        match group {
+            "rest" | "control_hz" | "tail" if field.is_empty() => {
+                value
+                    .parse::<f64>()
+                    .map_err(|e| bad(format!("--param {key}={value}: {e}")))?;
+                session.insert(group.to_string(), value.clone());
+            }
+            "mapping" | "scene" if !field.is_empty() => {
+                let text = session.get(group).cloned().unwrap_or_default();
+                let mut doc: serde_json::Value = if group == "mapping" {
+                    serde_json::from_str(&text)
+                        .map_err(|e| bad(format!("recorded {group}: {e}")))?
+                } else {
+                    let t: toml::Value =
+                        toml::from_str(&text).map_err(|e| bad(format!("recorded {group}: {e}")))?;
+                    serde_json::to_value(t).map_err(|e| bad(e.to_string()))?
+                };
+                let mut slot = &mut doc;
+                for part in field.split('.') {
+                    slot = slot.get_mut(part).ok_or_else(|| {
+                        bad(format!("--param {key}: no field '{part}' in {group}"))
+                    })?;
+                }
+                *slot = serde_json::from_str(value)
+                    .unwrap_or_else(|_| serde_json::Value::String(value.clone()));
+                let text = if group == "mapping" {
+                    doc.to_string()
+                } else {
+                    let t: toml::Value =
+                        serde_json::from_value(doc).map_err(|e| bad(e.to_string()))?;
+                    toml::to_string(&t).map_err(|e| bad(e.to_string()))?
+                };
+                session.insert(group.to_string(), text);
+            }
+            _ => {
+                return Err(bad(format!(
+                    "--param {key}: unknown parameter (mapping.*, scene.*, rest, control_hz, tail)"
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// [`rebuild`] with `key=value` parameter overrides.
+pub fn rebuild_with(
+    rec: &Recording,
+    estimator: Option<EstimatorKind>,
+    params: &[(String, String)],
+) -> Result<(Robot, DemoOptions), ReplayError> {
+    let patched;
+    let rec = if params.is_empty() {
+        rec
+    } else {
+        let mut copy = rec.clone();
+        let mut session = copy.session();
+        apply_params(rec, &mut session, params)?;
+        copy.metadata.insert("glovetwin.session".into(), session);
+        patched = copy;
+        &patched
+    };
     let scenario: Scenario = field(rec, "scenario", json)?;
     let mut options = DemoOptions::new(scenario);
     options.scene = field(rec, "scene", |s| {
@@ -209,7 +286,17 @@ pub fn resim(
     estimator: Option<EstimatorKind>,
     out: Option<&Path>,
 ) -> Result<ResimOutcome, ReplayError> {
-    let (robot, mut options) = rebuild(rec, estimator)?;
+    resim_with(rec, estimator, &[], out)
+}
+
+/// [`resim`] with `key=value` parameter overrides (see [`rebuild_with`]).
+pub fn resim_with(
+    rec: &Recording,
+    estimator: Option<EstimatorKind>,
+    params: &[(String, String)],
+    out: Option<&Path>,
+) -> Result<ResimOutcome, ReplayError> {
+    let (robot, mut options) = rebuild_with(rec, estimator, params)?;
     let scratch = tempfile::Builder::new()
         .suffix(".mcap")
         .tempfile()

@@ -222,7 +222,7 @@ pub fn score(rec: &Recording) -> Result<SessionScore, ReplayError> {
 }
 
 /// Tool targets (base frame) per control tick, decoded from `/tool/target`.
-fn tool_targets(rec: &Recording) -> Vec<Vector3<f64>> {
+pub fn tool_targets(rec: &Recording) -> Vec<Vector3<f64>> {
     use prost::Message;
     rec.messages
         .iter()

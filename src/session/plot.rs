@@ -150,19 +150,7 @@ pub fn plot_session(rec: &Recording, dir: &Path) -> Result<Vec<PathBuf>, PlotErr
                 .map(|q| (j.t, robot.chain.forward(q).translation.vector))
         })
         .collect();
-    let targets: Vec<Vector3<f64>> = {
-        use prost::Message;
-        rec.messages
-            .iter()
-            .filter(|(t, _, _)| t == record::topics_names::TOOL_TARGET)
-            .filter_map(|(_, _, d)| foxglove::messages::PoseInFrame::decode(d.as_slice()).ok())
-            .filter_map(|p| {
-                p.pose
-                    .and_then(|p| p.position)
-                    .map(|v| Vector3::new(v.x, v.y, v.z))
-            })
-            .collect()
-    };
+    let targets = super::eval::tool_targets(rec);
     let hand: Vec<HandEstimateMsg> = rec
         .json(record::topics_names::HAND_ESTIMATE)
         .map_err(|e| fail(e.to_string()))?;

@@ -29,6 +29,10 @@ fn bench(c: &mut Criterion) {
         factors[2], factors[0]
     );
 
+    // Recording: the same glove sessions written to MCAP, then re-simulated from the file.
+    let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
+    let (mut with_rec, mut without, mut bytes, mut sim, mut ticks) = (0.0, 0.0, 0u64, 0.0, 0usize);
+    let (mut resim_wall, mut resim_sim) = (0.0, 0.0);
     let mut glove_factors = Vec::new();
     for seed in 0..5 {
         let mut options = DemoOptions::new(scenario.clone());
@@ -37,28 +41,9 @@ fn bench(c: &mut Criterion) {
             EstimatorKind::Full,
             seed,
         )));
-        let report = demo::run(robot.clone(), &options).unwrap_or_else(|e| panic!("{e}"));
-        assert!(report.grasp.success);
-        glove_factors.push(report.real_time_factor);
-    }
-    glove_factors.sort_by(f64::total_cmp);
-    println!(
-        "demo through the synthetic glove (imu6, full; 17 s): median {:.1}x, min {:.1}x",
-        glove_factors[2], glove_factors[0]
-    );
-
-    // Recording: the same glove sessions written to MCAP, then re-simulated from the file.
-    let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
-    let (mut with_rec, mut without, mut bytes, mut sim, mut ticks) = (0.0, 0.0, 0u64, 0.0, 0usize);
-    let (mut resim_wall, mut resim_sim) = (0.0, 0.0);
-    for seed in 0..5 {
-        let mut options = DemoOptions::new(scenario.clone());
-        options.input = demo::DemoInput::Glove(Box::new(demo::GloveInput::new(
-            SensorProfile::imu6(),
-            EstimatorKind::Full,
-            seed,
-        )));
         let plain = demo::run(robot.clone(), &options).unwrap_or_else(|e| panic!("{e}"));
+        assert!(plain.grasp.success);
+        glove_factors.push(plain.real_time_factor);
         let path = dir.path().join(format!("s{seed}.mcap"));
         options.record = Some(path.clone());
         let recorded = demo::run(robot.clone(), &options).unwrap_or_else(|e| panic!("{e}"));
@@ -75,6 +60,11 @@ fn bench(c: &mut Criterion) {
         resim_wall += t0.elapsed().as_secs_f64();
         resim_sim += out.report.sim_time;
     }
+    glove_factors.sort_by(f64::total_cmp);
+    println!(
+        "demo through the synthetic glove (imu6, full; 17 s): median {:.1}x, min {:.1}x",
+        glove_factors[2], glove_factors[0]
+    );
     println!(
         "recording: {:.1} µs per control tick ({:.0}x real time with it, {:.0}x without), {:.2} MB per minute of session",
         (with_rec - without) / ticks as f64 * 1e6,
@@ -85,6 +75,21 @@ fn bench(c: &mut Criterion) {
     println!(
         "resim from the recording (read + re-run + compare): {:.0} sim s per wall s",
         resim_sim / resim_wall
+    );
+
+    let files: Vec<std::path::PathBuf> = (0..5)
+        .map(|seed| dir.path().join(format!("s{seed}.mcap")))
+        .collect();
+    let t0 = std::time::Instant::now();
+    let scores = glovetwin::session::eval::score_files(&files);
+    assert!(scores.iter().all(|s| s.is_ok()));
+    let eval_wall = t0.elapsed().as_secs_f64();
+    println!(
+        "eval of {} recordings ({:.1} MB): {:.3} s, {:.0} MB/s",
+        files.len(),
+        bytes as f64 / 1e6,
+        eval_wall,
+        bytes as f64 / 1e6 / eval_wall
     );
 
     let mut group = c.benchmark_group("physics");

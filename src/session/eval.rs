@@ -134,19 +134,15 @@ pub fn score(rec: &Recording) -> Result<SessionScore, ReplayError> {
                 .filter_map(|n| model.joint_index(n).map(|j| model.joints[j].limits))
                 .collect();
             let targets = tool_targets(rec);
-            let mut errors = Vec::new();
-            let mut tool = Vec::new();
-            let mut times = Vec::new();
-            for (k, j) in joints.iter().enumerate() {
-                let Some(q) = j.position.get(..n_arm) else {
-                    continue;
-                };
-                let achieved = robot.chain.forward(q).translation.vector;
-                if let Some(target) = targets.get(k) {
-                    errors.push((achieved - target).norm());
-                }
-                tool.push(achieved);
-                times.push(j.t);
+            let path = tool_path(&joints, &robot);
+            let errors: Vec<f64> = path
+                .iter()
+                .zip(&targets)
+                .map(|((_, p), t)| (p - t).norm())
+                .collect();
+            let times: Vec<f64> = path.iter().map(|(t, _)| *t).collect();
+            let tool: Vec<Vector3<f64>> = path.iter().map(|(_, p)| *p).collect();
+            for j in &joints {
                 // Arm joints only: fingers rest against their open stop by design.
                 let at_limit = j
                     .position
@@ -219,6 +215,22 @@ pub fn score(rec: &Recording) -> Result<SessionScore, ReplayError> {
         s.glove_gaps = Some(run.iter().filter(|&&g| g > 2.0 * run_mean).count());
     }
     Ok(s)
+}
+
+/// The achieved tool position (base frame) of each recorded joint state: FK of its arm joints.
+pub fn tool_path(
+    joints: &[JointStateMsg],
+    robot: &crate::robot::Robot,
+) -> Vec<(f64, Vector3<f64>)> {
+    let n_arm = robot.config.arm_joints.len();
+    joints
+        .iter()
+        .filter_map(|j| {
+            j.position
+                .get(..n_arm)
+                .map(|q| (j.t, robot.chain.forward(q).translation.vector))
+        })
+        .collect()
 }
 
 /// Tool targets (base frame) per control tick, decoded from `/tool/target`.

@@ -138,18 +138,10 @@ pub fn plot_session(rec: &Recording, dir: &Path) -> Result<Vec<PathBuf>, PlotErr
     };
     std::fs::create_dir_all(dir).map_err(|e| fail(e.to_string()))?;
     let (robot, _) = replay::rebuild(rec, None).map_err(|e| fail(e.to_string()))?;
-    let n_arm = robot.config.arm_joints.len();
     let joints: Vec<JointStateMsg> = rec
         .json(record::topics_names::JOINTS)
         .map_err(|e| fail(e.to_string()))?;
-    let tool: Vec<(f64, Vector3<f64>)> = joints
-        .iter()
-        .filter_map(|j| {
-            j.position
-                .get(..n_arm)
-                .map(|q| (j.t, robot.chain.forward(q).translation.vector))
-        })
-        .collect();
+    let tool = super::eval::tool_path(&joints, &robot);
     let targets = super::eval::tool_targets(rec);
     let hand: Vec<HandEstimateMsg> = rec
         .json(record::topics_names::HAND_ESTIMATE)

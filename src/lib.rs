@@ -15,6 +15,7 @@
 pub mod estimate;
 pub mod glove;
 pub mod record;
+pub mod render;
 pub mod robot;
 pub mod scenario;
 pub mod session;

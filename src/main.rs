@@ -11,7 +11,7 @@ use glovetwin::glove::{SensorProfile, read_raw_stream};
 use glovetwin::record;
 use glovetwin::robot::{Chain, PackagePaths, Robot, RobotConfig, Urdf};
 use glovetwin::scenario::Scenario;
-use glovetwin::session::{accuracy, demo, eval, offline, placement, plot, replay};
+use glovetwin::session::{accuracy, demo, eval, frames, offline, placement, plot, replay};
 use glovetwin::world::SceneConfig;
 
 #[derive(Parser)]
@@ -73,6 +73,159 @@ struct RecoverArgs {
     output: PathBuf,
 }
 
+/// Rendering a session to pictures (shared by `replay` and `demo`).
+#[derive(Args, Clone, Debug)]
+struct RenderArgs {
+    /// Write numbered PNG frames (frame_000000.png, …) into this directory.
+    #[arg(long, value_name = "DIR")]
+    frames: Option<PathBuf>,
+    /// Encode a video (e.g. out.mp4) through ffmpeg.
+    #[arg(long, value_name = "FILE")]
+    video: Option<PathBuf>,
+    /// Write one image of evenly spaced frames with their time stamps.
+    #[arg(long, value_name = "FILE")]
+    contact_sheet: Option<PathBuf>,
+    /// Frames on the contact sheet.
+    #[arg(long, default_value_t = 12)]
+    sheet_frames: usize,
+    /// Frames per second of session time.
+    #[arg(long, default_value_t = 30.0)]
+    fps: f64,
+    /// Image size, WIDTHxHEIGHT.
+    #[arg(long, default_value = "1280x720", value_parser = parse_size)]
+    size: (u32, u32),
+    /// Camera preset: three-quarter, front, side, top.
+    #[arg(long, default_value = "three-quarter")]
+    camera: String,
+    /// Camera position x,y,z (m, world frame), overriding the preset's.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    eye: Option<[f64; 3]>,
+    /// Point the camera looks at x,y,z (m), overriding the preset's.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    look_at: Option<[f64; 3]>,
+    /// Vertical field of view (degrees).
+    #[arg(long)]
+    fov: Option<f64>,
+    /// Start of the rendered span (s of session time).
+    #[arg(long)]
+    from: Option<f64>,
+    /// End of the rendered span (s).
+    #[arg(long)]
+    to: Option<f64>,
+    /// Overlays: target (end-effector target), hand (hand pose in the arm's space), trail
+    /// (the ball's path); comma-separated.
+    #[arg(long, value_delimiter = ',')]
+    overlay: Vec<OverlayArg>,
+    /// Anti-aliasing: fxaa (a post pass: fast on CPU drivers), msaa (4 samples per pixel:
+    /// smoother edges, about 1.6x the time on llvmpipe) or off.
+    #[arg(long, value_enum, default_value_t = AaArg::Fxaa)]
+    aa: AaArg,
+    /// No shadow map.
+    #[arg(long)]
+    no_shadows: bool,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum AaArg {
+    Fxaa,
+    Msaa,
+    Off,
+}
+
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+enum OverlayArg {
+    Target,
+    Hand,
+    Trail,
+}
+
+impl RenderArgs {
+    fn wanted(&self) -> bool {
+        self.frames.is_some() || self.video.is_some() || self.contact_sheet.is_some()
+    }
+
+    fn options(&self, images_into: Option<PathBuf>) -> frames::FramesOptions {
+        let has = |o: fn(&OverlayArg) -> bool| self.overlay.iter().any(o);
+        frames::FramesOptions {
+            fps: self.fps,
+            settings: glovetwin::render::RenderSettings {
+                width: self.size.0,
+                height: self.size.1,
+                msaa: if self.aa == AaArg::Msaa { 4 } else { 1 },
+                fxaa: self.aa == AaArg::Fxaa,
+                shadows: !self.no_shadows,
+                ..Default::default()
+            },
+            camera: frames::CameraSpec {
+                preset: self.camera.clone(),
+                eye: self.eye,
+                target: self.look_at,
+                fov_y_deg: self.fov,
+            },
+            from: self.from,
+            to: self.to,
+            overlays: frames::OverlayFlags {
+                target: has(|o| matches!(o, OverlayArg::Target)),
+                hand: has(|o| matches!(o, OverlayArg::Hand)),
+                trail: has(|o| matches!(o, OverlayArg::Trail)),
+            },
+            frames_dir: self.frames.clone(),
+            video: self.video.clone(),
+            contact_sheet: self.contact_sheet.clone(),
+            sheet_frames: self.sheet_frames,
+            images_into,
+            progress: std::io::IsTerminal::is_terminal(&std::io::stderr()),
+        }
+    }
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("'{s}' is not WIDTHxHEIGHT (e.g. 1280x720)"))?;
+    let n = |v: &str| {
+        v.trim()
+            .parse::<u32>()
+            .map_err(|e| format!("'{s}': {e}"))
+            .and_then(|n| {
+                if (1..=8192).contains(&n) {
+                    Ok(n)
+                } else {
+                    Err(format!("'{s}': sizes go from 1 to 8192"))
+                }
+            })
+    };
+    Ok((n(w)?, n(h)?))
+}
+
+fn parse_vec3(s: &str) -> Result<[f64; 3], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>().map_err(|e| format!("'{s}': {e}")))
+        .collect::<Result<_, _>>()?;
+    match v.as_slice() {
+        [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok([*x, *y, *z]),
+        _ => Err(format!("'{s}' is not x,y,z")),
+    }
+}
+
+fn print_frames(r: &frames::FramesReport) {
+    eprintln!(
+        "rendered {} frames ({}x{}, {:.3}–{:.3} s at {} fps) on {}: {:.1} frames/s, {} triangles",
+        r.frames, r.width, r.height, r.from, r.to, r.fps, r.adapter, r.frames_per_s, r.triangles
+    );
+    for (what, path) in [
+        ("frames", &r.frames_dir),
+        ("video", &r.video),
+        ("contact sheet", &r.contact_sheet),
+        ("images in", &r.images_into),
+    ] {
+        if let Some(p) = path {
+            eprintln!("  {what}: {p}");
+        }
+    }
+}
+
 #[derive(Args)]
 struct ReplayArgs {
     file: PathBuf,
@@ -91,6 +244,12 @@ struct ReplayArgs {
     params: Vec<(String, String)>,
     #[arg(long)]
     json: bool,
+    /// Write a copy of the recording with the rendered frames on /camera/image
+    /// (foxglove.CompressedImage, PNG) at --fps.
+    #[arg(long, value_name = "FILE")]
+    images_into: Option<PathBuf>,
+    #[command(flatten)]
+    render: RenderArgs,
 }
 
 #[derive(Subcommand)]
@@ -206,6 +365,11 @@ struct DemoArgs {
     /// Run paced against the wall clock (1 = real time), as a live session would.
     #[arg(long)]
     pace: Option<f64>,
+    /// Add the rendered frames (at --fps, --size) to the session's recording on /camera/image.
+    #[arg(long, conflicts_with = "no_record")]
+    images: bool,
+    #[command(flatten)]
+    render: RenderArgs,
 }
 
 #[derive(Subcommand)]
@@ -342,7 +506,16 @@ fn run_demo(args: DemoArgs) -> Result<ExitCode> {
     if let Some(xy) = args.ball {
         options.scene.ball.position = xy;
     }
-    if !args.no_record {
+    // Rendering works from the recording: without one, record to a temporary file.
+    let render = args.render.wanted() || args.images;
+    let scratch = if args.no_record && render {
+        Some(tempfile::Builder::new().suffix(".mcap").tempfile()?)
+    } else {
+        None
+    };
+    if let Some(tmp) = &scratch {
+        options.record = Some(tmp.path().to_path_buf());
+    } else if !args.no_record {
         let path = match &args.record {
             Some(p) => p.clone(),
             None => default_recording_path("demo"),
@@ -381,6 +554,15 @@ fn run_demo(args: DemoArgs) -> Result<ExitCode> {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         print_report(&report);
+    }
+    if render {
+        let Some(path) = &options.record else {
+            bail!("rendering needs the session's recording");
+        };
+        let rec = record::read(path)?;
+        let into = args.images.then(|| path.clone());
+        let r = frames::render_recording(&rec, &args.render.options(into))?;
+        print_frames(&r);
     }
     Ok(if report.grasp.success && report.world_sane {
         ExitCode::SUCCESS
@@ -468,6 +650,21 @@ fn run_replay(args: ReplayArgs) -> Result<ExitCode> {
             "warning: {} is truncated ({why}); replaying what it holds",
             args.file.display()
         );
+    }
+    if args.render.wanted() || args.images_into.is_some() {
+        if args.resim {
+            bail!(
+                "--resim and rendering options do not go together: render the re-run's --out file"
+            );
+        }
+        let options = args.render.options(args.images_into.clone());
+        let report = frames::render_recording(&rec, &options)?;
+        if args.json {
+            println!("{}", serde_json::to_string_pretty(&report)?);
+        } else {
+            print_frames(&report);
+        }
+        return Ok(ExitCode::SUCCESS);
     }
     if !args.resim {
         for line in replay::playback(&rec)? {

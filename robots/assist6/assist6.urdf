@@ -14,7 +14,7 @@
 <robot name="assist6">
   <material name="carbon"><color rgba="0.15 0.15 0.17 1"/></material>
   <material name="aluminium"><color rgba="0.72 0.74 0.78 1"/></material>
-  <material name="pad"><color rgba="0.9 0.45 0.1 1"/></material>
+  <material name="pad"><color rgba="0.2 0.4 0.8 1"/></material>
 
   <link name="base_link">
     <inertial>

@@ -14,13 +14,13 @@ mod topics;
 mod write;
 
 pub use messages::*;
-pub use read::{Recording, TopicInfo, read, read_bytes, recover};
-pub use topics::{TOPICS, Topic};
+pub use read::{Recording, TopicInfo, read, read_bytes, recover, rewrite_with_images};
+pub use topics::{OPTIONAL_TOPICS, TOPICS, Topic};
 /// Topic names, for readers.
 pub mod topics_names {
     pub use super::topics::{
-        BALL, BALL_POSE, CONTACTS, GLOVE_RAW, GLOVE_TRUTH, GRASP, GRIP, HAND_ESTIMATE, HAND_POSE,
-        IK, JOINTS, LOG, SCENE, TF, TOOL_TARGET,
+        BALL, BALL_POSE, CAMERA_IMAGE, CONTACTS, GLOVE_RAW, GLOVE_TRUTH, GRASP, GRIP,
+        HAND_ESTIMATE, HAND_POSE, IK, JOINTS, LOG, SCENE, TF, TOOL_TARGET,
     };
 }
 pub use write::{Recorder, SessionMetadata};

@@ -185,8 +185,38 @@ pub fn recover(input: &Path, out: &Path) -> Result<Recording, RecordError> {
             .set("recovered_from", input.display().to_string())
             .set("recovery_reason", why.clone());
     }
-    let mut writer = Recorder::create(out, &metadata, &rec.attachments)?;
+    rewrite(&rec, out, &metadata, &[])?;
+    Ok(rec)
+}
+
+/// Writes `rec` to `out` with every message as it was plus `images` (session time, PNG) on
+/// `/camera/image`, in time order. Images already in `rec` are replaced.
+pub fn rewrite_with_images(
+    rec: &Recording,
+    out: &Path,
+    images: &[(f64, Vec<u8>)],
+) -> Result<(), RecordError> {
+    let metadata = SessionMetadata {
+        entries: rec.session(),
+    };
+    rewrite(rec, out, &metadata, images)
+}
+
+fn rewrite(
+    rec: &Recording,
+    out: &Path,
+    metadata: &SessionMetadata,
+    images: &[(f64, Vec<u8>)],
+) -> Result<(), RecordError> {
+    let mut writer = Recorder::create(out, metadata, &rec.attachments)?;
+    let mut images = images.iter().peekable();
     for (topic, log_time, data) in &rec.messages {
+        if topic == super::topics::CAMERA_IMAGE {
+            continue;
+        }
+        while let Some((t, png)) = images.next_if(|(t, _)| (t * 1e9).round() as u64 <= *log_time) {
+            writer.image(*t, "camera", png.clone())?;
+        }
         let info = &rec.topics[topic];
         let schema = rec
             .schemas
@@ -194,6 +224,8 @@ pub fn recover(input: &Path, out: &Path) -> Result<Recording, RecordError> {
             .map(|(enc, data)| (info.schema.clone(), enc.clone(), data.clone()));
         writer.raw(topic, &info.message_encoding, schema, *log_time, data)?;
     }
-    writer.finish()?;
-    Ok(rec)
+    for (t, png) in images {
+        writer.image(*t, "camera", png.clone())?;
+    }
+    writer.finish()
 }

@@ -25,6 +25,7 @@ pub const CONTACTS: &str = "/contacts";
 pub const GRASP: &str = "/grasp";
 pub const LOG: &str = "/log";
 pub const SCENE: &str = "/scene";
+pub const CAMERA_IMAGE: &str = "/camera/image";
 
 pub const TOPICS: &[Topic] = &[
     Topic {
@@ -134,6 +135,18 @@ pub const TOPICS: &[Topic] = &[
     },
 ];
 
+/// Topics a recording holds only when asked for (`--images`).
+pub const OPTIONAL_TOPICS: &[Topic] = &[Topic {
+    name: CAMERA_IMAGE,
+    schema: "foxglove.CompressedImage",
+    encoding: "protobuf",
+    rate: "the asked image rate (`--images HZ`)",
+    what: "rendered frames of the scene (PNG), for Foxglove's Image panel",
+}];
+
 pub fn find(name: &str) -> Option<&'static Topic> {
-    TOPICS.iter().find(|t| t.name == name)
+    TOPICS
+        .iter()
+        .chain(OPTIONAL_TOPICS)
+        .find(|t| t.name == name)
 }

@@ -471,6 +471,20 @@ impl Recorder {
         )
     }
 
+    /// A rendered frame (PNG) on `/camera/image`.
+    pub fn image(&mut self, t: f64, frame_id: &str, png: Vec<u8>) -> Result<(), RecordError> {
+        self.proto(
+            topics::CAMERA_IMAGE,
+            t,
+            &foxglove::messages::CompressedImage {
+                timestamp: stamp(t),
+                frame_id: frame_id.into(),
+                data: png.into(),
+                format: "png".into(),
+            },
+        )
+    }
+
     /// Writes the summary and the index, and closes the file.
     pub fn finish(mut self) -> Result<(), RecordError> {
         self.writer.finish().map_err(|e| self.mcap_err(e))?;

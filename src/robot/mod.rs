@@ -95,4 +95,22 @@ impl Robot {
     pub fn model(&self) -> &RobotModel {
         &self.urdf.model
     }
+
+    /// The model's independent joint vector (in [`RobotModel::dof_names`] order) for arm
+    /// joint values in `arm_joints` order and finger values in `finger_joints` order; other
+    /// joints stay at zero.
+    pub fn dof_vector(&self, arm: &[f64], fingers: &[f64]) -> Vec<f64> {
+        let value = |name: &str| {
+            let find = |names: &[String], values: &[f64]| {
+                names
+                    .iter()
+                    .position(|n| n == name)
+                    .and_then(|i| values.get(i).copied())
+            };
+            find(&self.config.arm_joints, arm)
+                .or_else(|| find(&self.config.finger_joints, fingers))
+                .unwrap_or(0.0)
+        };
+        self.model().dof_names().into_iter().map(value).collect()
+    }
 }

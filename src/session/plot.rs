@@ -26,7 +26,7 @@ const FONT_PATHS: [&str; 2] = [
 ];
 
 /// Registers a font once; whether text can be drawn.
-fn font() -> bool {
+pub(crate) fn font() -> bool {
     static FONT: OnceLock<bool> = OnceLock::new();
     *FONT.get_or_init(|| {
         let candidates = std::env::var("GLOVETWIN_FONT")

@@ -129,6 +129,47 @@ fn json<T: serde::de::DeserializeOwned>(s: &str) -> Result<T, String> {
     serde_json::from_str(s).map_err(|e| e.to_string())
 }
 
+/// The robot of a recording: its attached URDF with the recorded config.
+pub fn recorded_robot(rec: &Recording) -> Result<Robot, ReplayError> {
+    let config: RobotConfig = field(rec, "robot_config", |s| {
+        toml::from_str(s).map_err(|e| e.to_string())
+    })?;
+    let origin: String = field(rec, "robot_urdf_origin", |s| Ok(s.to_string()))?;
+    let urdf_text = rec
+        .attachments
+        .iter()
+        .find(|a| a.0 == "robot.urdf")
+        .map(|a| String::from_utf8_lossy(&a.2).into_owned())
+        .ok_or_else(|| ReplayError::Recording {
+            path: rec.path.clone(),
+            message: "no robot.urdf attachment".into(),
+        })?;
+    let base_dir = Path::new(&origin)
+        .parent()
+        .filter(|d| d.is_dir())
+        .unwrap_or(Path::new("."));
+    let packages = PackagePaths {
+        packages: config.packages.clone(),
+        roots: Vec::new(),
+    }
+    .with_env();
+    let urdf = Urdf::from_str(
+        &urdf_text,
+        &format!("{} (robot.urdf attached to {})", origin, rec.path),
+        base_dir,
+        &packages,
+    )?;
+    let robot = Robot::new(urdf, config, "robot_config (recording metadata)")?;
+    Ok(robot)
+}
+
+/// The scene config of a recording.
+pub fn recorded_scene(rec: &Recording) -> Result<crate::world::SceneConfig, ReplayError> {
+    field(rec, "scene", |s| {
+        toml::from_str(s).map_err(|e| e.to_string())
+    })
+}
+
 /// The session's options and robot, rebuilt from the recording.
 pub fn rebuild(
     rec: &Recording,
@@ -213,43 +254,13 @@ pub fn rebuild_with(
     };
     let scenario: Scenario = field(rec, "scenario", json)?;
     let mut options = DemoOptions::new(scenario);
-    options.scene = field(rec, "scene", |s| {
-        toml::from_str(s).map_err(|e| e.to_string())
-    })?;
+    options.scene = recorded_scene(rec)?;
     options.control_hz = field(rec, "control_hz", |s| {
         s.parse::<f64>().map_err(|e| e.to_string())
     })?;
     options.tail = field(rec, "tail", |s| s.parse::<f64>().map_err(|e| e.to_string()))?;
     options.anchor = field(rec, "anchor", json)?;
-    let config: RobotConfig = field(rec, "robot_config", |s| {
-        toml::from_str(s).map_err(|e| e.to_string())
-    })?;
-    let origin: String = field(rec, "robot_urdf_origin", |s| Ok(s.to_string()))?;
-    let urdf_text = rec
-        .attachments
-        .iter()
-        .find(|a| a.0 == "robot.urdf")
-        .map(|a| String::from_utf8_lossy(&a.2).into_owned())
-        .ok_or_else(|| ReplayError::Recording {
-            path: rec.path.clone(),
-            message: "no robot.urdf attachment".into(),
-        })?;
-    let base_dir = Path::new(&origin)
-        .parent()
-        .filter(|d| d.is_dir())
-        .unwrap_or(Path::new("."));
-    let packages = PackagePaths {
-        packages: config.packages.clone(),
-        roots: Vec::new(),
-    }
-    .with_env();
-    let urdf = Urdf::from_str(
-        &urdf_text,
-        &format!("{} (robot.urdf attached to {})", origin, rec.path),
-        base_dir,
-        &packages,
-    )?;
-    let robot = Robot::new(urdf, config, "robot_config (recording metadata)")?;
+    let robot = recorded_robot(rec)?;
     let input: String = field(rec, "input", |s| Ok(s.to_string()))?;
     if input != "direct" {
         let profile_name: String = field(rec, "profile", |s| Ok(s.to_string()))?;

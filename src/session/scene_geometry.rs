@@ -66,7 +66,7 @@ pub fn entities(robot: &Robot, scene: &SceneConfig) -> Vec<SceneEntity> {
                         .map(|c| c.rgba.0)
                         .or_else(|| named.iter().find(|n| n.0 == m.name).map(|n| n.1))
                 })
-                .unwrap_or([0.6, 0.6, 0.65, 1.0]);
+                .unwrap_or(crate::render::scene::DEFAULT_LINK_COLOR);
             let p = Some(pose(&v.origin));
             match &v.geometry {
                 urdf_rs::Geometry::Box { size } => e.cubes.push(CubePrimitive {
@@ -128,7 +128,7 @@ pub fn entities(robot: &Robot, scene: &SceneConfig) -> Vec<SceneEntity> {
                 y: t.size[1],
                 z: t.size[2],
             }),
-            color: color([0.55, 0.42, 0.3, 1.0]),
+            color: color(crate::render::scene::TABLE_COLOR),
         }],
         ..Default::default()
     });
@@ -139,7 +139,7 @@ pub fn entities(robot: &Robot, scene: &SceneConfig) -> Vec<SceneEntity> {
         spheres: vec![SpherePrimitive {
             pose: Some(identity(0.0, 0.0, 0.0)),
             size: Some(Vector3 { x: d, y: d, z: d }),
-            color: color([0.95, 0.35, 0.1, 1.0]),
+            color: color(crate::render::scene::BALL_COLOR),
         }],
         ..Default::default()
     });

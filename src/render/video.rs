@@ -1,0 +1,110 @@
+//! Video through an external `ffmpeg` (H.264 in MP4, or whatever the file extension asks for):
+//! raw RGBA frames go down its stdin, so no PNG is encoded on the way.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Child, ChildStdin, Command, Stdio};
+
+use super::{Image, RenderError};
+
+/// The ffmpeg to run: `GLOVETWIN_FFMPEG` or `ffmpeg` on the `PATH`.
+pub fn ffmpeg_program() -> PathBuf {
+    std::env::var_os("GLOVETWIN_FFMPEG")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("ffmpeg"))
+}
+
+/// An ffmpeg process encoding frames into one file.
+pub struct VideoWriter {
+    child: Child,
+    stdin: Option<ChildStdin>,
+    path: PathBuf,
+    size: (u32, u32),
+    stderr: std::thread::JoinHandle<String>,
+}
+
+impl VideoWriter {
+    pub fn create(path: &Path, width: u32, height: u32, fps: f64) -> Result<Self, RenderError> {
+        let program = ffmpeg_program();
+        let mut cmd = Command::new(&program);
+        cmd.args(["-hide_banner", "-loglevel", "error", "-y", "-f", "rawvideo"])
+            .args(["-pix_fmt", "rgba", "-s", &format!("{width}x{height}")])
+            .args(["-r", &format!("{fps}"), "-i", "-"])
+            // yuv420p (what players expect) needs even sizes.
+            .args(["-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2"]);
+        if path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("mp4") || e.eq_ignore_ascii_case("mkv"))
+        {
+            cmd.args(["-c:v", "libx264", "-preset", "veryfast", "-crf", "20"])
+                .args(["-pix_fmt", "yuv420p"]);
+        }
+        cmd.arg(path)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped());
+        let mut child = cmd.spawn().map_err(|e| {
+            RenderError::Video(if e.kind() == std::io::ErrorKind::NotFound {
+                format!(
+                    "'{}' not found: --video needs ffmpeg (apt-get install ffmpeg, or set GLOVETWIN_FFMPEG to its path)",
+                    program.display()
+                )
+            } else {
+                format!("starting '{}': {e}", program.display())
+            })
+        })?;
+        let stdin = child.stdin.take();
+        let mut stderr = child.stderr.take();
+        let stderr = std::thread::spawn(move || {
+            let mut s = String::new();
+            if let Some(e) = stderr.as_mut() {
+                let _ = std::io::Read::read_to_string(e, &mut s);
+            }
+            s
+        });
+        Ok(Self {
+            child,
+            stdin,
+            path: path.to_path_buf(),
+            size: (width, height),
+            stderr,
+        })
+    }
+
+    pub fn push(&mut self, frame: &Image) -> Result<(), RenderError> {
+        if (frame.width, frame.height) != self.size {
+            return Err(RenderError::Video(format!(
+                "frame of {}x{} in a {}x{} video",
+                frame.width, frame.height, self.size.0, self.size.1
+            )));
+        }
+        let Some(stdin) = self.stdin.as_mut() else {
+            return Err(RenderError::Video("the video is already finished".into()));
+        };
+        stdin.write_all(&frame.rgba).map_err(|e| {
+            RenderError::Video(format!(
+                "ffmpeg stopped taking frames for {} ({e})",
+                self.path.display()
+            ))
+        })
+    }
+
+    /// Closes the stream and waits for ffmpeg; its error output on failure.
+    pub fn finish(mut self) -> Result<(), RenderError> {
+        drop(self.stdin.take());
+        let status = self
+            .child
+            .wait()
+            .map_err(|e| RenderError::Video(format!("waiting for ffmpeg: {e}")))?;
+        let stderr = self.stderr.join().unwrap_or_default();
+        if status.success() {
+            Ok(())
+        } else {
+            Err(RenderError::Video(format!(
+                "ffmpeg failed writing {} ({status}): {}",
+                self.path.display(),
+                stderr.trim()
+            )))
+        }
+    }
+}

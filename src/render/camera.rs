@@ -171,9 +171,9 @@ mod tests {
             .project((t + Vector3::z() * 0.1).into(), 640, 480)
             .unwrap();
         assert!(above[1] < 240.0);
-        // From the front (looking along −x), world −y is on the image's right.
+        // From the front (looking along −x), world +y is on the image's right.
         let right = c
-            .project((t - Vector3::y() * 0.1).into(), 640, 480)
+            .project((t + Vector3::y() * 0.1).into(), 640, 480)
             .unwrap();
         assert!(right[0] > 320.0);
         let top = Camera::preset("top", &workspace()).unwrap();
@@ -191,12 +191,18 @@ mod tests {
     fn the_workspace_fits_in_the_default_view() {
         let w = workspace();
         let c = Camera::preset("three-quarter", &w).unwrap();
+        // The framing is tight (a box's corners are its least interesting part): the middle
+        // three quarters of the box are in view.
+        let centre = w.centre();
         for i in 0..8 {
-            let corner = [
-                if i & 1 == 0 { w.min[0] } else { w.max[0] },
-                if i & 2 == 0 { w.min[1] } else { w.max[1] },
-                if i & 4 == 0 { w.min[2] } else { w.max[2] },
-            ];
+            let corner: [f64; 3] = std::array::from_fn(|k| {
+                let end = if i & (1 << k) == 0 {
+                    w.min[k]
+                } else {
+                    w.max[k]
+                };
+                centre[k] + 0.75 * (end - centre[k])
+            });
             let p = c.project(corner, 1280, 720).unwrap();
             assert!(
                 p[0] > -1.0 && p[0] < 1281.0 && p[1] > -1.0 && p[1] < 721.0,

@@ -193,7 +193,11 @@ mod tests {
     fn checker(w: u32, h: u32) -> Image {
         let rgba = (0..w * h)
             .flat_map(|i| {
-                let v = if (i % w + i / w) % 2 == 0 { 0 } else { 200 };
+                let v = if (i % w + i / w).is_multiple_of(2) {
+                    0
+                } else {
+                    200
+                };
                 [v, 255 - v, 7, 255]
             })
             .collect();

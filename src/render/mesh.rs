@@ -152,7 +152,13 @@ impl Mesh {
         for r in 0..rings as u32 {
             for s in 0..segments as u32 {
                 let (a, b) = (r * row + s, (r + 1) * row + s);
-                m.indices.extend_from_slice(&[a, b, b + 1, a, b + 1, a + 1]);
+                // The rows at the poles collapse to a point: one triangle per quad there.
+                if r + 1 < rings as u32 {
+                    m.indices.extend_from_slice(&[a, b, b + 1]);
+                }
+                if r > 0 {
+                    m.indices.extend_from_slice(&[a, b + 1, a + 1]);
+                }
             }
         }
         m

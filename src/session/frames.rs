@@ -34,6 +34,9 @@ pub enum FramesError {
     Options(String),
 }
 
+/// An encoded frame and its session time (s).
+pub type TimedPng = (f64, Vec<u8>);
+
 /// Which overlays to draw.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
 pub struct OverlayFlags {
@@ -170,6 +173,9 @@ fn lerp_pose(a: &Pose, b: &Pose, s: f64) -> Pose {
 fn fox_pose(p: &foxglove::messages::Pose) -> Option<Pose> {
     let t = p.position.as_ref()?;
     let q = p.orientation.as_ref()?;
+    if ![q.x, q.y, q.z, q.w].iter().all(|v| v.is_finite()) {
+        return None;
+    }
     let rotation = UnitQuaternion::try_new(nalgebra::Quaternion::new(q.w, q.x, q.y, q.z), 1e-12)?;
     let pose = Pose::from_parts(Translation3::new(t.x, t.y, t.z), rotation);
     pose.translation
@@ -264,9 +270,7 @@ impl Timeline {
                 rec.path
             )));
         }
-        for v in [&mut targets] {
-            v.sort_by(|a, b| a.0.total_cmp(&b.0));
-        }
+        targets.sort_by(|a, b| a.0.total_cmp(&b.0));
         ticks.sort_by(|a, b| a.t.total_cmp(&b.t));
         // The hand in the arm's space: the first tool target moved by the scaled hand
         // displacement and turned by the hand's rotation since its first calibrated estimate
@@ -433,7 +437,7 @@ pub fn render_timeline(
     timeline: &Timeline,
     model: SceneModel,
     options: &FramesOptions,
-) -> Result<(FramesReport, Vec<(f64, Vec<u8>)>), FramesError> {
+) -> Result<(FramesReport, Vec<TimedPng>), FramesError> {
     let o = options;
     if o.frames_dir.is_none()
         && o.video.is_none()
@@ -455,7 +459,7 @@ pub fn render_timeline(
     let (first, last) = timeline.span();
     let from = o.from.unwrap_or(first).max(first);
     let to = o.to.unwrap_or(last).min(last);
-    if !(to > from) {
+    if to.partial_cmp(&from) != Some(std::cmp::Ordering::Greater) {
         return Err(FramesError::Options(format!(
             "empty time range {from:.3}..{to:.3} s (the recording spans {first:.3}..{last:.3} s)"
         )));
@@ -539,7 +543,10 @@ pub fn render_timeline(
             if let Some(v) = video.as_mut() {
                 v.push(&img)?;
             }
-            if o.contact_sheet.is_some() && k % sheet_every == 0 && sheet.len() < o.sheet_frames {
+            if o.contact_sheet.is_some()
+                && k.is_multiple_of(sheet_every)
+                && sheet.len() < o.sheet_frames
+            {
                 sheet.push((t, img.downscale((img.width / 480).max(1))));
             }
             if encode {
@@ -609,4 +616,56 @@ pub fn render_timeline(
         report,
         pngs.into_iter().map(|(_, t, png)| (t, png)).collect(),
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn frame_times_give_floor_of_fps_times_span() {
+        assert_eq!(frame_times(0.0, 7.0, 30.0).len(), 210);
+        assert_eq!(frame_times(1.0, 2.5, 20.0).len(), 30);
+        assert_eq!(frame_times(0.0, 6.99, 30.0).len(), 209);
+        let t = frame_times(2.0, 3.0, 4.0);
+        assert_eq!(t, vec![2.0, 2.25, 2.5, 2.75]);
+        assert!(frame_times(3.0, 3.0, 30.0).is_empty());
+    }
+
+    #[test]
+    fn poses_interpolate_between_ticks_and_hold_outside() {
+        let a = (0.0, Pose::translation(0.0, 0.0, 0.0));
+        let b = (
+            1.0,
+            Pose::from_parts(
+                Translation3::new(1.0, 2.0, 0.0),
+                UnitQuaternion::from_euler_angles(0.0, 0.0, 1.0),
+            ),
+        );
+        let samples = [a, b];
+        let mid = sample_pose(&samples, 0.25).unwrap();
+        assert!((mid.translation.vector - Vector3::new(0.25, 0.5, 0.0)).norm() < 1e-12);
+        assert!((mid.rotation.angle() - 0.25).abs() < 1e-12);
+        assert_eq!(sample_pose(&samples, -1.0).unwrap(), a.1);
+        assert_eq!(sample_pose(&samples, 5.0).unwrap(), b.1);
+        assert!(sample_pose(&[], 0.0).is_none());
+    }
+
+    #[test]
+    fn a_recording_without_tf_has_nothing_to_draw() {
+        let robot = crate::robot::Robot::default_arm().unwrap();
+        let scene = crate::world::SceneConfig::default();
+        let model = SceneModel::new(&robot, &scene).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("empty.mcap");
+        crate::record::Recorder::create(&path, &crate::record::SessionMetadata::new(), &[])
+            .unwrap()
+            .finish()
+            .unwrap();
+        let rec = crate::record::read(&path).unwrap();
+        let err = Timeline::new(&rec, &model, &Pose::identity(), 1.0)
+            .err()
+            .unwrap();
+        assert!(err.to_string().contains("no /tf messages"), "{err}");
+    }
 }

@@ -18,6 +18,7 @@ pub mod record;
 pub mod render;
 pub mod robot;
 pub mod scenario;
+pub mod serial;
 pub mod session;
 pub mod teleop;
 pub mod world;

@@ -14,6 +14,8 @@ use glovetwin::scenario::Scenario;
 use glovetwin::session::{accuracy, demo, eval, frames, offline, placement, plot, replay};
 use glovetwin::world::SceneConfig;
 
+mod cli;
+
 #[derive(Parser)]
 #[command(
     name = "glovetwin",
@@ -46,6 +48,13 @@ enum Command {
     Replay(ReplayArgs),
     /// Score recordings: grasp, tracking, smoothness, limits, glove stream; many in parallel.
     Eval(EvalArgs),
+    /// Live teleoperation: a glove on a serial port drives the arm in real time.
+    Teleop(cli::live::TeleopArgs),
+    /// List serial ports (USB vendor/product ids and names where the OS gives them).
+    Ports {
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 #[derive(Args)]
@@ -259,6 +268,8 @@ enum GloveCommand {
     Accuracy(AccuracyArgs),
     /// Estimate hand poses from a logged raw glove stream (CSV).
     Estimate(EstimateArgs),
+    /// Play a synthetic glove onto a serial port or a fresh pseudo-terminal, in real time.
+    Emulate(cli::live::EmulateArgs),
 }
 
 #[derive(Args)]
@@ -437,6 +448,20 @@ fn main() -> ExitCode {
         Command::Recover(args) => run_recover(args),
         Command::Replay(args) => run_replay(args),
         Command::Eval(args) => run_eval(args).map(|()| ExitCode::SUCCESS),
+        Command::Teleop(args) => {
+            let recording = if args.no_record {
+                None
+            } else {
+                Some(
+                    args.record
+                        .clone()
+                        .unwrap_or_else(|| default_recording_path("teleop")),
+                )
+            };
+            cli::live::run_teleop(args, recording)
+        }
+        Command::Ports { json } => cli::live::run_ports(json),
+        Command::Glove(GloveCommand::Emulate(args)) => cli::live::run_emulate(args),
     };
     match result {
         Ok(code) => code,

@@ -19,7 +19,7 @@ pub use topics::{OPTIONAL_TOPICS, TOPICS, Topic};
 /// Topic names, for readers.
 pub mod topics_names {
     pub use super::topics::{
-        BALL, BALL_POSE, CAMERA_IMAGE, CONTACTS, GLOVE_RAW, GLOVE_TRUTH, GRASP, GRIP,
+        BALL, BALL_POSE, CAMERA_IMAGE, CONTACTS, GLOVE_RAW, GLOVE_SERIAL, GLOVE_TRUTH, GRASP, GRIP,
         HAND_ESTIMATE, HAND_POSE, IK, JOINTS, LOG, SCENE, TF, TOOL_TARGET,
     };
 }

@@ -26,6 +26,7 @@ pub const GRASP: &str = "/grasp";
 pub const LOG: &str = "/log";
 pub const SCENE: &str = "/scene";
 pub const CAMERA_IMAGE: &str = "/camera/image";
+pub const GLOVE_SERIAL: &str = "/glove/serial";
 
 pub const TOPICS: &[Topic] = &[
     Topic {
@@ -135,14 +136,23 @@ pub const TOPICS: &[Topic] = &[
     },
 ];
 
-/// Topics a recording holds only when asked for (`--images`).
-pub const OPTIONAL_TOPICS: &[Topic] = &[Topic {
-    name: CAMERA_IMAGE,
-    schema: "foxglove.CompressedImage",
-    encoding: "protobuf",
-    rate: "the asked image rate (`--images HZ`)",
-    what: "rendered frames of the scene (PNG), for Foxglove's Image panel",
-}];
+/// Topics a recording holds only in some sessions (`--images`, live gloves).
+pub const OPTIONAL_TOPICS: &[Topic] = &[
+    Topic {
+        name: CAMERA_IMAGE,
+        schema: "foxglove.CompressedImage",
+        encoding: "protobuf",
+        rate: "the asked image rate (`--images HZ`)",
+        what: "rendered frames of the scene (PNG), for Foxglove's Image panel",
+    },
+    Topic {
+        name: GLOVE_SERIAL,
+        schema: "glovetwin.SerialLine",
+        encoding: "json",
+        rate: "every line received (live sessions)",
+        what: "each line from the glove's serial port with its arrival time, and why it was skipped when it was",
+    },
+];
 
 pub fn find(name: &str) -> Option<&'static Topic> {
     TOPICS

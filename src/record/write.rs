@@ -416,6 +416,27 @@ impl Recorder {
         )
     }
 
+    /// A line from a live glove's serial port (`/glove/serial`).
+    pub fn serial_line<T: Serialize>(&mut self, t: f64, line: &T) -> Result<(), RecordError> {
+        self.json(topics::GLOVE_SERIAL, t, line)
+    }
+
+    /// A line on `/log` (warnings are level 3).
+    pub fn log(&mut self, t: f64, level: i32, name: &str, text: &str) -> Result<(), RecordError> {
+        self.proto(
+            topics::LOG,
+            t,
+            &Log {
+                timestamp: stamp(t),
+                level,
+                message: text.into(),
+                name: name.into(),
+                file: String::new(),
+                line: 0,
+            },
+        )
+    }
+
     /// Writes an already-encoded message (for `recover`), adding its channel on first use.
     pub fn raw(
         &mut self,

@@ -38,6 +38,9 @@ pub struct DemoOptions {
     pub pace: Option<f64>,
     /// Set from outside (Ctrl-C) to end the session early; the recording is finished properly.
     pub stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+    /// End the session after this long (s) instead of when the scenario (plus `tail`) ends;
+    /// a live session without it runs until stopped.
+    pub duration: Option<f64>,
 }
 
 /// What drives the arm.
@@ -50,6 +53,8 @@ pub enum DemoInput {
     Glove(Box<GloveInput>),
     /// A recorded raw glove stream, replayed through the current pipeline (`replay --resim`).
     Recorded(Box<RecordedInput>),
+    /// A glove on a serial link, live: the session runs against the wall clock.
+    Live(Box<super::live::LiveInput>),
 }
 
 #[derive(Clone, Debug)]
@@ -115,6 +120,7 @@ impl DemoOptions {
             metadata: SessionMetadata::new(),
             pace: None,
             stop: None,
+            duration: None,
         }
     }
 }
@@ -153,6 +159,8 @@ pub struct DemoReport {
     pub final_arm_q: Vec<f64>,
     /// Present when a glove drove the arm.
     pub glove: Option<GloveReport>,
+    /// Present for a live glove: what came over its link.
+    pub live: Option<super::live::LiveCounters>,
     /// The session was stopped early (Ctrl-C).
     pub interrupted: bool,
     /// Where the session was recorded, and why recording stopped if it failed.
@@ -200,55 +208,102 @@ struct GlovePath {
     ticks: usize,
     clamped: usize,
     report_base: (String, String),
+    live: Option<LiveState>,
+}
+
+/// A live glove's side of the path: what is held while the input is stale, and the rate.
+struct LiveState {
+    input: super::live::LiveInput,
+    stale: bool,
+    hold: Option<Pose>,
+    last_target: Option<Pose>,
+    last_t: f64,
+    /// Arrival times of the last second's samples.
+    arrivals: std::collections::VecDeque<f64>,
+    clutched: bool,
+    grip: f64,
+}
+
+/// The hand motion that performs the scenario: each waypoint's tool displacement from home,
+/// divided by the mapping's scale, after `rest` seconds of rest; grip follows the gripper
+/// command of each waypoint.
+fn synthetic_session(
+    input: &GloveInput,
+    driver: &ScriptedDriver,
+    base_from_world: &Pose,
+    base_from_home_tool: &Pose,
+) -> crate::glove::synthetic::SyntheticSession {
+    let scale = if input.mapping.translation_scale.abs() > 1e-9 {
+        input.mapping.translation_scale
+    } else {
+        1.0
+    };
+    let mut keyframes = vec![HandKeyframe::at_start(0.0, "rest")];
+    for (t, world_from_tool, gripper) in driver.waypoint_targets() {
+        let d = ((base_from_world * world_from_tool).translation.vector
+            - base_from_home_tool.translation.vector)
+            / scale;
+        keyframes.push(HandKeyframe {
+            t: input.rest + t,
+            position: [d.x, d.y, d.z],
+            yaw_deg: 0.0,
+            pitch_deg: 0.0,
+            roll_deg: 0.0,
+            grip: if gripper == GripperCommand::Closed {
+                1.0
+            } else {
+                0.0
+            },
+            label: "waypoint".into(),
+        });
+    }
+    let motion = HandMotion {
+        name: driver.scenario().name.clone(),
+        keyframes,
+    };
+    generate(
+        &motion,
+        &input.profile,
+        SyntheticOptions {
+            seed: input.seed,
+            noise: input.noise,
+            quantise: true,
+        },
+    )
+}
+
+/// The synthetic glove session that performs a demo's scenario (what `demo` feeds through the
+/// pipeline, and what `glove emulate` plays onto a serial port).
+pub fn glove_session(
+    robot: &Robot,
+    options: &DemoOptions,
+    input: &GloveInput,
+) -> crate::glove::synthetic::SyntheticSession {
+    let base_from_home_tool = robot.chain.forward(&robot.config.home);
+    let world_from_base = options.scene.world_from_base();
+    let ball = options.anchor.unwrap_or(options.scene.ball.position);
+    let anchor = Vector3::new(ball[0], ball[1], options.scene.ball_rest_z());
+    let driver = ScriptedDriver::new(
+        options.scenario.clone(),
+        anchor,
+        world_from_base * base_from_home_tool,
+    );
+    synthetic_session(
+        input,
+        &driver,
+        &world_from_base.inverse(),
+        &base_from_home_tool,
+    )
 }
 
 impl GlovePath {
-    /// The hand motion that performs the scenario: each waypoint's tool displacement from home,
-    /// divided by the mapping's scale, after `rest` seconds of rest; grip follows the gripper
-    /// command of each waypoint.
     fn new(
         input: &GloveInput,
         driver: &ScriptedDriver,
         base_from_world: &Pose,
         base_from_home_tool: &Pose,
     ) -> Self {
-        let scale = if input.mapping.translation_scale.abs() > 1e-9 {
-            input.mapping.translation_scale
-        } else {
-            1.0
-        };
-        let mut keyframes = vec![HandKeyframe::at_start(0.0, "rest")];
-        for (t, world_from_tool, gripper) in driver.waypoint_targets() {
-            let d = ((base_from_world * world_from_tool).translation.vector
-                - base_from_home_tool.translation.vector)
-                / scale;
-            keyframes.push(HandKeyframe {
-                t: input.rest + t,
-                position: [d.x, d.y, d.z],
-                yaw_deg: 0.0,
-                pitch_deg: 0.0,
-                roll_deg: 0.0,
-                grip: if gripper == GripperCommand::Closed {
-                    1.0
-                } else {
-                    0.0
-                },
-                label: "waypoint".into(),
-            });
-        }
-        let motion = HandMotion {
-            name: driver.scenario().name.clone(),
-            keyframes,
-        };
-        let session = generate(
-            &motion,
-            &input.profile,
-            SyntheticOptions {
-                seed: input.seed,
-                noise: input.noise,
-                quantise: true,
-            },
-        );
+        let session = synthetic_session(input, driver, base_from_world, base_from_home_tool);
         Self::with_samples(input, session.samples, session.truth, base_from_home_tool)
     }
 
@@ -289,7 +344,195 @@ impl GlovePath {
                 input.profile.name.clone(),
                 input.estimator.name().to_string(),
             ),
+            live: None,
         }
+    }
+
+    /// A path fed by a live glove.
+    fn live(input: &super::live::LiveInput, base_from_home_tool: &Pose) -> Self {
+        let mut path =
+            Self::with_samples(&input.glove, Vec::new(), Vec::new(), base_from_home_tool);
+        path.live = Some(LiveState {
+            input: input.clone(),
+            stale: true,
+            hold: None,
+            last_target: None,
+            last_t: 0.0,
+            arrivals: std::collections::VecDeque::new(),
+            clutched: false,
+            grip: 0.0,
+        });
+        path
+    }
+
+    /// One sample through the estimator and the grip detector, recorded.
+    fn consume(
+        &mut self,
+        s: &crate::glove::GloveSample,
+        truth: Option<&crate::glove::synthetic::HandTruth>,
+        recorder: &mut Option<Recorder>,
+        rec_error: &mut Option<String>,
+    ) {
+        self.last = self.estimator.update(s);
+        let g = self.grip.update(s.t, &s.flex);
+        let clutch = clutch_gesture(&g.channels, self.clutch_threshold);
+        record(recorder, rec_error, |r| {
+            r.glove_raw(&s.raw)?;
+            if let Some(truth) = truth {
+                r.glove_truth(truth)?;
+            }
+            r.hand(&self.last)?;
+            r.grip(s.t, &g, clutch)
+        });
+        self.channels = g.channels;
+        self.closed = g.closed;
+        if let Some(live) = self.live.as_mut() {
+            live.grip = g.value;
+        }
+        if let Some(truth) = truth.filter(|_| self.last.calibrated) {
+            let dp = (self.last.position - truth.position).norm();
+            let dr = self
+                .last
+                .orientation
+                .angle_to(&truth.orientation)
+                .to_degrees();
+            self.pos_sq += dp * dp;
+            self.ori_sq += dr * dr;
+            self.pos_max = self.pos_max.max(dp);
+            self.ori_max = self.ori_max.max(dr);
+            self.n += 1;
+        }
+    }
+
+    /// Takes what the live glove sent since the last tick.
+    fn poll_live(
+        &mut self,
+        t: f64,
+        recorder: &mut Option<Recorder>,
+        rec_error: &mut Option<String>,
+    ) {
+        use super::live::LiveItem;
+        let Some(live) = self.live.as_ref() else {
+            return;
+        };
+        let items = match live.input.feed.lock() {
+            Ok(mut feed) => feed.poll(),
+            Err(_) => Vec::new(),
+        };
+        for item in items {
+            match item {
+                LiveItem::Sample(s) => {
+                    self.consume(&s, None, recorder, rec_error);
+                    if let Some(live) = self.live.as_mut() {
+                        live.arrivals.push_back(t);
+                    }
+                }
+                LiveItem::Pose { estimate, flex } => {
+                    self.last = estimate;
+                    let g = self.grip.update(self.last.t, &flex);
+                    let clutch = clutch_gesture(&g.channels, self.clutch_threshold);
+                    record(recorder, rec_error, |r| {
+                        r.hand(&self.last)?;
+                        r.grip(self.last.t, &g, clutch)
+                    });
+                    self.channels = g.channels;
+                    self.closed = g.closed;
+                    if let Some(live) = self.live.as_mut() {
+                        live.grip = g.value;
+                        live.arrivals.push_back(t);
+                    }
+                }
+                LiveItem::Serial(line) => {
+                    record(recorder, rec_error, |r| r.serial_line(line.t, &line));
+                }
+                LiveItem::Link {
+                    t: at,
+                    connected,
+                    why,
+                } => {
+                    let text = if connected {
+                        format!("glove connected ({why})")
+                    } else {
+                        format!("glove lost: {why}; holding the arm, reconnecting")
+                    };
+                    if !connected {
+                        tracing::warn!("{text}");
+                    }
+                    record(recorder, rec_error, |r| {
+                        r.log(at, if connected { 2 } else { 3 }, "glove", &text)
+                    });
+                }
+            }
+        }
+        if let Some(live) = self.live.as_mut() {
+            while live.arrivals.front().is_some_and(|&a| a < t - 1.0) {
+                live.arrivals.pop_front();
+            }
+        }
+    }
+
+    /// The live target: the mapping's, held while the input is stale, at most
+    /// `max_tool_speed` away from the last one.
+    fn live_target(&mut self, t: f64, mapped: Pose) -> Pose {
+        let Some(live) = self.live.as_mut() else {
+            return mapped;
+        };
+        let (connected, last_sample) = match live.input.feed.lock() {
+            Ok(feed) => (feed.connected(), feed.last_sample_at()),
+            Err(_) => (false, None),
+        };
+        live.stale = !connected || last_sample.is_none_or(|s| t - s > live.input.stale_after);
+        let wanted = if live.stale {
+            *live.hold.get_or_insert(live.last_target.unwrap_or(mapped))
+        } else {
+            live.hold = None;
+            mapped
+        };
+        let target = match live.last_target {
+            Some(prev) => {
+                let max = live.input.max_tool_speed * (t - live.last_t).max(0.0);
+                let d = wanted.translation.vector - prev.translation.vector;
+                if d.norm() > max {
+                    Pose::from_parts(
+                        (prev.translation.vector + d * (max / d.norm())).into(),
+                        wanted.rotation,
+                    )
+                } else {
+                    wanted
+                }
+            }
+            None => wanted,
+        };
+        live.last_target = Some(target);
+        live.last_t = t;
+        target
+    }
+
+    /// The live session's state for a status line.
+    fn live_status(&self, t: f64, grasp: &str, loop_us: f64) -> Option<super::live::LiveStatus> {
+        let live = self.live.as_ref()?;
+        let (connected, counters) = match live.input.feed.lock() {
+            Ok(feed) => (feed.connected(), feed.counters().clone()),
+            Err(_) => (false, Default::default()),
+        };
+        Some(super::live::LiveStatus {
+            t,
+            connected,
+            stale: live.stale,
+            calibrated: self.last.calibrated,
+            rate: live.arrivals.len() as f64,
+            counters,
+            hand: self.last.position.into(),
+            grip: live.grip,
+            clutched: live.clutched,
+            grasp: grasp.to_string(),
+            loop_us,
+        })
+    }
+
+    fn live_counters(&self) -> Option<super::live::LiveCounters> {
+        let live = self.live.as_ref()?;
+        live.input.feed.lock().ok().map(|f| f.counters().clone())
     }
 
     /// Feeds every sample up to time `t`; returns the tool target and gripper command.
@@ -301,38 +544,20 @@ impl GlovePath {
         rec_error: &mut Option<String>,
     ) -> (Pose, GripperCommand) {
         while self.next < self.samples.len() && self.samples[self.next].t <= t + 1e-9 {
-            let s = &self.samples[self.next];
-            self.last = self.estimator.update(s);
-            let g = self.grip.update(s.t, &s.flex);
-            let clutch = clutch_gesture(&g.channels, self.clutch_threshold);
-            let truth = self.truth.get(self.next);
-            record(recorder, rec_error, |r| {
-                r.glove_raw(&s.raw)?;
-                if let Some(truth) = truth {
-                    r.glove_truth(truth)?;
-                }
-                r.hand(&self.last)?;
-                r.grip(s.t, &g, clutch)
-            });
-            self.channels = g.channels;
-            self.closed = g.closed;
-            if let Some(truth) = truth.filter(|_| self.last.calibrated) {
-                let dp = (self.last.position - truth.position).norm();
-                let dr = self
-                    .last
-                    .orientation
-                    .angle_to(&truth.orientation)
-                    .to_degrees();
-                self.pos_sq += dp * dp;
-                self.ori_sq += dr * dr;
-                self.pos_max = self.pos_max.max(dp);
-                self.ori_max = self.ori_max.max(dr);
-                self.n += 1;
-            }
+            let s = self.samples[self.next].clone();
+            let truth = self.truth.get(self.next).cloned();
+            self.consume(&s, truth.as_ref(), recorder, rec_error);
             self.next += 1;
         }
+        self.poll_live(t, recorder, rec_error);
         let clutch = clutch_gesture(&self.channels, self.clutch_threshold);
-        let out = self.teleop.update(&self.last, clutch);
+        let mut out = self.teleop.update(&self.last, clutch);
+        if let Some(live) = self.live.as_mut() {
+            live.clutched = clutch;
+        }
+        if self.live.is_some() {
+            out.base_from_tool = self.live_target(t, out.base_from_tool);
+        }
         let e = (out.base_from_tool.translation.vector - scripted.translation.vector).norm();
         self.target_sq += e * e;
         self.target_max = self.target_max.max(e);
@@ -420,6 +645,10 @@ fn describe_session(m: &mut SessionMetadata, o: &DemoOptions, world: &World) {
         DemoInput::Direct => None,
         DemoInput::Glove(g) => Some((g.as_ref(), "synthetic")),
         DemoInput::Recorded(r) => Some((&r.glove, "recorded")),
+        DemoInput::Live(l) => {
+            m.set("glove_format", format!("{:?}", l.format).to_lowercase());
+            Some((&l.glove, "live"))
+        }
     };
     match glove {
         None => {
@@ -488,6 +717,12 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
             )),
             g.rest,
         ),
+        DemoInput::Live(l) => {
+            if let Ok(mut feed) = l.feed.lock() {
+                feed.restart_clock(wall);
+            }
+            (Some(GlovePath::live(l, &base_from_home_tool)), 0.0)
+        }
         DemoInput::Recorded(r) => {
             let samples = r
                 .samples
@@ -548,7 +783,15 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
         .max(1.0) as usize;
     let dt = world.dt();
     let tick_dt = dt * steps_per_tick as f64;
-    let end = offset + driver.scenario().duration() + options.tail.max(0.0);
+    let live = matches!(options.input, DemoInput::Live(_));
+    let end = match options.duration {
+        Some(d) => d,
+        None if live => f64::INFINITY,
+        None => offset + driver.scenario().duration() + options.tail.max(0.0),
+    };
+    // A live session never runs ahead of the wall clock.
+    let pace = if live { Some(1.0) } else { options.pace };
+    let mut next_status = 0.0;
     let mut monitor = GraspMonitor::new(options.criteria);
     let mut report_ticks = 0usize;
     let mut unreachable = 0usize;
@@ -572,7 +815,7 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
             interrupted = true;
             break;
         }
-        if let Some(pace) = options.pace.filter(|p| *p > 0.0 && p.is_finite()) {
+        if let Some(pace) = pace.filter(|p| *p > 0.0 && p.is_finite()) {
             let due = std::time::Duration::from_secs_f64(t / pace);
             if let Some(wait) = due.checked_sub(wall.elapsed()) {
                 std::thread::sleep(wait);
@@ -597,6 +840,23 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
         };
         let out = controller.update(&base_from_tool, &weights, gripper, &state.arm_q, tick_dt);
         let compute_us = tick_start.elapsed().as_secs_f64() * 1e6;
+        if t >= next_status
+            && let DemoInput::Live(l) = &options.input
+            && let Some(callback) = &l.status
+            && let Some(status) = glove.as_ref().and_then(|g| {
+                let grasp = monitor
+                    .summary()
+                    .events
+                    .last()
+                    .map_or("no grasp".to_string(), |e| {
+                        format!("{:?}", e.kind).to_lowercase()
+                    });
+                g.live_status(t, &grasp, compute_us)
+            })
+        {
+            callback(&status);
+            next_status = t + 0.25;
+        }
         report_ticks += 1;
         if !out.ik.converged() {
             unreachable += 1;
@@ -724,6 +984,7 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
         world_sane: sane,
         final_arm_q: final_state.arm_q,
         glove: glove.as_ref().map(GlovePath::report),
+        live: glove.as_ref().and_then(GlovePath::live_counters),
         interrupted,
         recording,
         recording_error: rec_error,

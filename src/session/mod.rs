@@ -5,6 +5,7 @@ pub mod accuracy;
 pub mod demo;
 pub mod eval;
 pub mod frames;
+pub mod live;
 pub mod offline;
 pub mod placement;
 pub mod plot;

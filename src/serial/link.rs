@@ -1,0 +1,118 @@
+//! The glove's serial link, read on its own thread: framed lines with their arrival times, bad
+//! lines, and the link going away and coming back (reopened with back-off), as events.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::Sender;
+use std::time::{Duration, Instant};
+
+use super::{Frame, LineFramer};
+
+/// What the reader saw.
+#[derive(Clone, Debug, PartialEq)]
+pub enum LinkEvent {
+    /// The port opened (first time or after a loss).
+    Connected { at: Instant },
+    /// A complete line, without its line ending.
+    Line { at: Instant, text: String },
+    /// Bytes that were not a line: why (overlong, binary, partial).
+    Bad { at: Instant, why: String },
+    /// The port failed or went away; the reader retries with back-off.
+    Lost { at: Instant, why: String },
+}
+
+/// How the reader opens and reads.
+#[derive(Clone, Debug)]
+pub struct LinkOptions {
+    pub path: String,
+    pub baud: u32,
+    pub max_line: usize,
+    /// Longest wait between reopen attempts.
+    pub max_backoff: Duration,
+}
+
+/// Reads `options.path` until `stop` is set, sending events to `tx`. Never panics on what the
+/// port does; returns when `stop` is set or the receiver is gone.
+pub fn read_link(options: LinkOptions, stop: Arc<AtomicBool>, tx: Sender<LinkEvent>) {
+    let mut backoff = Duration::from_millis(50);
+    let mut lost_reported = false;
+    while !stop.load(Ordering::Relaxed) {
+        let port = serialport::new(options.path.as_str(), options.baud)
+            .timeout(Duration::from_millis(20))
+            .open();
+        let mut port = match port {
+            Ok(p) => p,
+            Err(e) => {
+                if !lost_reported {
+                    let why = format!("cannot open {}: {e}", options.path);
+                    if tx
+                        .send(LinkEvent::Lost {
+                            at: Instant::now(),
+                            why,
+                        })
+                        .is_err()
+                    {
+                        return;
+                    }
+                    lost_reported = true;
+                }
+                sleep_unless_stopped(backoff, &stop);
+                backoff = (backoff * 2).min(options.max_backoff);
+                continue;
+            }
+        };
+        backoff = Duration::from_millis(50);
+        // What the OS buffered before we listened is stale (a pseudo-terminal keeps ~4 kB).
+        let _ = port.clear(serialport::ClearBuffer::Input);
+        if tx
+            .send(LinkEvent::Connected { at: Instant::now() })
+            .is_err()
+        {
+            return;
+        }
+        let mut framer = LineFramer::new(options.max_line);
+        let mut buf = [0u8; 4096];
+        let mut frames = Vec::new();
+        let why = loop {
+            if stop.load(Ordering::Relaxed) {
+                return;
+            }
+            match port.read(&mut buf) {
+                Ok(0) => break "end of stream".to_string(),
+                Ok(n) => {
+                    let at = Instant::now();
+                    framer.push(&buf[..n], &mut frames);
+                    for f in frames.drain(..) {
+                        let event = match f {
+                            Frame::Line(text) => LinkEvent::Line { at, text },
+                            Frame::Bad(b) => LinkEvent::Bad {
+                                at,
+                                why: format!("{b:?}"),
+                            },
+                        };
+                        if tx.send(event).is_err() {
+                            return;
+                        }
+                    }
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::TimedOut => {}
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) => break e.to_string(),
+            }
+        };
+        let _ = tx.send(LinkEvent::Lost {
+            at: Instant::now(),
+            why,
+        });
+        lost_reported = true;
+        drop(port);
+        sleep_unless_stopped(backoff, &stop);
+    }
+}
+
+fn sleep_unless_stopped(d: Duration, stop: &AtomicBool) {
+    let end = Instant::now() + d;
+    while Instant::now() < end && !stop.load(Ordering::Relaxed) {
+        std::thread::sleep(Duration::from_millis(10).min(end - Instant::now()));
+    }
+}

@@ -1,0 +1,398 @@
+//! Live teleoperation over real pseudo-terminals (no mocks): the glove emulator on one end and
+//! `glovetwin teleop` on the other, in both formats; the 2010 format's pacing and values at
+//! 9600 baud; and a glove that misbehaves in every way a cable and a firmware can.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::atomic::AtomicBool;
+use std::sync::{Arc, mpsc};
+use std::time::{Duration, Instant};
+
+use glovetwin::serial::emulate::{self, TimedLine, WireFormat};
+use glovetwin::serial::link::{LinkEvent, LinkOptions, read_link};
+use glovetwin::serial::{RawLine, SeedLine, wire_time};
+use serialport::{SerialPort, TTYPort};
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_glovetwin"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR")).env(
+        "GLOVETWIN_RECORDINGS",
+        std::env::temp_dir().join(format!("glovetwin-teleop-tests-{}", std::process::id())),
+    );
+    c
+}
+
+fn json(o: &Output) -> serde_json::Value {
+    let out = String::from_utf8_lossy(&o.stdout);
+    serde_json::from_str(&out).unwrap_or_else(|e| {
+        panic!(
+            "teleop --json printed no JSON ({e}):\n{out}\n{}",
+            String::from_utf8_lossy(&o.stderr)
+        )
+    })
+}
+
+/// Starts the emulator on a fresh pty with a link at `link`; returns once the link exists.
+fn emulator(args: &[&str], link: &Path) -> Child {
+    let child = bin()
+        .args(["glove", "emulate", "--pty", "--link"])
+        .arg(link)
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("emulator: {e}"));
+    let start = Instant::now();
+    while std::fs::symlink_metadata(link).is_err() {
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "emulator made no pty"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child
+}
+
+fn teleop_over_emulator(format: &str, extra_emulator: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    let link = dir.path().join("glove");
+    let rec = dir.path().join("session.mcap");
+    let mut emu_args = vec!["--format", format, "--delay", "1.5"];
+    emu_args.extend_from_slice(extra_emulator);
+    let mut emu = emulator(&emu_args, &link);
+    let o = bin()
+        .args(["teleop", "--format", format, "--port"])
+        .arg(&link)
+        .args(["--duration", "20.5", "--json", "--quiet", "--record"])
+        .arg(&rec)
+        .output()
+        .unwrap();
+    let _ = emu.kill();
+    let _ = emu.wait();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r = json(&o);
+    assert_eq!(r["grasp"]["success"], true, "{format}: no grasp: {r}");
+    let live = &r["live"];
+    let samples = live["samples"].as_u64().unwrap();
+    let expected = if format == "raw" { 3000 } else { 200 };
+    assert!(samples > expected, "{format}: {samples} samples");
+    // At most the first piece after opening may be partial; nothing else is bad.
+    let bad: u64 = live["bad"]
+        .as_object()
+        .unwrap()
+        .values()
+        .map(|v| v.as_u64().unwrap())
+        .sum();
+    assert!(bad <= 1, "{format}: {live}");
+    assert_eq!(live["lost_samples"], 0);
+    let recording = glovetwin::record::read(&rec).unwrap_or_else(|e| panic!("{e}"));
+    assert!(recording.truncated.is_none());
+    let serial = &recording.topics["/glove/serial"];
+    assert_eq!(serial.count as u64, live["lines"].as_u64().unwrap());
+    if format == "raw" {
+        assert_eq!(recording.topics["/glove/raw"].count as u64, samples);
+    }
+    assert!(recording.topics["/joints"].count > 1500);
+    let events: Vec<serde_json::Value> = recording.json("/grasp").unwrap();
+    assert!(events.iter().any(|e| e["kind"] == "held"), "{events:?}");
+}
+
+#[test]
+fn the_emulated_raw_glove_grasps_through_teleop() {
+    teleop_over_emulator("raw", &[]);
+}
+
+#[test]
+fn the_emulated_seed_glove_grasps_through_teleop() {
+    // The 2010 firmware's own estimate loses the reach (its tests show it); a glove printing
+    // the true pose in its format exercises the protocol, the 9600-baud pacing and the mapping.
+    teleop_over_emulator("seed", &["--seed-source", "truth"]);
+}
+
+fn reader(path: &str, baud: u32) -> (mpsc::Receiver<LinkEvent>, Arc<AtomicBool>) {
+    let (tx, rx) = mpsc::channel();
+    let stop = Arc::new(AtomicBool::new(false));
+    let s = stop.clone();
+    let options = LinkOptions {
+        path: path.to_string(),
+        baud,
+        max_line: 256,
+        max_backoff: Duration::from_millis(200),
+    };
+    std::thread::spawn(move || read_link(options, s, tx));
+    (rx, stop)
+}
+
+fn wait_connected(rx: &mpsc::Receiver<LinkEvent>) {
+    loop {
+        match rx.recv_timeout(Duration::from_secs(5)) {
+            Ok(LinkEvent::Connected { .. }) => return,
+            Ok(_) => {}
+            Err(e) => panic!("the reader did not connect: {e}"),
+        }
+    }
+}
+
+#[test]
+fn seed_lines_at_9600_baud_read_back_as_sent() {
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/fixtures/seed2010/seed2010-reach-turn-grasp.serial.txt"),
+    )
+    .unwrap();
+    let sent: Vec<String> = text
+        .split_inclusive("\r\n")
+        .take(30)
+        .map(String::from)
+        .collect();
+    let mut t = 0.0;
+    let lines: Vec<TimedLine> = sent
+        .iter()
+        .map(|l| {
+            t += wire_time(l.len(), 9600).as_secs_f64();
+            TimedLine { t, text: l.clone() }
+        })
+        .collect();
+    let (mut master, slave) = pair();
+    let path = slave.name().unwrap();
+    drop(slave);
+    master.set_timeout(Duration::from_millis(200)).unwrap();
+    let (rx, stop) = reader(&path, 9600);
+    wait_connected(&rx);
+    // A line boundary first, so the reader's first line is whole.
+    master.write_all(b"\r\n").unwrap();
+    let start = Instant::now();
+    let report = emulate::play(&lines, &mut master, 9600, start, &|| false);
+    assert_eq!(report.lines, sent.len());
+    let mut got = Vec::new();
+    let mut last_at = start;
+    while got.len() < sent.len() {
+        match rx.recv_timeout(Duration::from_secs(3)) {
+            Ok(LinkEvent::Line { at, text }) => {
+                got.push(text);
+                last_at = at;
+            }
+            Ok(LinkEvent::Bad { why, .. }) => panic!("bad line: {why}"),
+            Ok(_) => {}
+            Err(e) => panic!("{} of {} lines: {e}", got.len(), sent.len()),
+        }
+    }
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    for (s, g) in sent.iter().zip(&got) {
+        assert_eq!(SeedLine::parse(s).unwrap(), SeedLine::parse(g).unwrap());
+        assert_eq!(s.trim_end(), g);
+    }
+    // The 2010 pacing: ~15 lines/s, the wire time of the bytes at 9600 baud.
+    let span = last_at.duration_since(start).as_secs_f64();
+    let wire = lines.last().unwrap().t;
+    assert!(
+        span > 0.95 * wire && span < wire + 0.5,
+        "{span:.2} s for {wire:.2} s of wire time"
+    );
+    let rate = sent.len() as f64 / span;
+    assert!((13.0..17.0).contains(&rate), "{rate:.1} lines/s");
+}
+
+fn raw_lines() -> Vec<TimedLine> {
+    let robot = glovetwin::robot::Robot::default_arm().unwrap();
+    let options = glovetwin::session::demo::DemoOptions::new(
+        glovetwin::scenario::Scenario::default_scenario().unwrap(),
+    );
+    let glove = glovetwin::session::demo::GloveInput::new(
+        glovetwin::glove::SensorProfile::imu6(),
+        glovetwin::estimate::EstimatorKind::Full,
+        3,
+    );
+    let session = glovetwin::session::demo::glove_session(&robot, &options, &glove);
+    emulate::lines(&session, WireFormat::Raw, 115_200)
+}
+
+fn nan_line(seq: u32) -> String {
+    let body = format!("GT,{seq},1000,nan,0,0,0,0,16384,500,400");
+    let cs = body.bytes().fold(0u8, |a, b| a ^ b);
+    format!("${body}*{cs:02X}\r\n")
+}
+
+/// A pty pair whose master is not inherited by the processes other tests spawn meanwhile (a
+/// copy of it in a child would keep an "unplugged" pty alive).
+fn pair() -> (TTYPort, TTYPort) {
+    let (master, slave) = TTYPort::pair().unwrap();
+    use std::os::fd::AsRawFd;
+    // SAFETY: fcntl on a descriptor this process owns.
+    unsafe { libc::fcntl(master.as_raw_fd(), libc::F_SETFD, libc::FD_CLOEXEC) };
+    (master, slave)
+}
+
+/// A new pty, with `link` pointing at it.
+fn plug(link: &Path) -> TTYPort {
+    let (mut master, slave) = pair();
+    let name = slave.name().unwrap();
+    drop(slave);
+    master.set_timeout(Duration::from_millis(50)).unwrap();
+    let tmp = link.with_extension("new");
+    let _ = std::fs::remove_file(&tmp);
+    std::os::unix::fs::symlink(&name, &tmp).unwrap();
+    std::fs::rename(&tmp, link).unwrap();
+    master
+}
+
+/// Waits until someone reads the pty: a pty master's writes fail while no one has the other
+/// end open. The probe is a blank line, which receivers skip.
+fn wait_for_reader(port: &mut TTYPort) {
+    let start = Instant::now();
+    while port.write_all(b"\r\n").is_err() {
+        assert!(
+            start.elapsed() < Duration::from_secs(15),
+            "teleop never opened the port"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// Plays `lines` (their times shifted to start now) onto the port.
+fn send(port: &mut TTYPort, lines: &[TimedLine]) {
+    let t0 = lines[0].t;
+    let shifted: Vec<TimedLine> = lines
+        .iter()
+        .map(|l| TimedLine {
+            t: l.t - t0 + 0.001,
+            text: l.text.clone(),
+        })
+        .collect();
+    let r = emulate::play(&shifted, port, 115_200, Instant::now(), &|| false);
+    assert_eq!(r.not_taken, 0);
+}
+
+#[test]
+fn a_misbehaving_glove_costs_counted_lines_never_the_session() {
+    let dir = tempfile::tempdir().unwrap();
+    let link: PathBuf = dir.path().join("glove");
+    let rec = dir.path().join("faults.mcap");
+    let lines = raw_lines();
+    // teleop starts first: a child inherits open descriptors, and a copy of the pty's master
+    // in it would keep the "unplugged" pty alive. Until the port exists it retries.
+    let teleop = bin()
+        .args(["teleop", "--format", "raw", "--port"])
+        .arg(&link)
+        .args(["--duration", "13", "--json", "--quiet", "--record"])
+        .arg(&rec)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut port = plug(&link);
+    wait_for_reader(&mut port);
+    std::thread::sleep(Duration::from_millis(200));
+    // 2 s of good samples (the hand at rest), then every kind of fault.
+    let per_s = 200;
+    send(&mut port, &lines[..2 * per_s]);
+    let junk: Vec<Vec<u8>> = vec![
+        b"hello glove\r\n".to_vec(),
+        b"GT,1,2,3\r\n".to_vec(),
+        b"$$$$\r\n".to_vec(),
+    ];
+    for j in &junk {
+        port.write_all(j).unwrap();
+    }
+    for l in &lines[2 * per_s..2 * per_s + 3] {
+        // Truncated: cut before the checksum.
+        let cut = &l.text[..l.text.len() / 2];
+        port.write_all(format!("{cut}\r\n").as_bytes()).unwrap();
+    }
+    for _ in 0..2 {
+        port.write_all(&[b'7'; 400]).unwrap();
+        port.write_all(b"\r\n").unwrap();
+    }
+    port.write_all(nan_line(5000).as_bytes()).unwrap();
+    port.write_all(nan_line(5001).as_bytes()).unwrap();
+    port.write_all(b"\xff\xfe\x00\x01binary\r\n").unwrap();
+    send(&mut port, &lines[2 * per_s + 3..3 * per_s]);
+    // A pause: the glove stops talking for 1.5 s.
+    std::thread::sleep(Duration::from_millis(1500));
+    send(&mut port, &lines[3 * per_s..4 * per_s]);
+    // Unplugged: the pty goes away; plugged back 0.8 s later under the same name. (Bytes still
+    // in the pty when it goes are lost, as on a real cable: let the reader drain them first, so
+    // the counts below are exact.)
+    std::thread::sleep(Duration::from_millis(150));
+    drop(port);
+    std::thread::sleep(Duration::from_millis(800));
+    let mut port = plug(&link);
+    wait_for_reader(&mut port);
+    std::thread::sleep(Duration::from_millis(200));
+    send(&mut port, &lines[4 * per_s..5 * per_s]);
+    // And the glove closes early: the session runs to its end, holding.
+    std::thread::sleep(Duration::from_millis(150));
+    drop(port);
+    let o = teleop.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    let r = json(&o);
+    let live = &r["live"];
+    let bad = &live["bad"];
+    let count = |k: &str| bad[k].as_u64().unwrap_or(0);
+    assert_eq!(count("not a sample"), 3, "{live}");
+    assert_eq!(count("checksum"), 3, "{live}");
+    assert_eq!(count("overlong"), 2, "{live}");
+    assert_eq!(count("value"), 2, "{live}");
+    assert_eq!(count("not text"), 1, "{live}");
+    assert_eq!(count("partial"), 0, "{live}");
+    // The three truncated lines took their samples' sequence numbers with them.
+    assert_eq!(live["samples"].as_u64().unwrap(), 5 * per_s as u64 - 3);
+    assert_eq!(live["lost_samples"], 3);
+    assert_eq!(live["connects"], 2);
+    assert!(live["losses"].as_u64().unwrap() >= 2, "{live}");
+    assert!(live["longest_silence"].as_f64().unwrap() >= 1.4, "{live}");
+    // The recording holds it all, marks the loss, and is whole.
+    let recording = glovetwin::record::read(&rec).unwrap_or_else(|e| panic!("{e}"));
+    assert!(recording.truncated.is_none());
+    assert_eq!(
+        recording.topics["/glove/serial"].count as u64,
+        live["lines"].as_u64().unwrap()
+    );
+    use prost::Message;
+    let logs: Vec<String> = recording
+        .messages
+        .iter()
+        .filter(|m| m.0 == "/log")
+        .filter_map(|m| foxglove::messages::Log::decode(m.2.as_slice()).ok())
+        .map(|l| l.message)
+        .collect();
+    assert!(logs.iter().any(|l| l.starts_with("glove lost")), "{logs:?}");
+    assert!(
+        logs.iter()
+            .filter(|l| l.starts_with("glove connected"))
+            .count()
+            >= 2
+    );
+    // While the glove was silent, the tool target held still.
+    let serial: Vec<serde_json::Value> = recording.json("/glove/serial").unwrap();
+    let times: Vec<f64> = serial.iter().map(|s| s["t"].as_f64().unwrap()).collect();
+    let (g0, g1) = times
+        .windows(2)
+        .map(|w| (w[0], w[1]))
+        .max_by(|a, b| (a.1 - a.0).total_cmp(&(b.1 - b.0)))
+        .unwrap();
+    let targets: Vec<(f64, [f64; 3])> = recording
+        .messages
+        .iter()
+        .filter(|m| m.0 == "/tool/target")
+        .filter_map(|m| {
+            let p = foxglove::messages::PoseInFrame::decode(m.2.as_slice()).ok()?;
+            let v = p.pose?.position?;
+            Some((m.1 as f64 * 1e-9, [v.x, v.y, v.z]))
+        })
+        .filter(|(t, _)| *t > g0 + 0.6 && *t < g1)
+        .collect();
+    assert!(
+        targets.len() > 20,
+        "{} targets in the silence {g0:.2}..{g1:.2}",
+        targets.len()
+    );
+    assert!(
+        targets.iter().all(|t| t.1 == targets[0].1),
+        "the target moved while stale"
+    );
+    let _ = RawLine::parse(&lines[0].text).unwrap();
+}

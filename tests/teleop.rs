@@ -64,7 +64,7 @@ fn teleop_over_emulator(format: &str, extra_emulator: &[&str]) {
     let o = bin()
         .args(["teleop", "--format", format, "--port"])
         .arg(&link)
-        .args(["--duration", "20.5", "--json", "--quiet", "--record"])
+        .args(["--duration", "20.5", "--json", "--quiet", "--foxglove", "127.0.0.1:0", "--record"])
         .arg(&rec)
         .output()
         .unwrap();
@@ -275,7 +275,7 @@ fn a_misbehaving_glove_costs_counted_lines_never_the_session() {
     let teleop = bin()
         .args(["teleop", "--format", "raw", "--port"])
         .arg(&link)
-        .args(["--duration", "13", "--json", "--quiet", "--record"])
+        .args(["--duration", "13", "--json", "--quiet", "--foxglove", "127.0.0.1:0", "--record"])
         .arg(&rec)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -395,4 +395,89 @@ fn a_misbehaving_glove_costs_counted_lines_never_the_session() {
         "the target moved while stale"
     );
     let _ = RawLine::parse(&lines[0].text).unwrap();
+}
+
+/// A free TCP port on localhost.
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .map(|a| a.port())
+        .unwrap()
+}
+
+#[test]
+fn the_live_session_streams_its_topics_to_a_foxglove_client() {
+    let dir = tempfile::tempdir().unwrap();
+    let link = dir.path().join("glove");
+    let port = free_port();
+    let mut emu = emulator(&["--format", "raw", "--delay", "1.0"], &link);
+    let mut teleop = bin()
+        .args(["teleop", "--port"])
+        .arg(&link)
+        .args(["--duration", "8", "--quiet", "--no-record", "--foxglove"])
+        .arg(format!("127.0.0.1:{port}"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Connect as Foxglove does: WebSocket with the SDK's subprotocol.
+    let start = Instant::now();
+    let mut socket = loop {
+        let mut request = tungstenite::client::IntoClientRequest::into_client_request(format!(
+            "ws://127.0.0.1:{port}"
+        ))
+        .unwrap();
+        request
+            .headers_mut()
+            .insert("Sec-WebSocket-Protocol", "foxglove.sdk.v1".parse().unwrap());
+        match tungstenite::connect(request) {
+            Ok((s, _)) => break s,
+            Err(e) => {
+                assert!(start.elapsed() < Duration::from_secs(15), "no live view: {e}");
+                std::thread::sleep(Duration::from_millis(100));
+            }
+        }
+    };
+    let wanted = ["/tf", "/joints", "/glove/raw", "/hand/pose", "/grip", "/scene", "/glove/serial"];
+    let mut topics = std::collections::BTreeMap::new();
+    let mut server_name = String::new();
+    while !wanted.iter().all(|t| topics.contains_key(*t)) && start.elapsed() < Duration::from_secs(15) {
+        let Ok(msg) = socket.read() else { break };
+        if let tungstenite::Message::Text(text) = msg {
+            let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+            match v["op"].as_str() {
+                Some("serverInfo") => server_name = v["name"].as_str().unwrap_or("").into(),
+                Some("advertise") => {
+                    for c in v["channels"].as_array().unwrap() {
+                        topics.insert(
+                            c["topic"].as_str().unwrap().to_string(),
+                            c["id"].as_u64().unwrap(),
+                        );
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+    assert_eq!(server_name, "glovetwin");
+    for t in wanted {
+        assert!(topics.contains_key(t), "{t} not advertised: {topics:?}");
+    }
+    // Subscribe to /joints and receive binary message data.
+    let sub = serde_json::json!({"op": "subscribe", "subscriptions": [{"id": 1, "channelId": topics["/joints"]}]});
+    socket.send(tungstenite::Message::Text(sub.to_string().into())).unwrap();
+    let mut data = 0;
+    while data < 5 && start.elapsed() < Duration::from_secs(20) {
+        match socket.read() {
+            Ok(tungstenite::Message::Binary(b)) if b.first() == Some(&1) => data += 1,
+            Ok(_) => {}
+            Err(_) => break,
+        }
+    }
+    assert!(data >= 5, "only {data} /joints messages arrived");
+    let _ = socket.close(None);
+    let status = teleop.wait().unwrap();
+    let _ = emu.kill();
+    let _ = emu.wait();
+    assert!(status.success());
 }

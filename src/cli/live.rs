@@ -71,6 +71,13 @@ pub struct TeleopArgs {
     pub record: Option<PathBuf>,
     #[arg(long)]
     pub no_record: bool,
+    /// Stream the session live to Foxglove on this address (WebSocket; open
+    /// `ws://ADDRESS` in Foxglove). Port 0 picks a free one.
+    #[arg(long, default_value = "127.0.0.1:8765", value_name = "HOST:PORT")]
+    pub foxglove: String,
+    /// No live view.
+    #[arg(long)]
+    pub no_foxglove: bool,
     /// No status line.
     #[arg(long)]
     pub quiet: bool,
@@ -179,6 +186,24 @@ pub fn run_teleop(args: TeleopArgs, recording: Option<PathBuf>) -> Result<ExitCo
         status: Some(status),
     }));
     options.duration = args.duration;
+    if !args.no_foxglove {
+        let (host, port) = args
+            .foxglove
+            .rsplit_once(':')
+            .and_then(|(h, p)| p.parse::<u16>().ok().map(|p| (h.to_string(), p)))
+            .with_context(|| format!("--foxglove {}: not HOST:PORT", args.foxglove))?;
+        match glovetwin::record::LiveServer::start(&host, port) {
+            Ok(server) => {
+                eprintln!(
+                    "live view: open {} in Foxglove (Open connection → Foxglove WebSocket)",
+                    server.url()
+                );
+                options.live_view = Some(Arc::new(server));
+            }
+            // The session matters more than its view.
+            Err(e) => eprintln!("warning: no live view: {e}"),
+        }
+    }
     options.stop = Some(stop);
     options.record = recording;
     options.metadata.set(

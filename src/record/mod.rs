@@ -13,6 +13,9 @@ mod read;
 mod topics;
 mod write;
 
+pub mod live;
+
+pub use live::LiveServer;
 pub use messages::*;
 pub use read::{Recording, TopicInfo, read, read_bytes, recover, rewrite_with_images};
 pub use topics::{OPTIONAL_TOPICS, TOPICS, Topic};

@@ -90,9 +90,53 @@ fn quat(q: &nalgebra::UnitQuaternion<f64>) -> [f64; 4] {
 
 /// Writes one session. Dropping it without [`Recorder::finish`] leaves a file whose complete
 /// chunks [`super::read`] still reads.
+/// Where the MCAP bytes go: a file, or nowhere (a session only streamed live).
+enum Out {
+    File(BufWriter<File>),
+    Discard(u64),
+}
+
+impl std::io::Write for Out {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        match self {
+            Out::File(f) => f.write(buf),
+            Out::Discard(pos) => {
+                *pos += buf.len() as u64;
+                Ok(buf.len())
+            }
+        }
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        match self {
+            Out::File(f) => f.flush(),
+            Out::Discard(_) => Ok(()),
+        }
+    }
+}
+
+impl std::io::Seek for Out {
+    fn seek(&mut self, to: std::io::SeekFrom) -> std::io::Result<u64> {
+        match self {
+            Out::File(f) => f.seek(to),
+            Out::Discard(pos) => {
+                if let std::io::SeekFrom::Current(0) = to {
+                    Ok(*pos)
+                } else {
+                    Err(std::io::Error::other("a discarded recording cannot seek"))
+                }
+            }
+        }
+    }
+}
+
 pub struct Recorder {
     path: String,
-    writer: mcap::Writer<BufWriter<File>>,
+    writer: mcap::Writer<Out>,
+    /// Mirrors every message to a Foxglove live view.
+    live: Option<std::sync::Arc<super::live::LiveServer>>,
+    /// Per channel id: topic, message encoding, schema (name, encoding, data).
+    meta: HashMap<u16, (String, String, Option<(String, String, Vec<u8>)>)>,
     channels: HashMap<&'static str, u16>,
     raw_channels: HashMap<String, u16>,
     sequence: u32,
@@ -117,7 +161,7 @@ impl Recorder {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(io)?;
         }
-        let file = File::create(path).map_err(io)?;
+        let file = Out::File(BufWriter::new(File::create(path).map_err(io)?));
         let mcap_err = |e: mcap::McapError| RecordError::Mcap {
             path: shown.clone(),
             message: e.to_string(),
@@ -126,7 +170,7 @@ impl Recorder {
             .compression(Some(mcap::Compression::Zstd))
             .profile("")
             .library(concat!("glovetwin ", env!("CARGO_PKG_VERSION")));
-        let mut writer = options.create(BufWriter::new(file)).map_err(mcap_err)?;
+        let mut writer = options.create(file).map_err(mcap_err)?;
         writer
             .write_metadata(&mcap::records::Metadata {
                 name: "glovetwin.session".into(),
@@ -147,11 +191,45 @@ impl Recorder {
         Ok(Self {
             path: shown,
             writer,
+            live: None,
+            meta: HashMap::new(),
             channels: HashMap::new(),
             raw_channels: HashMap::new(),
             sequence: 0,
             last_flush: 0,
         })
+    }
+
+    /// A recorder that keeps nothing and only streams to `live`.
+    pub fn stream_only(
+        live: std::sync::Arc<super::live::LiveServer>,
+    ) -> Result<Self, RecordError> {
+        let writer = mcap::WriteOptions::new()
+            .compression(None)
+            .use_chunks(false)
+            .emit_summary_records(false)
+            .emit_message_indexes(false)
+            .create(Out::Discard(0))
+            .map_err(|e| RecordError::Mcap {
+                path: "(live only)".into(),
+                message: e.to_string(),
+            })?;
+        Ok(Self {
+            path: "(live only)".into(),
+            writer,
+            live: Some(live),
+            meta: HashMap::new(),
+            channels: HashMap::new(),
+            raw_channels: HashMap::new(),
+            sequence: 0,
+            last_flush: 0,
+        })
+    }
+
+    /// Also streams everything written to `live`.
+    pub fn with_live(mut self, live: std::sync::Arc<super::live::LiveServer>) -> Self {
+        self.live = Some(live);
+        self
     }
 
     fn mcap_err(&self, e: mcap::McapError) -> RecordError {
@@ -173,19 +251,26 @@ impl Recorder {
             what: "unknown topic",
             message: topic.into(),
         })?;
-        let schema_id = match schema {
-            Some(s) => self.writer.add_schema(&s.name, &s.encoding, &s.data),
+        let (name, encoding, data) = match schema {
+            Some(s) => (s.name, s.encoding, s.data.into_owned()),
             None => {
                 let json_schema = format!(r#"{{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"{}","description":"{}","type":"object"}}"#, info.schema, info.what);
-                self.writer.add_schema(info.schema, "jsonschema", json_schema.as_bytes())
+                (info.schema.to_string(), "jsonschema".to_string(), json_schema.into_bytes())
             }
-        }
-        .map_err(|e| self.mcap_err(e))?;
+        };
+        let schema_id = self
+            .writer
+            .add_schema(&name, &encoding, &data)
+            .map_err(|e| self.mcap_err(e))?;
         let id = self
             .writer
             .add_channel(schema_id, topic, info.encoding, &BTreeMap::new())
             .map_err(|e| self.mcap_err(e))?;
         self.channels.insert(topic, id);
+        self.meta.insert(
+            id,
+            (topic.to_string(), info.encoding.to_string(), Some((name, encoding, data))),
+        );
         Ok(id)
     }
 
@@ -204,6 +289,12 @@ impl Recorder {
         self.writer
             .write_to_known_channel(&header, data)
             .map_err(|e| self.mcap_err(e))?;
+        if let (Some(live), Some((topic, encoding, schema))) = (&self.live, self.meta.get(&channel_id)) {
+            let schema = schema
+                .as_ref()
+                .map(|(n, e, d)| (n.as_str(), e.as_str(), d.as_slice()));
+            live.publish(topic, encoding, schema, log_time, data);
+        }
         if log_time >= self.last_flush + FLUSH_EVERY {
             self.writer.flush().map_err(|e| self.mcap_err(e))?;
             self.last_flush = log_time;
@@ -461,6 +552,7 @@ impl Recorder {
                     .add_channel(schema_id, topic, message_encoding, &BTreeMap::new())
                     .map_err(|e| self.mcap_err(e))?;
                 self.raw_channels.insert(topic.to_string(), id);
+                self.meta.insert(id, (topic.to_string(), message_encoding.to_string(), schema.clone()));
                 id
             }
         };

@@ -41,6 +41,8 @@ pub struct DemoOptions {
     /// End the session after this long (s) instead of when the scenario (plus `tail`) ends;
     /// a live session without it runs until stopped.
     pub duration: Option<f64>,
+    /// Stream the session live to Foxglove (every recorded topic) through this server.
+    pub live_view: Option<std::sync::Arc<crate::record::LiveServer>>,
 }
 
 /// What drives the arm.
@@ -121,6 +123,7 @@ impl DemoOptions {
             pace: None,
             stop: None,
             duration: None,
+            live_view: None,
         }
     }
 }
@@ -742,6 +745,26 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
     };
     let mut rec_error: Option<String> = None;
     let mut recorder = match &options.record {
+        None if options.live_view.is_some() => {
+            let live = options.live_view.clone();
+            match live.map(Recorder::stream_only).transpose().and_then(|r| {
+                let mut r = r.ok_or(crate::record::RecordError::Encode {
+                    what: "live view",
+                    message: "no server".into(),
+                })?;
+                r.scene(
+                    0.0,
+                    super::scene_geometry::entities(world.robot(), &options.scene),
+                )?;
+                Ok(r)
+            }) {
+                Ok(r) => Some(r),
+                Err(e) => {
+                    tracing::warn!("no live view: {e}");
+                    None
+                }
+            }
+        }
         Some(path) => {
             let mut metadata = options.metadata.clone();
             describe_session(&mut metadata, options, &world);
@@ -752,7 +775,12 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
                 urdf.into_bytes(),
             )];
             attachments.extend(mesh_attachments(world.robot()));
-            match Recorder::create(path, &metadata, &attachments).and_then(|mut r| {
+            let live = options.live_view.clone();
+            match Recorder::create(path, &metadata, &attachments).and_then(|r| {
+                let mut r = match live {
+                    Some(l) => r.with_live(l),
+                    None => r,
+                };
                 r.scene(
                     0.0,
                     super::scene_geometry::entities(world.robot(), &options.scene),
@@ -792,6 +820,7 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
     // A live session never runs ahead of the wall clock.
     let pace = if live { Some(1.0) } else { options.pace };
     let mut next_status = 0.0;
+    let mut next_latch = 1.0;
     let mut monitor = GraspMonitor::new(options.criteria);
     let mut report_ticks = 0usize;
     let mut unreachable = 0usize;
@@ -840,6 +869,12 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
         };
         let out = controller.update(&base_from_tool, &weights, gripper, &state.arm_q, tick_dt);
         let compute_us = tick_start.elapsed().as_secs_f64() * 1e6;
+        if t >= next_latch
+            && let Some(live) = &options.live_view
+        {
+            live.republish_latched((t * 1e9) as u64);
+            next_latch = t + 1.0;
+        }
         if t >= next_status
             && let DemoInput::Live(l) = &options.input
             && let Some(callback) = &l.status
@@ -945,14 +980,15 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
         }
     }
     let recording = match recorder.take() {
-        Some(r) => match r.finish() {
+        Some(r) if options.record.is_some() => match r.finish() {
             Ok(()) => options.record.as_ref().map(|p| p.display().to_string()),
             Err(e) => {
                 rec_error = Some(e.to_string());
                 None
             }
         },
-        None => None,
+        // Only streamed: nothing to finish.
+        _ => None,
     };
     let final_state = world.state();
     let ball_end = final_state.world_from_ball.translation.vector;

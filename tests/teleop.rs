@@ -64,7 +64,15 @@ fn teleop_over_emulator(format: &str, extra_emulator: &[&str]) {
     let o = bin()
         .args(["teleop", "--format", format, "--port"])
         .arg(&link)
-        .args(["--duration", "20.5", "--json", "--quiet", "--foxglove", "127.0.0.1:0", "--record"])
+        .args([
+            "--duration",
+            "20.5",
+            "--json",
+            "--quiet",
+            "--foxglove",
+            "127.0.0.1:0",
+            "--record",
+        ])
         .arg(&rec)
         .output()
         .unwrap();
@@ -77,7 +85,7 @@ fn teleop_over_emulator(format: &str, extra_emulator: &[&str]) {
     let samples = live["samples"].as_u64().unwrap();
     let expected = if format == "raw" { 3000 } else { 200 };
     assert!(samples > expected, "{format}: {samples} samples");
-    // At most the first piece after opening may be partial; nothing else is bad.
+    // At most the first piece after opening may be partial (seed); nothing else is bad.
     let bad: u64 = live["bad"]
         .as_object()
         .unwrap()
@@ -119,6 +127,7 @@ fn reader(path: &str, baud: u32) -> (mpsc::Receiver<LinkEvent>, Arc<AtomicBool>)
         baud,
         max_line: 256,
         max_backoff: Duration::from_millis(200),
+        trust_first_line: false,
     };
     std::thread::spawn(move || read_link(options, s, tx));
     (rx, stop)
@@ -275,7 +284,15 @@ fn a_misbehaving_glove_costs_counted_lines_never_the_session() {
     let teleop = bin()
         .args(["teleop", "--format", "raw", "--port"])
         .arg(&link)
-        .args(["--duration", "13", "--json", "--quiet", "--foxglove", "127.0.0.1:0", "--record"])
+        .args([
+            "--duration",
+            "13",
+            "--json",
+            "--quiet",
+            "--foxglove",
+            "127.0.0.1:0",
+            "--record",
+        ])
         .arg(&rec)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -433,15 +450,28 @@ fn the_live_session_streams_its_topics_to_a_foxglove_client() {
         match tungstenite::connect(request) {
             Ok((s, _)) => break s,
             Err(e) => {
-                assert!(start.elapsed() < Duration::from_secs(15), "no live view: {e}");
+                assert!(
+                    start.elapsed() < Duration::from_secs(15),
+                    "no live view: {e}"
+                );
                 std::thread::sleep(Duration::from_millis(100));
             }
         }
     };
-    let wanted = ["/tf", "/joints", "/glove/raw", "/hand/pose", "/grip", "/scene", "/glove/serial"];
+    let wanted = [
+        "/tf",
+        "/joints",
+        "/glove/raw",
+        "/hand/pose",
+        "/grip",
+        "/scene",
+        "/glove/serial",
+    ];
     let mut topics = std::collections::BTreeMap::new();
     let mut server_name = String::new();
-    while !wanted.iter().all(|t| topics.contains_key(*t)) && start.elapsed() < Duration::from_secs(15) {
+    while !wanted.iter().all(|t| topics.contains_key(*t))
+        && start.elapsed() < Duration::from_secs(15)
+    {
         let Ok(msg) = socket.read() else { break };
         if let tungstenite::Message::Text(text) = msg {
             let v: serde_json::Value = serde_json::from_str(&text).unwrap();
@@ -465,7 +495,9 @@ fn the_live_session_streams_its_topics_to_a_foxglove_client() {
     }
     // Subscribe to /joints and receive binary message data.
     let sub = serde_json::json!({"op": "subscribe", "subscriptions": [{"id": 1, "channelId": topics["/joints"]}]});
-    socket.send(tungstenite::Message::Text(sub.to_string().into())).unwrap();
+    socket
+        .send(tungstenite::Message::Text(sub.to_string().into()))
+        .unwrap();
     let mut data = 0;
     while data < 5 && start.elapsed() < Duration::from_secs(20) {
         match socket.read() {
@@ -480,4 +512,126 @@ fn the_live_session_streams_its_topics_to_a_foxglove_client() {
     let _ = emu.kill();
     let _ = emu.wait();
     assert!(status.success());
+}
+
+/// Raw lines of a hand that rests open until `fist_at`, then holds a fist until `end`, read by a
+/// glove whose flex sensors span 300 (open) … 700 (fist) counts.
+fn glove_300_700() -> glovetwin::glove::SensorProfile {
+    let mut profile = glovetwin::glove::SensorProfile::imu6();
+    profile.flex_open = vec![300.0, 300.0];
+    profile.flex_closed = vec![700.0, 700.0];
+    profile
+}
+
+/// When the estimator, resting, reports itself calibrated (the grip calibration starts then).
+fn calibrated_at() -> f64 {
+    use glovetwin::glove::synthetic::{HandKeyframe, HandMotion, SyntheticOptions, generate};
+    let profile = glove_300_700();
+    let motion = HandMotion {
+        name: "rest".into(),
+        keyframes: vec![
+            HandKeyframe::at_start(0.0, "rest"),
+            HandKeyframe::at_start(6.0, "rest"),
+        ],
+    };
+    let options = SyntheticOptions {
+        seed: 2,
+        noise: true,
+        quantise: true,
+    };
+    let session = generate(&motion, &profile, options);
+    let mut estimator = glovetwin::estimate::EstimatorKind::Full.build(&profile);
+    session
+        .samples
+        .iter()
+        .map(|s| estimator.update(s))
+        .find(|e| e.calibrated)
+        .map(|e| e.t)
+        .unwrap()
+}
+
+fn open_then_fist(fist_at: f64, end: f64) -> Vec<TimedLine> {
+    use glovetwin::glove::synthetic::{HandKeyframe, HandMotion, SyntheticOptions, generate};
+    let profile = glove_300_700();
+    let mut closing = HandKeyframe::at_start(fist_at, "close");
+    closing.grip = 0.0;
+    let mut fist = HandKeyframe::at_start(fist_at + 0.3, "fist");
+    fist.grip = 1.0;
+    let mut hold = HandKeyframe::at_start(end, "hold");
+    hold.grip = 1.0;
+    let motion = HandMotion {
+        name: "grip calibration".into(),
+        keyframes: vec![HandKeyframe::at_start(0.0, "rest"), closing, fist, hold],
+    };
+    let session = generate(
+        &motion,
+        &profile,
+        SyntheticOptions {
+            seed: 2,
+            noise: true,
+            quantise: true,
+        },
+    );
+    emulate::lines(&session, WireFormat::Raw, 115_200)
+}
+
+/// Runs a live session over `lines` (all delivered at once: samples are timed by the device
+/// clock) with stored flex values that are wrong for this glove; returns the last /grip.
+fn last_grip(lines: &[TimedLine], calibrate: Option<f64>) -> serde_json::Value {
+    use glovetwin::session::demo;
+    use glovetwin::session::live::{LiveFeed, LiveInput};
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("grip.mcap");
+    let (tx, rx) = mpsc::channel();
+    let now = Instant::now();
+    tx.send(LinkEvent::Connected { at: now }).unwrap();
+    for l in lines {
+        tx.send(LinkEvent::Line {
+            at: now,
+            text: l.text.trim_end().to_string(),
+        })
+        .unwrap();
+    }
+    let mut stored = glovetwin::glove::SensorProfile::imu6();
+    stored.flex_open = vec![600.0, 600.0];
+    stored.flex_closed = vec![900.0, 900.0];
+    let glove = demo::GloveInput::new(stored.clone(), glovetwin::estimate::EstimatorKind::Full, 0);
+    let mut options =
+        demo::DemoOptions::new(glovetwin::scenario::Scenario::default_scenario().unwrap());
+    options.input = demo::DemoInput::Live(Box::new(LiveInput {
+        glove,
+        format: WireFormat::Raw,
+        feed: Arc::new(std::sync::Mutex::new(LiveFeed::new(
+            rx,
+            WireFormat::Raw,
+            stored,
+            now,
+        ))),
+        stale_after: 0.5,
+        max_tool_speed: 0.5,
+        status: None,
+        grip_calibration: calibrate,
+    }));
+    options.duration = Some(0.3);
+    options.record = Some(rec.clone());
+    let robot = glovetwin::robot::Robot::default_arm().unwrap();
+    demo::run(robot, &options).unwrap_or_else(|e| panic!("{e}"));
+    let r = glovetwin::record::read(&rec).unwrap();
+    let grips: Vec<serde_json::Value> = r.json("/grip").unwrap();
+    grips.last().cloned().unwrap()
+}
+
+#[test]
+fn grip_calibration_learns_the_gloves_open_and_fist() {
+    // With the stored values (600 … 900) this glove's fist (700) reads a third closed: the
+    // gripper never closes. Calibrated (open, then fist, 1.5 s each, after the rest), it does.
+    // The hand follows the prompts: open for the first 1.5 s after calibration, then a fist.
+    let fist_at = calibrated_at() + 1.5 + 0.05;
+    let lines = open_then_fist(fist_at, fist_at + 4.0);
+    let stored = last_grip(&lines, None);
+    assert_eq!(stored["closed"], false, "{stored}");
+    assert!(stored["value"].as_f64().unwrap() < 0.5, "{stored}");
+    let calibrated = last_grip(&lines, Some(1.5));
+    assert_eq!(calibrated["closed"], true, "{calibrated}");
+    assert!(calibrated["value"].as_f64().unwrap() > 0.9, "{calibrated}");
 }

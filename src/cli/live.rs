@@ -48,6 +48,12 @@ pub struct TeleopArgs {
     /// Flex counts in a fist, per channel.
     #[arg(long, value_delimiter = ',')]
     pub grip_closed: Option<Vec<f64>>,
+    /// Calibrate the flex sensors after the rest: hold the hand open, then make a fist, this
+    /// many seconds each (the arm waits meanwhile). Without it, the stored values are used
+    /// (--grip-open/--grip-closed, or the profile's).
+    #[arg(long, value_name = "SECONDS", num_args = 0..=1, default_missing_value = "2",
+          conflicts_with_all = ["grip_open", "grip_closed"])]
+    pub calibrate_grip: Option<f64>,
     /// End after this many seconds (default: run until Ctrl-C).
     #[arg(long)]
     pub duration: Option<f64>,
@@ -123,6 +129,11 @@ pub fn run_teleop(args: TeleopArgs, recording: Option<PathBuf>) -> Result<ExitCo
     if !(args.scale.is_finite() && args.scale > 0.0) {
         bail!("--scale must be a positive number");
     }
+    if let Some(c) = args.calibrate_grip
+        && !(c.is_finite() && c > 0.0)
+    {
+        bail!("--calibrate-grip needs a positive number of seconds");
+    }
     if let Some(d) = args.duration
         && !(d.is_finite() && d > 0.0)
     {
@@ -152,6 +163,7 @@ pub fn run_teleop(args: TeleopArgs, recording: Option<PathBuf>) -> Result<ExitCo
             baud,
             max_line: 256,
             max_backoff: Duration::from_secs(2),
+            trust_first_line: args.format == WireFormat::Raw,
         };
         let stop = reader_stop.clone();
         std::thread::Builder::new()
@@ -184,6 +196,7 @@ pub fn run_teleop(args: TeleopArgs, recording: Option<PathBuf>) -> Result<ExitCo
         stale_after: args.stale_after,
         max_tool_speed: args.max_tool_speed,
         status: Some(status),
+        grip_calibration: args.calibrate_grip,
     }));
     options.duration = args.duration;
     if !args.no_foxglove {
@@ -242,6 +255,16 @@ pub fn run_teleop(args: TeleopArgs, recording: Option<PathBuf>) -> Result<ExitCo
             live.losses,
             live.longest_silence
         );
+        if let Some(timing) = &report.live_timing {
+            println!(
+                "latency        line arrival → motor targets p50 {:.0} µs, p99 {:.0} µs ({} updates); control ticks late p50 {:.0} µs, p99 {:.0} µs",
+                timing.latency_p50_us,
+                timing.latency_p99_us,
+                timing.updates,
+                timing.tick_late_p50_us,
+                timing.tick_late_p99_us
+            );
+        }
         for (why, n) in &live.bad {
             println!("  bad lines ({why}): {n}");
         }

@@ -130,13 +130,16 @@ impl std::io::Seek for Out {
     }
 }
 
+/// A channel's topic, message encoding and schema (name, encoding, data), for the live view.
+type ChannelMeta = (String, String, Option<(String, String, Vec<u8>)>);
+
 pub struct Recorder {
     path: String,
     writer: mcap::Writer<Out>,
     /// Mirrors every message to a Foxglove live view.
     live: Option<std::sync::Arc<super::live::LiveServer>>,
     /// Per channel id: topic, message encoding, schema (name, encoding, data).
-    meta: HashMap<u16, (String, String, Option<(String, String, Vec<u8>)>)>,
+    meta: HashMap<u16, ChannelMeta>,
     channels: HashMap<&'static str, u16>,
     raw_channels: HashMap<String, u16>,
     sequence: u32,
@@ -201,9 +204,7 @@ impl Recorder {
     }
 
     /// A recorder that keeps nothing and only streams to `live`.
-    pub fn stream_only(
-        live: std::sync::Arc<super::live::LiveServer>,
-    ) -> Result<Self, RecordError> {
+    pub fn stream_only(live: std::sync::Arc<super::live::LiveServer>) -> Result<Self, RecordError> {
         let writer = mcap::WriteOptions::new()
             .compression(None)
             .use_chunks(false)
@@ -254,8 +255,15 @@ impl Recorder {
         let (name, encoding, data) = match schema {
             Some(s) => (s.name, s.encoding, s.data.into_owned()),
             None => {
-                let json_schema = format!(r#"{{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"{}","description":"{}","type":"object"}}"#, info.schema, info.what);
-                (info.schema.to_string(), "jsonschema".to_string(), json_schema.into_bytes())
+                let json_schema = format!(
+                    r#"{{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"{}","description":"{}","type":"object"}}"#,
+                    info.schema, info.what
+                );
+                (
+                    info.schema.to_string(),
+                    "jsonschema".to_string(),
+                    json_schema.into_bytes(),
+                )
             }
         };
         let schema_id = self
@@ -269,7 +277,11 @@ impl Recorder {
         self.channels.insert(topic, id);
         self.meta.insert(
             id,
-            (topic.to_string(), info.encoding.to_string(), Some((name, encoding, data))),
+            (
+                topic.to_string(),
+                info.encoding.to_string(),
+                Some((name, encoding, data)),
+            ),
         );
         Ok(id)
     }
@@ -289,7 +301,9 @@ impl Recorder {
         self.writer
             .write_to_known_channel(&header, data)
             .map_err(|e| self.mcap_err(e))?;
-        if let (Some(live), Some((topic, encoding, schema))) = (&self.live, self.meta.get(&channel_id)) {
+        if let (Some(live), Some((topic, encoding, schema))) =
+            (&self.live, self.meta.get(&channel_id))
+        {
             let schema = schema
                 .as_ref()
                 .map(|(n, e, d)| (n.as_str(), e.as_str(), d.as_slice()));
@@ -552,7 +566,14 @@ impl Recorder {
                     .add_channel(schema_id, topic, message_encoding, &BTreeMap::new())
                     .map_err(|e| self.mcap_err(e))?;
                 self.raw_channels.insert(topic.to_string(), id);
-                self.meta.insert(id, (topic.to_string(), message_encoding.to_string(), schema.clone()));
+                self.meta.insert(
+                    id,
+                    (
+                        topic.to_string(),
+                        message_encoding.to_string(),
+                        schema.clone(),
+                    ),
+                );
                 id
             }
         };

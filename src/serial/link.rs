@@ -29,6 +29,9 @@ pub struct LinkOptions {
     pub max_line: usize,
     /// Longest wait between reopen attempts.
     pub max_backoff: Duration,
+    /// Take the first line after opening as whole: for formats whose lines validate
+    /// themselves (`raw`'s `$GT` and checksum). Otherwise it may be a tail and is dropped.
+    pub trust_first_line: bool,
 }
 
 /// Reads `options.path` until `stop` is set, sending events to `tx`. Never panics on what the
@@ -71,6 +74,9 @@ pub fn read_link(options: LinkOptions, stop: Arc<AtomicBool>, tx: Sender<LinkEve
             return;
         }
         let mut framer = LineFramer::new(options.max_line);
+        if options.trust_first_line {
+            framer = framer.starting_at_line_boundary();
+        }
         let mut buf = [0u8; 4096];
         let mut frames = Vec::new();
         let why = loop {

@@ -164,6 +164,8 @@ pub struct DemoReport {
     pub glove: Option<GloveReport>,
     /// Present for a live glove: what came over its link.
     pub live: Option<super::live::LiveCounters>,
+    /// Present for a live glove: input-to-command latency and tick lateness.
+    pub live_timing: Option<super::live::LiveTiming>,
     /// The session was stopped early (Ctrl-C).
     pub interrupted: bool,
     /// Where the session was recorded, and why recording stopped if it failed.
@@ -225,6 +227,16 @@ struct LiveState {
     arrivals: std::collections::VecDeque<f64>,
     clutched: bool,
     grip: f64,
+    /// Grip calibration in progress: (phase 0 open / 1 fist, phase start, sums, count).
+    grip_cal: Option<GripCal>,
+}
+
+struct GripCal {
+    seconds: f64,
+    phase: usize,
+    started: Option<f64>,
+    sums: [Vec<f64>; 2],
+    counts: [usize; 2],
 }
 
 /// The hand motion that performs the scenario: each waypoint's tool displacement from home,
@@ -364,8 +376,71 @@ impl GlovePath {
             arrivals: std::collections::VecDeque::new(),
             clutched: false,
             grip: 0.0,
+            grip_cal: input.grip_calibration.map(|seconds| GripCal {
+                seconds,
+                phase: 0,
+                started: None,
+                sums: [Vec::new(), Vec::new()],
+                counts: [0, 0],
+            }),
         });
         path
+    }
+
+    /// Grip calibration, live: once the estimator is calibrated (hand still), averages the
+    /// flex readings over `seconds` with the hand open, then as a fist, and recalibrates the
+    /// grip detector. Returns the prompt while it runs.
+    fn calibrate_grip(&mut self, t: f64, flex: &[f64]) -> Option<&'static str> {
+        let calibrated = self.last.calibrated;
+        let live = self.live.as_mut()?;
+        let cal = live.grip_cal.as_mut()?;
+        if !calibrated {
+            return Some("hold still");
+        }
+        let started = *cal.started.get_or_insert(t);
+        if t - started >= cal.seconds {
+            if cal.phase == 0 {
+                cal.phase = 1;
+                cal.started = Some(t);
+            } else {
+                let mean = |i: usize| -> Vec<f64> {
+                    cal.sums[i]
+                        .iter()
+                        .map(|s| s / cal.counts[i].max(1) as f64)
+                        .collect()
+                };
+                let (open, closed) = (mean(0), mean(1));
+                let usable = !open.is_empty()
+                    && open.len() == closed.len()
+                    && open.iter().zip(&closed).all(|(o, c)| (o - c).abs() > 1.0);
+                if usable {
+                    tracing::info!("grip calibrated: open {open:?}, fist {closed:?}");
+                    self.grip = GripEstimator::new(GripCalibration { open, closed });
+                } else {
+                    tracing::warn!(
+                        "grip calibration: open and fist read the same; keeping the stored values"
+                    );
+                }
+                live.grip_cal = None;
+                return None;
+            }
+        }
+        let i = cal.phase;
+        if !flex.is_empty() {
+            if cal.sums[i].len() != flex.len() {
+                cal.sums[i] = vec![0.0; flex.len()];
+                cal.counts[i] = 0;
+            }
+            for (s, f) in cal.sums[i].iter_mut().zip(flex) {
+                *s += f;
+            }
+            cal.counts[i] += 1;
+        }
+        Some(if i == 0 {
+            "open your hand"
+        } else {
+            "make a fist"
+        })
     }
 
     /// One sample through the estimator and the grip detector, recorded.
@@ -425,6 +500,7 @@ impl GlovePath {
         for item in items {
             match item {
                 LiveItem::Sample(s) => {
+                    self.calibrate_grip(s.t, &s.flex);
                     self.consume(&s, None, recorder, rec_error);
                     if let Some(live) = self.live.as_mut() {
                         live.arrivals.push_back(t);
@@ -432,6 +508,7 @@ impl GlovePath {
                 }
                 LiveItem::Pose { estimate, flex } => {
                     self.last = estimate;
+                    self.calibrate_grip(self.last.t, &flex);
                     let g = self.grip.update(self.last.t, &flex);
                     let clutch = clutch_gesture(&g.channels, self.clutch_threshold);
                     record(recorder, rec_error, |r| {
@@ -485,7 +562,8 @@ impl GlovePath {
             Err(_) => (false, None),
         };
         live.stale = !connected || last_sample.is_none_or(|s| t - s > live.input.stale_after);
-        let wanted = if live.stale {
+        // The arm waits at its pose while the flex sensors are being calibrated.
+        let wanted = if live.stale || live.grip_cal.is_some() {
             *live.hold.get_or_insert(live.last_target.unwrap_or(mapped))
         } else {
             live.hold = None;
@@ -530,7 +608,32 @@ impl GlovePath {
             clutched: live.clutched,
             grasp: grasp.to_string(),
             loop_us,
+            prompt: live.grip_cal.as_ref().map(|c| {
+                if !self.last.calibrated {
+                    "calibrating: hold still".to_string()
+                } else if c.phase == 0 {
+                    "grip: open your hand".to_string()
+                } else {
+                    "grip: make a fist".to_string()
+                }
+            }),
         })
+    }
+
+    /// Live only: waits up to `timeout` for input; whether some came.
+    fn live_wait(&self, timeout: std::time::Duration) -> bool {
+        match self.live.as_ref().map(|l| l.input.feed.lock()) {
+            Some(Ok(mut feed)) => feed.wait(timeout),
+            _ => {
+                std::thread::sleep(timeout);
+                false
+            }
+        }
+    }
+
+    fn live_last_arrival(&self) -> Option<Instant> {
+        let live = self.live.as_ref()?;
+        live.input.feed.lock().ok()?.last_arrival()
     }
 
     fn live_counters(&self) -> Option<super::live::LiveCounters> {
@@ -820,6 +923,9 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
     // A live session never runs ahead of the wall clock.
     let pace = if live { Some(1.0) } else { options.pace };
     let mut next_status = 0.0;
+    let mut latency_us: Vec<f64> = Vec::new();
+    let mut late_us: Vec<f64> = Vec::new();
+    let mut last_command_t = 0.0f64;
     let mut next_latch = 1.0;
     let mut monitor = GraspMonitor::new(options.criteria);
     let mut report_ticks = 0usize;
@@ -846,7 +952,35 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
         }
         if let Some(pace) = pace.filter(|p| *p > 0.0 && p.is_finite()) {
             let due = std::time::Duration::from_secs_f64(t / pace);
-            if let Some(wait) = due.checked_sub(wall.elapsed()) {
+            if live {
+                // Act on glove input as it arrives, between the physics ticks: glove →
+                // estimate → target → IK → motor targets now, not at the next tick.
+                while let Some(wait) = due.checked_sub(wall.elapsed()).filter(|w| !w.is_zero()) {
+                    let Some(g) = glove.as_mut() else { break };
+                    if !g.live_wait(wait) {
+                        continue;
+                    }
+                    let now = wall.elapsed().as_secs_f64();
+                    let scripted = base_from_world * driver.sample(now - offset).world_from_tool;
+                    let (pose, gripper) = g.tick(now, &scripted, &mut recorder, &mut rec_error);
+                    let weights = IkWeights {
+                        position: [1.0; 3],
+                        rotation: [1.0, 1.0, 0.0],
+                    };
+                    let arm_q = world.state().arm_q;
+                    let dt = (now - last_command_t).max(0.0);
+                    let out = controller.update(&pose, &weights, gripper, &arm_q, dt);
+                    world.command(&JointTargets {
+                        arm: out.arm,
+                        fingers: out.fingers,
+                    });
+                    last_command_t = now;
+                    if let Some(arrived) = g.live_last_arrival() {
+                        latency_us.push(arrived.elapsed().as_secs_f64() * 1e6);
+                    }
+                }
+                late_us.push(wall.elapsed().saturating_sub(due).as_secs_f64() * 1e6);
+            } else if let Some(wait) = due.checked_sub(wall.elapsed()) {
                 std::thread::sleep(wait);
             }
         }
@@ -867,7 +1001,15 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
                 (pose, gripper, weights)
             }
         };
-        let out = controller.update(&base_from_tool, &weights, gripper, &state.arm_q, tick_dt);
+        let control_dt = if live {
+            (t - last_command_t).clamp(0.0, tick_dt)
+        } else {
+            tick_dt
+        };
+        let out = controller.update(&base_from_tool, &weights, gripper, &state.arm_q, control_dt);
+        if live {
+            last_command_t = t;
+        }
         let compute_us = tick_start.elapsed().as_secs_f64() * 1e6;
         if t >= next_latch
             && let Some(live) = &options.live_view
@@ -1021,6 +1163,8 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
         final_arm_q: final_state.arm_q,
         glove: glove.as_ref().map(GlovePath::report),
         live: glove.as_ref().and_then(GlovePath::live_counters),
+        live_timing: live
+            .then(|| super::live::LiveTiming::from_samples(&mut latency_us, &mut late_us)),
         interrupted,
         recording,
         recording_error: rec_error,

@@ -90,6 +90,10 @@ pub struct LiveFeed {
     connected: bool,
     last_warn: Option<Instant>,
     warned_since: usize,
+    /// Events taken off the channel by [`LiveFeed::wait`], not yet polled.
+    pending: std::collections::VecDeque<LinkEvent>,
+    /// When the newest line polled arrived.
+    last_arrival: Option<Instant>,
 }
 
 impl std::fmt::Debug for LiveFeed {
@@ -134,7 +138,32 @@ impl LiveFeed {
             connected: false,
             last_warn: None,
             warned_since: 0,
+            pending: std::collections::VecDeque::new(),
+            last_arrival: None,
         }
+    }
+
+    /// Blocks up to `timeout` for something from the link; whether something came.
+    pub fn wait(&mut self, timeout: std::time::Duration) -> bool {
+        if !self.pending.is_empty() {
+            return true;
+        }
+        match self.rx.recv_timeout(timeout) {
+            Ok(e) => {
+                self.pending.push_back(e);
+                true
+            }
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => false,
+            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                std::thread::sleep(timeout);
+                false
+            }
+        }
+    }
+
+    /// When the newest line taken by [`LiveFeed::poll`] arrived.
+    pub fn last_arrival(&self) -> Option<Instant> {
+        self.last_arrival
     }
 
     /// Re-bases session time on `start` (the session's own clock start).
@@ -186,7 +215,12 @@ impl LiveFeed {
     pub fn poll(&mut self) -> Vec<LiveItem> {
         let mut out = Vec::new();
         loop {
-            let event = match self.rx.try_recv() {
+            let event = match self
+                .pending
+                .pop_front()
+                .map(Ok)
+                .unwrap_or_else(|| self.rx.try_recv())
+            {
                 Ok(e) => e,
                 Err(TryRecvError::Empty) => break,
                 Err(TryRecvError::Disconnected) => {
@@ -239,6 +273,7 @@ impl LiveFeed {
                     self.bad(t, String::new(), kind, why, &mut out);
                 }
                 LinkEvent::Line { at, text } => {
+                    self.last_arrival = Some(at);
                     let t = self.session_t(at);
                     self.counters.lines += 1;
                     self.line(t, text, &mut out);
@@ -363,6 +398,45 @@ impl LiveFeed {
     }
 }
 
+/// How promptly a live session acted on its input.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct LiveTiming {
+    /// From a line's arrival on the host to the motor targets it led to (µs): updates made as
+    /// input arrives, between physics ticks.
+    pub latency_p50_us: f64,
+    pub latency_p99_us: f64,
+    pub latency_max_us: f64,
+    pub updates: usize,
+    /// How late control ticks started against the wall clock (µs).
+    pub tick_late_p50_us: f64,
+    pub tick_late_p99_us: f64,
+    pub tick_late_max_us: f64,
+}
+
+/// p-th percentile (0–100) of `v` (sorted in place); 0 when empty.
+pub fn percentile(v: &mut [f64], p: f64) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_by(f64::total_cmp);
+    let i = ((p / 100.0) * (v.len() - 1) as f64).round() as usize;
+    v[i.min(v.len() - 1)]
+}
+
+impl LiveTiming {
+    pub fn from_samples(latency_us: &mut [f64], late_us: &mut [f64]) -> Self {
+        Self {
+            latency_p50_us: percentile(latency_us, 50.0),
+            latency_p99_us: percentile(latency_us, 99.0),
+            latency_max_us: latency_us.last().copied().unwrap_or(0.0),
+            updates: latency_us.len(),
+            tick_late_p50_us: percentile(late_us, 50.0),
+            tick_late_p99_us: percentile(late_us, 99.0),
+            tick_late_max_us: late_us.last().copied().unwrap_or(0.0),
+        }
+    }
+}
+
 /// Where a live session reports its state (a terminal's status line, say).
 pub type StatusSink = Arc<dyn Fn(&LiveStatus) + Send + Sync>;
 
@@ -378,6 +452,9 @@ pub struct LiveInput {
     pub max_tool_speed: f64,
     /// Called about 4 times a second with the session's state.
     pub status: Option<StatusSink>,
+    /// Calibrate the flex sensors at the start (after the rest): hand open, then a fist,
+    /// this many seconds each. `None`: use the profile's stored values.
+    pub grip_calibration: Option<f64>,
 }
 
 impl std::fmt::Debug for LiveInput {
@@ -406,12 +483,17 @@ pub struct LiveStatus {
     pub grasp: String,
     /// Control-loop work of the last tick (µs).
     pub loop_us: f64,
+    /// During grip calibration: what the user should do.
+    pub prompt: Option<String>,
 }
 
 impl LiveStatus {
     /// One line for a terminal.
     pub fn line(&self) -> String {
-        let state = if !self.connected {
+        let prompt = self.prompt.clone();
+        let state = if let Some(p) = prompt.as_deref() {
+            p
+        } else if !self.connected {
             "GLOVE LOST: holding"
         } else if self.stale {
             "no data: holding"

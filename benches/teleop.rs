@@ -1,0 +1,104 @@
+//! Live teleop latency: a synthetic raw glove played at 115200 baud onto a real pseudo-terminal,
+//! read back by the link reader, through estimator → mapping → IK → motor targets, in real
+//! time. Reports, idle and with a busy thread on each core, the latency from a line's arrival
+//! on the host to the motor targets it led to (p50, p99) and how late control ticks start.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, mpsc};
+use std::time::{Duration, Instant};
+
+use glovetwin::estimate::EstimatorKind;
+use glovetwin::glove::SensorProfile;
+use glovetwin::robot::Robot;
+use glovetwin::scenario::Scenario;
+use glovetwin::serial::emulate::{self, WireFormat};
+use glovetwin::serial::link::{LinkOptions, read_link};
+use glovetwin::session::demo::{self, DemoInput, DemoOptions, GloveInput};
+use glovetwin::session::live::{LiveFeed, LiveInput};
+use serialport::SerialPort;
+
+fn session(load: bool) -> glovetwin::session::live::LiveTiming {
+    let robot = Robot::default_arm().unwrap_or_else(|e| panic!("{e}"));
+    let mut options =
+        DemoOptions::new(Scenario::default_scenario().unwrap_or_else(|e| panic!("{e}")));
+    let glove = GloveInput::new(SensorProfile::imu6(), EstimatorKind::Full, 1);
+    let lines = emulate::lines(
+        &demo::glove_session(&robot, &options, &glove),
+        WireFormat::Raw,
+        115_200,
+    );
+    let (mut master, slave) = serialport::TTYPort::pair().unwrap_or_else(|e| panic!("{e}"));
+    let path = slave.name().unwrap_or_default();
+    drop(slave);
+    master
+        .set_timeout(Duration::from_millis(10))
+        .unwrap_or_else(|e| panic!("{e}"));
+    let (tx, rx) = mpsc::channel();
+    let stop = Arc::new(AtomicBool::new(false));
+    let reader_stop = stop.clone();
+    let link = LinkOptions {
+        path,
+        baud: 115_200,
+        max_line: 256,
+        max_backoff: Duration::from_millis(100),
+        trust_first_line: true,
+    };
+    let reader = std::thread::spawn(move || read_link(link, reader_stop, tx));
+    let hogs: Vec<_> = (0..if load { 2 } else { 0 })
+        .map(|_| {
+            let stop = stop.clone();
+            std::thread::spawn(move || {
+                let mut x = 0u64;
+                while !stop.load(Ordering::Relaxed) {
+                    x = x.wrapping_mul(6364136223846793005).wrapping_add(1);
+                    std::hint::black_box(x);
+                }
+            })
+        })
+        .collect();
+    let player = std::thread::spawn(move || {
+        std::thread::sleep(Duration::from_millis(500));
+        emulate::play(&lines, &mut master, 115_200, Instant::now(), &|| false)
+    });
+    let feed = LiveFeed::new(rx, WireFormat::Raw, SensorProfile::imu6(), Instant::now());
+    options.input = DemoInput::Live(Box::new(LiveInput {
+        glove,
+        format: WireFormat::Raw,
+        feed: Arc::new(Mutex::new(feed)),
+        stale_after: 0.5,
+        max_tool_speed: 0.5,
+        status: None,
+        grip_calibration: None,
+    }));
+    options.duration = Some(17.5);
+    let report = demo::run(robot, &options).unwrap_or_else(|e| panic!("{e}"));
+    stop.store(true, Ordering::Relaxed);
+    let _ = player.join();
+    let _ = reader.join();
+    for h in hogs {
+        let _ = h.join();
+    }
+    assert!(report.grasp.success, "live session did not grasp");
+    report.live_timing.unwrap_or_default()
+}
+
+fn main() {
+    for load in [false, true] {
+        let t = session(load);
+        println!(
+            "teleop {}: line arrival → motor targets p50 {:.0} µs, p99 {:.0} µs, max {:.0} µs ({} updates); control ticks late p50 {:.0} µs, p99 {:.0} µs, max {:.0} µs",
+            if load {
+                "with a busy thread per core"
+            } else {
+                "idle"
+            },
+            t.latency_p50_us,
+            t.latency_p99_us,
+            t.latency_max_us,
+            t.updates,
+            t.tick_late_p50_us,
+            t.tick_late_p99_us,
+            t.tick_late_max_us
+        );
+    }
+}

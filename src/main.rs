@@ -479,19 +479,24 @@ fn main() -> ExitCode {
     }
 }
 
-fn run_demo(args: DemoArgs) -> Result<ExitCode> {
-    let robot = match (&args.robot, &args.config) {
-        (None, None) => Robot::default_arm()?,
-        (u, c) => Robot::load(u.as_deref(), c.as_deref(), &args.package_paths)?,
-    };
-    let scenario = match &args.scenario {
+/// The scenario in `path`, or the embedded default.
+fn load_scenario(path: Option<&std::path::Path>) -> Result<Scenario> {
+    Ok(match path {
         Some(path) => {
             let text = std::fs::read_to_string(path)
                 .with_context(|| format!("cannot read {}", path.display()))?;
             Scenario::from_toml(&text, &path.display().to_string())?
         }
         None => Scenario::default_scenario()?,
+    })
+}
+
+fn run_demo(args: DemoArgs) -> Result<ExitCode> {
+    let robot = match (&args.robot, &args.config) {
+        (None, None) => Robot::default_arm()?,
+        (u, c) => Robot::load(u.as_deref(), c.as_deref(), &args.package_paths)?,
     };
+    let scenario = load_scenario(args.scenario.as_deref())?;
     let scenario = if args.no_close {
         scenario.never_closing()
     } else {

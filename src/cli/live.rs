@@ -140,6 +140,15 @@ pub fn run_teleop(args: TeleopArgs, recording: Option<PathBuf>) -> Result<ExitCo
         bail!("--duration must be a positive number of seconds");
     }
     let baud = args.baud.unwrap_or(args.format.default_baud());
+    if baud == 0 {
+        bail!("--baud must be positive");
+    }
+    if !(args.stale_after.is_finite() && args.stale_after > 0.0) {
+        bail!("--stale-after must be a positive number of seconds");
+    }
+    if !(args.max_tool_speed.is_finite() && args.max_tool_speed > 0.0) {
+        bail!("--max-tool-speed must be a positive speed (m/s)");
+    }
     let mut options = demo::DemoOptions::new(Scenario::default_scenario()?);
     if let Some(path) = &args.scene {
         let text = std::fs::read_to_string(path)
@@ -320,16 +329,12 @@ pub struct EmulateArgs {
 
 pub fn run_emulate(args: EmulateArgs) -> Result<ExitCode> {
     let robot = Robot::default_arm()?;
-    let scenario = match &args.scenario {
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("cannot read {}", path.display()))?;
-            Scenario::from_toml(&text, &path.display().to_string())?
-        }
-        None => Scenario::default_scenario()?,
-    };
+    let scenario = crate::load_scenario(args.scenario.as_deref())?;
     let profile = profile_for(args.profile.as_deref(), args.format)?;
     let baud = args.baud.unwrap_or(args.format.default_baud());
+    if baud == 0 {
+        bail!("--baud must be positive");
+    }
     if !(args.rest.is_finite() && args.rest >= 0.0) {
         bail!("--rest must be a non-negative number of seconds");
     }

@@ -116,21 +116,11 @@ impl SceneModel {
             ball_radius: scene.ball.radius,
         };
         let description = &robot.urdf.description;
-        let named: Vec<(&str, [f64; 4])> = description
-            .materials
-            .iter()
-            .filter_map(|m| m.color.as_ref().map(|c| (m.name.as_str(), c.rgba.0)))
-            .collect();
         for link in &description.links {
             let index = model.links.len();
             model.links.push(link.name.clone());
             for visual in &link.visual {
-                let urdf_color = visual.material.as_ref().and_then(|m| {
-                    m.color
-                        .as_ref()
-                        .map(|c| c.rgba.0)
-                        .or_else(|| named.iter().find(|n| n.0 == m.name).map(|n| n.1))
-                });
+                let urdf_color = robot.urdf.visual_color(visual);
                 let link_from_visual = OriginConfig {
                     xyz: visual.origin.xyz.0,
                     rpy: visual.origin.rpy.0,

@@ -49,6 +49,19 @@ pub struct Urdf {
 }
 
 impl Urdf {
+    /// A visual's colour (RGBA, sRGB): its own material's, or the robot-level material it
+    /// names; `None` when the URDF gives none.
+    pub fn visual_color(&self, visual: &urdf_rs::Visual) -> Option<[f64; 4]> {
+        let m = visual.material.as_ref()?;
+        m.color.as_ref().map(|c| c.rgba.0).or_else(|| {
+            self.description
+                .materials
+                .iter()
+                .find(|n| n.name == m.name)
+                .and_then(|n| n.color.as_ref().map(|c| c.rgba.0))
+        })
+    }
+
     /// Reads and validates a URDF file; meshes resolve relative to its directory.
     pub fn from_file(path: &Path, packages: &PackagePaths) -> Result<Self, RobotError> {
         let xml = std::fs::read_to_string(path).map_err(|source| RobotError::Io {

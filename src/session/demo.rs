@@ -173,6 +173,13 @@ pub struct DemoReport {
     pub recording_error: Option<String>,
 }
 
+/// IK weights for glove targets: a top-down grasp leaves the rotation about the tool's axis
+/// free, as the scenario does.
+const GLOVE_IK_WEIGHTS: IkWeights = IkWeights {
+    position: [1.0; 3],
+    rotation: [1.0, 1.0, 0.0],
+};
+
 /// Records through `recorder` unless it already failed; a failure stops the recording (the
 /// session goes on) and is kept for the report.
 fn record(
@@ -227,6 +234,8 @@ struct LiveState {
     arrivals: std::collections::VecDeque<f64>,
     clutched: bool,
     grip: f64,
+    /// Session time of the first sample.
+    first_sample: Option<f64>,
     /// Grip calibration in progress: (phase 0 open / 1 fist, phase start, sums, count).
     grip_cal: Option<GripCal>,
 }
@@ -376,6 +385,7 @@ impl GlovePath {
             arrivals: std::collections::VecDeque::new(),
             clutched: false,
             grip: 0.0,
+            first_sample: None,
             grip_cal: input.grip_calibration.map(|seconds| GripCal {
                 seconds,
                 phase: 0,
@@ -504,6 +514,7 @@ impl GlovePath {
                     self.consume(&s, None, recorder, rec_error);
                     if let Some(live) = self.live.as_mut() {
                         live.arrivals.push_back(t);
+                        live.first_sample.get_or_insert(t);
                     }
                 }
                 LiveItem::Pose { estimate, flex } => {
@@ -520,6 +531,7 @@ impl GlovePath {
                     if let Some(live) = self.live.as_mut() {
                         live.grip = g.value;
                         live.arrivals.push_back(t);
+                        live.first_sample.get_or_insert(t);
                     }
                 }
                 LiveItem::Serial(line) => {
@@ -608,6 +620,7 @@ impl GlovePath {
             clutched: live.clutched,
             grasp: grasp.to_string(),
             loop_us,
+            since_first_sample: live.first_sample.map_or(0.0, |f| t - f),
             prompt: live.grip_cal.as_ref().map(|c| {
                 if !self.last.calibrated {
                     "calibrating: hold still".to_string()
@@ -847,28 +860,9 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
         }
     };
     let mut rec_error: Option<String> = None;
-    let mut recorder = match &options.record {
-        None if options.live_view.is_some() => {
-            let live = options.live_view.clone();
-            match live.map(Recorder::stream_only).transpose().and_then(|r| {
-                let mut r = r.ok_or(crate::record::RecordError::Encode {
-                    what: "live view",
-                    message: "no server".into(),
-                })?;
-                r.scene(
-                    0.0,
-                    super::scene_geometry::entities(world.robot(), &options.scene),
-                )?;
-                Ok(r)
-            }) {
-                Ok(r) => Some(r),
-                Err(e) => {
-                    tracing::warn!("no live view: {e}");
-                    None
-                }
-            }
-        }
-        Some(path) => {
+    // A recording, a live view, both (one recorder mirrors to the view) or neither.
+    let created = match (&options.record, options.live_view.clone()) {
+        (Some(path), live) => {
             let mut metadata = options.metadata.clone();
             describe_session(&mut metadata, options, &world);
             let urdf = world.robot().urdf.source.clone();
@@ -878,25 +872,32 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
                 urdf.into_bytes(),
             )];
             attachments.extend(mesh_attachments(world.robot()));
-            let live = options.live_view.clone();
-            match Recorder::create(path, &metadata, &attachments).and_then(|r| {
-                let mut r = match live {
+            Some(
+                Recorder::create(path, &metadata, &attachments).map(|r| match live {
                     Some(l) => r.with_live(l),
                     None => r,
-                };
-                r.scene(
-                    0.0,
-                    super::scene_geometry::entities(world.robot(), &options.scene),
-                )?;
-                Ok(r)
-            }) {
-                Ok(r) => Some(r),
-                Err(e) => {
-                    tracing::warn!("not recording: {e}");
-                    rec_error = Some(e.to_string());
-                    None
-                }
+                }),
+            )
+        }
+        (None, Some(live)) => Some(Recorder::stream_only(live)),
+        (None, None) => None,
+    };
+    let mut recorder = match created.map(|r| {
+        r.and_then(|mut r| {
+            r.scene(
+                0.0,
+                super::scene_geometry::entities(world.robot(), &options.scene),
+            )?;
+            Ok(r)
+        })
+    }) {
+        Some(Ok(r)) => Some(r),
+        Some(Err(e)) => {
+            tracing::warn!("not recording: {e}");
+            if options.record.is_some() {
+                rec_error = Some(e.to_string());
             }
+            None
         }
         None => None,
     };
@@ -963,10 +964,7 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
                     let now = wall.elapsed().as_secs_f64();
                     let scripted = base_from_world * driver.sample(now - offset).world_from_tool;
                     let (pose, gripper) = g.tick(now, &scripted, &mut recorder, &mut rec_error);
-                    let weights = IkWeights {
-                        position: [1.0; 3],
-                        rotation: [1.0, 1.0, 0.0],
-                    };
+                    let weights = GLOVE_IK_WEIGHTS;
                     let arm_q = world.state().arm_q;
                     let dt = (now - last_command_t).max(0.0);
                     let out = controller.update(&pose, &weights, gripper, &arm_q, dt);
@@ -992,13 +990,7 @@ pub fn run(robot: Robot, options: &DemoOptions) -> Result<DemoReport, WorldError
             None => (scripted, target.gripper, target.weights),
             Some(g) => {
                 let (pose, gripper) = g.tick(t, &scripted, &mut recorder, &mut rec_error);
-                // A top-down grasp leaves the rotation about the tool's axis free, as the
-                // scenario does.
-                let weights = IkWeights {
-                    position: [1.0; 3],
-                    rotation: [1.0, 1.0, 0.0],
-                };
-                (pose, gripper, weights)
+                (pose, gripper, GLOVE_IK_WEIGHTS)
             }
         };
         let control_dt = if live {

@@ -485,12 +485,15 @@ pub struct LiveStatus {
     pub loop_us: f64,
     /// During grip calibration: what the user should do.
     pub prompt: Option<String>,
+    /// Seconds since the first sample (calibration progress).
+    pub since_first_sample: f64,
 }
 
 impl LiveStatus {
     /// One line for a terminal.
     pub fn line(&self) -> String {
         let prompt = self.prompt.clone();
+        let calibrating: String;
         let state = if let Some(p) = prompt.as_deref() {
             p
         } else if !self.connected {
@@ -498,7 +501,8 @@ impl LiveStatus {
         } else if self.stale {
             "no data: holding"
         } else if !self.calibrated {
-            "calibrating: hold still"
+            calibrating = format!("calibrating {:.1} s: hold still", self.since_first_sample);
+            &calibrating
         } else if self.clutched {
             "clutch"
         } else {

@@ -44,11 +44,6 @@ fn color(rgba: [f64; 4]) -> Option<Color> {
 /// table (in `world`) and the ball (in `ball`).
 pub fn entities(robot: &Robot, scene: &SceneConfig) -> Vec<SceneEntity> {
     let description = &robot.urdf.description;
-    let named: Vec<(&str, [f64; 4])> = description
-        .materials
-        .iter()
-        .filter_map(|m| m.color.as_ref().map(|c| (m.name.as_str(), c.rgba.0)))
-        .collect();
     let mut out = Vec::new();
     for link in &description.links {
         let mut e = SceneEntity {
@@ -57,15 +52,9 @@ pub fn entities(robot: &Robot, scene: &SceneConfig) -> Vec<SceneEntity> {
             ..Default::default()
         };
         for v in &link.visual {
-            let rgba = v
-                .material
-                .as_ref()
-                .and_then(|m| {
-                    m.color
-                        .as_ref()
-                        .map(|c| c.rgba.0)
-                        .or_else(|| named.iter().find(|n| n.0 == m.name).map(|n| n.1))
-                })
+            let rgba = robot
+                .urdf
+                .visual_color(v)
                 .unwrap_or(crate::render::scene::DEFAULT_LINK_COLOR);
             let p = Some(pose(&v.origin));
             match &v.geometry {

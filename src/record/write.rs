@@ -507,18 +507,7 @@ impl Recorder {
             e.kind, e.t, e.lift
         )
         .to_lowercase();
-        self.proto(
-            topics::LOG,
-            e.t,
-            &Log {
-                timestamp: stamp(e.t),
-                level: 2,
-                message: text,
-                name: "grasp".into(),
-                file: String::new(),
-                line: 0,
-            },
-        )
+        self.log(e.t, 2, "grasp", &text)
     }
 
     /// A line from a live glove's serial port (`/glove/serial`).

@@ -11,10 +11,11 @@ use glovetwin::estimate::EstimatorKind;
 use glovetwin::glove::SensorProfile;
 use glovetwin::robot::Robot;
 use glovetwin::scenario::Scenario;
-use glovetwin::serial::emulate::{self, WireFormat};
+use glovetwin::serial::emulate;
 use glovetwin::serial::link::{LinkOptions, read_link};
+use glovetwin::serial::{LiveFeed, WireFormat};
 use glovetwin::session::demo::{self, DemoInput, DemoOptions, GloveInput};
-use glovetwin::session::live::{LiveFeed, LiveInput};
+use glovetwin::session::live::LiveInput;
 use serialport::SerialPort;
 
 fn session(load: bool) -> glovetwin::session::live::LiveTiming {
@@ -22,11 +23,7 @@ fn session(load: bool) -> glovetwin::session::live::LiveTiming {
     let mut options =
         DemoOptions::new(Scenario::default_scenario().unwrap_or_else(|e| panic!("{e}")));
     let glove = GloveInput::new(SensorProfile::imu6(), EstimatorKind::Full, 1);
-    let lines = emulate::lines(
-        &demo::glove_session(&robot, &options, &glove),
-        WireFormat::Raw,
-        115_200,
-    );
+    let lines = emulate::raw_lines(&demo::glove_session(&robot, &options, &glove), 115_200);
     let (mut master, slave) = serialport::TTYPort::pair().unwrap_or_else(|e| panic!("{e}"));
     let path = slave.name().unwrap_or_default();
     drop(slave);

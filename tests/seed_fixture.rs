@@ -7,9 +7,8 @@
 
 use std::path::PathBuf;
 
-use glovetwin::estimate::seed_firmware::{
-    SeedFirmware, SeedOptions, SeedRaw, format_line, parse_line,
-};
+use glovetwin::estimate::seed_firmware::{SeedFirmware, SeedOptions, SeedRaw, format_line};
+use glovetwin::serial::SeedLine;
 
 const FIXTURE: &str = "seed2010-reach-turn-grasp";
 const FIELDS: [&str; 4] = ["angle", "x", "y", "z"];
@@ -117,8 +116,10 @@ fn replay(options: SeedOptions) -> (Worst, usize, usize) {
     let (mut worst, mut flex_mismatches, mut identical) = (Worst::default(), 0, 0);
     for (n, (read, line)) in run.iter().zip(&printed).enumerate() {
         let out = firmware.step(read);
-        let (want, want_flex) =
-            parse_line(line).unwrap_or_else(|e| panic!("serial line {}: {e}", n + 1));
+        let printed =
+            SeedLine::parse(line).unwrap_or_else(|e| panic!("serial line {}: {e}", n + 1));
+        let [x, y, z] = printed.position_cm;
+        let (want, want_flex) = ([printed.angle, x, y, z], [printed.index, printed.thumb]);
         let got = [
             out.angle,
             out.position_cm[0],
@@ -165,6 +166,10 @@ fn seed_firmware_reproduces_the_printed_serial_output() {
         "worst mismatch beyond float32 rounding: {worst:?}"
     );
     assert_eq!(flex_mismatches, 0, "flex counts must be printed exactly");
+    assert_eq!(
+        identical, 128,
+        "every printed line must be reproduced byte for byte"
+    );
 }
 
 /// The printed code's zero-matrix quirk is what the fixture shows: the intended identity

@@ -9,7 +9,8 @@ use std::sync::atomic::AtomicBool;
 use std::sync::{Arc, mpsc};
 use std::time::{Duration, Instant};
 
-use glovetwin::serial::emulate::{self, TimedLine, WireFormat};
+use glovetwin::serial::WireFormat;
+use glovetwin::serial::emulate::{self, TimedLine};
 use glovetwin::serial::link::{LinkEvent, LinkOptions, read_link};
 use glovetwin::serial::{RawLine, SeedLine, wire_time};
 use serialport::{SerialPort, TTYPort};
@@ -214,7 +215,7 @@ fn raw_lines() -> Vec<TimedLine> {
         3,
     );
     let session = glovetwin::session::demo::glove_session(&robot, &options, &glove);
-    emulate::lines(&session, WireFormat::Raw, 115_200)
+    emulate::raw_lines(&session, 115_200)
 }
 
 fn nan_line(seq: u32) -> String {
@@ -572,14 +573,15 @@ fn open_then_fist(fist_at: f64, end: f64) -> Vec<TimedLine> {
             quantise: true,
         },
     );
-    emulate::lines(&session, WireFormat::Raw, 115_200)
+    emulate::raw_lines(&session, 115_200)
 }
 
 /// Runs a live session over `lines` (all delivered at once: samples are timed by the device
 /// clock) with stored flex values that are wrong for this glove; returns the last /grip.
 fn last_grip(lines: &[TimedLine], calibrate: Option<f64>) -> serde_json::Value {
+    use glovetwin::serial::LiveFeed;
     use glovetwin::session::demo;
-    use glovetwin::session::live::{LiveFeed, LiveInput};
+    use glovetwin::session::live::LiveInput;
     let dir = tempfile::tempdir().unwrap();
     let rec = dir.path().join("grip.mcap");
     let (tx, rx) = mpsc::channel();

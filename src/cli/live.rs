@@ -10,16 +10,19 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
+use clap::builder::TypedValueParser;
 use serialport::SerialPort;
 
 use glovetwin::estimate::EstimatorKind;
+use glovetwin::estimate::seed_glove;
 use glovetwin::glove::SensorProfile;
 use glovetwin::robot::Robot;
 use glovetwin::scenario::Scenario;
-use glovetwin::serial::emulate::{self, WireFormat};
+use glovetwin::serial::emulate;
 use glovetwin::serial::link::{LinkOptions, read_link};
+use glovetwin::serial::{LiveFeed, SeedSource, WireFormat};
 use glovetwin::session::demo;
-use glovetwin::session::live::{LiveFeed, LiveInput};
+use glovetwin::session::live::LiveInput;
 
 #[derive(Args)]
 pub struct TeleopArgs {
@@ -30,7 +33,7 @@ pub struct TeleopArgs {
     #[arg(long)]
     pub baud: Option<u32>,
     /// What the glove sends.
-    #[arg(long, value_enum, default_value_t = WireFormat::Raw)]
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(WireFormat::ALL.map(|f| clap::builder::PossibleValue::new(f.name()).help(f.description()))).try_map(|s| s.parse::<WireFormat>()), default_value_t = WireFormat::Raw)]
     pub format: WireFormat,
     /// Sensor profile of the glove (default: seed2010 for seed, imu6 for raw).
     #[arg(long)]
@@ -291,7 +294,7 @@ pub fn run_teleop(args: TeleopArgs, recording: Option<PathBuf>) -> Result<ExitCo
 #[derive(Args)]
 pub struct EmulateArgs {
     /// What to send.
-    #[arg(long, value_enum, default_value_t = WireFormat::Raw)]
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(WireFormat::ALL.map(|f| clap::builder::PossibleValue::new(f.name()).help(f.description()))).try_map(|s| s.parse::<WireFormat>()), default_value_t = WireFormat::Raw)]
     pub format: WireFormat,
     /// Scenario TOML the hand performs (default: the demo's reach-grasp-lift).
     #[arg(long)]
@@ -317,8 +320,8 @@ pub struct EmulateArgs {
     #[arg(long)]
     pub baud: Option<u32>,
     /// What a seed-format glove prints: its 2010 firmware's estimate, or the true pose.
-    #[arg(long, value_enum, default_value_t = emulate::SeedSource::Firmware)]
-    pub seed_source: emulate::SeedSource,
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(SeedSource::ALL.map(|f| clap::builder::PossibleValue::new(f.name()).help(f.description()))).try_map(|s| s.parse::<SeedSource>()), default_value_t = SeedSource::Firmware)]
+    pub seed_source: SeedSource,
     /// Seconds of rest before the motion (calibration).
     #[arg(long, default_value_t = 3.0)]
     pub rest: f64,
@@ -343,7 +346,7 @@ pub fn run_emulate(args: EmulateArgs) -> Result<ExitCode> {
     glove.noise = !args.no_noise;
     glove.rest = args.rest;
     let session = demo::glove_session(&robot, &options, &glove);
-    let lines = emulate::lines_from(&session, args.format, baud, args.seed_source);
+    let lines = seed_glove::lines_from(&session, args.format, baud, args.seed_source);
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
     let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));

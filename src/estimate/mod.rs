@@ -11,6 +11,7 @@ mod grip;
 mod offline;
 mod seed;
 pub mod seed_firmware;
+pub mod seed_glove;
 
 pub use full::{FullEstimator, FullOptions};
 pub use grip::{GripCalibration, GripEstimate, GripEstimator};

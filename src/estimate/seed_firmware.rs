@@ -3,8 +3,9 @@
 //! The 2010 glove (LISY300AL yaw gyro + ADXL335 accelerometer on an ArduIMU, two flex
 //! sensors, Arduino Duemilanove) printed one line per loop pass: `angle,x,y,z,index,thumb`.
 //! This module recomputes those lines from the raw 10-bit ADC stream, step for step as
-//! described in `shared/seed-glove.md` ("Firmware algorithm (per sample)", steps 1–10),
-//! in `f32` because the AVR's `double` is a 32-bit float.  Against the
+//! described in `assets/seed-glove-2010.md` ("Firmware algorithm (per sample)", steps 1–10),
+//! in `f32` because the AVR's `double` is a 32-bit float.  The line itself is printed by the
+//! serial stage ([`crate::serial::seed_format`], "Serial format").  Against the
 //! `seed2010-reach-turn-grasp` fixture it reproduces all 128 printed lines byte for byte.
 //!
 //! Semantics the doc leaves open, settled by matching the fixture (every alternative
@@ -38,6 +39,8 @@
 //!   the projection is all zeros until the angle first changes, so with
 //!   [`SeedOptions::zero_matrix_start`] the fixture's early reach (samples 14–30) never
 //!   reaches the output.  The identity start misses the fixture by metres.
+
+use crate::serial::seed_format::print_line;
 
 /// One raw read of the 2010 glove: Arduino millis() and 10-bit ADC counts.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -132,8 +135,6 @@ const ACCEL_TILT_WINDOW: f32 = 2.0;
 const STILL_SAMPLES: u32 = 5;
 /// Step 10: metres to centimetres.
 const CM_PER_M: f32 = 100.0;
-/// `Serial.print(v, DEC)`: DEC is 10, read as the number of decimals.
-const PRINT_DECIMALS: u8 = 10;
 
 /// Zero levels used before [`SeedFirmware::calibrate`], in counts: the datasheet
 /// levels at the 3.3 V supply (gyro and accel x/y at Vs/2 = 1.65 V, accel z lying flat at
@@ -149,6 +150,14 @@ type Mat3 = [[f32; 3]; 3];
 
 const IDENTITY: Mat3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 const ZERO: Mat3 = [[0.0; 3]; 3];
+
+/// Why [`SeedFirmware::calibrate`] could not set the zero levels.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum CalibrationError {
+    /// No resting reads to average.
+    #[error("calibration needs at least one resting read, got none")]
+    NoReads,
+}
 
 /// The 2010 firmware's loop state.
 #[derive(Clone, Debug)]
@@ -202,7 +211,8 @@ impl SeedFirmware {
         self.options
     }
 
-    /// Calibration: the average of the given resting reads (the firmware uses 500) → zero levels. Returns an error message if `reads` is empty.
+    /// Calibration: the average of the given resting reads (the firmware uses 500) → zero
+    /// levels.
     ///
     /// Step 1.  The mean is a float mean (`f32(sum) / f32(n)`, which the fixture requires);
     /// the sum is exact in `u64` and, for up to 16 400 reads, equal to a float
@@ -210,10 +220,10 @@ impl SeedFirmware {
     /// The loop state (angle, velocity, position) is left as it is.
     ///
     /// # Errors
-    /// `reads` is empty: there is nothing to average.
-    pub fn calibrate(&mut self, reads: &[SeedRaw]) -> Result<(), String> {
+    /// [`CalibrationError::NoReads`]: `reads` is empty, there is nothing to average.
+    pub fn calibrate(&mut self, reads: &[SeedRaw]) -> Result<(), CalibrationError> {
         if reads.is_empty() {
-            return Err("calibration needs at least one resting read, got none".to_string());
+            return Err(CalibrationError::NoReads);
         }
         let mut sums = [0u64; 4];
         for read in reads {
@@ -396,437 +406,13 @@ fn mat_vec(m: &Mat3, v: [f32; 3]) -> [f32; 3] {
     m.map(|row| (0..3).fold(0.0, |sum, k| sum + row[k] * v[k]))
 }
 
-/// The firmware's serial line for an output: `angle,x,y,z,index,thumb\r\n`, floats with 10 decimals as AVR `Serial.print(v, 10)` produces them (float32 digit generation by repeated ×10 in float32, emulated by the private `avr_print_float`). Digits past the 7th significant one are noise: compare parsed values numerically, not text.
+/// The firmware's serial line for an output: `angle,x,y,z,index,thumb\r\n`, printed as the
+/// AVR prints it ([`crate::serial::seed_format::print_line`]; assets/seed-glove-2010.md,
+/// "Serial format").
 #[must_use]
 pub fn format_line(out: &SeedOutput) -> String {
-    let [x, y, z] = out.position_cm;
-    let mut line = String::with_capacity(64);
-    for value in [out.angle, x, y, z] {
-        line.push_str(&avr_print_float(value, PRINT_DECIMALS));
-        line.push(',');
-    }
-    line.push_str(&out.index.to_string());
-    line.push(',');
-    line.push_str(&out.thumb.to_string());
-    line.push_str("\r\n");
-    line
-}
-
-/// Arduino's `Print::printFloat` in `f32`: add 0.5·10⁻ᵈ, print the integer part as an
-/// `unsigned long`, then peel decimals off the remainder by ×10 and truncation.  Digits past
-/// the 7th significant one are float32 noise, but they are the AVR's noise: all 512 floats
-/// of the fixture come out identical.  `nan`, `inf` and `ovf` (|v| > 4294967040) are
-/// printed as Arduino 1.x prints them; `-0.0` prints without a sign, as `-0.0 < 0` is false.
-fn avr_print_float(value: f32, decimals: u8) -> String {
-    if value.is_nan() {
-        return "nan".to_string();
-    }
-    if value.is_infinite() {
-        return "inf".to_string();
-    }
-    if !(-4_294_967_040.0..=4_294_967_040.0).contains(&value) {
-        return "ovf".to_string();
-    }
-    let mut text = String::with_capacity(24);
-    let mut number = value;
-    if number < 0.0 {
-        text.push('-');
-        number = -number;
-    }
-    let mut rounding: f32 = 0.5;
-    for _ in 0..decimals {
-        rounding /= 10.0;
-    }
-    number += rounding;
-    let int_part = number as u32;
-    let mut remainder = number - int_part as f32;
-    text.push_str(&int_part.to_string());
-    if decimals > 0 {
-        text.push('.');
-    }
-    for _ in 0..decimals {
-        remainder *= 10.0;
-        let digit = remainder as u32;
-        text.push_str(&digit.to_string());
-        remainder -= digit as f32;
-    }
-    text
-}
-
-/// The printed fields, in order.
-const FIELD_NAMES: [&str; 6] = ["angle", "x", "y", "z", "index", "thumb"];
-
-/// Parses one printed line back (angle, x, y, z in cm, index, thumb); Err with a reason on malformed input.
-///
-/// # Errors
-/// A reason naming the offending field when the line is empty, has other than 6 fields,
-/// or a field is not what the firmware prints.
-///
-/// Accepts the line with or without its CRLF (or a bare LF).  The four floats must be plain
-/// decimals as `printFloat` writes them (`-?digits[.digits]`); the firmware's `nan`, `inf`
-/// and `ovf` are rejected as non-finite, and exponents, `+` and blanks as not the firmware's.
-/// `index` and `thumb` must be 10-bit ADC counts (0–1023).
-pub fn parse_line(line: &str) -> Result<([f64; 4], [u16; 2]), String> {
-    let body = line.strip_suffix('\n').unwrap_or(line);
-    let body = body.strip_suffix('\r').unwrap_or(body);
-    if body.is_empty() {
-        return Err("empty line".to_string());
-    }
-    let fields: Vec<&str> = body.split(',').collect();
-    if fields.len() != FIELD_NAMES.len() {
-        return Err(format!(
-            "expected 6 comma-separated fields, got {}",
-            fields.len()
-        ));
-    }
-    let mut floats = [0.0f64; 4];
-    for (i, slot) in floats.iter_mut().enumerate() {
-        *slot = parse_float_field(fields[i])
-            .map_err(|e| format!("field {} ({}): {e}", i + 1, FIELD_NAMES[i]))?;
-    }
-    let mut counts = [0u16; 2];
-    for (i, slot) in counts.iter_mut().enumerate() {
-        *slot = parse_count_field(fields[4 + i])
-            .map_err(|e| format!("field {} ({}): {e}", 5 + i, FIELD_NAMES[4 + i]))?;
-    }
-    Ok((floats, counts))
-}
-
-/// One `printFloat` field: `-?digits[.digits]`.
-fn parse_float_field(field: &str) -> Result<f64, String> {
-    if matches!(field, "nan" | "inf" | "-inf" | "ovf") {
-        return Err(format!(
-            "firmware printed `{field}`: value was non-finite or overflowed"
-        ));
-    }
-    let unsigned = field.strip_prefix('-').unwrap_or(field);
-    let (int_part, frac_part) = match unsigned.split_once('.') {
-        Some((int_part, frac_part)) => (int_part, Some(frac_part)),
-        None => (unsigned, None),
-    };
-    let all_digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
-    if !all_digits(int_part) || frac_part.is_some_and(|f| !all_digits(f)) {
-        return Err(format!("`{field}` is not a decimal number"));
-    }
-    field.parse::<f64>().map_err(|e| format!("`{field}`: {e}"))
-}
-
-/// One raw ADC count field: plain digits, 0–1023.
-fn parse_count_field(field: &str) -> Result<u16, String> {
-    if field.is_empty() || !field.bytes().all(|b| b.is_ascii_digit()) {
-        return Err(format!("`{field}` is not a non-negative integer"));
-    }
-    match field.parse::<u16>() {
-        Ok(count) if count <= 1023 => Ok(count),
-        _ => Err(format!("`{field}` is not a 10-bit ADC count (0-1023)")),
-    }
+    print_line(out.angle, out.position_cm, out.index, out.thumb)
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// One count of a 5 V / 10-bit ADC in the accelerometer's SI units, m/s².
-    fn accel_per_count() -> f32 {
-        accel_m_s2(1.0)
-    }
-
-    /// A resting read: exactly the calibrated zero levels (337/337/337/405).
-    fn rest(millis: u32) -> SeedRaw {
-        SeedRaw {
-            millis,
-            gyro_z: 337,
-            ax: 337,
-            ay: 337,
-            az: 405,
-            flex_index: 330,
-            flex_thumb: 280,
-        }
-    }
-
-    /// A unit calibrated on 500 resting reads, as the firmware's setup() does.
-    fn calibrated(options: SeedOptions) -> SeedFirmware {
-        let mut fw = SeedFirmware::new(options);
-        let reads = vec![rest(0); 500];
-        assert!(fw.calibrate(&reads).is_ok());
-        fw.set_previous_millis(0);
-        fw
-    }
-
-    /// Feeds `reads` at 64 ms a pass, continuing from `*t`; returns every output.
-    fn run(
-        fw: &mut SeedFirmware,
-        t: &mut u32,
-        reads: impl IntoIterator<Item = SeedRaw>,
-    ) -> Vec<SeedOutput> {
-        reads
-            .into_iter()
-            .map(|mut r| {
-                *t += 64;
-                r.millis = *t;
-                fw.step(&r)
-            })
-            .collect()
-    }
-
-    #[test]
-    fn dead_band_zeroes_small_rates() {
-        for rate in [0.0, 0.1, -0.1, 0.2, -0.2] {
-            assert_eq!(gyro_dead_band(rate), 0.0, "rate {rate}");
-        }
-        for rate in [0.2001, -0.2001, 1.0, -3.0] {
-            assert_eq!(gyro_dead_band(rate), rate, "rate {rate}");
-        }
-    }
-
-    #[test]
-    fn dead_band_holds_the_angle_for_small_gyro_offsets() {
-        // 5 counts ≈ 0.129 rad/s: inside the dead band; 14 counts ≈ 0.361 rad/s: outside.
-        let mut fw = calibrated(SeedOptions::as_printed());
-        let mut t = 0;
-        let outs = run(
-            &mut fw,
-            &mut t,
-            vec![
-                SeedRaw {
-                    gyro_z: 342,
-                    ..rest(0)
-                };
-                10
-            ],
-        );
-        assert!(outs.iter().all(|o| o.rate == 0.0 && o.angle == 0.0));
-        let outs = run(
-            &mut fw,
-            &mut t,
-            vec![
-                SeedRaw {
-                    gyro_z: 351,
-                    ..rest(0)
-                };
-                3
-            ],
-        );
-        assert!(outs.iter().all(|o| o.rate > 0.3 && o.rate < 0.4));
-        assert!(
-            outs[2].angle > outs[1].angle && outs[1].angle > outs[0].angle && outs[0].angle > 0.0
-        );
-    }
-
-    #[test]
-    fn accel_windows_keep_only_the_middle_band() {
-        for a in [0.0, 0.3, -0.5, 0.5, 2.0, -2.0, 9.8, -15.0] {
-            assert_eq!(accel_window(a), 0.0, "a {a}");
-        }
-        for a in [0.5001, -0.7, 1.0, -1.9999] {
-            assert_eq!(accel_window(a), a, "a {a}");
-        }
-    }
-
-    #[test]
-    fn velocity_is_zeroed_after_five_still_samples() {
-        let mut fw = calibrated(SeedOptions::intended());
-        let mut t = 0;
-        // 7 counts on x ≈ 1.02 m/s²: inside the windows.
-        assert!((accel_per_count() * 7.0 - 1.0165).abs() < 1e-3);
-        let push = run(&mut fw, &mut t, vec![SeedRaw { ax: 344, ..rest(0) }; 3]);
-        assert!(
-            push.iter()
-                .all(|o| o.accel_world[0] > 1.0 && o.still_count[0] == 0)
-        );
-        let coast = run(&mut fw, &mut t, vec![rest(0); 6]);
-        for (k, o) in coast.iter().enumerate() {
-            assert_eq!(o.accel_world[0], 0.0);
-            assert_eq!(o.still_count[0], k as u32 + 1);
-            if k < 4 {
-                assert!(o.velocity[0] > 0.0, "still sample {} keeps coasting", k + 1);
-            } else {
-                assert_eq!(
-                    o.velocity[0],
-                    0.0,
-                    "still sample {} ends the movement",
-                    k + 1
-                );
-            }
-        }
-        // The 5th still sample still moved the position once, the 6th did not.
-        assert!(coast[4].position_cm[0] > coast[3].position_cm[0]);
-        assert_eq!(coast[5].position_cm[0], coast[4].position_cm[0]);
-        // A non-zero sample restarts the count.
-        let again = run(&mut fw, &mut t, [SeedRaw { ax: 344, ..rest(0) }]);
-        assert_eq!(again[0].still_count[0], 0);
-    }
-
-    #[test]
-    fn zero_matrix_quirk_hides_motion_until_the_first_rotation() {
-        let reach = || {
-            let mut reads = vec![SeedRaw { ax: 344, ..rest(0) }; 4];
-            reads.extend(vec![SeedRaw { ax: 330, ..rest(0) }; 4]);
-            reads
-        };
-        let mut quirk = calibrated(SeedOptions::as_printed());
-        let mut intent = calibrated(SeedOptions::intended());
-        let (mut tq, mut ti) = (0, 0);
-        let q = run(&mut quirk, &mut tq, reach());
-        let i = run(&mut intent, &mut ti, reach());
-        assert!(
-            q.iter()
-                .all(|o| o.position_cm == [0.0; 3] && o.accel_world == [0.0; 3])
-        );
-        assert!(i.iter().any(|o| o.position_cm[0] > 1.0));
-        assert!(
-            i.iter()
-                .all(|o| o.position_cm[1] == 0.0 && o.position_cm[2] == 0.0)
-        );
-
-        // One turn sets the projection; the same reach then moves the quirky unit too.
-        run(
-            &mut quirk,
-            &mut tq,
-            vec![
-                SeedRaw {
-                    gyro_z: 360,
-                    ..rest(0)
-                };
-                3
-            ],
-        );
-        let after = run(&mut quirk, &mut tq, reach());
-        assert!(
-            after
-                .iter()
-                .any(|o| o.position_cm[0].abs() > 0.1 || o.position_cm[1].abs() > 0.1)
-        );
-    }
-
-    #[test]
-    fn calibration_is_a_float_mean_and_rejects_no_reads() {
-        let mut fw = SeedFirmware::new(SeedOptions::as_printed());
-        assert!(fw.calibrate(&[]).is_err());
-        assert!(!fw.is_calibrated());
-        let reads = [
-            SeedRaw {
-                gyro_z: 337,
-                ..rest(0)
-            },
-            SeedRaw {
-                gyro_z: 338,
-                ..rest(0)
-            },
-        ];
-        assert!(fw.calibrate(&reads).is_ok());
-        assert!(fw.is_calibrated());
-        assert_eq!(fw.zero_counts(), [337.5, 337.0, 337.0, 405.0]);
-    }
-
-    #[test]
-    fn dt_is_the_millis_difference_from_power_on() {
-        let mut fw = SeedFirmware::new(SeedOptions::as_printed());
-        assert_eq!(fw.step(&rest(225)).dt, 0.225);
-        assert_eq!(fw.step(&rest(288)).dt, 0.063);
-        fw.set_previous_millis(u32::MAX - 9);
-        assert_eq!(fw.step(&rest(10)).dt, 0.02, "millis rollover");
-    }
-
-    #[test]
-    fn format_line_prints_like_the_avr() {
-        let out = SeedOutput {
-            angle: 0.766_222_8,
-            position_cm: [-61.130_516, 12.34, 0.0],
-            velocity: [0.0; 3],
-            accel_world: [0.0; 3],
-            rate: 0.0,
-            dt: 0.0,
-            still_count: [0; 3],
-            index: 330,
-            thumb: 279,
-        };
-        assert_eq!(
-            format_line(&out),
-            "0.7662227630,-61.1305160522,12.3400001525,0.0000000000,330,279\r\n"
-        );
-        // ×10 digit noise, not the exact decimal expansion (0.7853981852…).
-        assert_eq!(
-            avr_print_float(std::f32::consts::FRAC_PI_4, 10),
-            "0.7853981971"
-        );
-        assert_eq!(avr_print_float(-0.0, 10), "0.0000000000");
-        assert_eq!(avr_print_float(f32::NAN, 10), "nan");
-        assert_eq!(avr_print_float(1e10, 10), "ovf");
-    }
-
-    #[test]
-    fn parse_line_round_trips_format_line() {
-        let mut fw = calibrated(SeedOptions::intended());
-        let mut t = 0;
-        let mut reads = vec![
-            SeedRaw {
-                gyro_z: 360,
-                ax: 344,
-                ay: 331,
-                az: 409,
-                ..rest(0)
-            };
-            6
-        ];
-        reads.extend(vec![
-            SeedRaw {
-                flex_index: 700,
-                flex_thumb: 600,
-                ..rest(0)
-            };
-            3
-        ]);
-        for out in run(&mut fw, &mut t, reads) {
-            let line = format_line(&out);
-            let parsed = parse_line(&line);
-            assert!(parsed.is_ok(), "{line:?}: {parsed:?}");
-            let Ok((floats, counts)) = parsed else {
-                continue;
-            };
-            let expected = [
-                out.angle,
-                out.position_cm[0],
-                out.position_cm[1],
-                out.position_cm[2],
-            ];
-            for (got, want) in floats.iter().zip(expected) {
-                let want = f64::from(want);
-                assert!(
-                    (got - want).abs() <= 1e-6_f64.max(1e-6 * want.abs()),
-                    "{got} vs {want}"
-                );
-            }
-            assert_eq!(counts, [out.index, out.thumb]);
-        }
-        assert!(parse_line("0.5000000000,1.0,-2.25,0,640,512").is_ok());
-        assert!(parse_line("0.5000000000,1.0,-2.25,0,640,512\n").is_ok());
-    }
-
-    #[test]
-    fn parse_line_rejects_malformed_lines() {
-        let bad = [
-            "",
-            "\r\n",
-            "0.1,0.2,0.3,0.4,5\r\n",
-            "0.1,0.2,0.3,0.4,5,6,7\r\n",
-            "0.1,0.2,abc,0.4,5,6\r\n",
-            "0.1,0.2,,0.4,5,6\r\n",
-            "0.1,0.2,0.3,0.4,5.5,6\r\n",
-            "0.1,0.2,0.3,0.4,-5,6\r\n",
-            "0.1,0.2,0.3,0.4,5,2000\r\n",
-            "1e3,0.2,0.3,0.4,5,6\r\n",
-            " 0.1,0.2,0.3,0.4,5,6\r\n",
-            "nan,0.2,0.3,0.4,5,6\r\n",
-            "0.1,ovf,0.3,0.4,5,6\r\n",
-            "0.1,0.2,0.3,-.,5,6\r\n",
-        ];
-        for line in bad {
-            let parsed = parse_line(line);
-            assert!(
-                parsed.is_err(),
-                "{line:?} should be rejected, got {parsed:?}"
-            );
-        }
-    }
-}
+mod tests;

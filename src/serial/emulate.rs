@@ -1,131 +1,44 @@
-//! A glove without hardware: a synthetic glove session turned into the lines a real glove
-//! would send, in either format, due at the times it would send them, and played onto a port.
+//! A glove without hardware: a synthetic glove session turned into the `raw` lines a glove
+//! would send, due at the times it would send them ([`raw_lines`]), and any timed lines played
+//! onto a port in real time ([`play`]). The `seed` format's lines come from the 2010 firmware,
+//! which lives downstream in `estimate::seed_glove` (with the one dispatcher over both
+//! formats, `estimate::seed_glove::lines_from`).
 
 use std::io::Write;
 use std::time::{Duration, Instant};
 
 use super::{Pacer, RawLine, wire_time};
-use crate::estimate::{Estimator, SeedEstimator};
+use crate::glove::Phase;
 use crate::glove::synthetic::SyntheticSession;
-use crate::glove::{GloveSample, Phase};
-
-/// What goes over the wire.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum WireFormat {
-    /// The 2010 firmware's printed estimate: `angle,x,y,z,index,thumb` CRLF, 9600 baud.
-    Seed,
-    /// glovetwin's checksummed sensor samples (assets/glove-raw-protocol.md), 115200 baud.
-    Raw,
-}
-
-impl WireFormat {
-    pub fn default_baud(self) -> u32 {
-        match self {
-            WireFormat::Seed => 9600,
-            WireFormat::Raw => 115_200,
-        }
-    }
-}
-
-/// Where a `seed`-format glove's printed pose comes from.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum SeedSource {
-    /// The 2010 firmware's own estimate, quirks included (what that glove really sent).
-    #[default]
-    Firmware,
-    /// The true hand pose, printed the firmware's way: a glove with perfect guidance, to
-    /// exercise the protocol and the mapping without the 2010 estimator's errors.
-    Truth,
-}
 
 /// A line and when the glove has finished sending it (s of session time).
 #[derive(Clone, Debug, PartialEq)]
 pub struct TimedLine {
+    /// When the line's last byte has left the glove (s of session time).
     pub t: f64,
+    /// The line, line ending included.
     pub text: String,
 }
 
-/// The lines a glove performing `session` sends at `baud`.
-///
-/// `raw`: one line per sample (its run-phase samples: the burst of a 2010-style profile is the
-/// glove's own business), sent as it is read; lines that do not fit the baud rate are late,
-/// never dropped. `seed`: the 2010 firmware's loop — calibrate on the burst, then per pass read
-/// the sensors (the sample nearest the pass), integrate, print; a pass lasts as long as its
-/// line takes to send plus the loop's 1 ms wait, so at 9600 baud the glove prints ~15 lines/s.
-pub fn lines(session: &SyntheticSession, format: WireFormat, baud: u32) -> Vec<TimedLine> {
-    lines_from(session, format, baud, SeedSource::Firmware)
-}
-
-/// [`lines`], choosing what a `seed` glove prints.
-pub fn lines_from(
-    session: &SyntheticSession,
-    format: WireFormat,
-    baud: u32,
-    source: SeedSource,
-) -> Vec<TimedLine> {
+/// The `raw` lines a glove performing `session` sends at `baud`: one line per run-phase sample
+/// (the burst of a 2010-style profile is the glove's own business), sent as it is read; lines
+/// that do not fit the baud rate are late, never dropped.
+pub fn raw_lines(session: &SyntheticSession, baud: u32) -> Vec<TimedLine> {
     let mut out = Vec::new();
     let mut line_free = 0.0f64;
-    match format {
-        WireFormat::Raw => {
-            let run = session.samples.iter().filter(|s| s.raw.phase == Phase::Run);
-            for (seq, s) in run.enumerate() {
-                let text = RawLine {
-                    seq: seq as u32,
-                    t_us: (s.t * 1e6).round() as u32,
-                    gyro: s.raw.gyro,
-                    accel: s.raw.accel,
-                    flex: s.raw.flex.clone(),
-                }
-                .encode();
-                let start = s.t.max(line_free);
-                line_free = start + wire_time(text.len(), baud).as_secs_f64();
-                out.push(TimedLine { t: line_free, text });
-            }
+    let run = session.samples.iter().filter(|s| s.raw.phase == Phase::Run);
+    for (seq, s) in run.enumerate() {
+        let text = RawLine {
+            seq: seq as u32,
+            t_us: (s.t * 1e6).round() as u32,
+            gyro: s.raw.gyro,
+            accel: s.raw.accel,
+            flex: s.raw.flex.clone(),
         }
-        WireFormat::Seed => {
-            let mut firmware = SeedEstimator::new(&session.profile);
-            let samples: &[GloveSample] = &session.samples;
-            let mut i = 0;
-            while i < samples.len() && samples[i].raw.phase == Phase::Calibration {
-                firmware.update(&samples[i]);
-                i += 1;
-            }
-            let mut pass_at = samples.get(i).map_or(0.0, |s| s.t);
-            while i < samples.len() {
-                // The read of this pass: the sample nearest the pass's start, later than the
-                // previous pass's.
-                while i + 1 < samples.len() && samples[i + 1].t <= pass_at {
-                    i += 1;
-                }
-                if i + 1 < samples.len()
-                    && samples[i].t < pass_at
-                    && samples[i + 1].t - pass_at < pass_at - samples[i].t
-                {
-                    i += 1;
-                }
-                let Some(s) = samples.get(i) else { break };
-                firmware.update(s);
-                let Some(mut printed) = firmware.last_output().copied() else {
-                    i += 1;
-                    continue;
-                };
-                if let (SeedSource::Truth, Some(truth)) = (source, session.truth.get(i)) {
-                    let p = truth.position * 100.0;
-                    printed.angle = truth.orientation.euler_angles().2 as f32;
-                    printed.position_cm = [p.x as f32, p.y as f32, p.z as f32];
-                }
-                let text = crate::estimate::seed_firmware::format_line(&printed);
-                let send = wire_time(text.len(), baud).as_secs_f64();
-                out.push(TimedLine {
-                    t: s.t + send,
-                    text,
-                });
-                pass_at = s.t + send + 0.001;
-                i += 1;
-            }
-        }
+        .encode();
+        let start = s.t.max(line_free);
+        line_free = start + wire_time(text.len(), baud).as_secs_f64();
+        out.push(TimedLine { t: line_free, text });
     }
     out
 }
@@ -133,10 +46,13 @@ pub fn lines_from(
 /// How a played session went.
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct PlayReport {
+    /// Lines written.
     pub lines: usize,
+    /// Bytes written.
     pub bytes: usize,
     /// Lines the port did not take (nobody reading and its buffer full).
     pub not_taken: usize,
+    /// Wall-clock seconds from `start` to the end of playing.
     pub seconds: f64,
 }
 
@@ -209,7 +125,7 @@ mod tests {
             .iter()
             .filter(|x| x.raw.phase == Phase::Run)
             .collect();
-        let lines = lines(&s, WireFormat::Raw, 115_200);
+        let lines = raw_lines(&s, 115_200);
         assert_eq!(lines.len(), run.len());
         for (k, (l, s)) in lines.iter().zip(&run).enumerate() {
             let parsed = RawLine::parse(&l.text).unwrap();
@@ -219,22 +135,5 @@ mod tests {
             assert!(l.t >= s.t);
         }
         assert!(lines.windows(2).all(|w| w[1].t > w[0].t));
-    }
-
-    #[test]
-    fn seed_lines_come_at_the_2010_pace() {
-        let s = session(SensorProfile::seed2010());
-        let lines = lines(&s, WireFormat::Seed, 9600);
-        let span = lines.last().unwrap().t - lines[0].t;
-        let rate = (lines.len() - 1) as f64 / span;
-        assert!((12.0..18.0).contains(&rate), "{rate} lines/s");
-        for l in &lines {
-            assert!(l.text.ends_with("\r\n"));
-            assert!(
-                super::super::SeedLine::parse(&l.text).is_ok(),
-                "{:?}",
-                l.text
-            );
-        }
     }
 }

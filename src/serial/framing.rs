@@ -10,15 +10,31 @@ pub enum Frame {
     Bad(BadLine),
 }
 
-#[derive(Clone, Debug, PartialEq, Eq)]
+/// Bytes the framer could not make a line of.
+///
+/// Its text (`Overlong { bytes: 9000 }`) is what the recordings have always carried in
+/// `/glove/serial`'s `error`: keep it stable.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum BadLine {
     /// Longer than the limit: dropped up to the next newline.
-    Overlong { bytes: usize },
+    #[error("Overlong {{ bytes: {bytes} }}")]
+    Overlong {
+        /// Bytes dropped, up to the newline.
+        bytes: usize,
+    },
     /// Not UTF-8 (binary junk).
-    NotText { bytes: usize },
+    #[error("NotText {{ bytes: {bytes} }}")]
+    NotText {
+        /// Bytes of the line.
+        bytes: usize,
+    },
     /// The bytes before the first newline after opening the port: most likely the tail of a
     /// line sent before we listened.
-    Partial { bytes: usize },
+    #[error("Partial {{ bytes: {bytes} }}")]
+    Partial {
+        /// Bytes before the first newline.
+        bytes: usize,
+    },
 }
 
 /// Splits a byte stream into lines of at most `max_line` bytes.
@@ -33,6 +49,8 @@ pub struct LineFramer {
 }
 
 impl LineFramer {
+    /// A framer for a stream opened at an unknown point: lines of at most `max_line` bytes
+    /// (at least 1), the first piece reported as [`BadLine::Partial`].
     pub fn new(max_line: usize) -> Self {
         Self {
             max_line: max_line.max(1),
@@ -175,5 +193,16 @@ mod tests {
                 Frame::Line("fine".into())
             ]
         );
+    }
+
+    #[test]
+    fn bad_lines_print_as_the_recordings_carry_them() {
+        for b in [
+            BadLine::Overlong { bytes: 9000 },
+            BadLine::NotText { bytes: 7 },
+            BadLine::Partial { bytes: 4 },
+        ] {
+            assert_eq!(b.to_string(), format!("{b:?}"));
+        }
     }
 }

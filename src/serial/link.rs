@@ -6,26 +6,47 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::Sender;
 use std::time::{Duration, Instant};
 
-use super::{Frame, LineFramer};
+use super::{BadLine, Frame, LineFramer};
 
 /// What the reader saw.
 #[derive(Clone, Debug, PartialEq)]
 pub enum LinkEvent {
     /// The port opened (first time or after a loss).
-    Connected { at: Instant },
+    Connected {
+        /// When it opened.
+        at: Instant,
+    },
     /// A complete line, without its line ending.
-    Line { at: Instant, text: String },
-    /// Bytes that were not a line: why (overlong, binary, partial).
-    Bad { at: Instant, why: String },
+    Line {
+        /// When the read that completed it returned.
+        at: Instant,
+        /// The line.
+        text: String,
+    },
+    /// Bytes that were not a line.
+    Bad {
+        /// When the read that ended them returned.
+        at: Instant,
+        /// Why (overlong, binary, partial).
+        why: BadLine,
+    },
     /// The port failed or went away; the reader retries with back-off.
-    Lost { at: Instant, why: String },
+    Lost {
+        /// When the reader noticed.
+        at: Instant,
+        /// What the OS said.
+        why: String,
+    },
 }
 
 /// How the reader opens and reads.
 #[derive(Clone, Debug)]
 pub struct LinkOptions {
+    /// The port's path (`/dev/ttyUSB0`, a pseudo-terminal's path).
     pub path: String,
+    /// Baud rate to open it at.
     pub baud: u32,
+    /// Longest line the framer keeps (bytes); longer ones are [`BadLine::Overlong`].
     pub max_line: usize,
     /// Longest wait between reopen attempts.
     pub max_backoff: Duration,
@@ -91,10 +112,7 @@ pub fn read_link(options: LinkOptions, stop: Arc<AtomicBool>, tx: Sender<LinkEve
                     for f in frames.drain(..) {
                         let event = match f {
                             Frame::Line(text) => LinkEvent::Line { at, text },
-                            Frame::Bad(b) => LinkEvent::Bad {
-                                at,
-                                why: format!("{b:?}"),
-                            },
+                            Frame::Bad(why) => LinkEvent::Bad { at, why },
                         };
                         if tx.send(event).is_err() {
                             return;

@@ -1,40 +1,34 @@
-//! Gloves on a serial port: bytes → bounded lines ([`framing`]) → samples in one of the two
-//! formats (`seed`: the 2010 firmware's printed estimate; `raw`: our checksummed sensor
-//! samples, [`raw_format`]), plus what a port is and how fast it carries lines.
+//! Gloves on a serial port, the stage after `glove` and before `estimate`: it owns the wire.
 //!
-//! The live teleop session and the glove emulator build on this (issue 6, in progress).
+//! - [`link`]: a port read on its own thread, reopened with back-off when it goes away;
+//!   bytes → bounded lines ([`framing`]) → [`link::LinkEvent`]s with arrival times.
+//! - The two wire formats ([`WireFormat`], [`format`]): `seed`, the line the 2010 firmware
+//!   prints ([`seed_format`], assets/seed-glove-2010.md), and `raw`, glovetwin's checksummed
+//!   sensor samples ([`raw_format`], assets/glove-raw-protocol.md); each with a typed error.
+//! - [`feed`]: link events → what a session consumes ([`LiveItem`]): sensor samples timed by
+//!   the device clock, the glove's printed pose as plain data, every line as recorded, and
+//!   every fault counted by a typed [`BadReason`], none fatal.
+//! - [`emulate`]: `raw` lines from a synthetic session and real-time playing onto a port (the
+//!   `seed` lines come from the firmware reproduction in `estimate::seed_glove`).
+//! - What a port is ([`ports`]) and how fast it carries bytes ([`wire_time`], [`Pacer`]).
+//!
+//! This stage imports only `glove`; the estimate stage builds on it, never the reverse.
 
 pub mod emulate;
+pub mod feed;
+pub mod format;
 pub mod framing;
 pub mod link;
 pub mod raw_format;
+pub mod seed_format;
 
 use std::time::{Duration, Instant};
 
+pub use feed::{BadReason, LiveCounters, LiveFeed, LiveItem, MAX_CLOCK_STEP, SerialRecord};
+pub use format::{SeedSource, UnknownName, WireFormat};
 pub use framing::{BadLine, Frame, LineFramer};
 pub use raw_format::{RawLine, RawLineError};
-
-/// One line of the 2010 firmware: `angle,x,y,z,index,thumb` (rad, cm, cm, cm, counts, counts).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SeedLine {
-    pub angle: f64,
-    pub position_cm: [f64; 3],
-    pub index: u16,
-    pub thumb: u16,
-}
-
-impl SeedLine {
-    /// Parses a line as the firmware prints it (see `estimate::seed_firmware::parse_line`).
-    pub fn parse(line: &str) -> Result<Self, String> {
-        let ([angle, x, y, z], [index, thumb]) = crate::estimate::seed_firmware::parse_line(line)?;
-        Ok(Self {
-            angle,
-            position_cm: [x, y, z],
-            index,
-            thumb,
-        })
-    }
-}
+pub use seed_format::{SeedLine, SeedLineError};
 
 /// Time on the wire of `bytes` at `baud` with 8N1 framing (10 bits a byte).
 pub fn wire_time(bytes: usize, baud: u32) -> Duration {
@@ -50,6 +44,7 @@ pub struct Pacer {
 }
 
 impl Pacer {
+    /// A line at `baud`, free now.
     pub fn new(baud: u32) -> Self {
         Self {
             baud,
@@ -74,13 +69,19 @@ impl Pacer {
 /// A serial port the OS lists, with what it says about it.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct PortInfo {
+    /// The path to open (`/dev/ttyUSB0`).
     pub path: String,
     /// `usb`, `pci`, `bluetooth` or `unknown`.
     pub kind: String,
+    /// USB vendor id.
     pub vid: Option<u16>,
+    /// USB product id.
     pub pid: Option<u16>,
+    /// USB manufacturer string.
     pub manufacturer: Option<String>,
+    /// USB product string.
     pub product: Option<String>,
+    /// USB serial number.
     pub serial_number: Option<String>,
 }
 
@@ -138,16 +139,5 @@ mod tests {
         // The fifth booking starts after four lines' time.
         let waited = start.elapsed().as_secs_f64();
         assert!(waited >= 0.199, "{waited}");
-    }
-
-    #[test]
-    fn seed_lines_parse_as_printed() {
-        let l =
-            SeedLine::parse("0.7853981852,12.3400001525,-3.1000000238,0.0000000000,640,512\r\n")
-                .unwrap();
-        assert!((l.angle - 0.7853981852).abs() < 1e-12);
-        assert_eq!((l.index, l.thumb), (640, 512));
-        assert!(SeedLine::parse("nan,1,2,3,4,5").is_err());
-        assert!(SeedLine::parse("1,2,3").is_err());
     }
 }

@@ -8,31 +8,51 @@ pub const MAX_LINE: usize = 120;
 /// One sample as the glove sent it.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct RawLine {
+    /// Sample counter, wrapping at 2³².
     pub seq: u32,
+    /// Device clock when the sample was read, µs, wrapping at 2³².
     pub t_us: u32,
+    /// Gyroscope x, y, z, ADC counts.
     pub gyro: [i32; 3],
+    /// Accelerometer x, y, z, ADC counts.
     pub accel: [i32; 3],
+    /// 1 to 4 flex sensors, ADC counts.
     pub flex: Vec<i32>,
 }
 
 /// Why a line is not a sample.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum RawLineError {
+    /// Not a `$GT` line.
     #[error("does not start with $GT")]
     NotASample,
+    /// No `*` before a checksum.
     #[error("no *checksum")]
     NoChecksum,
+    /// The checksum does not match the line's bytes.
     #[error("checksum {got:02X} where the line's bytes give {want:02X}")]
-    Checksum { got: u8, want: u8 },
+    Checksum {
+        /// The checksum the line carries.
+        got: u8,
+        /// The XOR of the bytes between `$` and `*`.
+        want: u8,
+    },
+    /// Other than 10 to 13 fields.
     #[error("{0} fields (want 10 to 13: GT, seq, t_us, 3 gyro, 3 accel, 1-4 flex)")]
     FieldCount(usize),
+    /// A field is not a number of its kind.
     #[error("field {index} ({name}): `{text}` is not {what}")]
     Field {
+        /// Index among the comma-separated fields (`GT` is 0); 0 also for the checksum.
         index: usize,
+        /// The field's name (`seq`, `gx`, …, or `checksum`).
         name: &'static str,
+        /// The field as received.
         text: String,
+        /// What it should have been.
         what: &'static str,
     },
+    /// Longer than [`MAX_LINE`].
     #[error("{0} bytes: longer than {MAX_LINE}")]
     TooLong(usize),
 }

@@ -163,7 +163,7 @@ pub struct DemoReport {
     /// Present when a glove drove the arm.
     pub glove: Option<GloveReport>,
     /// Present for a live glove: what came over its link.
-    pub live: Option<super::live::LiveCounters>,
+    pub live: Option<crate::serial::LiveCounters>,
     /// Present for a live glove: input-to-command latency and tick lateness.
     pub live_timing: Option<super::live::LiveTiming>,
     /// The session was stopped early (Ctrl-C).
@@ -499,7 +499,7 @@ impl GlovePath {
         recorder: &mut Option<Recorder>,
         rec_error: &mut Option<String>,
     ) {
-        use super::live::LiveItem;
+        use crate::serial::LiveItem;
         let Some(live) = self.live.as_ref() else {
             return;
         };
@@ -517,8 +517,9 @@ impl GlovePath {
                         live.first_sample.get_or_insert(t);
                     }
                 }
-                LiveItem::Pose { estimate, flex } => {
-                    self.last = estimate;
+                LiveItem::Pose { t: arrival, line } => {
+                    let flex = line.flex();
+                    self.last = super::live::estimate_from_seed(arrival, &line);
                     self.calibrate_grip(self.last.t, &flex);
                     let g = self.grip.update(self.last.t, &flex);
                     let clutch = clutch_gesture(&g.channels, self.clutch_threshold);
@@ -649,7 +650,7 @@ impl GlovePath {
         live.input.feed.lock().ok()?.last_arrival()
     }
 
-    fn live_counters(&self) -> Option<super::live::LiveCounters> {
+    fn live_counters(&self) -> Option<crate::serial::LiveCounters> {
         let live = self.live.as_ref()?;
         live.input.feed.lock().ok().map(|f| f.counters().clone())
     }

@@ -1,0 +1,718 @@
+//! The line feed: link events (lines with arrival times, bad bytes, losses) → what a session
+//! consumes, with every fault counted by a typed [`BadReason`] and none fatal.
+//!
+//! `raw` lines become glove samples timed by the device clock (unwrapped across its 32-bit
+//! rollover, gaps and steps back placed at arrival, sequence jumps counted as lost samples,
+//! counts checked against the profile's range). `seed` lines carry the glove's own estimate;
+//! this stage hands it on as the parsed [`SeedLine`] with its arrival time, and the session
+//! turns it into a hand estimate.
+
+use std::collections::{BTreeMap, VecDeque};
+use std::sync::mpsc::{Receiver, RecvTimeoutError, TryRecvError};
+use std::time::{Duration, Instant};
+
+use serde::Serialize;
+
+use super::link::LinkEvent;
+use super::{BadLine, RawLine, RawLineError, SeedLine, SeedLineError, WireFormat};
+use crate::glove::{GloveSample, Phase, RawSample, SensorProfile};
+
+/// A device clock step larger than this (s), or backwards, is a gap: the sample is placed at
+/// its arrival time and the estimator freezes across it.
+pub const MAX_CLOCK_STEP: f64 = 0.5;
+
+/// What the feed made of the link since the last poll.
+#[derive(Clone, Debug, PartialEq)]
+pub enum LiveItem {
+    /// A sensor sample (`raw` format), timed by the device clock.
+    Sample(GloveSample),
+    /// The glove's own estimate (`seed` format), timed by arrival.
+    Pose {
+        /// Arrival (s of session time).
+        t: f64,
+        /// The printed pose and flex counts.
+        line: SeedLine,
+    },
+    /// Every line as received (good or bad), for the recording's `/glove/serial`.
+    Serial(SerialRecord),
+    /// The link went away or came back.
+    Link {
+        /// When (s of session time).
+        t: f64,
+        /// Whether the link is up now.
+        connected: bool,
+        /// What happened (`connected`, or the OS's reason for the loss).
+        why: String,
+    },
+}
+
+/// One received line (or bad piece), as the recording keeps it.
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
+pub struct SerialRecord {
+    /// Arrival (s of session time).
+    pub t: f64,
+    /// The line as received, without its line ending (empty for bytes that were no line).
+    pub line: String,
+    /// Why it was skipped; `None` when it became a sample.
+    pub error: Option<String>,
+}
+
+/// Why a line was skipped: the key of [`LiveCounters::bad`].
+///
+/// Its names (`overlong`, `not text`, …) are what reports and `teleop --json` print. The
+/// variants are declared in the alphabetical order of those names, so counters list in the
+/// same order as when they were keyed by the names.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+pub enum BadReason {
+    /// A `raw` line without a checksum, or with a wrong one.
+    #[serde(rename = "checksum")]
+    Checksum,
+    /// The wrong number of fields.
+    #[serde(rename = "fields")]
+    Fields,
+    /// A `raw` line that does not start with `$GT`.
+    #[serde(rename = "not a sample")]
+    NotASample,
+    /// Bytes that are not UTF-8.
+    #[serde(rename = "not text")]
+    NotText,
+    /// Longer than a line may be.
+    #[serde(rename = "overlong")]
+    Overlong,
+    /// The tail of a line sent before the port was opened.
+    #[serde(rename = "partial")]
+    Partial,
+    /// A `raw` sample whose counts are outside the profile's range.
+    #[serde(rename = "range")]
+    Range,
+    /// A field that is not a value of its kind.
+    #[serde(rename = "value")]
+    Value,
+}
+
+impl BadReason {
+    /// The reason's name, as reports and counters print it.
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Checksum => "checksum",
+            Self::Fields => "fields",
+            Self::NotASample => "not a sample",
+            Self::NotText => "not text",
+            Self::Overlong => "overlong",
+            Self::Partial => "partial",
+            Self::Range => "range",
+            Self::Value => "value",
+        }
+    }
+}
+
+impl std::fmt::Display for BadReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl From<&BadLine> for BadReason {
+    fn from(b: &BadLine) -> Self {
+        match b {
+            BadLine::Overlong { .. } => Self::Overlong,
+            BadLine::NotText { .. } => Self::NotText,
+            BadLine::Partial { .. } => Self::Partial,
+        }
+    }
+}
+
+impl From<&RawLineError> for BadReason {
+    fn from(e: &RawLineError) -> Self {
+        match e {
+            RawLineError::NotASample => Self::NotASample,
+            RawLineError::NoChecksum | RawLineError::Checksum { .. } => Self::Checksum,
+            RawLineError::FieldCount(_) => Self::Fields,
+            RawLineError::Field { .. } => Self::Value,
+            RawLineError::TooLong(_) => Self::Overlong,
+        }
+    }
+}
+
+impl From<&SeedLineError> for BadReason {
+    fn from(e: &SeedLineError) -> Self {
+        match e {
+            SeedLineError::FieldCount(_) => Self::Fields,
+            SeedLineError::Empty | SeedLineError::Float { .. } | SeedLineError::Count { .. } => {
+                Self::Value
+            }
+        }
+    }
+}
+
+/// Counts of what came over the link.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct LiveCounters {
+    /// Lines (and bad pieces) received.
+    pub lines: usize,
+    /// Lines that became samples (or poses).
+    pub samples: usize,
+    /// Bad lines by reason (`overlong`, `not text`, `partial`, `checksum`, `fields`, `value`,
+    /// `range`, `not a sample`).
+    pub bad: BTreeMap<BadReason, usize>,
+    /// Samples missing by the sequence numbers (`raw`).
+    pub lost_samples: u64,
+    /// Device clock gaps (> 0.5 s) and steps backwards.
+    pub clock_gaps: usize,
+    /// Times the link opened.
+    pub connects: usize,
+    /// Times an open link went away.
+    pub losses: usize,
+    /// Longest time between two samples (s of session time).
+    pub longest_silence: f64,
+}
+
+impl LiveCounters {
+    /// Bad lines of every reason.
+    #[must_use]
+    pub fn bad_lines(&self) -> usize {
+        self.bad.values().sum()
+    }
+}
+
+/// Converts link events into samples for one session.
+pub struct LiveFeed {
+    rx: Receiver<LinkEvent>,
+    format: WireFormat,
+    profile: SensorProfile,
+    start: Instant,
+    counters: LiveCounters,
+    last_seq: Option<u32>,
+    /// Unwrapped device clock of the last sample (s) and its session time.
+    last_device: Option<(f64, f64)>,
+    wraps: u64,
+    last_t_us: Option<u32>,
+    last_sample_at: Option<f64>,
+    connected: bool,
+    last_warn: Option<Instant>,
+    warned_since: usize,
+    /// Events taken off the channel by [`LiveFeed::wait`], not yet polled.
+    pending: VecDeque<LinkEvent>,
+    /// When the newest line polled arrived.
+    last_arrival: Option<Instant>,
+}
+
+impl std::fmt::Debug for LiveFeed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LiveFeed")
+            .field("format", &self.format)
+            .field("counters", &self.counters)
+            .finish()
+    }
+}
+
+impl LiveFeed {
+    /// A feed of `format` lines from `rx`, read through `profile`; `start` is the session's
+    /// time zero (wall clock).
+    pub fn new(
+        rx: Receiver<LinkEvent>,
+        format: WireFormat,
+        profile: SensorProfile,
+        start: Instant,
+    ) -> Self {
+        Self {
+            rx,
+            format,
+            profile,
+            start,
+            counters: LiveCounters::default(),
+            last_seq: None,
+            last_device: None,
+            wraps: 0,
+            last_t_us: None,
+            last_sample_at: None,
+            connected: false,
+            last_warn: None,
+            warned_since: 0,
+            pending: VecDeque::new(),
+            last_arrival: None,
+        }
+    }
+
+    /// Blocks up to `timeout` for something from the link; whether something came.
+    pub fn wait(&mut self, timeout: Duration) -> bool {
+        if !self.pending.is_empty() {
+            return true;
+        }
+        match self.rx.recv_timeout(timeout) {
+            Ok(e) => {
+                self.pending.push_back(e);
+                true
+            }
+            Err(RecvTimeoutError::Timeout) => false,
+            Err(RecvTimeoutError::Disconnected) => {
+                std::thread::sleep(timeout);
+                false
+            }
+        }
+    }
+
+    /// When the newest line taken by [`LiveFeed::poll`] arrived.
+    #[must_use]
+    pub fn last_arrival(&self) -> Option<Instant> {
+        self.last_arrival
+    }
+
+    /// Re-bases session time on `start` (the session's own clock start).
+    pub fn restart_clock(&mut self, start: Instant) {
+        self.start = start;
+    }
+
+    /// What came over the link so far.
+    #[must_use]
+    pub fn counters(&self) -> &LiveCounters {
+        &self.counters
+    }
+
+    /// Whether the link is up, as far as the events polled so far tell.
+    #[must_use]
+    pub fn connected(&self) -> bool {
+        self.connected
+    }
+
+    /// Session time of the newest sample, if any.
+    #[must_use]
+    pub fn last_sample_at(&self) -> Option<f64> {
+        self.last_sample_at
+    }
+
+    fn session_t(&self, at: Instant) -> f64 {
+        at.saturating_duration_since(self.start).as_secs_f64()
+    }
+
+    /// Counts a bad line, warns at most once a second, and records it with `detail`.
+    fn bad(
+        &mut self,
+        t: f64,
+        line: String,
+        why: BadReason,
+        detail: String,
+        out: &mut Vec<LiveItem>,
+    ) {
+        *self.counters.bad.entry(why).or_default() += 1;
+        // At most one warning a second, with how many were skipped since.
+        self.warned_since += 1;
+        let now = Instant::now();
+        if self
+            .last_warn
+            .is_none_or(|w| now.duration_since(w).as_secs_f64() >= 1.0)
+        {
+            tracing::warn!(
+                "glove: skipped {} bad line(s), latest: {detail}",
+                self.warned_since
+            );
+            self.last_warn = Some(now);
+            self.warned_since = 0;
+        }
+        out.push(LiveItem::Serial(SerialRecord {
+            t,
+            line,
+            error: Some(detail),
+        }));
+    }
+
+    /// Everything that arrived since the last call.
+    pub fn poll(&mut self) -> Vec<LiveItem> {
+        let mut out = Vec::new();
+        loop {
+            let event = match self.pending.pop_front() {
+                Some(e) => e,
+                None => match self.rx.try_recv() {
+                    Ok(e) => e,
+                    Err(TryRecvError::Empty) => break,
+                    Err(TryRecvError::Disconnected) => {
+                        self.reader_stopped(&mut out);
+                        break;
+                    }
+                },
+            };
+            self.event(event, &mut out);
+        }
+        out
+    }
+
+    /// The reader thread is gone: a loss, if the link was up.
+    fn reader_stopped(&mut self, out: &mut Vec<LiveItem>) {
+        if self.connected {
+            self.connected = false;
+            self.counters.losses += 1;
+            let t = self.session_t(Instant::now());
+            out.push(LiveItem::Link {
+                t,
+                connected: false,
+                why: "the reader stopped".into(),
+            });
+        }
+    }
+
+    fn event(&mut self, event: LinkEvent, out: &mut Vec<LiveItem>) {
+        match event {
+            LinkEvent::Connected { at } => {
+                self.connected = true;
+                self.counters.connects += 1;
+                // A device that restarted sends from seq 0: do not count that as lost.
+                self.last_seq = None;
+                out.push(LiveItem::Link {
+                    t: self.session_t(at),
+                    connected: true,
+                    why: "connected".into(),
+                });
+            }
+            LinkEvent::Lost { at, why } => {
+                if self.connected {
+                    self.counters.losses += 1;
+                }
+                self.connected = false;
+                out.push(LiveItem::Link {
+                    t: self.session_t(at),
+                    connected: false,
+                    why,
+                });
+            }
+            LinkEvent::Bad { at, why } => {
+                let t = self.session_t(at);
+                self.counters.lines += 1;
+                self.bad(
+                    t,
+                    String::new(),
+                    BadReason::from(&why),
+                    why.to_string(),
+                    out,
+                );
+            }
+            LinkEvent::Line { at, text } => {
+                self.last_arrival = Some(at);
+                let t = self.session_t(at);
+                self.counters.lines += 1;
+                match self.format {
+                    WireFormat::Seed => self.seed_line(t, text, out),
+                    WireFormat::Raw => self.raw_line(t, text, out),
+                }
+            }
+        }
+    }
+
+    fn seed_line(&mut self, t: f64, text: String, out: &mut Vec<LiveItem>) {
+        match SeedLine::parse(&text) {
+            Ok(line) => {
+                self.sample_arrived(t);
+                out.push(LiveItem::Serial(SerialRecord {
+                    t,
+                    line: text,
+                    error: None,
+                }));
+                out.push(LiveItem::Pose { t, line });
+            }
+            Err(e) => self.bad(t, text, BadReason::from(&e), e.to_string(), out),
+        }
+    }
+
+    fn raw_line(&mut self, t: f64, text: String, out: &mut Vec<LiveItem>) {
+        let l = match RawLine::parse(&text) {
+            Ok(l) => l,
+            Err(e) => return self.bad(t, text, BadReason::from(&e), e.to_string(), out),
+        };
+        let (lo, hi) = self.profile.count_range();
+        let in_range = l.gyro.iter().chain(&l.accel).all(|c| (lo..=hi).contains(c))
+            && l.flex.iter().all(|c| (0..=65_535).contains(c));
+        if !in_range {
+            let why = format!(
+                "counts outside {lo}..{hi} for profile {}",
+                self.profile.name
+            );
+            return self.bad(t, text, BadReason::Range, why, out);
+        }
+        let sample_t = self.device_time(t, &l);
+        let raw = RawSample {
+            t: sample_t,
+            clock_ms: Some(l.t_us / 1000),
+            phase: Phase::Run,
+            gyro: l.gyro,
+            accel: l.accel,
+            flex: l.flex,
+        };
+        self.sample_arrived(t);
+        out.push(LiveItem::Serial(SerialRecord {
+            t,
+            line: text,
+            error: None,
+        }));
+        out.push(LiveItem::Sample(self.profile.to_si(&raw)));
+    }
+
+    fn sample_arrived(&mut self, t: f64) {
+        if let Some(prev) = self.last_sample_at {
+            self.counters.longest_silence = self.counters.longest_silence.max(t - prev);
+        }
+        self.last_sample_at = Some(t);
+        self.counters.samples += 1;
+    }
+
+    /// The sample's session time from the device clock (jitter-free), anchored to its arrival
+    /// on the first sample and after a clock gap; seq jumps count lost samples.
+    fn device_time(&mut self, arrival: f64, l: &RawLine) -> f64 {
+        if let Some(prev) = self.last_seq {
+            let step = l.seq.wrapping_sub(prev);
+            if step > 1 && step < u32::MAX / 2 {
+                self.counters.lost_samples += u64::from(step - 1);
+            }
+        }
+        self.last_seq = Some(l.seq);
+        if let Some(prev) = self.last_t_us
+            && l.t_us < prev
+            && prev - l.t_us > u32::MAX / 2
+        {
+            self.wraps += 1;
+        }
+        self.last_t_us = Some(l.t_us);
+        let device = (self.wraps as f64 * 4_294_967_296.0 + l.t_us as f64) * 1e-6;
+        let t = match self.last_device {
+            Some((d0, t0)) => {
+                let step = device - d0;
+                if (0.0..=MAX_CLOCK_STEP).contains(&step) {
+                    t0 + step
+                } else {
+                    self.counters.clock_gaps += 1;
+                    arrival.max(t0 + 1e-6)
+                }
+            }
+            None => arrival,
+        };
+        self.last_device = Some((device, t));
+        t
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::mpsc;
+
+    fn feed(format: WireFormat) -> (mpsc::Sender<LinkEvent>, LiveFeed, Instant) {
+        let (tx, rx) = mpsc::channel();
+        let start = Instant::now();
+        (
+            tx,
+            LiveFeed::new(rx, format, SensorProfile::imu6(), start),
+            start,
+        )
+    }
+
+    fn raw(seq: u32, t_us: u32) -> String {
+        RawLine {
+            seq,
+            t_us,
+            gyro: [1, 2, 3],
+            accel: [0, 0, 16384],
+            flex: vec![500, 400],
+        }
+        .encode()
+        .trim_end()
+        .to_string()
+    }
+
+    #[test]
+    fn raw_lines_become_samples_timed_by_the_device_clock() {
+        let (tx, mut f, start) = feed(WireFormat::Raw);
+        let at = |s: f64| start + Duration::from_secs_f64(s);
+        tx.send(LinkEvent::Connected { at: at(0.0) }).unwrap();
+        for (k, arrival) in [(0u32, 1.0), (1, 1.013), (2, 1.014), (4, 1.030)] {
+            tx.send(LinkEvent::Line {
+                at: at(arrival),
+                text: raw(k, 5_000_000 + k * 5_000),
+            })
+            .unwrap();
+        }
+        let items = f.poll();
+        let times: Vec<f64> = items
+            .iter()
+            .filter_map(|i| match i {
+                LiveItem::Sample(s) => Some(s.t),
+                _ => None,
+            })
+            .collect();
+        // Anchored at the first arrival, then 5 ms device steps regardless of jitter.
+        let want = [1.0, 1.005, 1.010, 1.020];
+        for (t, w) in times.iter().zip(want) {
+            assert!((t - w).abs() < 1e-9, "{times:?}");
+        }
+        assert_eq!(f.counters().lost_samples, 1);
+        assert_eq!(f.counters().samples, 4);
+    }
+
+    #[test]
+    fn every_fault_is_counted_by_kind_and_nothing_stops() {
+        let (tx, mut f, start) = feed(WireFormat::Raw);
+        let now = start;
+        tx.send(LinkEvent::Connected { at: now }).unwrap();
+        let mut bad_checksum = raw(0, 0);
+        bad_checksum.replace_range(4..5, "9");
+        for text in [
+            "hello".to_string(),
+            bad_checksum,
+            raw(1, 1000),
+            "$GT,1,2*00".to_string(),
+        ] {
+            tx.send(LinkEvent::Line { at: now, text }).unwrap();
+        }
+        let huge = RawLine {
+            seq: 2,
+            t_us: 2000,
+            gyro: [40_000, 0, 0],
+            accel: [0, 0, 0],
+            flex: vec![1],
+        };
+        tx.send(LinkEvent::Line {
+            at: now,
+            text: huge.encode(),
+        })
+        .unwrap();
+        tx.send(LinkEvent::Bad {
+            at: now,
+            why: BadLine::Overlong { bytes: 9000 },
+        })
+        .unwrap();
+        tx.send(LinkEvent::Lost {
+            at: now,
+            why: "unplugged".into(),
+        })
+        .unwrap();
+        let items = f.poll();
+        let c = f.counters();
+        assert_eq!(c.samples, 1);
+        assert_eq!(c.bad.get(&BadReason::NotASample), Some(&1));
+        assert_eq!(c.bad.get(&BadReason::Checksum), Some(&2));
+        assert_eq!(c.bad.get(&BadReason::Range), Some(&1));
+        assert_eq!(c.bad.get(&BadReason::Overlong), Some(&1));
+        assert_eq!(c.lines, 6);
+        assert_eq!(c.losses, 1);
+        assert!(!f.connected());
+        assert!(items.iter().any(|i| matches!(
+            i,
+            LiveItem::Link {
+                connected: false,
+                ..
+            }
+        )));
+        // The bad piece is recorded as it always was.
+        assert!(items.iter().any(|i| matches!(
+            i,
+            LiveItem::Serial(SerialRecord { line, error: Some(e), .. })
+                if line.is_empty() && e == "Overlong { bytes: 9000 }"
+        )));
+    }
+
+    #[test]
+    fn counters_print_the_reason_names_in_order() {
+        let mut c = LiveCounters::default();
+        for r in [
+            BadReason::Value,
+            BadReason::Overlong,
+            BadReason::NotText,
+            BadReason::Partial,
+            BadReason::Checksum,
+            BadReason::Fields,
+            BadReason::Range,
+            BadReason::NotASample,
+        ] {
+            c.bad.insert(r, 1);
+            assert_eq!(
+                serde_json::to_value(r).unwrap(),
+                serde_json::json!(r.name())
+            );
+        }
+        let json = serde_json::to_string(&c.bad).unwrap();
+        assert_eq!(
+            json,
+            r#"{"checksum":1,"fields":1,"not a sample":1,"not text":1,"overlong":1,"partial":1,"range":1,"value":1}"#
+        );
+        let names: Vec<String> = c.bad.keys().map(ToString::to_string).collect();
+        let mut sorted = names.clone();
+        sorted.sort();
+        assert_eq!(names, sorted);
+    }
+
+    #[test]
+    fn a_clock_jump_is_a_gap_placed_at_arrival() {
+        let (tx, mut f, start) = feed(WireFormat::Raw);
+        let at = |s: f64| start + Duration::from_secs_f64(s);
+        tx.send(LinkEvent::Line {
+            at: at(1.0),
+            text: raw(0, 1_000),
+        })
+        .unwrap();
+        tx.send(LinkEvent::Line {
+            at: at(1.005),
+            text: raw(1, 6_000),
+        })
+        .unwrap();
+        // The device restarted: its clock went back.
+        tx.send(LinkEvent::Line {
+            at: at(4.0),
+            text: raw(2, 10),
+        })
+        .unwrap();
+        let times: Vec<f64> = f
+            .poll()
+            .into_iter()
+            .filter_map(|i| match i {
+                LiveItem::Sample(s) => Some(s.t),
+                _ => None,
+            })
+            .collect();
+        assert!((times[2] - 4.0).abs() < 1e-9, "{times:?}");
+        assert_eq!(f.counters().clock_gaps, 1);
+    }
+
+    #[test]
+    fn seed_lines_become_poses_and_faults_by_kind() {
+        let (tx, mut f, start) = feed(WireFormat::Seed);
+        let at = start + Duration::from_millis(250);
+        for text in [
+            "0.5000000000,12.0000000000,-3.0000000000,0.0000000000,640,512",
+            "nan,1,2,3,4,5",
+            "1,2,3",
+            // Field text that happens to read "fields" is a bad value, not a field count.
+            "fields,1,2,3,4,5",
+        ] {
+            tx.send(LinkEvent::Line {
+                at,
+                text: text.into(),
+            })
+            .unwrap();
+        }
+        let items = f.poll();
+        let pose = items.iter().find_map(|i| match i {
+            LiveItem::Pose { t, line } => Some((*t, *line)),
+            _ => None,
+        });
+        let (t, line) = pose.unwrap();
+        assert!((t - 0.25).abs() < 1e-9);
+        assert_eq!(line.position_cm, [12.0, -3.0, 0.0]);
+        assert_eq!((line.angle, line.index, line.thumb), (0.5, 640, 512));
+        let c = f.counters();
+        assert_eq!(c.bad_lines(), 3);
+        assert_eq!(c.bad.get(&BadReason::Value), Some(&2));
+        assert_eq!(c.bad.get(&BadReason::Fields), Some(&1));
+        let errors: Vec<&str> = items
+            .iter()
+            .filter_map(|i| match i {
+                LiveItem::Serial(SerialRecord { error: Some(e), .. }) => Some(e.as_str()),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(
+            errors[..2],
+            [
+                "field 1 (angle): firmware printed `nan`: value was non-finite or overflowed",
+                "expected 6 comma-separated fields, got 3"
+            ]
+        );
+    }
+}

@@ -424,3 +424,134 @@ fn info_recover_replay_and_eval_work_on_a_recorded_demo() {
     assert_eq!(o.status.code(), Some(2));
     assert!(text(&o).1.contains("not an MCAP file"));
 }
+
+#[test]
+fn list_flags_take_negative_values() {
+    // `--fk -0.5,...` once failed with "unexpected argument '-0' found".
+    let o = glovetwin(&[
+        "robot",
+        "check",
+        "robots/assist6/assist6.urdf",
+        "--fk",
+        "-0.5,0.3,1.9,0,0.94,0,0.05,0.05",
+        "--json",
+    ]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{out}\n{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"));
+    // A shoulder pan of -0.5 rad swings the tool to negative y.
+    assert!(
+        v["fk"]["position"][1].as_f64().unwrap_or(0.0) < -0.05,
+        "{v}"
+    );
+    let o = glovetwin(&[
+        "demo",
+        "--direct",
+        "--no-record",
+        "--ball",
+        "0.45,-0.1",
+        "--json",
+    ]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"));
+    assert!(
+        (v["ball_start"][1].as_f64().unwrap_or(0.0) + 0.1).abs() < 1e-6,
+        "{v}"
+    );
+    let o = glovetwin(&[
+        "robot",
+        "check",
+        "robots/assist6/assist6.urdf",
+        "--fk",
+        "1,nan",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o).1.contains("finite"), "{:?}", text(&o));
+}
+
+#[test]
+fn a_urdf_without_its_config_says_what_was_looked_for() {
+    let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
+    let urdf = dir.path().join("panda.urdf");
+    std::fs::copy(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/assist6/assist6.urdf"),
+        &urdf,
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let o = glovetwin(&["demo", "--robot", &urdf.to_string_lossy(), "--no-record"]);
+    let (_, err) = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    let wanted = dir.path().join("panda.toml");
+    assert!(err.contains(&*wanted.to_string_lossy()), "{err}");
+    assert!(err.contains("--config"), "{err}");
+    assert!(!err.contains("os error"), "{err}");
+    // A config that is named but missing: its path, and the cause said once.
+    let o = glovetwin(&["demo", "--config", "/nonexistent/arm.toml", "--no-record"]);
+    let (_, err) = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("/nonexistent/arm.toml"), "{err}");
+    assert_eq!(err.matches("No such file").count(), 1, "{err}");
+}
+
+#[test]
+fn info_json_lists_every_topic_with_its_count_schema_and_encoding() {
+    let fixture = "tests/fixtures/recordings/quick-grasp.mcap";
+    let o = glovetwin(&["info", fixture, "--json"]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"));
+    let rec = glovetwin::record::read(&Path::new(env!("CARGO_MANIFEST_DIR")).join(fixture))
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(v["topics"], rec.topics.len());
+    for (name, t) in &rec.topics {
+        let got = &v["topic_list"][name];
+        assert_eq!(got["count"], t.count, "{name}");
+        assert_eq!(got["schema"], t.schema.as_str(), "{name}");
+        assert_eq!(
+            got["message_encoding"],
+            t.message_encoding.as_str(),
+            "{name}"
+        );
+    }
+    assert!(v["topic_list"]["/joints"]["count"].as_u64().unwrap_or(0) > 100);
+    assert!(
+        v["attachments"]
+            .as_array()
+            .is_some_and(|a| a.iter().any(|n| n == "robot.urdf"))
+    );
+}
+
+#[test]
+fn eval_says_when_tracking_was_not_measured_instead_of_printing_zero() {
+    use glovetwin::record::{JointStateMsg, Recorder, SessionMetadata};
+    let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
+    let path = dir.path().join("norobot.mcap");
+    // A recording with joint states but no robot to rebuild (no metadata, no URDF).
+    let mut r =
+        Recorder::create(&path, &SessionMetadata::new(), &[]).unwrap_or_else(|e| panic!("{e}"));
+    for k in 0..10 {
+        r.joints(&JointStateMsg {
+            t: k as f64 * 0.01,
+            names: vec!["a".into()],
+            position: vec![0.1],
+            velocity: vec![0.0],
+            effort: vec![0.0],
+            target: vec![0.1],
+        })
+        .unwrap_or_else(|e| panic!("{e}"));
+    }
+    r.finish().unwrap_or_else(|e| panic!("{e}"));
+    let o = glovetwin(&["eval", &path.to_string_lossy()]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(out.contains("not scored"), "{out}");
+    assert!(!out.contains("0.0 / 0.0 mm"), "{out}");
+    assert!(
+        out.contains("warning: ") && out.contains("tool tracking not scored"),
+        "{out}"
+    );
+    let o = glovetwin(&["eval", &path.to_string_lossy(), "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&text(&o).0).unwrap_or_else(|e| panic!("{e}"));
+    assert!(v["sessions"][0]["tracking_rms"].is_null(), "{v}");
+}

@@ -419,7 +419,7 @@ fn eval_scores_recordings_in_parallel_and_reports_unreadable_ones() {
         report.grasp.max_hold
     );
     assert!(s.lift_height > 0.1);
-    assert!(s.tracking_rms > 0.0 && s.tracking_max < 0.02);
+    assert!(s.tracking_rms.is_some_and(|r| r > 0.0) && s.tracking_max.is_some_and(|m| m < 0.02));
     let glove = report
         .glove
         .as_ref()
@@ -427,7 +427,7 @@ fn eval_scores_recordings_in_parallel_and_reports_unreadable_ones() {
     assert!((s.hand_error_rms.unwrap_or(0.0) - glove.hand_position_rms).abs() < 1e-3);
     assert!((s.glove_rate.unwrap_or(0.0) - 200.0).abs() < 0.1);
     assert_eq!(s.glove_gaps, Some(0));
-    assert_eq!(s.joint_limit_hits, 0);
+    assert_eq!(s.joint_limit_hits, Some(0));
     assert!(scores[1].is_err());
     let direct = scores[2].as_ref().unwrap_or_else(|e| panic!("{e}"));
     assert!(direct.grasp_success && direct.hand_error_rms.is_none());

@@ -1,3 +1,133 @@
-//! Subcommands of the binary that have grown their own file.
+//! The command line: one file per subcommand (or group), the set-up they share in
+//! [`common`]. Each subcommand parses its own options, calls the library, and prints.
 
-pub mod live;
+pub mod common;
+pub mod demo;
+pub mod emulate;
+pub mod eval;
+pub mod glove;
+pub mod info;
+pub mod ports;
+pub mod recover;
+pub mod render_args;
+pub mod replay;
+pub mod robot;
+pub mod teleop;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// The `glovetwin` command line.
+#[derive(Parser)]
+#[command(
+    name = "glovetwin",
+    version,
+    about = "Digital twin of a glove-driven assistive robot arm"
+)]
+pub struct Cli {
+    /// Log filter, e.g. `info` or `glovetwin=debug` (also RUST_LOG).
+    #[arg(long, global = true, default_value = "warn")]
+    pub log: String,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Subcommand)]
+pub enum Command {
+    /// Scripted reach, grasp and lift of a ball; exit 0 when the grasp succeeds.
+    Demo(demo::DemoArgs),
+    /// Robot description tools.
+    #[command(subcommand)]
+    Robot(robot::RobotCommand),
+    /// Glove tools: estimator accuracy, offline estimation of logged streams, an emulator.
+    #[command(subcommand)]
+    Glove(glove::GloveCommand),
+    /// A short summary of a recording: duration, topics, message counts, robot, outcome.
+    Info(info::InfoArgs),
+    /// Rewrite a truncated or damaged recording as a well-formed file, keeping all it can read.
+    Recover(recover::RecoverArgs),
+    /// Replay a recording: its recorded states, or (`--resim`) a re-run from its raw glove input.
+    Replay(replay::ReplayArgs),
+    /// Score recordings: grasp, tracking, smoothness, limits, glove stream; many in parallel.
+    Eval(eval::EvalArgs),
+    /// Live teleoperation: a glove on a serial port drives the arm in real time.
+    Teleop(teleop::TeleopArgs),
+    /// List serial ports (USB vendor/product ids and names where the OS gives them).
+    Ports(ports::PortsArgs),
+}
+
+/// Runs a parsed command: its exit status, or the error to report.
+pub fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
+    let ok = |r: anyhow::Result<()>| r.map(|()| ExitCode::SUCCESS);
+    match command {
+        Command::Demo(args) => demo::run(args),
+        Command::Robot(command) => ok(robot::run(command)),
+        Command::Glove(command) => glove::run(command),
+        Command::Info(args) => ok(info::run(args)),
+        Command::Recover(args) => ok(recover::run(args)),
+        Command::Replay(args) => replay::run(args),
+        Command::Eval(args) => ok(eval::run(args)),
+        Command::Teleop(args) => teleop::run(args),
+        Command::Ports(args) => ok(ports::run(args)),
+    }
+}
+
+/// Logs to standard error, filtered by `RUST_LOG` or `--log`.
+pub fn init_logging(filter: &str) {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(filter));
+    tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .init();
+}
+
+/// The exit status for a command's result, with the error printed: its chain of causes, each
+/// said once (a cause already quoted in the message above it is not repeated).
+pub fn finish(result: anyhow::Result<ExitCode>) -> ExitCode {
+    match result {
+        Ok(code) => code,
+        // A closed pipe (`glovetwin glove estimate FILE | head`) is the reader's choice.
+        Err(e)
+            if e.downcast_ref::<std::io::Error>()
+                .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe) =>
+        {
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {}", error_chain(&e));
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn error_chain(e: &anyhow::Error) -> String {
+    let mut message = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if message.contains(&text) {
+            continue;
+        }
+        if !message.is_empty() {
+            message.push_str(": ");
+        }
+        message.push_str(&text);
+    }
+    message
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_cause_quoted_in_its_message_is_said_once() {
+        let io = std::io::Error::new(std::io::ErrorKind::NotFound, "No such file");
+        let e = anyhow::Error::new(io).context("cannot read x.toml: No such file");
+        assert_eq!(error_chain(&e), "cannot read x.toml: No such file");
+        let e = anyhow::anyhow!("inner").context("outer");
+        assert_eq!(error_chain(&e), "outer: inner");
+    }
+}

@@ -15,20 +15,48 @@ pub struct GripCalibration {
     pub closed: Vec<f64>,
 }
 
+/// Why readings cannot calibrate the grip.
+#[derive(Debug, PartialEq, thiserror::Error)]
+pub enum GripCalibrationError {
+    /// No readings of the open hand or of the fist.
+    #[error("no {what} readings")]
+    NoReadings {
+        /// `open-hand` or `fist`.
+        what: &'static str,
+    },
+    /// Readings with other channel counts or non-finite values.
+    #[error("{what} readings must all have {channels} finite channels")]
+    Channels {
+        /// `open-hand` or `fist`.
+        what: &'static str,
+        /// Channels of the first reading.
+        channels: usize,
+    },
+    /// Open hand and fist have different channel counts.
+    #[error("open-hand and fist readings have different channel counts")]
+    ChannelCounts,
+    /// A channel reads the same both ways.
+    #[error("a channel reads the same open and closed: it cannot measure grip")]
+    Flat,
+}
+
 impl GripCalibration {
     /// From recorded readings of the open hand and the fist (the per-user calibration):
     /// the mean of each channel.
-    pub fn from_readings(open: &[Vec<f64>], closed: &[Vec<f64>]) -> Result<Self, String> {
-        let mean = |rows: &[Vec<f64>], what: &str| -> Result<Vec<f64>, String> {
+    pub fn from_readings(
+        open: &[Vec<f64>],
+        closed: &[Vec<f64>],
+    ) -> Result<Self, GripCalibrationError> {
+        let mean = |rows: &[Vec<f64>], what: &'static str| {
             let n = rows
                 .first()
                 .map(Vec::len)
-                .ok_or_else(|| format!("no {what} readings"))?;
+                .ok_or(GripCalibrationError::NoReadings { what })?;
             if rows
                 .iter()
                 .any(|r| r.len() != n || r.iter().any(|v| !v.is_finite()))
             {
-                return Err(format!("{what} readings must all have {n} finite channels"));
+                return Err(GripCalibrationError::Channels { what, channels: n });
             }
             Ok((0..n)
                 .map(|i| rows.iter().map(|r| r[i]).sum::<f64>() / rows.len() as f64)
@@ -39,14 +67,14 @@ impl GripCalibration {
             closed: mean(closed, "fist")?,
         };
         if c.open.len() != c.closed.len() {
-            return Err("open-hand and fist readings have different channel counts".into());
+            return Err(GripCalibrationError::ChannelCounts);
         }
         if c.open
             .iter()
             .zip(&c.closed)
             .any(|(o, f)| (f - o).abs() < 1.0)
         {
-            return Err("a channel reads the same open and closed: it cannot measure grip".into());
+            return Err(GripCalibrationError::Flat);
         }
         Ok(c)
     }

@@ -13,7 +13,7 @@ mod seed;
 pub mod seed_firmware;
 
 pub use full::{FullEstimator, FullOptions};
-pub use grip::{GripCalibration, GripEstimate, GripEstimator};
+pub use grip::{GripCalibration, GripCalibrationError, GripEstimate, GripEstimator};
 pub use offline::estimate_offline;
 pub use seed::SeedEstimator;
 
@@ -66,7 +66,8 @@ pub trait Estimator: Send {
     fn update(&mut self, sample: &GloveSample) -> HandEstimate;
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, serde::Deserialize, clap::ValueEnum)]
+/// Which estimator turns glove samples into a hand pose.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum EstimatorKind {
     /// The 2010 firmware, faithfully: planar, dead bands, gravity leaks in under tilt.
@@ -75,7 +76,28 @@ pub enum EstimatorKind {
     Full,
 }
 
+/// A name that is not an estimator's.
+#[derive(Debug, thiserror::Error)]
+#[error("unknown estimator '{0}' (known: seed, full)")]
+pub struct UnknownEstimator(pub String);
+
+impl std::str::FromStr for EstimatorKind {
+    type Err = UnknownEstimator;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "seed" => Ok(Self::Seed),
+            "full" => Ok(Self::Full),
+            _ => Err(UnknownEstimator(s.to_string())),
+        }
+    }
+}
+
 impl EstimatorKind {
+    /// The names [`EstimatorKind::name`] gives, in declaration order.
+    pub const NAMES: &'static [&'static str] = &["seed", "full"];
+
+    /// A fresh estimator of this kind for `profile`.
     pub fn build(self, profile: &SensorProfile) -> Box<dyn Estimator> {
         match self {
             Self::Seed => Box::new(SeedEstimator::new(profile)),
@@ -83,6 +105,7 @@ impl EstimatorKind {
         }
     }
 
+    /// The estimator's name, as on the command line and in recordings.
     pub fn name(self) -> &'static str {
         match self {
             Self::Seed => "seed",

@@ -85,15 +85,42 @@ fn min_jerk(u: f64) -> (f64, f64, f64) {
     )
 }
 
+/// What is wrong with a hand motion.
+#[derive(Debug, PartialEq, thiserror::Error)]
+pub enum MotionError {
+    /// No keyframes at all.
+    #[error("motion '{motion}' has no keyframes")]
+    Empty {
+        /// The motion's name.
+        motion: String,
+    },
+    /// A value that is not finite.
+    #[error("keyframe '{label}' at {t} s: values must be finite")]
+    NotFinite {
+        /// The keyframe's label.
+        label: String,
+        /// Its time (s).
+        t: f64,
+    },
+    /// A keyframe earlier than the one before it.
+    #[error("keyframe '{label}': times must not decrease")]
+    Decreasing {
+        /// The keyframe's label.
+        label: String,
+    },
+}
+
 impl HandMotion {
     pub fn duration(&self) -> f64 {
         self.keyframes.last().map(|k| k.t).unwrap_or(0.0)
     }
 
     /// Checks times are finite and increasing, values finite.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), MotionError> {
         if self.keyframes.is_empty() {
-            return Err(format!("motion '{}' has no keyframes", self.name));
+            return Err(MotionError::Empty {
+                motion: self.name.clone(),
+            });
         }
         let mut last = f64::NEG_INFINITY;
         for k in &self.keyframes {
@@ -108,13 +135,15 @@ impl HandMotion {
                 k.grip,
             ];
             if values.iter().any(|v| !v.is_finite()) {
-                return Err(format!(
-                    "keyframe '{}' at {} s: values must be finite",
-                    k.label, k.t
-                ));
+                return Err(MotionError::NotFinite {
+                    label: k.label.clone(),
+                    t: k.t,
+                });
             }
             if k.t < last {
-                return Err(format!("keyframe '{}': times must not decrease", k.label));
+                return Err(MotionError::Decreasing {
+                    label: k.label.clone(),
+                });
             }
             last = k.t;
         }

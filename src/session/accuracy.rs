@@ -20,6 +20,28 @@ pub enum Mode {
     Offline,
 }
 
+/// A name that is not a [`Mode`]'s.
+#[derive(Debug, thiserror::Error)]
+#[error("unknown mode '{0}' (known: live, offline)")]
+pub struct UnknownMode(pub String);
+
+impl Mode {
+    /// The modes' names on the command line.
+    pub const NAMES: &'static [&'static str] = &["live", "offline"];
+}
+
+impl std::str::FromStr for Mode {
+    type Err = UnknownMode;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "live" => Ok(Self::Live),
+            "offline" => Ok(Self::Offline),
+            _ => Err(UnknownMode(s.to_string())),
+        }
+    }
+}
+
 #[derive(Clone, Debug, Serialize)]
 pub struct SessionScore {
     pub session: String,

@@ -10,6 +10,7 @@ use crate::record::{
     self, BallMsg, ContactsMsg, HandEstimateMsg, HandTruthMsg, JointStateMsg, Recording,
 };
 use crate::session::replay::{self, ReplayError};
+use crate::session::stats::{percentile, rms_max};
 use crate::world::{GraspEvent, GraspEventKind};
 
 #[derive(Clone, Debug, Default, Serialize)]
@@ -23,21 +24,23 @@ pub struct SessionScore {
     /// Longest time lifted ≥ 5 cm with every finger on the ball (s).
     pub hold_time: f64,
     pub drops: usize,
-    /// Tool target vs achieved tool position (m): RMS and max.
-    pub tracking_rms: f64,
-    pub tracking_max: f64,
+    /// Tool target vs achieved tool position (m): RMS and max. `None` when the robot could
+    /// not be rebuilt from the recording (the reason is in `warnings`): never a zero that was
+    /// not measured.
+    pub tracking_rms: Option<f64>,
+    pub tracking_max: Option<f64>,
     /// Estimated vs true hand position (m), where the session is synthetic.
     pub hand_error_rms: Option<f64>,
     pub hand_error_max: Option<f64>,
     /// Path length (m) and normalised jerk (dimensionless, lower is smoother) of hand and tool.
     pub hand_path: Option<f64>,
     pub hand_jerk: Option<f64>,
-    pub tool_path: f64,
-    pub tool_jerk: f64,
+    pub tool_path: Option<f64>,
+    pub tool_jerk: Option<f64>,
     /// Control ticks with an arm joint within 1 mrad of a limit, or any joint above 98 % of its
-    /// velocity limit.
-    pub joint_limit_hits: usize,
-    pub velocity_limit_hits: usize,
+    /// velocity limit (`None` without the robot, as the tracking).
+    pub joint_limit_hits: Option<usize>,
+    pub velocity_limit_hits: Option<usize>,
     /// Glove stream: mean rate (Hz), longest gap (s), gaps longer than twice the mean period.
     pub glove_rate: Option<f64>,
     pub glove_max_gap: Option<f64>,
@@ -68,16 +71,6 @@ fn normalised_jerk(t: &[f64], p: &[Vector3<f64>]) -> (f64, f64) {
     (
         length,
         (0.5 * integral * duration.powi(5) / (length * length)).sqrt(),
-    )
-}
-
-fn rms_max(errors: &[f64]) -> (f64, f64) {
-    if errors.is_empty() {
-        return (0.0, 0.0);
-    }
-    (
-        (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt(),
-        errors.iter().copied().fold(0.0, f64::max),
     )
 }
 
@@ -142,6 +135,7 @@ pub fn score(rec: &Recording) -> Result<SessionScore, ReplayError> {
                 .collect();
             let times: Vec<f64> = path.iter().map(|(t, _)| *t).collect();
             let tool: Vec<Vector3<f64>> = path.iter().map(|(_, p)| *p).collect();
+            let (mut limit_hits, mut velocity_hits) = (0, 0);
             for j in &joints {
                 // Arm joints only: fingers rest against their open stop by design.
                 let at_limit = j
@@ -155,11 +149,15 @@ pub fn score(rec: &Recording) -> Result<SessionScore, ReplayError> {
                     .iter()
                     .zip(&limits)
                     .any(|(v, l)| l.velocity > 0.0 && v.abs() > 0.98 * l.velocity);
-                s.joint_limit_hits += usize::from(at_limit);
-                s.velocity_limit_hits += usize::from(too_fast);
+                limit_hits += usize::from(at_limit);
+                velocity_hits += usize::from(too_fast);
             }
-            (s.tracking_rms, s.tracking_max) = rms_max(&errors);
-            (s.tool_path, s.tool_jerk) = normalised_jerk(&times, &tool);
+            s.joint_limit_hits = Some(limit_hits);
+            s.velocity_limit_hits = Some(velocity_hits);
+            let (rms, max) = rms_max(&errors);
+            (s.tracking_rms, s.tracking_max) = (Some(rms), Some(max));
+            let (length, jerk) = normalised_jerk(&times, &tool);
+            (s.tool_path, s.tool_jerk) = (Some(length), Some(jerk));
         }
         Err(e) => s.warnings.push(format!("tool tracking not scored: {e}")),
     }
@@ -191,9 +189,11 @@ pub fn score(rec: &Recording) -> Result<SessionScore, ReplayError> {
         .filter(|v| *v > 0.0)
         .collect();
     if !lat.is_empty() {
-        lat.sort_by(f64::total_cmp);
-        let at = |p: f64| lat[((lat.len() - 1) as f64 * p).round() as usize];
-        s.latency_us = Some([at(0.5), at(0.99), lat[lat.len() - 1]]);
+        s.latency_us = Some([
+            percentile(&mut lat, 50.0),
+            percentile(&mut lat, 99.0),
+            percentile(&mut lat, 100.0),
+        ]);
     }
     let raw: Vec<RawSample> = rec.json(record::topics_names::GLOVE_RAW)?;
     if raw.len() > 1 {
@@ -248,15 +248,9 @@ pub fn tool_targets(rec: &Recording) -> Vec<Vector3<f64>> {
         .collect()
 }
 
-/// Scores many files in parallel; a file that cannot be read gets a score with its error.
-pub fn score_files(paths: &[std::path::PathBuf]) -> Vec<Result<SessionScore, String>> {
-    paths
-        .par_iter()
-        .map(|p| {
-            let rec = record::read(p).map_err(|e| e.to_string())?;
-            score(&rec).map_err(|e| e.to_string())
-        })
-        .collect()
+/// Scores many files in parallel; a file that cannot be read gets its error (which names it).
+pub fn score_files(paths: &[std::path::PathBuf]) -> Vec<Result<SessionScore, ReplayError>> {
+    paths.par_iter().map(|p| score(&record::read(p)?)).collect()
 }
 
 /// Aggregate over scored sessions.
@@ -268,11 +262,13 @@ pub struct Aggregate {
     pub mean_time_to_grasp: Option<f64>,
     pub mean_hold_time: f64,
     pub drops: usize,
-    pub mean_tracking_rms: f64,
-    pub worst_tracking: f64,
+    /// Over the sessions whose tracking was scored; `None` when none was.
+    pub mean_tracking_rms: Option<f64>,
+    pub worst_tracking: Option<f64>,
 }
 
-pub fn aggregate(scores: &[Result<SessionScore, String>]) -> Aggregate {
+/// Sums and means over the sessions that could be read.
+pub fn aggregate(scores: &[Result<SessionScore, ReplayError>]) -> Aggregate {
     let ok: Vec<&SessionScore> = scores.iter().filter_map(|s| s.as_ref().ok()).collect();
     let n = ok.len().max(1) as f64;
     let ttg: Vec<f64> = ok.iter().filter_map(|s| s.time_to_grasp).collect();
@@ -287,13 +283,18 @@ pub fn aggregate(scores: &[Result<SessionScore, String>]) -> Aggregate {
         },
         mean_hold_time: ok.iter().map(|s| s.hold_time).sum::<f64>() / n,
         drops: ok.iter().map(|s| s.drops).sum(),
-        mean_tracking_rms: ok.iter().map(|s| s.tracking_rms).sum::<f64>() / n,
-        worst_tracking: ok.iter().map(|s| s.tracking_max).fold(0.0, f64::max),
+        mean_tracking_rms: mean(ok.iter().filter_map(|s| s.tracking_rms)),
+        worst_tracking: ok.iter().filter_map(|s| s.tracking_max).reduce(f64::max),
     }
 }
 
-/// The Markdown table of `glovetwin eval`.
-pub fn markdown(scores: &[Result<SessionScore, String>], agg: &Aggregate) -> String {
+fn mean(values: impl Iterator<Item = f64>) -> Option<f64> {
+    let (sum, n) = values.fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
+    (n > 0).then(|| sum / n as f64)
+}
+
+/// The Markdown table of `glovetwin eval`, then the warnings of each session.
+pub fn markdown(scores: &[Result<SessionScore, ReplayError>], agg: &Aggregate) -> String {
     let opt = |v: Option<f64>, scale: f64, unit: &str| {
         v.map(|x| format!("{:.1}{unit}", x * scale))
             .unwrap_or_else(|| "–".into())
@@ -304,36 +305,51 @@ pub fn markdown(scores: &[Result<SessionScore, String>], agg: &Aggregate) -> Str
     for s in scores {
         match s {
             Ok(s) => out.push_str(&format!(
-                "| {} | {} | {} | {:.1} cm | {:.2} s | {} | {:.1} / {:.1} mm | {} | {:.0} | {} / {} | {} / {} | {} |\n",
-                std::path::Path::new(&s.file).file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default(),
+                "| {} | {} | {} | {:.1} cm | {:.2} s | {} | {} | {} | {} | {} | {} / {} | {} |\n",
+                std::path::Path::new(&s.file)
+                    .file_name()
+                    .map(|f| f.to_string_lossy().into_owned())
+                    .unwrap_or_default(),
                 if s.grasp_success { "yes" } else { "no" },
                 opt(s.time_to_grasp, 1.0, " s"),
                 s.lift_height * 100.0,
                 s.hold_time,
                 s.drops,
-                s.tracking_rms * 1e3,
-                s.tracking_max * 1e3,
+                match (s.tracking_rms, s.tracking_max) {
+                    (Some(rms), Some(max)) => format!("{:.1} / {:.1} mm", rms * 1e3, max * 1e3),
+                    _ => "not scored: no robot (see warnings)".into(),
+                },
                 opt(s.hand_error_rms, 1e3, " mm"),
-                s.tool_jerk,
-                s.joint_limit_hits,
-                s.velocity_limit_hits,
+                s.tool_jerk
+                    .map_or_else(|| "–".into(), |j| format!("{j:.0}")),
+                match (s.joint_limit_hits, s.velocity_limit_hits) {
+                    (Some(p), Some(v)) => format!("{p} / {v}"),
+                    _ => "–".into(),
+                },
                 opt(s.glove_rate, 1.0, " Hz"),
                 opt(s.glove_max_gap, 1e3, " ms"),
-                s.latency_us.map(|l| format!("{:.0} / {:.0} µs", l[0], l[1])).unwrap_or_else(|| "–".into()),
+                s.latency_us
+                    .map(|l| format!("{:.0} / {:.0} µs", l[0], l[1]))
+                    .unwrap_or_else(|| "–".into()),
             )),
             Err(e) => out.push_str(&format!("| {e} | error | | | | | | | | | | |\n")),
         }
     }
     out.push_str(&format!(
-        "\n{} sessions ({} unreadable): grasp success {:.0} %, mean time to grasp {}, mean hold {:.2} s, {} drops, tool tracking RMS {:.1} mm (worst {:.1} mm)\n",
+        "\n{} sessions ({} unreadable): grasp success {:.0} %, mean time to grasp {}, mean hold {:.2} s, {} drops, tool tracking RMS {} (worst {})\n",
         agg.sessions,
         agg.failed_to_read,
         agg.grasp_success_rate * 100.0,
         opt(agg.mean_time_to_grasp, 1.0, " s"),
         agg.mean_hold_time,
         agg.drops,
-        agg.mean_tracking_rms * 1e3,
-        agg.worst_tracking * 1e3
+        opt(agg.mean_tracking_rms, 1e3, " mm"),
+        opt(agg.worst_tracking, 1e3, " mm"),
     ));
+    for s in scores.iter().filter_map(|s| s.as_ref().ok()) {
+        for w in &s.warnings {
+            out.push_str(&format!("warning: {}: {w}\n", s.file));
+        }
+    }
     out
 }

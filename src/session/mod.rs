@@ -11,3 +11,4 @@ pub mod placement;
 pub mod plot;
 pub mod replay;
 pub mod scene_geometry;
+pub mod stats;

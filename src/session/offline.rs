@@ -115,27 +115,75 @@ pub struct TruthRow {
     pub yaw_deg: f64,
 }
 
+/// What is wrong with a truth file.
+#[derive(Debug, thiserror::Error)]
+pub enum TruthError {
+    /// The file could not be read.
+    #[error("{origin}: {source}")]
+    Io {
+        /// The file.
+        origin: String,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A row has too few fields.
+    #[error("{origin}:{line}: {fields} fields, expected at least 6")]
+    Fields {
+        /// The file.
+        origin: String,
+        /// 1-based line number.
+        line: usize,
+        /// Fields found.
+        fields: usize,
+    },
+    /// A field is not a number.
+    #[error("{origin}:{line}: field {field} '{text}': {source}")]
+    Number {
+        /// The file.
+        origin: String,
+        /// 1-based line number.
+        line: usize,
+        /// 1-based field number.
+        field: usize,
+        /// The field as written.
+        text: String,
+        /// Why it is not a number.
+        #[source]
+        source: std::num::ParseFloatError,
+    },
+}
+
 /// Reads `t_s,segment,x_m,y_m,z_m,yaw_deg,...` rows.
-pub fn read_truth(reader: impl BufRead, origin: &str) -> Result<Vec<TruthRow>, String> {
+pub fn read_truth(reader: impl BufRead, origin: &str) -> Result<Vec<TruthRow>, TruthError> {
     let mut out = Vec::new();
     for (i, line) in reader.lines().enumerate() {
-        let line = line.map_err(|e| format!("{origin}: {e}"))?;
+        let line = line.map_err(|source| TruthError::Io {
+            origin: origin.to_string(),
+            source,
+        })?;
         let line = line.trim();
         if i == 0 || line.is_empty() || line.starts_with('#') {
             continue;
         }
         let f: Vec<&str> = line.split(',').collect();
         if f.len() < 6 {
-            return Err(format!(
-                "{origin}:{}: {} fields, expected at least 6",
-                i + 1,
-                f.len()
-            ));
+            return Err(TruthError::Fields {
+                origin: origin.to_string(),
+                line: i + 1,
+                fields: f.len(),
+            });
         }
         let num = |k: usize| {
             f[k].trim()
                 .parse::<f64>()
-                .map_err(|e| format!("{origin}:{}: field {} '{}': {e}", i + 1, k + 1, f[k]))
+                .map_err(|source| TruthError::Number {
+                    origin: origin.to_string(),
+                    line: i + 1,
+                    field: k + 1,
+                    text: f[k].to_string(),
+                    source,
+                })
         };
         out.push(TruthRow {
             t: num(0)?,

@@ -1,0 +1,225 @@
+//! Set-up that several subcommands share: the robot, the scene, the scenario, the sensor
+//! profile, the Ctrl-C flag, where a session is recorded, and the parsers of list arguments.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+
+use glovetwin::glove::SensorProfile;
+use glovetwin::robot::Robot;
+use glovetwin::scenario::Scenario;
+use glovetwin::world::SceneConfig;
+
+/// Which robot a session drives: the embedded assist6, or a URDF with its config.
+#[derive(Args, Clone, Debug, Default)]
+pub struct RobotArgs {
+    /// URDF of another robot (default: the embedded assist6).
+    #[arg(long)]
+    pub robot: Option<PathBuf>,
+    /// Robot config (TOML) for --robot (default: NAME.toml beside the URDF).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Directories holding `package://` packages.
+    #[arg(long = "package-path")]
+    pub package_paths: Vec<PathBuf>,
+}
+
+impl RobotArgs {
+    /// Loads and validates the robot. A URDF without a config beside it is told how to get one.
+    pub fn load(&self) -> Result<Robot> {
+        match (&self.robot, &self.config) {
+            (None, None) => Ok(Robot::default_arm()?),
+            (Some(urdf), None) if !urdf.with_extension("toml").exists() => {
+                let wanted = urdf.with_extension("toml");
+                bail!(
+                    "no robot config for {}: looked for {} beside it. A config says what a URDF \
+                     cannot: base_link, tool_link, arm_joints, finger_joints, home and [gripper] \
+                     open/closed (see robots/assist6/assist6.toml and the README's \"Robot config\"); \
+                     write one there or give --config FILE",
+                    urdf.display(),
+                    wanted.display()
+                )
+            }
+            (urdf, config) => Ok(Robot::load(
+                urdf.as_deref(),
+                config.as_deref(),
+                &self.package_paths,
+            )?),
+        }
+    }
+}
+
+/// The scene in `path` (TOML of [`SceneConfig`]), or the default scene.
+pub fn load_scene(path: Option<&Path>) -> Result<SceneConfig> {
+    let Some(path) = path else {
+        return Ok(SceneConfig::default());
+    };
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    toml::from_str(&text).with_context(|| format!("scene {}", path.display()))
+}
+
+/// The scenario in `path`, or the embedded reach-grasp-lift.
+pub fn load_scenario(path: Option<&Path>) -> Result<Scenario> {
+    Ok(match path {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("cannot read {}", path.display()))?;
+            Scenario::from_toml(&text, &path.display().to_string())?
+        }
+        None => Scenario::default_scenario()?,
+    })
+}
+
+/// The built-in sensor profile called `name`.
+pub fn profile(name: &str) -> Result<SensorProfile> {
+    SensorProfile::by_name(name).with_context(|| {
+        format!(
+            "unknown profile '{name}' (known: {})",
+            SensorProfile::NAMES.join(", ")
+        )
+    })
+}
+
+/// A flag that Ctrl-C sets: sessions end at their next tick and finish their recording.
+pub fn stop_flag() -> Arc<AtomicBool> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    if let Err(e) = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed)) {
+        eprintln!("warning: Ctrl-C will not finish the session cleanly: {e}");
+    }
+    stop
+}
+
+/// Where a session of `kind` is recorded: `--record PATH`, nothing with `--no-record`, else
+/// `recordings/<UTC time>-<kind>.mcap` (or under `GLOVETWIN_RECORDINGS`).
+pub fn recording_path(record: Option<&Path>, no_record: bool, kind: &str) -> Option<PathBuf> {
+    if no_record {
+        return None;
+    }
+    Some(record.map_or_else(|| default_recording_path(kind), Path::to_path_buf))
+}
+
+fn default_recording_path(kind: &str) -> PathBuf {
+    let dir = std::env::var_os("GLOVETWIN_RECORDINGS")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("recordings"));
+    let stamp = humantime::format_rfc3339_millis(std::time::SystemTime::now())
+        .to_string()
+        .replace([':', '-'], "")
+        .replace('.', "-");
+    dir.join(format!("{stamp}-{kind}.mcap"))
+}
+
+/// The command line as typed, for a recording's metadata.
+pub fn command_line() -> String {
+    std::env::args().collect::<Vec<_>>().join(" ")
+}
+
+/// A clap parser for a library enum that has `NAMES` and `FromStr`: the possible values are
+/// listed in `--help` and in errors, and the library needs no clap.
+pub fn named<T>(names: &'static [&'static str]) -> impl clap::builder::TypedValueParser<Value = T>
+where
+    T: std::str::FromStr + Clone + Send + Sync + 'static,
+    T::Err: std::error::Error + Send + Sync + 'static,
+{
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(names).try_map(|s| s.parse::<T>())
+}
+
+/// A comma-separated list of numbers as one argument (`--fk -0.5,0,1`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Numbers(pub Vec<f64>);
+
+/// [`parse_list`] as a [`Numbers`] argument.
+pub fn parse_numbers(s: &str) -> Result<Numbers, String> {
+    parse_list(s).map(Numbers)
+}
+
+/// Comma-separated finite numbers; a leading minus is a number, not a flag (the flags that
+/// take lists set `allow_hyphen_values`).
+pub fn parse_list(s: &str) -> Result<Vec<f64>, String> {
+    s.split(',')
+        .map(|p| {
+            let v = p
+                .trim()
+                .parse::<f64>()
+                .map_err(|e| format!("'{}' in '{s}': {e}", p.trim()))?;
+            if v.is_finite() {
+                Ok(v)
+            } else {
+                Err(format!("'{s}': values must be finite"))
+            }
+        })
+        .collect()
+}
+
+fn parse_array<const N: usize>(s: &str, what: &str) -> Result<[f64; N], String> {
+    let v = parse_list(s)?;
+    <[f64; N]>::try_from(v.as_slice()).map_err(|_| format!("expected {what}, got '{s}'"))
+}
+
+/// `x,y,z` in metres.
+pub fn parse_vec3(s: &str) -> Result<[f64; 3], String> {
+    parse_array(s, "x,y,z")
+}
+
+/// `X,Y` in metres.
+pub fn parse_xy(s: &str) -> Result<[f64; 2], String> {
+    parse_array(s, "X,Y")
+}
+
+/// `WIDTHxHEIGHT`, each 1 to 8192.
+pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("'{s}' is not WIDTHxHEIGHT (e.g. 1280x720)"))?;
+    let n = |v: &str| match v.trim().parse::<u32>() {
+        Ok(n) if (1..=8192).contains(&n) => Ok(n),
+        Ok(_) => Err(format!("'{s}': sizes go from 1 to 8192")),
+        Err(e) => Err(format!("'{s}': {e}")),
+    };
+    Ok((n(w)?, n(h)?))
+}
+
+/// `KEY=VALUE`.
+pub fn parse_param(s: &str) -> Result<(String, String), String> {
+    s.split_once('=')
+        .map(|(k, v)| (k.trim().to_string(), v.trim().to_string()))
+        .filter(|(k, _)| !k.is_empty())
+        .ok_or_else(|| format!("expected KEY=VALUE, got '{s}'"))
+}
+
+/// A positive, finite number, or an error naming the flag.
+pub fn positive(value: f64, flag: &str, unit: &str) -> Result<f64> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        bail!("{flag} must be a positive number{unit}, not {value}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lists_take_negative_numbers_and_refuse_non_finite_ones() {
+        assert_eq!(parse_vec3("-0.5,0,1e-3"), Ok([-0.5, 0.0, 1e-3]));
+        assert_eq!(parse_xy("-0.1,-0.2"), Ok([-0.1, -0.2]));
+        assert!(parse_vec3("1,2").is_err());
+        assert!(parse_xy("nan,1").is_err());
+        assert!(parse_list("1,,2").is_err());
+    }
+
+    #[test]
+    fn sizes_are_bounded() {
+        assert_eq!(parse_size("640x480"), Ok((640, 480)));
+        assert!(parse_size("0x480").is_err());
+        assert!(parse_size("9000x10").is_err());
+        assert!(parse_size("640").is_err());
+    }
+}

@@ -1,0 +1,211 @@
+//! `glovetwin demo`: a synthetic glove's hand (or the script itself) reaches, grasps and lifts
+//! the ball; exit 0 when the grasp succeeds.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Result, bail};
+use clap::Args;
+
+use glovetwin::estimate::EstimatorKind;
+use glovetwin::record;
+use glovetwin::session::{demo, frames, placement};
+
+use super::common::{self, RobotArgs, named, parse_xy};
+use super::render_args::{RenderArgs, print_frames};
+
+/// `glovetwin demo` options.
+#[derive(Args)]
+pub struct DemoArgs {
+    /// Randomise the ball's place within the reachable part of the table.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Ball place on the table, `X,Y` in metres (world frame).
+    #[arg(long, value_parser = parse_xy, allow_hyphen_values = true, conflicts_with = "seed")]
+    ball: Option<[f64; 2]>,
+    #[command(flatten)]
+    robot: RobotArgs,
+    /// Scene settings (TOML: physics rate, table, ball, mount).
+    #[arg(long)]
+    scene: Option<PathBuf>,
+    /// Scenario (TOML waypoints) instead of the embedded reach-grasp-lift.
+    #[arg(long)]
+    scenario: Option<PathBuf>,
+    /// Never close the gripper (a negative check: there must be no grasp).
+    #[arg(long)]
+    no_close: bool,
+    /// Control-loop rate (Hz).
+    #[arg(long, default_value_t = 100.0)]
+    control_hz: f64,
+    /// Drive the arm straight from the scenario's tool targets, without the glove.
+    #[arg(long)]
+    direct: bool,
+    /// Estimator turning the glove's readings into a hand pose.
+    #[arg(long, default_value = "full", value_parser = named::<EstimatorKind>(EstimatorKind::NAMES))]
+    estimator: EstimatorKind,
+    /// Sensor profile of the synthetic glove (seed2010, imu6).
+    #[arg(long, default_value = "imu6")]
+    profile: String,
+    /// Seed of the glove's sensor noise (default: --seed, or 0).
+    #[arg(long)]
+    noise_seed: Option<u64>,
+    /// A noise-free glove (quantisation only).
+    #[arg(long)]
+    no_noise: bool,
+    /// Translation scale of the teleop mapping (tool displacement per hand displacement).
+    #[arg(long, default_value_t = 1.0)]
+    scale: f64,
+    /// Print the outcome as JSON.
+    #[arg(long)]
+    json: bool,
+    /// Record the session here (default: recordings/<UTC time>-demo.mcap, or the directory in
+    /// GLOVETWIN_RECORDINGS).
+    #[arg(long, conflicts_with = "no_record")]
+    record: Option<PathBuf>,
+    /// Do not record the session.
+    #[arg(long)]
+    no_record: bool,
+    /// Run paced against the wall clock (1 = real time), as a live session would.
+    #[arg(long)]
+    pace: Option<f64>,
+    /// Add the rendered frames (at --fps, --size) to the session's recording on /camera/image.
+    #[arg(long, conflicts_with = "no_record")]
+    images: bool,
+    #[command(flatten)]
+    render: RenderArgs,
+}
+
+/// Runs the demo; exit 0 on a successful grasp in a sane world, 1 otherwise.
+pub fn run(args: DemoArgs) -> Result<ExitCode> {
+    let robot = args.robot.load()?;
+    let scenario = common::load_scenario(args.scenario.as_deref())?;
+    let scenario = if args.no_close {
+        scenario.never_closing()
+    } else {
+        scenario
+    };
+    let mut options = demo::DemoOptions::new(scenario);
+    options.control_hz = args.control_hz;
+    if !args.direct {
+        let profile = common::profile(&args.profile)?;
+        let scale = common::positive(args.scale, "--scale", "")?;
+        let seed = args.noise_seed.or(args.seed).unwrap_or(0);
+        let mut glove = demo::GloveInput::new(profile, args.estimator, seed);
+        glove.noise = !args.no_noise;
+        glove.mapping.translation_scale = scale;
+        options.input = demo::DemoInput::Glove(Box::new(glove));
+    }
+    options.scene = common::load_scene(args.scene.as_deref())?;
+    if let Some(seed) = args.seed {
+        options.scene.ball.position = placement::random_ball_place(&options.scene, seed);
+    }
+    if let Some(xy) = args.ball {
+        options.scene.ball.position = xy;
+    }
+    // Rendering works from the recording: without one, record to a temporary file.
+    let render = args.render.wanted() || args.images;
+    let scratch = if args.no_record && render {
+        Some(tempfile::Builder::new().suffix(".mcap").tempfile()?)
+    } else {
+        None
+    };
+    options.record = match &scratch {
+        Some(tmp) => Some(tmp.path().to_path_buf()),
+        None => common::recording_path(args.record.as_deref(), args.no_record, "demo"),
+    };
+    options.pace = args.pace;
+    options.stop = Some(common::stop_flag());
+    options.metadata.set("command_line", common::command_line());
+    options.metadata.set(
+        "ball_seed",
+        args.seed.map(|s| s.to_string()).unwrap_or_default(),
+    );
+    let report = demo::run(robot, &options)?;
+    if report.interrupted {
+        eprintln!(
+            "interrupted at {:.2} s; the recording is complete up to there",
+            report.sim_time
+        );
+    }
+    if let Some(e) = &report.recording_error {
+        eprintln!("warning: recording failed: {e}");
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print_report(&report);
+    }
+    if render {
+        let Some(path) = &options.record else {
+            bail!("rendering needs the session's recording");
+        };
+        let rec = record::read(path)?;
+        let into = args.images.then(|| path.clone());
+        let r = frames::render_recording(&rec, &args.render.options(into))?;
+        print_frames(&r);
+    }
+    Ok(if report.grasp.success && report.world_sane {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
+}
+
+fn print_report(r: &demo::DemoReport) {
+    let g = &r.grasp;
+    println!("glovetwin demo: {} on {}", r.scenario, r.robot);
+    let [x, y, z] = r.ball_start;
+    println!("  ball start     ({x:.3}, {y:.3}, {z:.3}) m");
+    let [x, y, z] = r.ball_end;
+    println!("  ball end       ({x:.3}, {y:.3}, {z:.3}) m");
+    for e in &g.events {
+        println!(
+            "  {:>7.3} s  {:<9} lift {:+.3} m",
+            e.t,
+            format!("{:?}", e.kind).to_lowercase(),
+            e.lift
+        );
+    }
+    println!("  grasp success  {}", if g.success { "yes" } else { "NO" });
+    println!("  lift height    {:.3} m (max, while grasped)", g.max_lift);
+    println!("  hold time      {:.2} s (longest)", g.max_hold);
+    println!("  drops          {}", g.drops);
+    println!(
+        "  IK             {} of {} ticks unreachable, closest-pose error up to {:.1} mm; tracking error up to {:.1} mm",
+        r.ik_unreachable_ticks,
+        r.control_ticks,
+        r.max_ik_position_error * 1e3,
+        r.max_tracking_error * 1e3
+    );
+    if let Some(gl) = &r.glove {
+        println!(
+            "  glove          {} profile, {} estimator, {} samples",
+            gl.profile, gl.estimator, gl.samples
+        );
+        println!(
+            "  hand tracking  position RMS {:.1} mm (max {:.1}), orientation RMS {:.2}° (max {:.2}°)",
+            gl.hand_position_rms * 1e3,
+            gl.hand_position_max * 1e3,
+            gl.hand_orientation_rms_deg,
+            gl.hand_orientation_max_deg
+        );
+        println!(
+            "  tool target    {:.1} mm RMS from the scripted target (max {:.1}); {} ticks clamped to the workspace",
+            gl.target_error_rms * 1e3,
+            gl.target_error_max * 1e3,
+            gl.clamped_ticks
+        );
+    }
+    let world = if r.world_sane {
+        "stable (all bodies finite and bounded)"
+    } else {
+        "UNSTABLE"
+    };
+    println!("  world          {world}");
+    println!(
+        "  sim time       {:.2} s at {} Hz physics / {} Hz control ({} steps)",
+        r.sim_time, r.physics_hz, r.control_hz, r.physics_steps
+    );
+    println!("  wall time      {:.3} s", r.wall_time);
+    println!("  real-time      {:.1}x", r.real_time_factor);
+}

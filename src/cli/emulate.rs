@@ -1,0 +1,149 @@
+//! `glovetwin glove emulate`: a synthetic glove played onto a serial port or a fresh
+//! pseudo-terminal, in real time, in either wire format.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::atomic::Ordering;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use serialport::SerialPort;
+
+use glovetwin::estimate::EstimatorKind;
+use glovetwin::robot::Robot;
+use glovetwin::serial::emulate::{self, WireFormat};
+use glovetwin::session::demo;
+
+use super::common;
+use super::teleop::profile_for;
+
+/// `glovetwin glove emulate` options.
+#[derive(Args)]
+pub struct EmulateArgs {
+    /// What to send.
+    #[arg(long, value_enum, default_value_t = WireFormat::Raw)]
+    format: WireFormat,
+    /// Scenario TOML the hand performs (default: the demo's reach-grasp-lift).
+    #[arg(long)]
+    scenario: Option<PathBuf>,
+    /// Sensor profile (default: seed2010 for seed, imu6 for raw).
+    #[arg(long)]
+    profile: Option<String>,
+    /// Seed of the sensor noise.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    #[arg(long)]
+    no_noise: bool,
+    /// Write to this serial port.
+    #[arg(long, conflicts_with = "pty")]
+    port: Option<String>,
+    /// Make a pseudo-terminal and print the path to give `teleop --port`.
+    #[arg(long)]
+    pty: bool,
+    /// With --pty: also make this symbolic link to it (a stable name across restarts). An
+    /// existing link there is replaced; any other file is left alone and is an error.
+    #[arg(long, requires = "pty")]
+    link: Option<PathBuf>,
+    /// Baud rate paced (default: 9600 for seed, 115200 for raw).
+    #[arg(long)]
+    baud: Option<u32>,
+    /// What a seed-format glove prints: its 2010 firmware's estimate, or the true pose.
+    #[arg(long, value_enum, default_value_t = emulate::SeedSource::Firmware)]
+    seed_source: emulate::SeedSource,
+    /// Seconds of rest before the motion (calibration).
+    #[arg(long, default_value_t = 3.0)]
+    rest: f64,
+    /// Wait this long after the port is ready before sending (s), so a receiver can open it.
+    #[arg(long, default_value_t = 0.0)]
+    delay: f64,
+}
+
+/// Plays the glove until its session ends or Ctrl-C.
+pub fn run(args: EmulateArgs) -> Result<ExitCode> {
+    let robot = Robot::default_arm()?;
+    let scenario = common::load_scenario(args.scenario.as_deref())?;
+    let profile = profile_for(args.profile.as_deref(), args.format)?;
+    let baud = args.baud.unwrap_or(args.format.default_baud());
+    if baud == 0 {
+        bail!("--baud must be positive");
+    }
+    if !(args.rest.is_finite() && args.rest >= 0.0) {
+        bail!("--rest must be a non-negative number of seconds");
+    }
+    let options = demo::DemoOptions::new(scenario);
+    let mut glove = demo::GloveInput::new(profile, EstimatorKind::Full, args.seed);
+    glove.noise = !args.no_noise;
+    glove.rest = args.rest;
+    let session = demo::glove_session(&robot, &options, &glove);
+    let lines = emulate::lines_from(&session, args.format, baud, args.seed_source);
+    let stop = common::stop_flag();
+    let mut port = open_port(&args, baud)?;
+    let _ = std::io::stdout().flush();
+    eprintln!(
+        "emulating a {} glove ({:?} format, {baud} baud): {} lines over {:.1} s; Ctrl-C stops",
+        session.profile.name,
+        args.format,
+        lines.len(),
+        lines.last().map_or(0.0, |l| l.t)
+    );
+    if args.delay > 0.0 && args.delay.is_finite() {
+        std::thread::sleep(Duration::from_secs_f64(args.delay));
+    }
+    let report = emulate::play(&lines, &mut port, baud, Instant::now(), &|| {
+        stop.load(Ordering::Relaxed)
+    });
+    eprintln!(
+        "sent {} lines ({} bytes) in {:.1} s; {} not taken (nobody reading)",
+        report.lines, report.bytes, report.seconds, report.not_taken
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The port to write to: a named one, or the master side of a new pseudo-terminal whose slave
+/// path is printed on standard output.
+fn open_port(args: &EmulateArgs, baud: u32) -> Result<Box<dyn SerialPort>> {
+    match (&args.port, args.pty) {
+        (Some(path), _) => Ok(serialport::new(path.as_str(), baud)
+            .timeout(Duration::from_millis(10))
+            .open()
+            .with_context(|| format!("cannot open {path}"))?),
+        (None, true) => {
+            let (mut master, slave) =
+                serialport::TTYPort::pair().context("cannot make a pseudo-terminal")?;
+            let name = slave.name().context("the pseudo-terminal has no path")?;
+            // The receiver opens the path itself; nobody reading drops lines, as a glove
+            // streaming into nothing would.
+            drop(slave);
+            master.set_timeout(Duration::from_millis(10))?;
+            match &args.link {
+                Some(link) => {
+                    make_link(Path::new(&name), link)?;
+                    println!("{name} (linked from {})", link.display());
+                }
+                None => println!("{name}"),
+            }
+            Ok(Box::new(master))
+        }
+        (None, false) => bail!("give --port PATH or --pty"),
+    }
+}
+
+/// Points `link` at `target`: made beside it and renamed into place, so a reader never sees
+/// it missing; refuses to replace anything but a symbolic link.
+fn make_link(target: &Path, link: &Path) -> Result<()> {
+    if let Ok(meta) = std::fs::symlink_metadata(link)
+        && !meta.file_type().is_symlink()
+    {
+        bail!(
+            "--link {}: a file that is not a symbolic link is there; not replacing it",
+            link.display()
+        );
+    }
+    let tmp = link.with_extension("glovetwin-new");
+    let _ = std::fs::remove_file(&tmp);
+    std::os::unix::fs::symlink(target, &tmp)
+        .with_context(|| format!("cannot link {}", tmp.display()))?;
+    std::fs::rename(&tmp, link).with_context(|| format!("cannot link {}", link.display()))
+}

@@ -1,0 +1,159 @@
+//! `glovetwin glove accuracy|estimate|emulate`: the estimators on synthetic sessions, on a
+//! logged raw stream, and a synthetic glove played onto a serial port.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Subcommand};
+
+use glovetwin::estimate::EstimatorKind;
+use glovetwin::glove::read_raw_stream;
+use glovetwin::session::accuracy::{self, Mode};
+use glovetwin::session::offline;
+
+use super::common::{self, named};
+
+/// Glove tools.
+#[derive(Subcommand)]
+pub enum GloveCommand {
+    /// Estimator accuracy on synthetic sessions (reaches, turns, tilts, rest, motion), for each
+    /// sensor profile and estimator, side by side.
+    Accuracy(AccuracyArgs),
+    /// Estimate hand poses from a logged raw glove stream (CSV).
+    Estimate(EstimateArgs),
+    /// Play a synthetic glove onto a serial port or a fresh pseudo-terminal, in real time.
+    Emulate(super::emulate::EmulateArgs),
+}
+
+/// `glovetwin glove accuracy` options.
+#[derive(Args)]
+pub struct AccuracyArgs {
+    /// Seed of the sensor noise.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Noise-free sensors (quantisation only).
+    #[arg(long)]
+    no_noise: bool,
+    /// Also list every session, not only the summary.
+    #[arg(long)]
+    sessions: bool,
+    #[arg(long)]
+    json: bool,
+}
+
+/// `glovetwin glove estimate` options.
+#[derive(Args)]
+pub struct EstimateArgs {
+    /// Raw stream: the 2010 fixture format or glovetwin's own.
+    file: PathBuf,
+    /// Sensor profile (default: the one the file names).
+    #[arg(long)]
+    profile: Option<String>,
+    #[arg(long, default_value = "full", value_parser = named::<EstimatorKind>(EstimatorKind::NAMES))]
+    estimator: EstimatorKind,
+    /// Causal, sample by sample (`live`), or using the whole stream (`offline`, `full` only).
+    #[arg(long, default_value = "live", value_parser = named::<Mode>(Mode::NAMES))]
+    mode: Mode,
+    /// Where to write the poses (CSV); default: standard output.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// With `--estimator seed`: write the lines the 2010 firmware would have printed.
+    #[arg(long)]
+    serial_out: Option<PathBuf>,
+    /// A truth file (`t_s,segment,x_m,y_m,z_m,yaw_deg,...`) to report the errors against.
+    #[arg(long)]
+    truth: Option<PathBuf>,
+}
+
+/// Runs a glove subcommand.
+pub fn run(command: GloveCommand) -> Result<std::process::ExitCode> {
+    match command {
+        GloveCommand::Accuracy(args) => accuracy(args)?,
+        GloveCommand::Estimate(args) => estimate(args)?,
+        GloveCommand::Emulate(args) => return super::emulate::run(args),
+    }
+    Ok(std::process::ExitCode::SUCCESS)
+}
+
+fn accuracy(args: AccuracyArgs) -> Result<()> {
+    let scores = accuracy::evaluate(args.seed, !args.no_noise);
+    let summary = accuracy::summarise(&scores);
+    if args.json {
+        let out = serde_json::json!({ "summary": summary, "sessions": scores });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+        return Ok(());
+    }
+    if args.sessions {
+        println!(
+            "| session | profile | estimator | mode | orientation RMS / max (°) | endpoint mean / max (cm) | final error (cm) |"
+        );
+        println!("|---|---|---|---|---|---|---|");
+        for s in &scores {
+            println!(
+                "| {} | {} | {} | {:?} | {:.2} / {:.2} | {:.2} / {:.2} | {:.2} |",
+                s.session,
+                s.profile,
+                s.estimator,
+                s.mode,
+                s.orientation_rms_deg,
+                s.orientation_max_deg,
+                s.endpoint_mean_cm,
+                s.endpoint_max_cm,
+                s.final_error_cm
+            );
+        }
+        println!();
+    }
+    print!("{}", accuracy::markdown(&summary));
+    Ok(())
+}
+
+fn estimate(args: EstimateArgs) -> Result<()> {
+    let file = std::fs::File::open(&args.file)
+        .with_context(|| format!("cannot read {}", args.file.display()))?;
+    let origin = args.file.display().to_string();
+    let stream = read_raw_stream(std::io::BufReader::new(file), &origin)?;
+    let name = args
+        .profile
+        .clone()
+        .or(stream.profile.clone())
+        .context("the file names no sensor profile: give --profile")?;
+    let profile = common::profile(&name)?;
+    if args.mode == Mode::Offline && args.estimator == EstimatorKind::Seed {
+        bail!("the seed estimator has no offline mode (it is the 2010 firmware, sample by sample)");
+    }
+    if args.serial_out.is_some() && args.estimator != EstimatorKind::Seed {
+        bail!("--serial-out needs --estimator seed");
+    }
+    let rows = offline::estimate_stream(&stream.samples, &profile, args.estimator, args.mode);
+    match &args.out {
+        Some(path) => {
+            let f = std::fs::File::create(path)
+                .with_context(|| format!("cannot write {}", path.display()))?;
+            offline::write_poses(std::io::BufWriter::new(f), &rows)?;
+        }
+        None if args.truth.is_none() => offline::write_poses(std::io::stdout().lock(), &rows)?,
+        None => {}
+    }
+    if let Some(path) = &args.serial_out {
+        let text: String = rows.iter().filter_map(|r| r.serial.clone()).collect();
+        std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    if let Some(path) = &args.truth {
+        let f =
+            std::fs::File::open(path).with_context(|| format!("cannot read {}", path.display()))?;
+        let truth = offline::read_truth(std::io::BufReader::new(f), &path.display().to_string())?;
+        let c = offline::compare_truth(&rows, &truth);
+        eprintln!(
+            "{} estimator ({:?}) vs truth, {} rows: position RMS {:.2} cm, max {:.2} cm, final {:.2} cm; yaw RMS {:.2}°",
+            args.estimator.name(),
+            args.mode,
+            c.rows,
+            c.position_rms_cm,
+            c.position_max_cm,
+            c.final_position_error_cm,
+            c.yaw_rms_deg
+        );
+    }
+    Ok(())
+}

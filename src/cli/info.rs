@@ -1,0 +1,68 @@
+//! `glovetwin info`: a short summary of a recording — duration, robot, input, outcome, and
+//! every topic with its message count, schema and encodings.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use anyhow::Result;
+use clap::Args;
+use serde::Serialize;
+
+use glovetwin::record::{self, TopicInfo};
+use glovetwin::session::replay::{self, RecordingSummary};
+
+/// `glovetwin info` options.
+#[derive(Args)]
+pub struct InfoArgs {
+    file: PathBuf,
+    #[arg(long)]
+    json: bool,
+}
+
+/// The summary plus what the file holds, as `--json` prints it.
+#[derive(Serialize)]
+struct Info<'a> {
+    file: String,
+    #[serde(flatten)]
+    summary: RecordingSummary,
+    /// Per topic: schema, schema and message encodings, count, first and last log time (ns).
+    topic_list: &'a BTreeMap<String, TopicInfo>,
+    attachments: Vec<&'a str>,
+}
+
+/// Prints the summary.
+pub fn run(args: InfoArgs) -> Result<()> {
+    let rec = record::read(&args.file)?;
+    let info = Info {
+        file: args.file.display().to_string(),
+        summary: replay::summarise(&rec)?,
+        topic_list: &rec.topics,
+        attachments: rec.attachments.iter().map(|a| a.0.as_str()).collect(),
+    };
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&info)?);
+        return Ok(());
+    }
+    let s = &info.summary;
+    println!("{}", info.file);
+    println!("  duration   {:.2} s", s.duration);
+    println!("  robot      {}", s.robot);
+    println!("  input      {}", s.input);
+    if let Some(t) = &s.truncated {
+        println!("  truncated  yes: {t}");
+    }
+    let grasp = if s.grasp_success { "success" } else { "none" };
+    println!(
+        "  outcome    grasp {grasp}, {} events, {} drops",
+        s.events, s.drops
+    );
+    println!("  topics");
+    for (name, t) in info.topic_list {
+        println!(
+            "    {:<16} {:>7} msgs  {:<26} {}",
+            name, t.count, t.schema, t.message_encoding
+        );
+    }
+    println!("  attachments {}", info.attachments.join(", "));
+    Ok(())
+}

@@ -1,0 +1,306 @@
+//! `glovetwin robot check`: a URDF's kinematic tree, joints, limits and tool frame, and the
+//! pose of a link for given joint values.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Subcommand};
+use serde::Serialize;
+
+use glovetwin::robot::{Chain, JointKind, PackagePaths, Pose, RobotConfig, RobotModel, Urdf};
+
+use super::common::{Numbers, parse_numbers};
+
+/// Robot description tools.
+#[derive(Subcommand)]
+pub enum RobotCommand {
+    /// Print a URDF's kinematic tree, joints and limits, and the tool pose for given joints.
+    Check(CheckArgs),
+}
+
+/// `glovetwin robot check` options.
+#[derive(Args)]
+pub struct CheckArgs {
+    urdf: PathBuf,
+    /// Robot config naming base and tool frames.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Joint values in the URDF's movable-joint order (printed), comma-separated, e.g.
+    /// `--fk -0.5,0.3,1.9,0,0.9,0,0.05,0.05`.
+    #[arg(long, value_parser = parse_numbers, allow_hyphen_values = true)]
+    fk: Option<Numbers>,
+    /// Report the pose of this link instead of the tool frame.
+    #[arg(long)]
+    link: Option<String>,
+    /// Directories holding `package://` packages.
+    #[arg(long = "package-path")]
+    package_paths: Vec<PathBuf>,
+    #[arg(long)]
+    json: bool,
+}
+
+/// Runs a robot subcommand.
+pub fn run(command: RobotCommand) -> Result<()> {
+    match command {
+        RobotCommand::Check(args) => check(args),
+    }
+}
+
+/// What `robot check` reports, built once and printed as JSON or text.
+#[derive(Serialize)]
+struct CheckReport {
+    robot: String,
+    origin: String,
+    root: String,
+    links: usize,
+    dof: usize,
+    movable_joints: Vec<String>,
+    joints: Vec<JointReport>,
+    base_link: String,
+    tool_link: String,
+    /// The tool frame was chosen without a config (the leaf of the longest chain).
+    tool_from_leaf: bool,
+    chain_joints: Vec<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    fk: Option<FkReport>,
+    #[serde(skip)]
+    tree: Vec<String>,
+}
+
+#[derive(Serialize)]
+struct JointReport {
+    name: String,
+    #[serde(rename = "type")]
+    kind: JointKind,
+    parent: String,
+    child: String,
+    dof: Option<usize>,
+    limits: LimitsReport,
+    mimic: Option<MimicReport>,
+}
+
+#[derive(Serialize)]
+struct LimitsReport {
+    /// `None` (JSON null) for an unbounded joint.
+    lower: Option<f64>,
+    upper: Option<f64>,
+    effort: f64,
+    velocity: f64,
+}
+
+#[derive(Serialize)]
+struct MimicReport {
+    joint: String,
+    multiplier: f64,
+    offset: f64,
+}
+
+#[derive(Serialize)]
+struct FkReport {
+    link: String,
+    position: [f64; 3],
+    quaternion_xyzw: [f64; 4],
+    rpy: [f64; 3],
+}
+
+fn check(args: CheckArgs) -> Result<()> {
+    let report = check_report(&args)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print_check(&report);
+    }
+    Ok(())
+}
+
+fn check_report(args: &CheckArgs) -> Result<CheckReport> {
+    let config = args
+        .config
+        .as_deref()
+        .map(RobotConfig::from_file)
+        .transpose()?;
+    let packages = PackagePaths {
+        packages: config
+            .as_ref()
+            .map(|c| c.packages.clone())
+            .unwrap_or_default(),
+        roots: args.package_paths.clone(),
+    }
+    .with_env();
+    let urdf = Urdf::from_file(&args.urdf, &packages)?;
+    let model = &urdf.model;
+    if let (Some(c), Some(path)) = (&config, &args.config) {
+        c.validate(model, &path.display().to_string())?;
+    }
+    let (base, tool, tool_offset) = match &config {
+        Some(c) => (
+            model.link_index(&c.base_link).unwrap_or(model.root),
+            model.link_index(&c.tool_link).unwrap_or(model.root),
+            c.tool_offset(),
+        ),
+        None => (model.root, model.deepest_leaf(), Pose::identity()),
+    };
+    let chain = Chain::between(model, base, tool, tool_offset)?;
+    let fk = match &args.fk {
+        Some(Numbers(q)) => Some(fk_report(
+            model,
+            q,
+            args.link.as_deref(),
+            tool,
+            tool_offset,
+        )?),
+        None => None,
+    };
+    let mut tree = Vec::new();
+    tree_lines(model, model.root, 1, &mut tree);
+    Ok(CheckReport {
+        robot: model.name.clone(),
+        origin: urdf.origin.clone(),
+        root: model.links[model.root].name.clone(),
+        links: model.links.len(),
+        dof: model.dofs.len(),
+        movable_joints: model.dof_names().iter().map(|s| s.to_string()).collect(),
+        joints: model
+            .joints
+            .iter()
+            .map(|j| joint_report(model, j))
+            .collect(),
+        base_link: model.links[base].name.clone(),
+        tool_link: model.links[tool].name.clone(),
+        tool_from_leaf: config.is_none(),
+        chain_joints: chain.names.clone(),
+        fk,
+        tree,
+    })
+}
+
+fn joint_report(model: &RobotModel, j: &glovetwin::robot::Joint) -> JointReport {
+    let finite = |v: f64| v.is_finite().then_some(v);
+    JointReport {
+        name: j.name.clone(),
+        kind: j.kind,
+        parent: model.links[j.parent_link].name.clone(),
+        child: model.links[j.child_link].name.clone(),
+        dof: j.dof,
+        limits: LimitsReport {
+            lower: finite(j.limits.lower),
+            upper: finite(j.limits.upper),
+            effort: j.limits.effort,
+            velocity: j.limits.velocity,
+        },
+        mimic: j.mimic.map(|m| MimicReport {
+            joint: model.joints[m.leader].name.clone(),
+            multiplier: m.multiplier,
+            offset: m.offset,
+        }),
+    }
+}
+
+fn fk_report(
+    model: &RobotModel,
+    q: &[f64],
+    link: Option<&str>,
+    tool: usize,
+    tool_offset: Pose,
+) -> Result<FkReport> {
+    let target = link.unwrap_or(&model.links[tool].name);
+    let index = model
+        .link_index(target)
+        .with_context(|| format!("no link named '{target}'"))?;
+    if q.len() != model.dofs.len() {
+        bail!(
+            "--fk has {} values; the robot has {} movable joints: {}",
+            q.len(),
+            model.dofs.len(),
+            model.dof_names().join(", ")
+        );
+    }
+    let root_from_link = model.link_pose(target, q)?;
+    // Without --link the tool frame is asked for: the link plus the config's tool offset.
+    let root_from_frame = if link.is_none() {
+        root_from_link * tool_offset
+    } else {
+        root_from_link
+    };
+    let t = root_from_frame.translation.vector;
+    let r = root_from_frame.rotation;
+    let (roll, pitch, yaw) = r.euler_angles();
+    Ok(FkReport {
+        link: model.links[index].name.clone(),
+        position: [t.x, t.y, t.z],
+        quaternion_xyzw: [r.i, r.j, r.k, r.w],
+        rpy: [roll, pitch, yaw],
+    })
+}
+
+fn tree_lines(model: &RobotModel, link: usize, depth: usize, out: &mut Vec<String>) {
+    out.push(format!("{}{}", "  ".repeat(depth), model.links[link].name));
+    for &j in &model.links[link].child_joints {
+        let joint = &model.joints[j];
+        out.push(format!(
+            "{}└─ {} ({:?})",
+            "  ".repeat(depth + 1),
+            joint.name,
+            joint.kind
+        ));
+        tree_lines(model, joint.child_link, depth + 2, out);
+    }
+}
+
+fn print_check(r: &CheckReport) {
+    println!(
+        "robot '{}' ({}): {} links, {} joints, {} DOF",
+        r.robot,
+        r.origin,
+        r.links,
+        r.joints.len(),
+        r.dof
+    );
+    println!("kinematic tree:");
+    r.tree.iter().for_each(|l| println!("{l}"));
+    println!("movable joints (order of --fk values):");
+    let mut movable: Vec<&JointReport> = r.joints.iter().filter(|j| j.dof.is_some()).collect();
+    movable.sort_by_key(|j| j.dof);
+    for (i, joint) in movable.iter().enumerate() {
+        let l = &joint.limits;
+        let (pos, force, speed) = if joint.kind == JointKind::Prismatic {
+            ("m", "N", "m/s")
+        } else {
+            ("rad", "N·m", "rad/s")
+        };
+        let range = match (l.lower, l.upper) {
+            (Some(lo), Some(hi)) => format!("[{lo:.4}, {hi:.4}] {pos}"),
+            _ => "unbounded".into(),
+        };
+        println!(
+            "  {i}: {:<20} {:<10} {range}, effort {} {force}, velocity {} {speed}",
+            joint.name,
+            format!("{:?}", joint.kind).to_lowercase(),
+            l.effort,
+            l.velocity,
+        );
+    }
+    for joint in &r.joints {
+        if let Some(m) = &joint.mimic {
+            println!(
+                "  -: {:<20} mimics {} × {} + {}",
+                joint.name, m.joint, m.multiplier, m.offset
+            );
+        }
+    }
+    let how = if r.tool_from_leaf {
+        ", the leaf of the longest chain (no config given)"
+    } else {
+        ""
+    };
+    println!("tool frame: {} (base {}){how}", r.tool_link, r.base_link);
+    if let Some(fk) = &r.fk {
+        let [x, y, z] = fk.position;
+        let [qx, qy, qz, qw] = fk.quaternion_xyzw;
+        let [roll, pitch, yaw] = fk.rpy;
+        println!("pose of {} in {}:", fk.link, r.root);
+        println!("  position       {x:.9} {y:.9} {z:.9} m");
+        println!("  quaternion xyzw {qx:.9} {qy:.9} {qz:.9} {qw:.9}");
+        println!("  rpy            {roll:.9} {pitch:.9} {yaw:.9} rad");
+    }
+}

@@ -1,0 +1,271 @@
+//! `glovetwin teleop`: a glove on a serial port drives the arm live, streamed to Foxglove.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, mpsc};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+
+use glovetwin::estimate::EstimatorKind;
+use glovetwin::glove::SensorProfile;
+use glovetwin::record::LiveServer;
+use glovetwin::scenario::Scenario;
+use glovetwin::serial::emulate::WireFormat;
+use glovetwin::serial::link::{LinkOptions, read_link};
+use glovetwin::session::demo::{self, DemoReport};
+use glovetwin::session::live::{LiveFeed, LiveInput, StatusSink};
+
+use super::common::{self, Numbers, RobotArgs, named, parse_numbers, positive};
+
+/// `glovetwin teleop` options.
+#[derive(Args)]
+pub struct TeleopArgs {
+    /// The glove's serial port (e.g. /dev/ttyUSB0, or the path `glove emulate --pty` prints).
+    #[arg(long)]
+    port: String,
+    /// Baud rate (default: 9600 for seed, 115200 for raw).
+    #[arg(long)]
+    baud: Option<u32>,
+    /// What the glove sends.
+    #[arg(long, value_enum, default_value_t = WireFormat::Raw)]
+    format: WireFormat,
+    /// Sensor profile of the glove (default: seed2010 for seed, imu6 for raw).
+    #[arg(long)]
+    profile: Option<String>,
+    /// Estimator for raw samples.
+    #[arg(long, default_value = "full", value_parser = named::<EstimatorKind>(EstimatorKind::NAMES))]
+    estimator: EstimatorKind,
+    /// Tool metres per hand metre.
+    #[arg(long, default_value_t = 1.0)]
+    scale: f64,
+    /// Flex counts with the hand open, per channel, comma-separated (the stored values;
+    /// default: the profile's).
+    #[arg(long, value_parser = parse_numbers)]
+    grip_open: Option<Numbers>,
+    /// Flex counts in a fist, per channel.
+    #[arg(long, value_parser = parse_numbers)]
+    grip_closed: Option<Numbers>,
+    /// Calibrate the flex sensors after the rest: hold the hand open, then make a fist, this
+    /// many seconds each (the arm waits meanwhile). Without it, the stored values are used
+    /// (--grip-open/--grip-closed, or the profile's).
+    #[arg(long, value_name = "SECONDS", num_args = 0..=1, default_missing_value = "2",
+          conflicts_with_all = ["grip_open", "grip_closed"])]
+    calibrate_grip: Option<f64>,
+    /// End after this many seconds (default: run until Ctrl-C).
+    #[arg(long)]
+    duration: Option<f64>,
+    /// No glove sample for this long (s): the arm holds where it is.
+    #[arg(long, default_value_t = 0.5)]
+    stale_after: f64,
+    /// Fastest the tool target may move (m/s).
+    #[arg(long, default_value_t = 0.5)]
+    max_tool_speed: f64,
+    #[command(flatten)]
+    robot: RobotArgs,
+    /// Scene TOML (table, ball, mount).
+    #[arg(long)]
+    scene: Option<PathBuf>,
+    /// Record here (default: recordings/<UTC time>-teleop.mcap).
+    #[arg(long, conflicts_with = "no_record")]
+    record: Option<PathBuf>,
+    #[arg(long)]
+    no_record: bool,
+    /// Stream the session live to Foxglove on this address (WebSocket; open
+    /// `ws://ADDRESS` in Foxglove). Port 0 picks a free one.
+    #[arg(long, default_value = "127.0.0.1:8765", value_name = "HOST:PORT")]
+    foxglove: String,
+    /// No live view.
+    #[arg(long)]
+    no_foxglove: bool,
+    /// No status line.
+    #[arg(long)]
+    quiet: bool,
+    /// Print the outcome as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+/// The glove's profile: named, or the format's usual one.
+pub fn profile_for(name: Option<&str>, format: WireFormat) -> Result<SensorProfile> {
+    common::profile(name.unwrap_or(match format {
+        WireFormat::Seed => "seed2010",
+        WireFormat::Raw => "imu6",
+    }))
+}
+
+/// Checks the numbers and returns the profile with the stored grip values applied.
+fn checked_profile(args: &TeleopArgs) -> Result<SensorProfile> {
+    let mut profile = profile_for(args.profile.as_deref(), args.format)?;
+    for (given, slot, what) in [
+        (&args.grip_open, &mut profile.flex_open, "--grip-open"),
+        (&args.grip_closed, &mut profile.flex_closed, "--grip-closed"),
+    ] {
+        if let Some(Numbers(v)) = given {
+            if v.len() != slot.len() {
+                bail!("{what} needs {} counts, one per flex channel", slot.len());
+            }
+            slot.clone_from(v);
+        }
+    }
+    positive(args.scale, "--scale", "")?;
+    positive(args.stale_after, "--stale-after", " of seconds")?;
+    positive(args.max_tool_speed, "--max-tool-speed", " (m/s)")?;
+    if let Some(c) = args.calibrate_grip {
+        positive(c, "--calibrate-grip", " of seconds")?;
+    }
+    if let Some(d) = args.duration {
+        positive(d, "--duration", " of seconds")?;
+    }
+    Ok(profile)
+}
+
+/// The status line: on a terminal redrawn in place, otherwise a line every 2 s.
+fn status_sink(quiet: bool) -> StatusSink {
+    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let last_print = Mutex::new(None::<Instant>);
+    Arc::new(move |s| {
+        if quiet {
+            return;
+        }
+        if terminal {
+            eprint!("\r{}\x1b[K", s.line());
+            let _ = std::io::stderr().flush();
+        } else if let Ok(mut last) = last_print.lock()
+            && last.is_none_or(|l| l.elapsed() >= Duration::from_secs(2))
+        {
+            eprintln!("{}", s.line());
+            *last = Some(Instant::now());
+        }
+    })
+}
+
+/// The Foxglove live view, unless asked not to; a view that cannot start is only a warning:
+/// the session matters more than its view.
+fn live_view(args: &TeleopArgs) -> Result<Option<Arc<LiveServer>>> {
+    if args.no_foxglove {
+        return Ok(None);
+    }
+    let (host, port) = args
+        .foxglove
+        .rsplit_once(':')
+        .and_then(|(h, p)| p.parse::<u16>().ok().map(|p| (h.to_string(), p)))
+        .with_context(|| format!("--foxglove {}: not HOST:PORT", args.foxglove))?;
+    match LiveServer::start(&host, port) {
+        Ok(server) => {
+            eprintln!(
+                "live view: open {} in Foxglove (Open connection → Foxglove WebSocket)",
+                server.url()
+            );
+            Ok(Some(Arc::new(server)))
+        }
+        Err(e) => {
+            eprintln!("warning: no live view: {e}");
+            Ok(None)
+        }
+    }
+}
+
+/// Runs a live session until `--duration` or Ctrl-C.
+pub fn run(args: TeleopArgs) -> Result<ExitCode> {
+    let robot = args.robot.load()?;
+    let profile = checked_profile(&args)?;
+    let baud = args.baud.unwrap_or(args.format.default_baud());
+    if baud == 0 {
+        bail!("--baud must be positive");
+    }
+    let mut options = demo::DemoOptions::new(Scenario::default_scenario()?);
+    options.scene = common::load_scene(args.scene.as_deref())?;
+    let mut glove = demo::GloveInput::new(profile.clone(), args.estimator, 0);
+    glove.noise = false;
+    glove.mapping.translation_scale = args.scale;
+    options.stop = Some(common::stop_flag());
+    let (tx, rx) = mpsc::channel();
+    let reader_stop = Arc::new(AtomicBool::new(false));
+    let link = LinkOptions {
+        path: args.port.clone(),
+        baud,
+        max_line: 256,
+        max_backoff: Duration::from_secs(2),
+        trust_first_line: args.format == WireFormat::Raw,
+    };
+    let reader = {
+        let stop = reader_stop.clone();
+        std::thread::Builder::new()
+            .name("glove-reader".into())
+            .spawn(move || read_link(link, stop, tx))?
+    };
+    let feed = LiveFeed::new(rx, args.format, profile, Instant::now());
+    options.input = demo::DemoInput::Live(Box::new(LiveInput {
+        glove,
+        format: args.format,
+        feed: Arc::new(Mutex::new(feed)),
+        stale_after: args.stale_after,
+        max_tool_speed: args.max_tool_speed,
+        status: Some(status_sink(args.quiet)),
+        grip_calibration: args.calibrate_grip,
+    }));
+    options.duration = args.duration;
+    options.live_view = live_view(&args)?;
+    options.record = common::recording_path(args.record.as_deref(), args.no_record, "teleop");
+    options.metadata.set("command_line", common::command_line());
+    options.metadata.set("serial_port", args.port.clone());
+    options.metadata.set("baud", baud.to_string());
+    if !args.quiet {
+        eprintln!(
+            "teleop: {} at {baud} baud, {:?} format; hold the hand still to calibrate; Ctrl-C ends",
+            args.port, args.format
+        );
+    }
+    let report = demo::run(robot, &options);
+    reader_stop.store(true, Ordering::Relaxed);
+    let _ = reader.join();
+    if std::io::IsTerminal::is_terminal(&std::io::stderr()) && !args.quiet {
+        eprintln!();
+    }
+    let report = report?;
+    if let Some(e) = &report.recording_error {
+        eprintln!("warning: recording failed: {e}");
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print_report(&report);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn print_report(report: &DemoReport) {
+    let live = report.live.clone().unwrap_or_default();
+    println!(
+        "teleop: {:.1} s, {} lines, {} samples, {} bad, {} lost, {} link losses, longest silence {:.2} s",
+        report.sim_time,
+        live.lines,
+        live.samples,
+        live.bad_lines(),
+        live.lost_samples,
+        live.losses,
+        live.longest_silence
+    );
+    if let Some(timing) = &report.live_timing {
+        println!(
+            "latency        line arrival → motor targets p50 {:.0} µs, p99 {:.0} µs ({} updates); control ticks late p50 {:.0} µs, p99 {:.0} µs",
+            timing.latency_p50_us,
+            timing.latency_p99_us,
+            timing.updates,
+            timing.tick_late_p50_us,
+            timing.tick_late_p99_us
+        );
+    }
+    for (why, n) in &live.bad {
+        println!("  bad lines ({why}): {n}");
+    }
+    let success = if report.grasp.success { "yes" } else { "NO" };
+    println!("grasp success  {success}");
+    if let Some(r) = &report.recording {
+        println!("recording      {r}");
+    }
+}

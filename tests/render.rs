@@ -384,6 +384,47 @@ fn replay_writes_fps_times_duration_frames_of_the_asked_size() {
     assert!(stderr(&o).contains("rendered"), "{}", stderr(&o));
 }
 
+/// `replay --contact-sheet` alone renders only the frames it tiles, and tiles the same frames
+/// (the same pixels) as when every frame is rendered for `--frames` too.
+#[test]
+fn a_contact_sheet_alone_renders_only_its_frames() {
+    use glovetwin::session::frames::{FramesOptions, render_recording};
+    let rec = glovetwin::record::read(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join(FIXTURE)
+            .as_path(),
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let dir = tempfile::tempdir().unwrap();
+    let options = |sheet: &str, frames: Option<PathBuf>| FramesOptions {
+        fps: 10.0,
+        settings: RenderSettings {
+            width: 96,
+            height: 72,
+            ..Default::default()
+        },
+        contact_sheet: Some(dir.path().join(sheet)),
+        sheet_frames: 6,
+        frames_dir: frames,
+        ..Default::default()
+    };
+    let alone =
+        render_recording(&rec, &options("alone.png", None)).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(alone.frames, 6);
+    let every = render_recording(&rec, &options("every.png", Some(dir.path().join("f"))))
+        .unwrap_or_else(|e| panic!("{e}"));
+    let expected = (fixture_span() * 10.0 + 1e-6).floor() as usize;
+    assert_eq!(every.frames, expected);
+    assert!(expected > 2 * 6);
+    let read = |name: &str| {
+        Image::decode_png(&std::fs::read(dir.path().join(name)).unwrap())
+            .unwrap_or_else(|e| panic!("{name}: {e}"))
+    };
+    let (a, b) = (read("alone.png"), read("every.png"));
+    assert_eq!((a.width, a.height), (3 * (96 + 4) + 4, 2 * (72 + 4) + 4));
+    assert!(a == b, "the two sheets differ");
+}
+
 #[test]
 fn a_time_range_renders_only_that_span() {
     let dir = tempfile::tempdir().unwrap();

@@ -8,14 +8,15 @@
 //! at most that second: [`read`] reads a truncated file up to its last complete chunk, and
 //! [`recover`] rewrites it as a well-formed file.
 
+pub mod foxglove;
 mod messages;
 mod read;
 mod topics;
 mod write;
 
-pub mod live;
+pub mod live_view;
 
-pub use live::LiveServer;
+pub use live_view::LiveServer;
 pub use messages::*;
 pub use read::{Recording, TopicInfo, read, read_bytes, recover, rewrite_with_images};
 pub use topics::{OPTIONAL_TOPICS, TOPICS, Topic};

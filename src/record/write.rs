@@ -6,12 +6,11 @@ use std::io::BufWriter;
 use std::path::Path;
 
 use foxglove::Encode;
-use foxglove::messages::{
-    FrameTransform, FrameTransforms, Log, PoseInFrame, Quaternion, Timestamp, Vector3,
-};
+use foxglove::messages::{FrameTransform, FrameTransforms, Log, PoseInFrame, Timestamp};
 use serde::Serialize;
 
 use super::RecordError;
+use super::foxglove::{pose_to_foxglove, quat_to_xyzw};
 use super::messages::{
     BallMsg, ContactsMsg, GripMsg, HandEstimateMsg, HandTruthMsg, IkMsg, JointStateMsg,
 };
@@ -65,29 +64,6 @@ fn stamp(t: f64) -> Option<Timestamp> {
     )
 }
 
-fn fox_pose(p: &Pose) -> foxglove::messages::Pose {
-    let t = p.translation.vector;
-    let q = p.rotation.coords;
-    foxglove::messages::Pose {
-        position: Some(Vector3 {
-            x: t.x,
-            y: t.y,
-            z: t.z,
-        }),
-        orientation: Some(Quaternion {
-            x: q.x,
-            y: q.y,
-            z: q.z,
-            w: q.w,
-        }),
-    }
-}
-
-fn quat(q: &nalgebra::UnitQuaternion<f64>) -> [f64; 4] {
-    let c = q.coords;
-    [c.x, c.y, c.z, c.w]
-}
-
 /// Writes one session. Dropping it without [`Recorder::finish`] leaves a file whose complete
 /// chunks [`super::read`] still reads.
 /// Where the MCAP bytes go: a file, or nowhere (a session only streamed live).
@@ -137,7 +113,7 @@ pub struct Recorder {
     path: String,
     writer: mcap::Writer<Out>,
     /// Mirrors every message to a Foxglove live view.
-    live: Option<std::sync::Arc<super::live::LiveServer>>,
+    live: Option<std::sync::Arc<super::LiveServer>>,
     /// Per channel id: topic, message encoding, schema (name, encoding, data).
     meta: HashMap<u16, ChannelMeta>,
     channels: HashMap<&'static str, u16>,
@@ -204,7 +180,7 @@ impl Recorder {
     }
 
     /// A recorder that keeps nothing and only streams to `live`.
-    pub fn stream_only(live: std::sync::Arc<super::live::LiveServer>) -> Result<Self, RecordError> {
+    pub fn stream_only(live: std::sync::Arc<super::LiveServer>) -> Result<Self, RecordError> {
         let writer = mcap::WriteOptions::new()
             .compression(None)
             .use_chunks(false)
@@ -228,7 +204,7 @@ impl Recorder {
     }
 
     /// Also streams everything written to `live`.
-    pub fn with_live(mut self, live: std::sync::Arc<super::live::LiveServer>) -> Self {
+    pub fn with_live(mut self, live: std::sync::Arc<super::LiveServer>) -> Self {
         self.live = Some(live);
         self
     }
@@ -357,7 +333,7 @@ impl Recorder {
             &HandTruthMsg {
                 t: truth.t,
                 position: [p.x, p.y, p.z],
-                orientation: quat(&truth.orientation),
+                orientation: quat_to_xyzw(&truth.orientation),
                 grip: truth.grip,
             },
         )
@@ -371,7 +347,7 @@ impl Recorder {
             &HandEstimateMsg {
                 t: e.t,
                 position: [p.x, p.y, p.z],
-                orientation: quat(&e.orientation),
+                orientation: quat_to_xyzw(&e.orientation),
                 velocity: [v.x, v.y, v.z],
                 still: e.still,
                 zupt: e.zupt,
@@ -385,7 +361,7 @@ impl Recorder {
             &PoseInFrame {
                 timestamp: stamp(e.t),
                 frame_id: "hand_start".into(),
-                pose: Some(fox_pose(&pose)),
+                pose: Some(pose_to_foxglove(&pose)),
             },
         )
     }
@@ -417,7 +393,7 @@ impl Recorder {
             &PoseInFrame {
                 timestamp: stamp(t),
                 frame_id: "base_link".into(),
-                pose: Some(fox_pose(base_from_tool)),
+                pose: Some(pose_to_foxglove(base_from_tool)),
             },
         )?;
         self.json(
@@ -448,7 +424,7 @@ impl Recorder {
         ball_velocity: [f64; 3],
     ) -> Result<(), RecordError> {
         let transform = |child: &str, p: &Pose| {
-            let fp = fox_pose(p);
+            let fp = pose_to_foxglove(p);
             FrameTransform {
                 timestamp: stamp(t),
                 parent_frame_id: "world".into(),
@@ -468,7 +444,7 @@ impl Recorder {
             &BallMsg {
                 t,
                 position: [b.x, b.y, b.z],
-                orientation: quat(&world_from_ball.rotation),
+                orientation: quat_to_xyzw(&world_from_ball.rotation),
                 velocity: ball_velocity,
             },
         )?;
@@ -478,7 +454,7 @@ impl Recorder {
             &PoseInFrame {
                 timestamp: stamp(t),
                 frame_id: "world".into(),
-                pose: Some(fox_pose(world_from_ball)),
+                pose: Some(pose_to_foxglove(world_from_ball)),
             },
         )
     }

@@ -148,10 +148,10 @@ pub fn contact_sheet(frames: &[(f64, Image)], max_width: u32) -> Result<Image, R
             }
         }
     }
-    if crate::session::plot::font() {
+    if super::font::register() {
         let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
         let size = (th / 9).clamp(10, 28);
-        let style = TextStyle::from(("sans-serif", size).into_font()).color(&BLACK);
+        let style = TextStyle::from((super::font::FAMILY, size).into_font()).color(&BLACK);
         for (k, (t, _)) in frames.iter().enumerate() {
             let (ox, oy) = (
                 gap + (k as u32 % cols) * (tw + gap),

@@ -7,11 +7,16 @@
 //! [`Renderer::submit`] → [`Image`]s, read back through a ring of staging buffers.
 
 pub mod camera;
+pub mod font;
 pub mod gpu;
 pub mod image;
+mod instances;
 pub mod mesh;
+mod pipelines;
+mod readback;
 pub mod renderer;
 pub mod scene;
+mod targets;
 pub mod video;
 
 pub use camera::{Camera, PRESETS, Workspace};

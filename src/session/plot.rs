@@ -1,16 +1,17 @@
 //! PNG plots of a recorded session for `glovetwin eval --plots DIR`: the hand's path against
 //! the tool's (side view), and the tracking errors over time.
 //!
-//! Text needs a font: DejaVu Sans from the system (Debian's `fonts-dejavu-core`, on the stock
-//! image) or the file in `GLOVETWIN_FONT`. Without one the plots are drawn without text.
+//! Text needs a font (see [`crate::render::font`]): DejaVu Sans from the system (Debian's
+//! `fonts-dejavu-core`, on the stock image) or the file in `GLOVETWIN_FONT`. Without one the
+//! plots are drawn without text.
 
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
 
 use nalgebra::Vector3;
 use plotters::prelude::*;
 
 use crate::record::{self, HandEstimateMsg, HandTruthMsg, JointStateMsg, Recording};
+use crate::render::font;
 use crate::session::replay;
 
 #[derive(Debug, thiserror::Error)]
@@ -18,35 +19,6 @@ use crate::session::replay;
 pub struct PlotError {
     pub path: String,
     pub message: String,
-}
-
-const FONT_PATHS: [&str; 2] = [
-    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
-];
-
-/// Registers a font once; whether text can be drawn.
-pub(crate) fn font() -> bool {
-    static FONT: OnceLock<bool> = OnceLock::new();
-    *FONT.get_or_init(|| {
-        let candidates = std::env::var("GLOVETWIN_FONT")
-            .ok()
-            .into_iter()
-            .chain(FONT_PATHS.iter().map(|s| s.to_string()));
-        for path in candidates {
-            if let Ok(bytes) = std::fs::read(&path) {
-                // plotters keeps fonts for the life of the process.
-                let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-                if plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok() {
-                    return true;
-                }
-            }
-        }
-        tracing::warn!(
-            "no font found (install fonts-dejavu-core or set GLOVETWIN_FONT): plots without text"
-        );
-        false
-    })
 }
 
 fn bounds(points: impl Iterator<Item = (f64, f64)>) -> ((f64, f64), (f64, f64)) {
@@ -79,7 +51,7 @@ fn chart(
         path: path.display().to_string(),
         message: e.to_string(),
     };
-    let text = font();
+    let text = font::register();
     let root = BitMapBackend::new(path, (960, 640)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let ((x0, x1), (y0, y1)) = bounds(series.iter().flat_map(|s| s.2.iter().copied()));
@@ -87,7 +59,7 @@ fn chart(
     builder.margin(16);
     if text {
         builder
-            .caption(title, ("sans-serif", 22))
+            .caption(title, (font::FAMILY, 22))
             .x_label_area_size(44)
             .y_label_area_size(64);
     }

@@ -6,29 +6,18 @@ use foxglove::messages::{
 };
 use rapier3d_urdf::urdf_rs;
 
-use crate::robot::{OriginConfig, Robot};
+use crate::record::foxglove::pose_to_foxglove;
+use crate::robot::{OriginConfig, Pose, Robot};
 use crate::world::SceneConfig;
 
 fn pose(origin: &urdf_rs::Pose) -> foxglove::messages::Pose {
-    let p = OriginConfig {
-        xyz: origin.xyz.0,
-        rpy: origin.rpy.0,
-    }
-    .pose();
-    let (t, q) = (p.translation.vector, p.rotation.coords);
-    foxglove::messages::Pose {
-        position: Some(Vector3 {
-            x: t.x,
-            y: t.y,
-            z: t.z,
-        }),
-        orientation: Some(foxglove::messages::Quaternion {
-            x: q.x,
-            y: q.y,
-            z: q.z,
-            w: q.w,
-        }),
-    }
+    pose_to_foxglove(
+        &OriginConfig {
+            xyz: origin.xyz.0,
+            rpy: origin.rpy.0,
+        }
+        .pose(),
+    )
 }
 
 fn color(rgba: [f64; 4]) -> Option<Color> {
@@ -98,15 +87,7 @@ pub fn entities(robot: &Robot, scene: &SceneConfig) -> Vec<SceneEntity> {
         }
     }
     let t = &scene.table;
-    let identity = |x: f64, y: f64, z: f64| foxglove::messages::Pose {
-        position: Some(Vector3 { x, y, z }),
-        orientation: Some(foxglove::messages::Quaternion {
-            x: 0.0,
-            y: 0.0,
-            z: 0.0,
-            w: 1.0,
-        }),
-    };
+    let identity = |x: f64, y: f64, z: f64| pose_to_foxglove(&Pose::translation(x, y, z));
     out.push(SceneEntity {
         frame_id: "world".into(),
         id: "table".into(),

@@ -54,6 +54,7 @@ impl LiveServer {
         })
     }
 
+    /// The port served on (the one picked when started with port 0).
     pub fn port(&self) -> u16 {
         self.port
     }

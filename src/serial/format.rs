@@ -43,19 +43,6 @@ impl WireFormat {
         }
     }
 
-    /// One line on what the format is, for help texts.
-    #[must_use]
-    pub const fn description(self) -> &'static str {
-        match self {
-            Self::Seed => {
-                "The 2010 firmware's printed estimate: `angle,x,y,z,index,thumb` CRLF, 9600 baud"
-            }
-            Self::Raw => {
-                "glovetwin's checksummed sensor samples (assets/glove-raw-protocol.md), 115200 baud"
-            }
-        }
-    }
-
     /// The baud rate a glove of this format runs at.
     #[must_use]
     pub const fn default_baud(self) -> u32 {
@@ -111,20 +98,6 @@ impl SeedSource {
         match self {
             Self::Firmware => "firmware",
             Self::Truth => "truth",
-        }
-    }
-
-    /// One line on what the source is, for help texts.
-    #[must_use]
-    pub const fn description(self) -> &'static str {
-        match self {
-            Self::Firmware => {
-                "The 2010 firmware's own estimate, quirks included (what that glove really sent)"
-            }
-            Self::Truth => {
-                "The true hand pose, printed the firmware's way: a glove with perfect guidance, \
-                 to exercise the protocol and the mapping without the 2010 estimator's errors"
-            }
         }
     }
 }

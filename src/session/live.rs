@@ -9,6 +9,7 @@ use std::sync::{Arc, Mutex};
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::Serialize;
 
+use super::stats::percentile;
 use crate::estimate::HandEstimate;
 use crate::serial::{LiveCounters, LiveFeed, SeedLine, WireFormat};
 
@@ -46,16 +47,6 @@ pub struct LiveTiming {
     pub tick_late_p99_us: f64,
     /// Latest tick start (µs).
     pub tick_late_max_us: f64,
-}
-
-/// p-th percentile (0–100) of `v` (sorted in place); 0 when empty.
-pub fn percentile(v: &mut [f64], p: f64) -> f64 {
-    if v.is_empty() {
-        return 0.0;
-    }
-    v.sort_by(f64::total_cmp);
-    let i = ((p / 100.0) * (v.len() - 1) as f64).round() as usize;
-    v[i.min(v.len() - 1)]
 }
 
 impl LiveTiming {
@@ -185,13 +176,5 @@ mod tests {
         assert!((e.position - Vector3::new(0.12, -0.03, 0.0)).norm() < 1e-12);
         assert!((e.orientation.angle() - 0.5).abs() < 1e-9);
         assert!(e.calibrated && !e.still);
-    }
-
-    #[test]
-    fn percentiles_of_nothing_are_zero() {
-        assert_eq!(percentile(&mut [], 99.0), 0.0);
-        let mut v = [3.0, 1.0, 2.0];
-        assert_eq!(percentile(&mut v, 50.0), 2.0);
-        assert_eq!(percentile(&mut v, 100.0), 3.0);
     }
 }

@@ -8,7 +8,7 @@ use glovetwin::estimate::EstimatorKind;
 use glovetwin::glove::SensorProfile;
 use glovetwin::robot::Robot;
 use glovetwin::scenario::Scenario;
-use glovetwin::session::demo::{self, DemoOptions};
+use glovetwin::session::{GloveSettings, SessionInput, SessionOptions};
 use glovetwin::world::{JointTargets, SceneConfig, World};
 
 fn bench(c: &mut Criterion) {
@@ -18,7 +18,8 @@ fn bench(c: &mut Criterion) {
     // Whole demo runs: real-time factor (sim time / wall time), the headline number.
     let mut factors = Vec::new();
     for _ in 0..5 {
-        let report = demo::run(robot.clone(), &DemoOptions::new(scenario.clone()))
+        let input = SessionInput::Scripted(scenario.clone());
+        let report = glovetwin::session::run(robot.clone(), &SessionOptions::default(), input)
             .unwrap_or_else(|e| panic!("{e}"));
         assert!(report.grasp.success);
         factors.push(report.real_time_factor);
@@ -35,18 +36,19 @@ fn bench(c: &mut Criterion) {
     let (mut resim_wall, mut resim_sim) = (0.0, 0.0);
     let mut glove_factors = Vec::new();
     for seed in 0..5 {
-        let mut options = DemoOptions::new(scenario.clone());
-        options.input = demo::DemoInput::Glove(Box::new(demo::GloveInput::new(
-            SensorProfile::imu6(),
-            EstimatorKind::Full,
-            seed,
-        )));
-        let plain = demo::run(robot.clone(), &options).unwrap_or_else(|e| panic!("{e}"));
+        let mut options = SessionOptions::default();
+        let input = || SessionInput::SyntheticGlove {
+            scenario: scenario.clone(),
+            glove: GloveSettings::new(SensorProfile::imu6(), EstimatorKind::Full, seed),
+        };
+        let plain = glovetwin::session::run(robot.clone(), &options, input())
+            .unwrap_or_else(|e| panic!("{e}"));
         assert!(plain.grasp.success);
         glove_factors.push(plain.real_time_factor);
         let path = dir.path().join(format!("s{seed}.mcap"));
         options.record = Some(path.clone());
-        let recorded = demo::run(robot.clone(), &options).unwrap_or_else(|e| panic!("{e}"));
+        let recorded = glovetwin::session::run(robot.clone(), &options, input())
+            .unwrap_or_else(|e| panic!("{e}"));
         without += plain.wall_time;
         with_rec += recorded.wall_time;
         sim += recorded.sim_time;
@@ -54,8 +56,8 @@ fn bench(c: &mut Criterion) {
         bytes += std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
         let rec = glovetwin::record::read(&path).unwrap_or_else(|e| panic!("{e}"));
         let t0 = std::time::Instant::now();
-        let out =
-            glovetwin::session::replay::resim(&rec, None, None).unwrap_or_else(|e| panic!("{e}"));
+        let out = glovetwin::session::replay::resim(&rec, None, &[], None)
+            .unwrap_or_else(|e| panic!("{e}"));
         assert!(out.identical());
         resim_wall += t0.elapsed().as_secs_f64();
         resim_sim += out.report.sim_time;
@@ -113,9 +115,10 @@ fn bench(c: &mut Criterion) {
     group.sample_size(10);
     group.bench_function("demo_direct_scripted_session", |b| {
         b.iter(|| {
-            black_box(demo::run(
+            black_box(glovetwin::session::run(
                 robot.clone(),
-                &DemoOptions::new(scenario.clone()),
+                &SessionOptions::default(),
+                SessionInput::Scripted(scenario.clone()),
             ))
         })
     });

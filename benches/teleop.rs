@@ -4,7 +4,7 @@
 //! on the host to the motor targets it led to (p50, p99) and how late control ticks start.
 
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex, mpsc};
+use std::sync::{Arc, mpsc};
 use std::time::{Duration, Instant};
 
 use glovetwin::estimate::EstimatorKind;
@@ -14,16 +14,21 @@ use glovetwin::scenario::Scenario;
 use glovetwin::serial::emulate;
 use glovetwin::serial::link::{LinkOptions, read_link};
 use glovetwin::serial::{LiveFeed, WireFormat};
-use glovetwin::session::demo::{self, DemoInput, DemoOptions, GloveInput};
-use glovetwin::session::live::LiveInput;
+use glovetwin::session::{
+    GloveSettings, LiveSettings, LiveTiming, SessionInput, SessionOptions, glove_session,
+};
 use serialport::SerialPort;
 
-fn session(load: bool) -> glovetwin::session::live::LiveTiming {
+fn session(load: bool) -> LiveTiming {
     let robot = Robot::default_arm().unwrap_or_else(|e| panic!("{e}"));
-    let mut options =
-        DemoOptions::new(Scenario::default_scenario().unwrap_or_else(|e| panic!("{e}")));
-    let glove = GloveInput::new(SensorProfile::imu6(), EstimatorKind::Full, 1);
-    let lines = emulate::raw_lines(&demo::glove_session(&robot, &options, &glove), 115_200);
+    let options = SessionOptions {
+        duration: Some(17.5),
+        ..SessionOptions::default()
+    };
+    let scenario = Scenario::default_scenario().unwrap_or_else(|e| panic!("{e}"));
+    let glove = GloveSettings::new(SensorProfile::imu6(), EstimatorKind::Full, 1);
+    let played = glove_session(&robot, &options.scene, &scenario, None, &glove);
+    let lines = emulate::raw_lines(&played, 115_200);
     let (mut master, slave) = serialport::TTYPort::pair().unwrap_or_else(|e| panic!("{e}"));
     let path = slave.name().unwrap_or_default();
     drop(slave);
@@ -58,17 +63,16 @@ fn session(load: bool) -> glovetwin::session::live::LiveTiming {
         emulate::play(&lines, &mut master, 115_200, Instant::now(), &|| false)
     });
     let feed = LiveFeed::new(rx, WireFormat::Raw, SensorProfile::imu6(), Instant::now());
-    options.input = DemoInput::Live(Box::new(LiveInput {
+    let input = SessionInput::Live(Box::new(LiveSettings {
         glove,
         format: WireFormat::Raw,
-        feed: Arc::new(Mutex::new(feed)),
+        feed,
         stale_after: 0.5,
         max_tool_speed: 0.5,
         status: None,
         grip_calibration: None,
     }));
-    options.duration = Some(17.5);
-    let report = demo::run(robot, &options).unwrap_or_else(|e| panic!("{e}"));
+    let report = glovetwin::session::run(robot, &options, input).unwrap_or_else(|e| panic!("{e}"));
     stop.store(true, Ordering::Relaxed);
     let _ = player.join();
     let _ = reader.join();

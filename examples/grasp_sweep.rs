@@ -7,8 +7,8 @@
 use anyhow::{Context, Result};
 use glovetwin::robot::Robot;
 use glovetwin::scenario::Scenario;
-use glovetwin::session::demo::{self, DemoOptions};
 use glovetwin::session::placement::{CARRY_BACK, random_ball_place};
+use glovetwin::session::{SessionInput, SessionOptions};
 use glovetwin::world::GraspEventKind;
 
 fn main() -> Result<()> {
@@ -52,13 +52,17 @@ fn main() -> Result<()> {
             (0, 0, 0.0f64, 0.0f64, Vec::new());
         let (mut slip, mut pen) = (0.0f64, 0.0f64);
         for seed in 0..n {
-            let mut o = DemoOptions::new(scenario.clone());
+            let mut o = SessionOptions::default();
             o.scene.solver_iterations = substeps;
             o.scene.pgs_iterations = pgs;
             o.scene.length_unit = length_unit;
             o.scene.contact_hz = contact_hz;
             o.scene.ball.position = random_ball_place(&o.scene, seed);
-            let r = demo::run(robot.clone(), &o)?;
+            let r = glovetwin::session::run(
+                robot.clone(),
+                &o,
+                SessionInput::Scripted(scenario.clone()),
+            )?;
             ok += usize::from(r.grasp.success);
             drops += r.grasp.drops;
             let expected = [r.ball_start[0] - CARRY_BACK, r.ball_start[1]];

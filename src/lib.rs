@@ -1,18 +1,35 @@
 //! glovetwin: a digital twin of a glove-driven assistive robot arm.
 //!
-//! Data flows one way, one module per stage:
+//! Data flows one way, one module per stage, plain data at each boundary; a module imports
+//! only modules above it in this list:
 //!
-//! - [`scenario`]: scripted hand motion (timed tool waypoints, gripper commands) — the
-//!   stand-in for the glove and, later, the script a synthetic glove plays;
-//! - [`robot`]: the URDF arm as data — kinematic tree, config, FK, IK, joint-target control;
-//! - [`world`]: the rapier3d physics world — the arm on joint motors, table, ball, grasp
+//! - [`geometry`] — the [`geometry::Pose`] every stage shares and how frames are named;
+//! - [`glove`] — what a glove's sensors read: raw counts and SI samples, sensor profiles,
+//!   logged streams (CSV), the synthetic glove with its sensor models;
+//! - [`serial`] — a glove on a serial port: bounded line framing, the `seed` (2010) and
+//!   `raw` wire formats with typed errors, the link reader with reconnects, the line feed
+//!   (device clock, sequence loss, range checks), the emulator's pacing;
+//! - [`estimate`] — hand pose and grip from glove samples: the 2010 firmware reproduced
+//!   (`seed`), the full strapdown filter (`full`), offline correction, grip detection;
+//! - [`teleop`] — hand pose → tool target: scale, workspace clamp, smoothing, clutch; the
+//!   target's IK weights and gripper command;
+//! - [`scenario`] — scripted tool targets (timed waypoints, gripper commands): what a direct
+//!   session follows and a synthetic glove's hand performs;
+//! - [`robot`] — the URDF arm as data: the validated [`robot::Robot`], FK, IK, joint-target
+//!   control;
+//! - [`world`] — the rapier3d physics world: the arm on joint motors, table, ball, grasp
 //!   detection;
-//! - [`session`]: one run wiring the stages together (the demo).
+//! - [`record`] — sessions to MCAP (Foxglove schemas), read back, recovered, streamed live;
+//! - [`render`] — recorded states drawn off-screen with wgpu;
+//! - [`session`] — the pipeline that wires the stages at their rates
+//!   ([`session::Session`]) over one input per source, its outputs and report, and what is
+//!   done with recordings afterwards (replay, resim, eval, frames).
 //!
 //! Frames are named in variables the way they compose: `world_from_base * base_from_tool`
 //! is `world_from_tool`. The world is Z-up with the floor at z = 0, as URDF is.
 
 pub mod estimate;
+pub mod geometry;
 pub mod glove;
 pub mod record;
 pub mod render;

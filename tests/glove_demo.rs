@@ -6,15 +6,18 @@ use glovetwin::estimate::EstimatorKind;
 use glovetwin::glove::SensorProfile;
 use glovetwin::robot::Robot;
 use glovetwin::scenario::Scenario;
-use glovetwin::session::demo::{self, DemoInput, DemoOptions, DemoReport, GloveInput};
 use glovetwin::session::placement::random_ball_place;
+use glovetwin::session::{GloveSettings, SessionInput, SessionOptions, SessionReport};
 
-fn run(seed: u64, profile: SensorProfile, estimator: EstimatorKind) -> DemoReport {
-    let mut o = DemoOptions::new(Scenario::default_scenario().unwrap_or_else(|e| panic!("{e}")));
+fn run(seed: u64, profile: SensorProfile, estimator: EstimatorKind) -> SessionReport {
+    let mut o = SessionOptions::default();
     o.scene.ball.position = random_ball_place(&o.scene, seed);
-    o.input = DemoInput::Glove(Box::new(GloveInput::new(profile, estimator, seed)));
+    let input = SessionInput::SyntheticGlove {
+        scenario: Scenario::default_scenario().unwrap_or_else(|e| panic!("{e}")),
+        glove: GloveSettings::new(profile, estimator, seed),
+    };
     let robot = Robot::default_arm().unwrap_or_else(|e| panic!("{e}"));
-    demo::run(robot, &o).unwrap_or_else(|e| panic!("{e}"))
+    glovetwin::session::run(robot, &o, input).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn glove_grasps(seeds: std::ops::Range<u64>) {

@@ -3,20 +3,29 @@
 
 use glovetwin::robot::Robot;
 use glovetwin::scenario::Scenario;
-use glovetwin::session::demo::{self, DemoOptions, DemoReport};
 use glovetwin::session::placement::random_ball_place;
+use glovetwin::session::{SessionInput, SessionOptions, SessionReport};
 use glovetwin::world::GraspEventKind;
 
-fn options() -> DemoOptions {
-    DemoOptions::new(Scenario::default_scenario().unwrap_or_else(|e| panic!("{e}")))
+fn options() -> SessionOptions {
+    SessionOptions::default()
 }
 
-fn run(options: &DemoOptions) -> DemoReport {
+fn scenario() -> Scenario {
+    Scenario::default_scenario().unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn run(options: &SessionOptions) -> SessionReport {
+    run_scenario(options, scenario())
+}
+
+fn run_scenario(options: &SessionOptions, scenario: Scenario) -> SessionReport {
     let robot = Robot::default_arm().unwrap_or_else(|e| panic!("default robot: {e}"));
-    demo::run(robot, options).unwrap_or_else(|e| panic!("demo: {e}"))
+    glovetwin::session::run(robot, options, SessionInput::Scripted(scenario))
+        .unwrap_or_else(|e| panic!("demo: {e}"))
 }
 
-fn assert_sane(r: &DemoReport) {
+fn assert_sane(r: &SessionReport) {
     assert!(r.world_sane, "the world exploded");
     assert!(r.final_arm_q.iter().all(|q| q.is_finite()));
     assert!(r.ball_end.iter().all(|v| v.is_finite()));
@@ -140,9 +149,7 @@ fn grasp_succeeds_at_the_corners_of_the_reachable_area() {
 
 #[test]
 fn a_gripper_that_never_closes_grasps_nothing() {
-    let mut o = options();
-    o.scenario = o.scenario.never_closing();
-    let r = run(&o);
+    let r = run_scenario(&options(), scenario().never_closing());
     assert_sane(&r);
     assert!(!r.grasp.success);
     assert!(

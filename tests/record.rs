@@ -11,23 +11,35 @@ use glovetwin::glove::{RawSample, SensorProfile};
 use glovetwin::record::{self, JointStateMsg, topics_names as topic};
 use glovetwin::robot::Robot;
 use glovetwin::scenario::Scenario;
-use glovetwin::session::demo::{self, DemoInput, DemoOptions, GloveInput};
-use glovetwin::session::replay;
+use glovetwin::session::description::{InputDescription, SessionDescription};
+use glovetwin::session::{
+    GloveSettings, SessionInput, SessionOptions, SessionReport, glove_session, replay,
+};
 use glovetwin::world::GraspEvent;
 
 fn manifest() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
-fn glove_options(path: &Path, seed: u64) -> DemoOptions {
-    let mut o = DemoOptions::new(Scenario::default_scenario().unwrap_or_else(|e| panic!("{e}")));
-    o.input = DemoInput::Glove(Box::new(GloveInput::new(
-        SensorProfile::imu6(),
-        EstimatorKind::Full,
-        seed,
-    )));
-    o.record = Some(path.to_path_buf());
-    o
+fn scenario() -> Scenario {
+    Scenario::default_scenario().unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn glove(seed: u64) -> GloveSettings {
+    GloveSettings::new(SensorProfile::imu6(), EstimatorKind::Full, seed)
+}
+
+/// A synthetic-glove demo with noise seed `seed`, recorded at `path`.
+fn record_glove_session(path: &Path, seed: u64) -> SessionReport {
+    let options = SessionOptions {
+        record: Some(path.to_path_buf()),
+        ..SessionOptions::default()
+    };
+    let input = SessionInput::SyntheticGlove {
+        scenario: scenario(),
+        glove: glove(seed),
+    };
+    glovetwin::session::run(robot(), &options, input).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn robot() -> Robot {
@@ -38,7 +50,7 @@ fn robot() -> Robot {
 fn every_topic_round_trips_with_its_values() {
     let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
     let path = dir.path().join("s.mcap");
-    let report = demo::run(robot(), &glove_options(&path, 3)).unwrap_or_else(|e| panic!("{e}"));
+    let report = record_glove_session(&path, 3);
     assert!(report.grasp.success);
     assert_eq!(
         report.recording.as_deref(),
@@ -54,15 +66,24 @@ fn every_topic_round_trips_with_its_values() {
         assert_eq!(info.schema, t.schema, "{}", t.name);
         assert!(info.count > 0);
     }
-    // The glove input is exactly what the synthetic glove produced.
+    // The glove input is what the synthetic glove produced: the rest (calibration) part
+    // sample for sample (the motion's anchor is the ball as the physics stores it, in f32,
+    // where `glove_session` anchors on the scene's f64 place), every sample's time.
     let raw: Vec<RawSample> = rec.json(topic::GLOVE_RAW).unwrap_or_else(|e| panic!("{e}"));
-    let o = glove_options(&path, 3);
-    let DemoInput::Glove(g) = &o.input else {
-        unreachable!()
-    };
-    let scenario = Scenario::default_scenario().unwrap_or_else(|e| panic!("{e}"));
-    assert!(raw.len() > 3000);
-    let _ = (g, scenario);
+    let options = SessionOptions::default();
+    let generated = glove_session(&robot(), &options.scene, &scenario(), None, &glove(3));
+    assert_eq!(raw.len(), generated.samples.len());
+    let rest = generated.samples.iter().filter(|s| s.t < 2.9).count();
+    assert!(rest > 500);
+    for (r, g) in raw.iter().zip(&generated.samples) {
+        assert_eq!(r.t.to_bits(), g.raw.t.to_bits());
+    }
+    assert!(
+        raw.iter()
+            .zip(&generated.samples)
+            .take(rest)
+            .all(|(r, g)| *r == g.raw)
+    );
     let events: Vec<GraspEvent> = rec.json(topic::GRASP).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(events, report.grasp.events);
     let joints: Vec<JointStateMsg> = rec.json(topic::JOINTS).unwrap_or_else(|e| panic!("{e}"));
@@ -137,21 +158,26 @@ fn every_topic_round_trips_with_its_values() {
             );
         }
     }
-    // Session metadata and the URDF attachment make the file self-contained.
+    // The typed session description and the URDF attachment make the file self-contained.
     let session = rec.session();
-    for key in [
-        "glovetwin_version",
-        "git_hash",
-        "scene",
-        "scenario",
-        "robot_config",
-        "estimator",
-        "profile",
-        "mapping",
-        "physics_hz",
-    ] {
+    for key in ["glovetwin_version", "git_hash", "version", "description"] {
         assert!(session.contains_key(key), "metadata '{key}' missing");
     }
+    let d = SessionDescription::from_metadata(&session).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(d.version, glovetwin::session::description::VERSION);
+    assert_eq!(d.robot.name, "assist6");
+    assert_eq!(d.scene.physics_hz, options.scene.physics_hz);
+    let InputDescription::Glove(g) = &d.input else {
+        panic!("recorded as {:?}", d.input)
+    };
+    assert_eq!(
+        (g.profile.as_str(), g.estimator),
+        ("imu6", EstimatorKind::Full)
+    );
+    assert_eq!(
+        g.scenario.as_ref().map(|s| s.name.as_str()),
+        Some(scenario().name.as_str())
+    );
     assert!(
         rec.attachments
             .iter()
@@ -165,7 +191,7 @@ fn the_raw_glove_topic_is_the_stream_as_received() {
     // sample: nothing is lost or altered on the way to the file.
     let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
     let path = dir.path().join("s.mcap");
-    demo::run(robot(), &glove_options(&path, 8)).unwrap_or_else(|e| panic!("{e}"));
+    record_glove_session(&path, 8);
     let rec = record::read(&path).unwrap_or_else(|e| panic!("{e}"));
     let raw: Vec<RawSample> = rec.json(topic::GLOVE_RAW).unwrap_or_else(|e| panic!("{e}"));
     let truth: Vec<record::HandTruthMsg> = rec
@@ -206,7 +232,7 @@ fn the_raw_glove_topic_is_the_stream_as_received() {
 fn an_independent_reader_lists_the_topics_and_schemas() {
     let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
     let path = dir.path().join("s.mcap");
-    demo::run(robot(), &glove_options(&path, 1)).unwrap_or_else(|e| panic!("{e}"));
+    record_glove_session(&path, 1);
     let script = r#"
 import sys
 try:
@@ -294,10 +320,10 @@ fn a_session_killed_mid_way_is_recovered_up_to_its_last_second() {
 fn resim_reproduces_the_session_bit_for_bit_twice() {
     let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
     let path = dir.path().join("s.mcap");
-    let original = demo::run(robot(), &glove_options(&path, 6)).unwrap_or_else(|e| panic!("{e}"));
+    let original = record_glove_session(&path, 6);
     let rec = record::read(&path).unwrap_or_else(|e| panic!("{e}"));
     for _ in 0..2 {
-        let out = replay::resim(&rec, None, None).unwrap_or_else(|e| panic!("{e}"));
+        let out = replay::resim(&rec, None, &[], None).unwrap_or_else(|e| panic!("{e}"));
         assert!(
             out.identical(),
             "{} of {} joint states differ; events same: {}",
@@ -310,7 +336,7 @@ fn resim_reproduces_the_session_bit_for_bit_twice() {
     }
     // Another estimator on the same raw input: the seed estimator misses.
     let seed =
-        replay::resim(&rec, Some(EstimatorKind::Seed), None).unwrap_or_else(|e| panic!("{e}"));
+        replay::resim(&rec, Some(EstimatorKind::Seed), &[], None).unwrap_or_else(|e| panic!("{e}"));
     assert!(!seed.report.grasp.success);
     assert!(!seed.identical());
 }
@@ -369,11 +395,11 @@ fn bad_files_get_clear_errors_and_no_panic() {
     let rec = record::read(&other).unwrap_or_else(|e| panic!("{e}"));
     let summary = replay::summarise(&rec).unwrap_or_else(|e| panic!("{e}"));
     assert!(summary.robot.contains("unknown"));
-    let err = replay::resim(&rec, None, None)
+    let err = replay::resim(&rec, None, &[], None)
         .err()
         .map(|e| e.to_string())
         .unwrap_or_default();
-    assert!(err.contains("not a glovetwin demo recording"), "{err}");
+    assert!(err.contains("not a glovetwin session recording"), "{err}");
 }
 
 #[test]
@@ -386,10 +412,18 @@ fn the_committed_recording_still_reads_and_replays_to_the_same_outcome() {
     assert!(rec.truncated.is_none());
     let summary = replay::summarise(&rec).unwrap_or_else(|e| panic!("{e}"));
     assert!(summary.grasp_success);
-    let out = replay::resim(&rec, None, None).unwrap_or_else(|e| panic!("{e}"));
+    let out = replay::resim(&rec, None, &[], None).unwrap_or_else(|e| panic!("{e}"));
     assert!(
         out.report.grasp.success,
         "the committed session no longer grasps"
+    );
+    // Its old (version 1) description still rebuilds the very same run, bit for bit.
+    assert_eq!(summary.description_version, Some(1));
+    assert!(
+        out.identical(),
+        "{} of {} joint states differ",
+        out.differing,
+        out.compared
     );
     let kinds = |e: &[GraspEvent]| e.iter().map(|x| x.kind).collect::<Vec<_>>();
     let recorded: Vec<GraspEvent> = rec.json(topic::GRASP).unwrap_or_else(|e| panic!("{e}"));
@@ -401,7 +435,7 @@ fn the_committed_recording_still_reads_and_replays_to_the_same_outcome() {
 fn eval_scores_recordings_in_parallel_and_reports_unreadable_ones() {
     let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
     let good = dir.path().join("good.mcap");
-    let report = demo::run(robot(), &glove_options(&good, 2)).unwrap_or_else(|e| panic!("{e}"));
+    let report = record_glove_session(&good, 2);
     let junk = dir.path().join("junk.mcap");
     std::fs::write(&junk, b"not an mcap file").unwrap_or_else(|e| panic!("{e}"));
     let committed = manifest().join("tests/fixtures/recordings/quick-grasp.mcap");
@@ -505,14 +539,14 @@ fn resim_takes_parameter_overrides() {
         .unwrap_or_else(|e| panic!("{e}"));
     // A slipperier ball: still grasped, but not the same trajectory.
     let params = [("scene.ball.friction".to_string(), "0.3".to_string())];
-    let out = replay::resim_with(&rec, None, &params, None).unwrap_or_else(|e| panic!("{e}"));
+    let out = replay::resim(&rec, None, &params, None).unwrap_or_else(|e| panic!("{e}"));
     assert!(out.differing > 0, "a changed parameter must change the run");
     let bad = [("scene.ball.colour".to_string(), "red".to_string())];
-    let err = replay::resim_with(&rec, None, &bad, None)
+    let err = replay::resim(&rec, None, &bad, None)
         .err()
         .map(|e| e.to_string())
         .unwrap_or_default();
-    assert!(err.contains("no field 'colour'"), "{err}");
+    assert!(err.contains("no 'colour'"), "{err}");
     let unknown = [("warp".to_string(), "9".to_string())];
-    assert!(replay::resim_with(&rec, None, &unknown, None).is_err());
+    assert!(replay::resim(&rec, None, &unknown, None).is_err());
 }

@@ -206,15 +206,18 @@ fn seed_lines_at_9600_baud_read_back_as_sent() {
 
 fn raw_lines() -> Vec<TimedLine> {
     let robot = glovetwin::robot::Robot::default_arm().unwrap();
-    let options = glovetwin::session::demo::DemoOptions::new(
-        glovetwin::scenario::Scenario::default_scenario().unwrap(),
-    );
-    let glove = glovetwin::session::demo::GloveInput::new(
+    let glove = glovetwin::session::GloveSettings::new(
         glovetwin::glove::SensorProfile::imu6(),
         glovetwin::estimate::EstimatorKind::Full,
         3,
     );
-    let session = glovetwin::session::demo::glove_session(&robot, &options, &glove);
+    let session = glovetwin::session::glove_session(
+        &robot,
+        &glovetwin::world::SceneConfig::default(),
+        &glovetwin::scenario::Scenario::default_scenario().unwrap(),
+        None,
+        &glove,
+    );
     emulate::raw_lines(&session, 115_200)
 }
 
@@ -580,8 +583,7 @@ fn open_then_fist(fist_at: f64, end: f64) -> Vec<TimedLine> {
 /// clock) with stored flex values that are wrong for this glove; returns the last /grip.
 fn last_grip(lines: &[TimedLine], calibrate: Option<f64>) -> serde_json::Value {
     use glovetwin::serial::LiveFeed;
-    use glovetwin::session::demo;
-    use glovetwin::session::live::LiveInput;
+    use glovetwin::session::{GloveSettings, LiveSettings, SessionInput, SessionOptions};
     let dir = tempfile::tempdir().unwrap();
     let rec = dir.path().join("grip.mcap");
     let (tx, rx) = mpsc::channel();
@@ -597,27 +599,23 @@ fn last_grip(lines: &[TimedLine], calibrate: Option<f64>) -> serde_json::Value {
     let mut stored = glovetwin::glove::SensorProfile::imu6();
     stored.flex_open = vec![600.0, 600.0];
     stored.flex_closed = vec![900.0, 900.0];
-    let glove = demo::GloveInput::new(stored.clone(), glovetwin::estimate::EstimatorKind::Full, 0);
-    let mut options =
-        demo::DemoOptions::new(glovetwin::scenario::Scenario::default_scenario().unwrap());
-    options.input = demo::DemoInput::Live(Box::new(LiveInput {
+    let glove = GloveSettings::new(stored.clone(), glovetwin::estimate::EstimatorKind::Full, 0);
+    let input = SessionInput::Live(Box::new(LiveSettings {
         glove,
         format: WireFormat::Raw,
-        feed: Arc::new(std::sync::Mutex::new(LiveFeed::new(
-            rx,
-            WireFormat::Raw,
-            stored,
-            now,
-        ))),
+        feed: LiveFeed::new(rx, WireFormat::Raw, stored, now),
         stale_after: 0.5,
         max_tool_speed: 0.5,
         status: None,
         grip_calibration: calibrate,
     }));
-    options.duration = Some(0.3);
-    options.record = Some(rec.clone());
+    let options = SessionOptions {
+        duration: Some(0.3),
+        record: Some(rec.clone()),
+        ..SessionOptions::default()
+    };
     let robot = glovetwin::robot::Robot::default_arm().unwrap();
-    demo::run(robot, &options).unwrap_or_else(|e| panic!("{e}"));
+    glovetwin::session::run(robot, &options, input).unwrap_or_else(|e| panic!("{e}"));
     let r = glovetwin::record::read(&rec).unwrap();
     let grips: Vec<serde_json::Value> = r.json("/grip").unwrap();
     grips.last().cloned().unwrap()

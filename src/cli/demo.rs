@@ -9,7 +9,9 @@ use clap::Args;
 
 use glovetwin::estimate::EstimatorKind;
 use glovetwin::record;
-use glovetwin::session::{demo, frames, placement};
+use glovetwin::session::{
+    GloveSettings, SessionInput, SessionOptions, SessionReport, frames, placement,
+};
 
 use super::common::{self, RobotArgs, named, parse_xy};
 use super::render_args::{RenderArgs, print_frames};
@@ -84,18 +86,24 @@ pub fn run(args: DemoArgs) -> Result<ExitCode> {
     } else {
         scenario
     };
-    let mut options = demo::DemoOptions::new(scenario);
-    options.control_hz = args.control_hz;
-    if !args.direct {
+    let input = if args.direct {
+        SessionInput::Scripted(scenario)
+    } else {
         let profile = common::profile(&args.profile)?;
         let scale = common::positive(args.scale, "--scale", "")?;
         let seed = args.noise_seed.or(args.seed).unwrap_or(0);
-        let mut glove = demo::GloveInput::new(profile, args.estimator, seed);
+        let mut glove = GloveSettings::new(profile, args.estimator, seed);
         glove.noise = !args.no_noise;
         glove.mapping.translation_scale = scale;
-        options.input = demo::DemoInput::Glove(Box::new(glove));
-    }
-    options.scene = common::load_scene(args.scene.as_deref())?;
+        SessionInput::SyntheticGlove { scenario, glove }
+    };
+    let mut options = SessionOptions {
+        control_hz: args.control_hz,
+        scene: common::load_scene(args.scene.as_deref())?,
+        pace: args.pace,
+        stop: Some(common::stop_flag()),
+        ..SessionOptions::default()
+    };
     if let Some(seed) = args.seed {
         options.scene.ball.position = placement::random_ball_place(&options.scene, seed);
     }
@@ -113,14 +121,11 @@ pub fn run(args: DemoArgs) -> Result<ExitCode> {
         Some(tmp) => Some(tmp.path().to_path_buf()),
         None => common::recording_path(args.record.as_deref(), args.no_record, "demo"),
     };
-    options.pace = args.pace;
-    options.stop = Some(common::stop_flag());
-    options.metadata.set("command_line", common::command_line());
-    options.metadata.set(
-        "ball_seed",
-        args.seed.map(|s| s.to_string()).unwrap_or_default(),
-    );
-    let report = demo::run(robot, &options)?;
+    options.note("command_line", common::command_line());
+    if let Some(seed) = args.seed {
+        options.note("ball_seed", seed.to_string());
+    }
+    let report = glovetwin::session::run(robot, &options, input)?;
     if report.interrupted {
         eprintln!(
             "interrupted at {:.2} s; the recording is complete up to there",
@@ -151,7 +156,7 @@ pub fn run(args: DemoArgs) -> Result<ExitCode> {
     })
 }
 
-fn print_report(r: &demo::DemoReport) {
+fn print_report(r: &SessionReport) {
     let g = &r.grasp;
     println!("glovetwin demo: {} on {}", r.scenario, r.robot);
     let [x, y, z] = r.ball_start;
@@ -189,12 +194,14 @@ fn print_report(r: &demo::DemoReport) {
             gl.hand_orientation_rms_deg,
             gl.hand_orientation_max_deg
         );
-        println!(
-            "  tool target    {:.1} mm RMS from the scripted target (max {:.1}); {} ticks clamped to the workspace",
-            gl.target_error_rms * 1e3,
-            gl.target_error_max * 1e3,
-            gl.clamped_ticks
-        );
+        if let (Some(rms), Some(max)) = (gl.target_error_rms, gl.target_error_max) {
+            println!(
+                "  tool target    {:.1} mm RMS from the scripted target (max {:.1}); {} ticks clamped to the workspace",
+                rms * 1e3,
+                max * 1e3,
+                gl.clamped_ticks
+            );
+        }
     }
     let world = if r.world_sane {
         "stable (all bodies finite and bounded)"

@@ -11,12 +11,11 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use serialport::SerialPort;
 
-use glovetwin::estimate::EstimatorKind;
-use glovetwin::estimate::seed_glove;
+use glovetwin::estimate::{EstimatorKind, seed_glove};
 use glovetwin::robot::Robot;
-use glovetwin::serial::emulate;
-use glovetwin::serial::{SeedSource, WireFormat};
-use glovetwin::session::demo;
+use glovetwin::serial::{SeedSource, WireFormat, emulate};
+use glovetwin::session::{GloveSettings, glove_session};
+use glovetwin::world::SceneConfig;
 
 use super::common::{self, named};
 use super::teleop::profile_for;
@@ -74,11 +73,10 @@ pub fn run(args: EmulateArgs) -> Result<ExitCode> {
     if !(args.rest.is_finite() && args.rest >= 0.0) {
         bail!("--rest must be a non-negative number of seconds");
     }
-    let options = demo::DemoOptions::new(scenario);
-    let mut glove = demo::GloveInput::new(profile, EstimatorKind::Full, args.seed);
+    let mut glove = GloveSettings::new(profile, EstimatorKind::Full, args.seed);
     glove.noise = !args.no_noise;
     glove.rest = args.rest;
-    let session = demo::glove_session(&robot, &options, &glove);
+    let session = glove_session(&robot, &SceneConfig::default(), &scenario, None, &glove);
     let lines = seed_glove::lines_from(&session, args.format, baud, args.seed_source);
     let stop = common::stop_flag();
     let mut port = open_port(&args, baud)?;

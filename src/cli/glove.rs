@@ -9,7 +9,7 @@ use clap::{Args, Subcommand};
 use glovetwin::estimate::EstimatorKind;
 use glovetwin::glove::read_raw_stream;
 use glovetwin::session::accuracy::{self, Mode};
-use glovetwin::session::offline;
+use glovetwin::session::stream_estimate;
 
 use super::common::{self, named};
 
@@ -125,14 +125,17 @@ fn estimate(args: EstimateArgs) -> Result<()> {
     if args.serial_out.is_some() && args.estimator != EstimatorKind::Seed {
         bail!("--serial-out needs --estimator seed");
     }
-    let rows = offline::estimate_stream(&stream.samples, &profile, args.estimator, args.mode);
+    let rows =
+        stream_estimate::estimate_stream(&stream.samples, &profile, args.estimator, args.mode);
     match &args.out {
         Some(path) => {
             let f = std::fs::File::create(path)
                 .with_context(|| format!("cannot write {}", path.display()))?;
-            offline::write_poses(std::io::BufWriter::new(f), &rows)?;
+            stream_estimate::write_poses(std::io::BufWriter::new(f), &rows)?;
         }
-        None if args.truth.is_none() => offline::write_poses(std::io::stdout().lock(), &rows)?,
+        None if args.truth.is_none() => {
+            stream_estimate::write_poses(std::io::stdout().lock(), &rows)?
+        }
         None => {}
     }
     if let Some(path) = &args.serial_out {
@@ -142,8 +145,9 @@ fn estimate(args: EstimateArgs) -> Result<()> {
     if let Some(path) = &args.truth {
         let f =
             std::fs::File::open(path).with_context(|| format!("cannot read {}", path.display()))?;
-        let truth = offline::read_truth(std::io::BufReader::new(f), &path.display().to_string())?;
-        let c = offline::compare_truth(&rows, &truth);
+        let truth =
+            stream_estimate::read_truth(std::io::BufReader::new(f), &path.display().to_string())?;
+        let c = stream_estimate::compare_truth(&rows, &truth);
         eprintln!(
             "{} estimator ({:?}) vs truth, {} rows: position RMS {:.2} cm, max {:.2} cm, final {:.2} cm; yaw RMS {:.2}°",
             args.estimator.name(),

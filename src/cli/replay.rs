@@ -71,7 +71,7 @@ pub fn run(args: ReplayArgs) -> Result<ExitCode> {
         }
         return Ok(ExitCode::SUCCESS);
     }
-    let outcome = replay::resim_with(&rec, args.estimator, &args.params, args.out.as_deref())?;
+    let outcome = replay::resim(&rec, args.estimator, &args.params, args.out.as_deref())?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&outcome)?);
     } else {

@@ -13,11 +13,11 @@ use clap::Args;
 use glovetwin::estimate::EstimatorKind;
 use glovetwin::glove::SensorProfile;
 use glovetwin::record::LiveServer;
-use glovetwin::scenario::Scenario;
 use glovetwin::serial::link::{LinkOptions, read_link};
 use glovetwin::serial::{LiveFeed, WireFormat};
-use glovetwin::session::demo::{self, DemoReport};
-use glovetwin::session::live::{LiveInput, StatusSink};
+use glovetwin::session::{
+    GloveSettings, LiveSettings, SessionInput, SessionOptions, SessionReport, StatusSink,
+};
 
 use super::common::{self, Numbers, RobotArgs, named, parse_numbers, positive};
 
@@ -177,12 +177,22 @@ pub fn run(args: TeleopArgs) -> Result<ExitCode> {
     if baud == 0 {
         bail!("--baud must be positive");
     }
-    let mut options = demo::DemoOptions::new(Scenario::default_scenario()?);
-    options.scene = common::load_scene(args.scene.as_deref())?;
-    let mut glove = demo::GloveInput::new(profile.clone(), args.estimator, 0);
+    let mut glove = GloveSettings::new(profile.clone(), args.estimator, 0);
     glove.noise = false;
     glove.mapping.translation_scale = args.scale;
-    options.stop = Some(common::stop_flag());
+    let mut options = SessionOptions {
+        kind: "teleop".into(),
+        scene: common::load_scene(args.scene.as_deref())?,
+        stop: Some(common::stop_flag()),
+        duration: args.duration,
+        live_view: live_view(&args)?,
+        record: common::recording_path(args.record.as_deref(), args.no_record, "teleop"),
+        ..SessionOptions::default()
+    };
+    options
+        .note("command_line", common::command_line())
+        .note("serial_port", args.port.clone())
+        .note("baud", baud.to_string());
     let (tx, rx) = mpsc::channel();
     let reader_stop = Arc::new(AtomicBool::new(false));
     let link = LinkOptions {
@@ -198,29 +208,22 @@ pub fn run(args: TeleopArgs) -> Result<ExitCode> {
             .name("glove-reader".into())
             .spawn(move || read_link(link, stop, tx))?
     };
-    let feed = LiveFeed::new(rx, args.format, profile, Instant::now());
-    options.input = demo::DemoInput::Live(Box::new(LiveInput {
+    let input = SessionInput::Live(Box::new(LiveSettings {
         glove,
         format: args.format,
-        feed: Arc::new(Mutex::new(feed)),
+        feed: LiveFeed::new(rx, args.format, profile, Instant::now()),
         stale_after: args.stale_after,
         max_tool_speed: args.max_tool_speed,
         status: Some(status_sink(args.quiet)),
         grip_calibration: args.calibrate_grip,
     }));
-    options.duration = args.duration;
-    options.live_view = live_view(&args)?;
-    options.record = common::recording_path(args.record.as_deref(), args.no_record, "teleop");
-    options.metadata.set("command_line", common::command_line());
-    options.metadata.set("serial_port", args.port.clone());
-    options.metadata.set("baud", baud.to_string());
     if !args.quiet {
         eprintln!(
             "teleop: {} at {baud} baud, {:?} format; hold the hand still to calibrate; Ctrl-C ends",
             args.port, args.format
         );
     }
-    let report = demo::run(robot, &options);
+    let report = glovetwin::session::run(robot, &options, input);
     reader_stop.store(true, Ordering::Relaxed);
     let _ = reader.join();
     if std::io::IsTerminal::is_terminal(&std::io::stderr()) && !args.quiet {
@@ -238,7 +241,7 @@ pub fn run(args: TeleopArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn print_report(report: &DemoReport) {
+fn print_report(report: &SessionReport) {
     let live = report.live.clone().unwrap_or_default();
     println!(
         "teleop: {:.1} s, {} lines, {} samples, {} bad, {} lost, {} link losses, longest silence {:.2} s",

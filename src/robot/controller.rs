@@ -7,16 +7,10 @@
 //! arm chases them. The previous solution keeps consecutive answers on one branch. When the arm
 //! is held back (blocked, or the target jumped), the seed falls back to the measured joints.
 
+pub use crate::teleop::GripperCommand;
+
 use super::ik::{IkOptions, IkSolution, IkSolver, IkWeights};
 use super::{Pose, Robot};
-
-/// The gripper command of one control tick.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum GripperCommand {
-    Open,
-    Closed,
-}
 
 #[derive(Clone, Debug)]
 pub struct ControlOutput {

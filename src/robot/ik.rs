@@ -10,32 +10,7 @@ use rand::{Rng, SeedableRng, rngs::SmallRng};
 
 use super::kinematics::Chain;
 use super::model::Pose;
-
-/// Per-axis weights of the pose error, expressed in the target's frame: a position-only target
-/// has zero rotation weights; a top-down grasp that does not care about yaw has a zero weight
-/// on the rotation about the tool's z axis.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct IkWeights {
-    pub position: [f64; 3],
-    pub rotation: [f64; 3],
-}
-
-impl IkWeights {
-    pub const FULL: Self = Self {
-        position: [1.0; 3],
-        rotation: [1.0; 3],
-    };
-    pub const POSITION_ONLY: Self = Self {
-        position: [1.0; 3],
-        rotation: [0.0; 3],
-    };
-}
-
-impl Default for IkWeights {
-    fn default() -> Self {
-        Self::FULL
-    }
-}
+pub use crate::teleop::IkWeights;
 
 #[derive(Clone, Copy, Debug)]
 pub struct IkOptions {

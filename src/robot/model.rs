@@ -5,10 +5,9 @@
 //! construction; the kinematics here stays in f64 so that FK can be compared with other URDF
 //! tools to 1e-6 m.
 
-use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::{Translation3, Unit, UnitQuaternion, Vector3};
 
-/// A rigid transform. Names say which way it goes: `parent_from_child * point_in_child`.
-pub type Pose = Isometry3<f64>;
+pub use crate::geometry::Pose;
 
 /// The joint types glovetwin can drive.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]

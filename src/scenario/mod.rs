@@ -7,7 +7,8 @@
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
-use crate::robot::{GripperCommand, IkWeights, Pose};
+use crate::geometry::Pose;
+use crate::teleop::{GripperCommand, IkWeights};
 
 pub const DEFAULT_SCENARIO: &str = include_str!("../../assets/scenarios/reach-grasp-lift.toml");
 

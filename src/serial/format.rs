@@ -5,7 +5,7 @@ use std::fmt;
 use std::str::FromStr;
 
 /// What goes over the wire.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum WireFormat {
     /// The 2010 firmware's printed estimate: `angle,x,y,z,index,thumb` CRLF, 9600 baud

@@ -115,8 +115,8 @@ pub fn score(rec: &Recording) -> Result<SessionScore, ReplayError> {
     }
 
     let joints: Vec<JointStateMsg> = rec.json(record::topics_names::JOINTS)?;
-    match replay::rebuild(rec, None) {
-        Ok((robot, _)) => {
+    match replay::recorded_robot(rec) {
+        Ok(robot) => {
             let n_arm = robot.config.arm_joints.len();
             let model = robot.model();
             let limits: Vec<_> = robot

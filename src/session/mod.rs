@@ -1,14 +1,43 @@
-//! Sessions: one run of the pipeline from its input to its outcome. The stages do the work;
-//! a session only wires them together at their rates and collects what happened.
+//! Sessions: one run of the pipeline from its input to its outcome, and what is done with
+//! recorded ones. The stages do the work; a session only wires them together at their rates
+//! and collects what happened.
+//!
+//! - [`pipeline`]: the one session loop ([`Session`], [`run`]) — input → target → IK →
+//!   motors → physics → grasp, with the outputs attached;
+//! - [`input`]: what drives it ([`Input`], [`SessionInput`]), one implementation per source:
+//!   [`scripted`], [`synthetic`] (a synthetic glove), [`recorded`] (a recorded glove stream,
+//!   for resim), [`live_glove`] (a glove on a serial port), sharing the [`glove_path`];
+//! - [`outputs`]: the MCAP recording and the live Foxglove view; [`description`]: the typed,
+//!   versioned session description a recording carries; [`report`]: what a session reports;
+//! - after the fact: [`replay`] (summary, playback, bit-exact resim), [`eval`] (scores),
+//!   [`plot`], [`frames`] (rendering a recording), [`stream_estimate`] (`glove estimate` of
+//!   a logged stream), [`accuracy`] (the estimators' evaluation set);
+//! - helpers: [`placement`] (random ball places), [`scene_geometry`] (the `/scene` topic),
+//!   [`stats`].
 
 pub mod accuracy;
-pub mod demo;
+pub mod description;
 pub mod eval;
 pub mod frames;
-pub mod live;
-pub mod offline;
+pub mod glove_path;
+pub mod input;
+pub mod live_glove;
+pub mod outputs;
+pub mod pipeline;
 pub mod placement;
 pub mod plot;
+pub mod recorded;
 pub mod replay;
+pub mod report;
 pub mod scene_geometry;
+pub mod scripted;
 pub mod stats;
+pub mod stream_estimate;
+pub mod synthetic;
+
+pub use description::SessionDescription;
+pub use input::{Command, GloveSettings, Input, SessionInput, SessionStart};
+pub use live_glove::{LiveSettings, LiveStatus, LiveTiming, StatusSink};
+pub use pipeline::{Session, SessionOptions, run};
+pub use report::{GloveReport, SessionReport};
+pub use synthetic::glove_session;

@@ -109,7 +109,7 @@ pub fn plot_session(rec: &Recording, dir: &Path) -> Result<Vec<PathBuf>, PlotErr
         message: m,
     };
     std::fs::create_dir_all(dir).map_err(|e| fail(e.to_string()))?;
-    let (robot, _) = replay::rebuild(rec, None).map_err(|e| fail(e.to_string()))?;
+    let robot = replay::recorded_robot(rec).map_err(|e| fail(e.to_string()))?;
     let joints: Vec<JointStateMsg> = rec
         .json(record::topics_names::JOINTS)
         .map_err(|e| fail(e.to_string()))?;

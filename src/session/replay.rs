@@ -8,49 +8,94 @@ use serde::Serialize;
 use crate::estimate::EstimatorKind;
 use crate::glove::{RawSample, SensorProfile};
 use crate::record::{self, JointStateMsg, RecordError, Recording};
-use crate::robot::{PackagePaths, Robot, RobotConfig, Urdf};
-use crate::scenario::Scenario;
-use crate::session::demo::{self, DemoInput, DemoOptions, DemoReport, GloveInput, RecordedInput};
+use crate::robot::{PackagePaths, Robot, Urdf};
 use crate::world::{GraspEvent, GraspEventKind};
 
+use super::description::{
+    DescriptionError, InputDescription, RobotDescription, SessionDescription,
+};
+use super::input::{GloveSettings, SessionInput};
+use super::pipeline::{self, SessionOptions};
+use super::report::SessionReport;
+
+/// Why a recording cannot be summarised, replayed or re-run.
 #[derive(Debug, thiserror::Error)]
 pub enum ReplayError {
+    /// The file could not be read.
     #[error(transparent)]
     Record(#[from] RecordError),
+    /// Its session description is missing or wrong.
+    #[error("{path}: {source}")]
+    Description {
+        /// The recording.
+        path: String,
+        /// What is wrong.
+        #[source]
+        source: DescriptionError,
+    },
+    /// It lacks something a re-run needs.
     #[error("{path}: {message}")]
-    Recording { path: String, message: String },
+    Recording {
+        /// The recording.
+        path: String,
+        /// What is missing.
+        message: String,
+    },
+    /// Its robot does not load.
     #[error(transparent)]
     Robot(#[from] crate::robot::RobotError),
+    /// Its scene does not build.
     #[error(transparent)]
     World(#[from] crate::world::WorldError),
 }
 
+/// What `info` says of a recording.
 #[derive(Clone, Debug, Serialize)]
 pub struct RecordingSummary {
+    /// From the first to the last message (s).
     pub duration: f64,
+    /// The robot's name, or why it is unknown.
     pub robot: String,
+    /// What drove the arm (`direct`, `synthetic`, `recorded`, `live`), or `unknown`.
     pub input: String,
+    /// The session description's layout version (absent without one).
+    pub description_version: Option<u32>,
+    /// Why reading stopped early, if it did.
     pub truncated: Option<String>,
+    /// A `held` event was recorded.
     pub grasp_success: bool,
+    /// Grasp events.
     pub events: usize,
+    /// `dropped` events.
     pub drops: usize,
+    /// Topics.
     pub topics: usize,
+    /// Messages.
     pub messages: usize,
 }
 
+/// The recording's session description (either layout).
+pub fn description(rec: &Recording) -> Result<SessionDescription, ReplayError> {
+    SessionDescription::from_metadata(&rec.session()).map_err(|source| ReplayError::Description {
+        path: rec.path.clone(),
+        source,
+    })
+}
+
+/// The summary `info` prints; a recording without a description still gets one.
 pub fn summarise(rec: &Recording) -> Result<RecordingSummary, ReplayError> {
-    let session = rec.session();
+    let described = description(rec);
     let events: Vec<GraspEvent> = rec.json(record::topics_names::GRASP)?;
     Ok(RecordingSummary {
         duration: rec.duration(),
-        robot: session
-            .get("robot")
-            .cloned()
-            .unwrap_or_else(|| "unknown (no glovetwin.session metadata)".into()),
-        input: session
-            .get("input")
-            .cloned()
-            .unwrap_or_else(|| "unknown".into()),
+        robot: match &described {
+            Ok(d) => d.robot.name.clone(),
+            Err(e) => format!("unknown ({e})"),
+        },
+        input: described
+            .as_ref()
+            .map_or_else(|_| "unknown".into(), |d| d.input.kind().to_string()),
+        description_version: described.as_ref().ok().map(|d| d.version),
         truncated: rec.truncated.clone(),
         grasp_success: events.iter().any(|e| e.kind == GraspEventKind::Held),
         events: events.len(),
@@ -92,49 +137,36 @@ pub fn playback(rec: &Recording) -> Result<Vec<String>, ReplayError> {
     Ok(out)
 }
 
+/// A re-run compared with its recording.
 #[derive(Clone, Debug, Serialize)]
 pub struct ResimOutcome {
-    pub report: DemoReport,
+    /// The re-run's report.
+    pub report: SessionReport,
+    /// The estimator asked for instead of the recorded one.
     pub estimator: Option<String>,
-    /// Joint states compared, and how many differ in any bit.
+    /// Joint states compared.
     pub compared: usize,
+    /// Joint states that differ in any bit (and any missing on one side).
     pub differing: usize,
+    /// Joint states in the recording.
     pub recorded_states: usize,
+    /// The grasp events are the same.
     pub same_events: bool,
 }
 
 impl ResimOutcome {
+    /// Every recorded state and event came out the same, bit for bit.
     pub fn identical(&self) -> bool {
         self.differing == 0 && self.compared == self.recorded_states && self.same_events
     }
 }
 
-fn field<T: serde::de::DeserializeOwned>(
-    rec: &Recording,
-    key: &str,
-    parse: impl Fn(&str) -> Result<T, String>,
-) -> Result<T, ReplayError> {
-    let session = rec.session();
-    let text = session.get(key).ok_or_else(|| ReplayError::Recording {
-        path: rec.path.clone(),
-        message: format!("no '{key}' in the session metadata: not a glovetwin demo recording"),
-    })?;
-    parse(text).map_err(|message| ReplayError::Recording {
-        path: rec.path.clone(),
-        message: format!("session metadata '{key}': {message}"),
-    })
-}
-
-fn json<T: serde::de::DeserializeOwned>(s: &str) -> Result<T, String> {
-    serde_json::from_str(s).map_err(|e| e.to_string())
-}
-
 /// The robot of a recording: its attached URDF with the recorded config.
 pub fn recorded_robot(rec: &Recording) -> Result<Robot, ReplayError> {
-    let config: RobotConfig = field(rec, "robot_config", |s| {
-        toml::from_str(s).map_err(|e| e.to_string())
-    })?;
-    let origin: String = field(rec, "robot_urdf_origin", |s| Ok(s.to_string()))?;
+    robot_of(rec, &description(rec)?.robot)
+}
+
+fn robot_of(rec: &Recording, robot: &RobotDescription) -> Result<Robot, ReplayError> {
     let urdf_text = rec
         .attachments
         .iter()
@@ -144,12 +176,13 @@ pub fn recorded_robot(rec: &Recording) -> Result<Robot, ReplayError> {
             path: rec.path.clone(),
             message: "no robot.urdf attachment".into(),
         })?;
-    let base_dir = Path::new(&origin)
+    let origin = &robot.urdf_origin;
+    let base_dir = Path::new(origin)
         .parent()
         .filter(|d| d.is_dir())
         .unwrap_or(Path::new("."));
     let packages = PackagePaths {
-        packages: config.packages.clone(),
+        packages: robot.config.packages.clone(),
         roots: Vec::new(),
     }
     .with_env();
@@ -159,155 +192,108 @@ pub fn recorded_robot(rec: &Recording) -> Result<Robot, ReplayError> {
         base_dir,
         &packages,
     )?;
-    let robot = Robot::new(urdf, config, "robot_config (recording metadata)")?;
-    Ok(robot)
+    Ok(Robot::new(
+        urdf,
+        robot.config.clone(),
+        "robot config (recording metadata)",
+    )?)
 }
 
 /// The scene config of a recording.
 pub fn recorded_scene(rec: &Recording) -> Result<crate::world::SceneConfig, ReplayError> {
-    field(rec, "scene", |s| {
-        toml::from_str(s).map_err(|e| e.to_string())
-    })
+    Ok(description(rec)?.scene)
 }
 
-/// The session's options and robot, rebuilt from the recording.
+/// A recorded session rebuilt: its robot, options and input.
+pub struct Rebuilt {
+    /// The robot, from the attached URDF and the recorded config.
+    pub robot: Robot,
+    /// The recorded options.
+    pub options: SessionOptions,
+    /// The recorded input: the script, or the recorded glove stream.
+    pub input: SessionInput,
+    /// The description it was rebuilt from (after any overrides).
+    pub description: SessionDescription,
+}
+
+/// The session's robot, options and input, rebuilt from the recording; `estimator` replaces
+/// the recorded one, `params` override recorded parameters
+/// ([`SessionDescription::with_params`]).
 pub fn rebuild(
     rec: &Recording,
     estimator: Option<EstimatorKind>,
-) -> Result<(Robot, DemoOptions), ReplayError> {
-    rebuild_with(rec, estimator, &[])
-}
-
-/// Applies `key=value` overrides to the recorded parameters: `mapping.<field>` (the teleop
-/// mapping), `rest`, `control_hz`, `tail`, and `scene.<field>` / `scene.<table|ball>.<field>`.
-fn apply_params(
-    rec: &Recording,
-    session: &mut std::collections::BTreeMap<String, String>,
     params: &[(String, String)],
-) -> Result<(), ReplayError> {
-    let bad = |m: String| ReplayError::Recording {
-        path: rec.path.clone(),
-        message: m,
-    };
-    for (key, value) in params {
-        let (group, field) = key.split_once('.').unwrap_or((key.as_str(), ""));
-        match group {
-            "rest" | "control_hz" | "tail" if field.is_empty() => {
-                value
-                    .parse::<f64>()
-                    .map_err(|e| bad(format!("--param {key}={value}: {e}")))?;
-                session.insert(group.to_string(), value.clone());
-            }
-            "mapping" | "scene" if !field.is_empty() => {
-                let text = session.get(group).cloned().unwrap_or_default();
-                let mut doc: serde_json::Value = if group == "mapping" {
-                    serde_json::from_str(&text)
-                        .map_err(|e| bad(format!("recorded {group}: {e}")))?
-                } else {
-                    let t: toml::Value =
-                        toml::from_str(&text).map_err(|e| bad(format!("recorded {group}: {e}")))?;
-                    serde_json::to_value(t).map_err(|e| bad(e.to_string()))?
-                };
-                let mut slot = &mut doc;
-                for part in field.split('.') {
-                    slot = slot.get_mut(part).ok_or_else(|| {
-                        bad(format!("--param {key}: no field '{part}' in {group}"))
-                    })?;
-                }
-                *slot = serde_json::from_str(value)
-                    .unwrap_or_else(|_| serde_json::Value::String(value.clone()));
-                let text = if group == "mapping" {
-                    doc.to_string()
-                } else {
-                    let t: toml::Value =
-                        serde_json::from_value(doc).map_err(|e| bad(e.to_string()))?;
-                    toml::to_string(&t).map_err(|e| bad(e.to_string()))?
-                };
-                session.insert(group.to_string(), text);
-            }
-            _ => {
-                return Err(bad(format!(
-                    "--param {key}: unknown parameter (mapping.*, scene.*, rest, control_hz, tail)"
-                )));
-            }
-        }
-    }
-    Ok(())
-}
-
-/// [`rebuild`] with `key=value` parameter overrides.
-pub fn rebuild_with(
-    rec: &Recording,
-    estimator: Option<EstimatorKind>,
-    params: &[(String, String)],
-) -> Result<(Robot, DemoOptions), ReplayError> {
-    let patched;
-    let rec = if params.is_empty() {
-        rec
+) -> Result<Rebuilt, ReplayError> {
+    let recorded = description(rec)?;
+    let d = if params.is_empty() {
+        recorded
     } else {
-        let mut copy = rec.clone();
-        let mut session = copy.session();
-        apply_params(rec, &mut session, params)?;
-        copy.metadata.insert("glovetwin.session".into(), session);
-        patched = copy;
-        &patched
+        recorded
+            .with_params(params)
+            .map_err(|source| ReplayError::Description {
+                path: rec.path.clone(),
+                source,
+            })?
     };
-    let scenario: Scenario = field(rec, "scenario", json)?;
-    let mut options = DemoOptions::new(scenario);
-    options.scene = recorded_scene(rec)?;
-    options.control_hz = field(rec, "control_hz", |s| {
-        s.parse::<f64>().map_err(|e| e.to_string())
-    })?;
-    options.tail = field(rec, "tail", |s| s.parse::<f64>().map_err(|e| e.to_string()))?;
-    options.anchor = field(rec, "anchor", json)?;
-    let robot = recorded_robot(rec)?;
-    let input: String = field(rec, "input", |s| Ok(s.to_string()))?;
-    if input != "direct" {
-        let profile_name: String = field(rec, "profile", |s| Ok(s.to_string()))?;
-        let profile =
-            SensorProfile::by_name(&profile_name).ok_or_else(|| ReplayError::Recording {
-                path: rec.path.clone(),
-                message: format!("unknown sensor profile '{profile_name}'"),
-            })?;
-        let recorded_estimator: String = field(rec, "estimator", |s| Ok(s.to_string()))?;
-        let kind = match estimator {
-            Some(k) => k,
-            None if recorded_estimator == "seed" => EstimatorKind::Seed,
-            None => EstimatorKind::Full,
-        };
-        let mut glove = GloveInput::new(profile, kind, 0);
-        glove.mapping = field(rec, "mapping", json)?;
-        glove.rest = field(rec, "rest", |s| s.parse::<f64>().map_err(|e| e.to_string()))?;
-        let samples: Vec<RawSample> = rec.json(record::topics_names::GLOVE_RAW)?;
-        if samples.is_empty() {
-            return Err(ReplayError::Recording {
-                path: rec.path.clone(),
-                message: "no /glove/raw messages to re-run from".into(),
-            });
+    let robot = robot_of(rec, &d.robot)?;
+    let options = SessionOptions {
+        kind: d.session.clone(),
+        scene: d.scene.clone(),
+        anchor: d.anchor,
+        control_hz: d.control_hz,
+        tail: d.tail,
+        ..SessionOptions::default()
+    };
+    let input = match &d.input {
+        InputDescription::Direct { scenario } => SessionInput::Scripted(scenario.clone()),
+        InputDescription::Glove(g) => {
+            let profile =
+                SensorProfile::by_name(&g.profile).ok_or_else(|| ReplayError::Recording {
+                    path: rec.path.clone(),
+                    message: format!("unknown sensor profile '{}'", g.profile),
+                })?;
+            let mut glove = GloveSettings::new(profile, estimator.unwrap_or(g.estimator), 0);
+            glove.mapping = g.mapping.clone();
+            glove.rest = g.rest;
+            let samples: Vec<RawSample> = rec.json(record::topics_names::GLOVE_RAW)?;
+            if samples.is_empty() {
+                return Err(ReplayError::Recording {
+                    path: rec.path.clone(),
+                    message: "no /glove/raw messages to re-run from".into(),
+                });
+            }
+            SessionInput::RecordedGlove {
+                scenario: g.scenario.clone(),
+                glove,
+                samples,
+            }
         }
-        options.input = DemoInput::Recorded(Box::new(RecordedInput { glove, samples }));
-    }
-    Ok((robot, options))
+    };
+    Ok(Rebuilt {
+        robot,
+        options,
+        input,
+        description: d,
+    })
 }
 
 /// Re-runs a recorded session and compares its joint trajectory and grasp events with the
 /// recording's.
+///
+/// `estimator` replaces the recorded estimator and `params` override recorded parameters
+/// (see [`rebuild`]); `out` keeps the re-run's recording.
 pub fn resim(
-    rec: &Recording,
-    estimator: Option<EstimatorKind>,
-    out: Option<&Path>,
-) -> Result<ResimOutcome, ReplayError> {
-    resim_with(rec, estimator, &[], out)
-}
-
-/// [`resim`] with `key=value` parameter overrides (see [`rebuild_with`]).
-pub fn resim_with(
     rec: &Recording,
     estimator: Option<EstimatorKind>,
     params: &[(String, String)],
     out: Option<&Path>,
 ) -> Result<ResimOutcome, ReplayError> {
-    let (robot, mut options) = rebuild_with(rec, estimator, params)?;
+    let Rebuilt {
+        robot,
+        mut options,
+        input,
+        ..
+    } = rebuild(rec, estimator, params)?;
     let scratch = tempfile::Builder::new()
         .suffix(".mcap")
         .tempfile()
@@ -319,8 +305,8 @@ pub fn resim_with(
         .map(Path::to_path_buf)
         .unwrap_or_else(|| scratch.path().to_path_buf());
     options.record = Some(target.clone());
-    options.metadata.set("resim_of", rec.path.clone());
-    let report = demo::run(robot, &options)?;
+    options.note("resim_of", rec.path.clone());
+    let report = pipeline::run(robot, &options, input)?;
     let again = record::read(&target)?;
     let old: Vec<JointStateMsg> = rec.json(record::topics_names::JOINTS)?;
     let new: Vec<JointStateMsg> = again.json(record::topics_names::JOINTS)?;

@@ -19,7 +19,10 @@ use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::estimate::HandEstimate;
-use crate::robot::Pose;
+use crate::geometry::Pose;
+
+mod target;
+pub use target::{GripperCommand, IkWeights};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]

@@ -1,0 +1,11 @@
+//! Rigid transforms, shared by every stage, and the convention for naming them.
+//!
+//! A [`Pose`] variable is named for the frames it maps between, the way they compose:
+//! `world_from_base * base_from_tool` is `world_from_tool`, and `world_from_hand *
+//! point_in_hand` is a point in the world. The world is Z-up with the floor at z = 0, as URDF
+//! is.
+
+use nalgebra::Isometry3;
+
+/// A rigid transform. Names say which way it goes: `parent_from_child * point_in_child`.
+pub type Pose = Isometry3<f64>;

@@ -1,0 +1,193 @@
+//! The glove's path through the stages, shared by every glove input: sample → estimator →
+//! grip detector → clutch → teleop mapping → tool target, recorded on the way and scored
+//! against the truth and the script where a synthetic glove has them.
+
+use crate::estimate::{Estimator, EstimatorKind, GripCalibration, GripEstimator, HandEstimate};
+use crate::glove::GloveSample;
+use crate::glove::synthetic::HandTruth;
+use crate::robot::{GripperCommand, IkWeights, Pose};
+use crate::teleop::{Teleop, TeleopOutput, clutch_gesture};
+
+use super::input::{Command, GloveSettings};
+use super::outputs::Outputs;
+use super::report::GloveReport;
+
+/// IK weights for glove targets: a top-down grasp leaves the rotation about the tool's axis
+/// free, as the scenario does.
+pub const GLOVE_IK_WEIGHTS: IkWeights = IkWeights {
+    position: [1.0; 3],
+    rotation: [1.0, 1.0, 0.0],
+};
+
+/// Estimator, grip detector and mapping of one glove, with its scores.
+pub struct GlovePath {
+    estimator: Box<dyn Estimator>,
+    grip: GripEstimator,
+    teleop: Teleop,
+    clutch_threshold: f64,
+    /// The newest hand estimate.
+    last: HandEstimate,
+    /// Per-channel grip of the newest sample (0 open – 1 closed).
+    channels: Vec<f64>,
+    /// The newest overall grip value, and whether it reads as closed.
+    grip_value: f64,
+    closed: bool,
+    scores: Scores,
+    profile: String,
+    estimator_name: String,
+}
+
+#[derive(Default)]
+struct Scores {
+    pos_sq: f64,
+    pos_max: f64,
+    ori_sq: f64,
+    ori_max: f64,
+    n: usize,
+    target_sq: f64,
+    target_max: f64,
+    target_ticks: usize,
+    clamped: usize,
+}
+
+impl GlovePath {
+    /// A fresh path for `settings`, its mapping anchored on the tool's home pose.
+    pub fn new(settings: &GloveSettings, base_from_home_tool: &Pose) -> Self {
+        let calibration = GripCalibration {
+            open: settings.profile.flex_open.clone(),
+            closed: settings.profile.flex_closed.clone(),
+        };
+        let mut mapping = settings.mapping.clone();
+        // Only the full estimator knows the hand's orientation.
+        mapping.map_orientation =
+            mapping.map_orientation && settings.estimator == EstimatorKind::Full;
+        Self {
+            estimator: settings.estimator.build(&settings.profile),
+            grip: GripEstimator::new(calibration),
+            clutch_threshold: mapping.clutch_threshold,
+            teleop: Teleop::new(mapping, *base_from_home_tool),
+            last: HandEstimate::at_start(0.0),
+            channels: Vec::new(),
+            grip_value: 0.0,
+            closed: false,
+            scores: Scores::default(),
+            profile: settings.profile.name.clone(),
+            estimator_name: settings.estimator.name().to_string(),
+        }
+    }
+
+    /// One sensor sample through the estimator and the grip detector, recorded; scored
+    /// against `truth` where there is one.
+    pub fn consume(&mut self, s: &GloveSample, truth: Option<&HandTruth>, out: &mut Outputs) {
+        self.last = self.estimator.update(s);
+        let g = self.grip.update(s.t, &s.flex);
+        let clutch = clutch_gesture(&g.channels, self.clutch_threshold);
+        let hand = &self.last;
+        out.record(|r| {
+            r.glove_raw(&s.raw)?;
+            if let Some(truth) = truth {
+                r.glove_truth(truth)?;
+            }
+            r.hand(hand)?;
+            r.grip(s.t, &g, clutch)
+        });
+        self.channels = g.channels;
+        self.closed = g.closed;
+        self.grip_value = g.value;
+        if let Some(truth) = truth.filter(|_| self.last.calibrated) {
+            self.score_hand(truth);
+        }
+    }
+
+    /// A pose the glove estimated itself (the 2010 firmware's printed line) with its flex
+    /// counts, through the grip detector, recorded.
+    pub fn accept(&mut self, estimate: HandEstimate, flex: &[f64], out: &mut Outputs) {
+        self.last = estimate;
+        let g = self.grip.update(self.last.t, flex);
+        let clutch = clutch_gesture(&g.channels, self.clutch_threshold);
+        let hand = &self.last;
+        out.record(|r| {
+            r.hand(hand)?;
+            r.grip(hand.t, &g, clutch)
+        });
+        self.channels = g.channels;
+        self.closed = g.closed;
+        self.grip_value = g.value;
+    }
+
+    fn score_hand(&mut self, truth: &HandTruth) {
+        let s = &mut self.scores;
+        let dp = (self.last.position - truth.position).norm();
+        let dr = self
+            .last
+            .orientation
+            .angle_to(&truth.orientation)
+            .to_degrees();
+        s.pos_sq += dp * dp;
+        s.ori_sq += dr * dr;
+        s.pos_max = s.pos_max.max(dp);
+        s.ori_max = s.ori_max.max(dr);
+        s.n += 1;
+    }
+
+    /// Replaces the grip detector's calibration (a live grip calibration).
+    pub fn recalibrate_grip(&mut self, calibration: GripCalibration) {
+        self.grip = GripEstimator::new(calibration);
+    }
+
+    /// The tool target the newest hand estimate maps to, and whether the clutch is held.
+    pub fn map(&mut self) -> (TeleopOutput, bool) {
+        let clutch = clutch_gesture(&self.channels, self.clutch_threshold);
+        (self.teleop.update(&self.last, clutch), clutch)
+    }
+
+    /// The command for `target`, scored against the `scripted` target where there is one.
+    pub fn command(&mut self, target: Pose, clamped: bool, scripted: Option<&Pose>) -> Command {
+        let s = &mut self.scores;
+        if let Some(scripted) = scripted {
+            let e = (target.translation.vector - scripted.translation.vector).norm();
+            s.target_sq += e * e;
+            s.target_max = s.target_max.max(e);
+            s.target_ticks += 1;
+        }
+        s.clamped += usize::from(clamped);
+        Command {
+            base_from_tool: target,
+            gripper: if self.closed {
+                GripperCommand::Closed
+            } else {
+                GripperCommand::Open
+            },
+            weights: GLOVE_IK_WEIGHTS,
+        }
+    }
+
+    /// The newest hand estimate.
+    pub fn hand(&self) -> &HandEstimate {
+        &self.last
+    }
+
+    /// The newest overall grip value (0 open – 1 closed).
+    pub fn grip_value(&self) -> f64 {
+        self.grip_value
+    }
+
+    /// The scores so far; `samples` is how many samples the glove provided.
+    pub fn report(&self, samples: usize) -> GloveReport {
+        let s = &self.scores;
+        let n = s.n.max(1) as f64;
+        let scripted = s.target_ticks > 0;
+        GloveReport {
+            profile: self.profile.clone(),
+            estimator: self.estimator_name.clone(),
+            samples,
+            hand_position_rms: (s.pos_sq / n).sqrt(),
+            hand_position_max: s.pos_max,
+            hand_orientation_rms_deg: (s.ori_sq / n).sqrt(),
+            hand_orientation_max_deg: s.ori_max,
+            target_error_rms: scripted.then(|| (s.target_sq / s.target_ticks as f64).sqrt()),
+            target_error_max: scripted.then_some(s.target_max),
+            clamped_ticks: s.clamped,
+        }
+    }
+}

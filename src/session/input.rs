@@ -1,0 +1,197 @@
+//! What drives the arm in a session: the [`Input`] trait the pipeline runs, one
+//! implementation per source, and [`SessionInput`], the plain-data choice of source that
+//! commands and tests hand to [`super::run`].
+//!
+//! An input is built once the world exists ([`SessionStart`]): the scripted targets are
+//! anchored on the ball *as the physics placed it* (rapier stores f32), which is what keeps a
+//! re-run of a recording bit-exact.
+
+use std::time::{Duration, Instant};
+
+use nalgebra::Vector3;
+
+use crate::estimate::EstimatorKind;
+use crate::glove::{RawSample, SensorProfile};
+use crate::robot::{GripperCommand, IkWeights, Pose};
+use crate::scenario::{Scenario, ScriptedDriver};
+use crate::teleop::MappingConfig;
+use crate::world::GraspEventKind;
+
+use super::description::InputDescription;
+use super::live_glove::{LiveCounters, LiveSettings, LiveStatus};
+use super::outputs::Outputs;
+use super::report::GloveReport;
+
+/// What the input asks of the arm at one instant.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Command {
+    /// The tool target in the arm's base frame.
+    pub base_from_tool: Pose,
+    /// Open or close the gripper.
+    pub gripper: GripperCommand,
+    /// How much each axis of the target matters to the IK.
+    pub weights: IkWeights,
+}
+
+/// Where the session starts, for inputs to anchor their targets on.
+#[derive(Clone, Debug)]
+pub struct SessionStart {
+    /// The arm's mount in the world.
+    pub world_from_base: Pose,
+    /// The tool at the robot's home joints, in the base frame.
+    pub base_from_home_tool: Pose,
+    /// Where a scenario is anchored: the ball as placed (or the session's `anchor`), at the
+    /// ball's height.
+    pub anchor: Vector3<f64>,
+    /// The wall-clock instant session time 0 stands for (live inputs time arrivals by it).
+    pub wall: Instant,
+}
+
+impl SessionStart {
+    /// The scenario's targets, anchored for this session.
+    pub fn driver(&self, scenario: &Scenario) -> ScriptedDriver {
+        ScriptedDriver::new(
+            scenario.clone(),
+            self.anchor,
+            self.world_from_base * self.base_from_home_tool,
+        )
+    }
+}
+
+/// An input, running. The pipeline asks it for a [`Command`] at every control tick (and, for
+/// live inputs, whenever something arrives between ticks).
+pub trait Input {
+    /// What drives the arm, for the recording's description.
+    fn describe(&self) -> InputDescription;
+
+    /// A name for reports: the scenario's, or the kind of input.
+    fn label(&self) -> String;
+
+    /// When the session ends by itself (s of session time) with `tail` seconds added after
+    /// the script; `None`: it runs until stopped.
+    fn end(&self, tail: f64) -> Option<f64>;
+
+    /// The command at session time `t`; what the input consumed on the way (glove samples,
+    /// estimates, serial lines) is recorded through `out`.
+    fn command(&mut self, t: f64, out: &mut Outputs) -> Command;
+
+    /// Live inputs run against the wall clock and act on input as it arrives.
+    fn is_live(&self) -> bool {
+        false
+    }
+
+    /// Live inputs: waits up to `timeout` for something new; whether it came.
+    fn wait(&mut self, timeout: Duration) -> bool {
+        std::thread::sleep(timeout);
+        false
+    }
+
+    /// Live inputs: when the newest input taken by [`Input::command`] arrived.
+    fn last_arrival(&self) -> Option<Instant> {
+        None
+    }
+
+    /// Live inputs: called every tick with the newest grasp event and the tick's work (µs),
+    /// to report a status line about 4 times a second.
+    fn status(&mut self, _t: f64, _grasp: Option<GraspEventKind>, _loop_us: f64) {}
+
+    /// The input's part of the session report.
+    fn report(&self) -> InputReport {
+        InputReport::default()
+    }
+}
+
+/// An input's part of the session report.
+#[derive(Clone, Debug, Default)]
+pub struct InputReport {
+    /// How well a glove tracked the hand and the scripted targets.
+    pub glove: Option<GloveReport>,
+    /// What came over a live glove's link.
+    pub live: Option<LiveCounters>,
+    /// The last status of a live session.
+    pub last_status: Option<LiveStatus>,
+}
+
+/// A glove and how its readings become tool targets.
+#[derive(Clone, Debug)]
+pub struct GloveSettings {
+    /// The glove's sensors.
+    pub profile: SensorProfile,
+    /// Which estimator turns its readings into a hand pose.
+    pub estimator: EstimatorKind,
+    /// Seed of the sensor noise (synthetic gloves).
+    pub seed: u64,
+    /// Sensor noise on (synthetic gloves).
+    pub noise: bool,
+    /// Hand pose → tool target.
+    pub mapping: MappingConfig,
+    /// Rest before the scenario starts, for calibration and bias estimation (s).
+    pub rest: f64,
+}
+
+impl GloveSettings {
+    /// A glove with the default mapping and 3 s of rest.
+    pub fn new(profile: SensorProfile, estimator: EstimatorKind, seed: u64) -> Self {
+        Self {
+            profile,
+            estimator,
+            seed,
+            noise: true,
+            mapping: MappingConfig::default(),
+            rest: 3.0,
+        }
+    }
+}
+
+/// What drives the arm, as plain data.
+pub enum SessionInput {
+    /// Tool targets straight from the scenario, no glove.
+    Scripted(Scenario),
+    /// A hand wearing a synthetic glove performs the scenario.
+    SyntheticGlove {
+        /// What the hand does.
+        scenario: Scenario,
+        /// The glove.
+        glove: GloveSettings,
+    },
+    /// A recorded raw glove stream, replayed through the current pipeline (`replay --resim`).
+    RecordedGlove {
+        /// The scenario the recorded hand performed, if any: its targets score the re-run
+        /// and its length ends it.
+        scenario: Option<Scenario>,
+        /// The glove as recorded (or overridden).
+        glove: GloveSettings,
+        /// The recorded samples.
+        samples: Vec<RawSample>,
+    },
+    /// A glove on a serial link, live: the session runs against the wall clock.
+    Live(Box<LiveSettings>),
+}
+
+impl SessionInput {
+    /// Builds the running input for a session that starts at `start`.
+    pub fn open(self, start: &SessionStart) -> Box<dyn Input> {
+        match self {
+            Self::Scripted(scenario) => Box::new(super::scripted::ScriptedInput::new(
+                start.driver(&scenario),
+                start,
+            )),
+            Self::SyntheticGlove { scenario, glove } => Box::new(
+                super::synthetic::SyntheticGloveInput::new(glove, start.driver(&scenario), start),
+            ),
+            Self::RecordedGlove {
+                scenario,
+                glove,
+                samples,
+            } => Box::new(super::recorded::RecordedGloveInput::new(
+                glove,
+                scenario.map(|s| start.driver(&s)),
+                &samples,
+                start,
+            )),
+            Self::Live(settings) => {
+                Box::new(super::live_glove::LiveGloveInput::new(*settings, start))
+            }
+        }
+    }
+}

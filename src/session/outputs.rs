@@ -1,0 +1,171 @@
+//! Where a session goes: an MCAP recording, a live Foxglove view, both (one recorder mirrors
+//! every message to the view) or neither. A recording that fails stops; the session goes on
+//! and the failure is in the report.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use crate::record::{LiveServer, RecordError, Recorder};
+use crate::robot::Robot;
+use crate::world::SceneConfig;
+
+use super::description::SessionDescription;
+
+/// The session's recorder, if any, and what went wrong with it.
+pub struct Outputs {
+    recorder: Option<Recorder>,
+    /// Where the recording goes (`None`: only streamed, or nothing).
+    path: Option<PathBuf>,
+    live_view: Option<Arc<LiveServer>>,
+    /// Why recording stopped, if it did.
+    error: Option<String>,
+    /// Next session time the live view re-sends its latched topics (the scene), for clients
+    /// that connect late.
+    next_latch: f64,
+}
+
+impl Outputs {
+    /// Nothing recorded, nothing streamed.
+    pub fn none() -> Self {
+        Self {
+            recorder: None,
+            path: None,
+            live_view: None,
+            error: None,
+            next_latch: 1.0,
+        }
+    }
+
+    /// Opens the recording at `path` (with the session's description, its URDF and meshes
+    /// attached) and/or the live view, and writes the scene. A recording that cannot be
+    /// created is reported, not fatal.
+    pub fn open(
+        path: Option<&Path>,
+        live_view: Option<Arc<LiveServer>>,
+        description: &SessionDescription,
+        robot: &Robot,
+        scene: &SceneConfig,
+    ) -> Self {
+        let mut out = Self::none();
+        out.path = path.map(Path::to_path_buf);
+        out.live_view = live_view.clone();
+        let created = match (path, live_view) {
+            (Some(path), live) => {
+                let attachments = attachments(robot);
+                Some(
+                    Recorder::create(path, &description.to_metadata(), &attachments).map(|r| {
+                        match live {
+                            Some(l) => r.with_live(l),
+                            None => r,
+                        }
+                    }),
+                )
+            }
+            (None, Some(live)) => Some(Recorder::stream_only(live)),
+            (None, None) => None,
+        };
+        let with_scene = created.map(|r| {
+            r.and_then(|mut r| {
+                r.scene(0.0, super::scene_geometry::entities(robot, scene))?;
+                Ok(r)
+            })
+        });
+        match with_scene {
+            Some(Ok(r)) => out.recorder = Some(r),
+            Some(Err(e)) => {
+                tracing::warn!("not recording: {e}");
+                if out.path.is_some() {
+                    out.error = Some(e.to_string());
+                }
+            }
+            None => {}
+        }
+        out
+    }
+
+    /// Whether anything is being recorded or streamed.
+    pub fn is_active(&self) -> bool {
+        self.recorder.is_some()
+    }
+
+    /// Records through the recorder unless it already failed; a failure stops the recording
+    /// (the session goes on) and is kept for the report.
+    pub fn record(&mut self, f: impl FnOnce(&mut Recorder) -> Result<(), RecordError>) {
+        if let Some(r) = self.recorder.as_mut()
+            && let Err(e) = f(r)
+        {
+            tracing::warn!("recording stopped: {e}");
+            self.error = Some(e.to_string());
+            self.recorder = None;
+        }
+    }
+
+    /// Once a second of session time, the live view re-sends its latched topics.
+    pub fn tick(&mut self, t: f64) {
+        if t >= self.next_latch
+            && let Some(live) = &self.live_view
+        {
+            live.republish_latched((t * 1e9) as u64);
+            self.next_latch = t + 1.0;
+        }
+    }
+
+    /// Finishes the recording: where it is, and why recording failed if it did.
+    pub fn finish(mut self) -> (Option<String>, Option<String>) {
+        let recording = match (self.recorder.take(), &self.path) {
+            (Some(r), Some(path)) => match r.finish() {
+                Ok(()) => Some(path.display().to_string()),
+                Err(e) => {
+                    self.error = Some(e.to_string());
+                    None
+                }
+            },
+            // Only streamed, or failed earlier: nothing to finish.
+            _ => None,
+        };
+        (recording, self.error)
+    }
+}
+
+/// The robot's URDF and mesh files, so the recording is self-contained (meshes named by
+/// their resolved path).
+fn attachments(robot: &Robot) -> Vec<(String, String, Vec<u8>)> {
+    let mut out = vec![(
+        "robot.urdf".to_string(),
+        "application/xml".to_string(),
+        robot.urdf.source.clone().into_bytes(),
+    )];
+    for link in &robot.urdf.description.links {
+        let geometries = link
+            .visual
+            .iter()
+            .map(|v| &v.geometry)
+            .chain(link.collision.iter().map(|c| &c.geometry));
+        for g in geometries {
+            if let rapier3d_urdf::urdf_rs::Geometry::Mesh { filename, .. } = g
+                && !out.iter().any(|a| a.0 == format!("meshes{filename}"))
+                && let Ok(bytes) = std::fs::read(filename)
+            {
+                out.push((
+                    format!("meshes{filename}"),
+                    media_type(filename).into(),
+                    bytes,
+                ));
+            }
+        }
+    }
+    out
+}
+
+fn media_type(filename: &str) -> &'static str {
+    let extension = Path::new(filename)
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_lowercase);
+    match extension.as_deref() {
+        Some("stl") => "model/stl",
+        Some("obj") => "model/obj",
+        Some("dae") => "model/vnd.collada+xml",
+        _ => "application/octet-stream",
+    }
+}

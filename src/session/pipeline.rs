@@ -1,0 +1,489 @@
+//! The session pipeline: one type that wires the stages once — input (script or glove) →
+//! tool target → IK → joint motors → physics → grasp — at their rates, with the outputs
+//! (recording, live view) attached and the report collected. `demo`, `teleop` and
+//! `replay --resim` are its users; they differ only in their [`Input`].
+//!
+//! Session time is the physics' own (steps / rate), never the wall clock: the wall clock
+//! only paces a session (and times a live glove's lines), so a re-run from the same input
+//! gives the same bits.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use nalgebra::Vector3;
+
+use crate::record::{JointStateMsg, LiveServer};
+use crate::robot::{ArmController, ControlOutput, IkOptions, Pose, Robot};
+use crate::world::{
+    GraspCriteria, GraspMonitor, GraspObservation, JointTargets, SceneConfig, World, WorldError,
+};
+
+use super::description::{RobotDescription, SessionDescription, VERSION};
+use super::input::{Command, Input, SessionInput, SessionStart};
+use super::live_glove::LiveTiming;
+use super::outputs::Outputs;
+use super::report::{ControlFigures, SessionReport, SlipMeter};
+
+/// How a session runs (what drives it is its [`SessionInput`]).
+#[derive(Clone, Debug)]
+pub struct SessionOptions {
+    /// What kind of session this is, for the recording: `demo`, `teleop`, …
+    pub kind: String,
+    /// Physics, table, ball, mount.
+    pub scene: SceneConfig,
+    /// Where the scenario is anchored (x, y); default: the ball's place. Anchoring it
+    /// elsewhere makes the arm close on nothing.
+    pub anchor: Option<[f64; 2]>,
+    /// Control-loop rate (Hz).
+    pub control_hz: f64,
+    /// Time simulated after the scenario ends, to see whether the ball stays put (s).
+    pub tail: f64,
+    /// What counts as a grasp.
+    pub criteria: GraspCriteria,
+    /// Record the session to this MCAP file.
+    pub record: Option<PathBuf>,
+    /// Notes for the recording's description (command line, ball seed, …).
+    pub notes: BTreeMap<String, String>,
+    /// Pace the session against the wall clock (1.0 = real time; `None` = as fast as it
+    /// runs). Only the pacing uses the clock: the simulation itself never reads it. Live
+    /// inputs always run at 1.0.
+    pub pace: Option<f64>,
+    /// Set from outside (Ctrl-C) to end the session early; the recording is finished properly.
+    pub stop: Option<Arc<AtomicBool>>,
+    /// End the session after this long (s) instead of when its input ends; a live session
+    /// without it runs until stopped.
+    pub duration: Option<f64>,
+    /// Stream the session live to Foxglove (every recorded topic) through this server.
+    pub live_view: Option<Arc<LiveServer>>,
+}
+
+impl Default for SessionOptions {
+    fn default() -> Self {
+        Self {
+            kind: "demo".into(),
+            scene: SceneConfig::default(),
+            anchor: None,
+            control_hz: 100.0,
+            tail: 0.5,
+            criteria: GraspCriteria::default(),
+            record: None,
+            notes: BTreeMap::new(),
+            pace: None,
+            stop: None,
+            duration: None,
+            live_view: None,
+        }
+    }
+}
+
+impl SessionOptions {
+    /// Adds a note to the recording's description.
+    pub fn note(&mut self, key: &str, value: impl Into<String>) -> &mut Self {
+        self.notes.insert(key.to_string(), value.into());
+        self
+    }
+}
+
+/// Runs a session of `robot` driven by `input` to its end and reports its outcome.
+pub fn run(
+    robot: Robot,
+    options: &SessionOptions,
+    input: SessionInput,
+) -> Result<SessionReport, WorldError> {
+    let session = Session::new(robot, options)?;
+    let mut input = input.open(&session.start());
+    session.run(input.as_mut())
+}
+
+/// One session: the world, the controller and what they report, between the input and the
+/// outputs.
+pub struct Session<'a> {
+    options: &'a SessionOptions,
+    wall: Instant,
+    world: World,
+    controller: ArmController,
+    robot_name: String,
+    base_from_home_tool: Pose,
+    ball_start: Vector3<f64>,
+    steps_per_tick: usize,
+    /// Session time of the last motor command (live inputs command between ticks too).
+    last_command_t: f64,
+}
+
+impl<'a> Session<'a> {
+    /// Builds the world for `robot` in the options' scene.
+    pub fn new(robot: Robot, options: &'a SessionOptions) -> Result<Self, WorldError> {
+        let wall = Instant::now();
+        if !(1.0..=options.scene.physics_hz).contains(&options.control_hz) {
+            return Err(WorldError::Scene(format!(
+                "control rate {} Hz must be between 1 Hz and the physics rate",
+                options.control_hz
+            )));
+        }
+        let controller = ArmController::new(&robot, IkOptions::default());
+        let robot_name = robot.model().name.clone();
+        let base_from_home_tool = robot.chain.forward(&robot.config.home);
+        let world = World::new(robot, options.scene.clone())?;
+        let ball_start = world.world_from_ball().translation.vector;
+        let steps_per_tick = (options.scene.physics_hz / options.control_hz)
+            .round()
+            .max(1.0) as usize;
+        Ok(Self {
+            options,
+            wall,
+            world,
+            controller,
+            robot_name,
+            base_from_home_tool,
+            ball_start,
+            steps_per_tick,
+            last_command_t: 0.0,
+        })
+    }
+
+    /// Where the session starts, for an input to anchor on.
+    pub fn start(&self) -> SessionStart {
+        let xy = self
+            .options
+            .anchor
+            .unwrap_or([self.ball_start.x, self.ball_start.y]);
+        SessionStart {
+            world_from_base: *self.world.world_from_base(),
+            base_from_home_tool: self.base_from_home_tool,
+            anchor: Vector3::new(xy[0], xy[1], self.ball_start.z),
+            wall: self.wall,
+        }
+    }
+
+    fn describe(&self, input: &dyn Input) -> SessionDescription {
+        let robot = self.world.robot();
+        SessionDescription {
+            version: VERSION,
+            session: self.options.kind.clone(),
+            control_hz: self.options.control_hz,
+            tail: self.options.tail,
+            anchor: self.options.anchor,
+            scene: self.options.scene.clone(),
+            robot: RobotDescription {
+                name: robot.model().name.clone(),
+                urdf_origin: robot.urdf.origin.clone(),
+                config: robot.config.clone(),
+            },
+            input: input.describe(),
+            notes: self.options.notes.clone(),
+        }
+    }
+
+    /// Runs the session to its end (or until stopped) and reports its outcome.
+    pub fn run(mut self, input: &mut dyn Input) -> Result<SessionReport, WorldError> {
+        let options = self.options;
+        let mut out = Outputs::open(
+            options.record.as_deref(),
+            options.live_view.clone(),
+            &self.describe(input),
+            self.world.robot(),
+            &options.scene,
+        );
+        let end = match options.duration {
+            Some(d) => d,
+            None => input.end(options.tail.max(0.0)).unwrap_or(f64::INFINITY),
+        };
+        // A live session never runs ahead of the wall clock.
+        let pace = if input.is_live() {
+            Some(1.0)
+        } else {
+            options.pace
+        };
+        let mut ticks = Ticks::new(options.criteria, self.joint_names());
+        let mut interrupted = false;
+        while self.world.time() < end - 1e-9 {
+            if options
+                .stop
+                .as_ref()
+                .is_some_and(|s| s.load(Ordering::Relaxed))
+            {
+                interrupted = true;
+                break;
+            }
+            if let Some(pace) = pace.filter(|p| *p > 0.0 && p.is_finite()) {
+                self.wait_for(pace, input, &mut out, &mut ticks);
+            }
+            if !self.tick(input, &mut out, &mut ticks) {
+                break;
+            }
+        }
+        Ok(self.report(input, out, ticks, interrupted))
+    }
+
+    /// Waits until the next tick is due at `pace`; a live input is acted on as it arrives
+    /// meanwhile: glove → estimate → target → IK → motor targets now, not at the next tick.
+    fn wait_for(&mut self, pace: f64, input: &mut dyn Input, out: &mut Outputs, ticks: &mut Ticks) {
+        let due = Duration::from_secs_f64(self.world.time() / pace);
+        if !input.is_live() {
+            if let Some(wait) = due.checked_sub(self.wall.elapsed()) {
+                std::thread::sleep(wait);
+            }
+            return;
+        }
+        while let Some(wait) = due
+            .checked_sub(self.wall.elapsed())
+            .filter(|w| !w.is_zero())
+        {
+            if !input.wait(wait) {
+                continue;
+            }
+            let now = self.wall.elapsed().as_secs_f64();
+            let command = input.command(now, out);
+            let arm_q = self.world.state().arm_q;
+            let dt = (now - self.last_command_t).max(0.0);
+            let control = self.control(&command, &arm_q, dt, now);
+            self.apply(&control);
+            if let Some(arrived) = input.last_arrival() {
+                ticks.latency_us.push(arrived.elapsed().as_secs_f64() * 1e6);
+            }
+        }
+        ticks
+            .late_us
+            .push(self.wall.elapsed().saturating_sub(due).as_secs_f64() * 1e6);
+    }
+
+    /// The control step, the one place a command becomes motor targets: IK from the arm's
+    /// joints `arm_q` over `dt` seconds, at session time `t`.
+    fn control(&mut self, command: &Command, arm_q: &[f64], dt: f64, t: f64) -> ControlOutput {
+        self.last_command_t = t;
+        self.controller.update(
+            &command.base_from_tool,
+            &command.weights,
+            command.gripper,
+            arm_q,
+            dt,
+        )
+    }
+
+    fn apply(&mut self, control: &ControlOutput) {
+        self.world.command(&JointTargets {
+            arm: control.arm.clone(),
+            fingers: control.fingers.clone(),
+        });
+    }
+
+    fn joint_names(&self) -> Vec<String> {
+        let c = &self.world.robot().config;
+        c.arm_joints
+            .iter()
+            .chain(&c.finger_joints)
+            .cloned()
+            .collect()
+    }
+
+    /// One control tick: command, IK, recording, motor targets, the physics steps of one
+    /// control period, grasp events and slip. False when the world became unstable.
+    fn tick(&mut self, input: &mut dyn Input, out: &mut Outputs, ticks: &mut Ticks) -> bool {
+        let t = self.world.time();
+        let tick_start = Instant::now();
+        let state = self.world.state();
+        let command = input.command(t, out);
+        let tick_dt = self.world.dt() * self.steps_per_tick as f64;
+        let dt = if input.is_live() {
+            (t - self.last_command_t).clamp(0.0, tick_dt)
+        } else {
+            tick_dt
+        };
+        let control = self.control(&command, &state.arm_q, dt, t);
+        let compute_us = tick_start.elapsed().as_secs_f64() * 1e6;
+        out.tick(t);
+        let last_event = ticks.monitor.summary().events.last().map(|e| e.kind);
+        input.status(t, last_event, compute_us);
+        let achieved = self.controller.solver().chain().forward(&state.arm_q);
+        ticks
+            .figures
+            .observe(t, &control, &achieved, &command.base_from_tool);
+        if out.is_active() {
+            self.record_tick(
+                t,
+                &state,
+                &command,
+                &control,
+                compute_us,
+                &ticks.joint_names,
+                out,
+            );
+        }
+        self.apply(&control);
+        let gripper_closed = command.gripper == crate::robot::GripperCommand::Closed;
+        let sane = self.step_physics(gripper_closed, ticks);
+        let events = &ticks.monitor.summary().events;
+        if events.len() > ticks.events_recorded {
+            let new = &events[ticks.events_recorded..];
+            out.record(|r| new.iter().try_for_each(|e| r.grasp_event(e)));
+            ticks.events_recorded = events.len();
+        }
+        if sane {
+            self.measure_slip(ticks);
+        }
+        sane
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn record_tick(
+        &mut self,
+        t: f64,
+        state: &crate::world::WorldState,
+        command: &Command,
+        control: &ControlOutput,
+        compute_us: f64,
+        names: &[String],
+        out: &mut Outputs,
+    ) {
+        let joints = JointStateMsg {
+            effort: self.world.motor_efforts(),
+            t,
+            names: names.to_vec(),
+            position: state
+                .arm_q
+                .iter()
+                .chain(&state.fingers_q)
+                .copied()
+                .collect(),
+            // Fingers have no recorded velocity: 0, as JSON has no NaN.
+            velocity: state
+                .arm_qd
+                .iter()
+                .copied()
+                .chain(state.fingers_q.iter().map(|_| f64::NAN))
+                .map(|v| if v.is_finite() { v } else { 0.0 })
+                .collect(),
+            target: control
+                .arm
+                .iter()
+                .chain(&control.fingers)
+                .copied()
+                .collect(),
+        };
+        let v = state.ball_velocity;
+        let links = self.world.link_poses();
+        out.record(|r| {
+            r.tool_target(t, &command.base_from_tool, &control.ik, compute_us)?;
+            r.joints(&joints)?;
+            r.tf(t, &links, &state.world_from_ball, [v.x, v.y, v.z])?;
+            r.contacts(t, &state.finger_contacts, &state.finger_forces)
+        });
+    }
+
+    /// The physics steps of one control period, each observed by the grasp monitor; false as
+    /// soon as the world is not sane.
+    fn step_physics(&mut self, gripper_closed: bool, ticks: &mut Ticks) -> bool {
+        for _ in 0..self.steps_per_tick {
+            self.world.step();
+            let contacts = self.world.finger_contacts();
+            ticks.monitor.observe(&GraspObservation {
+                t: self.world.time(),
+                gripper_closed,
+                all_fingers_in_contact: !contacts.is_empty() && contacts.iter().all(|&c| c),
+                lift: self.world.ball_lift(),
+                ball: self.world.world_from_ball().translation.vector.into(),
+            });
+            ticks.max_penetration = ticks.max_penetration.max(self.world.finger_penetration());
+            if !self.world.is_sane() {
+                ticks.sane = false;
+                return false;
+            }
+        }
+        true
+    }
+
+    fn measure_slip(&mut self, ticks: &mut Ticks) {
+        let after = self.world.state();
+        let world_from_tool =
+            *self.world.world_from_base() * self.controller.solver().chain().forward(&after.arm_q);
+        let ball_in_tool = world_from_tool
+            .inverse_transform_point(&after.world_from_ball.translation.vector.into())
+            .coords;
+        ticks.slip.observe(ball_in_tool, ticks.monitor.is_lifted());
+    }
+
+    fn report(
+        self,
+        input: &dyn Input,
+        out: Outputs,
+        mut ticks: Ticks,
+        interrupted: bool,
+    ) -> SessionReport {
+        let (recording, recording_error) = out.finish();
+        let final_state = self.world.state();
+        let ball_end = final_state.world_from_ball.translation.vector;
+        let wall_time = self.wall.elapsed().as_secs_f64();
+        let sim_time = self.world.time();
+        let from_input = input.report();
+        let live_timing = input
+            .is_live()
+            .then(|| LiveTiming::from_samples(&mut ticks.latency_us, &mut ticks.late_us));
+        let f = ticks.figures;
+        let b = self.ball_start;
+        SessionReport {
+            robot: self.robot_name,
+            scenario: input.label(),
+            ball_start: [b.x, b.y, b.z],
+            ball_end: [ball_end.x, ball_end.y, ball_end.z],
+            grasp: ticks.monitor.into_summary(),
+            sim_time,
+            wall_time,
+            real_time_factor: if wall_time > 0.0 {
+                sim_time / wall_time
+            } else {
+                f64::INFINITY
+            },
+            physics_steps: (sim_time / self.world.dt()).round() as u64,
+            physics_hz: self.options.scene.physics_hz,
+            control_hz: self.options.control_hz,
+            ik_unreachable_ticks: f.unreachable,
+            control_ticks: f.ticks,
+            max_ik_position_error: f.max_ik_error,
+            max_tracking_error: f.max_tracking,
+            max_tracking_error_at: f.max_tracking_at,
+            max_slip: ticks.slip.max_slip,
+            max_penetration: ticks.max_penetration,
+            world_sane: ticks.sane,
+            final_arm_q: final_state.arm_q,
+            glove: from_input.glove,
+            live: from_input.live,
+            live_timing,
+            interrupted,
+            recording,
+            recording_error,
+        }
+    }
+}
+
+/// What the ticks gather for the report.
+struct Ticks {
+    monitor: GraspMonitor,
+    events_recorded: usize,
+    figures: ControlFigures,
+    slip: SlipMeter,
+    max_penetration: f64,
+    sane: bool,
+    joint_names: Vec<String>,
+    /// Live: line arrival → motor targets (µs), and how late ticks started (µs).
+    latency_us: Vec<f64>,
+    late_us: Vec<f64>,
+}
+
+impl Ticks {
+    fn new(criteria: GraspCriteria, joint_names: Vec<String>) -> Self {
+        Self {
+            monitor: GraspMonitor::new(criteria),
+            events_recorded: 0,
+            figures: ControlFigures::default(),
+            slip: SlipMeter::default(),
+            max_penetration: 0.0,
+            sane: true,
+            joint_names,
+            latency_us: Vec::new(),
+            late_us: Vec::new(),
+        }
+    }
+}

@@ -1,0 +1,145 @@
+//! What a session reports: the grasp, the IK and tracking figures, the physics' health, the
+//! glove's tracking and, for a live glove, its link and latency.
+
+use nalgebra::Vector3;
+use serde::Serialize;
+
+use crate::robot::{ControlOutput, Pose};
+use crate::world::GraspSummary;
+
+use super::live_glove::{LiveCounters, LiveTiming};
+
+/// The outcome of one session.
+#[derive(Clone, Debug, Serialize)]
+pub struct SessionReport {
+    /// The robot's name.
+    pub robot: String,
+    /// The scenario's name, or the kind of input.
+    pub scenario: String,
+    /// Where the ball started and ended (m, world frame).
+    pub ball_start: [f64; 3],
+    /// Where the ball ended (m, world frame).
+    pub ball_end: [f64; 3],
+    /// Grasp events and figures.
+    pub grasp: GraspSummary,
+    /// Simulated time (s).
+    pub sim_time: f64,
+    /// Wall-clock time (s).
+    pub wall_time: f64,
+    /// Simulated per wall-clock second.
+    pub real_time_factor: f64,
+    /// Physics steps taken.
+    pub physics_steps: u64,
+    /// Physics rate (Hz).
+    pub physics_hz: f64,
+    /// Control rate (Hz).
+    pub control_hz: f64,
+    /// Control ticks whose target the IK could not reach.
+    pub ik_unreachable_ticks: usize,
+    /// Control ticks.
+    pub control_ticks: usize,
+    /// Largest tool position error left by the IK (m), i.e. how far the closest reachable pose
+    /// was from the target.
+    pub max_ik_position_error: f64,
+    /// Largest distance between the target and the achieved tool position (m).
+    pub max_tracking_error: f64,
+    /// When that largest tracking error happened (s).
+    pub max_tracking_error_at: f64,
+    /// Largest displacement of the ball in the tool frame while grasped and lifted, from where
+    /// it sat when the lift began (m): how far it slipped in the fingers.
+    pub max_slip: f64,
+    /// Deepest finger-ball overlap seen (m).
+    pub max_penetration: f64,
+    /// Every body stayed finite, bounded and slower than the explosion limits.
+    pub world_sane: bool,
+    /// Arm joints at the end (config order).
+    pub final_arm_q: Vec<f64>,
+    /// Present when a glove drove the arm.
+    pub glove: Option<GloveReport>,
+    /// Present for a live glove: what came over its link.
+    pub live: Option<LiveCounters>,
+    /// Present for a live glove: input-to-command latency and tick lateness.
+    pub live_timing: Option<LiveTiming>,
+    /// The session was stopped early (Ctrl-C).
+    pub interrupted: bool,
+    /// Where the session was recorded.
+    pub recording: Option<String>,
+    /// Why recording stopped, if it failed.
+    pub recording_error: Option<String>,
+}
+
+/// How well the glove path tracked the hand and the scripted targets.
+#[derive(Clone, Debug, Serialize)]
+pub struct GloveReport {
+    /// Sensor profile.
+    pub profile: String,
+    /// Estimator.
+    pub estimator: String,
+    /// Samples the glove provided.
+    pub samples: usize,
+    /// Estimated vs true hand position (m), over the scenario (0 without a truth).
+    pub hand_position_rms: f64,
+    /// Largest hand position error (m).
+    pub hand_position_max: f64,
+    /// Estimated vs true hand orientation (°).
+    pub hand_orientation_rms_deg: f64,
+    /// Largest hand orientation error (°).
+    pub hand_orientation_max_deg: f64,
+    /// Tool target from the glove vs the scripted tool target (m); `None` without a script.
+    pub target_error_rms: Option<f64>,
+    /// Largest such error (m).
+    pub target_error_max: Option<f64>,
+    /// Ticks whose target the workspace clamped.
+    pub clamped_ticks: usize,
+}
+
+/// The control figures gathered tick by tick.
+#[derive(Clone, Debug, Default)]
+pub struct ControlFigures {
+    /// Control ticks.
+    pub ticks: usize,
+    /// Ticks the IK could not reach.
+    pub unreachable: usize,
+    /// Largest IK position error (m).
+    pub max_ik_error: f64,
+    /// Largest target-to-achieved distance (m), and when.
+    pub max_tracking: f64,
+    /// When the largest tracking error happened (s).
+    pub max_tracking_at: f64,
+}
+
+impl ControlFigures {
+    /// One tick: what the IK did, and where the tool was against its target.
+    pub fn observe(&mut self, t: f64, out: &ControlOutput, achieved: &Pose, target: &Pose) {
+        self.ticks += 1;
+        if !out.ik.converged() {
+            self.unreachable += 1;
+        }
+        self.max_ik_error = self.max_ik_error.max(out.ik.position_error);
+        let tracking = (achieved.translation.vector - target.translation.vector).norm();
+        if tracking > self.max_tracking {
+            self.max_tracking = tracking;
+            self.max_tracking_at = t;
+        }
+    }
+}
+
+/// The ball's slip in the fingers: its place in the tool frame, tracked from the start of
+/// each lift.
+#[derive(Clone, Debug, Default)]
+pub struct SlipMeter {
+    lifted_ball_in_tool: Option<Vector3<f64>>,
+    /// Largest slip seen (m).
+    pub max_slip: f64,
+}
+
+impl SlipMeter {
+    /// After a tick: where the ball sits in the tool frame, and whether it is lifted.
+    pub fn observe(&mut self, ball_in_tool: Vector3<f64>, lifted: bool) {
+        match (lifted, self.lifted_ball_in_tool) {
+            (true, None) => self.lifted_ball_in_tool = Some(ball_in_tool),
+            (true, Some(start)) => self.max_slip = self.max_slip.max((ball_in_tool - start).norm()),
+            (false, _) => self.lifted_ball_in_tool = None,
+        }
+    }
+}

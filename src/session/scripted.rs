@@ -1,0 +1,48 @@
+//! The scripted input: the scenario's tool targets straight to the arm, no glove.
+
+use crate::scenario::ScriptedDriver;
+
+use super::description::InputDescription;
+use super::input::{Command, Input};
+use super::outputs::Outputs;
+
+/// Tool targets from a scenario.
+pub struct ScriptedInput {
+    driver: ScriptedDriver,
+    base_from_world: crate::robot::Pose,
+}
+
+impl ScriptedInput {
+    /// Follows `driver`'s targets.
+    pub fn new(driver: ScriptedDriver, start: &super::input::SessionStart) -> Self {
+        Self {
+            driver,
+            base_from_world: start.world_from_base.inverse(),
+        }
+    }
+}
+
+impl Input for ScriptedInput {
+    fn describe(&self) -> InputDescription {
+        InputDescription::Direct {
+            scenario: self.driver.scenario().clone(),
+        }
+    }
+
+    fn label(&self) -> String {
+        self.driver.scenario().name.clone()
+    }
+
+    fn end(&self, tail: f64) -> Option<f64> {
+        Some(self.driver.scenario().duration() + tail)
+    }
+
+    fn command(&mut self, t: f64, _out: &mut Outputs) -> Command {
+        let target = self.driver.sample(t);
+        Command {
+            base_from_tool: self.base_from_world * target.world_from_tool,
+            gripper: target.gripper,
+            weights: target.weights,
+        }
+    }
+}

@@ -1,0 +1,194 @@
+//! The synthetic glove input: a hand wearing a synthetic glove performs the scenario, and the
+//! glove's readings go through the estimator, the grip detector and the mapping to the arm.
+
+use crate::glove::GloveSample;
+use crate::glove::synthetic::{
+    HandKeyframe, HandMotion, HandTruth, SyntheticOptions, SyntheticSession, generate,
+};
+use crate::robot::{GripperCommand, Pose, Robot};
+use crate::scenario::{Scenario, ScriptedDriver};
+use crate::world::SceneConfig;
+
+use super::description::{GloveDescription, GloveSource, InputDescription};
+use super::glove_path::GlovePath;
+use super::input::{Command, GloveSettings, Input, InputReport, SessionStart};
+use super::outputs::Outputs;
+
+/// A synthetic glove performing a scenario after `rest` seconds of rest.
+pub struct SyntheticGloveInput {
+    settings: GloveSettings,
+    driver: ScriptedDriver,
+    base_from_world: Pose,
+    path: GlovePath,
+    samples: Vec<GloveSample>,
+    truth: Vec<HandTruth>,
+    next: usize,
+}
+
+impl SyntheticGloveInput {
+    /// The glove's whole session is generated up front (deterministic per seed).
+    pub fn new(settings: GloveSettings, driver: ScriptedDriver, start: &SessionStart) -> Self {
+        let base_from_world = start.world_from_base.inverse();
+        let session = hand_session(
+            &settings,
+            &driver,
+            &base_from_world,
+            &start.base_from_home_tool,
+        );
+        Self {
+            path: GlovePath::new(&settings, &start.base_from_home_tool),
+            settings,
+            driver,
+            base_from_world,
+            samples: session.samples,
+            truth: session.truth,
+            next: 0,
+        }
+    }
+}
+
+/// Feeds `path` every sample of `samples[*next..]` up to time `t` (with its truth, if any).
+pub(super) fn feed_until(
+    path: &mut GlovePath,
+    samples: &[GloveSample],
+    truth: &[HandTruth],
+    next: &mut usize,
+    t: f64,
+    out: &mut Outputs,
+) {
+    while let Some(s) = samples.get(*next).filter(|s| s.t <= t + 1e-9) {
+        path.consume(s, truth.get(*next), out);
+        *next += 1;
+    }
+}
+
+impl Input for SyntheticGloveInput {
+    fn describe(&self) -> InputDescription {
+        describe_glove(
+            &self.settings,
+            GloveSource::Synthetic,
+            Some(self.driver.scenario()),
+        )
+    }
+
+    fn label(&self) -> String {
+        self.driver.scenario().name.clone()
+    }
+
+    fn end(&self, tail: f64) -> Option<f64> {
+        Some(self.settings.rest + self.driver.scenario().duration() + tail)
+    }
+
+    fn command(&mut self, t: f64, out: &mut Outputs) -> Command {
+        feed_until(
+            &mut self.path,
+            &self.samples,
+            &self.truth,
+            &mut self.next,
+            t,
+            out,
+        );
+        let scripted =
+            self.base_from_world * self.driver.sample(t - self.settings.rest).world_from_tool;
+        let (mapped, _) = self.path.map();
+        self.path
+            .command(mapped.base_from_tool, mapped.clamped, Some(&scripted))
+    }
+
+    fn report(&self) -> InputReport {
+        InputReport {
+            glove: Some(self.path.report(self.samples.len())),
+            ..InputReport::default()
+        }
+    }
+}
+
+/// The description of a glove input.
+pub(super) fn describe_glove(
+    settings: &GloveSettings,
+    source: GloveSource,
+    scenario: Option<&Scenario>,
+) -> InputDescription {
+    InputDescription::Glove(GloveDescription {
+        source,
+        scenario: scenario.cloned(),
+        profile: settings.profile.name.clone(),
+        estimator: settings.estimator,
+        noise_seed: settings.seed,
+        noise: settings.noise,
+        rest: settings.rest,
+        mapping: settings.mapping.clone(),
+        format: None,
+    })
+}
+
+/// The hand motion that performs the scenario: each waypoint's tool displacement from home,
+/// divided by the mapping's scale, after `rest` seconds of rest; grip follows the gripper
+/// command of each waypoint.
+fn hand_session(
+    settings: &GloveSettings,
+    driver: &ScriptedDriver,
+    base_from_world: &Pose,
+    base_from_home_tool: &Pose,
+) -> SyntheticSession {
+    let scale = if settings.mapping.translation_scale.abs() > 1e-9 {
+        settings.mapping.translation_scale
+    } else {
+        1.0
+    };
+    let mut keyframes = vec![HandKeyframe::at_start(0.0, "rest")];
+    for (t, world_from_tool, gripper) in driver.waypoint_targets() {
+        let d = ((base_from_world * world_from_tool).translation.vector
+            - base_from_home_tool.translation.vector)
+            / scale;
+        keyframes.push(HandKeyframe {
+            t: settings.rest + t,
+            position: [d.x, d.y, d.z],
+            yaw_deg: 0.0,
+            pitch_deg: 0.0,
+            roll_deg: 0.0,
+            grip: if gripper == GripperCommand::Closed {
+                1.0
+            } else {
+                0.0
+            },
+            label: "waypoint".into(),
+        });
+    }
+    let motion = HandMotion {
+        name: driver.scenario().name.clone(),
+        keyframes,
+    };
+    let options = SyntheticOptions {
+        seed: settings.seed,
+        noise: settings.noise,
+        quantise: true,
+    };
+    generate(&motion, &settings.profile, options)
+}
+
+/// The synthetic glove session that performs `scenario` for `robot` in `scene`, anchored on
+/// the ball's place (or `anchor`): what `glove emulate` plays onto a serial port.
+pub fn glove_session(
+    robot: &Robot,
+    scene: &SceneConfig,
+    scenario: &Scenario,
+    anchor: Option<[f64; 2]>,
+    settings: &GloveSettings,
+) -> SyntheticSession {
+    let base_from_home_tool = robot.chain.forward(&robot.config.home);
+    let world_from_base = scene.world_from_base();
+    let ball = anchor.unwrap_or(scene.ball.position);
+    let start = SessionStart {
+        world_from_base,
+        base_from_home_tool,
+        anchor: nalgebra::Vector3::new(ball[0], ball[1], scene.ball_rest_z()),
+        wall: std::time::Instant::now(),
+    };
+    hand_session(
+        settings,
+        &start.driver(scenario),
+        &world_from_base.inverse(),
+        &base_from_home_tool,
+    )
+}

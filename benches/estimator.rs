@@ -1,6 +1,9 @@
 //! Estimator throughput (samples per second on one core: the hot loop of replay and batch
 //! evaluation) and the accuracy table of `glovetwin glove accuracy`.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)] // bench code: a panic is a failed run with its message
+#![allow(missing_docs)] // criterion_group! generates an undocumented public function
+
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};

@@ -1,6 +1,9 @@
 //! IK solve time and success rate on 1000 random reachable targets, cold (from home) and warm
 //! (from a pose 0.05 rad per joint away from the answer).
 
+#![allow(clippy::unwrap_used, clippy::expect_used)] // bench code: a panic is a failed run with its message
+#![allow(missing_docs)] // criterion_group! generates an undocumented public function
+
 use std::hint::black_box;
 use std::time::Instant;
 

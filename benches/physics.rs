@@ -1,6 +1,9 @@
 //! Physics step time of the demo world (arm + gripper + ball + table) and the demo's real-time
 //! factor, headless, on one core.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)] // bench code: a panic is a failed run with its message
+#![allow(missing_docs)] // criterion_group! generates an undocumented public function
+
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};

@@ -2,6 +2,9 @@
 //! and 1280×720, render only (pipelined readback) and render + PNG files written, per backend
 //! (Vulkan/lavapipe, GL/llvmpipe on a CPU-only machine), with shadows, FXAA or 4× MSAA.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)] // bench code: a panic is a failed run with its message
+#![allow(missing_docs)] // criterion_group! generates an undocumented public function
+
 use std::path::Path;
 use std::time::Instant;
 

@@ -3,6 +3,8 @@
 //! time. Reports, idle and with a busy thread on each core, the latency from a line's arrival
 //! on the host to the motor targets it led to (p50, p99) and how late control ticks start.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
+
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, mpsc};
 use std::time::{Duration, Instant};

@@ -1,6 +1,8 @@
 //! Grasp outcomes of the scripted demo in the real physics world: successes over randomised
 //! ball places, and the negative cases that must not count as a grasp.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
+
 use glovetwin::robot::Robot;
 use glovetwin::scenario::Scenario;
 use glovetwin::session::placement::random_ball_place;

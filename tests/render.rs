@@ -3,6 +3,8 @@
 //! them. These run on whatever adapter wgpu finds (Mesa's CPU drivers in CI); no adapter is a
 //! failure, not a skip.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 

@@ -2,6 +2,8 @@
 //! `glovetwin teleop` on the other, in both formats; the 2010 format's pacing and values at
 //! 9600 baud; and a glove that misbehaves in every way a cable and a firmware can.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
+
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};

@@ -5,12 +5,13 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 
 use glovetwin::glove::SensorProfile;
 use glovetwin::robot::Robot;
 use glovetwin::scenario::Scenario;
+use glovetwin::session::SessionReport;
 use glovetwin::world::SceneConfig;
 
 /// Which robot a session drives: the embedded assist6, or a URDF with its config.
@@ -114,6 +115,20 @@ fn default_recording_path(kind: &str) -> PathBuf {
     dir.join(format!("{stamp}-{kind}.mcap"))
 }
 
+/// A session's outcome on standard output, as JSON or through `text`; a recording that failed
+/// is a warning (the session itself ran).
+pub fn print_outcome(report: &SessionReport, json: bool, text: fn(&SessionReport)) -> Result<()> {
+    if let Some(e) = &report.recording_error {
+        eprintln!("warning: recording failed: {e}");
+    }
+    if json {
+        println!("{}", serde_json::to_string_pretty(report)?);
+    } else {
+        text(report);
+    }
+    Ok(())
+}
+
 /// The command line as typed, for a recording's metadata.
 pub fn command_line() -> String {
     std::env::args().collect::<Vec<_>>().join(" ")
@@ -135,62 +150,61 @@ where
 pub struct Numbers(pub Vec<f64>);
 
 /// [`parse_list`] as a [`Numbers`] argument.
-pub fn parse_numbers(s: &str) -> Result<Numbers, String> {
+pub fn parse_numbers(s: &str) -> Result<Numbers> {
     parse_list(s).map(Numbers)
 }
 
 /// Comma-separated finite numbers; a leading minus is a number, not a flag (the flags that
 /// take lists set `allow_hyphen_values`).
-pub fn parse_list(s: &str) -> Result<Vec<f64>, String> {
+pub fn parse_list(s: &str) -> Result<Vec<f64>> {
     s.split(',')
         .map(|p| {
             let v = p
                 .trim()
                 .parse::<f64>()
-                .map_err(|e| format!("'{}' in '{s}': {e}", p.trim()))?;
-            if v.is_finite() {
-                Ok(v)
-            } else {
-                Err(format!("'{s}': values must be finite"))
+                .map_err(|e| anyhow!("'{}' in '{s}': {e}", p.trim()))?;
+            if !v.is_finite() {
+                bail!("'{s}': values must be finite");
             }
+            Ok(v)
         })
         .collect()
 }
 
-fn parse_array<const N: usize>(s: &str, what: &str) -> Result<[f64; N], String> {
+fn parse_array<const N: usize>(s: &str, what: &str) -> Result<[f64; N]> {
     let v = parse_list(s)?;
-    <[f64; N]>::try_from(v.as_slice()).map_err(|_| format!("expected {what}, got '{s}'"))
+    <[f64; N]>::try_from(v.as_slice()).map_err(|_| anyhow!("expected {what}, got '{s}'"))
 }
 
 /// `x,y,z` in metres.
-pub fn parse_vec3(s: &str) -> Result<[f64; 3], String> {
+pub fn parse_vec3(s: &str) -> Result<[f64; 3]> {
     parse_array(s, "x,y,z")
 }
 
 /// `X,Y` in metres.
-pub fn parse_xy(s: &str) -> Result<[f64; 2], String> {
+pub fn parse_xy(s: &str) -> Result<[f64; 2]> {
     parse_array(s, "X,Y")
 }
 
 /// `WIDTHxHEIGHT`, each 1 to 8192.
-pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
+pub fn parse_size(s: &str) -> Result<(u32, u32)> {
     let (w, h) = s
         .split_once(['x', 'X'])
-        .ok_or_else(|| format!("'{s}' is not WIDTHxHEIGHT (e.g. 1280x720)"))?;
+        .with_context(|| format!("'{s}' is not WIDTHxHEIGHT (e.g. 1280x720)"))?;
     let n = |v: &str| match v.trim().parse::<u32>() {
         Ok(n) if (1..=8192).contains(&n) => Ok(n),
-        Ok(_) => Err(format!("'{s}': sizes go from 1 to 8192")),
-        Err(e) => Err(format!("'{s}': {e}")),
+        Ok(_) => Err(anyhow!("'{s}': sizes go from 1 to 8192")),
+        Err(e) => Err(anyhow!("'{s}': {e}")),
     };
     Ok((n(w)?, n(h)?))
 }
 
 /// `KEY=VALUE`.
-pub fn parse_param(s: &str) -> Result<(String, String), String> {
+pub fn parse_param(s: &str) -> Result<(String, String)> {
     s.split_once('=')
         .map(|(k, v)| (k.trim().to_string(), v.trim().to_string()))
         .filter(|(k, _)| !k.is_empty())
-        .ok_or_else(|| format!("expected KEY=VALUE, got '{s}'"))
+        .with_context(|| format!("expected KEY=VALUE, got '{s}'"))
 }
 
 /// A positive, finite number, or an error naming the flag.
@@ -208,8 +222,8 @@ mod tests {
 
     #[test]
     fn lists_take_negative_numbers_and_refuse_non_finite_ones() {
-        assert_eq!(parse_vec3("-0.5,0,1e-3"), Ok([-0.5, 0.0, 1e-3]));
-        assert_eq!(parse_xy("-0.1,-0.2"), Ok([-0.1, -0.2]));
+        assert_eq!(parse_vec3("-0.5,0,1e-3").ok(), Some([-0.5, 0.0, 1e-3]));
+        assert_eq!(parse_xy("-0.1,-0.2").ok(), Some([-0.1, -0.2]));
         assert!(parse_vec3("1,2").is_err());
         assert!(parse_xy("nan,1").is_err());
         assert!(parse_list("1,,2").is_err());
@@ -217,7 +231,7 @@ mod tests {
 
     #[test]
     fn sizes_are_bounded() {
-        assert_eq!(parse_size("640x480"), Ok((640, 480)));
+        assert_eq!(parse_size("640x480").ok(), Some((640, 480)));
         assert!(parse_size("0x480").is_err());
         assert!(parse_size("9000x10").is_err());
         assert!(parse_size("640").is_err());

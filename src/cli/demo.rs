@@ -132,14 +132,7 @@ pub fn run(args: DemoArgs) -> Result<ExitCode> {
             report.sim_time
         );
     }
-    if let Some(e) = &report.recording_error {
-        eprintln!("warning: recording failed: {e}");
-    }
-    if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
-    } else {
-        print_report(&report);
-    }
+    common::print_outcome(&report, args.json, print_report)?;
     if render {
         let Some(path) = &options.record else {
             bail!("rendering needs the session's recording");

@@ -230,14 +230,7 @@ pub fn run(args: TeleopArgs) -> Result<ExitCode> {
         eprintln!();
     }
     let report = report?;
-    if let Some(e) = &report.recording_error {
-        eprintln!("warning: recording failed: {e}");
-    }
-    if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
-    } else {
-        print_report(&report);
-    }
+    common::print_outcome(&report, args.json, print_report)?;
     Ok(ExitCode::SUCCESS)
 }
 

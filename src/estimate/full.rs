@@ -21,6 +21,8 @@ use nalgebra::{UnitQuaternion, Vector3};
 use super::{Estimator, HandEstimate};
 use crate::glove::{G, GloveSample, SensorProfile};
 
+/// Tuning of [`FullEstimator`]: when the hand counts as still, how hard tilt and bias are
+/// corrected, the longest gap integrated. [`FullOptions::for_profile`] scales it to a sensor.
 #[derive(Clone, Copy, Debug, serde::Serialize)]
 pub struct FullOptions {
     /// Still when every sample of the window has | |f| − g | below this (m/s²)…
@@ -36,7 +38,10 @@ pub struct FullOptions {
     /// Complementary-filter gain towards the accelerometer tilt (1/s) while still, and during
     /// motion when |f| is within `tilt_gate` of g.
     pub kp_still: f64,
+    /// The same gain during motion (1/s), applied only within `tilt_gate`; 0 by default, since
+    /// linear acceleration would pull the tilt off.
     pub kp_moving: f64,
+    /// How close |f| must be to the rest |f| for `kp_moving` to apply (fraction of g).
     pub tilt_gate: f64,
     /// Gyro-bias learning rate while still (1/s).
     pub bias_rate: f64,
@@ -89,6 +94,8 @@ impl FullOptions {
     }
 }
 
+/// The `full` estimator: 3D strapdown with tilt correction, gyro-bias learning and ZUPT,
+/// causal (see the module docs).
 pub struct FullEstimator {
     o: FullOptions,
     q: UnitQuaternion<f64>,
@@ -116,6 +123,8 @@ pub struct FullEstimator {
 }
 
 impl FullEstimator {
+    /// A fresh estimator; the first `initial_rest` seconds of samples are taken as rest for the
+    /// initial alignment, and the pose stays the start pose until then.
     pub fn new(options: FullOptions) -> Self {
         Self {
             o: options,
@@ -140,6 +149,7 @@ impl FullEstimator {
         }
     }
 
+    /// The current gyro-bias estimate (rad/s, body frame); 0 on axes the glove lacks.
     pub fn gyro_bias(&self) -> Vector3<f64> {
         self.gyro_bias
     }

@@ -7,6 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
+/// A user's flex readings with the hand open and in a fist: grip 0 and 1 of each channel.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GripCalibration {
     /// Readings with the hand open, per channel (counts).
@@ -94,6 +95,7 @@ impl GripCalibration {
     }
 }
 
+/// The grip at one sample.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct GripEstimate {
     /// Smoothed mean grip, 0 = open hand, 1 = fist.
@@ -104,12 +106,15 @@ pub struct GripEstimate {
     pub closed: bool,
 }
 
+/// Flex counts → smoothed grip and a gripper decision with hysteresis, one sample at a time.
 #[derive(Clone, Debug)]
 pub struct GripEstimator {
     calibration: GripCalibration,
     /// Smoothing time constant (s).
     pub tau: f64,
+    /// Grip above which the gripper closes (0 … 1).
     pub close_at: f64,
+    /// Grip below which a closed gripper opens again: below `close_at`, the gap is the hysteresis.
     pub open_at: f64,
     value: Option<f64>,
     closed: bool,
@@ -117,6 +122,7 @@ pub struct GripEstimator {
 }
 
 impl GripEstimator {
+    /// An estimator for `calibration`: 50 ms smoothing, closes above 0.6, opens below 0.4.
     pub fn new(calibration: GripCalibration) -> Self {
         Self {
             calibration,
@@ -129,6 +135,8 @@ impl GripEstimator {
         }
     }
 
+    /// The grip for the flex counts `flex` at time `t` (s). The first sample is taken as it is;
+    /// a time that goes back counts as no time passing.
     pub fn update(&mut self, t: f64, flex: &[f64]) -> GripEstimate {
         let channels = self.calibration.normalise(flex);
         let raw = if channels.is_empty() {

@@ -27,12 +27,14 @@ use crate::glove::{GloveSample, SensorProfile};
 /// hand at the start, origin where the hand started).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct HandEstimate {
+    /// Time of the sample this was estimated at (s).
     pub t: f64,
     /// `start_from_hand` position (m).
     pub position: Vector3<f64>,
     /// `start_from_hand` rotation.
     #[serde(serialize_with = "serialize_quat")]
     pub orientation: UnitQuaternion<f64>,
+    /// Velocity in the start frame (m/s).
     pub velocity: Vector3<f64>,
     /// The hand is judged still (no motion).
     pub still: bool,
@@ -48,6 +50,8 @@ fn serialize_quat<S: serde::Serializer>(q: &UnitQuaternion<f64>, s: S) -> Result
 }
 
 impl HandEstimate {
+    /// The start pose at time `t`: identity, at the origin, still, not yet calibrated; what
+    /// estimators report while they calibrate.
     pub fn at_start(t: f64) -> Self {
         Self {
             t,
@@ -63,7 +67,9 @@ impl HandEstimate {
 
 /// One estimator, fed one sample at a time.
 pub trait Estimator: Send {
+    /// The estimator's name, as [`EstimatorKind::name`] gives it.
     fn name(&self) -> &'static str;
+    /// Takes the next sample (in time order) and returns the hand at its time.
     fn update(&mut self, sample: &GloveSample) -> HandEstimate;
 }
 

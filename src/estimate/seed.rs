@@ -17,6 +17,8 @@ use crate::glove::{GloveSample, Phase, SensorProfile};
 /// Reads the firmware averages at start-up.
 pub const CALIBRATION_READS: usize = 500;
 
+/// The 2010 firmware (`seed`) as an [`Estimator`]: planar, on the 2010 board's counts, with
+/// the firmware's f32 arithmetic and quirks.
 pub struct SeedEstimator {
     firmware: SeedFirmware,
     native: bool,
@@ -39,6 +41,7 @@ impl SeedEstimator {
         )
     }
 
+    /// As [`SeedEstimator::new`], with the firmware quirks chosen by `options`.
     pub fn with_options(profile: &SensorProfile, options: SeedOptions) -> Self {
         Self {
             firmware: SeedFirmware::new(options),

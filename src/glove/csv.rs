@@ -9,22 +9,36 @@ use std::io::{BufRead, Write};
 
 use super::{Phase, RawSample};
 
+/// Why a raw glove stream could not be read.
 #[derive(Debug, thiserror::Error)]
 pub enum CsvError {
+    /// A line that is not a valid sample: wrong field count, not a number, a count out of range,
+    /// an unknown phase or an over-long line.
     #[error("{origin}:{line}: {message}")]
     Bad {
+        /// Where the stream came from (the file name the caller gave).
         origin: String,
+        /// The offending line's number, from 1.
         line: usize,
+        /// What is wrong with it.
         message: String,
     },
+    /// Reading the stream failed.
     #[error("{origin}: {source}")]
     Io {
+        /// Where the stream came from (the file name the caller gave).
         origin: String,
+        /// The I/O error.
         #[source]
         source: std::io::Error,
     },
+    /// No header line of either format before the first data line (or no lines at all): not a
+    /// raw glove stream.
     #[error("{origin}: no header line (expected the seed2010 or glovetwin raw format)")]
-    NoHeader { origin: String },
+    NoHeader {
+        /// Where the stream came from (the file name the caller gave).
+        origin: String,
+    },
 }
 
 /// Longest line accepted: anything longer is not a glove sample.
@@ -36,7 +50,10 @@ const SEED_HEADER: &str = "phase,t_us,millis,gyro_z,ax,ay,az,flex_index,flex_thu
 /// `seed2010`; glovetwin's own names its profile in its first comment line).
 #[derive(Clone, Debug)]
 pub struct RawStream {
+    /// The reads in file order, counts as received.
     pub samples: Vec<RawSample>,
+    /// The profile the file names (`seed2010` for the 2010 format); `None` when a glovetwin file
+    /// names none.
     pub profile: Option<String>,
 }
 

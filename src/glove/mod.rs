@@ -19,7 +19,9 @@ use nalgebra::Vector3;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Phase {
+    /// A read of the power-up calibration burst, hand at rest: estimators learn zero levels from it.
     Calibration,
+    /// A read of the running loop.
     Run,
 }
 
@@ -32,9 +34,14 @@ pub struct RawSample {
     /// The device's own millisecond clock, where it sends one (the 2010 firmware's `millis()`).
     #[serde(default)]
     pub clock_ms: Option<u32>,
+    /// Whether the read belongs to the calibration burst or to the running loop.
     pub phase: Phase,
+    /// Gyro counts per sensor channel (the profile's `channel` maps them onto body axes); 0 on
+    /// channels the glove lacks.
     pub gyro: [i32; 3],
+    /// Accelerometer counts per sensor channel.
     pub accel: [i32; 3],
+    /// Flex-sensor counts, one per channel (the 2010 glove: index, thumb).
     pub flex: Vec<i32>,
 }
 
@@ -43,12 +50,17 @@ pub struct RawSample {
 /// raw read it came from, since the 2010 estimator works on counts.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GloveSample {
+    /// Sample time (s since the session started), as in [`RawSample::t`].
     pub t: f64,
+    /// Body-frame angular rate (rad/s); 0 on the axes the glove has no gyro for.
     pub gyro: Vector3<f64>,
+    /// Body-frame specific force (m/s²), gravity included.
     pub accel: Vector3<f64>,
     /// Which gyro axes the glove has.
     pub gyro_axes: [bool; 3],
+    /// Flex readings (counts, as `f64`), one per channel.
     pub flex: Vec<f64>,
+    /// The raw read this sample was converted from.
     pub raw: RawSample,
 }
 

@@ -9,19 +9,24 @@ use super::{G, GloveSample, RawSample};
 /// and `sign` map a sensor mounted another way round onto the hand's body axes.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct AxisCalibration {
+    /// The reading (counts, fractional) of a zero value: zero rate, zero g.
     pub zero: f64,
     /// Counts per SI unit (per rad/s, per m/s²).
     pub per_unit: f64,
+    /// +1, or −1 for a sensor axis that points against its body axis.
     pub sign: f64,
     /// Which of the sensor's three raw channels carries this body axis.
     pub channel: usize,
 }
 
 impl AxisCalibration {
+    /// Counts → SI (rad/s or m/s²) on this body axis.
     pub fn to_si(&self, counts: i32) -> f64 {
         self.sign * (counts as f64 - self.zero) / self.per_unit
     }
 
+    /// SI → counts, neither clipped nor quantised (see [`SensorProfile::quantise`] for what the
+    /// converter actually gives).
     pub fn to_counts(&self, value: f64) -> f64 {
         self.zero + self.sign * value * self.per_unit
     }
@@ -47,9 +52,11 @@ pub struct NoiseModel {
     pub gyro_bias: f64,
     /// Bias random walk (rad/s per √s).
     pub gyro_bias_walk: f64,
+    /// White noise of each accelerometer sample (m/s²).
     pub accel_noise: f64,
     /// Residual accelerometer bias after the user's calibration (m/s²).
     pub accel_bias: f64,
+    /// Accelerometer bias random walk (m/s² per √s).
     pub accel_bias_walk: f64,
     /// Scale-factor error (fraction).
     pub scale_error: f64,
@@ -58,6 +65,7 @@ pub struct NoiseModel {
 }
 
 impl NoiseModel {
+    /// A perfect sensor set: no noise, bias or scale error (synthetic streams with noise off).
     pub const NONE: Self = Self {
         gyro_noise: 0.0,
         gyro_bias: 0.0,
@@ -73,25 +81,33 @@ impl NoiseModel {
 /// A glove's sensors: how to read them and how they misbehave.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SensorProfile {
+    /// The profile's name, as [`SensorProfile::by_name`] takes it and raw files record it.
     pub name: String,
     /// Converter resolution and full scale (a digital IMU: its word size, counts are signed).
     pub adc_bits: u32,
+    /// Counts are signed (a digital IMU, centred on 0) rather than 0 … 2^bits − 1 (an ADC).
     pub signed: bool,
+    /// ADC reference voltage (V): full scale; 0 for a digital IMU.
     pub vref: f64,
     /// `None` for an axis the glove lacks.
     pub gyro: [Option<AxisCalibration>; 3],
+    /// Accelerometer calibration per body axis (x, y, z); `None` for an axis the glove lacks.
     pub accel: [Option<AxisCalibration>; 3],
     /// Sensor output range (rad/s, m/s²): readings clip there.
     pub gyro_range: f64,
+    /// Accelerometer range (m/s²): specific force clips at ± this.
     pub accel_range: f64,
     /// Flex readings (counts) with the hand open and in a fist, per channel.
     pub flex_open: Vec<f64>,
+    /// Flex readings (counts) with the hand in a fist, per channel.
     pub flex_closed: Vec<f64>,
     /// Loop sample rate (Hz).
     pub rate_hz: f64,
     /// Calibration burst at power-up: this many reads at `calibration_hz` (0: none).
     pub calibration_reads: usize,
+    /// Read rate of the calibration burst (Hz).
     pub calibration_hz: f64,
+    /// How the sensors err: applied by the synthetic glove, not undone by [`SensorProfile::to_si`].
     pub noise: NoiseModel,
 }
 
@@ -176,6 +192,7 @@ impl SensorProfile {
         }
     }
 
+    /// The profile called `name` (`seed2010`, alias `seed`, or `imu6`); `None` for any other.
     pub fn by_name(name: &str) -> Option<Self> {
         match name {
             "seed2010" | "seed" => Some(Self::seed2010()),
@@ -184,8 +201,10 @@ impl SensorProfile {
         }
     }
 
+    /// The names [`SensorProfile::by_name`] knows (the `seed` alias aside).
     pub const NAMES: [&str; 2] = ["seed2010", "imu6"];
 
+    /// Which body axes (x, y, z) have a gyro: the 2010 glove has only z.
     pub fn gyro_axes(&self) -> [bool; 3] {
         self.gyro.map(|a| a.is_some())
     }

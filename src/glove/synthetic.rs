@@ -14,6 +14,8 @@ use serde::{Deserialize, Serialize};
 
 use super::{G, GloveSample, Phase, RawSample, SensorProfile};
 
+/// One pose of a scripted hand motion and the time it is reached; fields a motion file leaves
+/// out are 0 (the start pose, open hand).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct HandKeyframe {
     /// Arrival time (s from the start of the motion).
@@ -24,13 +26,16 @@ pub struct HandKeyframe {
     /// Orientation relative to the start: R = Rz(yaw) · Ry(pitch) · Rx(roll) (degrees).
     #[serde(default)]
     pub yaw_deg: f64,
+    /// Pitch (degrees), about y: see `yaw_deg`.
     #[serde(default)]
     pub pitch_deg: f64,
+    /// Roll (degrees), about x: see `yaw_deg`.
     #[serde(default)]
     pub roll_deg: f64,
     /// 0 = open hand, 1 = fist.
     #[serde(default)]
     pub grip: f64,
+    /// A name for this phase of the motion, carried into [`HandTruth::label`].
     #[serde(default)]
     pub label: String,
 }
@@ -53,7 +58,10 @@ impl HandKeyframe {
 /// A scripted hand motion: keyframes with minimum-jerk segments between them.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct HandMotion {
+    /// The motion's name, used in error messages.
     pub name: String,
+    /// The poses to pass through, in time order (`keyframe` entries in a motion file); the hand
+    /// holds the first until its time and the last after it.
     #[serde(rename = "keyframe")]
     pub keyframes: Vec<HandKeyframe>,
 }
@@ -61,16 +69,22 @@ pub struct HandMotion {
 /// The true state of the hand at one instant.
 #[derive(Clone, Debug, PartialEq)]
 pub struct HandTruth {
+    /// Time (s): from the motion's start in [`HandMotion::truth`], session time in a
+    /// [`SyntheticSession`].
     pub t: f64,
     /// `start_from_hand` position (m).
     pub position: Vector3<f64>,
+    /// Velocity (m/s), start-frame (world) axes.
     pub velocity: Vector3<f64>,
+    /// Linear acceleration (m/s²), start-frame axes, gravity not included.
     pub acceleration: Vector3<f64>,
     /// `start_from_hand` rotation.
     pub orientation: UnitQuaternion<f64>,
     /// Angular rate in the hand's own frame (rad/s): what a gyro reads.
     pub angular_velocity: Vector3<f64>,
+    /// Grip: 0 = open hand, 1 = fist.
     pub grip: f64,
+    /// The label of the keyframe being moved towards (the last one once the motion is over).
     pub label: String,
 }
 
@@ -111,6 +125,7 @@ pub enum MotionError {
 }
 
 impl HandMotion {
+    /// The motion's length (s): the last keyframe's time; 0 without keyframes.
     pub fn duration(&self) -> f64 {
         self.keyframes.last().map(|k| k.t).unwrap_or(0.0)
     }
@@ -205,6 +220,7 @@ impl HandMotion {
 /// How the synthetic glove reads: with the profile's noise or none, quantised or exact.
 #[derive(Clone, Copy, Debug)]
 pub struct SyntheticOptions {
+    /// Seed of the noise generator: the same seed, motion and profile give the same session.
     pub seed: u64,
     /// Apply the profile's noise model (bias, drift, scale error, white noise).
     pub noise: bool,
@@ -225,7 +241,10 @@ impl Default for SyntheticOptions {
 /// A generated session: samples as the estimator receives them, and the truth for each.
 #[derive(Clone, Debug)]
 pub struct SyntheticSession {
+    /// The profile the stream was read through.
     pub profile: SensorProfile,
+    /// What the glove sent: the calibration burst (if the profile has one), then the loop at
+    /// `rate_hz`, in SI units with the raw reads attached.
     pub samples: Vec<GloveSample>,
     /// Truth at each sample's time (calibration reads included, at rest).
     pub truth: Vec<HandTruth>,

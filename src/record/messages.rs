@@ -10,43 +10,65 @@ pub type GloveRaw = RawSample;
 /// `/glove/truth`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct HandTruthMsg {
+    /// Sample time (s of session time).
     pub t: f64,
+    /// True `start_from_hand` position (m), in the session's start frame.
     pub position: [f64; 3],
     /// Quaternion x, y, z, w.
     pub orientation: [f64; 4],
+    /// True grip: 0 = open hand, 1 = fist.
     pub grip: f64,
 }
 
 /// `/hand/estimate`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct HandEstimateMsg {
+    /// Sample time (s of session time).
     pub t: f64,
+    /// Estimated `start_from_hand` position (m), in the session's start frame.
     pub position: [f64; 3],
+    /// Estimated `start_from_hand` rotation, quaternion x, y, z, w.
     pub orientation: [f64; 4],
+    /// Estimated hand velocity in the start frame (m/s).
     pub velocity: [f64; 3],
+    /// The estimator judged the hand still at this sample.
     pub still: bool,
+    /// A zero-velocity update was applied at this sample.
     pub zupt: bool,
+    /// Calibration is done; before that the pose is the start pose.
     pub calibrated: bool,
 }
 
 /// `/grip`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GripMsg {
+    /// Sample time (s of session time).
     pub t: f64,
+    /// Smoothed mean grip: 0 = open hand, 1 = fist.
     pub value: f64,
+    /// Unsmoothed grip of each flex channel (0 index, 1 thumb, …), on the same 0–1 scale.
     pub channels: Vec<f64>,
+    /// The gripper decision (with hysteresis): true = close the gripper.
     pub closed: bool,
+    /// The clutch gesture (thumb flexed, index straight) is made: the tool target holds still.
     pub clutch: bool,
 }
 
 /// `/ik`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct IkMsg {
+    /// Control tick time (s of session time).
     pub t: f64,
+    /// The solver reached the target; false: unreachable within the joint limits, and the
+    /// closest joint vector found was commanded.
     pub converged: bool,
+    /// Weighted position error left (m).
     pub position_error: f64,
+    /// Weighted rotation error left (rad).
     pub rotation_error: f64,
+    /// Solver iterations spent, the warm start and every restart together.
     pub iterations: usize,
+    /// Random restarts tried after the warm start did not converge (0: it did).
     pub restarts: usize,
     /// Wall time of this control tick's glove → estimator → mapping → IK work (µs): the loop
     /// latency from the newest glove sample to the joint command.
@@ -57,9 +79,14 @@ pub struct IkMsg {
 /// `/joints`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct JointStateMsg {
+    /// Control tick time (s of session time).
     pub t: f64,
+    /// Joint names: arm joints, then finger joints, in config order; every other vector
+    /// follows this order.
     pub names: Vec<String>,
+    /// Measured joint positions (rad for revolute joints, m for prismatic ones).
     pub position: Vec<f64>,
+    /// Measured joint velocities (rad/s or m/s); fingers have none recorded and read 0.
     pub velocity: Vec<f64>,
     /// Motor position targets.
     pub target: Vec<f64>,
@@ -71,16 +98,25 @@ pub struct JointStateMsg {
 /// `/ball`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BallMsg {
+    /// Control tick time (s of session time).
     pub t: f64,
+    /// Ball centre in the world frame (m): the translation of `world_from_ball`.
     pub position: [f64; 3],
+    /// The rotation of `world_from_ball`, quaternion x, y, z, w.
     pub orientation: [f64; 4],
+    /// Linear velocity of the ball centre in the world frame (m/s).
     pub velocity: [f64; 3],
 }
 
 /// `/contacts`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ContactsMsg {
+    /// Control tick time (s of session time).
     pub t: f64,
+    /// Per finger (config order): it presses on the ball with more than
+    /// [`crate::world::CONTACT_FORCE`].
     pub fingers: Vec<bool>,
+    /// Normal force of each finger on the ball (N), from the last physics step's contact
+    /// impulses.
     pub forces: Vec<f64>,
 }

@@ -29,18 +29,44 @@ pub mod topics_names {
 }
 pub use write::{Recorder, SessionMetadata};
 
+/// Why writing, reading, recovering or streaming a recording failed; the message names the file
+/// (or what was being encoded) so the user knows which one to look at.
 #[derive(Debug, thiserror::Error)]
 pub enum RecordError {
+    /// The file or its directory could not be created, written or read.
     #[error("{path}: {source}")]
     Io {
+        /// The file, as given (displayed).
         path: String,
+        /// What the operating system reported.
         #[source]
         source: std::io::Error,
     },
+    /// The file does not start with the MCAP magic or its header does not parse: it is not a
+    /// recording at all (a merely truncated recording still reads, with `truncated` set).
     #[error("{path}: not an MCAP file ({message})")]
-    NotMcap { path: String, message: String },
+    NotMcap {
+        /// The file, as given (or the name passed to [`read_bytes`]).
+        path: String,
+        /// What is wrong with its start.
+        message: String,
+    },
+    /// The MCAP writer failed, or a recorded JSON message does not decode as the type asked for
+    /// (the message then names the topic and the message's index on it).
     #[error("{path}: {message}")]
-    Mcap { path: String, message: String },
+    Mcap {
+        /// The file, as given (`(live only)` for a stream-only recorder).
+        path: String,
+        /// The MCAP library's or the JSON decoder's error.
+        message: String,
+    },
+    /// A message could not be encoded or had no known topic, or the live view could not start:
+    /// a bug, or a `--foxglove` address that cannot be served on, rather than a bad file.
     #[error("encoding a {what} message: {message}")]
-    Encode { what: &'static str, message: String },
+    Encode {
+        /// What was being done: `json`, `protobuf`, `unknown topic` or `foxglove server`.
+        what: &'static str,
+        /// The encoder's error, the unknown topic's name, or why the server could not bind.
+        message: String,
+    },
 }

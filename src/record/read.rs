@@ -10,24 +10,34 @@ use super::write::{Recorder, SessionMetadata};
 
 const MAGIC: &[u8] = b"\x89MCAP0\r\n";
 
+/// What a recording holds on one topic, gathered from the messages actually read (so a
+/// truncated file counts only what survived).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct TopicInfo {
+    /// Schema name (`foxglove.*` or `glovetwin.*`); empty when the channel has no schema.
     pub schema: String,
+    /// How the schema is written: `protobuf` or `jsonschema` (empty without a schema).
     pub schema_encoding: String,
+    /// How each message is encoded: `protobuf` or `json`.
     pub message_encoding: String,
+    /// Number of messages read.
     pub count: usize,
+    /// Earliest log time (ns of session time).
     pub first_ns: u64,
+    /// Latest log time (ns of session time).
     pub last_ns: u64,
 }
 
 /// Everything read from one file.
 #[derive(Clone, Debug)]
 pub struct Recording {
+    /// The file it was read from, as displayed (names it in errors).
     pub path: String,
     /// Metadata records by name (`glovetwin.session` holds the session's parameters).
     pub metadata: BTreeMap<String, BTreeMap<String, String>>,
     /// Attachments: name, media type, bytes.
     pub attachments: Vec<(String, String, Vec<u8>)>,
+    /// Per topic name: schema, encodings, message count and time span.
     pub topics: BTreeMap<String, TopicInfo>,
     /// Every message, in file order: topic, log time (ns), payload.
     pub messages: Vec<(String, u64, Vec<u8>)>,

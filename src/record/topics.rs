@@ -1,33 +1,60 @@
 //! Every topic a recording holds: name, schema, encoding and rate (the README lists the same).
 
+/// One MCAP topic glovetwin writes, as the README's topic table lists it; the recorder opens
+/// the topic's channel (schema, message encoding) from this entry.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Topic {
+    /// The MCAP topic (channel) name, e.g. `/joints`.
     pub name: &'static str,
+    /// Schema name: `foxglove.*` for Foxglove's well-known protobuf schemas, `glovetwin.*` for
+    /// glovetwin's own JSON messages.
     pub schema: &'static str,
     /// `json` or `protobuf`.
     pub encoding: &'static str,
+    /// How often it is written, in words (glove rate, control rate, on event, …).
     pub rate: &'static str,
+    /// What its messages hold, in words; also the description of a JSON topic's JSON Schema.
     pub what: &'static str,
 }
 
+/// `/glove/raw` (`glovetwin.GloveRaw`, JSON): the glove input exactly as received.
 pub const GLOVE_RAW: &str = "/glove/raw";
+/// `/glove/truth` (`glovetwin.HandTruth`, JSON): the true hand pose and grip (synthetic gloves).
 pub const GLOVE_TRUTH: &str = "/glove/truth";
+/// `/hand/estimate` (`glovetwin.HandEstimate`, JSON): the estimator output in the start frame.
 pub const HAND_ESTIMATE: &str = "/hand/estimate";
+/// `/hand/pose` (`foxglove.PoseInFrame`): the estimated hand pose in frame `hand_start`.
 pub const HAND_POSE: &str = "/hand/pose";
+/// `/grip` (`glovetwin.Grip`, JSON): grip value, per-channel grip, gripper and clutch decisions.
 pub const GRIP: &str = "/grip";
+/// `/tool/target` (`foxglove.PoseInFrame`): the end-effector target in frame `base_link`.
 pub const TOOL_TARGET: &str = "/tool/target";
+/// `/ik` (`glovetwin.IkStatus`, JSON): the IK result and loop latency of each control tick.
 pub const IK: &str = "/ik";
+/// `/joints` (`glovetwin.JointState`, JSON): arm and finger joint positions, velocities,
+/// targets and efforts.
 pub const JOINTS: &str = "/joints";
+/// `/tf` (`foxglove.FrameTransforms`): `world_from_link` of every arm link and `world_from_ball`.
 pub const TF: &str = "/tf";
+/// `/ball` (`glovetwin.Ball`, JSON): ball position, orientation and velocity in the world frame.
 pub const BALL: &str = "/ball";
+/// `/ball/pose` (`foxglove.PoseInFrame`): the ball pose in frame `world`, for the 3D panel.
 pub const BALL_POSE: &str = "/ball/pose";
+/// `/contacts` (`glovetwin.Contacts`, JSON): finger contacts and normal forces on the ball.
 pub const CONTACTS: &str = "/contacts";
+/// `/grasp` (`glovetwin.GraspEvent`, JSON): grasp events, as they happen.
 pub const GRASP: &str = "/grasp";
+/// `/log` (`foxglove.Log`): grasp events and live-glove connection changes as log lines.
 pub const LOG: &str = "/log";
+/// `/scene` (`foxglove.SceneUpdate`): the arm, table and ball geometry, written once at the start.
 pub const SCENE: &str = "/scene";
+/// `/camera/image` (`foxglove.CompressedImage`): rendered PNG frames (optional, `--images`).
 pub const CAMERA_IMAGE: &str = "/camera/image";
+/// `/glove/serial` (`glovetwin.SerialLine`, JSON): each serial line of a live glove (optional).
 pub const GLOVE_SERIAL: &str = "/glove/serial";
 
+/// The topics a simulated session records, as the README lists them ([`OPTIONAL_TOPICS`] holds
+/// those only some sessions write).
 pub const TOPICS: &[Topic] = &[
     Topic {
         name: SCENE,
@@ -154,6 +181,8 @@ pub const OPTIONAL_TOPICS: &[Topic] = &[
     },
 ];
 
+/// The topic named `name` among [`TOPICS`] and [`OPTIONAL_TOPICS`]; `None` for one glovetwin
+/// does not write.
 pub fn find(name: &str) -> Option<&'static Topic> {
     TOPICS
         .iter()

@@ -25,10 +25,13 @@ use crate::world::GraspEvent;
 /// parameter a replay needs.
 #[derive(Clone, Debug, Default)]
 pub struct SessionMetadata {
+    /// Key → value, both text (numbers and JSON are written as strings), in key order.
     pub entries: BTreeMap<String, String>,
 }
 
 impl SessionMetadata {
+    /// Metadata holding only `glovetwin_version` and `git_hash` (`unknown` when built without
+    /// `GLOVETWIN_GIT_HASH`); add the session's parameters with [`SessionMetadata::set`].
     pub fn new() -> Self {
         let mut entries = BTreeMap::new();
         entries.insert("glovetwin_version".into(), env!("CARGO_PKG_VERSION").into());
@@ -41,6 +44,7 @@ impl SessionMetadata {
         Self { entries }
     }
 
+    /// Sets `key` (replacing any earlier value); chainable.
     pub fn set(&mut self, key: &str, value: impl Into<String>) -> &mut Self {
         self.entries.insert(key.to_string(), value.into());
         self
@@ -64,8 +68,6 @@ fn stamp(t: f64) -> Option<Timestamp> {
     )
 }
 
-/// Writes one session. Dropping it without [`Recorder::finish`] leaves a file whose complete
-/// chunks [`super::read`] still reads.
 /// Where the MCAP bytes go: a file, or nowhere (a session only streamed live).
 enum Out {
     File(BufWriter<File>),
@@ -109,6 +111,8 @@ impl std::io::Seek for Out {
 /// A channel's topic, message encoding and schema (name, encoding, data), for the live view.
 type ChannelMeta = (String, String, Option<(String, String, Vec<u8>)>);
 
+/// Writes one session. Dropping it without [`Recorder::finish`] leaves a file whose complete
+/// chunks [`super::read`] still reads.
 pub struct Recorder {
     path: String,
     writer: mcap::Writer<Out>,
@@ -321,10 +325,12 @@ impl Recorder {
         self.write_bytes(id, t, &data)
     }
 
+    /// The glove input exactly as received, on `/glove/raw` at its sample time.
     pub fn glove_raw(&mut self, raw: &RawSample) -> Result<(), RecordError> {
         self.json(topics::GLOVE_RAW, raw.t, raw)
     }
 
+    /// A synthetic glove's true hand pose (`start_from_hand`) and grip, on `/glove/truth`.
     pub fn glove_truth(&mut self, truth: &HandTruth) -> Result<(), RecordError> {
         let p = truth.position;
         self.json(
@@ -339,6 +345,8 @@ impl Recorder {
         )
     }
 
+    /// An estimate on `/hand/estimate` (JSON) and, for the 3D panel, as a pose in frame
+    /// `hand_start` on `/hand/pose`; both at the estimate's sample time.
     pub fn hand(&mut self, e: &HandEstimate) -> Result<(), RecordError> {
         let (p, v) = (e.position, e.velocity);
         self.json(
@@ -366,6 +374,7 @@ impl Recorder {
         )
     }
 
+    /// The grip estimate and the clutch gesture at `t` (s of session time) on `/grip`.
     pub fn grip(&mut self, t: f64, g: &GripEstimate, clutch: bool) -> Result<(), RecordError> {
         self.json(
             topics::GRIP,
@@ -380,6 +389,8 @@ impl Recorder {
         )
     }
 
+    /// One control tick's end-effector target (`base_from_tool`, frame `base_link`) on
+    /// `/tool/target` and the IK result with the tick's compute time (µs) on `/ik`.
     pub fn tool_target(
         &mut self,
         t: f64,
@@ -411,6 +422,7 @@ impl Recorder {
         )
     }
 
+    /// The arm and finger joint state on `/joints`, at the message's own `t`.
     pub fn joints(&mut self, msg: &JointStateMsg) -> Result<(), RecordError> {
         self.json(topics::JOINTS, msg.t, msg)
     }
@@ -459,6 +471,7 @@ impl Recorder {
         )
     }
 
+    /// Per-finger contact flags and normal forces on the ball (N) at `t` on `/contacts`.
     pub fn contacts(
         &mut self,
         t: f64,
@@ -476,6 +489,7 @@ impl Recorder {
         )
     }
 
+    /// A grasp event on `/grasp`, and the same as an info line (level 2) on `/log`.
     pub fn grasp_event(&mut self, e: &GraspEvent) -> Result<(), RecordError> {
         self.json(topics::GRASP, e.t, e)?;
         let text = format!(

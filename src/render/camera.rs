@@ -9,11 +9,15 @@ use super::RenderError;
 /// A perspective camera in the world frame (z up).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Camera {
+    /// Where the camera is (world, m).
     pub eye: [f64; 3],
+    /// The point it looks at, imaged at the centre (world, m).
     pub target: [f64; 3],
     /// Vertical field of view (degrees).
     pub fov_y_deg: f64,
+    /// Near clip plane: distance from the eye (m), > 0; depth 0 there.
     pub near: f64,
+    /// Far clip plane (m), > `near`; depth 1 there, nothing beyond is drawn.
     pub far: f64,
 }
 
@@ -23,15 +27,19 @@ pub const PRESETS: [&str; 4] = ["three-quarter", "front", "side", "top"];
 /// What a camera preset frames: an axis-aligned box in the world (m).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Workspace {
+    /// The corner with the smallest x, y and z (world, m).
     pub min: [f64; 3],
+    /// The corner with the largest x, y and z (world, m).
     pub max: [f64; 3],
 }
 
 impl Workspace {
+    /// The box's centre (world, m): where the presets look.
     pub fn centre(&self) -> Vector3<f64> {
         Vector3::from_fn(|i, _| 0.5 * (self.min[i] + self.max[i]))
     }
 
+    /// Half the box's diagonal (m): its bounding sphere, which the presets fit into the view.
     pub fn radius(&self) -> f64 {
         0.5 * Vector3::from_fn(|i, _| self.max[i] - self.min[i]).norm()
     }
@@ -119,6 +127,8 @@ impl Camera {
         m
     }
 
+    /// `clip_from_world` for a `width × height` image (pixels): [`Camera::clip_from_view`] at
+    /// that aspect times [`Camera::view_from_world`].
     pub fn clip_from_world(&self, width: u32, height: u32) -> Matrix4<f64> {
         self.clip_from_view(width as f64 / height.max(1) as f64) * self.view_from_world()
     }

@@ -5,9 +5,13 @@ use super::RenderError;
 
 /// A device and its queue on the chosen adapter.
 pub struct Gpu {
+    /// The logical device, opened with the adapter's own limits (so large images fit).
     pub device: wgpu::Device,
+    /// Its queue: submissions, buffer and texture writes.
     pub queue: wgpu::Queue,
+    /// The adapter the device was opened on, kept to query texture-format support.
     pub adapter: wgpu::Adapter,
+    /// The adapter's name, backend, device type and driver, as [`Gpu::describe`] prints them.
     pub info: wgpu::AdapterInfo,
 }
 

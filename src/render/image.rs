@@ -7,12 +7,16 @@ use super::RenderError;
 /// An 8-bit sRGB RGBA image, rows top to bottom.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Image {
+    /// Width (pixels).
     pub width: u32,
+    /// Height (pixels).
     pub height: u32,
+    /// `width × height × 4` bytes, row by row from the top-left pixel: sRGB R, G, B, then alpha.
     pub rgba: Vec<u8>,
 }
 
 impl Image {
+    /// The RGBA bytes of pixel (`x`, `y`), from the top-left; panics outside the image.
     pub fn pixel(&self, x: u32, y: u32) -> [u8; 4] {
         let i = 4 * (y as usize * self.width as usize + x as usize);
         [
@@ -44,6 +48,8 @@ impl Image {
         Ok(out)
     }
 
+    /// Writes [`Image::encode_png`]'s PNG (RGB, alpha dropped) to `path`; [`RenderError::Io`] if
+    /// the file cannot be written.
     pub fn save_png(&self, path: &Path) -> Result<(), RenderError> {
         let bytes = self.encode_png()?;
         std::fs::write(path, bytes).map_err(|source| RenderError::Io {

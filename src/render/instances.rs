@@ -8,7 +8,7 @@ use nalgebra::{Matrix3, Matrix4, Vector3};
 use wgpu::util::DeviceExt;
 
 use super::mesh::Mesh;
-use super::scene::{Anchor, BOX, FrameState, Material, SPHERE, SceneModel};
+use super::scene_model::{Anchor, BOX, FrameState, Material, SPHERE, SceneModel};
 use crate::robot::Pose;
 
 /// One placed mesh, as the shader's per-instance vertex attributes read it.

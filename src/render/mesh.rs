@@ -12,20 +12,26 @@ use super::RenderError;
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct Vertex {
+    /// Position in the mesh's own frame (m; unit size for the primitives).
     pub position: [f32; 3],
+    /// Unit normal in the mesh's frame; the shader carries it to the world with the inverse
+    /// transpose of the instance's placement.
     pub normal: [f32; 3],
 }
 
 /// An indexed triangle list in its own frame (m).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Mesh {
+    /// The vertices, indexed by `indices`.
     pub vertices: Vec<Vertex>,
+    /// Three indices into `vertices` per triangle, counter-clockwise seen from the outside.
     pub indices: Vec<u32>,
     /// Drawn without back-face culling: set for meshes from files, whose winding is unknown.
     pub two_sided: bool,
 }
 
 impl Mesh {
+    /// Triangles in the list (`indices.len() / 3`).
     pub fn triangles(&self) -> usize {
         self.indices.len() / 3
     }
@@ -208,7 +214,10 @@ fn cross(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
 
 /// A mesh file's geometry, merged over its parts, with the first diffuse colour it declares.
 pub struct LoadedMesh {
+    /// All of the file's parts as one triangle list, flat-shaded and two-sided.
     pub mesh: Mesh,
+    /// The first diffuse colour among the file's materials (RGBA 0 … 1, taken as sRGB); `None`
+    /// if it declares none.
     pub color: Option<[f32; 4]>,
 }
 

@@ -14,7 +14,7 @@ use super::image::Image;
 use super::instances::{self, Draw, InstanceBuffer, MeshBuffers};
 use super::pipelines::{Globals, Layouts, ScenePipelines};
 use super::readback::Readback;
-use super::scene::{FrameState, SceneModel};
+use super::scene_model::{FrameState, SceneModel};
 use super::targets::{self, Targets};
 
 /// Image size and quality switches.

@@ -24,6 +24,10 @@ pub struct VideoWriter {
 }
 
 impl VideoWriter {
+    /// Starts ffmpeg writing `path` from raw RGBA frames of `width × height` pixels at `fps`
+    /// frames per second: H.264 (yuv420p, CRF 20) for `.mp4` and `.mkv`, ffmpeg's choice for
+    /// other extensions; odd sizes are padded to even. [`RenderError::Video`] when ffmpeg cannot
+    /// start (not installed: install it or set `GLOVETWIN_FFMPEG`).
     pub fn create(path: &Path, width: u32, height: u32, fps: f64) -> Result<Self, RenderError> {
         let program = ffmpeg_program();
         let mut cmd = Command::new(&program);
@@ -71,6 +75,9 @@ impl VideoWriter {
         })
     }
 
+    /// Sends one frame, which must have the video's size. [`RenderError::Video`] for another
+    /// size, or once ffmpeg has stopped taking frames (its reason comes from
+    /// [`VideoWriter::finish`]).
     pub fn push(&mut self, frame: &Image) -> Result<(), RenderError> {
         if (frame.width, frame.height) != self.size {
             return Err(RenderError::Video(format!(

@@ -10,21 +10,32 @@ use serde::{Deserialize, Serialize};
 use super::RobotError;
 use super::model::{JointKind, Pose, RobotModel};
 
+/// What a URDF cannot say about an arm, read from TOML: base and tool links, which joints are
+/// the arm and which the fingers, the home pose, gripper positions and motor gains. Check it
+/// against its URDF with [`Self::validate`].
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RobotConfig {
     /// The URDF, relative to the config file, used when no URDF is given on the command line.
     pub urdf: Option<PathBuf>,
+    /// The link the arm's chain starts from; tool poses and IK targets are in its frame.
     pub base_link: String,
+    /// The link the arm's chain ends at (before `tool_offset`); must lie below `base_link`.
     pub tool_link: String,
     /// Tool centre point relative to `tool_link` (default: identity).
     #[serde(default)]
     pub tool_offset: Option<OriginConfig>,
+    /// The movable joints from `base_link` to `tool_link`, in chain order: the IK's joint vector,
+    /// and the order `home` and arm targets use.
     pub arm_joints: Vec<String>,
+    /// The gripper's joints (movable, none of them an arm joint; a mimic follower need not be
+    /// listed, it follows its leader), in the order `gripper.open` and `gripper.closed` use.
     pub finger_joints: Vec<String>,
     /// Home pose, in `arm_joints` order.
     pub home: Vec<f64>,
+    /// Finger joint values for the open and closed gripper commands.
     pub gripper: GripperConfig,
+    /// Position-motor gains for the physics; defaults when the `[motors]` table is absent.
     #[serde(default)]
     pub motors: MotorConfig,
     /// `package://NAME` → directory, relative to the config file.
@@ -32,16 +43,21 @@ pub struct RobotConfig {
     pub packages: HashMap<String, PathBuf>,
 }
 
+/// A fixed offset written like a URDF `<origin>`: translation `xyz` (m) and fixed-axis
+/// roll-pitch-yaw `rpy` (rad).
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct OriginConfig {
+    /// Translation (m); zero when omitted.
     #[serde(default)]
     pub xyz: [f64; 3],
+    /// Roll, pitch, yaw about the fixed x, y, z axes (rad), as in URDF; zero when omitted.
     #[serde(default)]
     pub rpy: [f64; 3],
 }
 
 impl OriginConfig {
+    /// The offset as a `parent_from_child` pose, rotation Rz(yaw)·Ry(pitch)·Rx(roll) as in URDF.
     pub fn pose(&self) -> Pose {
         Pose::from_parts(
             nalgebra::Translation3::new(self.xyz[0], self.xyz[1], self.xyz[2]),
@@ -50,6 +66,7 @@ impl OriginConfig {
     }
 }
 
+/// Finger joint values for the two gripper commands; each within the URDF limits.
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct GripperConfig {
@@ -64,12 +81,19 @@ pub struct GripperConfig {
 #[derive(Clone, Copy, Debug, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct MotorConfig {
+    /// Arm joint position gain: commanded acceleration per unit position error (1/s²). The
+    /// default 1e4 with the default damping is critically damped.
     #[serde(default = "MotorConfig::arm_stiffness")]
     pub arm_stiffness: f64,
+    /// Arm joint velocity gain: commanded acceleration per unit velocity error (1/s); default 200.
     #[serde(default = "MotorConfig::arm_damping")]
     pub arm_damping: f64,
+    /// Finger joint position gain (1/s²); the default 1e4 is stiff enough that closing on an
+    /// object saturates at the URDF effort limit, a steady grip force.
     #[serde(default = "MotorConfig::finger_stiffness")]
     pub finger_stiffness: f64,
+    /// Finger joint velocity gain (1/s); default 100 (damping ratio 0.5 with the default
+    /// stiffness).
     #[serde(default = "MotorConfig::finger_damping")]
     pub finger_damping: f64,
 }
@@ -101,6 +125,8 @@ impl Default for MotorConfig {
 }
 
 impl RobotConfig {
+    /// Parses config TOML; `origin` names it in errors. Paths stay as written and nothing is
+    /// checked against a URDF yet (see [`Self::validate`]).
     pub fn from_toml(text: &str, origin: &str) -> Result<Self, RobotError> {
         toml::from_str(text).map_err(|e| RobotError::Config {
             origin: origin.to_string(),
@@ -108,6 +134,8 @@ impl RobotConfig {
         })
     }
 
+    /// Reads a config file and resolves its `urdf` and `packages` paths against the file's
+    /// directory. Not validated yet: see [`Self::validate`].
     pub fn from_file(path: &Path) -> Result<Self, RobotError> {
         let text = std::fs::read_to_string(path).map_err(|source| RobotError::Io {
             path: path.to_path_buf(),
@@ -122,6 +150,8 @@ impl RobotConfig {
         Ok(config)
     }
 
+    /// `tool_link_from_tcp`: the tool centre point relative to `tool_link` (identity when
+    /// `tool_offset` is not given).
     pub fn tool_offset(&self) -> Pose {
         self.tool_offset
             .as_ref()

@@ -12,13 +12,20 @@ pub use crate::teleop::GripperCommand;
 use super::ik::{IkOptions, IkSolution, IkSolver, IkWeights};
 use super::{Pose, Robot};
 
+/// The joint targets of one control tick, after the slew limit, and the IK answer behind them.
 #[derive(Clone, Debug)]
 pub struct ControlOutput {
+    /// Arm joint position targets (rad or m), in `arm_joints` order, slewed towards the IK solution.
     pub arm: Vec<f64>,
+    /// Finger joint position targets (rad or m), in `finger_joints` order, slewed towards the
+    /// commanded gripper position.
     pub fingers: Vec<f64>,
+    /// This tick's IK solution for the tool target; its `q` is where `arm` is heading.
     pub ik: IkSolution,
 }
 
+/// Turns tool pose targets and gripper commands into joint targets each tick: IK warm-started
+/// from its previous solution, then each joint slewed at most at its URDF velocity limit.
 pub struct ArmController {
     solver: IkSolver,
     arm_target: Vec<f64>,
@@ -31,6 +38,8 @@ pub struct ArmController {
 }
 
 impl ArmController {
+    /// A controller for `robot`, starting at the config's home pose with the gripper open; joints
+    /// without a positive URDF velocity limit are not slewed.
     pub fn new(robot: &Robot, options: IkOptions) -> Self {
         let model = robot.model();
         let speed = |name: &String| {
@@ -52,6 +61,7 @@ impl ArmController {
         }
     }
 
+    /// The IK solver; its chain gives `base_from_tool` for measured arm joints.
     pub fn solver(&self) -> &IkSolver {
         &self.solver
     }

@@ -12,8 +12,11 @@ use super::kinematics::Chain;
 use super::model::Pose;
 pub use crate::teleop::IkWeights;
 
+/// Tuning of [`IkSolver`]: iteration budget, convergence tolerances and random restarts. More
+/// restarts rescue bad seeds but cost time on every unreachable target.
 #[derive(Clone, Copy, Debug)]
 pub struct IkOptions {
+    /// Levenberg–Marquardt iterations per start (the warm start and each restart); default 100.
     pub max_iterations: usize,
     /// Converged when the weighted position error is below this (m)…
     pub position_tolerance: f64,
@@ -21,6 +24,8 @@ pub struct IkOptions {
     pub rotation_tolerance: f64,
     /// Random restarts tried after the warm start fails.
     pub restarts: usize,
+    /// Seed of the restart generator, reseeded on every solve: the same target and start give the
+    /// same answer.
     pub seed: u64,
 }
 
@@ -36,27 +41,37 @@ impl Default for IkOptions {
     }
 }
 
+/// Whether an [`IkSolution`] reaches its target within the tolerances.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum IkStatus {
+    /// Both weighted errors are below the [`IkOptions`] tolerances.
     Converged,
     /// No joint vector within the limits reaches the target: `q` is the closest found.
     Unreachable,
 }
 
+/// The result of one IK solve: finite joint values within the limits, and how close they get.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct IkSolution {
+    /// Arm joint values (rad or m) in the chain's (`arm_joints`) order, within the URDF limits;
+    /// never NaN.
     pub q: Vec<f64>,
+    /// Converged, or unreachable with `q` the closest found.
     pub status: IkStatus,
     /// Weighted position error left (m).
     pub position_error: f64,
     /// Weighted rotation error left (rad).
     pub rotation_error: f64,
+    /// Levenberg–Marquardt iterations spent, over every start tried.
     pub iterations: usize,
+    /// Random restarts used: 0 when the warm start converged, [`IkOptions::restarts`] when none
+    /// did.
     pub restarts: usize,
 }
 
 impl IkSolution {
+    /// Whether `status` is [`IkStatus::Converged`].
     pub fn converged(&self) -> bool {
         self.status == IkStatus::Converged
     }
@@ -105,6 +120,8 @@ fn weighted_error(
     )
 }
 
+/// Inverse kinematics for one chain: Levenberg–Marquardt on the weighted pose error, projected
+/// onto the joint limits, with seeded random restarts; deterministic for given options.
 pub struct IkSolver {
     chain: Chain,
     options: IkOptions,
@@ -118,10 +135,12 @@ struct Attempt {
 }
 
 impl IkSolver {
+    /// A solver for `chain` (base link to tool frame) with these options.
     pub fn new(chain: Chain, options: IkOptions) -> Self {
         Self { chain, options }
     }
 
+    /// The chain it solves for; its [`Chain::forward`] gives the `base_from_tool` of a solution.
     pub fn chain(&self) -> &Chain {
         &self.chain
     }

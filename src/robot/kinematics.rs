@@ -21,7 +21,10 @@ pub struct Chain {
     segments: Vec<Segment>,
     /// From the last joint's moving frame to the tool frame (fixed joints and tool offset).
     last_from_tool: Pose,
+    /// The chain's movable joints, base to tool: the order of its joint vector (the config's
+    /// `arm_joints`).
     pub names: Vec<String>,
+    /// URDF limits of those joints, in the same order.
     pub limits: Vec<JointLimits>,
 }
 
@@ -79,6 +82,7 @@ impl Chain {
         })
     }
 
+    /// Number of movable joints on the chain: the length of its joint vector.
     pub fn dof(&self) -> usize {
         self.segments.len()
     }

@@ -22,13 +22,18 @@ use std::path::{Path, PathBuf};
 
 /// The default robot, embedded so `glovetwin demo` runs from anywhere.
 pub const DEFAULT_URDF: &str = include_str!("../../robots/assist6/assist6.urdf");
+/// The config of the embedded default robot, matching [`DEFAULT_URDF`].
 pub const DEFAULT_CONFIG: &str = include_str!("../../robots/assist6/assist6.toml");
 
 /// A URDF with its config, validated together: everything the later stages need.
 #[derive(Clone, Debug)]
 pub struct Robot {
+    /// The validated URDF: the kinematic model, and the description the physics builds from.
     pub urdf: Urdf,
+    /// The config, validated against `urdf`.
     pub config: RobotConfig,
+    /// The arm's chain from `base_link` to the tool centre point (tool offset included), in
+    /// `arm_joints` order.
     pub chain: Chain,
 }
 
@@ -82,6 +87,8 @@ impl Robot {
         Self::new(urdf, config, &config_path.display().to_string())
     }
 
+    /// Validates `config` against `urdf` (`config_origin` names the config in errors) and builds
+    /// the arm's chain.
     pub fn new(urdf: Urdf, config: RobotConfig, config_origin: &str) -> Result<Self, RobotError> {
         config.validate(&urdf.model, config_origin)?;
         let chain = Chain::from_config(&urdf.model, &config)?;
@@ -92,6 +99,7 @@ impl Robot {
         })
     }
 
+    /// The URDF's kinematic tree.
     pub fn model(&self) -> &RobotModel {
         &self.urdf.model
     }

@@ -13,13 +13,18 @@ pub use crate::geometry::Pose;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum JointKind {
+    /// Rotation about the axis within `[lower, upper]` (rad).
     Revolute,
+    /// Rotation about the axis without position limits (rad); its limits are ±∞.
     Continuous,
+    /// Translation along the axis within `[lower, upper]` (m).
     Prismatic,
+    /// No motion: the child is rigidly attached; never part of a joint vector.
     Fixed,
 }
 
 impl JointKind {
+    /// Whether the joint has a degree of freedom (every kind but [`JointKind::Fixed`]).
     pub fn is_movable(self) -> bool {
         self != JointKind::Fixed
     }
@@ -28,9 +33,14 @@ impl JointKind {
 /// Joint limits as the URDF gives them (rad or m, N·m or N, rad/s or m/s).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct JointLimits {
+    /// Lower position limit (rad or m); −∞ for a continuous joint.
     pub lower: f64,
+    /// Upper position limit (rad or m); +∞ for a continuous joint.
     pub upper: f64,
+    /// Maximum effort (N·m or N); caps the motor force in the physics (0: unspecified, a
+    /// default cap is used).
     pub effort: f64,
+    /// Maximum speed (rad/s or m/s); the controller slews targets no faster (0: unlimited).
     pub velocity: f64,
 }
 
@@ -40,6 +50,7 @@ impl JointLimits {
         self.lower.is_finite() && self.upper.is_finite()
     }
 
+    /// `q` clamped into `[lower, upper]`; unchanged for an unbounded (continuous) joint.
     pub fn clamp(&self, q: f64) -> f64 {
         if self.is_bounded() {
             q.clamp(self.lower, self.upper)
@@ -54,31 +65,44 @@ impl JointLimits {
 pub struct Mimic {
     /// Index of the leading joint in [`RobotModel::joints`].
     pub leader: usize,
+    /// Scale applied to the leader's value (URDF default 1).
     pub multiplier: f64,
+    /// Added after scaling, in the follower's units (rad or m; URDF default 0).
     pub offset: f64,
 }
 
+/// A link of the kinematic tree (a rigid body or a pure frame) and its place in the tree.
 #[derive(Clone, Debug)]
 pub struct Link {
+    /// The URDF link name, unique in the robot; configs name links by it.
     pub name: String,
     /// The joint whose child this link is; `None` for the root.
     pub parent_joint: Option<usize>,
+    /// Joints whose parent this link is (indices into [`RobotModel::joints`]), in URDF order.
     pub child_joints: Vec<usize>,
     /// No mass and no geometry: a named frame (a tool centre point, a sensor mount).
     pub is_frame: bool,
 }
 
+/// A joint of the kinematic tree: what it connects, where, how it moves and within which
+/// limits.
 #[derive(Clone, Debug)]
 pub struct Joint {
+    /// The URDF joint name, unique in the robot; configs name joints by it.
     pub name: String,
+    /// How the child moves relative to the parent.
     pub kind: JointKind,
+    /// Index of the parent link in [`RobotModel::links`].
     pub parent_link: usize,
+    /// Index of the child link in [`RobotModel::links`]; a link is the child of at most one joint.
     pub child_link: usize,
     /// The joint frame at zero joint value, in the parent link's frame (URDF `<origin>`).
     pub parent_from_joint: Pose,
     /// Unit axis in the joint frame.
     pub axis: Unit<Vector3<f64>>,
+    /// Position, effort and velocity limits as the URDF gives them.
     pub limits: JointLimits,
+    /// `Some` when this joint follows another (URDF `<mimic>`); such a joint has no `dof`.
     pub mimic: Option<Mimic>,
     /// Index into the robot's independent joint vector (movable, not mimic); `None` otherwise.
     pub dof: Option<usize>,
@@ -110,18 +134,26 @@ impl Joint {
 /// (movable, non-mimic) joints in that order, which is the order joint vectors use.
 #[derive(Clone, Debug)]
 pub struct RobotModel {
+    /// The URDF `<robot name>`.
     pub name: String,
+    /// Every link, in URDF order; [`Joint::parent_link`] and [`Joint::child_link`] index into it.
     pub links: Vec<Link>,
+    /// Every joint (fixed and mimic ones included), in URDF order; links index into it.
     pub joints: Vec<Joint>,
+    /// Index in `links` of the root, the one link that is no joint's child.
     pub root: usize,
+    /// Indices in `joints` of the independent joints, in joint-vector order: `dofs[k]` is the
+    /// joint whose `dof` is `Some(k)`.
     pub dofs: Vec<usize>,
 }
 
 impl RobotModel {
+    /// Index in `links` of the link called `name`, if there is one.
     pub fn link_index(&self, name: &str) -> Option<usize> {
         self.links.iter().position(|l| l.name == name)
     }
 
+    /// Index in `joints` of the joint called `name`, if there is one.
     pub fn joint_index(&self, name: &str) -> Option<usize> {
         self.joints.iter().position(|j| j.name == name)
     }

@@ -44,7 +44,10 @@ pub struct Urdf {
     pub origin: String,
     /// The URDF text as read (recordings attach it).
     pub source: String,
+    /// The validated kinematic tree (f64), for forward and inverse kinematics.
     pub model: RobotModel,
+    /// The urdf-rs description with mesh filenames rewritten to absolute paths; the physics
+    /// builds its bodies from it.
     pub description: urdf_rs::Robot,
 }
 

@@ -10,30 +10,46 @@ use serde::{Deserialize, Serialize};
 use crate::geometry::Pose;
 use crate::teleop::{GripperCommand, IkWeights};
 
+/// The embedded default scenario (reach for the ball, grasp it, lift it), as TOML.
 pub const DEFAULT_SCENARIO: &str = include_str!("../../assets/scenarios/reach-grasp-lift.toml");
 
+/// Why a scenario cannot be used.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
+    /// The scenario TOML does not parse, or its waypoints are inconsistent: none, times not
+    /// finite or decreasing, neither or both of `at` and `home`, or `at` not finite.
     #[error("scenario {origin}: {message}")]
-    Invalid { origin: String, message: String },
+    Invalid {
+        /// The scenario at fault: its path, or the name of an embedded one.
+        origin: String,
+        /// What is wrong; waypoint problems name the waypoint by its `phase`.
+        message: String,
+    },
 }
 
+/// A scripted hand motion: timed tool waypoints relative to an anchor, with gripper commands.
+/// Validated on load: at least one waypoint, times finite and non-decreasing.
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
+    /// The scenario's name; labels the session that plays it.
     pub name: String,
     /// Leave the tool's rotation about the vertical to the IK.
     #[serde(default)]
     pub yaw_free: bool,
+    /// The waypoints in time order (TOML `[[waypoint]]` tables); never empty.
     #[serde(rename = "waypoint")]
     pub waypoints: Vec<Waypoint>,
 }
 
+/// Where the tool is at one instant of a scenario, and what the gripper does from then on.
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Waypoint {
     /// Time of arrival (s from the start).
     pub t: f64,
+    /// A label for the stretch that starts here (`approach`, `hover`, …); every target sampled
+    /// until the next waypoint carries it.
     pub phase: String,
     /// Tool position relative to the anchor, in world axes (m).
     #[serde(default)]
@@ -41,23 +57,32 @@ pub struct Waypoint {
     /// The arm's home tool pose instead of `at`.
     #[serde(default)]
     pub home: bool,
+    /// The gripper command from this waypoint until the next.
     pub gripper: GripperCommand,
 }
 
 /// Where the tool should be at one instant, in the world frame.
 #[derive(Clone, Debug)]
 pub struct ToolTarget {
+    /// The tool pose in the world frame, on a minimum-jerk path between waypoints; pointing
+    /// straight down at `at` waypoints.
     pub world_from_tool: Pose,
+    /// How much each axis matters: full, or the yaw about the vertical left free when the
+    /// scenario is `yaw_free`.
     pub weights: IkWeights,
+    /// The gripper command of the latest waypoint reached (the first one before the start).
     pub gripper: GripperCommand,
+    /// The `phase` of the latest waypoint reached (the first one before the start).
     pub phase: String,
 }
 
 impl Scenario {
+    /// The embedded reach-grasp-lift scenario, [`DEFAULT_SCENARIO`].
     pub fn default_scenario() -> Result<Self, ScenarioError> {
         Self::from_toml(DEFAULT_SCENARIO, "reach-grasp-lift (embedded)")
     }
 
+    /// Parses and validates scenario TOML; `origin` names it in errors.
     pub fn from_toml(text: &str, origin: &str) -> Result<Self, ScenarioError> {
         let scenario: Self = toml::from_str(text).map_err(|e| ScenarioError::Invalid {
             origin: origin.to_string(),
@@ -103,6 +128,7 @@ impl Scenario {
         Ok(())
     }
 
+    /// The time of the last waypoint (s from the start): when the script ends.
     pub fn duration(&self) -> f64 {
         self.waypoints.last().map(|w| w.t).unwrap_or(0.0)
     }
@@ -136,6 +162,9 @@ fn min_jerk(u: f64) -> f64 {
 }
 
 impl ScriptedDriver {
+    /// Binds `scenario` to a world: `anchor` is the world position that waypoints' `at` is
+    /// relative to (the ball's start, at its centre height), `world_from_home_tool` the arm's
+    /// home tool pose.
     pub fn new(scenario: Scenario, anchor: Vector3<f64>, world_from_home_tool: Pose) -> Self {
         Self {
             scenario,
@@ -144,6 +173,7 @@ impl ScriptedDriver {
         }
     }
 
+    /// The scenario being played.
     pub fn scenario(&self) -> &Scenario {
         &self.scenario
     }

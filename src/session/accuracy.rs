@@ -42,19 +42,28 @@ impl std::str::FromStr for Mode {
     }
 }
 
+/// How one estimator did on one synthetic session of the evaluation set.
 #[derive(Clone, Debug, Serialize)]
 pub struct SessionScore {
+    /// The session's name (`reach 20 cm`, `turn +45°`, `rest 60 s`, …).
     pub session: String,
+    /// Sensor profile of the synthetic glove.
     pub profile: String,
+    /// Estimator.
     pub estimator: String,
+    /// Causal or with the whole stream.
     pub mode: Mode,
+    /// Orientation error against the truth, RMS over calibrated samples (°).
     pub orientation_rms_deg: f64,
+    /// Largest orientation error (°).
     pub orientation_max_deg: f64,
     /// Position error at the end of each reach or hold (cm): mean and max.
     pub endpoint_mean_cm: f64,
+    /// Largest endpoint error (cm).
     pub endpoint_max_cm: f64,
     /// Position error at the end of the session (cm) and per minute of session (cm/min).
     pub final_error_cm: f64,
+    /// Final error per minute of session (cm/min).
     pub drift_cm_per_min: f64,
 }
 
@@ -274,18 +283,27 @@ pub fn evaluate(seed: u64, noise: bool) -> Vec<SessionScore> {
 /// Scores summed up per profile × estimator × mode, as the README's table shows them.
 #[derive(Clone, Debug, Serialize)]
 pub struct Summary {
+    /// Sensor profile.
     pub profile: String,
+    /// Estimator.
     pub estimator: String,
+    /// Causal or with the whole stream.
     pub mode: Mode,
+    /// Orientation error, RMS over every session's samples (°).
     pub orientation_rms_deg: f64,
+    /// Largest orientation error of any session (°).
     pub orientation_max_deg: f64,
     /// Mean and max endpoint error over the reach sessions (cm).
     pub reach_endpoint_mean_cm: f64,
+    /// Largest reach endpoint error (cm).
     pub reach_endpoint_max_cm: f64,
+    /// Drift of the 60 s rest session (cm/min).
     pub rest_drift_cm_per_min: f64,
+    /// Drift of the 60 s mixed-motion session (cm/min).
     pub motion_drift_cm_per_min: f64,
 }
 
+/// The per-session scores summed up per profile × estimator × mode.
 pub fn summarise(scores: &[SessionScore]) -> Vec<Summary> {
     let mut keys: Vec<(String, String, Mode)> = Vec::new();
     for s in scores {

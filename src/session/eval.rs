@@ -13,37 +13,51 @@ use crate::session::replay::{self, ReplayError};
 use crate::session::stats::{percentile, rms_max};
 use crate::world::{GraspEvent, GraspEventKind};
 
+/// The scores of one recorded session.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct SessionScore {
+    /// The recording.
     pub file: String,
+    /// From its first to its last message (s).
     pub duration: f64,
+    /// A `held` event was recorded.
     pub grasp_success: bool,
+    /// Session time of the first `held` event (s).
     pub time_to_grasp: Option<f64>,
     /// Highest ball lift while every finger touched it (m).
     pub lift_height: f64,
     /// Longest time lifted ≥ 5 cm with every finger on the ball (s).
     pub hold_time: f64,
+    /// `dropped` events.
     pub drops: usize,
     /// Tool target vs achieved tool position (m): RMS and max. `None` when the robot could
     /// not be rebuilt from the recording (the reason is in `warnings`): never a zero that was
     /// not measured.
     pub tracking_rms: Option<f64>,
+    /// Largest tracking error (m).
     pub tracking_max: Option<f64>,
     /// Estimated vs true hand position (m), where the session is synthetic.
     pub hand_error_rms: Option<f64>,
+    /// Largest hand position error (m).
     pub hand_error_max: Option<f64>,
     /// Path length (m) and normalised jerk (dimensionless, lower is smoother) of hand and tool.
     pub hand_path: Option<f64>,
+    /// Normalised jerk of the hand's path.
     pub hand_jerk: Option<f64>,
+    /// Length of the achieved tool path (m).
     pub tool_path: Option<f64>,
+    /// Normalised jerk of the achieved tool path.
     pub tool_jerk: Option<f64>,
     /// Control ticks with an arm joint within 1 mrad of a limit, or any joint above 98 % of its
     /// velocity limit (`None` without the robot, as the tracking).
     pub joint_limit_hits: Option<usize>,
+    /// Ticks with a joint above 98 % of its velocity limit.
     pub velocity_limit_hits: Option<usize>,
     /// Glove stream: mean rate (Hz), longest gap (s), gaps longer than twice the mean period.
     pub glove_rate: Option<f64>,
+    /// Longest gap between two glove samples of the loop (s).
     pub glove_max_gap: Option<f64>,
+    /// Gaps longer than twice the mean period.
     pub glove_gaps: Option<usize>,
     /// Control-loop latency (glove → joint command) per tick, µs: median, p99, max.
     pub latency_us: Option<[f64; 3]>,
@@ -84,104 +98,13 @@ pub fn score(rec: &Recording) -> Result<SessionScore, ReplayError> {
     if let Some(t) = &rec.truncated {
         s.warnings.push(format!("truncated: {t}"));
     }
-    let events: Vec<GraspEvent> = rec.json(record::topics_names::GRASP)?;
-    s.grasp_success = events.iter().any(|e| e.kind == GraspEventKind::Held);
-    s.time_to_grasp = events
-        .iter()
-        .find(|e| e.kind == GraspEventKind::Held)
-        .map(|e| e.t);
-    s.drops = events
-        .iter()
-        .filter(|e| e.kind == GraspEventKind::Dropped)
-        .count();
-
-    let ball: Vec<BallMsg> = rec.json(record::topics_names::BALL)?;
-    let contacts: Vec<ContactsMsg> = rec.json(record::topics_names::CONTACTS)?;
-    if let Some(rest) = ball.first().map(|b| b.position[2]) {
-        let mut since: Option<f64> = None;
-        for (b, c) in ball.iter().zip(&contacts) {
-            let lift = b.position[2] - rest;
-            let held = !c.fingers.is_empty() && c.fingers.iter().all(|&f| f);
-            if held {
-                s.lift_height = s.lift_height.max(lift);
-            }
-            if held && lift >= 0.05 {
-                let start = *since.get_or_insert(b.t);
-                s.hold_time = s.hold_time.max(b.t - start);
-            } else {
-                since = None;
-            }
-        }
-    }
-
+    score_grasp(rec, &mut s)?;
     let joints: Vec<JointStateMsg> = rec.json(record::topics_names::JOINTS)?;
     match replay::recorded_robot(rec) {
-        Ok(robot) => {
-            let n_arm = robot.config.arm_joints.len();
-            let model = robot.model();
-            let limits: Vec<_> = robot
-                .config
-                .arm_joints
-                .iter()
-                .chain(&robot.config.finger_joints)
-                .filter_map(|n| model.joint_index(n).map(|j| model.joints[j].limits))
-                .collect();
-            let targets = tool_targets(rec);
-            let path = tool_path(&joints, &robot);
-            let errors: Vec<f64> = path
-                .iter()
-                .zip(&targets)
-                .map(|((_, p), t)| (p - t).norm())
-                .collect();
-            let times: Vec<f64> = path.iter().map(|(t, _)| *t).collect();
-            let tool: Vec<Vector3<f64>> = path.iter().map(|(_, p)| *p).collect();
-            let (mut limit_hits, mut velocity_hits) = (0, 0);
-            for j in &joints {
-                // Arm joints only: fingers rest against their open stop by design.
-                let at_limit = j
-                    .position
-                    .iter()
-                    .zip(&limits)
-                    .take(n_arm)
-                    .any(|(q, l)| l.is_bounded() && (q - l.lower < 1e-3 || l.upper - q < 1e-3));
-                let too_fast = j
-                    .velocity
-                    .iter()
-                    .zip(&limits)
-                    .any(|(v, l)| l.velocity > 0.0 && v.abs() > 0.98 * l.velocity);
-                limit_hits += usize::from(at_limit);
-                velocity_hits += usize::from(too_fast);
-            }
-            s.joint_limit_hits = Some(limit_hits);
-            s.velocity_limit_hits = Some(velocity_hits);
-            let (rms, max) = rms_max(&errors);
-            (s.tracking_rms, s.tracking_max) = (Some(rms), Some(max));
-            let (length, jerk) = normalised_jerk(&times, &tool);
-            (s.tool_path, s.tool_jerk) = (Some(length), Some(jerk));
-        }
+        Ok(robot) => score_tool(rec, &joints, &robot, &mut s),
         Err(e) => s.warnings.push(format!("tool tracking not scored: {e}")),
     }
-
-    let hand: Vec<HandEstimateMsg> = rec.json(record::topics_names::HAND_ESTIMATE)?;
-    if !hand.is_empty() {
-        let p: Vec<Vector3<f64>> = hand.iter().map(|h| Vector3::from(h.position)).collect();
-        let t: Vec<f64> = hand.iter().map(|h| h.t).collect();
-        let (len, jerk) = normalised_jerk(&t, &p);
-        s.hand_path = Some(len);
-        s.hand_jerk = Some(jerk);
-        let truth: Vec<HandTruthMsg> = rec.json(record::topics_names::GLOVE_TRUTH)?;
-        if truth.len() == hand.len() {
-            let errors: Vec<f64> = hand
-                .iter()
-                .zip(&truth)
-                .filter(|(h, _)| h.calibrated)
-                .map(|(h, t)| (Vector3::from(h.position) - Vector3::from(t.position)).norm())
-                .collect();
-            let (rms, max) = rms_max(&errors);
-            s.hand_error_rms = Some(rms);
-            s.hand_error_max = Some(max);
-        }
-    }
+    score_hand(rec, &mut s)?;
     let ik: Vec<record::IkMsg> = rec.json(record::topics_names::IK)?;
     let mut lat: Vec<f64> = ik
         .iter()
@@ -195,26 +118,142 @@ pub fn score(rec: &Recording) -> Result<SessionScore, ReplayError> {
             percentile(&mut lat, 100.0),
         ]);
     }
-    let raw: Vec<RawSample> = rec.json(record::topics_names::GLOVE_RAW)?;
-    if raw.len() > 1 {
-        let gaps: Vec<f64> = raw.windows(2).map(|w| w[1].t - w[0].t).collect();
-        let mean = (raw[raw.len() - 1].t - raw[0].t) / gaps.len() as f64;
-        // The calibration burst runs faster than the loop: rate and gaps are of the loop.
-        let run: Vec<f64> = raw
-            .windows(2)
-            .filter(|w| w[0].phase == crate::glove::Phase::Run)
-            .map(|w| w[1].t - w[0].t)
-            .collect();
-        let run_mean = if run.is_empty() {
-            mean
-        } else {
-            run.iter().sum::<f64>() / run.len() as f64
-        };
-        s.glove_rate = Some(1.0 / run_mean);
-        s.glove_max_gap = Some(run.iter().copied().fold(0.0, f64::max));
-        s.glove_gaps = Some(run.iter().filter(|&&g| g > 2.0 * run_mean).count());
-    }
+    score_glove_stream(rec, &mut s)?;
     Ok(s)
+}
+
+/// Success, time to grasp and drops from `/grasp`; lift and hold from `/ball` and `/contacts`.
+fn score_grasp(rec: &Recording, s: &mut SessionScore) -> Result<(), ReplayError> {
+    let events: Vec<GraspEvent> = rec.json(record::topics_names::GRASP)?;
+    s.grasp_success = events.iter().any(|e| e.kind == GraspEventKind::Held);
+    s.time_to_grasp = events
+        .iter()
+        .find(|e| e.kind == GraspEventKind::Held)
+        .map(|e| e.t);
+    s.drops = events
+        .iter()
+        .filter(|e| e.kind == GraspEventKind::Dropped)
+        .count();
+    let ball: Vec<BallMsg> = rec.json(record::topics_names::BALL)?;
+    let contacts: Vec<ContactsMsg> = rec.json(record::topics_names::CONTACTS)?;
+    let Some(rest) = ball.first().map(|b| b.position[2]) else {
+        return Ok(());
+    };
+    let mut since: Option<f64> = None;
+    for (b, c) in ball.iter().zip(&contacts) {
+        let lift = b.position[2] - rest;
+        let held = !c.fingers.is_empty() && c.fingers.iter().all(|&f| f);
+        if held {
+            s.lift_height = s.lift_height.max(lift);
+        }
+        if held && lift >= 0.05 {
+            let start = *since.get_or_insert(b.t);
+            s.hold_time = s.hold_time.max(b.t - start);
+        } else {
+            since = None;
+        }
+    }
+    Ok(())
+}
+
+/// Tool tracking, smoothness and limit hits: the recorded joints through the robot's FK.
+fn score_tool(
+    rec: &Recording,
+    joints: &[JointStateMsg],
+    robot: &crate::robot::Robot,
+    s: &mut SessionScore,
+) {
+    let n_arm = robot.config.arm_joints.len();
+    let model = robot.model();
+    let limits: Vec<_> = robot
+        .config
+        .arm_joints
+        .iter()
+        .chain(&robot.config.finger_joints)
+        .filter_map(|n| model.joint_index(n).map(|j| model.joints[j].limits))
+        .collect();
+    let targets = tool_targets(rec);
+    let path = tool_path(joints, robot);
+    let errors: Vec<f64> = path
+        .iter()
+        .zip(&targets)
+        .map(|((_, p), t)| (p - t).norm())
+        .collect();
+    let times: Vec<f64> = path.iter().map(|(t, _)| *t).collect();
+    let tool: Vec<Vector3<f64>> = path.iter().map(|(_, p)| *p).collect();
+    let (mut limit_hits, mut velocity_hits) = (0, 0);
+    for j in joints {
+        // Arm joints only: fingers rest against their open stop by design.
+        let at_limit = j
+            .position
+            .iter()
+            .zip(&limits)
+            .take(n_arm)
+            .any(|(q, l)| l.is_bounded() && (q - l.lower < 1e-3 || l.upper - q < 1e-3));
+        let too_fast = j
+            .velocity
+            .iter()
+            .zip(&limits)
+            .any(|(v, l)| l.velocity > 0.0 && v.abs() > 0.98 * l.velocity);
+        limit_hits += usize::from(at_limit);
+        velocity_hits += usize::from(too_fast);
+    }
+    s.joint_limit_hits = Some(limit_hits);
+    s.velocity_limit_hits = Some(velocity_hits);
+    let (rms, max) = rms_max(&errors);
+    (s.tracking_rms, s.tracking_max) = (Some(rms), Some(max));
+    let (length, jerk) = normalised_jerk(&times, &tool);
+    (s.tool_path, s.tool_jerk) = (Some(length), Some(jerk));
+}
+
+/// The hand's path and smoothness, and its error against the truth where there is one.
+fn score_hand(rec: &Recording, s: &mut SessionScore) -> Result<(), ReplayError> {
+    let hand: Vec<HandEstimateMsg> = rec.json(record::topics_names::HAND_ESTIMATE)?;
+    if hand.is_empty() {
+        return Ok(());
+    }
+    let p: Vec<Vector3<f64>> = hand.iter().map(|h| Vector3::from(h.position)).collect();
+    let t: Vec<f64> = hand.iter().map(|h| h.t).collect();
+    let (len, jerk) = normalised_jerk(&t, &p);
+    s.hand_path = Some(len);
+    s.hand_jerk = Some(jerk);
+    let truth: Vec<HandTruthMsg> = rec.json(record::topics_names::GLOVE_TRUTH)?;
+    if truth.len() == hand.len() {
+        let errors: Vec<f64> = hand
+            .iter()
+            .zip(&truth)
+            .filter(|(h, _)| h.calibrated)
+            .map(|(h, t)| (Vector3::from(h.position) - Vector3::from(t.position)).norm())
+            .collect();
+        let (rms, max) = rms_max(&errors);
+        s.hand_error_rms = Some(rms);
+        s.hand_error_max = Some(max);
+    }
+    Ok(())
+}
+
+/// The glove stream's rate and gaps, of its loop (not its calibration burst).
+fn score_glove_stream(rec: &Recording, s: &mut SessionScore) -> Result<(), ReplayError> {
+    let raw: Vec<RawSample> = rec.json(record::topics_names::GLOVE_RAW)?;
+    if raw.len() < 2 {
+        return Ok(());
+    }
+    let mean = (raw[raw.len() - 1].t - raw[0].t) / (raw.len() - 1) as f64;
+    // The calibration burst runs faster than the loop: rate and gaps are of the loop.
+    let run: Vec<f64> = raw
+        .windows(2)
+        .filter(|w| w[0].phase == crate::glove::Phase::Run)
+        .map(|w| w[1].t - w[0].t)
+        .collect();
+    let run_mean = if run.is_empty() {
+        mean
+    } else {
+        run.iter().sum::<f64>() / run.len() as f64
+    };
+    s.glove_rate = Some(1.0 / run_mean);
+    s.glove_max_gap = Some(run.iter().copied().fold(0.0, f64::max));
+    s.glove_gaps = Some(run.iter().filter(|&&g| g > 2.0 * run_mean).count());
+    Ok(())
 }
 
 /// The achieved tool position (base frame) of each recorded joint state: FK of its arm joints.
@@ -256,14 +295,21 @@ pub fn score_files(paths: &[std::path::PathBuf]) -> Vec<Result<SessionScore, Rep
 /// Aggregate over scored sessions.
 #[derive(Clone, Debug, Serialize)]
 pub struct Aggregate {
+    /// Sessions scored.
     pub sessions: usize,
+    /// Files that could not be read or scored.
     pub failed_to_read: usize,
+    /// Share of scored sessions with a `held` event (0–1).
     pub grasp_success_rate: f64,
+    /// Mean time to grasp over the successful sessions (s).
     pub mean_time_to_grasp: Option<f64>,
+    /// Mean of the longest holds (s).
     pub mean_hold_time: f64,
+    /// Drops over all sessions.
     pub drops: usize,
     /// Over the sessions whose tracking was scored; `None` when none was.
     pub mean_tracking_rms: Option<f64>,
+    /// The largest tracking error of any session (m).
     pub worst_tracking: Option<f64>,
 }
 

@@ -120,7 +120,7 @@ pub struct GloveSettings {
     /// Which estimator turns its readings into a hand pose.
     pub estimator: EstimatorKind,
     /// Seed of the sensor noise (synthetic gloves).
-    pub seed: u64,
+    pub noise_seed: u64,
     /// Sensor noise on (synthetic gloves).
     pub noise: bool,
     /// Hand pose → tool target.
@@ -130,12 +130,12 @@ pub struct GloveSettings {
 }
 
 impl GloveSettings {
-    /// A glove with the default mapping and 3 s of rest.
-    pub fn new(profile: SensorProfile, estimator: EstimatorKind, seed: u64) -> Self {
+    /// A glove with the default mapping and 3 s of rest; `noise_seed` seeds its sensor noise.
+    pub fn new(profile: SensorProfile, estimator: EstimatorKind, noise_seed: u64) -> Self {
         Self {
             profile,
             estimator,
-            seed,
+            noise_seed,
             noise: true,
             mapping: MappingConfig::default(),
             rest: 3.0,
@@ -176,14 +176,18 @@ impl SessionInput {
                 start.driver(&scenario),
                 start,
             )),
-            Self::SyntheticGlove { scenario, glove } => Box::new(
-                super::synthetic::SyntheticGloveInput::new(glove, start.driver(&scenario), start),
-            ),
+            Self::SyntheticGlove { scenario, glove } => {
+                Box::new(super::synthetic_glove::SyntheticGloveInput::new(
+                    glove,
+                    start.driver(&scenario),
+                    start,
+                ))
+            }
             Self::RecordedGlove {
                 scenario,
                 glove,
                 samples,
-            } => Box::new(super::recorded::RecordedGloveInput::new(
+            } => Box::new(super::recorded_glove::RecordedGloveInput::new(
                 glove,
                 scenario.map(|s| start.driver(&s)),
                 &samples,

@@ -22,7 +22,7 @@ use super::glove_path::GlovePath;
 use super::input::{Command, GloveSettings, Input, InputReport, SessionStart};
 use super::outputs::Outputs;
 use super::stats::percentile;
-use super::synthetic::describe_glove;
+use super::synthetic_glove::describe_glove;
 
 /// Where a live session reports its state (a terminal's status line, say).
 pub type StatusSink = Arc<dyn Fn(&LiveStatus) + Send + Sync>;

@@ -5,7 +5,7 @@
 //! - [`pipeline`]: the one session loop ([`Session`], [`run`]) — input → target → IK →
 //!   motors → physics → grasp, with the outputs attached;
 //! - [`input`]: what drives it ([`Input`], [`SessionInput`]), one implementation per source:
-//!   [`scripted`], [`synthetic`] (a synthetic glove), [`recorded`] (a recorded glove stream,
+//!   [`scripted`], [`synthetic_glove`], [`recorded_glove`] (a recorded glove stream,
 //!   for resim), [`live_glove`] (a glove on a serial port), sharing the [`glove_path`];
 //! - [`outputs`]: the MCAP recording and the live Foxglove view; [`description`]: the typed,
 //!   versioned session description a recording carries; [`report`]: what a session reports;
@@ -26,18 +26,18 @@ pub mod outputs;
 pub mod pipeline;
 pub mod placement;
 pub mod plot;
-pub mod recorded;
+pub mod recorded_glove;
 pub mod replay;
 pub mod report;
 pub mod scene_geometry;
 pub mod scripted;
 pub mod stats;
 pub mod stream_estimate;
-pub mod synthetic;
+pub mod synthetic_glove;
 
 pub use description::SessionDescription;
 pub use input::{Command, GloveSettings, Input, SessionInput, SessionStart};
 pub use live_glove::{LiveSettings, LiveStatus, LiveTiming, StatusSink};
 pub use pipeline::{Session, SessionOptions, run};
 pub use report::{GloveReport, SessionReport};
-pub use synthetic::glove_session;
+pub use synthetic_glove::glove_session;

@@ -7,6 +7,7 @@ use crate::world::SceneConfig;
 /// The annulus around the arm's base where a top-down grasp stays inside the arm's workspace
 /// (m from the base axis).
 pub const MIN_RADIUS: f64 = 0.36;
+/// Outer radius of that annulus (m).
 pub const MAX_RADIUS: f64 = 0.58;
 /// Half-angle of the sector in front of the arm (rad).
 pub const MAX_BEARING: f64 = 0.9;

@@ -14,10 +14,13 @@ use crate::record::{self, HandEstimateMsg, HandTruthMsg, JointStateMsg, Recordin
 use crate::render::font;
 use crate::session::replay;
 
+/// A plot that could not be drawn or written.
 #[derive(Debug, thiserror::Error)]
 #[error("plotting {path}: {message}")]
 pub struct PlotError {
+    /// The PNG file (or the recording) concerned.
     pub path: String,
+    /// What went wrong (from plotters, or a missing topic).
     pub message: String,
 }
 

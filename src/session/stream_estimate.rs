@@ -17,7 +17,9 @@ use crate::session::accuracy::Mode;
 /// One output row.
 #[derive(Clone, Debug, Serialize)]
 pub struct PoseRow {
+    /// The hand estimate after this sample.
     pub estimate: HandEstimate,
+    /// The grip (0 open – 1 closed).
     pub grip: f64,
     /// The 2010 firmware's printed line for this sample (`seed` only).
     pub serial: Option<String>,
@@ -110,8 +112,11 @@ pub fn write_poses(mut w: impl Write, rows: &[PoseRow]) -> std::io::Result<()> {
 /// One row of a truth file (the fixture's `.truth.csv`).
 #[derive(Clone, Debug)]
 pub struct TruthRow {
+    /// Time (s).
     pub t: f64,
+    /// True hand position (m).
     pub position: Vector3<f64>,
+    /// True yaw (°).
     pub yaw_deg: f64,
 }
 
@@ -194,12 +199,18 @@ pub fn read_truth(reader: impl BufRead, origin: &str) -> Result<Vec<TruthRow>, T
     Ok(out)
 }
 
+/// Estimates against a truth file.
 #[derive(Clone, Debug, Serialize)]
 pub struct TruthComparison {
+    /// Truth rows compared (each with the estimate nearest in time).
     pub rows: usize,
+    /// Position error, RMS (cm).
     pub position_rms_cm: f64,
+    /// Largest position error (cm).
     pub position_max_cm: f64,
+    /// Position error at the last truth row (cm).
     pub final_position_error_cm: f64,
+    /// Yaw error, RMS (°).
     pub yaw_rms_deg: f64,
 }
 

@@ -24,15 +24,22 @@ use crate::geometry::Pose;
 mod target;
 pub use target::{GripperCommand, IkWeights};
 
+/// How hand motion maps to the tool target: scale, workspace box, smoothing, orientation and
+/// clutch gesture. Every field has a default, so a config may give only some.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MappingConfig {
+    /// Tool displacement per hand displacement (m/m): above 1 for a longer reach, below 1 for
+    /// finer motion; default 1.
     pub translation_scale: f64,
     /// Workspace box of the tool position, in the arm's base frame (m).
     pub workspace_min: [f64; 3],
+    /// Upper corner of the workspace box, in the arm's base frame (m); see `workspace_min`.
     pub workspace_max: [f64; 3],
     /// Low-pass time constant (s); 0 = none.
     pub smoothing_tau: f64,
+    /// Whether the hand's rotation turns the tool; `false` keeps the anchor orientation
+    /// (position-only teleop).
     pub map_orientation: bool,
     /// Clutch gesture: thumb grip above this, index grip below `1 − clutch_threshold`.
     pub clutch_threshold: f64,
@@ -61,14 +68,20 @@ pub fn clutch_gesture(channels: &[f64], threshold: f64) -> bool {
     }
 }
 
+/// The tool target of one update, and how it came about.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TeleopOutput {
+    /// The tool target pose in the arm's base frame, smoothed and clamped to the workspace.
     pub base_from_tool: Pose,
+    /// The clutch is engaged, so the target held still (a non-finite hand estimate also holds
+    /// it, but reports `false`).
     pub clutched: bool,
     /// The target was clamped to the workspace.
     pub clamped: bool,
 }
 
+/// The hand-to-tool mapping and its state: anchor, clutch and smoothed target (see the module
+/// docs).
 pub struct Teleop {
     config: MappingConfig,
     anchor_hand: Option<(Vector3<f64>, UnitQuaternion<f64>)>,
@@ -79,6 +92,8 @@ pub struct Teleop {
 }
 
 impl Teleop {
+    /// Starts with the target at the arm's home tool pose `base_from_home_tool`; the first hand
+    /// pose received becomes the anchor.
     pub fn new(config: MappingConfig, base_from_home_tool: Pose) -> Self {
         Self {
             config,
@@ -90,10 +105,14 @@ impl Teleop {
         }
     }
 
+    /// The mapping parameters in use.
     pub fn config(&self) -> &MappingConfig {
         &self.config
     }
 
+    /// One tick: the tool target for hand estimate `hand` (its time `t`, in s, sets the smoothing
+    /// step) and the clutch input. While clutched, or when the estimate is not finite, the target
+    /// holds and the next usable pose re-anchors.
     pub fn update(&mut self, hand: &HandEstimate, clutch: bool) -> TeleopOutput {
         let dt = self.last_t.map(|l| (hand.t - l).max(0.0)).unwrap_or(0.0);
         self.last_t = Some(hand.t);

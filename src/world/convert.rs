@@ -5,6 +5,8 @@ use rapier3d::math::{Pose as RapierPose, Rotation, Vector};
 
 use crate::robot::Pose;
 
+/// A pose as rapier's (f32, the rotation renormalised after the cast); same frames, meaning
+/// and units (m).
 pub fn to_rapier(pose: &Pose) -> RapierPose {
     let t = pose.translation.vector;
     let q = pose.rotation.quaternion();
@@ -14,6 +16,8 @@ pub fn to_rapier(pose: &Pose) -> RapierPose {
     )
 }
 
+/// A rapier pose as glovetwin's f64 pose: the f32 values widen exactly, the rotation is
+/// renormalised.
 pub fn from_rapier(pose: &RapierPose) -> Pose {
     let t = pose.translation;
     let r = pose.rotation;
@@ -25,6 +29,7 @@ pub fn from_rapier(pose: &RapierPose) -> Pose {
     )
 }
 
+/// A rapier vector as an f64 nalgebra vector (exact).
 pub fn vec_from_rapier(v: Vector) -> Vector3<f64> {
     Vector3::new(v.x as f64, v.y as f64, v.z as f64)
 }

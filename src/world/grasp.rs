@@ -7,6 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
+/// What counts as a successful grasp: a lift at least this high, held at least this long.
 #[derive(Clone, Copy, Debug)]
 pub struct GraspCriteria {
     /// Minimum lift above the resting height (m).
@@ -24,6 +25,7 @@ impl Default for GraspCriteria {
     }
 }
 
+/// What happened, as recorded on `/grasp` (lowercase names).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum GraspEventKind {
@@ -41,10 +43,12 @@ pub enum GraspEventKind {
     Released,
 }
 
+/// One grasp event: the `glovetwin.GraspEvent` message on `/grasp`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GraspEvent {
     /// Session time (s).
     pub t: f64,
+    /// What happened.
     pub kind: GraspEventKind,
     /// Ball height above its resting height at that moment (m).
     pub lift: f64,
@@ -55,7 +59,9 @@ pub struct GraspEvent {
 /// One observation, at one physics step.
 #[derive(Clone, Copy, Debug)]
 pub struct GraspObservation {
+    /// Session time of the step (s).
     pub t: f64,
+    /// The gripper is commanded closed (the command, not the fingers' actual position).
     pub gripper_closed: bool,
     /// Every finger touches the ball.
     pub all_fingers_in_contact: bool,
@@ -65,8 +71,10 @@ pub struct GraspObservation {
     pub ball: [f64; 3],
 }
 
+/// A session's grasp outcome, as the monitor accumulated it (and the session report shows it).
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct GraspSummary {
+    /// A `held` event happened: the criteria were met at least once.
     pub success: bool,
     /// Time of the first successful grasp (`held` event), s.
     pub time_to_grasp: Option<f64>,
@@ -74,10 +82,14 @@ pub struct GraspSummary {
     pub max_lift: f64,
     /// Longest continuous time lifted with all fingers in contact (s).
     pub max_hold: f64,
+    /// Number of `dropped` events.
     pub drops: usize,
+    /// Every event, in time order.
     pub events: Vec<GraspEvent>,
 }
 
+/// Turns one [`GraspObservation`] per physics step into [`GraspEvent`]s and a running
+/// [`GraspSummary`], by the rules in the module docs.
 #[derive(Clone, Debug, Default)]
 pub struct GraspMonitor {
     criteria: GraspCriteria,
@@ -89,6 +101,7 @@ pub struct GraspMonitor {
 }
 
 impl GraspMonitor {
+    /// A monitor judging by `criteria`, starting with the gripper open and no events.
     pub fn new(criteria: GraspCriteria) -> Self {
         Self {
             criteria,
@@ -105,6 +118,8 @@ impl GraspMonitor {
         });
     }
 
+    /// Takes the next step's observation (times must not go back) and emits the events it
+    /// causes.
     pub fn observe(&mut self, o: &GraspObservation) {
         if o.gripper_closed != self.closed {
             self.closed = o.gripper_closed;
@@ -166,10 +181,12 @@ impl GraspMonitor {
         self.lifted_since.is_some()
     }
 
+    /// The outcome so far, with every event emitted.
     pub fn summary(&self) -> &GraspSummary {
         &self.summary
     }
 
+    /// The final outcome, at the end of the session.
     pub fn into_summary(self) -> GraspSummary {
         self.summary
     }

@@ -23,10 +23,15 @@ use rapier3d::prelude::*;
 
 use crate::robot::{Pose, Robot};
 
+/// Why a world could not be built: the scene settings or the robot, with the reason.
 #[derive(Debug, thiserror::Error)]
 pub enum WorldError {
+    /// A scene setting the physics cannot run with (not finite, not positive, out of range);
+    /// the text names the field.
     #[error("scene: {0}")]
     Scene(String),
+    /// The robot's model cannot be built as a rapier multibody (missing base link, a joint
+    /// that is not independent, …).
     #[error("robot cannot be placed in the world: {0}")]
     Robot(String),
 }
@@ -34,18 +39,27 @@ pub enum WorldError {
 /// Joint targets for one control tick: arm joints and finger joints, in config order.
 #[derive(Clone, Debug, PartialEq)]
 pub struct JointTargets {
+    /// Arm joint position targets (rad for revolute joints, m for prismatic ones).
     pub arm: Vec<f64>,
+    /// Finger joint position targets (m for prismatic fingers); mimic joints follow their
+    /// leaders.
     pub fingers: Vec<f64>,
 }
 
 /// What can be observed of the world after a step: plain data for the later stages.
 #[derive(Clone, Debug)]
 pub struct WorldState {
+    /// Session time (s): physics steps / rate.
     pub t: f64,
+    /// Arm joint positions (config order; rad or m).
     pub arm_q: Vec<f64>,
+    /// Arm joint velocities (config order; rad/s or m/s).
     pub arm_qd: Vec<f64>,
+    /// Finger joint positions (config order; rad or m).
     pub fingers_q: Vec<f64>,
+    /// The ball's pose in the world frame.
     pub world_from_ball: Pose,
+    /// Linear velocity of the ball centre in the world frame (m/s).
     pub ball_velocity: Vector3<f64>,
     /// Which fingers touch the ball.
     pub finger_contacts: Vec<bool>,
@@ -53,8 +67,11 @@ pub struct WorldState {
     pub finger_forces: Vec<f64>,
 }
 
+/// The simulated world: rapier bodies for the arm, table, floor and ball, stepped at
+/// [`SceneConfig::physics_hz`]; its clock is the step count, never the wall clock.
 pub struct World {
     physics: PhysicsWorld,
+    /// The arm's bodies, joints and motors in the physics world.
     pub arm: PhysicalArm,
     robot: Robot,
     ball: RigidBodyHandle,
@@ -68,11 +85,14 @@ pub struct World {
 
 /// Bodies farther than this from the origin, or faster than [`MAX_SPEED`], count as exploded.
 pub const MAX_EXTENT: f64 = 10.0;
+/// Bodies faster than this (m/s) count as exploded (see [`World::is_sane`]).
 pub const MAX_SPEED: f64 = 50.0;
 /// A finger touches the ball when it presses with more than this (N).
 pub const CONTACT_FORCE: f64 = 0.01;
 
 impl World {
+    /// Builds the world: validates `scene`, adds the table, a floor at z = 0, the ball resting on
+    /// the table, and the arm on its mount at `world_from_base`; session time starts at 0.
     pub fn new(robot: Robot, scene: SceneConfig) -> Result<Self, WorldError> {
         scene.validate()?;
         let mut physics = PhysicsWorld::new();
@@ -147,14 +167,17 @@ impl World {
         })
     }
 
+    /// The robot model the arm was built from.
     pub fn robot(&self) -> &Robot {
         &self.robot
     }
 
+    /// The scene settings the world was built with.
     pub fn scene(&self) -> &SceneConfig {
         &self.scene
     }
 
+    /// Where the arm's base link is mounted in the world frame.
     pub fn world_from_base(&self) -> &Pose {
         &self.world_from_base
     }
@@ -169,6 +192,7 @@ impl World {
         self.steps as f64 / self.scene.physics_hz
     }
 
+    /// Sets the joint motors' position targets; they act from the next [`World::step`] on.
     pub fn command(&mut self, targets: &JointTargets) {
         self.arm.command(
             &mut self.physics,
@@ -178,6 +202,7 @@ impl World {
         );
     }
 
+    /// Advances the physics by one step of [`World::dt`] and session time with it.
     pub fn step(&mut self) {
         self.physics.step();
         self.steps += 1;
@@ -235,6 +260,7 @@ impl World {
         self.arm.efforts(&self.physics, &self.inverse_inertia)
     }
 
+    /// Per finger (config order): it presses on the ball with more than [`CONTACT_FORCE`].
     pub fn finger_contacts(&self) -> Vec<bool> {
         self.finger_forces()
             .iter()
@@ -242,6 +268,7 @@ impl World {
             .collect()
     }
 
+    /// The ball's current pose in the world frame.
     pub fn world_from_ball(&self) -> Pose {
         from_rapier(self.physics.bodies[self.ball].position())
     }
@@ -251,6 +278,7 @@ impl World {
         self.world_from_ball().translation.z - self.scene.ball_rest_z()
     }
 
+    /// Everything observable after the last step, as plain data.
     pub fn state(&self) -> WorldState {
         let (arm_q, arm_qd) = self.arm.arm_state(&self.physics);
         let ball = &self.physics.bodies[self.ball];

@@ -5,6 +5,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::robot::{OriginConfig, Pose};
 
+/// The world's physics settings and layout; every field has a default (TOML sets only what it
+/// changes), and [`SceneConfig::validate`] rejects values the physics cannot run with.
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SceneConfig {
@@ -22,30 +24,44 @@ pub struct SceneConfig {
     pub length_unit: f64,
     /// Natural frequency of the soft contact constraints (Hz; rapier's default is 30).
     pub contact_hz: f64,
+    /// Gravity along the world z axis (m/s²; negative: down).
     pub gravity: f64,
     /// Where the arm's base link sits in the world (Z up, floor at z = 0).
     pub base_xyz: [f64; 3],
+    /// The base link's orientation in the world: URDF roll, pitch, yaw (rad, fixed axes).
     pub base_rpy: [f64; 3],
+    /// The table the ball rests on.
     pub table: TableConfig,
+    /// The ball to grasp.
     pub ball: BallConfig,
 }
 
+/// The table: a fixed box in the world frame.
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TableConfig {
     /// Centre of the table top's box (m).
     pub center: [f64; 3],
+    /// Full extent of the box along world x, y, z (m; all positive).
     pub size: [f64; 3],
+    /// Coulomb friction coefficient of its surfaces.
     pub friction: f64,
+    /// Restitution (bounciness, 0–1) of its surfaces.
     pub restitution: f64,
 }
 
+/// The graspable ball: a dynamic rigid sphere with CCD, starting at rest on the table.
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct BallConfig {
+    /// Radius (m; positive).
     pub radius: f64,
+    /// Mass (kg; positive).
     pub mass: f64,
+    /// Coulomb friction coefficient of its surface.
     pub friction: f64,
+    /// Restitution (bounciness, 0–1); a contact with the ball uses the lower of the two
+    /// surfaces' restitutions.
     pub restitution: f64,
     /// Where the ball rests on the table (x, y in the world).
     pub position: [f64; 2],
@@ -95,6 +111,7 @@ impl Default for BallConfig {
 }
 
 impl SceneConfig {
+    /// Where the arm's base link sits in the world frame, from `base_xyz` and `base_rpy`.
     pub fn world_from_base(&self) -> Pose {
         OriginConfig {
             xyz: self.base_xyz,
@@ -103,6 +120,7 @@ impl SceneConfig {
         .pose()
     }
 
+    /// Height of the table's top surface in the world (m).
     pub fn table_top(&self) -> f64 {
         self.table.center[2] + self.table.size[2] / 2.0
     }

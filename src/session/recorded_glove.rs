@@ -9,7 +9,7 @@ use super::description::{GloveSource, InputDescription};
 use super::glove_path::GlovePath;
 use super::input::{Command, GloveSettings, Input, InputReport, SessionStart};
 use super::outputs::Outputs;
-use super::synthetic::{describe_glove, feed_until};
+use super::synthetic_glove::{describe_glove, feed_until};
 
 /// A recorded raw stream, replayed.
 pub struct RecordedGloveInput {

@@ -12,29 +12,38 @@ use crate::world::SceneConfig;
 
 /// The ball's colour (sRGB), shared with the recording's `/scene`.
 pub const BALL_COLOR: [f64; 4] = [0.95, 0.35, 0.1, 1.0];
+/// The table top's and legs' colour (sRGB).
 pub const TABLE_COLOR: [f64; 4] = [0.55, 0.42, 0.3, 1.0];
+/// The floor's colour (sRGB); the floor material draws grid lines over it.
 pub const FLOOR_COLOR: [f64; 4] = [0.78, 0.78, 0.76, 1.0];
 /// Links without a material.
 pub const DEFAULT_LINK_COLOR: [f64; 4] = [0.6, 0.6, 0.65, 1.0];
 
 /// Indices of the built-in unit meshes in [`SceneModel::meshes`].
 pub const BOX: usize = 0;
+/// Unit cylinder (radius 1, length 1 along z): URDF cylinders and capsules (drawn as plain
+/// cylinders), the pedestal under the base.
 pub const CYLINDER: usize = 1;
+/// Unit sphere (radius 1): URDF spheres, the ball and the dots of its trail.
 pub const SPHERE: usize = 2;
+/// Unit square in the xy plane, facing +z: the floor.
 pub const QUAD: usize = 3;
 
 /// What a part moves with.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Anchor {
+    /// Fixed in the world: `anchor_from_mesh` is `world_from_mesh`.
     World,
     /// A link, by index into [`SceneModel::links`].
     Link(usize),
+    /// The ball, placed by [`FrameState::world_from_ball`]; not drawn while that is `None`.
     Ball,
 }
 
 /// How a part is shaded.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Material {
+    /// Diffuse and a faint specular from the light, hemispheric ambient, shadowed when enabled.
     Lit = 0,
     /// Lit, with grid lines in the world's xy.
     Floor = 1,
@@ -45,21 +54,31 @@ pub enum Material {
 /// Which kind of thing a part belongs to, so views can leave groups out.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Group {
+    /// The arm's URDF visuals, gripper included.
     Robot,
+    /// The table, its legs and the pedestal under the base.
     Table,
+    /// The floor.
     Floor,
+    /// The ball.
     Ball,
 }
 
 /// One drawn piece: a mesh placed in its anchor's frame (scale included), with a colour.
 #[derive(Clone, Debug)]
 pub struct Part {
+    /// What the part moves with.
     pub anchor: Anchor,
+    /// Index into [`SceneModel::meshes`].
     pub mesh: usize,
+    /// Places the mesh in its anchor's frame (m), scale included: a unit primitive's scale is
+    /// its size.
     pub anchor_from_mesh: Matrix4<f64>,
     /// Linear RGBA.
     pub color: [f32; 4],
+    /// How the part is shaded.
     pub material: Material,
+    /// What kind of thing the part belongs to.
     pub group: Group,
 }
 
@@ -67,10 +86,17 @@ pub struct Part {
 /// camera should frame.
 #[derive(Clone, Debug)]
 pub struct SceneModel {
+    /// Meshes, indexed by [`Part::mesh`]: the unit meshes first ([`BOX`], [`CYLINDER`],
+    /// [`SPHERE`], [`QUAD`]), then those loaded from the URDF.
     pub meshes: Vec<Mesh>,
+    /// Every drawn piece: link visuals, then table, pedestal, ball and floor.
     pub parts: Vec<Part>,
+    /// URDF link names, in URDF order: [`Anchor::Link`] and [`FrameState::world_from_link`]
+    /// index them.
     pub links: Vec<String>,
+    /// The box cameras frame: table, base and the reach above the table (world, m).
     pub workspace: Workspace,
+    /// Ball radius (m), from the scene config; it also sizes the ball trail's dots.
     pub ball_radius: f64,
 }
 
@@ -293,7 +319,9 @@ pub struct FrameState {
     pub t: f64,
     /// Indexed like [`SceneModel::links`].
     pub world_from_link: Vec<Option<Pose>>,
+    /// The ball's pose in the world; `None`: no ball drawn.
     pub world_from_ball: Option<Pose>,
+    /// Target, hand and trail drawings on top of the scene.
     pub overlays: Overlays,
 }
 

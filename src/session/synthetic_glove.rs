@@ -114,7 +114,7 @@ pub(super) fn describe_glove(
         scenario: scenario.cloned(),
         profile: settings.profile.name.clone(),
         estimator: settings.estimator,
-        noise_seed: settings.seed,
+        noise_seed: settings.noise_seed,
         noise: settings.noise,
         rest: settings.rest,
         mapping: settings.mapping.clone(),
@@ -160,7 +160,7 @@ fn hand_session(
         keyframes,
     };
     let options = SyntheticOptions {
-        seed: settings.seed,
+        seed: settings.noise_seed,
         noise: settings.noise,
         quantise: true,
     };

@@ -186,38 +186,9 @@ impl FullEstimator {
         self.aligned = true;
         true
     }
-}
 
-impl Estimator for FullEstimator {
-    fn name(&self) -> &'static str {
-        "full"
-    }
-
-    fn update(&mut self, s: &GloveSample) -> HandEstimate {
-        let finite = s.t.is_finite() && s.gyro.iter().chain(s.accel.iter()).all(|v| v.is_finite());
-        if !finite {
-            return self.estimate(self.last_t.unwrap_or(0.0), false, false);
-        }
-        if !self.aligned {
-            self.last_t = Some(s.t);
-            if !self.align(s) {
-                return self.estimate(s.t, true, false);
-            }
-            self.last_accel = Vector3::zeros();
-            return self.estimate(s.t, true, false);
-        }
-        let dt = self.last_t.map(|l| s.t - l).unwrap_or(0.0);
-        self.last_t = Some(s.t);
-        if dt <= 0.0 || dt > self.o.max_gap {
-            // A gap or a jump: restart the integrators' memory, keep the state.
-            self.last_accel = Vector3::zeros();
-            self.last_omega = None;
-            self.window.clear();
-            return self.estimate(s.t, false, false);
-        }
-
-        let omega = s.gyro - self.gyro_bias;
-        let f_norm = s.accel.norm();
+    /// Whether the hand is still at `s`, judged over the window `s` joins, not the orientation.
+    fn detect_still(&mut self, s: &GloveSample, omega: Vector3<f64>) -> bool {
         // Still, over a short window: the rate is near zero, the specific force does not change
         // (a horizontal acceleration changes its direction even where it barely changes its
         // norm) and its norm is 1 g. None of this depends on the orientation estimate, so an
@@ -255,9 +226,18 @@ impl Estimator for FullEstimator {
         let long_quiet = self
             .quiet_since
             .is_some_and(|q| s.t - q > self.o.trust_quiet);
-        let still = quiet && (upright || long_quiet);
+        quiet && (upright || long_quiet)
+    }
 
-        // Orientation.
+    /// Orientation: learns the gyro bias while still, integrates rate plus tilt correction.
+    fn integrate_orientation(
+        &mut self,
+        s: &GloveSample,
+        omega: Vector3<f64>,
+        f_norm: f64,
+        still: bool,
+        dt: f64,
+    ) {
         let mut correction = Vector3::zeros();
         let kp = if still {
             self.o.kp_still
@@ -285,8 +265,10 @@ impl Estimator for FullEstimator {
         self.last_omega = Some(omega);
         self.q *= UnitQuaternion::from_scaled_axis(w * dt);
         self.q.renormalize();
+    }
 
-        // Position.
+    /// Position over `dt`, with ZUPT at rest onset and window replay at motion onset; true on ZUPT.
+    fn integrate_position(&mut self, s: &GloveSample, still: bool, dt: f64) -> bool {
         let accel_world = if still {
             Vector3::zeros()
         } else {
@@ -298,35 +280,86 @@ impl Estimator for FullEstimator {
         let mut zupt = false;
         if still {
             if !self.was_still {
-                // ZUPT onset: the velocity left is the integrated error of the motion.
-                let t_move = (s.t - self.moving_since).max(dt);
-                let v_err = self.v;
-                self.p += (v_before + Vector3::zeros()) * 0.5 * dt;
-                self.p -= v_err * (t_move / 2.0);
-                self.accel_bias += v_err / t_move * self.o.accel_bias_gain;
+                self.zupt_onset(s.t, dt, v_before);
                 zupt = true;
             }
             self.v = Vector3::zeros();
         } else if self.was_still {
-            // Motion onset: the window's samples were the start of this motion (a smooth start
-            // looks still for a moment), so integrate them instead of starting from rest now.
-            self.moving_since = self.window.front().map(|w| w.0).unwrap_or(s.t);
-            let (mut v, mut p) = (Vector3::zeros(), self.p);
-            let mut prev: Option<(f64, Vector3<f64>)> = None;
-            for &(t, _, _, a) in &self.window {
-                if let Some((pt, pa)) = prev {
-                    let v_new = v + (pa + a) * 0.5 * (t - pt);
-                    p += (v + v_new) * 0.5 * (t - pt);
-                    v = v_new;
-                }
-                prev = Some((t, a));
-            }
-            self.v = v;
-            self.p = p;
-            self.last_accel = accel_world;
+            self.motion_onset(s.t, accel_world);
         } else {
             self.p += (v_before + self.v) * 0.5 * dt;
         }
+        zupt
+    }
+
+    /// Rest onset: removes the position error the leftover velocity implies, learns accel bias.
+    fn zupt_onset(&mut self, t: f64, dt: f64, v_before: Vector3<f64>) {
+        // ZUPT onset: the velocity left is the integrated error of the motion.
+        let t_move = (t - self.moving_since).max(dt);
+        let v_err = self.v;
+        self.p += (v_before + Vector3::zeros()) * 0.5 * dt;
+        self.p -= v_err * (t_move / 2.0);
+        self.accel_bias += v_err / t_move * self.o.accel_bias_gain;
+    }
+
+    /// Motion onset: integrates the window from rest, since the motion began with it.
+    fn motion_onset(&mut self, t_now: f64, accel_world: Vector3<f64>) {
+        // Motion onset: the window's samples were the start of this motion (a smooth start
+        // looks still for a moment), so integrate them instead of starting from rest now.
+        self.moving_since = self.window.front().map(|w| w.0).unwrap_or(t_now);
+        let (mut v, mut p) = (Vector3::zeros(), self.p);
+        let mut prev: Option<(f64, Vector3<f64>)> = None;
+        for &(t, _, _, a) in &self.window {
+            if let Some((pt, pa)) = prev {
+                let v_new = v + (pa + a) * 0.5 * (t - pt);
+                p += (v + v_new) * 0.5 * (t - pt);
+                v = v_new;
+            }
+            prev = Some((t, a));
+        }
+        self.v = v;
+        self.p = p;
+        self.last_accel = accel_world;
+    }
+}
+
+impl Estimator for FullEstimator {
+    fn name(&self) -> &'static str {
+        "full"
+    }
+
+    fn update(&mut self, s: &GloveSample) -> HandEstimate {
+        let finite = s.t.is_finite() && s.gyro.iter().chain(s.accel.iter()).all(|v| v.is_finite());
+        if !finite {
+            return self.estimate(self.last_t.unwrap_or(0.0), false, false);
+        }
+        if !self.aligned {
+            self.last_t = Some(s.t);
+            if !self.align(s) {
+                return self.estimate(s.t, true, false);
+            }
+            self.last_accel = Vector3::zeros();
+            return self.estimate(s.t, true, false);
+        }
+        let dt = self.last_t.map(|l| s.t - l).unwrap_or(0.0);
+        self.last_t = Some(s.t);
+        if dt <= 0.0 || dt > self.o.max_gap {
+            // A gap or a jump: restart the integrators' memory, keep the state.
+            self.last_accel = Vector3::zeros();
+            self.last_omega = None;
+            self.window.clear();
+            return self.estimate(s.t, false, false);
+        }
+
+        let omega = s.gyro - self.gyro_bias;
+        let f_norm = s.accel.norm();
+        let still = self.detect_still(s, omega);
+
+        // Orientation.
+        self.integrate_orientation(s, omega, f_norm, still, dt);
+
+        // Position.
+        let zupt = self.integrate_position(s, still, dt);
         self.was_still = still;
         self.estimate(s.t, still, zupt)
     }

@@ -90,109 +90,14 @@ pub fn read_raw_stream(reader: impl BufRead, origin: &str) -> Result<RawStream, 
             continue;
         }
         let Some(seed) = format else {
-            if line == SEED_HEADER {
-                format = Some(true);
-                profile = Some("seed2010".into());
-            } else if line.starts_with("t,phase,clock_ms,gx,gy,gz,ax,ay,az") {
-                flex_columns = line.split(',').count() - 9;
-                format = Some(false);
-            } else {
-                return Err(CsvError::NoHeader {
-                    origin: origin.to_string(),
-                });
-            }
+            format = Some(read_header(line, origin, &mut profile, &mut flex_columns)?);
             continue;
         };
         let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-        let int = |s: &str, what: &str| {
-            s.parse::<i64>()
-                .map_err(|e| bad(format!("{what} '{s}': {e}")))
-        };
         if seed {
-            if fields.len() != 9 {
-                return Err(bad(format!("{} fields, expected 9", fields.len())));
-            }
-            let phase = match fields[0] {
-                "cal" => Phase::Calibration,
-                "loop" => Phase::Run,
-                other => return Err(bad(format!("phase '{other}' (expected cal or loop)"))),
-            };
-            let mut v = [0i64; 8];
-            for (k, (slot, name)) in v
-                .iter_mut()
-                .zip([
-                    "t_us",
-                    "millis",
-                    "gyro_z",
-                    "ax",
-                    "ay",
-                    "az",
-                    "flex_index",
-                    "flex_thumb",
-                ])
-                .enumerate()
-            {
-                *slot = int(fields[k + 1], name)?;
-            }
-            if v[2..].iter().any(|&c| !(0..=1023).contains(&c)) {
-                return Err(bad("a count is outside the 10-bit range 0..1023".into()));
-            }
-            let millis =
-                u32::try_from(v[1]).map_err(|_| bad(format!("millis {} out of range", v[1])))?;
-            out.push(RawSample {
-                t: v[0] as f64 * 1e-6,
-                clock_ms: Some(millis),
-                phase,
-                gyro: [0, 0, v[2] as i32],
-                accel: [v[3] as i32, v[4] as i32, v[5] as i32],
-                flex: vec![v[6] as i32, v[7] as i32],
-            });
+            out.push(seed_row(&fields, &bad)?);
         } else {
-            if fields.len() != 9 + flex_columns {
-                return Err(bad(format!(
-                    "{} fields, expected {}",
-                    fields.len(),
-                    9 + flex_columns
-                )));
-            }
-            let t: f64 = fields[0]
-                .parse()
-                .map_err(|e| bad(format!("t '{}': {e}", fields[0])))?;
-            if !t.is_finite() {
-                return Err(bad("t is not finite".into()));
-            }
-            let phase = match fields[1] {
-                "calibration" => Phase::Calibration,
-                "run" => Phase::Run,
-                other => {
-                    return Err(bad(format!(
-                        "phase '{other}' (expected calibration or run)"
-                    )));
-                }
-            };
-            let clock_ms = if fields[2].is_empty() {
-                None
-            } else {
-                Some(
-                    u32::try_from(int(fields[2], "clock_ms")?)
-                        .map_err(|_| bad("clock_ms out of range".into()))?,
-                )
-            };
-            let mut c = Vec::with_capacity(6 + flex_columns);
-            for f in &fields[3..] {
-                c.push(
-                    i32::try_from(int(f, "count")?)
-                        .map_err(|_| bad(format!("count {f} out of range")))?,
-                );
-            }
-            out.push(RawSample {
-                t,
-                clock_ms,
-                phase,
-                gyro: [c[0], c[1], c[2]],
-                accel: [c[3], c[4], c[5]],
-                flex: c[6..].to_vec(),
-            });
+            out.push(glovetwin_row(&fields, flex_columns, &bad)?);
         }
     }
     if format.is_none() {
@@ -203,6 +108,126 @@ pub fn read_raw_stream(reader: impl BufRead, origin: &str) -> Result<RawStream, 
     Ok(RawStream {
         samples: out,
         profile,
+    })
+}
+
+/// The format a header line starts (`true`: seed2010), noting its profile or flex columns.
+fn read_header(
+    line: &str,
+    origin: &str,
+    profile: &mut Option<String>,
+    flex_columns: &mut usize,
+) -> Result<bool, CsvError> {
+    if line == SEED_HEADER {
+        *profile = Some("seed2010".into());
+        Ok(true)
+    } else if line.starts_with("t,phase,clock_ms,gx,gy,gz,ax,ay,az") {
+        *flex_columns = line.split(',').count() - 9;
+        Ok(false)
+    } else {
+        Err(CsvError::NoHeader {
+            origin: origin.to_string(),
+        })
+    }
+}
+
+/// An integer field; `what` names it in the error.
+fn int(s: &str, what: &str, bad: &impl Fn(String) -> CsvError) -> Result<i64, CsvError> {
+    s.parse::<i64>()
+        .map_err(|e| bad(format!("{what} '{s}': {e}")))
+}
+
+/// One seed2010 data row: 9 fields, `cal` or `loop`, 10-bit counts, only the z gyro.
+fn seed_row(fields: &[&str], bad: &impl Fn(String) -> CsvError) -> Result<RawSample, CsvError> {
+    if fields.len() != 9 {
+        return Err(bad(format!("{} fields, expected 9", fields.len())));
+    }
+    let phase = match fields[0] {
+        "cal" => Phase::Calibration,
+        "loop" => Phase::Run,
+        other => return Err(bad(format!("phase '{other}' (expected cal or loop)"))),
+    };
+    let mut v = [0i64; 8];
+    for (k, (slot, name)) in v
+        .iter_mut()
+        .zip([
+            "t_us",
+            "millis",
+            "gyro_z",
+            "ax",
+            "ay",
+            "az",
+            "flex_index",
+            "flex_thumb",
+        ])
+        .enumerate()
+    {
+        *slot = int(fields[k + 1], name, bad)?;
+    }
+    if v[2..].iter().any(|&c| !(0..=1023).contains(&c)) {
+        return Err(bad("a count is outside the 10-bit range 0..1023".into()));
+    }
+    let millis = u32::try_from(v[1]).map_err(|_| bad(format!("millis {} out of range", v[1])))?;
+    Ok(RawSample {
+        t: v[0] as f64 * 1e-6,
+        clock_ms: Some(millis),
+        phase,
+        gyro: [0, 0, v[2] as i32],
+        accel: [v[3] as i32, v[4] as i32, v[5] as i32],
+        flex: vec![v[6] as i32, v[7] as i32],
+    })
+}
+
+/// One glovetwin data row: `t`, phase, optional `clock_ms`, 6 counts and `flex_columns` flex.
+fn glovetwin_row(
+    fields: &[&str],
+    flex_columns: usize,
+    bad: &impl Fn(String) -> CsvError,
+) -> Result<RawSample, CsvError> {
+    if fields.len() != 9 + flex_columns {
+        return Err(bad(format!(
+            "{} fields, expected {}",
+            fields.len(),
+            9 + flex_columns
+        )));
+    }
+    let t: f64 = fields[0]
+        .parse()
+        .map_err(|e| bad(format!("t '{}': {e}", fields[0])))?;
+    if !t.is_finite() {
+        return Err(bad("t is not finite".into()));
+    }
+    let phase = match fields[1] {
+        "calibration" => Phase::Calibration,
+        "run" => Phase::Run,
+        other => {
+            return Err(bad(format!(
+                "phase '{other}' (expected calibration or run)"
+            )));
+        }
+    };
+    let clock_ms = if fields[2].is_empty() {
+        None
+    } else {
+        Some(
+            u32::try_from(int(fields[2], "clock_ms", bad)?)
+                .map_err(|_| bad("clock_ms out of range".into()))?,
+        )
+    };
+    let mut c = Vec::with_capacity(6 + flex_columns);
+    for f in &fields[3..] {
+        c.push(
+            i32::try_from(int(f, "count", bad)?)
+                .map_err(|_| bad(format!("count {f} out of range")))?,
+        );
+    }
+    Ok(RawSample {
+        t,
+        clock_ms,
+        phase,
+        gyro: [c[0], c[1], c[2]],
+        accel: [c[3], c[4], c[5]],
+        flex: c[6..].to_vec(),
     })
 }
 

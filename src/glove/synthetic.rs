@@ -350,6 +350,23 @@ pub fn generate(
     }
 }
 
+/// For unit tests elsewhere: a 20 cm reach along x over 2 s from rest, noise seed 1.
+#[cfg(test)]
+pub(crate) fn reach_session(profile: &SensorProfile) -> SyntheticSession {
+    let mut reach = HandKeyframe::at_start(2.0, "reach");
+    reach.position = [0.2, 0.0, 0.0];
+    let motion = HandMotion {
+        name: "reach".into(),
+        keyframes: vec![HandKeyframe::at_start(0.0, "rest"), reach],
+    };
+    let options = SyntheticOptions {
+        seed: 1,
+        noise: true,
+        quantise: true,
+    };
+    generate(&motion, profile, options)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -166,6 +166,18 @@ impl RobotConfig {
             origin: origin.to_string(),
             message,
         };
+        self.validate_arm_joints(model, &err)?;
+        self.validate_home(model, &err)?;
+        self.validate_gripper(model, &err)?;
+        self.validate_motors(&err)
+    }
+
+    /// The arm joints are exactly the movable joints from base to tool, in order, none a mimic.
+    fn validate_arm_joints(
+        &self,
+        model: &RobotModel,
+        err: &impl Fn(String) -> RobotError,
+    ) -> Result<(), RobotError> {
         let link = |name: &str, role: &str| {
             model.link_index(name).ok_or_else(|| {
                 err(format!(
@@ -207,6 +219,15 @@ impl RobotConfig {
                 return Err(err(format!("arm joint '{name}' is a mimic joint")));
             }
         }
+        Ok(())
+    }
+
+    /// `home` has one value per arm joint, each finite and within that joint's limits.
+    fn validate_home(
+        &self,
+        model: &RobotModel,
+        err: &impl Fn(String) -> RobotError,
+    ) -> Result<(), RobotError> {
         if self.home.len() != self.arm_joints.len() {
             return Err(err(format!(
                 "home has {} values for {} arm joints",
@@ -223,6 +244,15 @@ impl RobotConfig {
                 )));
             }
         }
+        Ok(())
+    }
+
+    /// Finger joints exist, move and are not arm joints; open and closed values fit their limits.
+    fn validate_gripper(
+        &self,
+        model: &RobotModel,
+        err: &impl Fn(String) -> RobotError,
+    ) -> Result<(), RobotError> {
         if self.finger_joints.is_empty() {
             return Err(err(
                 "finger_joints is empty: a gripper needs at least one finger joint".into(),
@@ -262,6 +292,11 @@ impl RobotConfig {
                 }
             }
         }
+        Ok(())
+    }
+
+    /// Every motor gain is finite and non-negative.
+    fn validate_motors(&self, err: &impl Fn(String) -> RobotError) -> Result<(), RobotError> {
         let m = &self.motors;
         for (name, v) in [
             ("arm_stiffness", m.arm_stiffness),

@@ -14,6 +14,9 @@ use rapier3d_urdf::urdf_rs;
 
 use super::RobotError;
 use super::model::{Joint, JointKind, JointLimits, Link, Mimic, Pose, RobotModel};
+use meshes::resolve_meshes;
+
+mod meshes;
 
 /// Where `package://NAME/...` mesh URIs are looked up.
 #[derive(Clone, Debug, Default)]
@@ -200,8 +203,31 @@ impl Checker<'_> {
     }
 }
 
+/// The kinematic model of a parsed URDF, checking links, joints, mimics and the tree's shape.
 fn build_model(robot: &urdf_rs::Robot, origin: &str) -> Result<RobotModel, RobotError> {
     let check = Checker { origin };
+    let link_ids = index_links(robot, &check)?;
+    let mut links = new_links(robot);
+    let (joint_ids, mut joints) = build_joints(robot, &check, &link_ids, &mut links)?;
+    resolve_mimics(robot, &check, &joint_ids, &mut joints)?;
+    let root = single_root(&links, origin)?;
+    check_reachable(&links, &joints, root, origin)?;
+    let dofs = assign_dofs(&mut joints);
+    Ok(RobotModel {
+        name: robot.name.clone(),
+        links,
+        joints,
+        root,
+        dofs,
+    })
+}
+
+/// Link name → index (for the joints' lookups); rejects duplicates, bad values and no links.
+fn index_links<'r>(
+    robot: &'r urdf_rs::Robot,
+    check: &Checker,
+) -> Result<HashMap<&'r str, usize>, RobotError> {
+    let origin = check.origin;
     let mut link_ids: HashMap<&str, usize> = HashMap::new();
     for (i, link) in robot.links.iter().enumerate() {
         if link_ids.insert(link.name.as_str(), i).is_some() {
@@ -211,30 +237,7 @@ fn build_model(robot: &urdf_rs::Robot, origin: &str) -> Result<RobotModel, Robot
                 name: link.name.clone(),
             });
         }
-        let element = format!("link '{}'", link.name);
-        let inertial = &link.inertial;
-        check.pose(&format!("{element} <inertial>"), &inertial.origin)?;
-        check.finite(&element, "mass", &[inertial.mass.value])?;
-        let i = &inertial.inertia;
-        check.finite(
-            &element,
-            "inertia",
-            &[i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz],
-        )?;
-        if inertial.mass.value < 0.0 {
-            return Err(check.bad(
-                &element,
-                format!("mass {} is negative", inertial.mass.value),
-            ));
-        }
-        for v in &link.visual {
-            check.pose(&format!("{element} <visual>"), &v.origin)?;
-            check.geometry(&format!("{element} <visual>"), &v.geometry)?;
-        }
-        for c in &link.collision {
-            check.pose(&format!("{element} <collision>"), &c.origin)?;
-            check.geometry(&format!("{element} <collision>"), &c.geometry)?;
-        }
+        check_link(check, link)?;
     }
     if robot.links.is_empty() {
         return Err(RobotError::Urdf {
@@ -242,8 +245,41 @@ fn build_model(robot: &urdf_rs::Robot, origin: &str) -> Result<RobotModel, Robot
             message: "the robot has no links".into(),
         });
     }
+    Ok(link_ids)
+}
 
-    let mut links: Vec<Link> = robot
+/// Checks a link's inertial, visual and collision values: finite, no negative mass or size.
+fn check_link(check: &Checker, link: &urdf_rs::Link) -> Result<(), RobotError> {
+    let element = format!("link '{}'", link.name);
+    let inertial = &link.inertial;
+    check.pose(&format!("{element} <inertial>"), &inertial.origin)?;
+    check.finite(&element, "mass", &[inertial.mass.value])?;
+    let i = &inertial.inertia;
+    check.finite(
+        &element,
+        "inertia",
+        &[i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz],
+    )?;
+    if inertial.mass.value < 0.0 {
+        return Err(check.bad(
+            &element,
+            format!("mass {} is negative", inertial.mass.value),
+        ));
+    }
+    for v in &link.visual {
+        check.pose(&format!("{element} <visual>"), &v.origin)?;
+        check.geometry(&format!("{element} <visual>"), &v.geometry)?;
+    }
+    for c in &link.collision {
+        check.pose(&format!("{element} <collision>"), &c.origin)?;
+        check.geometry(&format!("{element} <collision>"), &c.geometry)?;
+    }
+    Ok(())
+}
+
+/// The model's links in URDF order, unconnected: `build_joints` fills in parents and children.
+fn new_links(robot: &urdf_rs::Robot) -> Vec<Link> {
+    robot
         .links
         .iter()
         .map(|l| Link {
@@ -252,85 +288,34 @@ fn build_model(robot: &urdf_rs::Robot, origin: &str) -> Result<RobotModel, Robot
             child_joints: Vec::new(),
             is_frame: l.visual.is_empty() && l.collision.is_empty() && l.inertial.mass.value == 0.0,
         })
-        .collect();
+        .collect()
+}
+
+/// Joint name → index and the checked joints (no mimic or dof yet), connected into `links`.
+fn build_joints<'r>(
+    robot: &'r urdf_rs::Robot,
+    check: &Checker,
+    link_ids: &HashMap<&str, usize>,
+    links: &mut [Link],
+) -> Result<(HashMap<&'r str, usize>, Vec<Joint>), RobotError> {
     let mut joint_ids: HashMap<&str, usize> = HashMap::new();
     let mut joints = Vec::with_capacity(robot.joints.len());
     for (index, j) in robot.joints.iter().enumerate() {
         if joint_ids.insert(j.name.as_str(), index).is_some() {
             return Err(RobotError::Duplicate {
-                origin: origin.to_string(),
+                origin: check.origin.to_string(),
                 what: "joint",
                 name: j.name.clone(),
             });
         }
         let element = format!("joint '{}'", j.name);
-        let kind = match &j.joint_type {
-            urdf_rs::JointType::Revolute => JointKind::Revolute,
-            urdf_rs::JointType::Continuous => JointKind::Continuous,
-            urdf_rs::JointType::Prismatic => JointKind::Prismatic,
-            urdf_rs::JointType::Fixed => JointKind::Fixed,
-            other => {
-                return Err(RobotError::UnsupportedJointType {
-                    origin: origin.to_string(),
-                    joint: j.name.clone(),
-                    kind: format!("{other:?}").to_lowercase(),
-                });
-            }
-        };
-        let find = |role: &'static str, name: &str| {
-            link_ids
-                .get(name)
-                .copied()
-                .ok_or_else(|| RobotError::MissingLink {
-                    origin: origin.to_string(),
-                    joint: j.name.clone(),
-                    role,
-                    link: name.to_string(),
-                })
-        };
-        let parent_link = find("parent", &j.parent.link)?;
-        let child_link = find("child", &j.child.link)?;
-        if let Some(previous) = links[child_link].parent_joint {
-            return Err(RobotError::MultipleParents {
-                origin: origin.to_string(),
-                link: j.child.link.clone(),
-                first: robot.joints[previous].name.clone(),
-                second: j.name.clone(),
-            });
-        }
-        links[child_link].parent_joint = Some(index);
-        links[parent_link].child_joints.push(index);
+        let kind = joint_kind(j, check.origin)?;
+        let (parent_link, child_link) = connect_joint(robot, index, check.origin, link_ids, links)?;
 
         check.pose(&element, &j.origin)?;
         check.finite(&element, "axis", &j.axis.xyz.0)?;
-        let limit = &j.limit;
-        let (lower, upper) = match kind {
-            JointKind::Continuous => (f64::NEG_INFINITY, f64::INFINITY),
-            _ => {
-                check.finite(&element, "limit lower/upper", &[limit.lower, limit.upper])?;
-                (limit.lower, limit.upper)
-            }
-        };
-        check.finite(
-            &element,
-            "limit effort/velocity",
-            &[limit.effort, limit.velocity],
-        )?;
-        if kind.is_movable() && lower > upper {
-            return Err(check.bad(
-                &element,
-                format!("limit lower {lower} is above upper {upper}"),
-            ));
-        }
-        if limit.effort < 0.0 || limit.velocity < 0.0 {
-            return Err(check.bad(&element, "negative effort or velocity limit".into()));
-        }
-        let axis = Vector3::from(j.axis.xyz.0);
-        let axis = match Unit::try_new(axis, 1e-9) {
-            Some(axis) => axis,
-            None if !kind.is_movable() => Vector3::x_axis(),
-            None => return Err(check.bad(&element, "axis is the zero vector".into())),
-        };
+        let limits = joint_limits(check, &element, j, kind)?;
+        let axis = joint_axis(check, &element, j, kind)?;
         joints.push(Joint {
             name: j.name.clone(),
             kind,
@@ -338,21 +323,130 @@ fn build_model(robot: &urdf_rs::Robot, origin: &str) -> Result<RobotModel, Robot
             child_link,
             parent_from_joint: pose_from_urdf(&j.origin),
             axis,
-            limits: JointLimits {
-                lower,
-                upper,
-                effort: limit.effort,
-                velocity: limit.velocity,
-            },
+            limits,
             mimic: None,
             dof: None,
         });
     }
+    Ok((joint_ids, joints))
+}
 
+/// The model's kind of a URDF joint; floating, planar and spherical are unsupported.
+fn joint_kind(j: &urdf_rs::Joint, origin: &str) -> Result<JointKind, RobotError> {
+    Ok(match &j.joint_type {
+        urdf_rs::JointType::Revolute => JointKind::Revolute,
+        urdf_rs::JointType::Continuous => JointKind::Continuous,
+        urdf_rs::JointType::Prismatic => JointKind::Prismatic,
+        urdf_rs::JointType::Fixed => JointKind::Fixed,
+        other => {
+            return Err(RobotError::UnsupportedJointType {
+                origin: origin.to_string(),
+                joint: j.name.clone(),
+                kind: format!("{other:?}").to_lowercase(),
+            });
+        }
+    })
+}
+
+/// Records joint `index` in its parent and child links; a link may have only one parent.
+fn connect_joint(
+    robot: &urdf_rs::Robot,
+    index: usize,
+    origin: &str,
+    link_ids: &HashMap<&str, usize>,
+    links: &mut [Link],
+) -> Result<(usize, usize), RobotError> {
+    let j = &robot.joints[index];
+    let find = |role: &'static str, name: &str| {
+        link_ids
+            .get(name)
+            .copied()
+            .ok_or_else(|| RobotError::MissingLink {
+                origin: origin.to_string(),
+                joint: j.name.clone(),
+                role,
+                link: name.to_string(),
+            })
+    };
+    let parent_link = find("parent", &j.parent.link)?;
+    let child_link = find("child", &j.child.link)?;
+    if let Some(previous) = links[child_link].parent_joint {
+        return Err(RobotError::MultipleParents {
+            origin: origin.to_string(),
+            link: j.child.link.clone(),
+            first: robot.joints[previous].name.clone(),
+            second: j.name.clone(),
+        });
+    }
+    links[child_link].parent_joint = Some(index);
+    links[parent_link].child_joints.push(index);
+    Ok((parent_link, child_link))
+}
+
+/// A joint's checked limits (finite, ordered, non-negative); continuous joints get ±∞.
+fn joint_limits(
+    check: &Checker,
+    element: &str,
+    j: &urdf_rs::Joint,
+    kind: JointKind,
+) -> Result<JointLimits, RobotError> {
+    let limit = &j.limit;
+    let (lower, upper) = match kind {
+        JointKind::Continuous => (f64::NEG_INFINITY, f64::INFINITY),
+        _ => {
+            check.finite(element, "limit lower/upper", &[limit.lower, limit.upper])?;
+            (limit.lower, limit.upper)
+        }
+    };
+    check.finite(
+        element,
+        "limit effort/velocity",
+        &[limit.effort, limit.velocity],
+    )?;
+    if kind.is_movable() && lower > upper {
+        return Err(check.bad(
+            element,
+            format!("limit lower {lower} is above upper {upper}"),
+        ));
+    }
+    if limit.effort < 0.0 || limit.velocity < 0.0 {
+        return Err(check.bad(element, "negative effort or velocity limit".into()));
+    }
+    Ok(JointLimits {
+        lower,
+        upper,
+        effort: limit.effort,
+        velocity: limit.velocity,
+    })
+}
+
+/// A joint's unit axis; zero is an error when movable, and x when fixed (where it is unused).
+fn joint_axis(
+    check: &Checker,
+    element: &str,
+    j: &urdf_rs::Joint,
+    kind: JointKind,
+) -> Result<Unit<Vector3<f64>>, RobotError> {
+    let axis = Vector3::from(j.axis.xyz.0);
+    let axis = match Unit::try_new(axis, 1e-9) {
+        Some(axis) => axis,
+        None if !kind.is_movable() => Vector3::x_axis(),
+        None => return Err(check.bad(element, "axis is the zero vector".into())),
+    };
+    Ok(axis)
+}
+
+/// Sets each `<mimic>` joint's leader: an existing, other, movable joint that mimics none.
+fn resolve_mimics(
+    robot: &urdf_rs::Robot,
+    check: &Checker,
+    joint_ids: &HashMap<&str, usize>,
+    joints: &mut [Joint],
+) -> Result<(), RobotError> {
     for (index, j) in robot.joints.iter().enumerate() {
         let Some(m) = &j.mimic else { continue };
         let bad = |problem| RobotError::BadMimic {
-            origin: origin.to_string(),
+            origin: check.origin.to_string(),
             joint: j.name.clone(),
             leader: m.joint.clone(),
             problem,
@@ -382,7 +476,11 @@ fn build_model(robot: &urdf_rs::Robot, origin: &str) -> Result<RobotModel, Robot
             offset,
         });
     }
+    Ok(())
+}
 
+/// The one link without a parent joint: none means a cycle, several a forest (both errors).
+fn single_root(links: &[Link], origin: &str) -> Result<usize, RobotError> {
     let roots: Vec<usize> = (0..links.len())
         .filter(|&l| links[l].parent_joint.is_none())
         .collect();
@@ -406,6 +504,16 @@ fn build_model(robot: &urdf_rs::Robot, origin: &str) -> Result<RobotModel, Robot
             });
         }
     };
+    Ok(root)
+}
+
+/// Rejects a cycle: a link the root cannot reach.
+fn check_reachable(
+    links: &[Link],
+    joints: &[Joint],
+    root: usize,
+    origin: &str,
+) -> Result<(), RobotError> {
     // Every link has at most one parent and there is one root, so any link the root cannot
     // reach sits on a cycle.
     let mut reached = vec![false; links.len()];
@@ -420,7 +528,11 @@ fn build_model(robot: &urdf_rs::Robot, origin: &str) -> Result<RobotModel, Robot
             link: links[l].name.clone(),
         });
     }
+    Ok(())
+}
 
+/// Numbers the independent joints (movable, not mimic) in URDF order: the robot's dof vector.
+fn assign_dofs(joints: &mut [Joint]) -> Vec<usize> {
     let mut dofs = Vec::new();
     for (index, joint) in joints.iter_mut().enumerate() {
         if joint.kind.is_movable() && joint.mimic.is_none() {
@@ -428,106 +540,5 @@ fn build_model(robot: &urdf_rs::Robot, origin: &str) -> Result<RobotModel, Robot
             dofs.push(index);
         }
     }
-    Ok(RobotModel {
-        name: robot.name.clone(),
-        links,
-        joints,
-        root,
-        dofs,
-    })
-}
-
-/// Candidate paths for a mesh filename, most specific first.
-fn mesh_candidates(filename: &str, base_dir: &Path, packages: &PackagePaths) -> Vec<PathBuf> {
-    if let Some(rest) = filename.strip_prefix("package://") {
-        let (package, relative) = rest.split_once('/').unwrap_or((rest, ""));
-        let mut out = Vec::new();
-        if let Some(dir) = packages.packages.get(package) {
-            out.push(dir.join(relative));
-        }
-        out.extend(
-            packages
-                .roots
-                .iter()
-                .map(|r| r.join(package).join(relative)),
-        );
-        // A URDF inside its own package (PKG/urdf/robot.urdf) finds PKG by walking up.
-        out.extend(
-            base_dir
-                .ancestors()
-                .filter(|a| a.file_name().is_some_and(|n| n == package))
-                .map(|a| a.join(relative)),
-        );
-        out
-    } else if let Some(path) = filename.strip_prefix("file://") {
-        vec![PathBuf::from(path)]
-    } else {
-        vec![base_dir.join(filename)]
-    }
-}
-
-fn resolve_meshes(
-    robot: &mut urdf_rs::Robot,
-    origin: &str,
-    base_dir: &Path,
-    packages: &PackagePaths,
-) -> Result<(), RobotError> {
-    for link in &mut robot.links {
-        let geometries = link
-            .visual
-            .iter_mut()
-            .map(|v| &mut v.geometry)
-            .chain(link.collision.iter_mut().map(|c| &mut c.geometry));
-        for geometry in geometries {
-            let urdf_rs::Geometry::Mesh { filename, .. } = geometry else {
-                continue;
-            };
-            let candidates = mesh_candidates(filename, base_dir, packages);
-            let Some(found) = candidates.iter().find(|p| p.is_file()) else {
-                return Err(RobotError::MissingMesh {
-                    origin: origin.to_string(),
-                    link: link.name.clone(),
-                    filename: filename.clone(),
-                    tried: if candidates.is_empty() {
-                        "no package path (add one with --package-path or the config's [packages])"
-                            .into()
-                    } else {
-                        candidates
-                            .iter()
-                            .map(|p| p.display().to_string())
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    },
-                });
-            };
-            let found = std::path::absolute(found).unwrap_or_else(|_| found.clone());
-            check_mesh_loads(&found, origin, &link.name)?;
-            *filename = found.display().to_string();
-        }
-    }
-    Ok(())
-}
-
-/// rapier3d-urdf drops meshes it cannot load without an error; load each once here so a bad
-/// mesh is reported instead of silently missing from the world.
-fn check_mesh_loads(path: &Path, origin: &str, link: &str) -> Result<(), RobotError> {
-    let fail = |message: String| RobotError::MeshLoad {
-        origin: origin.to_string(),
-        link: link.to_string(),
-        path: path.to_path_buf(),
-        message,
-    };
-    let shapes = rapier3d_meshloader::load_from_path(
-        path,
-        &rapier3d::geometry::MeshConverter::TriMesh,
-        rapier3d::math::Vector::splat(1.0),
-    )
-    .map_err(|e| fail(e.to_string()))?;
-    if shapes.is_empty() {
-        return Err(fail("the file holds no mesh".into()));
-    }
-    for shape in shapes {
-        shape.map_err(|e| fail(e.to_string()))?;
-    }
-    Ok(())
+    dofs
 }

@@ -97,24 +97,9 @@ pub fn play(
 mod tests {
     use super::*;
     use crate::glove::SensorProfile;
-    use crate::glove::synthetic::{HandKeyframe, HandMotion, SyntheticOptions, generate};
 
     fn session(profile: SensorProfile) -> SyntheticSession {
-        let mut reach = HandKeyframe::at_start(2.0, "reach");
-        reach.position = [0.2, 0.0, 0.0];
-        let motion = HandMotion {
-            name: "reach".into(),
-            keyframes: vec![HandKeyframe::at_start(0.0, "rest"), reach],
-        };
-        generate(
-            &motion,
-            &profile,
-            SyntheticOptions {
-                seed: 1,
-                noise: true,
-                quantise: true,
-            },
-        )
+        crate::glove::synthetic::reach_session(&profile)
     }
 
     #[test]

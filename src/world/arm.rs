@@ -8,11 +8,11 @@
 use std::path::Path;
 
 use rapier3d::prelude::*;
-use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
+use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot, UrdfRobotHandles};
 
 use super::WorldError;
 use super::convert::to_rapier;
-use crate::robot::{JointKind, Pose, Robot};
+use crate::robot::{JointKind, Pose, Robot, RobotModel};
 
 /// One driven joint of the physical arm.
 #[derive(Clone, Debug)]
@@ -57,39 +57,8 @@ impl PhysicalArm {
     ) -> Result<Self, WorldError> {
         let model = robot.model();
         let config = &robot.config;
-        let base = model
-            .link_index(&config.base_link)
-            .ok_or_else(|| WorldError::Robot(format!("no base link '{}'", config.base_link)))?;
-        let above_base = model.chain_joints(model.root, base).unwrap_or_default();
-        if above_base
-            .iter()
-            .any(|&j| model.joints[j].kind.is_movable())
-        {
-            return Err(WorldError::Robot(format!(
-                "base_link '{}' sits below movable joints of the URDF root; mount the arm at its root or at a link rigidly attached to it",
-                config.base_link
-            )));
-        }
-        let zeros = vec![0.0; model.dofs.len()];
-        let poses = model
-            .link_poses(&zeros)
-            .map_err(|e| WorldError::Robot(e.to_string()))?;
-        let world_from_root = world_from_base * poses[base].inverse();
-
-        let options = UrdfLoaderOptions {
-            make_roots_fixed: true,
-            shift: to_rapier(&world_from_root),
-            rigid_body_blueprint: RigidBodyBuilder::dynamic().can_sleep(false),
-            // Rubber-like pads and links; no bounce off the arm.
-            collider_blueprint: ColliderBuilder::default()
-                .density(0.0)
-                .friction(1.0)
-                .restitution(0.0)
-                .restitution_combine_rule(CoefficientCombineRule::Min),
-            ..UrdfLoaderOptions::default()
-        };
-        // Mesh paths are absolute after validation, so the mesh directory is unused.
-        let urdf_robot = UrdfRobot::from_robot(&robot.urdf.description, options, Path::new(""));
+        let world_from_root = world_from_root(robot, world_from_base)?;
+        let urdf_robot = urdf_bodies(robot, &world_from_root);
         let link_ids: Vec<usize> = urdf_robot.links.iter().map(|l| l.urdf_link_index).collect();
         let joint_ids: Vec<usize> = urdf_robot
             .joints
@@ -115,97 +84,10 @@ impl PhysicalArm {
             .flat_map(|l| l.colliders.iter().map(|c| c.handle))
             .collect();
 
-        let motors = &config.motors;
-        let finger_names: Vec<&str> = config.finger_joints.iter().map(String::as_str).collect();
-        let mut drives = Vec::new();
-        let mut dof_drive = vec![None; model.dofs.len()];
-        for (h, &j) in handles.joints.iter().zip(&joint_ids) {
-            let joint = &model.joints[j];
-            if !joint.kind.is_movable() {
-                continue;
-            }
-            let Some(handle) = h.joint else {
-                return Err(WorldError::Robot(format!(
-                    "joint '{}' did not become a multibody joint",
-                    joint.name
-                )));
-            };
-            // A mimic follows its leader's role (a mimic finger is a finger).
-            let leader = joint.mimic.map(|m| m.leader).unwrap_or(j);
-            let is_finger = finger_names.contains(&model.joints[leader].name.as_str());
-            let (stiffness, damping) = if is_finger {
-                (motors.finger_stiffness, motors.finger_damping)
-            } else {
-                (motors.arm_stiffness, motors.arm_damping)
-            };
-            let effort = if joint.limits.effort > 0.0 {
-                joint.limits.effort
-            } else {
-                DEFAULT_EFFORT
-            };
-            let axis = match joint.kind {
-                JointKind::Prismatic => JointAxis::LinX,
-                _ => JointAxis::AngX,
-            };
-            if let Some(dof) = joint.dof {
-                dof_drive[dof] = Some(drives.len());
-            }
-            drives.push(Drive {
-                model_joint: j,
-                handle,
-                axis,
-                stiffness: stiffness as f32,
-                damping: damping as f32,
-                max_force: effort as f32,
-            });
-        }
-
-        let dof_of = |name: &str| -> Result<usize, WorldError> {
-            model
-                .joint_index(name)
-                .and_then(|j| model.joints[j].dof)
-                .ok_or_else(|| {
-                    WorldError::Robot(format!("joint '{name}' is not an independent joint"))
-                })
-        };
-        let arm_dofs = config
-            .arm_joints
-            .iter()
-            .map(|n| dof_of(n))
-            .collect::<Result<Vec<_>, _>>()?;
-        let finger_dofs = config
-            .finger_joints
-            .iter()
-            .map(|n| dof_of(n))
-            .collect::<Result<Vec<_>, _>>()?;
-
-        // Fingers: the colliders of each finger joint's subtree.
-        let finger_colliders = config
-            .finger_joints
-            .iter()
-            .map(|name| {
-                let j = model.joint_index(name).unwrap_or_default();
-                let mut subtree = vec![model.joints[j].child_link];
-                let mut i = 0;
-                while i < subtree.len() {
-                    let l = subtree[i];
-                    subtree.extend(
-                        model.links[l]
-                            .child_joints
-                            .iter()
-                            .map(|&c| model.joints[c].child_link),
-                    );
-                    i += 1;
-                }
-                handles
-                    .links
-                    .iter()
-                    .zip(&link_ids)
-                    .filter(|(_, l)| subtree.contains(l))
-                    .flat_map(|(h, _)| h.colliders.iter().map(|c| c.handle))
-                    .collect()
-            })
-            .collect();
+        let (drives, dof_drive) = drives(robot, &handles, &joint_ids)?;
+        let arm_dofs = independent_dofs(model, &config.arm_joints)?;
+        let finger_dofs = independent_dofs(model, &config.finger_joints)?;
+        let finger_colliders = finger_colliders(robot, &handles, &link_ids);
 
         let arm = Self {
             drives,
@@ -217,19 +99,27 @@ impl PhysicalArm {
             finger_dofs,
             ndofs: model.dofs.len(),
         };
-        let mut q = vec![0.0; arm.ndofs];
-        for (&dof, &v) in arm.arm_dofs.iter().zip(&config.home) {
+        arm.go_home(world, robot)?;
+        Ok(arm)
+    }
+
+    /// Sets joints and motor targets to `home` and the gripper open (multibody joints start at 0).
+    fn go_home(&self, world: &mut PhysicsWorld, robot: &Robot) -> Result<(), WorldError> {
+        let config = &robot.config;
+        let mut q = vec![0.0; self.ndofs];
+        for (&dof, &v) in self.arm_dofs.iter().zip(&config.home) {
             q[dof] = v;
         }
-        for (&dof, &v) in arm.finger_dofs.iter().zip(&config.gripper.open) {
+        for (&dof, &v) in self.finger_dofs.iter().zip(&config.gripper.open) {
             q[dof] = v;
         }
-        let values = model
+        let values = robot
+            .model()
             .joint_values(&q)
             .map_err(|e| WorldError::Robot(e.to_string()))?;
-        arm.teleport(world, &values);
-        arm.set_targets(world, &values);
-        Ok(arm)
+        self.teleport(world, &values);
+        self.set_targets(world, &values);
+        Ok(())
     }
 
     /// Writes joint values (one per model joint) straight into the multibody: only for set-up,
@@ -406,4 +296,153 @@ fn coord_index(axis: JointAxis) -> usize {
         JointAxis::AngY => 4,
         JointAxis::AngZ => 5,
     }
+}
+
+/// Where the URDF root goes for the base link to be at `world_from_base` (base fixed to root).
+fn world_from_root(robot: &Robot, world_from_base: &Pose) -> Result<Pose, WorldError> {
+    let model = robot.model();
+    let config = &robot.config;
+    let base = model
+        .link_index(&config.base_link)
+        .ok_or_else(|| WorldError::Robot(format!("no base link '{}'", config.base_link)))?;
+    let above_base = model.chain_joints(model.root, base).unwrap_or_default();
+    if above_base
+        .iter()
+        .any(|&j| model.joints[j].kind.is_movable())
+    {
+        return Err(WorldError::Robot(format!(
+            "base_link '{}' sits below movable joints of the URDF root; mount the arm at its root or at a link rigidly attached to it",
+            config.base_link
+        )));
+    }
+    let zeros = vec![0.0; model.dofs.len()];
+    let poses = model
+        .link_poses(&zeros)
+        .map_err(|e| WorldError::Robot(e.to_string()))?;
+    let world_from_root = world_from_base * poses[base].inverse();
+    Ok(world_from_root)
+}
+
+/// rapier3d-urdf's bodies for the robot: root fixed at `world_from_root`, arm contact settings.
+fn urdf_bodies(robot: &Robot, world_from_root: &Pose) -> UrdfRobot {
+    let options = UrdfLoaderOptions {
+        make_roots_fixed: true,
+        shift: to_rapier(world_from_root),
+        rigid_body_blueprint: RigidBodyBuilder::dynamic().can_sleep(false),
+        // Rubber-like pads and links; no bounce off the arm.
+        collider_blueprint: ColliderBuilder::default()
+            .density(0.0)
+            .friction(1.0)
+            .restitution(0.0)
+            .restitution_combine_rule(CoefficientCombineRule::Min),
+        ..UrdfLoaderOptions::default()
+    };
+    // Mesh paths are absolute after validation, so the mesh directory is unused.
+    UrdfRobot::from_robot(&robot.urdf.description, options, Path::new(""))
+}
+
+/// A motor per movable joint (its role's gains, its URDF effort) and each model dof's drive.
+fn drives(
+    robot: &Robot,
+    handles: &UrdfRobotHandles<Option<MultibodyJointHandle>>,
+    joint_ids: &[usize],
+) -> Result<(Vec<Drive>, Vec<Option<usize>>), WorldError> {
+    let model = robot.model();
+    let config = &robot.config;
+    let motors = &config.motors;
+    let finger_names: Vec<&str> = config.finger_joints.iter().map(String::as_str).collect();
+    let mut drives = Vec::new();
+    let mut dof_drive = vec![None; model.dofs.len()];
+    for (h, &j) in handles.joints.iter().zip(joint_ids) {
+        let joint = &model.joints[j];
+        if !joint.kind.is_movable() {
+            continue;
+        }
+        let Some(handle) = h.joint else {
+            return Err(WorldError::Robot(format!(
+                "joint '{}' did not become a multibody joint",
+                joint.name
+            )));
+        };
+        // A mimic follows its leader's role (a mimic finger is a finger).
+        let leader = joint.mimic.map(|m| m.leader).unwrap_or(j);
+        let is_finger = finger_names.contains(&model.joints[leader].name.as_str());
+        let (stiffness, damping) = if is_finger {
+            (motors.finger_stiffness, motors.finger_damping)
+        } else {
+            (motors.arm_stiffness, motors.arm_damping)
+        };
+        let effort = if joint.limits.effort > 0.0 {
+            joint.limits.effort
+        } else {
+            DEFAULT_EFFORT
+        };
+        let axis = match joint.kind {
+            JointKind::Prismatic => JointAxis::LinX,
+            _ => JointAxis::AngX,
+        };
+        if let Some(dof) = joint.dof {
+            dof_drive[dof] = Some(drives.len());
+        }
+        drives.push(Drive {
+            model_joint: j,
+            handle,
+            axis,
+            stiffness: stiffness as f32,
+            damping: damping as f32,
+            max_force: effort as f32,
+        });
+    }
+    Ok((drives, dof_drive))
+}
+
+/// The model dof of each named joint, which must be an independent (movable, not mimic) joint.
+fn independent_dofs(model: &RobotModel, names: &[String]) -> Result<Vec<usize>, WorldError> {
+    let dof_of = |name: &str| -> Result<usize, WorldError> {
+        model
+            .joint_index(name)
+            .and_then(|j| model.joints[j].dof)
+            .ok_or_else(|| WorldError::Robot(format!("joint '{name}' is not an independent joint")))
+    };
+    names
+        .iter()
+        .map(|n| dof_of(n))
+        .collect::<Result<Vec<_>, _>>()
+}
+
+/// For each finger joint, the colliders of its subtree: what touches an object when it grips.
+fn finger_colliders(
+    robot: &Robot,
+    handles: &UrdfRobotHandles<Option<MultibodyJointHandle>>,
+    link_ids: &[usize],
+) -> Vec<Vec<ColliderHandle>> {
+    let model = robot.model();
+    // Fingers: the colliders of each finger joint's subtree.
+    robot
+        .config
+        .finger_joints
+        .iter()
+        .map(|name| {
+            let j = model.joint_index(name).unwrap_or_default();
+            let mut subtree = vec![model.joints[j].child_link];
+            let mut i = 0;
+            while i < subtree.len() {
+                let l = subtree[i];
+                subtree.extend(
+                    model.links[l]
+                        .child_joints
+                        .iter()
+                        .map(|&c| model.joints[c].child_link),
+                );
+                i += 1;
+            }
+            handles
+                .links
+                .iter()
+                .zip(link_ids)
+                .filter(|(_, l)| subtree.contains(l))
+                .flat_map(|(h, _)| h.colliders.iter().map(|c| c.handle))
+                .collect()
+        })
+        .collect()
 }

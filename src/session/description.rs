@@ -325,3 +325,103 @@ impl V1<'_> {
         toml::from_str(self.text(key)?).map_err(|e| Self::invalid(key, e))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn description() -> SessionDescription {
+        let robot = crate::robot::Robot::default_arm().unwrap();
+        SessionDescription {
+            version: VERSION,
+            session: "demo".into(),
+            control_hz: 100.0,
+            tail: 0.5,
+            anchor: Some([0.4, -0.1]),
+            scene: SceneConfig::default(),
+            robot: RobotDescription {
+                name: robot.model().name.clone(),
+                urdf_origin: robot.urdf.origin.clone(),
+                config: robot.config.clone(),
+            },
+            input: InputDescription::Glove(GloveDescription {
+                source: GloveSource::Synthetic,
+                scenario: Some(Scenario::default_scenario().unwrap()),
+                profile: "imu6".into(),
+                estimator: EstimatorKind::Full,
+                noise_seed: 7,
+                noise: true,
+                rest: 3.0,
+                mapping: MappingConfig {
+                    translation_scale: 0.1 + 0.2, // not exactly representable: must round-trip
+                    ..MappingConfig::default()
+                },
+                format: None,
+            }),
+            notes: [("command_line".to_string(), "glovetwin demo".to_string())].into(),
+        }
+    }
+
+    fn json(d: &SessionDescription) -> String {
+        serde_json::to_string(d).unwrap()
+    }
+
+    #[test]
+    fn the_metadata_round_trips_exactly() {
+        let d = description();
+        let m = d.to_metadata();
+        assert_eq!(m.entries.get("version").map(String::as_str), Some("2"));
+        let back = SessionDescription::from_metadata(&m.entries).unwrap();
+        assert_eq!(json(&back), json(&d));
+        let InputDescription::Glove(g) = &back.input else {
+            panic!("{:?}", back.input)
+        };
+        assert_eq!(
+            g.mapping.translation_scale.to_bits(),
+            (0.1f64 + 0.2).to_bits()
+        );
+    }
+
+    #[test]
+    fn a_newer_layout_or_a_missing_entry_is_a_clear_error() {
+        let mut m = description().to_metadata();
+        m.set("version", "3");
+        let e = SessionDescription::from_metadata(&m.entries).unwrap_err();
+        assert!(matches!(e, DescriptionError::Version(3)), "{e}");
+        m.set("version", "two");
+        assert!(SessionDescription::from_metadata(&m.entries).is_err());
+        // No version: the old layout, which needs its own entries.
+        let e = SessionDescription::from_metadata(&BTreeMap::new()).unwrap_err();
+        assert!(
+            e.to_string().contains("not a glovetwin session recording"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn params_patch_typed_fields_and_refuse_what_does_not_fit() {
+        let d = description();
+        let params = [
+            ("scene.ball.friction".to_string(), "0.3".to_string()),
+            ("mapping.translation_scale".to_string(), "1.5".to_string()),
+            ("rest".to_string(), "2".to_string()),
+            ("control_hz".to_string(), "50".to_string()),
+        ];
+        let p = d.with_params(&params).unwrap();
+        assert_eq!(p.scene.ball.friction, 0.3);
+        assert_eq!(p.control_hz, 50.0);
+        let InputDescription::Glove(g) = &p.input else {
+            panic!()
+        };
+        assert_eq!((g.mapping.translation_scale, g.rest), (1.5, 2.0));
+        for bad in [
+            ("scene.ball.friction", "slippery"),
+            ("scene.ball.colour", "red"),
+            ("warp", "9"),
+            ("mapping.", "1"),
+        ] {
+            let params = [(bad.0.to_string(), bad.1.to_string())];
+            assert!(d.with_params(&params).is_err(), "{bad:?} accepted");
+        }
+    }
+}

@@ -487,3 +487,78 @@ impl Ticks {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::{GripperCommand, IkWeights};
+    use crate::session::description::InputDescription;
+    use crate::session::input::InputReport;
+
+    /// An input of the test's own: the home pose for one second, gripper open.
+    struct Hold {
+        target: Pose,
+        commands: usize,
+    }
+
+    impl Input for Hold {
+        fn describe(&self) -> InputDescription {
+            InputDescription::Direct {
+                scenario: crate::scenario::Scenario::default_scenario().unwrap(),
+            }
+        }
+        fn label(&self) -> String {
+            "hold".into()
+        }
+        fn end(&self, _tail: f64) -> Option<f64> {
+            Some(1.0)
+        }
+        fn command(&mut self, _t: f64, _out: &mut Outputs) -> Command {
+            self.commands += 1;
+            Command {
+                base_from_tool: self.target,
+                gripper: GripperCommand::Open,
+                weights: IkWeights::FULL,
+            }
+        }
+        fn report(&self) -> InputReport {
+            InputReport::default()
+        }
+    }
+
+    #[test]
+    fn any_input_drives_the_pipeline_at_the_control_rate() {
+        let robot = Robot::default_arm().unwrap();
+        let home = robot.config.home.clone();
+        let options = SessionOptions::default();
+        let session = Session::new(robot, &options).unwrap();
+        let mut input = Hold {
+            target: session.start().base_from_home_tool,
+            commands: 0,
+        };
+        let report = session.run(&mut input).unwrap();
+        assert_eq!(input.commands, 100);
+        assert_eq!(report.control_ticks, 100);
+        assert_eq!(report.physics_steps, 500);
+        assert_eq!(report.scenario, "hold");
+        assert!(report.world_sane && !report.grasp.success);
+        assert_eq!(report.ik_unreachable_ticks, 0);
+        // Held at home: the joints stay where they started (the motors sag ~2 mrad under
+        // gravity).
+        for (q, h) in report.final_arm_q.iter().zip(&home) {
+            assert!((q - h).abs() < 1e-2, "{q} vs {h}");
+        }
+    }
+
+    #[test]
+    fn a_control_rate_above_the_physics_rate_is_refused() {
+        let options = SessionOptions {
+            control_hz: 1000.0,
+            ..SessionOptions::default()
+        };
+        let e = Session::new(Robot::default_arm().unwrap(), &options)
+            .err()
+            .map(|e| e.to_string());
+        assert!(e.is_some_and(|e| e.contains("control rate")));
+    }
+}

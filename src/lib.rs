@@ -4,6 +4,7 @@
 //! only modules above it in this list:
 //!
 //! - [`geometry`] — the [`geometry::Pose`] every stage shares and how frames are named;
+//!   [`files`] — outputs that never overwrite an input and are complete or absent;
 //! - [`glove`] — what a glove's sensors read: raw counts and SI samples, sensor profiles,
 //!   logged streams (CSV), the synthetic glove with its sensor models;
 //! - [`serial`] — a glove on a serial port: bounded line framing, the `seed` (2010) and
@@ -29,6 +30,7 @@
 //! is `world_from_tool`. The world is Z-up with the floor at z = 0, as URDF is.
 
 pub mod estimate;
+pub mod files;
 pub mod geometry;
 pub mod glove;
 pub mod record;

@@ -557,3 +557,106 @@ fn eval_says_when_tracking_was_not_measured_instead_of_printing_zero() {
     let v: serde_json::Value = serde_json::from_str(&text(&o).0).unwrap_or_else(|e| panic!("{e}"));
     assert!(v["sessions"][0]["tracking_rms"].is_null(), "{v}");
 }
+
+#[test]
+fn no_command_writes_over_its_input() {
+    let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
+    let fixture =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/recordings/quick-grasp.mcap");
+    let rec = dir.path().join("s.mcap");
+    std::fs::copy(&fixture, &rec).unwrap_or_else(|e| panic!("{e}"));
+    // Damaged in the middle: what recover cannot read must not be lost by writing over it.
+    let mut bytes = std::fs::read(&rec).unwrap_or_else(|e| panic!("{e}"));
+    let mid = bytes.len() / 2;
+    bytes[mid..mid + 64].fill(0xAA);
+    std::fs::write(&rec, &bytes).unwrap_or_else(|e| panic!("{e}"));
+    let link = dir.path().join("link.mcap");
+    std::os::unix::fs::symlink(&rec, &link).unwrap_or_else(|e| panic!("{e}"));
+    let r = rec.to_string_lossy().into_owned();
+    for out in [&rec, &link] {
+        let o = glovetwin(&["recover", &r, &out.to_string_lossy()]);
+        let (_, err) = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains("refusing to write over it"), "{err}");
+        assert_eq!(
+            std::fs::read(&rec).unwrap_or_default(),
+            bytes,
+            "the input changed"
+        );
+    }
+    let o = glovetwin(&[
+        "replay",
+        &fixture.to_string_lossy(),
+        "--resim",
+        "--out",
+        &fixture.to_string_lossy(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{:?}", text(&o));
+    let o = glovetwin(&["replay", &r, "--images-into", &link.to_string_lossy()]);
+    assert_eq!(o.status.code(), Some(2), "{:?}", text(&o));
+    assert_eq!(
+        std::fs::read(&rec).unwrap_or_default(),
+        bytes,
+        "the input changed"
+    );
+    // A raw glove log is not replaced by its poses.
+    let raw = dir.path().join("raw.csv");
+    let fixture_raw = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/seed2010/seed2010-reach-turn-grasp.raw.csv");
+    std::fs::copy(&fixture_raw, &raw).unwrap_or_else(|e| panic!("{e}"));
+    let before = std::fs::read(&raw).unwrap_or_default();
+    let raw_s = raw.to_string_lossy().into_owned();
+    for flags in [
+        vec!["--out", raw_s.as_str()],
+        vec!["--estimator", "seed", "--serial-out", raw_s.as_str()],
+    ] {
+        let mut args = vec!["glove", "estimate", raw_s.as_str()];
+        args.extend(flags);
+        let o = glovetwin(&args);
+        assert_eq!(o.status.code(), Some(2), "{:?}", text(&o));
+        assert_eq!(
+            std::fs::read(&raw).unwrap_or_default(),
+            before,
+            "the raw log changed"
+        );
+    }
+    // Outputs elsewhere still work, written whole with nothing left beside them.
+    let poses = dir.path().join("poses.csv");
+    let o = glovetwin(&[
+        "glove",
+        "estimate",
+        &raw_s,
+        "--out",
+        &poses.to_string_lossy(),
+    ]);
+    assert!(o.status.success(), "{:?}", text(&o));
+    assert!(
+        std::fs::read_to_string(&poses)
+            .unwrap_or_default()
+            .lines()
+            .count()
+            > 100
+    );
+    let debris = std::fs::read_dir(dir.path())
+        .unwrap_or_else(|e| panic!("{e}"))
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".partial"))
+        .count();
+    assert_eq!(debris, 0);
+}
+
+#[test]
+fn a_recording_that_was_asked_for_and_failed_is_an_error() {
+    let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
+    // A directory where the file should go: it cannot be created.
+    let target = dir.path().join("taken.mcap");
+    std::fs::create_dir(&target).unwrap_or_else(|e| panic!("{e}"));
+    let o = glovetwin(&["demo", "--direct", "--record", &target.to_string_lossy()]);
+    let (out, err) = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{out}\n{err}");
+    assert!(
+        out.contains("grasp success"),
+        "the outcome is still printed: {out}"
+    );
+    assert!(err.contains("recording failed"), "{err}");
+}

@@ -115,18 +115,18 @@ fn default_recording_path(kind: &str) -> PathBuf {
     dir.join(format!("{stamp}-{kind}.mcap"))
 }
 
-/// A session's outcome on standard output, as JSON or through `text`; a recording that failed
-/// is a warning (the session itself ran).
+/// A session's outcome on standard output, as JSON or through `text`; then a recording that
+/// was asked for and failed is an error (the outcome is printed first: the session ran).
 pub fn print_outcome(report: &SessionReport, json: bool, text: fn(&SessionReport)) -> Result<()> {
-    if let Some(e) = &report.recording_error {
-        eprintln!("warning: recording failed: {e}");
-    }
     if json {
         println!("{}", serde_json::to_string_pretty(report)?);
     } else {
         text(report);
     }
-    Ok(())
+    match &report.recording_error {
+        Some(e) => bail!("the session ran, but its recording failed: {e}"),
+        None => Ok(()),
+    }
 }
 
 /// The command line as typed, for a recording's metadata.

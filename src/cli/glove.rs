@@ -7,6 +7,7 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
 
 use glovetwin::estimate::EstimatorKind;
+use glovetwin::files;
 use glovetwin::glove::read_raw_stream;
 use glovetwin::session::accuracy::{self, Mode};
 use glovetwin::session::stream_estimate;
@@ -125,14 +126,16 @@ fn estimate(args: EstimateArgs) -> Result<()> {
     if args.serial_out.is_some() && args.estimator != EstimatorKind::Seed {
         bail!("--serial-out needs --estimator seed");
     }
+    let inputs: Vec<&std::path::Path> = std::iter::once(args.file.as_path())
+        .chain(args.truth.as_deref())
+        .collect();
+    for out in [&args.out, &args.serial_out].into_iter().flatten() {
+        files::ensure_not_input(out, &inputs)?;
+    }
     let rows =
         stream_estimate::estimate_stream(&stream.samples, &profile, args.estimator, args.mode);
     match &args.out {
-        Some(path) => {
-            let f = std::fs::File::create(path)
-                .with_context(|| format!("cannot write {}", path.display()))?;
-            stream_estimate::write_poses(std::io::BufWriter::new(f), &rows)?;
-        }
+        Some(path) => files::write_atomic(path, |w| stream_estimate::write_poses(w, &rows))?,
         None if args.truth.is_none() => {
             stream_estimate::write_poses(std::io::stdout().lock(), &rows)?
         }
@@ -140,7 +143,7 @@ fn estimate(args: EstimateArgs) -> Result<()> {
     }
     if let Some(path) = &args.serial_out {
         let text: String = rows.iter().filter_map(|r| r.serial.clone()).collect();
-        std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
+        files::write_atomic(path, |w| w.write_all(text.as_bytes()))?;
     }
     if let Some(path) = &args.truth {
         let f =

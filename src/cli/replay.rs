@@ -43,6 +43,10 @@ pub struct ReplayArgs {
 
 /// Replays, re-simulates or renders; a re-run that differs from the recording exits 1.
 pub fn run(args: ReplayArgs) -> Result<ExitCode> {
+    // Outputs first: nothing is read (or computed) for an output that would destroy the input.
+    for out in [&args.images_into, &args.out].into_iter().flatten() {
+        glovetwin::files::ensure_not_input(out, &[&args.file])?;
+    }
     let rec = record::read(&args.file)?;
     if let Some(why) = &rec.truncated {
         eprintln!(

@@ -69,4 +69,8 @@ pub enum RecordError {
         /// The encoder's error, the unknown topic's name, or why the server could not bind.
         message: String,
     },
+    /// An output that would overwrite an input, or a whole-file output that could not be
+    /// put in place.
+    #[error(transparent)]
+    File(#[from] crate::files::FileError),
 }

@@ -185,7 +185,11 @@ pub fn read_bytes(bytes: &[u8], path: &str) -> Result<Recording, RecordError> {
 
 /// Reads a damaged or truncated recording and writes everything that could be read to `out`
 /// as a well-formed, indexed file. Returns what was recovered.
+///
+/// `out` may not be `input` (nor a link to it): what could not be read would be lost. It is
+/// written beside its place and renamed when complete.
 pub fn recover(input: &Path, out: &Path) -> Result<Recording, RecordError> {
+    crate::files::ensure_not_input(out, &[input])?;
     let rec = read(input)?;
     let mut metadata = SessionMetadata {
         entries: rec.session(),
@@ -200,7 +204,9 @@ pub fn recover(input: &Path, out: &Path) -> Result<Recording, RecordError> {
 }
 
 /// Writes `rec` to `out` with every message as it was plus `images` (session time, PNG) on
-/// `/camera/image`, in time order. Images already in `rec` are replaced.
+/// `/camera/image`, in time order. Images already in `rec` are replaced. `out` is written
+/// beside its place and renamed when complete, so it may be the recording `rec` was read
+/// from (a session adding frames to its own recording).
 pub fn rewrite_with_images(
     rec: &Recording,
     out: &Path,
@@ -218,7 +224,8 @@ fn rewrite(
     metadata: &SessionMetadata,
     images: &[(f64, Vec<u8>)],
 ) -> Result<(), RecordError> {
-    let mut writer = Recorder::create(out, metadata, &rec.attachments)?;
+    let tmp = crate::files::temporary_beside(out)?;
+    let mut writer = Recorder::create(tmp.path(), metadata, &rec.attachments)?;
     let mut images = images.iter().peekable();
     for (topic, log_time, data) in &rec.messages {
         if topic == super::topics::CAMERA_IMAGE {
@@ -237,5 +244,6 @@ fn rewrite(
     for (t, png) in images {
         writer.image(*t, "camera", png.clone())?;
     }
-    writer.finish()
+    writer.finish()?;
+    Ok(crate::files::rename_into_place(tmp, out)?)
 }

@@ -47,6 +47,9 @@ pub enum ReplayError {
     /// Its scene does not build.
     #[error(transparent)]
     World(#[from] crate::world::WorldError),
+    /// The re-run would be recorded over its own input.
+    #[error(transparent)]
+    File(#[from] crate::files::FileError),
 }
 
 /// What `info` says of a recording.
@@ -288,6 +291,9 @@ pub fn resim(
     params: &[(String, String)],
     out: Option<&Path>,
 ) -> Result<ResimOutcome, ReplayError> {
+    if let Some(out) = out {
+        crate::files::ensure_not_input(out, &[Path::new(&rec.path)])?;
+    }
     let Rebuilt {
         robot,
         mut options,

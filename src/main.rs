@@ -6,6 +6,7 @@ mod cli;
 use clap::Parser;
 
 fn main() -> std::process::ExitCode {
+    cli::quiet_broken_pipes();
     let args = cli::Cli::parse();
     cli::init_logging(&args.log);
     cli::finish(cli::dispatch(args.command))

@@ -660,3 +660,90 @@ fn a_recording_that_was_asked_for_and_failed_is_an_error() {
     );
     assert!(err.contains("recording failed"), "{err}");
 }
+
+#[test]
+fn out_of_range_numbers_are_refused_with_their_name() {
+    for (args, needle) in [
+        (
+            vec!["demo", "--direct", "--no-record", "--pace", "1e-300"],
+            "pace",
+        ),
+        (vec!["demo", "--no-record", "--scale", "-1"], "--scale"),
+        (
+            vec!["demo", "--direct", "--no-record", "--control-hz", "-5"],
+            "control rate",
+        ),
+        (
+            vec!["glove", "emulate", "--pty", "--delay", "1e300"],
+            "--delay",
+        ),
+        (vec!["glove", "emulate", "--pty", "--rest", "-1"], "--rest"),
+        (
+            vec![
+                "replay",
+                "tests/fixtures/recordings/quick-grasp.mcap",
+                "--frames",
+                "/tmp/x",
+                "--fps",
+                "-5",
+            ],
+            "fps",
+        ),
+        (
+            vec!["teleop", "--port", "/dev/null", "--duration", "-1"],
+            "--duration",
+        ),
+    ] {
+        let o = glovetwin(&args);
+        let (_, err) = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(
+            !err.contains("panicked") && !err.contains("unexpected argument"),
+            "{args:?}: {err}"
+        );
+    }
+    // A scene whose physics rate is zero says so, not that the control rate is wrong.
+    let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
+    let scene = dir.path().join("scene.toml");
+    std::fs::write(&scene, "physics_hz = 0.0\n").unwrap_or_else(|e| panic!("{e}"));
+    let o = glovetwin(&[
+        "demo",
+        "--direct",
+        "--no-record",
+        "--scene",
+        &scene.to_string_lossy(),
+    ]);
+    let (_, err) = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("physics_hz") && !err.contains("control rate"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_closed_standard_output_ends_quietly() {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_glovetwin"))
+        .args([
+            "info",
+            "tests/fixtures/recordings/quick-grasp.mcap",
+            "--json",
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("{e}"));
+    // The reader goes away before glovetwin writes a byte.
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap_or_else(|e| panic!("{e}"));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    use std::os::unix::process::ExitStatusExt;
+    assert!(
+        o.status.success() || o.status.signal() == Some(libc::SIGPIPE),
+        "{:?} {err}",
+        o.status
+    );
+}

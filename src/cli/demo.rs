@@ -37,7 +37,7 @@ pub struct DemoArgs {
     #[arg(long)]
     no_close: bool,
     /// Control-loop rate (Hz).
-    #[arg(long, default_value_t = 100.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 100.0)]
     control_hz: f64,
     /// Drive the arm straight from the scenario's tool targets, without the glove.
     #[arg(long)]
@@ -55,7 +55,7 @@ pub struct DemoArgs {
     #[arg(long)]
     no_noise: bool,
     /// Translation scale of the teleop mapping (tool displacement per hand displacement).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1.0)]
     scale: f64,
     /// Print the outcome as JSON.
     #[arg(long)]
@@ -68,7 +68,7 @@ pub struct DemoArgs {
     #[arg(long)]
     no_record: bool,
     /// Run paced against the wall clock (1 = real time), as a live session would.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pace: Option<f64>,
     /// Add the rendered frames (at --fps, --size) to the session's recording on /camera/image.
     #[arg(long, conflicts_with = "no_record")]

@@ -20,6 +20,12 @@ use glovetwin::world::SceneConfig;
 use super::common::{self, named};
 use super::teleop::profile_for;
 
+/// Longest rest before the motion (s): the synthetic glove generates every sample up front
+/// (at 200 Hz, an hour is 720 000 samples, ~100 MB).
+const MAX_REST_S: f64 = 3600.0;
+/// Longest wait before sending (s).
+const MAX_DELAY_S: f64 = 3600.0;
+
 /// `glovetwin glove emulate` options.
 #[derive(Args)]
 pub struct EmulateArgs {
@@ -54,10 +60,10 @@ pub struct EmulateArgs {
     #[arg(long, default_value = "firmware", value_parser = named::<SeedSource>(SeedSource::NAMES))]
     seed_source: SeedSource,
     /// Seconds of rest before the motion (calibration).
-    #[arg(long, default_value_t = 3.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 3.0)]
     rest: f64,
     /// Wait this long after the port is ready before sending (s), so a receiver can open it.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
     delay: f64,
 }
 
@@ -70,8 +76,17 @@ pub fn run(args: EmulateArgs) -> Result<ExitCode> {
     if baud == 0 {
         bail!("--baud must be positive");
     }
-    if !(args.rest.is_finite() && args.rest >= 0.0) {
-        bail!("--rest must be a non-negative number of seconds");
+    if !(args.rest.is_finite() && (0.0..=MAX_REST_S).contains(&args.rest)) {
+        bail!(
+            "--rest must be between 0 and {MAX_REST_S} s, not {}",
+            args.rest
+        );
+    }
+    if !(args.delay.is_finite() && (0.0..=MAX_DELAY_S).contains(&args.delay)) {
+        bail!(
+            "--delay must be between 0 and {MAX_DELAY_S} s, not {}",
+            args.delay
+        );
     }
     let mut glove = GloveSettings::new(profile, EstimatorKind::Full, args.seed);
     glove.noise = !args.no_noise;
@@ -88,9 +103,7 @@ pub fn run(args: EmulateArgs) -> Result<ExitCode> {
         lines.len(),
         lines.last().map_or(0.0, |l| l.t)
     );
-    if args.delay > 0.0 && args.delay.is_finite() {
-        std::thread::sleep(Duration::from_secs_f64(args.delay));
-    }
+    std::thread::sleep(Duration::from_secs_f64(args.delay));
     let report = emulate::play(&lines, &mut port, baud, Instant::now(), &|| {
         stop.load(Ordering::Relaxed)
     });

@@ -74,6 +74,18 @@ pub fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
     }
 }
 
+/// A closed standard output (`glovetwin info F --json | head -c 10`) ends the process quietly,
+/// as it does any Unix tool, instead of a panic in `println!`: Rust ignores SIGPIPE by
+/// default, which turns the reader's choice into an error on every later write.
+pub fn quiet_broken_pipes() {
+    #[cfg(unix)]
+    // SAFETY: called first thing in `main`, before any thread starts; SIG_DFL is the
+    // platform's default action, which every other tool in a pipeline runs with.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 /// Logs to standard error, filtered by `RUST_LOG` or `--log`.
 pub fn init_logging(filter: &str) {
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()

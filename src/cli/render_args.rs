@@ -25,7 +25,7 @@ pub struct RenderArgs {
     #[arg(long, default_value_t = 12)]
     pub sheet_frames: usize,
     /// Frames per second of session time.
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 30.0)]
     pub fps: f64,
     /// Image size, WIDTHxHEIGHT.
     #[arg(long, default_value = "1280x720", value_parser = parse_size)]
@@ -40,13 +40,13 @@ pub struct RenderArgs {
     #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
     pub look_at: Option<[f64; 3]>,
     /// Vertical field of view (degrees).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub fov: Option<f64>,
     /// Start of the rendered span (s of session time).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub from: Option<f64>,
     /// End of the rendered span (s).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub to: Option<f64>,
     /// Overlays: target (end-effector target), hand (hand pose in the arm's space), trail
     /// (the ball's path); comma-separated.

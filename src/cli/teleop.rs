@@ -40,7 +40,7 @@ pub struct TeleopArgs {
     #[arg(long, default_value = "full", value_parser = named::<EstimatorKind>(EstimatorKind::NAMES))]
     estimator: EstimatorKind,
     /// Tool metres per hand metre.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1.0)]
     scale: f64,
     /// Flex counts with the hand open, per channel, comma-separated (the stored values;
     /// default: the profile's).
@@ -56,13 +56,13 @@ pub struct TeleopArgs {
           conflicts_with_all = ["grip_open", "grip_closed"])]
     calibrate_grip: Option<f64>,
     /// End after this many seconds (default: run until Ctrl-C).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
     /// No glove sample for this long (s): the arm holds where it is.
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.5)]
     stale_after: f64,
     /// Fastest the tool target may move (m/s).
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.5)]
     max_tool_speed: f64,
     #[command(flatten)]
     robot: RobotArgs,

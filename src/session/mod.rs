@@ -38,6 +38,6 @@ pub mod synthetic_glove;
 pub use description::SessionDescription;
 pub use input::{Command, GloveSettings, Input, SessionInput, SessionStart};
 pub use live_glove::{LiveSettings, LiveStatus, LiveTiming, StatusSink};
-pub use pipeline::{Session, SessionOptions, run};
+pub use pipeline::{Session, SessionError, SessionOptions, run};
 pub use report::{GloveReport, SessionReport};
 pub use synthetic_glove::glove_session;

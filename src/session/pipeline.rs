@@ -79,7 +79,46 @@ impl Default for SessionOptions {
     }
 }
 
+/// Why a session cannot run.
+#[derive(Debug, thiserror::Error)]
+pub enum SessionError {
+    /// The scene or the robot cannot be built into a world.
+    #[error(transparent)]
+    World(#[from] WorldError),
+    /// A session option out of its range; the text names it and the range.
+    #[error("{0}")]
+    Option(String),
+}
+
+/// Pace factors a session accepts: from a thousandth of real time to a million times it.
+pub const PACE_RANGE: std::ops::RangeInclusive<f64> = 1e-3..=1e6;
+
 impl SessionOptions {
+    /// Checks the numbers that become loop bounds and sleeps: pace, duration, tail.
+    pub fn validate(&self) -> Result<(), SessionError> {
+        let bad = |m: String| Err(SessionError::Option(m));
+        if let Some(p) = self.pace
+            && !PACE_RANGE.contains(&p)
+        {
+            return bad(format!(
+                "pace {p} must be between {} and {} (1 = real time)",
+                PACE_RANGE.start(),
+                PACE_RANGE.end()
+            ));
+        }
+        if let Some(d) = self.duration
+            && !(d.is_finite() && d > 0.0)
+        {
+            return bad(format!(
+                "duration {d} s must be a positive number of seconds"
+            ));
+        }
+        if !self.tail.is_finite() {
+            return bad(format!("tail {} s must be finite", self.tail));
+        }
+        Ok(())
+    }
+
     /// Adds a note to the recording's description.
     pub fn note(&mut self, key: &str, value: impl Into<String>) -> &mut Self {
         self.notes.insert(key.to_string(), value.into());
@@ -92,7 +131,7 @@ pub fn run(
     robot: Robot,
     options: &SessionOptions,
     input: SessionInput,
-) -> Result<SessionReport, WorldError> {
+) -> Result<SessionReport, SessionError> {
     let session = Session::new(robot, options)?;
     let mut input = input.open(&session.start());
     session.run(input.as_mut())
@@ -115,10 +154,13 @@ pub struct Session<'a> {
 
 impl<'a> Session<'a> {
     /// Builds the world for `robot` in the options' scene.
-    pub fn new(robot: Robot, options: &'a SessionOptions) -> Result<Self, WorldError> {
+    pub fn new(robot: Robot, options: &'a SessionOptions) -> Result<Self, SessionError> {
         let wall = Instant::now();
+        // The scene first: a bad physics rate is said as such, not as a bad control rate.
+        options.scene.validate()?;
+        options.validate()?;
         if !(1.0..=options.scene.physics_hz).contains(&options.control_hz) {
-            return Err(WorldError::Scene(format!(
+            return Err(SessionError::Option(format!(
                 "control rate {} Hz must be between 1 Hz and the physics rate",
                 options.control_hz
             )));
@@ -178,7 +220,7 @@ impl<'a> Session<'a> {
     }
 
     /// Runs the session to its end (or until stopped) and reports its outcome.
-    pub fn run(mut self, input: &mut dyn Input) -> Result<SessionReport, WorldError> {
+    pub fn run(mut self, input: &mut dyn Input) -> Result<SessionReport, SessionError> {
         let options = self.options;
         let mut out = Outputs::open(
             options.record.as_deref(),

@@ -47,6 +47,9 @@ pub enum ReplayError {
     /// Its scene does not build.
     #[error(transparent)]
     World(#[from] crate::world::WorldError),
+    /// Its session options are out of range.
+    #[error(transparent)]
+    Session(#[from] super::pipeline::SessionError),
     /// The re-run would be recorded over its own input.
     #[error(transparent)]
     File(#[from] crate::files::FileError),

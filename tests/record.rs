@@ -552,3 +552,69 @@ fn resim_takes_parameter_overrides() {
     let unknown = [("warp".to_string(), "9".to_string())];
     assert!(replay::resim(&rec, None, &unknown, None).is_err());
 }
+
+/// (start, end) of the top-level records with `opcode`, up to the data-end record.
+fn top_level(bytes: &[u8], opcode: u8) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    let mut pos = 8;
+    while pos + 9 <= bytes.len() {
+        let len = u64::from_le_bytes(bytes[pos + 1..pos + 9].try_into().unwrap_or([0; 8]));
+        let end = pos + 9 + len as usize;
+        if bytes[pos] == opcode {
+            out.push((pos, end));
+        }
+        if bytes[pos] == 0x0f {
+            break;
+        }
+        pos = end;
+    }
+    out
+}
+
+#[test]
+fn single_bit_flips_never_abort_a_reader() {
+    // One flipped bit in a chunk's declared size used to abort every recording command with
+    // a multi-exabyte allocation inside the MCAP reader; now the file reads up to the damage.
+    let bytes = std::fs::read(manifest().join("tests/fixtures/recordings/quick-grasp.mcap"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    let chunks = top_level(&bytes, 0x06);
+    // Every flip is read without aborting. In the chunks (the data), nearly all are noticed —
+    // a bad chunk CRC, a bad length, a broken record — not taken as data; flips in the summary
+    // after them change nothing that is read.
+    let (mut noticed, mut in_chunks) = (0, 0);
+    for k in 0..400 {
+        let at = 8 + (bytes.len() - 8) * k / 400;
+        for bit in [6u8, 7] {
+            let mut flipped = bytes.clone();
+            flipped[at] ^= 1 << bit;
+            let read = record::read_bytes(&flipped, "flipped.mcap");
+            if !chunks
+                .iter()
+                .any(|&(start, end)| (start..end).contains(&at))
+            {
+                continue;
+            }
+            in_chunks += 1;
+            if !matches!(read, Ok(rec) if rec.truncated.is_none()) {
+                noticed += 1;
+            }
+        }
+    }
+    assert!(in_chunks > 200, "{in_chunks}");
+    assert!(
+        noticed * 100 >= in_chunks * 95,
+        "only {noticed} of {in_chunks} flips in chunks noticed"
+    );
+    // A chunk that claims 6.9 EB uncompressed: a clear reason, the chunks before it kept.
+    let whole = record::read_bytes(&bytes, "whole.mcap")
+        .unwrap_or_else(|e| panic!("{e}"))
+        .messages
+        .len();
+    let at = chunks[chunks.len() / 2].0;
+    let mut bomb = bytes.clone();
+    bomb[at + 25..at + 33].copy_from_slice(&6_876_556_179_756_643_192u64.to_le_bytes());
+    let rec = record::read_bytes(&bomb, "bomb.mcap").unwrap_or_else(|e| panic!("{e}"));
+    let why = rec.truncated.clone().unwrap_or_default();
+    assert!(why.contains("limit"), "{why}");
+    assert!(!rec.messages.is_empty() && rec.messages.len() < whole);
+}

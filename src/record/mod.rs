@@ -8,6 +8,7 @@
 //! at most that second: [`read`] reads a truncated file up to its last complete chunk, and
 //! [`recover`] rewrites it as a well-formed file.
 
+pub mod bounds;
 pub mod foxglove;
 mod messages;
 mod read;

@@ -80,6 +80,50 @@ impl Recording {
     }
 }
 
+/// The records of a file, chunks unpacked, through the `mcap` crate's sans-IO reader with
+/// every record bounded by [`super::bounds::MAX_CHUNK_BYTES`] and chunk CRCs checked (its
+/// `ChunkFlattener` sets no record limit: a corrupt length inside a chunk asked for exabytes).
+struct Records<'a> {
+    buf: &'a [u8],
+    reader: mcap::sans_io::LinearReader,
+}
+
+impl<'a> Records<'a> {
+    fn new(buf: &'a [u8]) -> Self {
+        let options = mcap::sans_io::LinearReaderOptions::default()
+            .with_skip_end_magic(true)
+            .with_validate_chunk_crcs(true)
+            .with_record_length_limit(super::bounds::MAX_CHUNK_BYTES as usize);
+        Self {
+            buf,
+            reader: mcap::sans_io::LinearReader::new_with_options(options),
+        }
+    }
+}
+
+impl Iterator for Records<'_> {
+    type Item = mcap::McapResult<mcap::records::Record<'static>>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        use mcap::sans_io::LinearReadEvent;
+        while let Some(event) = self.reader.next_event() {
+            match event {
+                Ok(LinearReadEvent::ReadRequest(need)) => {
+                    let len = need.min(self.buf.len());
+                    self.reader.insert(len).copy_from_slice(&self.buf[..len]);
+                    self.reader.notify_read(len);
+                    self.buf = &self.buf[len..];
+                }
+                Ok(LinearReadEvent::Record { data, opcode }) => {
+                    return Some(mcap::parse_record(opcode, data).map(|r| r.into_owned()));
+                }
+                Err(e) => return Some(Err(e)),
+            }
+        }
+        None
+    }
+}
+
 /// Reads a recording file.
 pub fn read(path: &Path) -> Result<Recording, RecordError> {
     let bytes = std::fs::read(path).map_err(|source| RecordError::Io {
@@ -107,14 +151,10 @@ pub fn read_bytes(bytes: &[u8], path: &str) -> Result<Recording, RecordError> {
         truncated: None,
         schemas: BTreeMap::new(),
     };
-    let reader = mcap::read::ChunkFlattener::new_with_options(
-        bytes,
-        mcap::read::Options::IgnoreEndMagic.into(),
-    )
-    .map_err(|e| RecordError::NotMcap {
-        path: path.into(),
-        message: e.to_string(),
-    })?;
+    // Only what is sound goes to the reader: no length in the file can make it allocate
+    // without bound (see `bounds`).
+    let (sound, damage) = super::bounds::sound_prefix(bytes);
+    let reader = Records::new(&bytes[..sound]);
     let mut schemas: BTreeMap<u16, (String, String, Vec<u8>)> = BTreeMap::new();
     let mut channels: BTreeMap<u16, (String, u16, String)> = BTreeMap::new();
     let mut ended = false;
@@ -172,6 +212,11 @@ pub fn read_bytes(bytes: &[u8], path: &str) -> Result<Recording, RecordError> {
             Record::DataEnd(_) => ended = true,
             _ => {}
         }
+    }
+    if let Some(why) = damage
+        && rec.truncated.is_none()
+    {
+        rec.truncated = Some(format!("damaged: {why}; what follows is not read"));
     }
     if rec.truncated.is_none() && !ended {
         rec.truncated =

@@ -618,3 +618,92 @@ fn single_bit_flips_never_abort_a_reader() {
     assert!(why.contains("limit"), "{why}");
     assert!(!rec.messages.is_empty() && rec.messages.len() < whole);
 }
+
+#[test]
+fn a_damaged_chunk_is_skipped_and_every_chunk_after_it_is_kept() {
+    // One chunk's compression name damaged in the middle of the committed recording: the
+    // reader once kept only what came before it (701 of 4,908 messages).
+    let bytes = std::fs::read(manifest().join("tests/fixtures/recordings/quick-grasp.mcap"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    let whole = record::read_bytes(&bytes, "whole.mcap")
+        .unwrap_or_else(|e| panic!("{e}"))
+        .messages
+        .len();
+    let chunks = top_level(&bytes, 0x06);
+    let (at, _) = chunks[chunks.len() / 2];
+    let mut damaged = bytes.clone();
+    damaged[at + 9 + 32] = b'Z';
+    let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
+    let path = dir.path().join("damaged.mcap");
+    std::fs::write(&path, &damaged).unwrap_or_else(|e| panic!("{e}"));
+    let rec = record::read(&path).unwrap_or_else(|e| panic!("{e}"));
+    let why = rec.truncated.clone().unwrap_or_default();
+    assert!(
+        why.contains("skipped") && why.contains("unknown compression"),
+        "{why}"
+    );
+    let kept = rec.messages.len();
+    let per_chunk = whole / chunks.len();
+    assert!(
+        kept < whole && kept + 2 * per_chunk >= whole,
+        "kept {kept} of {whole}"
+    );
+    // Python's independent reader, chunk by chunk through the file's chunk index, skipping
+    // the chunks it cannot read: we keep at least as many.
+    let script = r#"
+import io, sys
+from mcap.reader import make_reader
+from mcap.stream_reader import StreamReader
+from mcap.records import Message
+from mcap.exceptions import EndOfFile
+data = open(sys.argv[1], "rb").read()
+summary = make_reader(io.BytesIO(data)).get_summary()
+n = 0
+for ci in summary.chunk_indexes:
+    blob = data[ci.chunk_start_offset : ci.chunk_start_offset + ci.chunk_length]
+    k = 0
+    try:
+        for r in StreamReader(io.BytesIO(blob), skip_magic=True).records:
+            k += isinstance(r, Message)
+    except EndOfFile:
+        n += k
+    except Exception:
+        pass
+print(n)
+"#;
+    let out = Command::new("python3")
+        .arg("-c")
+        .arg(script)
+        .arg(&path)
+        .output()
+        .unwrap_or_else(|e| panic!("python3: {e}"));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let python: usize = String::from_utf8_lossy(&out.stdout)
+        .trim()
+        .parse()
+        .unwrap_or(usize::MAX);
+    eprintln!(
+        "damaged chunk: glovetwin keeps {kept}, Python's indexed reader {python}, of {whole}"
+    );
+    assert!(
+        kept >= python.min(whole),
+        "glovetwin {kept} < python {python}"
+    );
+    // recover writes what was read, says what was skipped, and the copy reads clean.
+    let fixed = dir.path().join("fixed.mcap");
+    let recovered = record::recover(&path, &fixed).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(recovered.messages.len(), kept);
+    let again = record::read(&fixed).unwrap_or_else(|e| panic!("{e}"));
+    assert!(again.truncated.is_none(), "{:?}", again.truncated);
+    assert_eq!(again.messages.len(), kept);
+    assert!(
+        again
+            .session()
+            .get("recovery_reason")
+            .is_some_and(|r| r.contains("skipped"))
+    );
+}

@@ -1,8 +1,9 @@
 //! A walk over a file's top-level MCAP records before the `mcap` crate reads them, so that a
 //! damaged or crafted length cannot make it allocate without bound: every record must fit in
 //! the file, and every chunk must declare a known compression and an uncompressed size under
-//! [`MAX_CHUNK_BYTES`]. The reader is then given only the sound prefix; what follows the first
-//! unsound record is reported as the reason the recording stops there.
+//! [`MAX_CHUNK_BYTES`]. The reader is then given only the sound records: a damaged chunk whose
+//! own length fits is skipped and reading goes on after it (the channels it would have
+//! defined are usually defined earlier), a length that cannot be trusted ends the walk.
 //!
 //! Why: one flipped bit in a chunk's size made every recording command abort with
 //! `memory allocation of 6876556179756643192 bytes failed` inside the crate's decompression,
@@ -18,39 +19,57 @@ const OP_CHUNK: u8 = 0x06;
 /// Compressions the reader can decompress (`""` is none).
 const COMPRESSIONS: [&str; 3] = ["", "zstd", "lz4"];
 
-/// The length of the longest prefix of `bytes` (which starts with the 8-byte magic) whose
-/// top-level records are all sound, and why the walk stopped before the end, if it did.
-pub fn sound_prefix(bytes: &[u8]) -> (usize, Option<String>) {
+/// What of a file the reader may be given.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Sound {
+    /// The file with every unsound record left out, starting with its magic: the records
+    /// before the first one whose length cannot be trusted, less the damaged chunks among
+    /// them (a chunk whose own length fits is skipped whole, and reading goes on after it).
+    pub bytes: Vec<u8>,
+    /// Why records were left out, by byte offset, in file order.
+    pub damage: Vec<String>,
+}
+
+/// The records of `bytes` (which starts with the 8-byte magic) that are safe to read.
+pub fn sound_records(bytes: &[u8]) -> Sound {
+    let mut out = Sound {
+        bytes: bytes[..8.min(bytes.len())].to_vec(),
+        damage: Vec::new(),
+    };
     let mut pos = 8;
     while pos < bytes.len() {
         let Some(length) = read_u64(bytes, pos + 1) else {
-            return (pos, None); // a cut-off record header: the reader says "truncated"
+            // A cut-off record header: the reader says "truncated".
+            out.bytes.extend_from_slice(&bytes[pos..]);
+            break;
         };
         let body = pos + 9;
         let available = (bytes.len() - body.min(bytes.len())) as u64;
         if length > available {
             if length > available.saturating_add(MAX_CHUNK_BYTES) {
-                return (
-                    pos,
-                    Some(format!(
-                        "record at byte {pos} claims {length} bytes, past the end of the file"
-                    )),
-                );
+                out.damage.push(format!(
+                    "record at byte {pos} claims {length} bytes, past the end of the file"
+                ));
+            } else {
+                // Cut off mid-record: an ordinary truncation, the reader reports it.
+                out.bytes.extend_from_slice(&bytes[pos..]);
             }
-            return (pos, None); // cut off mid-record: an ordinary truncation
+            break;
         }
         let end = body + length as usize;
-        if bytes[pos] == OP_CHUNK
-            && let Err(why) = check_chunk(&bytes[body..end])
-        {
-            return (pos, Some(format!("chunk at byte {pos}: {why}")));
+        match (bytes[pos], check_chunk(&bytes[body..end])) {
+            (OP_CHUNK, Err(why)) => out
+                .damage
+                .push(format!("chunk at byte {pos} skipped: {why}")),
+            _ => out.bytes.extend_from_slice(&bytes[pos..end]),
         }
         if bytes[pos] == OP_FOOTER {
-            return (bytes.len(), None);
+            out.bytes.extend_from_slice(&bytes[end..]);
+            break;
         }
         pos = end;
     }
-    (pos.min(bytes.len()), None)
+    out
 }
 
 /// A chunk's declared sizes and compression, checked against its own record and the limit.
@@ -120,37 +139,48 @@ mod tests {
     #[test]
     fn a_whole_file_is_sound_to_its_end() {
         let b = fixture();
-        assert_eq!(sound_prefix(&b), (b.len(), None));
+        assert_eq!(
+            sound_records(&b),
+            Sound {
+                bytes: b.clone(),
+                damage: Vec::new()
+            }
+        );
         assert!(chunks(&b).len() > 3);
     }
 
     #[test]
-    fn a_chunk_claiming_huge_sizes_stops_the_walk_there() {
+    fn a_damaged_chunk_is_skipped_and_a_wild_length_ends_the_walk() {
         let b = fixture();
         let at = chunks(&b)[2];
+        let chunk_len = 9 + read_u64(&b, at + 1).unwrap() as usize;
         let mut bomb = b.clone();
         bomb[at + 9 + 16..at + 9 + 24].copy_from_slice(&6_876_556_179_756_643_192u64.to_le_bytes());
-        let (end, why) = sound_prefix(&bomb);
-        assert_eq!(end, at);
-        assert!(why.is_some_and(|w| w.contains("limit")));
+        let s = sound_records(&bomb);
+        assert_eq!(s.bytes.len(), b.len() - chunk_len);
+        assert!(
+            s.damage.len() == 1 && s.damage[0].contains("limit"),
+            "{:?}",
+            s.damage
+        );
         let mut renamed = b.clone();
         renamed[at + 9 + 32] = b'Z';
-        let (end, why) = sound_prefix(&renamed);
-        assert_eq!(end, at);
-        assert!(why.is_some_and(|w| w.contains("unknown compression")));
+        let s = sound_records(&renamed);
+        assert_eq!(s.bytes.len(), b.len() - chunk_len);
+        assert!(s.damage[0].contains("unknown compression"));
         let mut huge = b;
         huge[at + 1..at + 9].copy_from_slice(&u64::MAX.to_le_bytes());
-        let (end, why) = sound_prefix(&huge);
-        assert_eq!(end, at);
-        assert!(why.is_some_and(|w| w.contains("past the end")));
+        let s = sound_records(&huge);
+        assert_eq!(s.bytes.len(), at);
+        assert!(s.damage[0].contains("past the end"));
     }
 
     #[test]
     fn a_cut_file_is_an_ordinary_truncation() {
         let b = fixture();
         let cut = &b[..b.len() / 2];
-        let (end, why) = sound_prefix(cut);
-        assert!(end <= cut.len() && end > 8);
-        assert!(why.is_none());
+        let s = sound_records(cut);
+        assert_eq!(s.bytes, cut);
+        assert!(s.damage.is_empty());
     }
 }

@@ -124,6 +124,68 @@ impl Iterator for Records<'_> {
     }
 }
 
+type Schemas = BTreeMap<u16, (String, String, Vec<u8>)>;
+type Channels = BTreeMap<u16, (String, u16, String)>;
+/// A message as read: channel id, log time (ns), payload.
+type RawMessage = (u16, u64, Vec<u8>);
+
+/// Appends a message on a known channel, counting it on its topic.
+fn add_message(
+    rec: &mut Recording,
+    schemas: &Schemas,
+    channels: &Channels,
+    (channel, log_time, data): RawMessage,
+) {
+    let Some((topic, schema_id, encoding)) = channels.get(&channel) else {
+        return;
+    };
+    let (schema, schema_encoding) = schemas
+        .get(schema_id)
+        .map(|s| (s.0.clone(), s.1.clone()))
+        .unwrap_or_default();
+    let info = rec.topics.entry(topic.clone()).or_insert(TopicInfo {
+        schema,
+        schema_encoding,
+        message_encoding: encoding.clone(),
+        count: 0,
+        first_ns: log_time,
+        last_ns: log_time,
+    });
+    info.count += 1;
+    info.first_ns = info.first_ns.min(log_time);
+    info.last_ns = info.last_ns.max(log_time);
+    rec.messages.push((topic.clone(), log_time, data));
+}
+
+/// Puts messages whose channel was defined only later (in the summary, after a skipped
+/// chunk) back where they stood in the file; returns how many still have no channel.
+fn place_orphans(
+    rec: &mut Recording,
+    schemas: &Schemas,
+    channels: &Channels,
+    orphans: Vec<(usize, RawMessage)>,
+) -> usize {
+    if orphans.is_empty() {
+        return 0;
+    }
+    let total = orphans.len();
+    let later = std::mem::take(&mut rec.messages);
+    let mut orphans = orphans.into_iter().peekable();
+    let mut placed = 0;
+    for (i, message) in later.into_iter().enumerate() {
+        while let Some((_, m)) = orphans.next_if(|(at, _)| *at <= i) {
+            placed += usize::from(channels.contains_key(&m.0));
+            add_message(rec, schemas, channels, m);
+        }
+        rec.messages.push(message);
+    }
+    for (_, m) in orphans {
+        placed += usize::from(channels.contains_key(&m.0));
+        add_message(rec, schemas, channels, m);
+    }
+    total - placed
+}
+
 /// Reads a recording file.
 pub fn read(path: &Path) -> Result<Recording, RecordError> {
     let bytes = std::fs::read(path).map_err(|source| RecordError::Io {
@@ -153,11 +215,12 @@ pub fn read_bytes(bytes: &[u8], path: &str) -> Result<Recording, RecordError> {
     };
     // Only what is sound goes to the reader: no length in the file can make it allocate
     // without bound (see `bounds`).
-    let (sound, damage) = super::bounds::sound_prefix(bytes);
-    let reader = Records::new(&bytes[..sound]);
-    let mut schemas: BTreeMap<u16, (String, String, Vec<u8>)> = BTreeMap::new();
-    let mut channels: BTreeMap<u16, (String, u16, String)> = BTreeMap::new();
+    let mut sound = super::bounds::sound_records(bytes);
+    let reader = Records::new(&sound.bytes);
+    let mut schemas = Schemas::new();
+    let mut channels = Channels::new();
     let mut ended = false;
+    let mut orphans: Vec<(usize, RawMessage)> = Vec::new();
     for record in reader {
         let record = match record {
             Ok(r) => r,
@@ -179,28 +242,15 @@ pub fn read_bytes(bytes: &[u8], path: &str) -> Result<Recording, RecordError> {
                 channels.insert(c.id, (c.topic, c.schema_id, c.message_encoding));
             }
             Record::Message { header, data } => {
-                let Some((topic, schema_id, encoding)) = channels.get(&header.channel_id) else {
-                    rec.truncated =
-                        Some(format!("message on unknown channel {}", header.channel_id));
-                    break;
-                };
-                let (schema, schema_encoding) = schemas
-                    .get(schema_id)
-                    .map(|s| (s.0.clone(), s.1.clone()))
-                    .unwrap_or_default();
-                let info = rec.topics.entry(topic.clone()).or_insert(TopicInfo {
-                    schema,
-                    schema_encoding,
-                    message_encoding: encoding.clone(),
-                    count: 0,
-                    first_ns: header.log_time,
-                    last_ns: header.log_time,
-                });
-                info.count += 1;
-                info.first_ns = info.first_ns.min(header.log_time);
-                info.last_ns = info.last_ns.max(header.log_time);
-                rec.messages
-                    .push((topic.clone(), header.log_time, data.into_owned()));
+                let known = channels.contains_key(&header.channel_id);
+                let message = (header.channel_id, header.log_time, data.into_owned());
+                if known {
+                    add_message(&mut rec, &schemas, &channels, message);
+                } else {
+                    // Its channel was defined in a chunk that could not be read: the summary
+                    // section at the end of the file may define it again.
+                    orphans.push((rec.messages.len(), message));
+                }
             }
             Record::Metadata(m) => {
                 rec.metadata.insert(m.name, m.metadata);
@@ -213,10 +263,18 @@ pub fn read_bytes(bytes: &[u8], path: &str) -> Result<Recording, RecordError> {
             _ => {}
         }
     }
-    if let Some(why) = damage
-        && rec.truncated.is_none()
-    {
-        rec.truncated = Some(format!("damaged: {why}; what follows is not read"));
+    let lost = place_orphans(&mut rec, &schemas, &channels, orphans);
+    if lost > 0 {
+        sound.damage.push(format!(
+            "{lost} messages on channels no readable record defines were left out"
+        ));
+    }
+    if !sound.damage.is_empty() {
+        let why = format!("damaged: {}", sound.damage.join("; "));
+        rec.truncated = Some(match rec.truncated.take() {
+            Some(t) => format!("{why}; then {t}"),
+            None => why,
+        });
     }
     if rec.truncated.is_none() && !ended {
         rec.truncated =

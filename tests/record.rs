@@ -707,3 +707,41 @@ print(n)
             .is_some_and(|r| r.contains("skipped"))
     );
 }
+
+#[test]
+fn resim_holds_a_recording_to_the_checks_a_command_is_held_to() {
+    let rec = record::read(&manifest().join("tests/fixtures/recordings/quick-grasp.mcap"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    // These once panicked in f64::clamp or ran without end.
+    for (key, value, needle) in [
+        ("mapping.workspace_min", "[0.9,0.9,0.9]", "workspace"),
+        ("tail", "1e300", "tail"),
+        ("scene.physics_hz", "0", "physics_hz"),
+        ("control_hz", "1e9", "control rate"),
+    ] {
+        let params = [(key.to_string(), value.to_string())];
+        let err = replay::resim(&rec, None, &params, None)
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        assert!(err.contains(needle), "{key}={value}: {err}");
+    }
+    // An empty scenario, or one that lasts a billion seconds, is refused before it runs.
+    let mut empty = scenario();
+    empty.waypoints.clear();
+    let mut endless = scenario();
+    if let Some(w) = endless.waypoints.last_mut() {
+        w.t = 1e9;
+    }
+    for s in [empty, endless] {
+        let err = glovetwin::session::run(
+            robot(),
+            &SessionOptions::default(),
+            SessionInput::Scripted(s),
+        )
+        .err()
+        .map(|e| e.to_string())
+        .unwrap_or_default();
+        assert!(err.contains("scenario"), "{err}");
+    }
+}

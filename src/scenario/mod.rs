@@ -27,6 +27,10 @@ pub enum ScenarioError {
     },
 }
 
+/// Longest a scenario may last (s): a synthetic glove generates every sample of it up front
+/// (at 200 Hz, an hour is 720 000 samples).
+pub const MAX_DURATION_S: f64 = 3600.0;
+
 /// A scripted hand motion: timed tool waypoints relative to an anchor, with gripper commands.
 /// Validated on load: at least one waypoint, times finite and non-decreasing.
 #[derive(Clone, Debug, Deserialize, Serialize)]
@@ -92,13 +96,23 @@ impl Scenario {
         Ok(scenario)
     }
 
-    fn validate(&self, origin: &str) -> Result<(), ScenarioError> {
+    /// Checks the waypoints (`origin` names the scenario in the error): at least one, times
+    /// finite, non-decreasing and within [`MAX_DURATION_S`], each with `at` or `home`, `at`
+    /// finite. Files are checked when loaded; a recorded scenario is checked again before a
+    /// session runs it.
+    pub fn validate(&self, origin: &str) -> Result<(), ScenarioError> {
         let err = |message: String| ScenarioError::Invalid {
             origin: origin.to_string(),
             message,
         };
         if self.waypoints.is_empty() {
             return Err(err("no waypoints".into()));
+        }
+        if self.duration() > MAX_DURATION_S {
+            return Err(err(format!(
+                "the last waypoint at {} s is past the {MAX_DURATION_S} s a scenario may last",
+                self.duration()
+            )));
         }
         let mut last = f64::NEG_INFINITY;
         for w in &self.waypoints {

@@ -20,6 +20,7 @@ use crate::world::GraspEventKind;
 use super::description::InputDescription;
 use super::live_glove::{LiveCounters, LiveSettings, LiveStatus};
 use super::outputs::Outputs;
+use super::pipeline::SessionError;
 use super::report::GloveReport;
 
 /// What the input asks of the arm at one instant.
@@ -129,7 +130,23 @@ pub struct GloveSettings {
     pub rest: f64,
 }
 
+/// Longest rest before a scenario (s), for the same reason as the scenario's own limit.
+pub const MAX_REST_S: f64 = 3600.0;
+
 impl GloveSettings {
+    /// Checks the mapping and the rest before a session runs (the same checks for a command's
+    /// flags and a recording's description).
+    pub fn validate(&self) -> Result<(), SessionError> {
+        self.mapping.validate()?;
+        if !(self.rest.is_finite() && (0.0..=MAX_REST_S).contains(&self.rest)) {
+            return Err(SessionError::Option(format!(
+                "rest {} s must be between 0 and {MAX_REST_S} s",
+                self.rest
+            )));
+        }
+        Ok(())
+    }
+
     /// A glove with the default mapping and 3 s of rest; `noise_seed` seeds its sensor noise.
     pub fn new(profile: SensorProfile, estimator: EstimatorKind, noise_seed: u64) -> Self {
         Self {
@@ -169,6 +186,26 @@ pub enum SessionInput {
 }
 
 impl SessionInput {
+    /// Checks the scenario and the glove settings: what `run` does before it opens the input,
+    /// so a recorded description is held to the checks a command's flags are.
+    pub fn validate(&self) -> Result<(), SessionError> {
+        let scenario = match self {
+            Self::Scripted(s) | Self::SyntheticGlove { scenario: s, .. } => Some(s),
+            Self::RecordedGlove { scenario, .. } => scenario.as_ref(),
+            Self::Live(_) => None,
+        };
+        if let Some(s) = scenario {
+            s.validate(&s.name)?;
+        }
+        match self {
+            Self::Scripted(_) => Ok(()),
+            Self::SyntheticGlove { glove, .. } | Self::RecordedGlove { glove, .. } => {
+                glove.validate()
+            }
+            Self::Live(live) => live.glove.validate(),
+        }
+    }
+
     /// Builds the running input for a session that starts at `start`.
     pub fn open(self, start: &SessionStart) -> Box<dyn Input> {
         match self {

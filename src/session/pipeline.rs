@@ -88,7 +88,16 @@ pub enum SessionError {
     /// A session option out of its range; the text names it and the range.
     #[error("{0}")]
     Option(String),
+    /// The input's scenario is not usable.
+    #[error(transparent)]
+    Scenario(#[from] crate::scenario::ScenarioError),
+    /// The input's teleop mapping is not usable.
+    #[error(transparent)]
+    Mapping(#[from] crate::teleop::MappingError),
 }
+
+/// Longest time simulated after the script (s).
+pub const MAX_TAIL_S: f64 = 3600.0;
 
 /// Pace factors a session accepts: from a thousandth of real time to a million times it.
 pub const PACE_RANGE: std::ops::RangeInclusive<f64> = 1e-3..=1e6;
@@ -113,8 +122,11 @@ impl SessionOptions {
                 "duration {d} s must be a positive number of seconds"
             ));
         }
-        if !self.tail.is_finite() {
-            return bad(format!("tail {} s must be finite", self.tail));
+        if !(self.tail.is_finite() && self.tail <= MAX_TAIL_S) {
+            return bad(format!(
+                "tail {} s must be at most {MAX_TAIL_S} s",
+                self.tail
+            ));
         }
         Ok(())
     }
@@ -132,6 +144,7 @@ pub fn run(
     options: &SessionOptions,
     input: SessionInput,
 ) -> Result<SessionReport, SessionError> {
+    input.validate()?;
     let session = Session::new(robot, options)?;
     let mut input = input.open(&session.start());
     session.run(input.as_mut())

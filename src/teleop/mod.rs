@@ -59,6 +59,42 @@ impl Default for MappingConfig {
     }
 }
 
+/// A mapping that cannot be used; the text names the field.
+#[derive(Debug, thiserror::Error)]
+#[error("teleop mapping: {0}")]
+pub struct MappingError(pub String);
+
+impl MappingConfig {
+    /// Checks every field: finite, a positive scale, a workspace whose minimum is below its
+    /// maximum on every axis (`f64::clamp` panics otherwise), a non-negative smoothing time
+    /// constant and a clutch threshold in [0.5, 1].
+    pub fn validate(&self) -> Result<(), MappingError> {
+        let bad = |m: String| Err(MappingError(m));
+        if !(self.translation_scale.is_finite() && self.translation_scale > 0.0) {
+            return bad(format!(
+                "translation_scale {} must be positive",
+                self.translation_scale
+            ));
+        }
+        let (lo, hi) = (self.workspace_min, self.workspace_max);
+        if lo.iter().chain(&hi).any(|v| !v.is_finite()) || (0..3).any(|i| lo[i] > hi[i]) {
+            return bad(format!(
+                "workspace_min {lo:?} must be finite and below workspace_max {hi:?} on every axis"
+            ));
+        }
+        if !(self.smoothing_tau.is_finite() && self.smoothing_tau >= 0.0) {
+            return bad(format!("smoothing_tau {} must be >= 0", self.smoothing_tau));
+        }
+        if !(0.5..=1.0).contains(&self.clutch_threshold) {
+            return bad(format!(
+                "clutch_threshold {} must be in [0.5, 1]",
+                self.clutch_threshold
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// The clutch gesture from per-channel grip values (channel 0 index, 1 thumb): thumb flexed,
 /// index straight. A fist (both flexed) is a grasp, not a clutch.
 pub fn clutch_gesture(channels: &[f64], threshold: f64) -> bool {

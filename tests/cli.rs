@@ -747,3 +747,23 @@ fn a_closed_standard_output_ends_quietly() {
         o.status
     );
 }
+
+#[test]
+fn a_file_of_only_the_mcap_magic_is_not_a_session() {
+    let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
+    let magic = dir.path().join("magic.mcap");
+    std::fs::write(&magic, b"\x89MCAP0\r\n").unwrap_or_else(|e| panic!("{e}"));
+    let m = magic.to_string_lossy().into_owned();
+    let o = glovetwin(&["info", &m]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o).1.contains("no header record"), "{:?}", text(&o));
+    let o = glovetwin(&[
+        "eval",
+        &m,
+        "tests/fixtures/recordings/quick-grasp.mcap",
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&text(&o).0).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(v["aggregate"]["sessions"], 1);
+    assert_eq!(v["aggregate"]["failed_to_read"], 1);
+}

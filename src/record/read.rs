@@ -220,6 +220,7 @@ pub fn read_bytes(bytes: &[u8], path: &str) -> Result<Recording, RecordError> {
     let mut schemas = Schemas::new();
     let mut channels = Channels::new();
     let mut ended = false;
+    let mut header = false;
     let mut orphans: Vec<(usize, RawMessage)> = Vec::new();
     for record in reader {
         let record = match record {
@@ -260,8 +261,19 @@ pub fn read_bytes(bytes: &[u8], path: &str) -> Result<Recording, RecordError> {
                     .push((header.name, header.media_type, data.into_owned()))
             }
             Record::DataEnd(_) => ended = true,
+            Record::Header(_) => header = true,
             _ => {}
         }
+    }
+    if !header {
+        // Only the magic (or garbage after it): nothing here is a recording.
+        return Err(RecordError::NotMcap {
+            path: path.into(),
+            message: match rec.truncated {
+                Some(why) => format!("no header record after the magic ({why})"),
+                None => "no header record after the magic".into(),
+            },
+        });
     }
     let lost = place_orphans(&mut rec, &schemas, &channels, orphans);
     if lost > 0 {

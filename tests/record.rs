@@ -44,6 +44,17 @@ fn record_glove_session(path: &Path, seed: u64) -> SessionReport {
     glovetwin::session::run(robot(), &options, input).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// Runs a Python script with `path` as its argument (Python's `mcap` is the independent
+/// reader; scripts/test installs it).
+fn python(script: &str, path: &Path) -> std::process::Output {
+    Command::new("python3")
+        .arg("-c")
+        .arg(script)
+        .arg(path)
+        .output()
+        .unwrap_or_else(|e| panic!("python3: {e}"))
+}
+
 fn robot() -> Robot {
     Robot::default_arm().unwrap_or_else(|e| panic!("{e}"))
 }
@@ -250,12 +261,7 @@ with open(sys.argv[1], "rb") as f:
     n = sum(1 for _ in reader.iter_messages(topics=["/joints"]))
     print("read /joints", n)
 "#;
-    let out = Command::new("python3")
-        .arg("-c")
-        .arg(script)
-        .arg(&path)
-        .output()
-        .unwrap_or_else(|e| panic!("python3: {e}"));
+    let out = python(script, &path);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(
         out.status.success(),
@@ -671,12 +677,7 @@ for ci in summary.chunk_indexes:
         pass
 print(n)
 "#;
-    let out = Command::new("python3")
-        .arg("-c")
-        .arg(script)
-        .arg(&path)
-        .output()
-        .unwrap_or_else(|e| panic!("python3: {e}"));
+    let out = python(script, &path);
     assert!(
         out.status.success(),
         "{}",

@@ -4,6 +4,33 @@
 use std::fmt;
 use std::str::FromStr;
 
+/// `Display` and `FromStr` from a type's `name()`, `ALL` and `NAMES`; an unknown name is an
+/// [`UnknownName`] listing the known ones, `what` saying what was asked for.
+macro_rules! names_for_display_and_parsing {
+    ($type:ty, $what:literal) => {
+        impl fmt::Display for $type {
+            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str(self.name())
+            }
+        }
+
+        impl FromStr for $type {
+            type Err = UnknownName;
+
+            fn from_str(s: &str) -> Result<Self, Self::Err> {
+                Self::ALL
+                    .into_iter()
+                    .find(|v| v.name() == s)
+                    .ok_or_else(|| UnknownName {
+                        what: $what,
+                        given: s.to_string(),
+                        known: Self::NAMES,
+                    })
+            }
+        }
+    };
+}
+
 /// What goes over the wire.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -53,26 +80,7 @@ impl WireFormat {
     }
 }
 
-impl fmt::Display for WireFormat {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for WireFormat {
-    type Err = UnknownName;
-
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Self::ALL
-            .into_iter()
-            .find(|f| f.name() == s)
-            .ok_or_else(|| UnknownName {
-                what: "wire format",
-                given: s.to_string(),
-                known: Self::NAMES,
-            })
-    }
-}
+names_for_display_and_parsing!(WireFormat, "wire format");
 
 /// Where a `seed`-format glove's printed pose comes from.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
@@ -102,26 +110,7 @@ impl SeedSource {
     }
 }
 
-impl fmt::Display for SeedSource {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for SeedSource {
-    type Err = UnknownName;
-
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Self::ALL
-            .into_iter()
-            .find(|f| f.name() == s)
-            .ok_or_else(|| UnknownName {
-                what: "seed source",
-                given: s.to_string(),
-                known: Self::NAMES,
-            })
-    }
-}
+names_for_display_and_parsing!(SeedSource, "seed source");
 
 #[cfg(test)]
 mod tests {

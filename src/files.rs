@@ -20,6 +20,14 @@ pub enum FileError {
         /// The input it resolves to.
         input: PathBuf,
     },
+    /// The output exists and replacing it was not asked for.
+    #[error(
+        "{path} exists: refusing to replace it (give --force to replace it, or choose another output)"
+    )]
+    Exists {
+        /// The output as given.
+        path: PathBuf,
+    },
     /// The temporary file, the write or the rename failed.
     #[error("cannot write {path}: {source}")]
     Io {
@@ -59,6 +67,17 @@ pub fn ensure_not_input(output: &Path, inputs: &[&Path]) -> Result<(), FileError
         }),
         None => Ok(()),
     }
+}
+
+/// Refuses an `output` that already exists (a file, a link, anything) unless `replace`:
+/// a user's file is replaced only when they asked for it.
+pub fn ensure_new(output: &Path, replace: bool) -> Result<(), FileError> {
+    if !replace && std::fs::symlink_metadata(output).is_ok() {
+        return Err(FileError::Exists {
+            path: output.to_path_buf(),
+        });
+    }
+    Ok(())
 }
 
 /// A temporary file beside `path` (its directory made if missing), to be renamed over it.

@@ -5,6 +5,7 @@
 //!
 //! - [`geometry`] — the [`geometry::Pose`] every stage shares and how frames are named;
 //!   [`files`] — outputs that never overwrite an input and are complete or absent;
+//!   [`lines`] — untrusted text read line by line with a bound on each line;
 //! - [`glove`] — what a glove's sensors read: raw counts and SI samples, sensor profiles,
 //!   logged streams (CSV), the synthetic glove with its sensor models;
 //! - [`serial`] — a glove on a serial port: bounded line framing, the `seed` (2010) and
@@ -24,15 +25,19 @@
 //! - [`render`] — recorded states drawn off-screen with wgpu;
 //! - [`session`] — the pipeline that wires the stages at their rates
 //!   ([`session::Session`]) over one input per source, its outputs and report, and what is
-//!   done with recordings afterwards (replay, resim, eval, frames).
+//!   done with recordings afterwards (replay, resim, eval, frames);
+//! - [`fuzz`] — entry points that drive each untrusted-input path from arbitrary bytes, for
+//!   the bounded harness in `tests/fuzz.rs` and the cargo-fuzz targets in `fuzz/`.
 //!
 //! Frames are named in variables the way they compose: `world_from_base * base_from_tool`
 //! is `world_from_tool`. The world is Z-up with the floor at z = 0, as URDF is.
 
 pub mod estimate;
 pub mod files;
+pub mod fuzz;
 pub mod geometry;
 pub mod glove;
+pub mod lines;
 pub mod record;
 pub mod render;
 pub mod robot;

@@ -651,7 +651,13 @@ fn a_recording_that_was_asked_for_and_failed_is_an_error() {
     // A directory where the file should go: it cannot be created.
     let target = dir.path().join("taken.mcap");
     std::fs::create_dir(&target).unwrap_or_else(|e| panic!("{e}"));
-    let o = glovetwin(&["demo", "--direct", "--record", &target.to_string_lossy()]);
+    let o = glovetwin(&[
+        "demo",
+        "--direct",
+        "--force",
+        "--record",
+        &target.to_string_lossy(),
+    ]);
     let (out, err) = text(&o);
     assert_eq!(o.status.code(), Some(2), "{out}\n{err}");
     assert!(

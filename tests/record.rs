@@ -625,37 +625,9 @@ fn single_bit_flips_never_abort_a_reader() {
     assert!(!rec.messages.is_empty() && rec.messages.len() < whole);
 }
 
-#[test]
-fn a_damaged_chunk_is_skipped_and_every_chunk_after_it_is_kept() {
-    // One chunk's compression name damaged in the middle of the committed recording: the
-    // reader once kept only what came before it (701 of 4,908 messages).
-    let bytes = std::fs::read(manifest().join("tests/fixtures/recordings/quick-grasp.mcap"))
-        .unwrap_or_else(|e| panic!("{e}"));
-    let whole = record::read_bytes(&bytes, "whole.mcap")
-        .unwrap_or_else(|e| panic!("{e}"))
-        .messages
-        .len();
-    let chunks = top_level(&bytes, 0x06);
-    let (at, _) = chunks[chunks.len() / 2];
-    let mut damaged = bytes.clone();
-    damaged[at + 9 + 32] = b'Z';
-    let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
-    let path = dir.path().join("damaged.mcap");
-    std::fs::write(&path, &damaged).unwrap_or_else(|e| panic!("{e}"));
-    let rec = record::read(&path).unwrap_or_else(|e| panic!("{e}"));
-    let why = rec.truncated.clone().unwrap_or_default();
-    assert!(
-        why.contains("skipped") && why.contains("unknown compression"),
-        "{why}"
-    );
-    let kept = rec.messages.len();
-    let per_chunk = whole / chunks.len();
-    assert!(
-        kept < whole && kept + 2 * per_chunk >= whole,
-        "kept {kept} of {whole}"
-    );
-    // Python's independent reader, chunk by chunk through the file's chunk index, skipping
-    // the chunks it cannot read: we keep at least as many.
+/// Python's independent reader, chunk by chunk through the file's chunk index, skipping the
+/// chunks it cannot read (a bad CRC, an unknown compression): how many messages it gets.
+fn python_messages_by_chunk(path: &Path) -> usize {
     let script = r#"
 import io, sys
 from mcap.reader import make_reader
@@ -669,7 +641,7 @@ for ci in summary.chunk_indexes:
     blob = data[ci.chunk_start_offset : ci.chunk_start_offset + ci.chunk_length]
     k = 0
     try:
-        for r in StreamReader(io.BytesIO(blob), skip_magic=True).records:
+        for r in StreamReader(io.BytesIO(blob), skip_magic=True, validate_crcs=True).records:
             k += isinstance(r, Message)
     except EndOfFile:
         n += k
@@ -677,36 +649,97 @@ for ci in summary.chunk_indexes:
         pass
 print(n)
 "#;
-    let out = python(script, &path);
+    let out = python(script, path);
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let python: usize = String::from_utf8_lossy(&out.stdout)
+    String::from_utf8_lossy(&out.stdout)
         .trim()
         .parse()
-        .unwrap_or(usize::MAX);
-    eprintln!(
-        "damaged chunk: glovetwin keeps {kept}, Python's indexed reader {python}, of {whole}"
-    );
-    assert!(
-        kept >= python.min(whole),
-        "glovetwin {kept} < python {python}"
-    );
-    // recover writes what was read, says what was skipped, and the copy reads clean.
-    let fixed = dir.path().join("fixed.mcap");
-    let recovered = record::recover(&path, &fixed).unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!(recovered.messages.len(), kept);
-    let again = record::read(&fixed).unwrap_or_else(|e| panic!("{e}"));
-    assert!(again.truncated.is_none(), "{:?}", again.truncated);
-    assert_eq!(again.messages.len(), kept);
-    assert!(
-        again
-            .session()
-            .get("recovery_reason")
-            .is_some_and(|r| r.contains("skipped"))
-    );
+        .unwrap_or(usize::MAX)
+}
+
+#[test]
+fn a_damaged_chunk_is_skipped_and_every_chunk_after_it_is_kept() {
+    // One chunk damaged in the middle of the committed recording: the reader once kept only
+    // what came before it (701 of 4,908 messages), read a bad CRC as data, and `recover`
+    // wrote a fresh CRC over it.
+    let bytes = std::fs::read(manifest().join("tests/fixtures/recordings/quick-grasp.mcap"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    let whole = record::read_bytes(&bytes, "whole.mcap")
+        .unwrap_or_else(|e| panic!("{e}"))
+        .messages
+        .len();
+    let chunks = top_level(&bytes, 0x06);
+    let (at, _) = chunks[chunks.len() / 2];
+    let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
+    /// A damage's name, how it is done to the chunk at an offset, and what the reason says.
+    type Damage = (&'static str, fn(&mut Vec<u8>, usize), &'static str);
+    let damages: [Damage; 3] = [
+        (
+            "compression",
+            |b, at| b[at + 9 + 32] = b'Z',
+            "unknown compression",
+        ),
+        ("crc", |b, at| b[at + 9 + 24] ^= 0x40, "CRC"),
+        (
+            "length",
+            |b, at| b[at + 1..at + 9].copy_from_slice(&u64::MAX.to_le_bytes()),
+            "past the end",
+        ),
+    ];
+    for (name, damage, why) in damages {
+        let mut damaged = bytes.clone();
+        damage(&mut damaged, at);
+        let path = dir.path().join(format!("{name}.mcap"));
+        std::fs::write(&path, &damaged).unwrap_or_else(|e| panic!("{e}"));
+        let rec = record::read(&path).unwrap_or_else(|e| panic!("{e}"));
+        let truncated = rec.truncated.clone().unwrap_or_default();
+        assert!(
+            truncated.contains("skipped") && truncated.contains(why),
+            "{name}: {truncated}"
+        );
+        assert_eq!(rec.damage.len(), 1, "{name}: {:?}", rec.damage);
+        assert_eq!(rec.damage[0].offset as usize, at, "{name}");
+        let kept = rec.messages.len();
+        let per_chunk = whole / chunks.len();
+        assert!(
+            kept < whole && kept + 2 * per_chunk >= whole,
+            "{name}: kept {kept} of {whole}"
+        );
+        let python = python_messages_by_chunk(&path);
+        eprintln!("{name}: glovetwin keeps {kept}, Python's indexed reader {python}, of {whole}");
+        assert!(
+            kept >= python.min(whole),
+            "{name}: glovetwin {kept} < python {python}"
+        );
+        // info names the damaged chunk and its time span.
+        let info = Command::new(env!("CARGO_BIN_EXE_glovetwin"))
+            .args(["info", "--json"])
+            .arg(&path)
+            .output()
+            .unwrap_or_else(|e| panic!("{e}"));
+        let json: serde_json::Value =
+            serde_json::from_slice(&info.stdout).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(json["damage"][0]["offset"], at as u64, "{name}: {json}");
+        // recover writes what was read, says what was skipped, and the copy reads clean; a
+        // bad CRC is never re-certified: the chunk is gone from the copy, not rewritten.
+        let fixed = dir.path().join(format!("{name}-fixed.mcap"));
+        let recovered = record::recover(&path, &fixed).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(recovered.messages.len(), kept);
+        let again = record::read(&fixed).unwrap_or_else(|e| panic!("{e}"));
+        assert!(again.truncated.is_none(), "{:?}", again.truncated);
+        assert_eq!(again.messages.len(), kept);
+        assert!(
+            again
+                .session()
+                .get("recovery_reason")
+                .is_some_and(|r| r.contains("skipped") && r.contains(why)),
+            "{name}"
+        );
+    }
 }
 
 #[test]

@@ -53,13 +53,18 @@ impl RobotArgs {
     }
 }
 
+/// A settings file's text, bounded by [`glovetwin::lines::MAX_TOML_BYTES`].
+fn read_toml(path: &Path) -> Result<String> {
+    glovetwin::lines::read_text(path, glovetwin::lines::MAX_TOML_BYTES)
+        .with_context(|| format!("cannot read {}", path.display()))
+}
+
 /// The scene in `path` (TOML of [`SceneConfig`]), or the default scene.
 pub fn load_scene(path: Option<&Path>) -> Result<SceneConfig> {
     let Some(path) = path else {
         return Ok(SceneConfig::default());
     };
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let text = read_toml(path)?;
     toml::from_str(&text).with_context(|| format!("scene {}", path.display()))
 }
 
@@ -67,8 +72,7 @@ pub fn load_scene(path: Option<&Path>) -> Result<SceneConfig> {
 pub fn load_scenario(path: Option<&Path>) -> Result<Scenario> {
     Ok(match path {
         Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("cannot read {}", path.display()))?;
+            let text = read_toml(path)?;
             Scenario::from_toml(&text, &path.display().to_string())?
         }
         None => Scenario::default_scenario()?,
@@ -97,6 +101,27 @@ pub fn stop_flag() -> Arc<AtomicBool> {
 
 /// Where a session of `kind` is recorded: `--record PATH`, nothing with `--no-record`, else
 /// `recordings/<UTC time>-<kind>.mcap` (or under `GLOVETWIN_RECORDINGS`).
+/// `--force`: whether outputs that already exist may be replaced.
+#[derive(Args, Clone, Copy, Debug, Default)]
+pub struct Overwrite {
+    /// Replace output files that already exist. Without it an existing output is an error,
+    /// reported before anything runs, and nothing is written.
+    #[arg(long)]
+    pub force: bool,
+}
+
+impl Overwrite {
+    /// Refuses any of `outputs` that exists, unless `--force`.
+    pub fn check<'a>(&self, outputs: impl IntoIterator<Item = &'a Path>) -> Result<()> {
+        for path in outputs {
+            glovetwin::files::ensure_new(path, self.force)?;
+        }
+        Ok(())
+    }
+}
+
+/// Where a session records: `record` if given, else a new file under `recordings/` (or
+/// `GLOVETWIN_RECORDINGS`); `None` with `no_record`.
 pub fn recording_path(record: Option<&Path>, no_record: bool, kind: &str) -> Option<PathBuf> {
     if no_record {
         return None;

@@ -75,10 +75,19 @@ pub struct DemoArgs {
     images: bool,
     #[command(flatten)]
     render: RenderArgs,
+    #[command(flatten)]
+    overwrite: common::Overwrite,
 }
 
 /// Runs the demo; exit 0 on a successful grasp in a sane world, 1 otherwise.
 pub fn run(args: DemoArgs) -> Result<ExitCode> {
+    // Outputs first: an existing file is not replaced without --force, and nothing runs.
+    args.overwrite.check(
+        args.record
+            .as_deref()
+            .into_iter()
+            .chain(args.render.files()),
+    )?;
     let robot = args.robot.load()?;
     let scenario = common::load_scenario(args.scenario.as_deref())?;
     let scenario = if args.no_close {

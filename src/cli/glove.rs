@@ -64,6 +64,8 @@ pub struct EstimateArgs {
     /// A truth file (`t_s,segment,x_m,y_m,z_m,yaw_deg,...`) to report the errors against.
     #[arg(long)]
     truth: Option<PathBuf>,
+    #[command(flatten)]
+    overwrite: common::Overwrite,
 }
 
 /// Runs a glove subcommand.
@@ -132,6 +134,8 @@ fn estimate(args: EstimateArgs) -> Result<()> {
     for out in [&args.out, &args.serial_out].into_iter().flatten() {
         files::ensure_not_input(out, &inputs)?;
     }
+    let outputs = [&args.out, &args.serial_out].into_iter().flatten();
+    args.overwrite.check(outputs.map(PathBuf::as_path))?;
     let rows =
         stream_estimate::estimate_stream(&stream.samples, &profile, args.estimator, args.mode);
     match &args.out {
@@ -151,6 +155,12 @@ fn estimate(args: EstimateArgs) -> Result<()> {
         let truth =
             stream_estimate::read_truth(std::io::BufReader::new(f), &path.display().to_string())?;
         let c = stream_estimate::compare_truth(&rows, &truth);
+        if c.rows == 0 {
+            bail!(
+                "{}: no estimate to compare with the truth (the stream has no samples after calibration)",
+                args.file.display()
+            );
+        }
         eprintln!(
             "{} estimator ({:?}) vs truth, {} rows: position RMS {:.2} cm, max {:.2} cm, final {:.2} cm; yaw RMS {:.2}°",
             args.estimator.name(),

@@ -28,6 +28,8 @@ struct Info<'a> {
     /// Per topic: schema, schema and message encodings, count, first and last log time (ns).
     topic_list: &'a BTreeMap<String, TopicInfo>,
     attachments: Vec<&'a str>,
+    /// What was left out as damaged: byte offset and length, record kind, chunk time span.
+    damage: &'a [record::bounds::Damage],
 }
 
 /// Prints the summary.
@@ -38,6 +40,7 @@ pub fn run(args: InfoArgs) -> Result<()> {
         summary: replay::summarise(&rec)?,
         topic_list: &rec.topics,
         attachments: rec.attachments.iter().map(|a| a.0.as_str()).collect(),
+        damage: &rec.damage,
     };
     if args.json {
         println!("{}", serde_json::to_string_pretty(&info)?);
@@ -48,8 +51,13 @@ pub fn run(args: InfoArgs) -> Result<()> {
     println!("  duration   {:.2} s", s.duration);
     println!("  robot      {}", s.robot);
     println!("  input      {}", s.input);
-    if let Some(t) = &s.truncated {
-        println!("  truncated  yes: {t}");
+    if info.damage.is_empty() {
+        if let Some(t) = &s.truncated {
+            println!("  truncated  yes: {t}");
+        }
+    } else {
+        println!("  damaged    {} regions left out:", info.damage.len());
+        info.damage.iter().for_each(|d| println!("    {d}"));
     }
     let grasp = if s.grasp_success { "success" } else { "none" };
     println!(

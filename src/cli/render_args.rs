@@ -12,7 +12,8 @@ use super::common::{parse_size, parse_vec3};
 /// Where and how to render frames.
 #[derive(Args, Clone, Debug)]
 pub struct RenderArgs {
-    /// Write numbered PNG frames (frame_000000.png, …) into this directory.
+    /// Write numbered PNG frames (frame_000000.png, …) into this directory (frames of an
+    /// earlier run there are replaced).
     #[arg(long, value_name = "DIR")]
     pub frames: Option<PathBuf>,
     /// Encode a video (e.g. out.mp4) through ffmpeg.
@@ -85,6 +86,15 @@ pub enum OverlayArg {
 
 impl RenderArgs {
     /// Whether any picture output was asked for.
+    /// The single-file outputs (video, contact sheet), which `--force` guards; frames in
+    /// `--frames DIR` replace the numbered frames of an earlier run there, as documented.
+    pub fn files(&self) -> impl Iterator<Item = &std::path::Path> {
+        [&self.video, &self.contact_sheet]
+            .into_iter()
+            .flatten()
+            .map(PathBuf::as_path)
+    }
+
     pub fn wanted(&self) -> bool {
         self.frames.is_some() || self.video.is_some() || self.contact_sheet.is_some()
     }

@@ -11,7 +11,7 @@ use glovetwin::estimate::EstimatorKind;
 use glovetwin::record;
 use glovetwin::session::{frames, replay};
 
-use super::common::{named, parse_param};
+use super::common::{Overwrite, named, parse_param};
 use super::render_args::{RenderArgs, print_frames};
 
 /// `glovetwin replay` options.
@@ -39,6 +39,8 @@ pub struct ReplayArgs {
     images_into: Option<PathBuf>,
     #[command(flatten)]
     render: RenderArgs,
+    #[command(flatten)]
+    overwrite: Overwrite,
 }
 
 /// Replays, re-simulates or renders; a re-run that differs from the recording exits 1.
@@ -47,6 +49,9 @@ pub fn run(args: ReplayArgs) -> Result<ExitCode> {
     for out in [&args.images_into, &args.out].into_iter().flatten() {
         glovetwin::files::ensure_not_input(out, &[&args.file])?;
     }
+    let outputs = [&args.images_into, &args.out].into_iter().flatten();
+    args.overwrite
+        .check(outputs.map(PathBuf::as_path).chain(args.render.files()))?;
     let rec = record::read(&args.file)?;
     if let Some(why) = &rec.truncated {
         eprintln!(

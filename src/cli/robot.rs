@@ -233,17 +233,44 @@ fn fk_report(
     })
 }
 
-fn tree_lines(model: &RobotModel, link: usize, depth: usize, out: &mut Vec<String>) {
-    out.push(format!("{}{}", "  ".repeat(depth), model.links[link].name));
-    for &j in &model.links[link].child_joints {
-        let joint = &model.joints[j];
-        out.push(format!(
-            "{}└─ {} ({:?})",
-            "  ".repeat(depth + 1),
-            joint.name,
-            joint.kind
-        ));
-        tree_lines(model, joint.child_link, depth + 2, out);
+/// Deepest level drawn with indentation; deeper levels say their depth instead, so a long
+/// chain prints in linear space (a 100,000-link chain once printed 10.9 GB of indentation).
+const MAX_INDENT: usize = 32;
+
+/// The tree below `root`, one line per link and joint, walked with a stack (a 60,000-link
+/// chain overflowed the recursive walk).
+fn tree_lines(model: &RobotModel, root: usize, depth: usize, out: &mut Vec<String>) {
+    let indent = |depth: usize| {
+        if depth <= MAX_INDENT {
+            "  ".repeat(depth)
+        } else {
+            format!("{}[depth {depth}] ", "  ".repeat(MAX_INDENT))
+        }
+    };
+    enum Item {
+        Link(usize, usize),
+        Joint(usize, usize),
+    }
+    let mut stack = vec![Item::Link(root, depth)];
+    while let Some(item) = stack.pop() {
+        match item {
+            Item::Link(link, depth) => {
+                out.push(format!("{}{}", indent(depth), model.links[link].name));
+                // Reversed, so the first child joint comes off the stack first.
+                let joints = model.links[link].child_joints.iter().rev();
+                stack.extend(joints.map(|&j| Item::Joint(j, depth + 1)));
+            }
+            Item::Joint(j, depth) => {
+                let joint = &model.joints[j];
+                out.push(format!(
+                    "{}└─ {} ({:?})",
+                    indent(depth),
+                    joint.name,
+                    joint.kind
+                ));
+                stack.push(Item::Link(joint.child_link, depth + 1));
+            }
+        }
     }
 }
 

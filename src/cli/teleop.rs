@@ -74,6 +74,8 @@ pub struct TeleopArgs {
     record: Option<PathBuf>,
     #[arg(long)]
     no_record: bool,
+    #[command(flatten)]
+    overwrite: common::Overwrite,
     /// Stream the session live to Foxglove on this address (WebSocket; open
     /// `ws://ADDRESS` in Foxglove). Port 0 picks a free one.
     #[arg(long, default_value = "127.0.0.1:8765", value_name = "HOST:PORT")]
@@ -110,6 +112,13 @@ fn checked_profile(args: &TeleopArgs) -> Result<SensorProfile> {
             }
             slot.clone_from(v);
         }
+    }
+    let flex = profile.flex_open.iter().zip(&profile.flex_closed);
+    if let Some((i, (open, _))) = flex.enumerate().find(|(_, (o, c))| o == c) {
+        bail!(
+            "flex channel {i} reads {open} both open and closed (--grip-open, --grip-closed or \
+             the profile): the grip would be undefined"
+        );
     }
     positive(args.scale, "--scale", "")?;
     positive(args.stale_after, "--stale-after", " of seconds")?;
@@ -171,6 +180,7 @@ fn live_view(args: &TeleopArgs) -> Result<Option<Arc<LiveServer>>> {
 
 /// Runs a live session until `--duration` or Ctrl-C.
 pub fn run(args: TeleopArgs) -> Result<ExitCode> {
+    args.overwrite.check(args.record.as_deref())?;
     let robot = args.robot.load()?;
     let profile = checked_profile(&args)?;
     let baud = args.baud.unwrap_or(args.format.default_baud());

@@ -68,21 +68,21 @@ pub fn read_raw_stream(reader: impl BufRead, origin: &str) -> Result<RawStream, 
     let mut format: Option<bool> = None; // Some(true) = seed2010, Some(false) = glovetwin
     let mut flex_columns = 0;
     let mut out = Vec::new();
-    for (i, line) in reader.lines().enumerate() {
+    for (i, line) in crate::lines::bounded_lines(reader, MAX_LINE).enumerate() {
         let n = i + 1;
-        let line = line.map_err(|source| CsvError::Io {
-            origin: origin.to_string(),
-            source,
-        })?;
         let bad = |message: String| CsvError::Bad {
             origin: origin.to_string(),
             line: n,
             message,
         };
-        if line.len() > MAX_LINE {
-            return Err(bad(format!("line of {} bytes is too long", line.len())));
-        }
-        let line = line.trim_end_matches('\r').trim();
+        let line = line.map_err(|e| match e.kind() {
+            std::io::ErrorKind::InvalidData => bad(e.to_string()),
+            _ => CsvError::Io {
+                origin: origin.to_string(),
+                source: e,
+            },
+        })?;
+        let line = line.trim();
         if line.is_empty() || line.starts_with('#') {
             if let Some(rest) = line.split("profile ").nth(1).filter(|_| format.is_none()) {
                 profile = rest.split([';', ' ', ',']).next().map(str::to_string);

@@ -19,7 +19,9 @@ pub mod live_view;
 
 pub use live_view::LiveServer;
 pub use messages::*;
-pub use read::{Recording, TopicInfo, read, read_bytes, recover, rewrite_with_images};
+pub use read::{
+    MAX_RECORDING_BYTES, Recording, TopicInfo, read, read_bytes, recover, rewrite_with_images,
+};
 pub use topics::{OPTIONAL_TOPICS, TOPICS, Topic};
 /// Topic names, for readers.
 pub mod topics_names {

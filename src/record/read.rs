@@ -41,8 +41,10 @@ pub struct Recording {
     pub topics: BTreeMap<String, TopicInfo>,
     /// Every message, in file order: topic, log time (ns), payload.
     pub messages: Vec<(String, u64, Vec<u8>)>,
-    /// Set when reading stopped before the end of a well-formed file: why.
+    /// Set when reading stopped before the end of a well-formed file, or left damage out: why.
     pub truncated: Option<String>,
+    /// What was left out as damaged (byte range, chunk time span, why), in file order.
+    pub damage: Vec<super::bounds::Damage>,
     /// Schemas by name: encoding and data (for rewriting).
     schemas: BTreeMap<String, (String, Vec<u8>)>,
 }
@@ -81,8 +83,9 @@ impl Recording {
 }
 
 /// The records of a file, chunks unpacked, through the `mcap` crate's sans-IO reader with
-/// every record bounded by [`super::bounds::MAX_CHUNK_BYTES`] and chunk CRCs checked (its
-/// `ChunkFlattener` sets no record limit: a corrupt length inside a chunk asked for exabytes).
+/// every record bounded by [`super::bounds::MAX_CHUNK_BYTES`] (its `ChunkFlattener` sets no
+/// record limit: a corrupt length inside a chunk asked for exabytes). It is given only what
+/// [`super::bounds::sound_records`] passed, CRCs checked there.
 struct Records<'a> {
     buf: &'a [u8],
     reader: mcap::sans_io::LinearReader,
@@ -92,7 +95,6 @@ impl<'a> Records<'a> {
     fn new(buf: &'a [u8]) -> Self {
         let options = mcap::sans_io::LinearReaderOptions::default()
             .with_skip_end_magic(true)
-            .with_validate_chunk_crcs(true)
             .with_record_length_limit(super::bounds::MAX_CHUNK_BYTES as usize);
         Self {
             buf,
@@ -186,12 +188,27 @@ fn place_orphans(
     total - placed
 }
 
+/// Largest recording read (bytes): it is read into memory whole. A 14 s demo records about
+/// 0.5 MB and an hour of teleop about 130 MB; frames added on `/camera/image` take about
+/// 150 kB each.
+pub const MAX_RECORDING_BYTES: u64 = 8 * 1024 * 1024 * 1024;
+
 /// Reads a recording file.
 pub fn read(path: &Path) -> Result<Recording, RecordError> {
-    let bytes = std::fs::read(path).map_err(|source| RecordError::Io {
+    let io = |source| RecordError::Io {
         path: path.display().to_string(),
         source,
-    })?;
+    };
+    let size = std::fs::metadata(path).map_err(io)?.len();
+    if size > MAX_RECORDING_BYTES {
+        return Err(RecordError::Mcap {
+            path: path.display().to_string(),
+            message: format!(
+                "the file is {size} bytes, over the limit of {MAX_RECORDING_BYTES} for a recording"
+            ),
+        });
+    }
+    let bytes = std::fs::read(path).map_err(io)?;
     read_bytes(&bytes, &path.display().to_string())
 }
 
@@ -211,11 +228,12 @@ pub fn read_bytes(bytes: &[u8], path: &str) -> Result<Recording, RecordError> {
         topics: BTreeMap::new(),
         messages: Vec::new(),
         truncated: None,
+        damage: Vec::new(),
         schemas: BTreeMap::new(),
     };
     // Only what is sound goes to the reader: no length in the file can make it allocate
     // without bound (see `bounds`).
-    let mut sound = super::bounds::sound_records(bytes);
+    let sound = super::bounds::sound_records(bytes);
     let reader = Records::new(&sound.bytes);
     let mut schemas = Schemas::new();
     let mut channels = Channels::new();
@@ -276,13 +294,15 @@ pub fn read_bytes(bytes: &[u8], path: &str) -> Result<Recording, RecordError> {
         });
     }
     let lost = place_orphans(&mut rec, &schemas, &channels, orphans);
+    let mut damage: Vec<String> = sound.damage.iter().map(|d| d.to_string()).collect();
     if lost > 0 {
-        sound.damage.push(format!(
+        damage.push(format!(
             "{lost} messages on channels no readable record defines were left out"
         ));
     }
-    if !sound.damage.is_empty() {
-        let why = format!("damaged: {}", sound.damage.join("; "));
+    rec.damage = sound.damage;
+    if !damage.is_empty() {
+        let why = format!("damaged: {}", damage.join("; "));
         rec.truncated = Some(match rec.truncated.take() {
             Some(t) => format!("{why}; then {t}"),
             None => why,

@@ -137,10 +137,13 @@ impl RobotConfig {
     /// Reads a config file and resolves its `urdf` and `packages` paths against the file's
     /// directory. Not validated yet: see [`Self::validate`].
     pub fn from_file(path: &Path) -> Result<Self, RobotError> {
-        let text = std::fs::read_to_string(path).map_err(|source| RobotError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text =
+            crate::lines::read_text(path, crate::lines::MAX_TOML_BYTES).map_err(|source| {
+                RobotError::Io {
+                    path: path.to_path_buf(),
+                    source,
+                }
+            })?;
         let mut config = Self::from_toml(&text, &path.display().to_string())?;
         let dir = path.parent().unwrap_or(Path::new("."));
         config.urdf = config.urdf.map(|u| dir.join(u));
@@ -167,6 +170,14 @@ impl RobotConfig {
             message,
         };
         self.validate_arm_joints(model, &err)?;
+        if let Some(o) = &self.tool_offset
+            && let Some(v) = o.xyz.iter().chain(&o.rpy).find(|v| !v.is_finite())
+        {
+            // A NaN offset once ran the whole session with every tick unreachable.
+            return Err(err(format!(
+                "tool_offset holds {v}: every value must be finite"
+            )));
+        }
         self.validate_home(model, &err)?;
         self.validate_gripper(model, &err)?;
         self.validate_motors(&err)
@@ -199,6 +210,13 @@ impl RobotConfig {
             .filter(|&&j| model.joints[j].kind.is_movable())
             .map(|&j| model.joints[j].name.as_str())
             .collect();
+        if movable.is_empty() {
+            return Err(err(format!(
+                "no movable joint lies between base_link '{}' and tool_link '{}': the arm \
+                 needs at least one",
+                self.base_link, self.tool_link
+            )));
+        }
         if movable
             != self
                 .arm_joints
@@ -270,6 +288,12 @@ impl RobotConfig {
                 )));
             }
         }
+        if self.gripper.open == self.gripper.closed {
+            return Err(err(format!(
+                "gripper.open and gripper.closed are both {:?}: the gripper would never move",
+                self.gripper.open
+            )));
+        }
         for (i, name) in self.finger_joints.iter().enumerate() {
             let index = model
                 .joint_index(name)
@@ -277,6 +301,16 @@ impl RobotConfig {
             let j = &model.joints[index];
             if j.kind == JointKind::Fixed {
                 return Err(err(format!("finger joint '{name}' is fixed")));
+            }
+            if self.finger_joints[..i].contains(name) {
+                return Err(err(format!("finger joint '{name}' is listed twice")));
+            }
+            if let Some(m) = &j.mimic {
+                return Err(err(format!(
+                    "finger joint '{name}' is a mimic of '{}': list the joint it follows \
+                     instead",
+                    model.joints[m.leader].name
+                )));
             }
             if self.arm_joints.contains(name) {
                 return Err(err(format!(

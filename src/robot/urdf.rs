@@ -16,6 +16,7 @@ use super::RobotError;
 use super::model::{Joint, JointKind, JointLimits, Link, Mimic, Pose, RobotModel};
 use meshes::resolve_meshes;
 
+pub mod limits;
 mod meshes;
 
 /// Where `package://NAME/...` mesh URIs are looked up.
@@ -70,10 +71,21 @@ impl Urdf {
 
     /// Reads and validates a URDF file; meshes resolve relative to its directory.
     pub fn from_file(path: &Path, packages: &PackagePaths) -> Result<Self, RobotError> {
-        let xml = std::fs::read_to_string(path).map_err(|source| RobotError::Io {
+        let io = |source| RobotError::Io {
             path: path.to_path_buf(),
             source,
-        })?;
+        };
+        let size = std::fs::metadata(path).map_err(io)?.len();
+        if size > limits::MAX_URDF_BYTES {
+            return Err(RobotError::Urdf {
+                origin: path.display().to_string(),
+                message: format!(
+                    "the file is {size} bytes, over the limit of {} for a URDF",
+                    limits::MAX_URDF_BYTES
+                ),
+            });
+        }
+        let xml = std::fs::read_to_string(path).map_err(io)?;
         let base_dir = path.parent().unwrap_or(Path::new("."));
         Self::from_str(&xml, &path.display().to_string(), base_dir, packages)
     }
@@ -112,14 +124,36 @@ const URDF_JOINT_TYPES: [&str; 7] = [
     "spherical",
 ];
 
-/// Well-formedness and joint types, checked on the raw XML so the message can carry a line
-/// number and the joint's name (urdf-rs's serde errors name neither).
+/// Well-formedness, size, nesting and joint types, checked on the raw XML so the message can
+/// carry a line number and the joint's name (urdf-rs's serde errors name neither), and so
+/// urdf-rs's recursive parser is never handed more nesting than [`limits::MAX_XML_DEPTH`].
 fn precheck_xml(xml: &str, origin: &str) -> Result<(), RobotError> {
+    let too_big = |message: String| RobotError::Urdf {
+        origin: origin.to_string(),
+        message,
+    };
+    if xml.len() as u64 > limits::MAX_URDF_BYTES {
+        return Err(too_big(format!(
+            "{} bytes, over the limit of {} for a URDF",
+            xml.len(),
+            limits::MAX_URDF_BYTES
+        )));
+    }
+    limits::check_xml_depth(xml).map_err(too_big)?;
     let doc = roxmltree::Document::parse(xml).map_err(|e| RobotError::Xml {
         origin: origin.to_string(),
         message: e.to_string(),
     })?;
     let root = doc.root_element();
+    for tag in ["link", "joint"] {
+        let n = root.children().filter(|c| c.has_tag_name(tag)).count();
+        if n > limits::MAX_LINKS {
+            return Err(too_big(format!(
+                "{n} <{tag}> elements, over the limit of {}",
+                limits::MAX_LINKS
+            )));
+        }
+    }
     if root.tag_name().name() != "robot" {
         return Err(RobotError::Urdf {
             origin: origin.to_string(),
@@ -265,6 +299,13 @@ fn check_link(check: &Checker, link: &urdf_rs::Link) -> Result<(), RobotError> {
             &element,
             format!("mass {} is negative", inertial.mass.value),
         ));
+    }
+    // A negative principal moment made the world blow up ("world UNSTABLE") a few ticks in.
+    if let Some((axis, v)) = [("ixx", i.ixx), ("iyy", i.iyy), ("izz", i.izz)]
+        .into_iter()
+        .find(|&(_, v)| v < 0.0)
+    {
+        return Err(check.bad(&element, format!("inertia {axis} {v} is negative")));
     }
     for v in &link.visual {
         check.pose(&format!("{element} <visual>"), &v.origin)?;

@@ -30,6 +30,8 @@ pub enum ScenarioError {
 /// Longest a scenario may last (s): a synthetic glove generates every sample of it up front
 /// (at 200 Hz, an hour is 720 000 samples).
 pub const MAX_DURATION_S: f64 = 3600.0;
+/// Most waypoints in one scenario. A scripted motion has tens; a million once took 3.2 GB.
+pub const MAX_WAYPOINTS: usize = 100_000;
 
 /// A scripted hand motion: timed tool waypoints relative to an anchor, with gripper commands.
 /// Validated on load: at least one waypoint, times finite and non-decreasing.
@@ -107,6 +109,12 @@ impl Scenario {
         };
         if self.waypoints.is_empty() {
             return Err(err("no waypoints".into()));
+        }
+        if self.waypoints.len() > MAX_WAYPOINTS {
+            return Err(err(format!(
+                "{} waypoints, over the limit of {MAX_WAYPOINTS}",
+                self.waypoints.len()
+            )));
         }
         if self.duration() > MAX_DURATION_S {
             return Err(err(format!(

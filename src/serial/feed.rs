@@ -20,6 +20,9 @@ use crate::glove::{GloveSample, Phase, RawSample, SensorProfile};
 /// A device clock step larger than this (s), or backwards, is a gap: the sample is placed at
 /// its arrival time and the estimator freezes across it.
 pub const MAX_CLOCK_STEP: f64 = 0.5;
+/// Shortest sample period a glove may have (µs; 10 kHz): a sequence jump counts as lost
+/// samples only as far as the device clock's advance leaves room for them.
+pub const MIN_SAMPLE_PERIOD_US: u64 = 100;
 
 /// What the feed made of the link since the last poll.
 #[derive(Clone, Debug, PartialEq)]
@@ -156,8 +159,11 @@ pub struct LiveCounters {
     /// Bad lines by reason (`overlong`, `not text`, `partial`, `checksum`, `fields`, `value`,
     /// `range`, `not a sample`).
     pub bad: BTreeMap<BadReason, usize>,
-    /// Samples missing by the sequence numbers (`raw`).
+    /// Samples missing by the sequence numbers (`raw`): jumps the device clock confirms.
     pub lost_samples: u64,
+    /// Sequence jumps larger than the device clock allows (a sender with random or reset
+    /// numbers): not counted as lost. Random numbers once reported "608008876980 lost".
+    pub seq_breaks: usize,
     /// Device clock gaps (> 0.5 s) and steps backwards.
     pub clock_gaps: usize,
     /// Times the link opened.
@@ -457,10 +463,14 @@ impl LiveFeed {
     /// The sample's session time from the device clock (jitter-free), anchored to its arrival
     /// on the first sample and after a clock gap; seq jumps count lost samples.
     fn device_time(&mut self, arrival: f64, l: &RawLine) -> f64 {
-        if let Some(prev) = self.last_seq {
+        if let (Some(prev), Some(prev_t)) = (self.last_seq, self.last_t_us) {
             let step = l.seq.wrapping_sub(prev);
-            if step > 1 && step < u32::MAX / 2 {
+            // At most one sample per MIN_SAMPLE_PERIOD_US of device clock can have been lost.
+            let room = u64::from(l.t_us.wrapping_sub(prev_t)) / MIN_SAMPLE_PERIOD_US;
+            if step > 1 && u64::from(step - 1) <= room {
                 self.counters.lost_samples += u64::from(step - 1);
+            } else if step != 1 {
+                self.counters.seq_breaks += 1;
             }
         }
         self.last_seq = Some(l.seq);

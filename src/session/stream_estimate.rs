@@ -157,15 +157,41 @@ pub enum TruthError {
         #[source]
         source: std::num::ParseFloatError,
     },
+    /// A field parses but is not finite (`inf`, `NaN`), or a line is not text.
+    #[error("{origin}:{line}: {message}")]
+    Bad {
+        /// The file.
+        origin: String,
+        /// 1-based line number.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// The file holds no data rows: there is nothing to compare against.
+    #[error("{origin}: no truth rows (expected t_s,segment,x_m,y_m,z_m,yaw_deg after a header)")]
+    Empty {
+        /// The file.
+        origin: String,
+    },
 }
 
-/// Reads `t_s,segment,x_m,y_m,z_m,yaw_deg,...` rows.
+/// Longest truth line accepted (bytes).
+const MAX_TRUTH_LINE: usize = 4096;
+
+/// Reads `t_s,segment,x_m,y_m,z_m,yaw_deg,...` rows; the first line is a header.
 pub fn read_truth(reader: impl BufRead, origin: &str) -> Result<Vec<TruthRow>, TruthError> {
     let mut out = Vec::new();
-    for (i, line) in reader.lines().enumerate() {
-        let line = line.map_err(|source| TruthError::Io {
-            origin: origin.to_string(),
-            source,
+    for (i, line) in crate::lines::bounded_lines(reader, MAX_TRUTH_LINE).enumerate() {
+        let line = line.map_err(|source| match source.kind() {
+            std::io::ErrorKind::InvalidData => TruthError::Bad {
+                origin: origin.to_string(),
+                line: i + 1,
+                message: source.to_string(),
+            },
+            _ => TruthError::Io {
+                origin: origin.to_string(),
+                source,
+            },
         })?;
         let line = line.trim();
         if i == 0 || line.is_empty() || line.starts_with('#') {
@@ -180,7 +206,8 @@ pub fn read_truth(reader: impl BufRead, origin: &str) -> Result<Vec<TruthRow>, T
             });
         }
         let num = |k: usize| {
-            f[k].trim()
+            let v = f[k]
+                .trim()
                 .parse::<f64>()
                 .map_err(|source| TruthError::Number {
                     origin: origin.to_string(),
@@ -188,12 +215,25 @@ pub fn read_truth(reader: impl BufRead, origin: &str) -> Result<Vec<TruthRow>, T
                     field: k + 1,
                     text: f[k].to_string(),
                     source,
-                })
+                })?;
+            if !v.is_finite() {
+                return Err(TruthError::Bad {
+                    origin: origin.to_string(),
+                    line: i + 1,
+                    message: format!("field {} is {v}: every value must be finite", k + 1),
+                });
+            }
+            Ok(v)
         };
         out.push(TruthRow {
             t: num(0)?,
             position: Vector3::new(num(2)?, num(3)?, num(4)?),
             yaw_deg: num(5)?,
+        });
+    }
+    if out.is_empty() {
+        return Err(TruthError::Empty {
+            origin: origin.to_string(),
         });
     }
     Ok(out)
@@ -216,13 +256,27 @@ pub struct TruthComparison {
 
 /// Compares estimates with truth rows, each truth row matched to the estimate nearest in time.
 pub fn compare_truth(rows: &[PoseRow], truth: &[TruthRow]) -> TruthComparison {
+    // Estimates by time, searched per truth row: O((n + m) log n). A scan per row took 13.5 s
+    // for 50,000 rows and over a minute for 200,000.
+    let mut by_time: Vec<(f64, usize)> = rows
+        .iter()
+        .enumerate()
+        .map(|(i, r)| (r.estimate.t, i))
+        .collect();
+    by_time.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let nearest = |t: f64| -> Option<&PoseRow> {
+        let k = by_time.partition_point(|&(rt, _)| rt < t);
+        let candidates = [k.checked_sub(1), Some(k)];
+        let best = candidates
+            .into_iter()
+            .flatten()
+            .filter_map(|k| by_time.get(k))
+            .min_by(|a, b| (a.0 - t).abs().total_cmp(&(b.0 - t).abs()))?;
+        Some(&rows[best.1])
+    };
     let (mut sq, mut max, mut yaw_sq, mut n, mut last) = (0.0, 0.0f64, 0.0, 0usize, 0.0);
     for t in truth {
-        let Some(r) = rows.iter().min_by(|a, b| {
-            (a.estimate.t - t.t)
-                .abs()
-                .total_cmp(&(b.estimate.t - t.t).abs())
-        }) else {
+        let Some(r) = nearest(t.t) else {
             continue;
         };
         let e = (r.estimate.position - t.position).norm() * 100.0;

@@ -5,6 +5,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::robot::{OriginConfig, Pose};
 
+/// Most solver (and PGS) iterations per physics step accepted. The default is 1 and 4; each
+/// is a full pass over the contacts and the arm's joints, so 1e9 of them never finished.
+pub const MAX_ITERATIONS: usize = 1000;
+
 /// The world's physics settings and layout; every field has a default (TOML sets only what it
 /// changes), and [`SceneConfig::validate`] rejects values the physics cannot run with.
 #[derive(Clone, Debug, Deserialize, Serialize)]
@@ -178,6 +182,34 @@ impl SceneConfig {
         }
         if self.solver_iterations == 0 || self.pgs_iterations == 0 {
             return bad("solver_iterations and pgs_iterations", "must be at least 1");
+        }
+        // Each iteration is a full solver pass per step: 1e9 of them never finished.
+        for (name, n) in [
+            ("solver_iterations", self.solver_iterations),
+            ("pgs_iterations", self.pgs_iterations),
+        ] {
+            if n > MAX_ITERATIONS {
+                return bad(name, &format!("{n} is over the limit of {MAX_ITERATIONS}"));
+            }
+        }
+        // A negative friction or restitution made the world blow up a few steps in.
+        for (name, v) in [
+            ("ball.friction", self.ball.friction),
+            ("table.friction", self.table.friction),
+            ("ball.restitution", self.ball.restitution),
+            ("table.restitution", self.table.restitution),
+        ] {
+            if v < 0.0 {
+                return bad(name, &format!("{v} is negative"));
+            }
+        }
+        for (name, v) in [
+            ("ball.restitution", self.ball.restitution),
+            ("table.restitution", self.table.restitution),
+        ] {
+            if v > 1.0 {
+                return bad(name, &format!("{v} is over 1 (a bounce would gain energy)"));
+            }
         }
         Ok(())
     }

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use rapier3d_urdf::urdf_rs;
 
-use super::PackagePaths;
+use super::{PackagePaths, limits};
 use crate::robot::RobotError;
 
 /// Candidate paths for a mesh filename, most specific first.
@@ -81,8 +81,14 @@ pub(super) fn resolve_meshes(
     Ok(())
 }
 
+/// Mesh formats the loader reads, by file extension.
+const MESH_EXTENSIONS: [&str; 3] = ["stl", "obj", "dae"];
+
 /// rapier3d-urdf drops meshes it cannot load without an error; load each once here so a bad
-/// mesh is reported instead of silently missing from the world.
+/// mesh is reported instead of silently missing from the world. The file is held to
+/// [`limits`] first (size, and for COLLADA nesting, counts and indices), the loader runs
+/// behind `catch_unwind` for what those checks cannot foresee, and every vertex must be
+/// finite (NaN vertices were accepted by the physics).
 fn check_mesh_loads(path: &Path, origin: &str, link: &str) -> Result<(), RobotError> {
     let fail = |message: String| RobotError::MeshLoad {
         origin: origin.to_string(),
@@ -90,17 +96,72 @@ fn check_mesh_loads(path: &Path, origin: &str, link: &str) -> Result<(), RobotEr
         path: path.to_path_buf(),
         message,
     };
-    let shapes = rapier3d_meshloader::load_from_path(
-        path,
-        &rapier3d::geometry::MeshConverter::TriMesh,
-        rapier3d::math::Vector::splat(1.0),
-    )
-    .map_err(|e| fail(e.to_string()))?;
-    if shapes.is_empty() {
+    let extension = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .unwrap_or_default();
+    if !MESH_EXTENSIONS.contains(&extension.as_str()) {
+        return Err(fail(format!(
+            "'.{extension}' is not a mesh format glovetwin reads (it reads .stl, .obj and .dae)"
+        )));
+    }
+    let size = std::fs::metadata(path)
+        .map_err(|e| fail(e.to_string()))?
+        .len();
+    if size > limits::MAX_MESH_BYTES {
+        return Err(fail(format!(
+            "the file is {size} bytes, over the limit of {} for a mesh",
+            limits::MAX_MESH_BYTES
+        )));
+    }
+    let bytes = std::fs::read(path).map_err(|e| fail(e.to_string()))?;
+    if extension == "dae" {
+        let text = std::str::from_utf8(&bytes).map_err(|e| fail(format!("not UTF-8 XML: {e}")))?;
+        limits::check_collada(text).map_err(fail)?;
+    }
+    let loader = rapier3d_meshloader::mesh_loader::Loader::default();
+    let load = std::panic::AssertUnwindSafe(|| loader.load_from_slice(&bytes, path));
+    let scene = std::panic::catch_unwind(load)
+        .map_err(|_| fail("the mesh loader failed on it (an internal panic)".into()))?
+        .map_err(|e| fail(e.to_string()))?;
+    if scene.meshes.is_empty() {
         return Err(fail("the file holds no mesh".into()));
     }
-    for shape in shapes {
-        shape.map_err(|e| fail(e.to_string()))?;
+    for mesh in &scene.meshes {
+        check_raw_mesh(mesh).map_err(&fail)?;
+        rapier3d_meshloader::load_from_raw_mesh(
+            mesh,
+            &rapier3d::geometry::MeshConverter::TriMesh,
+            rapier3d::math::Vector::splat(1.0),
+        )
+        .map_err(|e| fail(e.to_string()))?;
+    }
+    Ok(())
+}
+
+/// Finite vertices, faces that index them.
+fn check_raw_mesh(mesh: &rapier3d_meshloader::mesh_loader::Mesh) -> Result<(), String> {
+    if let Some(v) = mesh
+        .vertices
+        .iter()
+        .find(|v| v.iter().any(|c| !c.is_finite()))
+    {
+        return Err(format!(
+            "mesh '{}' has a vertex that is not finite: {v:?}",
+            mesh.name
+        ));
+    }
+    let n = mesh.vertices.len();
+    if let Some(f) = mesh
+        .faces
+        .iter()
+        .find(|f| f.iter().any(|&i| i as usize >= n))
+    {
+        return Err(format!(
+            "mesh '{}' has a face {f:?} indexing past its {n} vertices",
+            mesh.name
+        ));
     }
     Ok(())
 }

@@ -56,6 +56,27 @@ fn raw_lines_become_samples_timed_by_the_device_clock() {
 }
 
 #[test]
+fn random_sequence_numbers_are_breaks_not_billions_lost() {
+    let (tx, mut f, start) = feed(WireFormat::Raw);
+    let at = |s: f64| start + Duration::from_secs_f64(s);
+    tx.send(LinkEvent::Connected { at: at(0.0) }).unwrap();
+    // 5 ms apart on the device clock: at most 49 samples can be missing between two lines.
+    let seqs = [7u32, 2_000_000_000, 13, 3_900_000_000, 3_900_000_010];
+    for (k, seq) in seqs.into_iter().enumerate() {
+        let k = k as u32;
+        tx.send(LinkEvent::Line {
+            at: at(1.0 + f64::from(k) * 0.005),
+            text: raw(seq, 5_000_000 + k * 5_000),
+        })
+        .unwrap();
+    }
+    f.poll();
+    assert_eq!(f.counters().samples, 5);
+    assert_eq!(f.counters().lost_samples, 9, "{:?}", f.counters());
+    assert_eq!(f.counters().seq_breaks, 3, "{:?}", f.counters());
+}
+
+#[test]
 fn every_fault_is_counted_by_kind_and_nothing_stops() {
     let (tx, mut f, start) = feed(WireFormat::Raw);
     let now = start;

@@ -175,6 +175,7 @@ impl Timeline {
         }
         targets.sort_by(|a, b| a.0.total_cmp(&b.0));
         ticks.sort_by(|a, b| a.t.total_cmp(&b.t));
+        let ticks = longest_run(ticks, &rec.path);
         let hands = hand_path(&targets, &hand_msgs, world_from_base, translation_scale);
         let trail = ball_trail(&ticks);
         Ok(Self {
@@ -233,6 +234,39 @@ impl Timeline {
     }
 }
 
+/// Longest gap between two `/tf` messages that still counts as one session (s). A session
+/// publishes `/tf` every control tick (10 ms); a clock paused for debugging or a slow
+/// machine leaves gaps well under a second.
+pub const MAX_TF_GAP_S: f64 = 10.0;
+
+/// The longest run of ticks without a gap over [`MAX_TF_GAP_S`]: frames span the states a
+/// session recorded, not its outliers. One `/tf` message at 1e6 s once asked for 5 million
+/// frames, one at 1e19 ns for 400 GB.
+fn longest_run(ticks: Vec<Tick>, path: &str) -> Vec<Tick> {
+    let mut best = 0..0;
+    let mut start = 0;
+    for i in 1..=ticks.len() {
+        if i == ticks.len() || ticks[i].t - ticks[i - 1].t > MAX_TF_GAP_S {
+            if i - start > best.len() {
+                best = start..i;
+            }
+            start = i;
+        }
+    }
+    if best.len() < ticks.len() {
+        tracing::warn!(
+            "{path}: {} of {} /tf messages lie more than {MAX_TF_GAP_S} s from the rest of the \
+             session and are not drawn",
+            ticks.len() - best.len(),
+            ticks.len()
+        );
+    }
+    let mut ticks = ticks;
+    ticks.truncate(best.end);
+    ticks.drain(..best.start);
+    ticks
+}
+
 /// Frame times: `from + k / fps` for k = 0 … ⌊(to − from)·fps⌋ − 1, so a span of D seconds
 /// gives exactly ⌊fps·D⌋ frames.
 pub fn frame_times(from: f64, to: f64, fps: f64) -> Vec<f64> {
@@ -273,6 +307,21 @@ mod tests {
         assert_eq!(sample_pose(&samples, -1.0).unwrap(), a.1);
         assert_eq!(sample_pose(&samples, 5.0).unwrap(), b.1);
         assert!(sample_pose(&[], 0.0).is_none());
+    }
+
+    #[test]
+    fn an_outlying_tf_time_does_not_stretch_the_span() {
+        let tick = |t: f64| Tick {
+            t,
+            world_from_link: Vec::new(),
+            world_from_ball: None,
+        };
+        let mut ticks: Vec<Tick> = (0..100).map(|k| tick(k as f64 * 0.01)).collect();
+        ticks.push(tick(1e6));
+        ticks.insert(0, tick(-1e10));
+        let run = longest_run(ticks, "crafted.mcap");
+        assert_eq!(run.len(), 100);
+        assert_eq!((run[0].t, run[99].t), (0.0, 0.99));
     }
 
     #[test]

@@ -1,0 +1,193 @@
+//! Bounds on what a URDF and its meshes may ask of the parsers, checked before they run: the
+//! XML parsers behind urdf-rs (serde-xml-rs) and mesh-loader's COLLADA reader recurse once per
+//! nesting level, and mesh-loader reserves memory from a file's `count` attributes and indexes
+//! by its numbers without checking them.
+//!
+//! Measured before these checks: a URDF or a COLLADA file nested 20,000 deep aborted the
+//! process with a stack overflow; a 1 KB DAE declaring 4e9 elements asked for 16 GB; a DAE
+//! index out of range panicked inside the loader; a 2 GB sparse STL was read whole before it
+//! was rejected; `robot check` on a 60,000-link chain overflowed the stack.
+
+use std::collections::HashMap;
+
+/// Largest URDF read (bytes). Real descriptions are 10–500 KB (a Panda's is 13 KB).
+pub const MAX_URDF_BYTES: u64 = 64 * 1024 * 1024;
+/// Deepest XML nesting accepted in a URDF or a COLLADA mesh. A URDF nests 4–6 levels; CAD
+/// exports nest COLLADA nodes a few dozen deep. 20,000 levels overflowed the parsers' stacks;
+/// 256 leaves them under 1 % of a thread's stack.
+pub const MAX_XML_DEPTH: usize = 256;
+/// Most links (and most joints) in one URDF. A humanoid with hands has about 100; a
+/// 60,000-link chain is no robot, and its tree walks would take the stack or the terminal.
+pub const MAX_LINKS: usize = 10_000;
+/// Largest mesh file loaded (bytes). Robot meshes are 10 KB – 30 MB; every mesh is read into
+/// memory whole by the loader.
+pub const MAX_MESH_BYTES: u64 = 256 * 1024 * 1024;
+
+/// Checks that `text` nests its elements at most [`MAX_XML_DEPTH`] deep, with a streaming
+/// reader (quick-xml: no recursion, no tree) before any tree-building parser sees it —
+/// roxmltree included, which overflowed a test thread's stack at 100,000 levels. Malformed
+/// XML passes here: the real parser reports it with a line number.
+pub(super) fn check_xml_depth(text: &str) -> Result<(), String> {
+    let mut reader = quick_xml::Reader::from_str(text);
+    reader.config_mut().check_end_names = false;
+    let mut depth = 0usize;
+    loop {
+        match reader.read_event() {
+            Ok(quick_xml::events::Event::Start(_)) => {
+                depth += 1;
+                if depth > MAX_XML_DEPTH {
+                    return Err(format!(
+                        "its XML nests more than {MAX_XML_DEPTH} levels deep (the limit)"
+                    ));
+                }
+            }
+            Ok(quick_xml::events::Event::End(_)) => depth = depth.saturating_sub(1),
+            Ok(quick_xml::events::Event::Eof) | Err(_) => return Ok(()),
+            Ok(_) => {}
+        }
+    }
+}
+
+/// A COLLADA document's numbers checked against what the loader does with them: nesting,
+/// element counts (it reserves memory from them) and indices (it indexes without checking).
+pub(super) fn check_collada(text: &str) -> Result<(), String> {
+    check_xml_depth(text)?;
+    let doc = roxmltree::Document::parse(text).map_err(|e| e.to_string())?;
+    let len = text.len() as u64;
+    for node in doc.descendants().filter(|n| n.is_element()) {
+        let Some(count) = node.attribute("count").and_then(|c| c.parse::<u64>().ok()) else {
+            continue;
+        };
+        // Every counted item takes at least a digit and a separator of the file's text; a
+        // primitive takes several indices, one per input of each of its vertices.
+        let per_item = primitive_vertices(node.tag_name().name()) * stride(node) * 2;
+        if count.saturating_mul(per_item) > len {
+            return Err(format!(
+                "<{}> declares count=\"{count}\", more than a {len}-byte file can hold",
+                node.tag_name().name()
+            ));
+        }
+    }
+    check_indices(&doc)
+}
+
+/// Indices per primitive the loader reserves for (1 for arrays and polygons of any size).
+fn primitive_vertices(tag: &str) -> u64 {
+    match tag {
+        "triangles" => 3,
+        "lines" => 2,
+        _ => 1,
+    }
+}
+
+/// Indices per vertex of a primitive: one more than its inputs' largest offset.
+fn stride(node: roxmltree::Node) -> u64 {
+    node.children()
+        .filter(|c| c.has_tag_name("input"))
+        .filter_map(|c| c.attribute("offset")?.parse::<u64>().ok())
+        .max()
+        .map_or(1, |o| o.saturating_add(1))
+}
+
+/// Every index in a primitive's `<p>` is below the count of the source it indexes.
+fn check_indices(doc: &roxmltree::Document) -> Result<(), String> {
+    let by_id: HashMap<&str, roxmltree::Node> = doc
+        .descendants()
+        .filter_map(|n| Some((n.attribute("id")?, n)))
+        .collect();
+    // The number of items a source (or a <vertices> naming its POSITION source) holds.
+    let items = |reference: &str| -> Option<u64> {
+        let mut node = *by_id.get(reference.strip_prefix('#')?)?;
+        if node.has_tag_name("vertices") {
+            let position = node
+                .children()
+                .find(|c| c.has_tag_name("input") && c.attribute("semantic") == Some("POSITION"))?;
+            node = *by_id.get(position.attribute("source")?.strip_prefix('#')?)?;
+        }
+        node.descendants()
+            .find(|c| c.has_tag_name("accessor"))?
+            .attribute("count")?
+            .parse()
+            .ok()
+    };
+    for prim in doc
+        .descendants()
+        .filter(|n| n.children().any(|c| c.has_tag_name("p")))
+    {
+        let stride = stride(prim) as usize;
+        let bounds: Vec<(usize, u64, &str)> = prim
+            .children()
+            .filter(|c| c.has_tag_name("input"))
+            .filter_map(|c| {
+                let offset = c.attribute("offset")?.parse().ok()?;
+                Some((
+                    offset,
+                    items(c.attribute("source")?)?,
+                    c.attribute("source")?,
+                ))
+            })
+            .collect();
+        for p in prim.children().filter(|c| c.has_tag_name("p")) {
+            let text = p.text().unwrap_or("");
+            for (k, index) in text.split_ascii_whitespace().enumerate() {
+                let Ok(index) = index.parse::<u64>() else {
+                    continue;
+                };
+                for &(offset, count, source) in &bounds {
+                    if k % stride == offset && index >= count {
+                        return Err(format!(
+                            "<{}> index {index} is out of range for '{source}', which has \
+                             {count} items",
+                            prim.tag_name().name()
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn nested(depth: usize) -> String {
+        format!("{}{}", "<a>".repeat(depth), "</a>".repeat(depth))
+    }
+
+    #[test]
+    fn depth_is_checked_without_recursion() {
+        assert_eq!(check_xml_depth(&nested(MAX_XML_DEPTH)), Ok(()));
+        assert!(check_xml_depth(&nested(MAX_XML_DEPTH + 1)).is_err());
+        // Self-closing elements, comments and CDATA do not nest.
+        let flat = "<r><!-- <a> --><![CDATA[<b>]]><c/><c/></r>".repeat(1000);
+        assert_eq!(check_xml_depth(&flat), Ok(()));
+        // Far past any stack: a test thread's 2 MiB once overflowed in roxmltree at 100,000.
+        let deep = nested(1_000_000);
+        assert!(check_xml_depth(&deep).unwrap_err().contains("nests"));
+        assert!(check_collada(&deep).unwrap_err().contains("nests"));
+    }
+
+    const TRIANGLE: &str = r##"<COLLADA><library_geometries><geometry id="g"><mesh>
+        <source id="pos"><float_array id="pa" count="9">0 0 0 1 0 0 0 1 0</float_array>
+          <technique_common><accessor source="#pa" count="3" stride="3"/></technique_common>
+        </source>
+        <vertices id="v"><input semantic="POSITION" source="#pos"/></vertices>
+        <triangles count="1"><input semantic="VERTEX" source="#v" offset="0"/><p>0 1 INDEX</p></triangles>
+        </mesh></geometry></library_geometries></COLLADA>"##;
+
+    #[test]
+    fn collada_counts_and_indices_are_held_to_the_file() {
+        assert_eq!(check_collada(&TRIANGLE.replace("INDEX", "2")), Ok(()));
+        let out_of_range = check_collada(&TRIANGLE.replace("INDEX", "99999")).unwrap_err();
+        assert!(
+            out_of_range.contains("99999") && out_of_range.contains("3 items"),
+            "{out_of_range}"
+        );
+        let bomb = TRIANGLE
+            .replace("INDEX", "2")
+            .replace(r#"count="9""#, r#"count="4000000000""#);
+        assert!(check_collada(&bomb).unwrap_err().contains("4000000000"));
+    }
+}

@@ -302,3 +302,149 @@ fn sessions_are_deterministic_per_seed() {
             .all(|e| e.position.iter().all(|v| v.is_finite()))
     );
 }
+
+/// A generated session with errors a datasheet allows added on top: accelerometer scale
+/// +1 % on x, a +20 mg offset on y, a gyro bias of 0.3 °/s on z.
+fn with_datasheet_errors(mut s: SyntheticSession) -> SyntheticSession {
+    let g = glovetwin::glove::G;
+    for sample in &mut s.samples {
+        sample.accel.x *= 1.01;
+        sample.accel.y += 0.020 * g;
+        sample.gyro.z += 0.3f64.to_radians();
+    }
+    s
+}
+
+#[test]
+fn zero_velocity_corrections_are_spread_never_a_step() {
+    let profile = SensorProfile::imu6();
+    let motion = session("motion-60s");
+    let s = with_datasheet_errors(generate(
+        &motion,
+        &profile,
+        SyntheticOptions {
+            seed: 7,
+            ..Default::default()
+        },
+    ));
+    let e = run(EstimatorKind::Full, &s);
+    // Per sample: how far the estimate moved beyond what the hand truly moved.
+    let mut worst: f64 = 0.0;
+    for k in 1..e.len() {
+        let moved = e[k].position - e[k - 1].position;
+        let truly = s.truth[k].position - s.truth[k - 1].position;
+        worst = worst.max((moved - truly).norm());
+    }
+    // What the corrections did: the error just before each rest against 0.6 s into it.
+    let mut largest_fix: f64 = 0.0;
+    let n = (0.6 * profile.rate_hz) as usize;
+    for k in (1..e.len().saturating_sub(n)).filter(|&k| e[k].zupt) {
+        let before = (e[k - 1].position - s.truth[k - 1].position).norm();
+        let after = (e[k + n].position - s.truth[k + n].position).norm();
+        largest_fix = largest_fix.max(before - after);
+    }
+    eprintln!(
+        "largest step beyond the hand's {:.2} cm; largest correction {:.1} cm",
+        worst * 100.0,
+        largest_fix * 100.0
+    );
+    assert!(
+        largest_fix > 0.02,
+        "corrections this small test nothing: {largest_fix:.3} m"
+    );
+    assert!(
+        worst <= 0.01,
+        "a sample stepped {:.2} cm beyond the hand",
+        worst * 100.0
+    );
+}
+
+#[test]
+fn offline_removes_the_gravity_measured_at_rest() {
+    // An accelerometer reading 0.5 % high everywhere, and a turn about the vertical that the
+    // stream ends in: no rest closes it. Standard gravity would leave 0.049 m/s² upwards to
+    // integrate, 22 cm over the 3 s.
+    use glovetwin::glove::{G, GloveSample, Phase, RawSample};
+    use nalgebra::Vector3;
+    let rate = 200.0;
+    let samples: Vec<GloveSample> = (0..800)
+        .map(|k| {
+            let t = k as f64 / rate;
+            GloveSample {
+                t,
+                gyro: Vector3::new(0.0, 0.0, if t < 1.0 { 0.0 } else { 0.5 }),
+                accel: Vector3::new(0.0, 0.0, G * 1.005),
+                gyro_axes: [true; 3],
+                flex: Vec::new(),
+                raw: RawSample {
+                    t,
+                    clock_ms: None,
+                    phase: Phase::Run,
+                    gyro: [0; 3],
+                    accel: [0; 3],
+                    flex: Vec::new(),
+                },
+            }
+        })
+        .collect();
+    let options = FullOptions::for_profile(&SensorProfile::imu6());
+    let out = glovetwin::estimate::estimate_offline(&samples, options);
+    let end = out.last().unwrap();
+    assert!(!end.still, "the stream must end moving");
+    assert!(
+        end.position.norm() < 0.005,
+        "offline ended {:.1} cm off",
+        end.position.norm() * 100.0
+    );
+}
+
+#[test]
+fn a_rest_is_found_within_a_second_where_gravity_reads_off_its_first_value() {
+    // 3 % scale error on x: tilted 30°, the hand reads gravity 0.07 m/s² off the 1 g it read
+    // at the start — more than the 0.042 that once kept stillness from ever coming back.
+    let profile = SensorProfile::imu6();
+    let motion = session("tilt-30deg");
+    let mut s = generate(
+        &motion,
+        &profile,
+        SyntheticOptions {
+            seed: 3,
+            ..Default::default()
+        },
+    );
+    for sample in &mut s.samples {
+        sample.accel.x *= 1.03;
+    }
+    let e = run(EstimatorKind::Full, &s);
+    // Rests from the truth: no motion for at least 1.5 s after the start.
+    let resting =
+        |k: usize| s.truth[k].velocity.norm() < 1e-9 && s.truth[k].angular_velocity.norm() < 1e-9;
+    let mut rests = Vec::new();
+    let mut k = 0;
+    while k < e.len() {
+        if s.samples[k].t > s.motion_start && resting(k) {
+            let start = k;
+            while k < e.len() && resting(k) {
+                k += 1;
+            }
+            if s.samples[k - 1].t - s.samples[start].t >= 1.5 {
+                rests.push((start, k));
+            }
+        }
+        k += 1;
+    }
+    assert!(rests.len() >= 3, "{rests:?}");
+    for (start, end) in rests {
+        let found = (start..end).find(|&i| e[i].still);
+        let delay = found.map(|i| s.samples[i].t - s.samples[start].t);
+        assert!(
+            delay.is_some_and(|d| d <= 1.0),
+            "rest at {:.2} s: found after {delay:?} s",
+            s.samples[start].t
+        );
+        // And it holds: the position stops moving before the rest is over.
+        let end_p = e[end - 1].position;
+        let later = e[end - 1 - (0.2 * profile.rate_hz) as usize].position;
+        assert!((end_p - later).norm() < 0.001, "drifting at rest");
+    }
+}

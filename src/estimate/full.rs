@@ -7,8 +7,12 @@
 //! - Position: gravity removed in the start frame, trapezoidal double integration.
 //! - Zero-velocity updates: when the hand is still for a short window, velocity is set to zero.
 //!   The velocity error that reveals is, for a constant acceleration error over the motion,
-//!   `e·T`; the position error it left is `e·T²/2 = v_err·T/2`, which is removed at once, and
-//!   `e` is learnt as a start-frame acceleration bias for the next motion.
+//!   `e·T`; the position error it left is `e·T²/2 = v_err·T/2`, and `e` is learnt as a
+//!   start-frame acceleration bias for the next motion. The position correction is not applied
+//!   in one sample: it is spread over [`ZUPT_SPREAD_S`], at most [`MAX_CORRECTION_SPEED`] and
+//!   [`MAX_CORRECTION_STEP_M`] per sample. Applied at once, datasheet-grade sensors made 175 of
+//!   385 corrections step the estimate by over 5 cm, the largest 215 cm: a lunge of the tool
+//!   target in teleop.
 //! - Missing gyro axes (the 2010 glove has only z): those rates are taken as zero; tilt then
 //!   comes from the accelerometer when still, yaw from the single gyro.
 //! - Gaps: a time step that is non-positive or longer than `max_gap` freezes the integration
@@ -20,6 +24,24 @@ use nalgebra::{UnitQuaternion, Vector3};
 
 use super::{Estimator, HandEstimate};
 use crate::glove::{G, GloveSample, SensorProfile};
+
+/// How long a zero-velocity update's position correction is spread over (s): about one
+/// stillness window, so that the estimate has settled by the time a hold is over.
+pub const ZUPT_SPREAD_S: f64 = 0.25;
+/// Fastest a correction moves the estimate (m/s): 5 mm per sample at 200 Hz, under the 1 cm a
+/// teleop target may step between two samples beyond what the hand moved…
+pub const MAX_CORRECTION_SPEED: f64 = 1.0;
+/// …and never more than this in one sample (m), however slow the glove: the 2010 board's
+/// 15 Hz would otherwise step 6.6 cm.
+pub const MAX_CORRECTION_STEP_M: f64 = 0.02;
+
+/// How long the rate must stay near zero and the force steady for a rest to be taken even
+/// where gravity's magnitude reads off the reference (s): a rest is recognised within 1 s.
+pub const REST_ADAPT_S: f64 = 0.5;
+/// Largest shift of the rest reference |f| accepted that way, as a fraction of g: scale and
+/// cross-axis errors of a datasheet part move it by well under 2 %; a steady force 5 % off 1 g
+/// is a hand accelerating steadily, not resting.
+pub const MAX_REST_SHIFT: f64 = 0.05;
 
 /// Tuning of [`FullEstimator`]: when the hand counts as still, how hard tilt and bias are
 /// corrected, the longest gap integrated. [`FullOptions::for_profile`] scales it to a sensor.
@@ -120,6 +142,12 @@ pub struct FullEstimator {
     last_omega: Option<Vector3<f64>>,
     /// |f| at the initial rest: the stillness reference, since scale errors move it off 1 g.
     g_ref: f64,
+    /// Position correction of the last zero-velocity updates not applied yet, and the rate it
+    /// is applied at (m/s).
+    pending: Vector3<f64>,
+    pending_rate: f64,
+    /// Since when the rate has been near zero and the force steady, whatever its magnitude.
+    steady_since: Option<f64>,
 }
 
 impl FullEstimator {
@@ -146,6 +174,31 @@ impl FullEstimator {
             g_ref: G,
             quiet_since: None,
             last_omega: None,
+            pending: Vector3::zeros(),
+            pending_rate: 0.0,
+            steady_since: None,
+        }
+    }
+
+    /// The magnitude of the specific force measured at the initial rest (m/s²): gravity as this
+    /// accelerometer reads it, scale errors included (standard gravity until aligned).
+    pub fn rest_gravity(&self) -> f64 {
+        self.g_ref
+    }
+
+    /// Applies the next piece of the pending ZUPT correction.
+    fn apply_pending(&mut self, dt: f64) {
+        let left = self.pending.norm();
+        if left == 0.0 {
+            return;
+        }
+        let cap = (MAX_CORRECTION_SPEED * dt).min(MAX_CORRECTION_STEP_M);
+        let step = (self.pending_rate * dt).min(cap).min(left);
+        let piece = self.pending * (step / left);
+        self.p += piece;
+        self.pending -= piece;
+        if step >= left {
+            self.pending = Vector3::zeros();
         }
     }
 
@@ -209,9 +262,9 @@ impl FullEstimator {
             .window
             .iter()
             .all(|w| w.2 && (w.1 - mean).norm() < self.o.still_accel);
-        let quiet = span >= self.o.still_window * 0.9
-            && steady
-            && (mean.norm() - self.g_ref).abs() < self.o.still_accel;
+        let full_window = span >= self.o.still_window * 0.9;
+        let off_norm = (mean.norm() - self.g_ref).abs();
+        let quiet = full_window && steady && off_norm < self.o.still_accel;
         // At the peak of a smooth horizontal acceleration the force is steady for a moment and
         // its norm is barely above 1 g; only its direction gives it away. So a quiet window must
         // also point where gravity is expected (within ~1° of tilt) — unless it stays quiet for
@@ -226,6 +279,20 @@ impl FullEstimator {
         let long_quiet = self
             .quiet_since
             .is_some_and(|q| s.t - q > self.o.trust_quiet);
+        // A hand that rests where scale and cross-axis errors read gravity a little off its
+        // first value (0.042 m/s² was enough) is steady but never "quiet": once steady for
+        // REST_ADAPT_S, it is a rest, and the reference moves to what gravity reads there.
+        // Before, the velocity then grew without bound (42-75 cm by the end of a stream).
+        if full_window && steady {
+            self.steady_since.get_or_insert(s.t);
+        } else {
+            self.steady_since = None;
+        }
+        let long_steady = self.steady_since.is_some_and(|q| s.t - q > REST_ADAPT_S);
+        if long_steady && off_norm < MAX_REST_SHIFT * G {
+            self.g_ref += (mean.norm() - self.g_ref) * 0.1;
+            return true;
+        }
         quiet && (upright || long_quiet)
     }
 
@@ -298,7 +365,8 @@ impl FullEstimator {
         let t_move = (t - self.moving_since).max(dt);
         let v_err = self.v;
         self.p += (v_before + Vector3::zeros()) * 0.5 * dt;
-        self.p -= v_err * (t_move / 2.0);
+        self.pending -= v_err * (t_move / 2.0);
+        self.pending_rate = self.pending.norm() / ZUPT_SPREAD_S;
         self.accel_bias += v_err / t_move * self.o.accel_bias_gain;
     }
 
@@ -360,6 +428,7 @@ impl Estimator for FullEstimator {
 
         // Position.
         let zupt = self.integrate_position(s, still, dt);
+        self.apply_pending(dt);
         self.was_still = still;
         self.estimate(s.t, still, zupt)
     }

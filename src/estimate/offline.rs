@@ -7,7 +7,7 @@
 use nalgebra::Vector3;
 
 use super::{Estimator, FullEstimator, FullOptions, HandEstimate};
-use crate::glove::{G, GloveSample};
+use crate::glove::GloveSample;
 
 /// Runs `full` over `samples` and returns the offline-corrected estimates, one per sample.
 pub fn estimate_offline(samples: &[GloveSample], options: FullOptions) -> Vec<HandEstimate> {
@@ -16,6 +16,10 @@ pub fn estimate_offline(samples: &[GloveSample], options: FullOptions) -> Vec<Ha
     live_options.accel_bias_gain = 0.0;
     let mut live = FullEstimator::new(live_options);
     let mut out: Vec<HandEstimate> = samples.iter().map(|s| live.update(s)).collect();
+    // Gravity as this accelerometer reads it at rest, as the live pass uses. Standard gravity
+    // left the difference (0.05 m/s² for a 0.5 % scale error) to integrate over any motion no
+    // rest closes: on datasheet-grade streams offline ended 2.6-3.2 m off.
+    let gravity = Vector3::new(0.0, 0.0, live.rest_gravity());
     // Start-frame linear acceleration of each sample, from the live orientation.
     let accel: Vec<Vector3<f64>> = samples
         .iter()
@@ -24,7 +28,7 @@ pub fn estimate_offline(samples: &[GloveSample], options: FullOptions) -> Vec<Ha
             if e.still || !e.calibrated {
                 Vector3::zeros()
             } else {
-                e.orientation * s.accel - Vector3::new(0.0, 0.0, G)
+                e.orientation * s.accel - gravity
             }
         })
         .collect();

@@ -279,21 +279,25 @@ impl FullEstimator {
         let long_quiet = self
             .quiet_since
             .is_some_and(|q| s.t - q > self.o.trust_quiet);
-        // A hand that rests where scale and cross-axis errors read gravity a little off its
-        // first value (0.042 m/s² was enough) is steady but never "quiet": once steady for
-        // REST_ADAPT_S, it is a rest, and the reference moves to what gravity reads there.
-        // Before, the velocity then grew without bound (42-75 cm by the end of a stream).
-        if full_window && steady {
-            self.steady_since.get_or_insert(s.t);
+        self.steady_rest(s.t, full_window && steady, mean) || (quiet && (upright || long_quiet))
+    }
+
+    /// A hand that rests where scale and cross-axis errors read gravity a little off its first
+    /// value (0.042 m/s² was enough) is steady but never "quiet": once steady for
+    /// [`REST_ADAPT_S`] it is a rest, and the reference moves to what gravity reads there.
+    /// Before, the velocity then grew without bound (42–75 cm by the end of a stream).
+    fn steady_rest(&mut self, t: f64, steady: bool, mean: Vector3<f64>) -> bool {
+        if steady {
+            self.steady_since.get_or_insert(t);
         } else {
             self.steady_since = None;
         }
-        let long_steady = self.steady_since.is_some_and(|q| s.t - q > REST_ADAPT_S);
-        if long_steady && off_norm < MAX_REST_SHIFT * G {
+        let long_steady = self.steady_since.is_some_and(|q| t - q > REST_ADAPT_S);
+        if long_steady && (mean.norm() - self.g_ref).abs() < MAX_REST_SHIFT * G {
             self.g_ref += (mean.norm() - self.g_ref) * 0.1;
             return true;
         }
-        quiet && (upright || long_quiet)
+        false
     }
 
     /// Orientation: learns the gyro bias while still, integrates rate plus tilt correction.

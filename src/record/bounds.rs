@@ -96,9 +96,9 @@ pub fn sound_records(bytes: &[u8]) -> Sound {
         };
         let body = pos + RECORD_HEADER;
         let available = bytes.len().saturating_sub(body) as u64;
-        if length > available || !known_opcode(opcode) {
+        if length > available {
             let next = resync(bytes, pos + 1, summary_start);
-            if next.is_none() && known_opcode(opcode) && length <= available + MAX_CHUNK_BYTES {
+            if next.is_none() && length <= available.saturating_add(MAX_CHUNK_BYTES) {
                 // Cut off mid-record with nothing sound after: an ordinary truncation.
                 out.bytes.extend_from_slice(&bytes[pos..]);
                 break;
@@ -109,17 +109,26 @@ pub fn sound_records(bytes: &[u8]) -> Sound {
                 bytes: (to - pos) as u64,
                 record: "record",
                 span_ns: None,
-                why: if known_opcode(opcode) {
-                    format!("its length ({length} bytes) runs past the end of the file")
-                } else {
-                    format!("unknown record type 0x{opcode:02x}")
-                },
+                why: format!("its length ({length} bytes) runs past the end of the file"),
             });
             pos = to;
             continue;
         }
         let end = body + length as usize;
         let record = &bytes[pos..end];
+        if !known_opcode(opcode) {
+            // A reserved opcode: a newer writer's record or a damaged one; either way nothing
+            // this reader can use. Its length fits, so the walk goes on after it.
+            out.damage.push(Damage {
+                offset: pos as u64,
+                bytes: record.len() as u64,
+                record: "record",
+                span_ns: None,
+                why: format!("unknown record type 0x{opcode:02x}"),
+            });
+            pos = end;
+            continue;
+        }
         match check_record(record) {
             Ok(()) => out.bytes.extend_from_slice(record),
             Err(why) => out.damage.push(Damage {
@@ -150,7 +159,8 @@ pub fn sound_records(bytes: &[u8]) -> Sound {
     out
 }
 
-/// Opcodes of the MCAP spec, and the private range (0x80 and up) that readers skip.
+/// Opcodes of the MCAP spec, and the private range (0x80 and up) that readers skip; the rest
+/// (0x00, 0x10–0x7f) is reserved.
 fn known_opcode(opcode: u8) -> bool {
     (op::HEADER..=op::DATA_END).contains(&opcode) || opcode >= 0x80
 }
@@ -391,11 +401,11 @@ mod tests {
         assert_eq!(s.damage.len(), 1, "{:?}", s.damage);
         assert_eq!(s.damage[0].bytes as usize, c[3] - c[2]);
         assert!(s.damage[0].why.contains("past the end"));
-        // An opcode that names no record: its bytes up to the next chunk are left out.
+        // An opcode that names no record: that record is left out, the walk goes on after it.
         let mut unknown = b.clone();
         unknown[c[1]] = 0x42;
         let s = sound_records(&unknown);
-        assert_eq!(s.bytes.len(), b.len() - (c[2] - c[1]));
+        assert_eq!(s.bytes.len(), b.len() - chunk_len(&b, c[1]));
         assert!(s.damage[0].why.contains("0x42"));
     }
 

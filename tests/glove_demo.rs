@@ -80,3 +80,37 @@ fn the_2010_estimator_misses_where_full_succeeds() {
     );
     assert!(r.world_sane);
 }
+
+#[test]
+fn a_datasheet_grade_glove_grasps_over_20_seeds() {
+    // The same part as its datasheet specifies it, uncalibrated (issue 12's glove as shipped):
+    // every grasp still holds, though the hand is tracked less closely.
+    let (mut worst_rms, mut worst_ori): (f64, f64) = (0.0, 0.0);
+    for seed in 0..20 {
+        let r = run(seed, SensorProfile::imu6_datasheet(), EstimatorKind::Full);
+        let g = r
+            .glove
+            .as_ref()
+            .unwrap_or_else(|| panic!("no glove report"));
+        assert!(
+            r.grasp.success,
+            "seed {seed}: no grasp; events {:?}",
+            r.grasp.events
+        );
+        assert_eq!(r.grasp.drops, 0, "seed {seed}");
+        assert!(r.world_sane);
+        worst_rms = worst_rms.max(g.hand_position_rms);
+        worst_ori = worst_ori.max(g.hand_orientation_rms_deg);
+    }
+    eprintln!(
+        "datasheet glove, 20 seeds: hand position RMS up to {:.1} mm, orientation RMS up to {:.2}°",
+        worst_rms * 1e3,
+        worst_ori
+    );
+    assert!(
+        worst_rms < 0.02,
+        "hand position RMS up to {:.1} mm",
+        worst_rms * 1e3
+    );
+    assert!(worst_ori < 2.5, "orientation RMS up to {worst_ori:.2}°");
+}

@@ -45,7 +45,7 @@ pub struct DemoArgs {
     /// Estimator turning the glove's readings into a hand pose.
     #[arg(long, default_value = "full", value_parser = named::<EstimatorKind>(EstimatorKind::NAMES))]
     estimator: EstimatorKind,
-    /// Sensor profile of the synthetic glove (seed2010, imu6).
+    /// Sensor profile of the synthetic glove (seed2010, imu6, imu6-datasheet).
     #[arg(long, default_value = "imu6")]
     profile: String,
     /// Seed of the glove's sensor noise (default: --seed, or 0).

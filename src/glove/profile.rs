@@ -62,6 +62,15 @@ pub struct NoiseModel {
     pub scale_error: f64,
     /// Flex-sensor noise (counts).
     pub flex_noise: f64,
+    /// Cross-axis sensitivity (fraction, σ of each off-diagonal term), gyro and accelerometer.
+    #[serde(default)]
+    pub cross_axis: f64,
+    /// Gyro-bias change over the warm-up (rad/s), reached with a 60 s time constant.
+    #[serde(default)]
+    pub gyro_warmup: f64,
+    /// Sample-time jitter (s): each read lands up to ± this off its nominal time.
+    #[serde(default)]
+    pub time_jitter: f64,
 }
 
 impl NoiseModel {
@@ -75,6 +84,9 @@ impl NoiseModel {
         accel_bias_walk: 0.0,
         scale_error: 0.0,
         flex_noise: 0.0,
+        cross_axis: 0.0,
+        gyro_warmup: 0.0,
+        time_jitter: 0.0,
     };
 }
 
@@ -145,6 +157,9 @@ impl SensorProfile {
                 accel_bias_walk: 0.001,
                 scale_error: 0.02,
                 flex_noise: 1.0,
+                cross_axis: 0.0,
+                gyro_warmup: 0.0,
+                time_jitter: 0.0,
             },
         }
     }
@@ -188,21 +203,50 @@ impl SensorProfile {
                 accel_bias_walk: 0.0002,
                 scale_error: 0.003,
                 flex_noise: 3.0,
+                cross_axis: 0.0,
+                gyro_warmup: 0.0,
+                time_jitter: 0.0,
             },
         }
     }
 
-    /// The profile called `name` (`seed2010`, alias `seed`, or `imu6`); `None` for any other.
+    /// `imu6` as a datasheet specifies the part, uncalibrated (ICM-42688-class; each error's
+    /// σ is half its datasheet limit, so 95 % of gloves fall within it): gyro zero-rate offset
+    /// ±0.5 °/s, sensitivity ±0.5 %, cross-axis ±2 %, accelerometer zero-g offset ±20 mg,
+    /// noise 2.8 mdps/√Hz and 70 µg/√Hz over a 100 Hz bandwidth, a gyro-bias warm-up of
+    /// 0.05 °/s (5 °C at 0.01 °/s per °C), sample-time jitter ±0.3 ms.
+    pub fn imu6_datasheet() -> Self {
+        let mut p = Self::imu6();
+        p.name = "imu6-datasheet".into();
+        p.noise = NoiseModel {
+            gyro_noise: (0.0028f64 * 10.0).to_radians(),
+            gyro_bias: 0.25f64.to_radians(),
+            gyro_bias_walk: 0.002f64.to_radians(),
+            accel_noise: 70e-6 * 10.0 * G,
+            accel_bias: 0.010 * G,
+            accel_bias_walk: 0.0002,
+            scale_error: 0.0025,
+            flex_noise: 3.0,
+            cross_axis: 0.01,
+            gyro_warmup: 0.05f64.to_radians(),
+            time_jitter: 0.0003,
+        };
+        p
+    }
+
+    /// The profile called `name` (`seed2010`, alias `seed`, `imu6` or `imu6-datasheet`);
+    /// `None` for any other.
     pub fn by_name(name: &str) -> Option<Self> {
         match name {
             "seed2010" | "seed" => Some(Self::seed2010()),
             "imu6" => Some(Self::imu6()),
+            "imu6-datasheet" => Some(Self::imu6_datasheet()),
             _ => None,
         }
     }
 
     /// The names [`SensorProfile::by_name`] knows (the `seed` alias aside).
-    pub const NAMES: [&str; 2] = ["seed2010", "imu6"];
+    pub const NAMES: [&str; 3] = ["seed2010", "imu6", "imu6-datasheet"];
 
     /// Which body axes (x, y, z) have a gyro: the 2010 glove has only z.
     pub fn gyro_axes(&self) -> [bool; 3] {

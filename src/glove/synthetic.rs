@@ -7,7 +7,7 @@
 //! noise, then clips to the sensor range and quantises to counts. Ground truth travels with
 //! every sample. Everything is deterministic for a seed.
 
-use nalgebra::{Rotation3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 use rand::{SeedableRng, rngs::SmallRng};
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
@@ -257,6 +257,100 @@ struct AxisErrors {
     bias: Vector3<f64>,
 }
 
+/// Time constant of the gyro's warm-up drift (s): a glove's IMU settles a few degrees
+/// warmer over the first minutes.
+const WARMUP_TAU_S: f64 = 60.0;
+
+/// One glove's sensor errors, drawn per seed: per-axis scale, turn-on bias and its random walk,
+/// and — where the noise model has them — cross-axis sensitivity, warm-up drift of the gyro
+/// bias. The cross-axis and warm-up draws come from their own generator, so that profiles
+/// without them give the same streams as before they existed.
+struct SensorErrors {
+    n: super::NoiseModel,
+    gyro: AxisErrors,
+    accel: AxisErrors,
+    /// `sensor_from_body` mixing: identity plus the cross-axis terms.
+    gyro_cross: Matrix3<f64>,
+    accel_cross: Matrix3<f64>,
+    warmup: Vector3<f64>,
+}
+
+impl SensorErrors {
+    fn draw(n: super::NoiseModel, rng: &mut SmallRng, extra: &mut SmallRng) -> Self {
+        let gyro = AxisErrors {
+            scale: Vector3::repeat(1.0) + draw3(rng, n.scale_error),
+            bias: draw3(rng, n.gyro_bias),
+        };
+        let accel = AxisErrors {
+            scale: Vector3::repeat(1.0) + draw3(rng, n.scale_error),
+            bias: draw3(rng, n.accel_bias),
+        };
+        let cross = |rng: &mut SmallRng| {
+            let mut m = Matrix3::identity();
+            if n.cross_axis > 0.0 {
+                for (r, c) in [(0, 1), (0, 2), (1, 0), (1, 2), (2, 0), (2, 1)] {
+                    m[(r, c)] = normal(n.cross_axis).sample(rng);
+                }
+            }
+            m
+        };
+        let gyro_cross = cross(extra);
+        let accel_cross = cross(extra);
+        let warmup = if n.gyro_warmup > 0.0 {
+            draw3(extra, 1.0)
+                .try_normalize(1e-9)
+                .unwrap_or_else(Vector3::x)
+                * n.gyro_warmup
+        } else {
+            Vector3::zeros()
+        };
+        Self {
+            n,
+            gyro,
+            accel,
+            gyro_cross,
+            accel_cross,
+            warmup,
+        }
+    }
+
+    /// What the gyro and the accelerometer read at `t` (s since power-up), `dt` after the last
+    /// read, for a body rate and a specific force.
+    fn read(
+        &mut self,
+        rng: &mut SmallRng,
+        t: f64,
+        dt: f64,
+        rate: &Vector3<f64>,
+        specific_force: &Vector3<f64>,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let n = self.n;
+        self.gyro.bias += draw3(rng, n.gyro_bias_walk * dt.sqrt());
+        self.accel.bias += draw3(rng, n.accel_bias_walk * dt.sqrt());
+        let warm = self.warmup * (1.0 - (-t / WARMUP_TAU_S).exp());
+        let gyro = self.gyro.scale.component_mul(&(self.gyro_cross * rate))
+            + self.gyro.bias
+            + warm
+            + draw3(rng, n.gyro_noise);
+        let accel = self
+            .accel
+            .scale
+            .component_mul(&(self.accel_cross * specific_force))
+            + self.accel.bias
+            + draw3(rng, n.accel_noise);
+        (gyro, accel)
+    }
+}
+
+fn normal(sigma: f64) -> Normal<f64> {
+    Normal::new(0.0, sigma.max(0.0)).unwrap_or_else(|_| unreachable!("σ ≥ 0 is valid"))
+}
+
+fn draw3(rng: &mut SmallRng, sigma: f64) -> Vector3<f64> {
+    let d = normal(sigma);
+    Vector3::new(d.sample(rng), d.sample(rng), d.sample(rng))
+}
+
 /// Generates the glove stream for `motion` read through `profile`.
 pub fn generate(
     motion: &HandMotion,
@@ -264,26 +358,13 @@ pub fn generate(
     options: SyntheticOptions,
 ) -> SyntheticSession {
     let mut rng = SmallRng::seed_from_u64(options.seed);
+    let mut extra = SmallRng::seed_from_u64(options.seed ^ 0x5EED_DA7A_5EED_DA7A);
     let n = if options.noise {
         profile.noise
     } else {
         super::NoiseModel::NONE
     };
-    let normal = |sigma: f64| {
-        Normal::new(0.0, sigma.max(0.0)).unwrap_or_else(|_| unreachable!("σ ≥ 0 is valid"))
-    };
-    let draw3 = |rng: &mut SmallRng, sigma: f64| {
-        let d = normal(sigma);
-        Vector3::new(d.sample(rng), d.sample(rng), d.sample(rng))
-    };
-    let mut gyro_err = AxisErrors {
-        scale: Vector3::repeat(1.0) + draw3(&mut rng, n.scale_error),
-        bias: draw3(&mut rng, n.gyro_bias),
-    };
-    let mut accel_err = AxisErrors {
-        scale: Vector3::repeat(1.0) + draw3(&mut rng, n.scale_error),
-        bias: draw3(&mut rng, n.accel_bias),
-    };
+    let mut errors = SensorErrors::draw(n, &mut rng, &mut extra);
     let gravity = Vector3::new(0.0, 0.0, -G);
     let mut samples = Vec::new();
     let mut truths = Vec::new();
@@ -298,8 +379,17 @@ pub fn generate(
     }
     let motion_start = t;
     let steps = (motion.duration() * profile.rate_hz).floor() as usize;
+    // Sample-time jitter: each read lands up to ± `time_jitter` off its nominal time.
+    let jitter = rand_distr::Uniform::new_inclusive(-n.time_jitter, n.time_jitter)
+        .unwrap_or_else(|_| unreachable!("a jitter range with min ≤ max is valid"));
     for i in 0..=steps {
-        times.push((motion_start + i as f64 / profile.rate_hz, Phase::Run));
+        let nominal = motion_start + i as f64 / profile.rate_hz;
+        let off = if n.time_jitter > 0.0 && i > 0 {
+            jitter.sample(&mut extra)
+        } else {
+            0.0
+        };
+        times.push((nominal + off, Phase::Run));
     }
 
     let flex_noise = normal(n.flex_noise);
@@ -307,17 +397,10 @@ pub fn generate(
     for (t, phase) in times {
         let dt = last_t.map(|l| t - l).unwrap_or(0.0);
         last_t = Some(t);
-        gyro_err.bias += draw3(&mut rng, n.gyro_bias_walk * dt.sqrt());
-        accel_err.bias += draw3(&mut rng, n.accel_bias_walk * dt.sqrt());
         let mut truth = motion.truth((t - motion_start).max(0.0));
         truth.t = t;
         let specific_force = truth.orientation.inverse() * (truth.acceleration - gravity);
-        let gyro = gyro_err.scale.component_mul(&truth.angular_velocity)
-            + gyro_err.bias
-            + draw3(&mut rng, n.gyro_noise);
-        let accel = accel_err.scale.component_mul(&specific_force)
-            + accel_err.bias
-            + draw3(&mut rng, n.accel_noise);
+        let (gyro, accel) = errors.read(&mut rng, t, dt, &truth.angular_velocity, &specific_force);
         let (gyro_counts, accel_counts) = profile.quantise(&gyro, &accel);
         let flex: Vec<i32> = profile
             .flex_open
@@ -462,6 +545,57 @@ mod tests {
                 .filter(|s| s.raw.phase == Phase::Calibration)
                 .count(),
             500
+        );
+    }
+
+    #[test]
+    fn the_datasheet_glove_errs_as_its_datasheet_says() {
+        let profile = SensorProfile::imu6_datasheet();
+        // A 2 s turn about the body x axis at 90 °/s, after 1 s at rest.
+        let mut turn = HandKeyframe::at_start(3.0, "turn");
+        turn.roll_deg = 180.0;
+        let motion = HandMotion {
+            name: "turn".into(),
+            keyframes: vec![HandKeyframe::at_start(1.0, "rest"), turn],
+        };
+        let (mut bias_sq, mut cross_sq, mut n) = (0.0, 0.0, 0.0);
+        for seed in 0..40 {
+            let s = generate(
+                &motion,
+                &profile,
+                SyntheticOptions {
+                    seed,
+                    noise: true,
+                    quantise: false,
+                },
+            );
+            // Jitter: reads off the 5 ms grid by up to 0.3 ms, never out of order.
+            let steps: Vec<f64> = s.samples.windows(2).map(|w| w[1].t - w[0].t).collect();
+            assert!(
+                steps.iter().all(|&d| (0.0044..=0.0056).contains(&d)),
+                "{steps:?}"
+            );
+            assert!(steps.iter().any(|&d| (d - 0.005).abs() > 1e-4));
+            // Turn-on bias at rest, and what the y/z gyro reads of a pure x rotation.
+            let rest: Vec<&GloveSample> = s.samples.iter().filter(|x| x.t < 0.9).collect();
+            let bias = rest.iter().map(|x| x.gyro).sum::<Vector3<f64>>() / rest.len() as f64;
+            bias_sq += bias.norm_squared() / 3.0;
+            let mid = s.samples.iter().find(|x| x.t >= 2.0).unwrap();
+            let truth = motion.truth(mid.t);
+            let rate = truth.angular_velocity.x;
+            let leak = (mid.gyro.y - bias.y) / rate;
+            cross_sq += leak * leak;
+            n += 1.0;
+        }
+        let bias_sigma = (bias_sq / n).sqrt().to_degrees();
+        let cross_sigma = (cross_sq / n).sqrt();
+        assert!(
+            (0.15..0.35).contains(&bias_sigma),
+            "gyro bias σ {bias_sigma:.3} °/s"
+        );
+        assert!(
+            (0.005..0.015).contains(&cross_sigma),
+            "cross-axis σ {cross_sigma:.4}"
         );
     }
 }

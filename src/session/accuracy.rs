@@ -256,7 +256,11 @@ pub fn score(
 /// The whole table: every session × profile × estimator (and `full` offline).
 pub fn evaluate(seed: u64, noise: bool) -> Vec<SessionScore> {
     let mut out = Vec::new();
-    for profile in [SensorProfile::seed2010(), SensorProfile::imu6()] {
+    for profile in [
+        SensorProfile::seed2010(),
+        SensorProfile::imu6(),
+        SensorProfile::imu6_datasheet(),
+    ] {
         for (i, motion) in sessions().iter().enumerate() {
             let session = generate(
                 motion,

@@ -27,6 +27,15 @@ use mcap::records::op;
 /// holds for every record inside a chunk.
 pub const MAX_CHUNK_BYTES: u64 = 256 * 1024 * 1024;
 
+/// Largest ratio of a chunk's uncompressed to compressed size accepted, above
+/// [`RATIO_FREE_BYTES`]. glovetwin's chunks compress 3–5× (the committed recording); only
+/// degenerate data (one byte repeated) compresses past 1000×, and a 48 KB bomb claiming 3 GB
+/// is 65,000×. So a bomb is an error after its header is read, not a 256 MiB allocation per
+/// chunk.
+pub const MAX_COMPRESSION_RATIO: u64 = 1000;
+/// Uncompressed size up to which any ratio is accepted (a tiny chunk of repeated values).
+pub const RATIO_FREE_BYTES: u64 = 1024 * 1024;
+
 const MAGIC_LEN: usize = 8;
 /// Opcode byte + record length.
 const RECORD_HEADER: usize = 9;
@@ -258,6 +267,14 @@ fn check_chunk_header(chunk: &[u8]) -> Result<(), String> {
             "its records claim {records} bytes, past the chunk's end"
         ));
     }
+    let bound = records
+        .saturating_mul(MAX_COMPRESSION_RATIO)
+        .max(RATIO_FREE_BYTES);
+    if uncompressed > bound {
+        return Err(format!(
+            "{records} compressed bytes claim {uncompressed} uncompressed, over {MAX_COMPRESSION_RATIO} times as many: a bomb, not a recording"
+        ));
+    }
     if name.is_empty() && records != uncompressed {
         return Err(format!(
             "uncompressed, yet it declares {uncompressed} bytes for {records} bytes of records"
@@ -407,6 +424,18 @@ mod tests {
         let s = sound_records(&unknown);
         assert_eq!(s.bytes.len(), b.len() - chunk_len(&b, c[1]));
         assert!(s.damage[0].why.contains("0x42"));
+    }
+
+    #[test]
+    fn a_chunk_claiming_more_than_its_bytes_can_hold_is_a_bomb() {
+        let b = fixture();
+        let at = chunks(&b)[1];
+        // Compressed records of ~40 KB claiming 200 MiB: under the chunk limit, but 5000×.
+        let mut bomb = b.clone();
+        bomb[at + 9 + 16..at + 9 + 24].copy_from_slice(&(200u64 << 20).to_le_bytes());
+        let s = sound_records(&bomb);
+        assert_eq!(s.damage.len(), 1, "{:?}", s.damage);
+        assert!(s.damage[0].why.contains("a bomb"), "{}", s.damage[0]);
     }
 
     #[test]

@@ -99,8 +99,6 @@ pub fn stop_flag() -> Arc<AtomicBool> {
     stop
 }
 
-/// Where a session of `kind` is recorded: `--record PATH`, nothing with `--no-record`, else
-/// `recordings/<UTC time>-<kind>.mcap` (or under `GLOVETWIN_RECORDINGS`).
 /// `--force`: whether outputs that already exist may be replaced.
 #[derive(Args, Clone, Copy, Debug, Default)]
 pub struct Overwrite {
@@ -120,8 +118,8 @@ impl Overwrite {
     }
 }
 
-/// Where a session records: `record` if given, else a new file under `recordings/` (or
-/// `GLOVETWIN_RECORDINGS`); `None` with `no_record`.
+/// Where a session of `kind` is recorded: `--record PATH`, nothing with `--no-record`, else
+/// `recordings/<UTC time>-<kind>.mcap` (or under `GLOVETWIN_RECORDINGS`).
 pub fn recording_path(record: Option<&Path>, no_record: bool, kind: &str) -> Option<PathBuf> {
     if no_record {
         return None;

@@ -77,7 +77,8 @@ pub fn glove_csv(data: &[u8]) {
         .and_then(SensorProfile::by_name)
         .unwrap_or_else(SensorProfile::imu6);
     let samples = &stream.samples[..stream.samples.len().min(MAX_ESTIMATED_SAMPLES)];
-    let _ = stream_estimate::estimate_stream(samples, &profile, EstimatorKind::Full, Mode::Live);
+    let _ =
+        stream_estimate::estimate_stream(samples, &profile, None, EstimatorKind::Full, Mode::Live);
 }
 
 /// A truth file as `glove estimate --truth` reads it.

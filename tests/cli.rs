@@ -359,7 +359,7 @@ fn demo_reports_the_glove_tracking() {
     let (out, err) = text(&o);
     assert!(o.status.success(), "{out}{err}");
     assert!(
-        out.contains("glove          imu6 profile, full estimator"),
+        out.contains("glove          imu6-datasheet profile (calibrated), full estimator"),
         "{out}"
     );
     assert!(out.contains("hand tracking  position RMS"), "{out}");

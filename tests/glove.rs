@@ -26,6 +26,7 @@ fn kf(t: f64, p: [f64; 3], yaw: f64, pitch: f64) -> HandKeyframe {
         roll_deg: 0.0,
         grip: 0.0,
         label: "hold".into(),
+        overlay: Default::default(),
     }
 }
 
@@ -447,4 +448,99 @@ fn a_rest_is_found_within_a_second_where_gravity_reads_off_its_first_value() {
         let later = e[end - 1 - (0.2 * profile.rate_hz) as usize].position;
         assert!((end_p - later).norm() < 0.001, "drifting at rest");
     }
+}
+
+#[test]
+fn the_estimators_own_uncertainty_covers_its_error_and_grows_only_in_motion() {
+    let profile = SensorProfile::imu6_datasheet();
+    let (mut covered, mut heading_covered, mut n) = (0usize, 0usize, 0usize);
+    let (mut sigmas, mut errors) = (Vec::new(), Vec::new());
+    for (i, name) in [
+        "reach-turn-tilt",
+        "pick-place",
+        "shake-reach",
+        "motion-60s",
+        "motion-holds-60s",
+        "wrist-turns",
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let motion = session(name);
+        let options = SyntheticOptions {
+            seed: 20 + i as u64,
+            ..Default::default()
+        };
+        let s = generate(&motion, &profile, options);
+        let e = run(EstimatorKind::Full, &s);
+        let mut last_sigma = 0.0f64;
+        for (k, (est, truth)) in e.iter().zip(&s.truth).enumerate() {
+            if !est.calibrated {
+                continue;
+            }
+            let sigma = est.position_sigma.expect("full reports its position σ");
+            let heading = est.heading_sigma.expect("full reports its heading σ");
+            // 3σ, plus the 5 mm a correction may still be spreading.
+            covered += usize::from((est.position - truth.position).norm() <= 3.0 * sigma + 0.005);
+            let yaw = |q: &nalgebra::UnitQuaternion<f64>| q.euler_angles().2;
+            let d = yaw(&est.orientation) - yaw(&truth.orientation);
+            let yaw_err =
+                (d + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+            let yaw_err = yaw_err.abs();
+            heading_covered += usize::from(yaw_err <= 3.0 * heading + 0.2f64.to_radians());
+            n += 1;
+            sigmas.push((sigma, heading));
+            errors.push(((est.position - truth.position).norm(), yaw_err));
+            // At rest only the heading's share may grow (it swings the displacement so far):
+            // σ² = rests² + motion² + (|p| σ_heading)², and the first two stay.
+            let heading_share = est.position.norm() * heading;
+            if k > 0 && e[k - 1].still && est.still && !est.zupt {
+                assert!(
+                    sigma <= last_sigma.hypot(heading_share) + 1e-9,
+                    "{name}: σ grew at rest at {} s",
+                    est.t
+                );
+            }
+            last_sigma = sigma;
+        }
+    }
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let sigma_p = median(sigmas.iter().map(|s| s.0).collect());
+    let sigma_h = median(sigmas.iter().map(|s| s.1.to_degrees()).collect());
+    let error_p = median(errors.iter().map(|e| e.0).collect());
+    let error_h = median(errors.iter().map(|e| e.1.to_degrees()).collect());
+    println!(
+        "median position σ {:.2} cm (error {:.2} cm), heading σ {sigma_h:.2}° (error {error_h:.2}°)",
+        sigma_p * 100.0,
+        error_p * 100.0
+    );
+    // Informative, not vacuous: a few times the typical error, not a blanket.
+    assert!(
+        sigma_p < 5.0 * error_p.max(0.002),
+        "median σ {sigma_p} m for a median error of {error_p} m"
+    );
+    assert!(
+        sigma_h < 5.0 * error_h.max(0.1),
+        "median heading σ {sigma_h}° for a median error of {error_h}°"
+    );
+    let share = covered as f64 / n as f64;
+    let heading_share = heading_covered as f64 / n as f64;
+    println!(
+        "position within 3σ: {:.1} %, heading: {:.1} %",
+        share * 100.0,
+        heading_share * 100.0
+    );
+    assert!(
+        share >= 0.95,
+        "position error within 3σ in {:.1} % of samples",
+        share * 100.0
+    );
+    assert!(
+        heading_share >= 0.95,
+        "heading within 3σ in {:.1} %",
+        heading_share * 100.0
+    );
 }

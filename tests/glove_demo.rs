@@ -114,3 +114,77 @@ fn a_datasheet_grade_glove_grasps_over_20_seeds() {
     );
     assert!(worst_ori < 2.5, "orientation RMS up to {worst_ori:.2}°");
 }
+
+#[test]
+fn a_datasheet_glove_that_calibrated_itself_grasps_over_20_seeds_without_a_jump() {
+    use glovetwin::estimate::calibrate;
+    use glovetwin::glove::synthetic::SyntheticOptions;
+    use glovetwin::record::{self, HandEstimateMsg, HandTruthMsg};
+    // What the demo does by default: the same glove (seed) performs the six-face procedure,
+    // its fit is applied, then it performs the scenario.
+    let dir = tempfile::tempdir().unwrap();
+    let (mut worst_rms, mut worst_step): (f64, f64) = (0.0, 0.0);
+    for seed in 0..20 {
+        let profile = SensorProfile::imu6_datasheet();
+        let options = SyntheticOptions {
+            seed,
+            noise: true,
+            quantise: true,
+        };
+        let fit = calibrate::fit_synthetic(&profile, options).unwrap();
+        let mut glove = GloveSettings::new(profile, EstimatorKind::Full, seed);
+        glove.calibration = Some(fit.calibration);
+        let mut o = SessionOptions::default();
+        o.scene.ball.position = random_ball_place(&o.scene, seed);
+        let path = dir.path().join(format!("{seed}.mcap"));
+        o.record = Some(path.clone());
+        let input = SessionInput::SyntheticGlove {
+            scenario: Scenario::default_scenario().unwrap(),
+            glove,
+        };
+        let r = glovetwin::session::run(Robot::default_arm().unwrap(), &o, input).unwrap();
+        let g = r.glove.as_ref().unwrap();
+        assert!(g.calibrated);
+        assert!(
+            r.grasp.success,
+            "seed {seed}: no grasp; {:?}",
+            r.grasp.events
+        );
+        assert_eq!(r.grasp.drops, 0, "seed {seed}");
+        worst_rms = worst_rms.max(g.hand_position_rms);
+        // The hand estimate never steps beyond what the true hand moved between two samples.
+        let rec = record::read(&path).unwrap();
+        let hand: Vec<HandEstimateMsg> = rec.json(record::topics_names::HAND_ESTIMATE).unwrap();
+        let truth: Vec<HandTruthMsg> = rec.json(record::topics_names::GLOVE_TRUTH).unwrap();
+        assert_eq!(hand.len(), truth.len());
+        for i in 1..hand.len() {
+            if !hand[i - 1].calibrated {
+                continue;
+            }
+            let step: f64 = (0..3)
+                .map(|k| {
+                    let d = (hand[i].position[k] - hand[i - 1].position[k])
+                        - (truth[i].position[k] - truth[i - 1].position[k]);
+                    d * d
+                })
+                .sum::<f64>()
+                .sqrt();
+            worst_step = worst_step.max(step);
+        }
+        assert!(
+            hand.iter().all(|h| h.position_sigma.is_some()),
+            "σ recorded"
+        );
+    }
+    eprintln!(
+        "calibrated datasheet glove, 20 seeds: hand position RMS up to {:.1} mm, largest step beyond the hand {:.2} mm",
+        worst_rms * 1e3,
+        worst_step * 1e3
+    );
+    assert!(
+        worst_rms < 0.01,
+        "hand position RMS up to {:.1} mm",
+        worst_rms * 1e3
+    );
+    assert!(worst_step < 0.01, "a step of {:.1} mm", worst_step * 1e3);
+}

@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 
-use glovetwin::glove::SensorProfile;
+use glovetwin::glove::{SensorCalibration, SensorProfile};
 use glovetwin::robot::Robot;
 use glovetwin::scenario::Scenario;
 use glovetwin::session::SessionReport;
@@ -87,6 +87,20 @@ pub fn profile(name: &str) -> Result<SensorProfile> {
             SensorProfile::NAMES.join(", ")
         )
     })
+}
+
+/// The calibration in `path` (`glove calibrate --out`), checked against the glove's profile.
+pub fn calibration(
+    path: Option<&Path>,
+    profile: &SensorProfile,
+) -> Result<Option<SensorCalibration>> {
+    let Some(path) = path else {
+        return Ok(None);
+    };
+    let c = SensorCalibration::load(path)?;
+    c.check_profile(&profile.name)
+        .with_context(|| format!("calibration {}", path.display()))?;
+    Ok(Some(c))
 }
 
 /// A flag that Ctrl-C sets: sessions end at their next tick and finish their recording.

@@ -4,10 +4,12 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use clap::Args;
 
-use glovetwin::estimate::EstimatorKind;
+use glovetwin::estimate::{EstimatorKind, calibrate};
+use glovetwin::glove::SensorCalibration;
+use glovetwin::glove::synthetic::SyntheticOptions;
 use glovetwin::record;
 use glovetwin::session::{
     GloveSettings, SessionInput, SessionOptions, SessionReport, frames, placement,
@@ -45,9 +47,18 @@ pub struct DemoArgs {
     /// Estimator turning the glove's readings into a hand pose.
     #[arg(long, default_value = "full", value_parser = named::<EstimatorKind>(EstimatorKind::NAMES))]
     estimator: EstimatorKind,
-    /// Sensor profile of the synthetic glove (seed2010, imu6, imu6-datasheet).
-    #[arg(long, default_value = "imu6")]
+    /// Sensor profile of the synthetic glove (seed2010, imu6, imu6-datasheet): by default a
+    /// glove with a datasheet part's errors, which calibrates itself first (see
+    /// --uncalibrated).
+    #[arg(long, default_value = "imu6-datasheet")]
     profile: String,
+    /// The glove's calibration (`glove calibrate --out`) instead of the one the synthetic
+    /// glove fits by performing the six-face procedure before the session.
+    #[arg(long, conflicts_with = "uncalibrated")]
+    calibration: Option<PathBuf>,
+    /// Use the glove's readings as the profile converts them, without its own calibration.
+    #[arg(long)]
+    uncalibrated: bool,
     /// Seed of the glove's sensor noise (default: --seed, or 0).
     #[arg(long)]
     noise_seed: Option<u64>,
@@ -103,6 +114,7 @@ pub fn run(args: DemoArgs) -> Result<ExitCode> {
         let seed = args.noise_seed.or(args.seed).unwrap_or(0);
         let mut glove = GloveSettings::new(profile, args.estimator, seed);
         glove.noise = !args.no_noise;
+        glove.calibration = glove_calibration(&args, &glove)?;
         glove.mapping.translation_scale = scale;
         SessionInput::SyntheticGlove { scenario, glove }
     };
@@ -158,6 +170,25 @@ pub fn run(args: DemoArgs) -> Result<ExitCode> {
     })
 }
 
+/// The calibration the demo's glove applies: `--calibration`, none with `--uncalibrated`, else
+/// the one the synthetic glove fits from its own six-face procedure (same seed, same glove).
+fn glove_calibration(args: &DemoArgs, glove: &GloveSettings) -> Result<Option<SensorCalibration>> {
+    if args.uncalibrated {
+        return Ok(None);
+    }
+    if let Some(path) = &args.calibration {
+        return common::calibration(Some(path), &glove.profile);
+    }
+    let options = SyntheticOptions {
+        seed: glove.noise_seed,
+        noise: glove.noise,
+        quantise: true,
+    };
+    let fit = calibrate::fit_synthetic(&glove.profile, options)
+        .context("the synthetic glove's six-face calibration")?;
+    Ok(Some(fit.calibration))
+}
+
 fn print_report(r: &SessionReport) {
     let g = &r.grasp;
     println!("glovetwin demo: {} on {}", r.scenario, r.robot);
@@ -186,8 +217,11 @@ fn print_report(r: &SessionReport) {
     );
     if let Some(gl) = &r.glove {
         println!(
-            "  glove          {} profile, {} estimator, {} samples",
-            gl.profile, gl.estimator, gl.samples
+            "  glove          {} profile{}, {} estimator, {} samples",
+            gl.profile,
+            if gl.calibrated { " (calibrated)" } else { "" },
+            gl.estimator,
+            gl.samples
         );
         println!(
             "  hand tracking  position RMS {:.1} mm (max {:.1}), orientation RMS {:.2}° (max {:.2}°)",

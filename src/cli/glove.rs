@@ -1,5 +1,6 @@
-//! `glovetwin glove accuracy|estimate|emulate`: the estimators on synthetic sessions, on a
-//! logged raw stream, and a synthetic glove played onto a serial port.
+//! `glovetwin glove accuracy|estimate|emulate|calibrate|synthesize`: the estimators on synthetic
+//! sessions, on a logged raw stream, a synthetic glove played onto a serial port, the glove's
+//! own calibration, and a synthetic glove's raw stream written out.
 
 use std::path::PathBuf;
 
@@ -24,6 +25,12 @@ pub enum GloveCommand {
     Estimate(EstimateArgs),
     /// Play a synthetic glove onto a serial port or a fresh pseudo-terminal, in real time.
     Emulate(super::emulate::EmulateArgs),
+    /// Fit the glove's own calibration (accelerometer offset, scale, cross-axis; gyro offset,
+    /// scale, cross-axis) from a raw recording of the six-face procedure.
+    Calibrate(super::calibrate::CalibrateArgs),
+    /// Write a synthetic glove's raw stream of a motion (the six-face procedure or an accuracy
+    /// session), with its truth and SI samples.
+    Synthesize(super::synthesize::SynthesizeArgs),
 }
 
 /// `glovetwin glove accuracy` options.
@@ -64,6 +71,9 @@ pub struct EstimateArgs {
     /// A truth file (`t_s,segment,x_m,y_m,z_m,yaw_deg,...`) to report the errors against.
     #[arg(long)]
     truth: Option<PathBuf>,
+    /// The glove's own calibration (`glove calibrate --out`), applied to every sample.
+    #[arg(long)]
+    calibration: Option<PathBuf>,
     #[command(flatten)]
     overwrite: common::Overwrite,
 }
@@ -74,6 +84,8 @@ pub fn run(command: GloveCommand) -> Result<std::process::ExitCode> {
         GloveCommand::Accuracy(args) => accuracy(args)?,
         GloveCommand::Estimate(args) => estimate(args)?,
         GloveCommand::Emulate(args) => return super::emulate::run(args),
+        GloveCommand::Calibrate(args) => super::calibrate::run(args)?,
+        GloveCommand::Synthesize(args) => super::synthesize::run(args)?,
     }
     Ok(std::process::ExitCode::SUCCESS)
 }
@@ -128,16 +140,28 @@ fn estimate(args: EstimateArgs) -> Result<()> {
     if args.serial_out.is_some() && args.estimator != EstimatorKind::Seed {
         bail!("--serial-out needs --estimator seed");
     }
+    let calibration = common::calibration(args.calibration.as_deref(), &profile)?;
+    if calibration.is_some() && args.estimator == EstimatorKind::Seed {
+        bail!(
+            "--calibration does not apply to the seed estimator: it is the 2010 firmware, which works on counts"
+        );
+    }
     let inputs: Vec<&std::path::Path> = std::iter::once(args.file.as_path())
         .chain(args.truth.as_deref())
+        .chain(args.calibration.as_deref())
         .collect();
     for out in [&args.out, &args.serial_out].into_iter().flatten() {
         files::ensure_not_input(out, &inputs)?;
     }
     let outputs = [&args.out, &args.serial_out].into_iter().flatten();
     args.overwrite.check(outputs.map(PathBuf::as_path))?;
-    let rows =
-        stream_estimate::estimate_stream(&stream.samples, &profile, args.estimator, args.mode);
+    let rows = stream_estimate::estimate_stream(
+        &stream.samples,
+        &profile,
+        calibration.as_ref(),
+        args.estimator,
+        args.mode,
+    );
     match &args.out {
         Some(path) => files::write_atomic(path, |w| stream_estimate::write_poses(w, &rows))?,
         None if args.truth.is_none() => {

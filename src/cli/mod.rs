@@ -1,6 +1,7 @@
 //! The command line: one file per subcommand (or group), the set-up they share in
 //! [`common`]. Each subcommand parses its own options, calls the library, and prints.
 
+pub mod calibrate;
 pub mod common;
 pub mod demo;
 pub mod emulate;
@@ -12,6 +13,7 @@ pub mod recover;
 pub mod render_args;
 pub mod replay;
 pub mod robot;
+pub mod synthesize;
 pub mod teleop;
 
 use std::process::ExitCode;

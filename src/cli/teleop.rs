@@ -55,6 +55,10 @@ pub struct TeleopArgs {
     #[arg(long, value_name = "SECONDS", num_args = 0..=1, default_missing_value = "2",
           conflicts_with_all = ["grip_open", "grip_closed"])]
     calibrate_grip: Option<f64>,
+    /// The glove's own sensor calibration (`glove calibrate --out`), applied to every raw
+    /// sample before the estimator.
+    #[arg(long)]
+    calibration: Option<PathBuf>,
     /// End after this many seconds (default: run until Ctrl-C).
     #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
@@ -189,6 +193,12 @@ pub fn run(args: TeleopArgs) -> Result<ExitCode> {
     }
     let mut glove = GloveSettings::new(profile.clone(), args.estimator, 0);
     glove.noise = false;
+    if args.calibration.is_some() && args.format == WireFormat::Seed {
+        bail!(
+            "--calibration needs --format raw: a seed-format glove sends its own estimate, not its readings"
+        );
+    }
+    glove.calibration = common::calibration(args.calibration.as_deref(), &profile)?;
     glove.mapping.translation_scale = args.scale;
     let mut options = SessionOptions {
         kind: "teleop".into(),

@@ -35,6 +35,11 @@ pub const MAX_CORRECTION_SPEED: f64 = 1.0;
 /// 15 Hz would otherwise step 6.6 cm.
 pub const MAX_CORRECTION_STEP_M: f64 = 0.02;
 
+/// How long a motion must go on without a rest before the accelerometer corrects the tilt
+/// during it (s). Applied from the start of every motion, the correction cost a reach 0.17° of
+/// orientation and the demo's hand 2 mm of RMS; on a 6 s circle it saved 0.1°.
+pub const LONG_MOTION_S: f64 = 2.0;
+
 /// How long the rate must stay near zero and the force steady for a rest to be taken even
 /// where gravity's magnitude reads off the reference (s): a rest is recognised within 1 s.
 pub const REST_ADAPT_S: f64 = 0.5;
@@ -60,8 +65,9 @@ pub struct FullOptions {
     /// Complementary-filter gain towards the accelerometer tilt (1/s) while still, and during
     /// motion when |f| is within `tilt_gate` of g.
     pub kp_still: f64,
-    /// The same gain during motion (1/s), applied only within `tilt_gate`; 0 by default, since
-    /// linear acceleration would pull the tilt off.
+    /// The same gain during motion (1/s), applied only within `tilt_gate` and once a motion has
+    /// gone on for [`LONG_MOTION_S`] without a rest: linear acceleration pulls the tilt off, so
+    /// it only pays where the gyro's drift has had long enough to cost more.
     pub kp_moving: f64,
     /// How close |f| must be to the rest |f| for `kp_moving` to apply (fraction of g).
     pub tilt_gate: f64,
@@ -73,6 +79,12 @@ pub struct FullOptions {
     pub max_gap: f64,
     /// Calibration: the first this-many seconds of stillness set the initial tilt and bias.
     pub initial_rest: f64,
+    /// Uncertainty model: how fast heading error grows while nothing corrects it (rad/s, 1σ)…
+    pub heading_rate_sigma: f64,
+    /// …and per radian turned (scale and cross-axis errors, fraction).
+    pub turn_sigma: f64,
+    /// Acceleration error during a motion (m/s², 1σ): what integrates into position error.
+    pub accel_sigma: f64,
 }
 
 impl FullOptions {
@@ -106,12 +118,23 @@ impl FullOptions {
             // at once and pulled to the accelerometer's tilt fast.
             trust_quiet: if full_gyro { 1.0 } else { 0.0 },
             kp_still: if full_gyro { 2.0 } else { 10.0 },
-            kp_moving: 0.0,
-            tilt_gate: 0.05,
+            kp_moving: if full_gyro { 0.2 } else { 0.0 },
+            tilt_gate: 0.005,
             bias_rate: 0.5,
             accel_bias_gain: 0.5,
             max_gap: (5.0 / p.rate_hz).max(0.1),
             initial_rest: 0.5,
+            // The gyro bias is relearnt at every rest: what is left is its walk over the few
+            // seconds between rests and the noise of its estimate. (Measured on datasheet
+            // gloves: a median heading error of 0.12°; a σ grown from the warm-up drift and
+            // every degree turned said 2.7°.)
+            heading_rate_sigma: (p.noise.gyro_bias_walk * 5f64.sqrt())
+                .max(p.noise.gyro_noise / (p.rate_hz * 0.5).sqrt())
+                .max(gyro_step / 100.0),
+            turn_sigma: p.noise.scale_error + p.noise.cross_axis / 2.0,
+            // An accelerometer offset the tilt no longer absorbs once the hand has turned, and
+            // a tilt error of ~1 mrad leaking gravity in.
+            accel_sigma: p.noise.accel_bias + G * 1e-3 + accel_step / 4.0,
         }
     }
 }
@@ -148,6 +171,26 @@ pub struct FullEstimator {
     pending_rate: f64,
     /// Since when the rate has been near zero and the force steady, whatever its magnitude.
     steady_since: Option<f64>,
+    sigma: Sigma,
+    /// The orientation the initial alignment found.
+    q_aligned: UnitQuaternion<f64>,
+}
+
+/// What fraction of a motion's position uncertainty a zero-velocity update leaves: it removes
+/// the error of a constant acceleration error exactly, not what varied during the motion.
+const ZUPT_RESIDUAL: f64 = 0.3;
+
+/// The estimator's own uncertainty (1σ), grown from the profile's error sizes.
+#[derive(Clone, Copy, Debug, Default)]
+struct Sigma {
+    /// Heading drift (rad): grows always; nothing in the sensors corrects yaw.
+    heading: f64,
+    /// Velocity (m/s) since the last rest.
+    velocity: f64,
+    /// Position (m) grown since the last rest…
+    motion: f64,
+    /// …and left over by the rests before it.
+    floor: f64,
 }
 
 impl FullEstimator {
@@ -177,7 +220,42 @@ impl FullEstimator {
             pending: Vector3::zeros(),
             pending_rate: 0.0,
             steady_since: None,
+            sigma: Sigma::default(),
+            q_aligned: UnitQuaternion::identity(),
         }
+    }
+
+    /// Grows the uncertainty over a sample; a rest onset keeps part of the motion's.
+    fn grow_sigma(&mut self, still: bool, zupt: bool, dt: f64) {
+        let s = &mut self.sigma;
+        s.heading += self.o.heading_rate_sigma * dt;
+        if still {
+            if zupt {
+                s.floor = s.floor.hypot(ZUPT_RESIDUAL * s.motion);
+            }
+            s.velocity = 0.0;
+            s.motion = 0.0;
+        } else {
+            s.velocity += self.o.accel_sigma * dt;
+            s.motion += s.velocity * dt;
+        }
+    }
+
+    /// Heading σ (rad): the drift, and scale and cross-axis errors over the rotation from the
+    /// start pose (they undo themselves when the hand turns back, so they scale with where it
+    /// is, not with how much it turned on the way).
+    fn heading_sigma(&self) -> f64 {
+        let turned = self.q.angle_to(&self.q_aligned);
+        self.sigma.heading.hypot(self.o.turn_sigma * turned)
+    }
+
+    /// Position σ (m): what grew since the last rest, what rests left, and the heading error
+    /// swinging the whole displacement from the start.
+    fn position_sigma(&self) -> f64 {
+        let s = &self.sigma;
+        s.floor
+            .hypot(s.motion)
+            .hypot(self.p.norm() * self.heading_sigma().min(std::f64::consts::PI))
     }
 
     /// The magnitude of the specific force measured at the initial rest (m/s²): gravity as this
@@ -216,6 +294,8 @@ impl FullEstimator {
             still,
             zupt,
             calibrated: self.aligned,
+            position_sigma: Some(self.position_sigma()),
+            heading_sigma: Some(self.heading_sigma()),
         }
     }
 
@@ -234,6 +314,7 @@ impl FullEstimator {
         if let Some(tilt) = UnitQuaternion::rotation_between(&f, &Vector3::z()) {
             self.q = tilt;
         }
+        self.q_aligned = self.q;
         let bias = self.rest_sum_gyro / self.rest_n as f64;
         self.gyro_bias = Vector3::from_fn(|i, _| if s.gyro_axes[i] { bias[i] } else { 0.0 });
         self.aligned = true;
@@ -312,7 +393,9 @@ impl FullEstimator {
         let mut correction = Vector3::zeros();
         let kp = if still {
             self.o.kp_still
-        } else if (f_norm - self.g_ref).abs() < self.o.tilt_gate * G {
+        } else if (f_norm - self.g_ref).abs() < self.o.tilt_gate * G
+            && s.t - self.moving_since > LONG_MOTION_S
+        {
             self.o.kp_moving
         } else {
             0.0
@@ -433,6 +516,7 @@ impl Estimator for FullEstimator {
         // Position.
         let zupt = self.integrate_position(s, still, dt);
         self.apply_pending(dt);
+        self.grow_sigma(still, zupt, dt);
         self.was_still = still;
         self.estimate(s.t, still, zupt)
     }

@@ -6,6 +6,7 @@
 //! estimation and zero-velocity updates. Both run live (causal, sample by sample); `full` also
 //! has an offline mode that may use the whole stream.
 
+pub mod calibrate;
 mod full;
 mod grip;
 mod offline;
@@ -42,6 +43,11 @@ pub struct HandEstimate {
     pub zupt: bool,
     /// Calibration is done; before that the pose is the start pose.
     pub calibrated: bool,
+    /// The estimator's own position uncertainty (m, 1σ), grown since the last rest; `None`
+    /// from estimators without an error model (the 2010 firmware).
+    pub position_sigma: Option<f64>,
+    /// Heading uncertainty (rad, 1σ), growing since the start.
+    pub heading_sigma: Option<f64>,
 }
 
 fn serialize_quat<S: serde::Serializer>(q: &UnitQuaternion<f64>, s: S) -> Result<S::Ok, S::Error> {
@@ -61,6 +67,8 @@ impl HandEstimate {
             still: true,
             zupt: false,
             calibrated: false,
+            position_sigma: None,
+            heading_sigma: None,
         }
     }
 }

@@ -128,6 +128,8 @@ impl Estimator for SeedEstimator {
             still: out.still_count.iter().all(|&c| c >= 5) && out.rate == 0.0,
             zupt: false,
             calibrated: true,
+            position_sigma: None,
+            heading_sigma: None,
         }
     }
 }

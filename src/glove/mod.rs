@@ -5,10 +5,13 @@
 //! the left, z up out of the back of the hand; at rest, palm down, it is aligned with the world
 //! (Z up), so the accelerometer reads +1 g on z.
 
+mod calibration;
 mod csv;
+pub mod procedure;
 mod profile;
 pub mod synthetic;
 
+pub use calibration::{CalibrationError, SensorCalibration, SensorCorrection};
 pub use csv::{CsvError, RawStream, read_raw_csv, read_raw_stream, write_raw_csv};
 pub use profile::{AxisCalibration, NoiseModel, SensorProfile};
 

@@ -37,6 +37,13 @@ pub struct HandEstimateMsg {
     pub zupt: bool,
     /// Calibration is done; before that the pose is the start pose.
     pub calibrated: bool,
+    /// The estimator's own position uncertainty (m, 1σ), grown since the last rest; absent
+    /// from estimators without an error model and from older recordings.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub position_sigma: Option<f64>,
+    /// Heading uncertainty (°, 1σ).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub heading_sigma_deg: Option<f64>,
 }
 
 /// `/grip`.

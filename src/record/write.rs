@@ -360,6 +360,8 @@ impl Recorder {
                 still: e.still,
                 zupt: e.zupt,
                 calibrated: e.calibrated,
+                position_sigma: e.position_sigma,
+                heading_sigma_deg: e.heading_sigma.map(f64::to_degrees),
             },
         )?;
         let pose = Pose::from_parts(nalgebra::Translation3::from(e.position), e.orientation);

@@ -5,7 +5,7 @@
 use nalgebra::Vector3;
 use serde::Serialize;
 
-use crate::estimate::{EstimatorKind, FullOptions, HandEstimate, estimate_offline};
+use crate::estimate::{EstimatorKind, FullOptions, HandEstimate, calibrate, estimate_offline};
 use crate::glove::SensorProfile;
 use crate::glove::synthetic::{
     HandKeyframe, HandMotion, SyntheticOptions, SyntheticSession, generate,
@@ -65,6 +65,12 @@ pub struct SessionScore {
     pub final_error_cm: f64,
     /// Final error per minute of session (cm/min).
     pub drift_cm_per_min: f64,
+    /// Pauses of the motion (holds of 0.3 s or more after a move)…
+    pub pauses: usize,
+    /// …and how many of them the estimator reported still at some sample.
+    pub pauses_found: usize,
+    /// Largest step of the estimate between two samples beyond the true hand's step (cm).
+    pub max_step_cm: f64,
 }
 
 fn kf(t: f64, position: [f64; 3], yaw: f64, pitch: f64, roll: f64, label: &str) -> HandKeyframe {
@@ -76,6 +82,7 @@ fn kf(t: f64, position: [f64; 3], yaw: f64, pitch: f64, roll: f64, label: &str) 
         roll_deg: roll,
         grip: 0.0,
         label: label.into(),
+        overlay: Default::default(),
     }
 }
 
@@ -179,6 +186,123 @@ pub fn sessions() -> Vec<HandMotion> {
         name: "motion-60s".into(),
         keyframes: k,
     });
+    out.extend(unkeyed_sessions());
+    out
+}
+
+/// Motions that are not keyframes with pauses made for the stillness detector: turning and
+/// tilting while reaching, circling without a stop, picking and placing with 0.3 s pauses,
+/// shaking while moving, short pauses, a minute of mixed motion with 0.8–1.6 s holds.
+fn unkeyed_sessions() -> Vec<HandMotion> {
+    let mut out = Vec::new();
+    let (mut k, mut t) = builder(3.0);
+    motion_to(
+        &mut k,
+        &mut t,
+        1.5,
+        0.4,
+        ([0.30, 0.0, 0.0], 40.0, 20.0, 0.0),
+    );
+    motion_to(&mut k, &mut t, 1.5, 2.0, ([0.0; 3], 0.0, 0.0, 0.0));
+    out.push(HandMotion {
+        name: "reach-turn-tilt".into(),
+        keyframes: k,
+    });
+    // A 10 cm circle, three times round in 6 s, never stopping. (A hand circling much slower
+    // — 4 s a turn, 0.14 m/s² of centripetal force turning 0.4 rad in a stillness window —
+    // changes its specific force by less than the detector's 0.042 m/s² and reads as still.)
+    let (mut k, mut t) = builder(3.0);
+    t += 6.0;
+    let mut circle = kf(t, [0.0; 3], 0.0, 0.0, 0.0, "move");
+    circle.overlay.circle_turns = 3;
+    circle.overlay.circle_radius_m = 0.05;
+    k.push(circle);
+    t += 2.0;
+    k.push(kf(t, [0.0; 3], 0.0, 0.0, 0.0, "hold"));
+    out.push(HandMotion {
+        name: "circle-10cm".into(),
+        keyframes: k,
+    });
+    let (mut k, mut t) = builder(3.0);
+    for (move_s, hold_s, target) in [
+        (1.2, 0.3, ([0.20, 0.0, -0.10], 0.0, 30.0, 0.0)),
+        (1.5, 0.3, ([0.20, 0.25, 0.05], 20.0, 0.0, 0.0)),
+        (1.0, 0.3, ([0.20, 0.25, -0.10], 20.0, 30.0, 0.0)),
+        (1.5, 2.0, ([0.0; 3], 0.0, 0.0, 0.0)),
+    ] {
+        motion_to(&mut k, &mut t, move_s, hold_s, target);
+    }
+    out.push(HandMotion {
+        name: "pick-place".into(),
+        keyframes: k,
+    });
+    // 1.5 Hz wrist shaking (±15° of roll) through a 20 cm reach and back.
+    let (mut k, mut t) = builder(3.0);
+    for p in [[0.20, 0.0, 0.0], [0.0; 3]] {
+        t += 3.0;
+        let mut shaky = kf(t, p, 0.0, 0.0, 0.0, "move");
+        shaky.overlay.shake_hz = 1.5;
+        shaky.overlay.shake_deg = 15.0;
+        k.push(shaky);
+        t += 2.0;
+        k.push(kf(t, p, 0.0, 0.0, 0.0, "hold"));
+    }
+    out.push(HandMotion {
+        name: "shake-reach".into(),
+        keyframes: k,
+    });
+    let (mut k, mut t) = builder(3.0);
+    let hops = [
+        [0.15, 0.0, 0.0],
+        [0.15, 0.15, 0.0],
+        [0.0, 0.15, 0.05],
+        [0.0, 0.0, 0.10],
+        [0.10, -0.10, 0.0],
+        [0.20, 0.0, 0.10],
+        [0.05, 0.05, 0.0],
+        [0.0; 3],
+    ];
+    for (i, p) in hops.iter().enumerate() {
+        let hold = if i + 1 == hops.len() { 2.0 } else { 0.3 };
+        motion_to(
+            &mut k,
+            &mut t,
+            0.8,
+            hold,
+            (*p, 10.0 * i as f64 - 30.0, 0.0, 0.0),
+        );
+    }
+    out.push(HandMotion {
+        name: "short-pauses".into(),
+        keyframes: k,
+    });
+    let (mut k, mut t) = builder(3.0);
+    let moves: [Target; 12] = [
+        ([0.25, 0.05, 0.05], 20.0, 10.0, 0.0),
+        ([0.05, 0.20, 0.10], -30.0, 0.0, 15.0),
+        ([0.20, -0.15, 0.0], 10.0, -15.0, 0.0),
+        ([0.10, 0.0, 0.20], 45.0, 0.0, -10.0),
+        ([0.30, 0.10, 0.05], 0.0, 20.0, 10.0),
+        ([0.0, -0.20, 0.10], -60.0, 0.0, 0.0),
+        ([0.15, 0.15, 0.15], 30.0, -10.0, 20.0),
+        ([0.25, 0.0, 0.0], 0.0, 0.0, 0.0),
+        ([0.05, 0.10, 0.05], 75.0, 10.0, 0.0),
+        ([0.20, -0.05, 0.15], -15.0, -25.0, 0.0),
+        ([0.10, 0.20, 0.0], 0.0, 0.0, -20.0),
+        ([0.0; 3], 0.0, 0.0, 0.0),
+    ];
+    for (i, target) in moves.into_iter().enumerate() {
+        let hold = if i + 1 == moves.len() {
+            2.0
+        } else {
+            0.8 + 0.8 * ((i * 5) % 8) as f64 / 7.0
+        };
+        motion_to(&mut k, &mut t, 3.2, hold, target);
+    }
+    out.push(HandMotion {
+        name: "motion-holds-60s".into(),
+        keyframes: k,
+    });
     out
 }
 
@@ -235,7 +359,11 @@ pub fn score(
         .map(|e| (e.position - session.truth[last].position).norm() * 100.0)
         .unwrap_or(0.0);
     let minutes = (motion.duration() / 60.0).max(1e-9);
+    let (pauses, pauses_found) = pause_recall(motion, session, estimates);
     SessionScore {
+        pauses,
+        pauses_found,
+        max_step_cm: max_step_cm(session, estimates),
         session: motion.name.clone(),
         profile: session.profile.name.clone(),
         estimator: estimator.into(),
@@ -253,24 +381,85 @@ pub fn score(
     }
 }
 
-/// The whole table: every session × profile × estimator (and `full` offline).
+/// The label of the datasheet glove after its own six-face calibration.
+pub const CALIBRATED: &str = "imu6-datasheet, calibrated";
+
+/// The glove of each row: a profile, as shipped or after the glove's own calibration.
+fn conditions() -> [(SensorProfile, bool); 4] {
+    [
+        (SensorProfile::seed2010(), false),
+        (SensorProfile::imu6(), false),
+        (SensorProfile::imu6_datasheet(), false),
+        (SensorProfile::imu6_datasheet(), true),
+    ]
+}
+
+/// The session with the glove's own calibration applied: the same glove (same seed) performs
+/// the six-face procedure first. A failed fit leaves the samples as they were and says so in
+/// the profile's name.
+fn calibrated(mut session: SyntheticSession, options: SyntheticOptions) -> SyntheticSession {
+    match calibrate::fit_synthetic(&session.profile, options) {
+        Ok(fit) => {
+            for s in &mut session.samples {
+                *s = fit.calibration.apply(s);
+            }
+            session.profile.name = CALIBRATED.into();
+        }
+        Err(e) => session.profile.name = format!("{CALIBRATED} (fit failed: {e})"),
+    }
+    session
+}
+
+/// Holds after a move (0.3 s or more), and how many of them the estimates call still.
+fn pause_recall(
+    motion: &HandMotion,
+    session: &SyntheticSession,
+    estimates: &[HandEstimate],
+) -> (usize, usize) {
+    let (mut pauses, mut found) = (0, 0);
+    for pair in motion.keyframes.windows(2) {
+        let (a, b) = (&pair[0], &pair[1]);
+        if b.label != "hold" || b.t - a.t < 0.3 - 1e-9 {
+            continue;
+        }
+        let (from, to) = (session.motion_start + a.t, session.motion_start + b.t);
+        pauses += 1;
+        let still = estimates
+            .iter()
+            .zip(&session.truth)
+            .any(|(e, t)| t.t >= from && t.t <= to && e.still);
+        found += usize::from(still);
+    }
+    (pauses, found)
+}
+
+/// Largest step of the estimate between two samples beyond the truth's (cm).
+fn max_step_cm(session: &SyntheticSession, estimates: &[HandEstimate]) -> f64 {
+    let n = estimates.len().min(session.truth.len());
+    (1..n)
+        .filter(|&i| estimates[i - 1].calibrated)
+        .map(|i| {
+            let estimated = estimates[i].position - estimates[i - 1].position;
+            let truth = session.truth[i].position - session.truth[i - 1].position;
+            (estimated - truth).norm() * 100.0
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The whole table: every session × glove × estimator (and `full` offline).
 pub fn evaluate(seed: u64, noise: bool) -> Vec<SessionScore> {
     let mut out = Vec::new();
-    for profile in [
-        SensorProfile::seed2010(),
-        SensorProfile::imu6(),
-        SensorProfile::imu6_datasheet(),
-    ] {
+    for (profile, calibrate) in conditions() {
         for (i, motion) in sessions().iter().enumerate() {
-            let session = generate(
-                motion,
-                &profile,
-                SyntheticOptions {
-                    seed: seed.wrapping_add(i as u64),
-                    noise,
-                    quantise: true,
-                },
-            );
+            let options = SyntheticOptions {
+                seed: seed.wrapping_add(i as u64),
+                noise,
+                quantise: true,
+            };
+            let mut session = generate(motion, &profile, options);
+            if calibrate {
+                session = calibrated(session, options);
+            }
             for (kind, mode) in [
                 (EstimatorKind::Seed, Mode::Live),
                 (EstimatorKind::Full, Mode::Live),
@@ -305,6 +494,10 @@ pub struct Summary {
     pub rest_drift_cm_per_min: f64,
     /// Drift of the 60 s mixed-motion session (cm/min).
     pub motion_drift_cm_per_min: f64,
+    /// Share of the pauses (0.3 s or more) the estimator reported still.
+    pub pause_recall: f64,
+    /// Largest step between two samples beyond the true hand's, over every session (cm).
+    pub max_step_cm: f64,
 }
 
 /// The per-session scores summed up per profile × estimator × mode.
@@ -355,6 +548,9 @@ pub fn summarise(scores: &[SessionScore]) -> Vec<Summary> {
                     .fold(0.0, f64::max),
                 rest_drift_cm_per_min: find("rest-60s"),
                 motion_drift_cm_per_min: find("motion-60s"),
+                pause_recall: rows.iter().map(|s| s.pauses_found).sum::<usize>() as f64
+                    / rows.iter().map(|s| s.pauses).sum::<usize>().max(1) as f64,
+                max_step_cm: rows.iter().map(|s| s.max_step_cm).fold(0.0, f64::max),
             }
         })
         .collect()
@@ -363,11 +559,11 @@ pub fn summarise(scores: &[SessionScore]) -> Vec<Summary> {
 /// A Markdown table of the summaries.
 pub fn markdown(summaries: &[Summary]) -> String {
     let mut s = String::from(
-        "| profile | estimator | mode | orientation RMS (°) | orientation max (°) | reach endpoint mean / max (cm) | drift at rest (cm/min) | drift in motion (cm/min) |\n|---|---|---|---|---|---|---|---|\n",
+        "| glove | estimator | mode | orientation RMS (°) | orientation max (°) | reach endpoint mean / max (cm) | drift at rest (cm/min) | drift in motion (cm/min) | pauses found | largest step (cm) |\n|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in summaries {
         s.push_str(&format!(
-            "| {} | {} | {:?} | {:.2} | {:.2} | {:.2} / {:.2} | {:.2} | {:.2} |\n",
+            "| {} | {} | {:?} | {:.2} | {:.2} | {:.2} / {:.2} | {:.2} | {:.2} | {:.0} % | {:.2} |\n",
             r.profile,
             r.estimator,
             r.mode,
@@ -376,7 +572,9 @@ pub fn markdown(summaries: &[Summary]) -> String {
             r.reach_endpoint_mean_cm,
             r.reach_endpoint_max_cm,
             r.rest_drift_cm_per_min,
-            r.motion_drift_cm_per_min
+            r.motion_drift_cm_per_min,
+            r.pause_recall * 100.0,
+            r.max_step_cm
         ));
     }
     s

@@ -12,6 +12,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use crate::estimate::EstimatorKind;
+use crate::glove::SensorCalibration;
 use crate::record::SessionMetadata;
 use crate::robot::RobotConfig;
 use crate::scenario::Scenario;
@@ -130,6 +131,9 @@ pub struct GloveDescription {
     pub mapping: MappingConfig,
     /// A live glove's wire format.
     pub format: Option<WireFormat>,
+    /// The glove's own sensor calibration the session applied (none in older recordings).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub calibration: Option<Box<SensorCalibration>>,
 }
 
 impl InputDescription {
@@ -211,6 +215,7 @@ impl SessionDescription {
                 rest: v1.parse("rest")?,
                 mapping: v1.json("mapping")?,
                 format: entries.get("glove_format").and_then(|f| f.parse().ok()),
+                calibration: None,
             }),
         };
         let notes = [
@@ -357,6 +362,7 @@ mod tests {
                     ..MappingConfig::default()
                 },
                 format: None,
+                calibration: None,
             }),
             notes: [("command_line".to_string(), "glovetwin demo".to_string())].into(),
         }

@@ -3,8 +3,8 @@
 //! against the truth and the script where a synthetic glove has them.
 
 use crate::estimate::{Estimator, EstimatorKind, GripCalibration, GripEstimator, HandEstimate};
-use crate::glove::GloveSample;
 use crate::glove::synthetic::HandTruth;
+use crate::glove::{GloveSample, SensorCalibration};
 use crate::robot::{GripperCommand, IkWeights, Pose};
 use crate::teleop::{Teleop, TeleopOutput, clutch_gesture};
 
@@ -22,6 +22,8 @@ pub const GLOVE_IK_WEIGHTS: IkWeights = IkWeights {
 /// Estimator, grip detector and mapping of one glove, with its scores.
 pub struct GlovePath {
     estimator: Box<dyn Estimator>,
+    /// The glove's own calibration, applied before the estimator.
+    calibration: Option<SensorCalibration>,
     grip: GripEstimator,
     teleop: Teleop,
     clutch_threshold: f64,
@@ -63,6 +65,7 @@ impl GlovePath {
             mapping.map_orientation && settings.estimator == EstimatorKind::Full;
         Self {
             estimator: settings.estimator.build(&settings.profile),
+            calibration: settings.calibration.clone(),
             grip: GripEstimator::new(calibration),
             clutch_threshold: mapping.clutch_threshold,
             teleop: Teleop::new(mapping, *base_from_home_tool),
@@ -79,7 +82,10 @@ impl GlovePath {
     /// One sensor sample through the estimator and the grip detector, recorded; scored
     /// against `truth` where there is one.
     pub fn consume(&mut self, s: &GloveSample, truth: Option<&HandTruth>, out: &mut Outputs) {
-        self.last = self.estimator.update(s);
+        self.last = match &self.calibration {
+            Some(c) => self.estimator.update(&c.apply(s)),
+            None => self.estimator.update(s),
+        };
         let g = self.grip.update(s.t, &s.flex);
         let clutch = clutch_gesture(&g.channels, self.clutch_threshold);
         let hand = &self.last;
@@ -178,6 +184,7 @@ impl GlovePath {
         let n = s.n.max(1) as f64;
         let scripted = s.target_ticks > 0;
         GloveReport {
+            calibrated: self.calibration.is_some(),
             profile: self.profile.clone(),
             estimator: self.estimator_name.clone(),
             samples,

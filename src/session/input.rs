@@ -11,7 +11,7 @@ use std::time::{Duration, Instant};
 use nalgebra::Vector3;
 
 use crate::estimate::EstimatorKind;
-use crate::glove::{RawSample, SensorProfile};
+use crate::glove::{RawSample, SensorCalibration, SensorProfile};
 use crate::robot::{GripperCommand, IkWeights, Pose};
 use crate::scenario::{Scenario, ScriptedDriver};
 use crate::teleop::MappingConfig;
@@ -128,6 +128,9 @@ pub struct GloveSettings {
     pub mapping: MappingConfig,
     /// Rest before the scenario starts, for calibration and bias estimation (s).
     pub rest: f64,
+    /// The glove's own sensor calibration (`glove calibrate`), applied to every sample before
+    /// the estimator; `None`: the readings as the profile converts them.
+    pub calibration: Option<SensorCalibration>,
 }
 
 /// Longest rest before a scenario (s), for the same reason as the scenario's own limit.
@@ -138,6 +141,10 @@ impl GloveSettings {
     /// flags and a recording's description).
     pub fn validate(&self) -> Result<(), SessionError> {
         self.mapping.validate()?;
+        if let Some(c) = &self.calibration {
+            c.validate()?;
+            c.check_profile(&self.profile.name)?;
+        }
         if !(self.rest.is_finite() && (0.0..=MAX_REST_S).contains(&self.rest)) {
             return Err(SessionError::Option(format!(
                 "rest {} s must be between 0 and {MAX_REST_S} s",
@@ -156,6 +163,7 @@ impl GloveSettings {
             noise: true,
             mapping: MappingConfig::default(),
             rest: 3.0,
+            calibration: None,
         }
     }
 }

@@ -98,6 +98,8 @@ pub struct LiveStatus {
     pub counters: LiveCounters,
     /// The hand's estimated position (m).
     pub hand: [f64; 3],
+    /// The estimator's position and heading uncertainty (m, °; 1σ), where it has a model.
+    pub sigma: Option<(f64, f64)>,
     /// The grip (0 open – 1 closed).
     pub grip: f64,
     /// The clutch gesture is held.
@@ -130,8 +132,12 @@ impl LiveStatus {
         } else {
             "live"
         };
+        let sigma = self
+            .sigma
+            .map(|(p, h)| format!(" ±{:.1} cm {:.1}°", p * 100.0, h))
+            .unwrap_or_default();
         format!(
-            "{:7.1} s  {state:<22} {:5.1} /s  bad {:<4} lost {:<4} hand {:+.2} {:+.2} {:+.2} m  grip {:.2}  {}  loop {:.0} µs",
+            "{:7.1} s  {state:<22} {:5.1} /s  bad {:<4} lost {:<4} hand {:+.2} {:+.2} {:+.2} m{sigma}  grip {:.2}  {}  loop {:.0} µs",
             self.t,
             self.rate,
             self.counters.bad_lines(),
@@ -350,6 +356,10 @@ impl LiveGloveInput {
             rate: self.arrivals.len() as f64,
             counters: self.settings.feed.counters().clone(),
             hand: hand.position.into(),
+            sigma: hand
+                .position_sigma
+                .zip(hand.heading_sigma)
+                .map(|(p, h)| (p, h.to_degrees())),
             grip: self.path.grip_value(),
             clutched: self.clutched,
             grasp: grasp.map_or("no grasp".into(), |k| format!("{k:?}").to_lowercase()),
@@ -377,6 +387,8 @@ pub fn estimate_from_seed(t: f64, line: &SeedLine) -> HandEstimate {
         still: false,
         zupt: false,
         calibrated: true,
+        position_sigma: None,
+        heading_sigma: None,
     }
 }
 

@@ -94,6 +94,9 @@ pub enum SessionError {
     /// The input's teleop mapping is not usable.
     #[error(transparent)]
     Mapping(#[from] crate::teleop::MappingError),
+    /// The glove's calibration is not usable (implausible, or for another profile).
+    #[error(transparent)]
+    Calibration(#[from] crate::glove::CalibrationError),
 }
 
 /// Longest time simulated after the script (s).

@@ -261,6 +261,7 @@ pub fn rebuild(
             let mut glove = GloveSettings::new(profile, estimator.unwrap_or(g.estimator), 0);
             glove.mapping = g.mapping.clone();
             glove.rest = g.rest;
+            glove.calibration = g.calibration.as_deref().cloned();
             let samples: Vec<RawSample> = rec.json(record::topics_names::GLOVE_RAW)?;
             if samples.is_empty() {
                 return Err(ReplayError::Recording {

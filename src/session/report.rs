@@ -75,6 +75,8 @@ pub struct GloveReport {
     pub profile: String,
     /// Estimator.
     pub estimator: String,
+    /// The glove's own sensor calibration was applied.
+    pub calibrated: bool,
     /// Samples the glove provided.
     pub samples: usize,
     /// Estimated vs true hand position (m), over the scenario (0 without a truth).

@@ -11,7 +11,7 @@ use crate::estimate::{
     Estimator, EstimatorKind, FullEstimator, FullOptions, GripCalibration, GripEstimator,
     HandEstimate, SeedEstimator, estimate_offline,
 };
-use crate::glove::{Phase, RawSample, SensorProfile};
+use crate::glove::{Phase, RawSample, SensorCalibration, SensorProfile};
 use crate::session::accuracy::Mode;
 
 /// One output row.
@@ -26,14 +26,22 @@ pub struct PoseRow {
 }
 
 /// Estimates every loop sample of a raw stream (calibration reads feed the estimator but get no
-/// row).
+/// row), each sample corrected by the glove's own `calibration` where there is one (the seed
+/// estimator works on counts and does not see it).
 pub fn estimate_stream(
     raw: &[RawSample],
     profile: &SensorProfile,
+    calibration: Option<&SensorCalibration>,
     kind: EstimatorKind,
     mode: Mode,
 ) -> Vec<PoseRow> {
-    let samples: Vec<_> = raw.iter().map(|r| profile.to_si(r)).collect();
+    let samples: Vec<_> = raw
+        .iter()
+        .map(|r| {
+            let s = profile.to_si(r);
+            calibration.map(|c| c.apply(&s)).unwrap_or(s)
+        })
+        .collect();
     let mut grip = GripEstimator::new(GripCalibration {
         open: profile.flex_open.clone(),
         closed: profile.flex_closed.clone(),

@@ -119,6 +119,7 @@ pub(super) fn describe_glove(
         rest: settings.rest,
         mapping: settings.mapping.clone(),
         format: None,
+        calibration: settings.calibration.clone().map(Box::new),
     })
 }
 
@@ -153,6 +154,7 @@ fn hand_session(
                 0.0
             },
             label: "waypoint".into(),
+            overlay: Default::default(),
         });
     }
     let motion = HandMotion {

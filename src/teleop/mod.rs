@@ -222,6 +222,8 @@ mod tests {
             still: true,
             zupt: false,
             calibrated: true,
+            position_sigma: None,
+            heading_sigma: None,
         }
     }
 

@@ -7,12 +7,20 @@
 //! noise, then clips to the sensor range and quantises to counts. Ground truth travels with
 //! every sample. Everything is deterministic for a seed.
 
-use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 use rand::{SeedableRng, rngs::SmallRng};
-use rand_distr::{Distribution, Normal};
+use rand_distr::Distribution;
 use serde::{Deserialize, Serialize};
 
 use super::{G, GloveSample, Phase, RawSample, SensorProfile};
+
+mod overlay;
+mod sensor_errors;
+
+pub use overlay::SegmentOverlay;
+
+pub use sensor_errors::InjectedErrors;
+use sensor_errors::{SensorErrors, normal};
 
 /// One pose of a scripted hand motion and the time it is reached; fields a motion file leaves
 /// out are 0 (the start pose, open hand).
@@ -38,6 +46,9 @@ pub struct HandKeyframe {
     /// A name for this phase of the motion, carried into [`HandTruth::label`].
     #[serde(default)]
     pub label: String,
+    /// What the hand also does on the way to this keyframe: circling, shaking.
+    #[serde(default)]
+    pub overlay: SegmentOverlay,
 }
 
 impl HandKeyframe {
@@ -51,6 +62,7 @@ impl HandKeyframe {
             roll_deg: 0.0,
             grip: 0.0,
             label: label.into(),
+            overlay: SegmentOverlay::default(),
         }
     }
 }
@@ -149,7 +161,7 @@ impl HandMotion {
                 k.roll_deg,
                 k.grip,
             ];
-            if values.iter().any(|v| !v.is_finite()) {
+            if values.iter().any(|v| !v.is_finite()) || !k.overlay.is_finite() {
                 return Err(MotionError::NotFinite {
                     label: k.label.clone(),
                     t: k.t,
@@ -192,6 +204,12 @@ impl HandMotion {
         let (pitch, dpitch, _) = lerp(a.pitch_deg.to_radians(), b.pitch_deg.to_radians());
         let (roll, droll, _) = lerp(a.roll_deg.to_radians(), b.roll_deg.to_radians());
         let (grip, _, _) = lerp(a.grip, b.grip);
+        let extra = if next == 0 || next == k.len() {
+            b.overlay.at(-1.0, span, min_jerk)
+        } else {
+            b.overlay.at(u, span, min_jerk)
+        };
+        let (roll, droll) = (roll + extra.roll, droll + extra.roll_rate);
         // Body rates of R = Rz(yaw) Ry(pitch) Rx(roll).
         let angular_velocity = Vector3::new(
             droll - dyaw * pitch.sin(),
@@ -200,9 +218,9 @@ impl HandMotion {
         );
         HandTruth {
             t,
-            position: Vector3::new(axes[0].0, axes[1].0, axes[2].0),
-            velocity: Vector3::new(axes[0].1, axes[1].1, axes[2].1),
-            acceleration: Vector3::new(axes[0].2, axes[1].2, axes[2].2),
+            position: Vector3::new(axes[0].0, axes[1].0, axes[2].0) + extra.position,
+            velocity: Vector3::new(axes[0].1, axes[1].1, axes[2].1) + extra.velocity,
+            acceleration: Vector3::new(axes[0].2, axes[1].2, axes[2].2) + extra.acceleration,
             orientation: UnitQuaternion::from_rotation_matrix(&Rotation3::from_euler_angles(
                 roll, pitch, yaw,
             )),
@@ -250,105 +268,8 @@ pub struct SyntheticSession {
     pub truth: Vec<HandTruth>,
     /// When the motion starts (s): after the calibration burst, if the profile has one.
     pub motion_start: f64,
-}
-
-struct AxisErrors {
-    scale: Vector3<f64>,
-    bias: Vector3<f64>,
-}
-
-/// Time constant of the gyro's warm-up drift (s): a glove's IMU settles a few degrees
-/// warmer over the first minutes.
-const WARMUP_TAU_S: f64 = 60.0;
-
-/// One glove's sensor errors, drawn per seed: per-axis scale, turn-on bias and its random walk,
-/// and — where the noise model has them — cross-axis sensitivity, warm-up drift of the gyro
-/// bias. The cross-axis and warm-up draws come from their own generator, so that profiles
-/// without them give the same streams as before they existed.
-struct SensorErrors {
-    n: super::NoiseModel,
-    gyro: AxisErrors,
-    accel: AxisErrors,
-    /// `sensor_from_body` mixing: identity plus the cross-axis terms.
-    gyro_cross: Matrix3<f64>,
-    accel_cross: Matrix3<f64>,
-    warmup: Vector3<f64>,
-}
-
-impl SensorErrors {
-    fn draw(n: super::NoiseModel, rng: &mut SmallRng, extra: &mut SmallRng) -> Self {
-        let gyro = AxisErrors {
-            scale: Vector3::repeat(1.0) + draw3(rng, n.scale_error),
-            bias: draw3(rng, n.gyro_bias),
-        };
-        let accel = AxisErrors {
-            scale: Vector3::repeat(1.0) + draw3(rng, n.scale_error),
-            bias: draw3(rng, n.accel_bias),
-        };
-        let cross = |rng: &mut SmallRng| {
-            let mut m = Matrix3::identity();
-            if n.cross_axis > 0.0 {
-                for (r, c) in [(0, 1), (0, 2), (1, 0), (1, 2), (2, 0), (2, 1)] {
-                    m[(r, c)] = normal(n.cross_axis).sample(rng);
-                }
-            }
-            m
-        };
-        let gyro_cross = cross(extra);
-        let accel_cross = cross(extra);
-        let warmup = if n.gyro_warmup > 0.0 {
-            draw3(extra, 1.0)
-                .try_normalize(1e-9)
-                .unwrap_or_else(Vector3::x)
-                * n.gyro_warmup
-        } else {
-            Vector3::zeros()
-        };
-        Self {
-            n,
-            gyro,
-            accel,
-            gyro_cross,
-            accel_cross,
-            warmup,
-        }
-    }
-
-    /// What the gyro and the accelerometer read at `t` (s since power-up), `dt` after the last
-    /// read, for a body rate and a specific force.
-    fn read(
-        &mut self,
-        rng: &mut SmallRng,
-        t: f64,
-        dt: f64,
-        rate: &Vector3<f64>,
-        specific_force: &Vector3<f64>,
-    ) -> (Vector3<f64>, Vector3<f64>) {
-        let n = self.n;
-        self.gyro.bias += draw3(rng, n.gyro_bias_walk * dt.sqrt());
-        self.accel.bias += draw3(rng, n.accel_bias_walk * dt.sqrt());
-        let warm = self.warmup * (1.0 - (-t / WARMUP_TAU_S).exp());
-        let gyro = self.gyro.scale.component_mul(&(self.gyro_cross * rate))
-            + self.gyro.bias
-            + warm
-            + draw3(rng, n.gyro_noise);
-        let accel = self
-            .accel
-            .scale
-            .component_mul(&(self.accel_cross * specific_force))
-            + self.accel.bias
-            + draw3(rng, n.accel_noise);
-        (gyro, accel)
-    }
-}
-
-fn normal(sigma: f64) -> Normal<f64> {
-    Normal::new(0.0, sigma.max(0.0)).unwrap_or_else(|_| unreachable!("σ ≥ 0 is valid"))
-}
-
-fn draw3(rng: &mut SmallRng, sigma: f64) -> Vector3<f64> {
-    let d = normal(sigma);
-    Vector3::new(d.sample(rng), d.sample(rng), d.sample(rng))
+    /// The sensor errors this glove was given (none with noise off).
+    pub errors: InjectedErrors,
 }
 
 /// Generates the glove stream for `motion` read through `profile`.
@@ -365,6 +286,7 @@ pub fn generate(
         super::NoiseModel::NONE
     };
     let mut errors = SensorErrors::draw(n, &mut rng, &mut extra);
+    let injected = errors.injected();
     let gravity = Vector3::new(0.0, 0.0, -G);
     let mut samples = Vec::new();
     let mut truths = Vec::new();
@@ -430,6 +352,7 @@ pub fn generate(
         samples,
         truth: truths,
         motion_start,
+        errors: injected,
     }
 }
 
@@ -463,6 +386,7 @@ mod tests {
             roll_deg: roll,
             grip: 0.0,
             label: String::new(),
+            overlay: Default::default(),
         };
         HandMotion {
             name: "t".into(),

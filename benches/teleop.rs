@@ -73,6 +73,7 @@ fn session(load: bool) -> LiveTiming {
         max_tool_speed: 0.5,
         status: None,
         grip_calibration: None,
+        sensor_calibration: None,
     }));
     let report = glovetwin::session::run(robot, &options, input).unwrap_or_else(|e| panic!("{e}"));
     stop.store(true, Ordering::Relaxed);

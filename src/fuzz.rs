@@ -66,7 +66,8 @@ pub fn mesh(extension: &str, data: &[u8]) {
     let _ = Urdf::from_str(&urdf, "fuzz.urdf", dir.path(), &PackagePaths::default());
 }
 
-/// A raw glove log as `glove estimate` reads it, then estimated (up to a bound).
+/// A raw glove log as `glove estimate` and `glove calibrate` read it, then estimated and
+/// fitted as a six-face procedure (up to a bound).
 pub fn glove_csv(data: &[u8]) {
     let Ok(stream) = crate::glove::read_raw_stream(data, "fuzz.csv") else {
         return;
@@ -79,6 +80,8 @@ pub fn glove_csv(data: &[u8]) {
     let samples = &stream.samples[..stream.samples.len().min(MAX_ESTIMATED_SAMPLES)];
     let _ =
         stream_estimate::estimate_stream(samples, &profile, None, EstimatorKind::Full, Mode::Live);
+    let si: Vec<_> = samples.iter().map(|r| profile.to_si(r)).collect();
+    let _ = crate::estimate::calibrate::fit(&si, &profile);
 }
 
 /// A truth file as `glove estimate --truth` reads it.
@@ -120,13 +123,16 @@ pub fn serial(data: &[u8]) {
     }
 }
 
-/// A scenario, a scene and a robot config as the commands load them (TOML), each validated;
-/// the config against the default arm.
+/// A scenario, a scene, a robot config and a glove calibration as the commands load them
+/// (TOML), each validated; the config against the default arm.
 pub fn settings(data: &[u8]) {
     let Ok(text) = std::str::from_utf8(data) else {
         return;
     };
     let _ = Scenario::from_toml(text, "fuzz.toml");
+    if let Ok(c) = crate::glove::SensorCalibration::from_toml(text, "fuzz.toml") {
+        let _ = c.check_profile("imu6");
+    }
     if let Ok(scene) = toml::from_str::<SceneConfig>(text) {
         let _ = scene.validate();
     }

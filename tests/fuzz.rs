@@ -171,7 +171,24 @@ fn glove_logs() {
         .flatten()
         .copied()
         .collect();
-    fuzz("glove_logs", &[head], 300, glovetwin::fuzz::glove_csv);
+    // A six-face procedure (every 10th read, to keep cases quick), for the calibration fit.
+    use glovetwin::glove::procedure::{ProcedureOptions, six_face_motion};
+    use glovetwin::glove::synthetic::{SyntheticOptions, generate};
+    let profile = glovetwin::glove::SensorProfile::imu6_datasheet();
+    let s = generate(
+        &six_face_motion(ProcedureOptions::default()),
+        &profile,
+        SyntheticOptions::default(),
+    );
+    let reads: Vec<_> = s
+        .samples
+        .iter()
+        .step_by(10)
+        .map(|x| x.raw.clone())
+        .collect();
+    let mut six = Vec::new();
+    glovetwin::glove::write_raw_csv(&mut six, &reads, &profile.name).unwrap();
+    fuzz("glove_logs", &[head, six], 300, glovetwin::fuzz::glove_csv);
 }
 
 #[test]
@@ -213,6 +230,9 @@ fn settings_files() {
         fixture("assets/scenarios/reach-grasp-lift.toml"),
         b"physics_hz = 1000\nsolver_iterations = 4\n[ball]\nradius = 0.03\nfriction = 0.5\n"
             .to_vec(),
+        glovetwin::glove::SensorCalibration::identity("imu6")
+            .to_toml(&[])
+            .into_bytes(),
     ];
     fuzz("settings_files", &seeds, 500, glovetwin::fuzz::settings);
 }

@@ -610,6 +610,7 @@ fn last_grip(lines: &[TimedLine], calibrate: Option<f64>) -> serde_json::Value {
         max_tool_speed: 0.5,
         status: None,
         grip_calibration: calibrate,
+        sensor_calibration: None,
     }));
     let options = SessionOptions {
         duration: Some(0.3),
@@ -636,4 +637,68 @@ fn grip_calibration_learns_the_gloves_open_and_fist() {
     let calibrated = last_grip(&lines, Some(1.5));
     assert_eq!(calibrated["closed"], true, "{calibrated}");
     assert!(calibrated["value"].as_f64().unwrap() > 0.9, "{calibrated}");
+}
+
+#[test]
+fn teleop_guides_the_six_face_calibration_saves_it_and_grasps_with_it() {
+    // A datasheet-grade glove performs the six-face procedure, then the scenario; teleop
+    // --calibrate collects the procedure while the arm waits, fits and saves it, waits for the
+    // glove to rest palm down, and goes on with the calibration applied.
+    let dir = tempfile::tempdir().unwrap();
+    let link = dir.path().join("glove");
+    let rec = dir.path().join("session.mcap");
+    let cal = dir.path().join("glove.toml");
+    let glove = [
+        "--format",
+        "raw",
+        "--profile",
+        "imu6-datasheet",
+        "--seed",
+        "3",
+    ];
+    let mut emu_args = vec!["--delay", "1.5", "--six-face"];
+    emu_args.extend_from_slice(&glove);
+    let mut emu = emulator(&emu_args, &link);
+    let o = bin()
+        .arg("teleop")
+        .args(glove.iter().take(4))
+        .arg("--port")
+        .arg(&link)
+        .arg("--calibrate")
+        .arg(&cal)
+        .args([
+            "--duration",
+            "50",
+            "--json",
+            "--quiet",
+            "--foxglove",
+            "127.0.0.1:0",
+        ])
+        .arg("--record")
+        .arg(&rec)
+        .output()
+        .unwrap();
+    let _ = emu.kill();
+    let _ = emu.wait();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r = json(&o);
+    assert_eq!(r["grasp"]["success"], true, "no grasp: {r}");
+    let c = glovetwin::glove::SensorCalibration::load(&cal).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(c.profile, "imu6-datasheet");
+    // The fit corrected something: an uncalibrated datasheet part is off by tens of mg.
+    assert!(c.accel.offset().norm() > 0.02, "{c:?}");
+    let recording = glovetwin::record::read(&rec).unwrap_or_else(|e| panic!("{e}"));
+    use prost::Message;
+    let logs: Vec<String> = recording
+        .messages
+        .iter()
+        .filter(|m| m.0 == "/log")
+        .filter_map(|m| foxglove::messages::Log::decode(m.2.as_slice()).ok())
+        .map(|l| l.message)
+        .collect();
+    assert!(
+        logs.iter()
+            .any(|l| l.starts_with("sensor calibration applied")),
+        "{logs:?}"
+    );
 }

@@ -12,6 +12,8 @@ use clap::Args;
 use serialport::SerialPort;
 
 use glovetwin::estimate::{EstimatorKind, seed_glove};
+use glovetwin::glove::procedure::{ProcedureOptions, six_face_motion};
+use glovetwin::glove::synthetic::{SyntheticOptions, generate};
 use glovetwin::robot::Robot;
 use glovetwin::serial::{SeedSource, WireFormat, emulate};
 use glovetwin::session::{GloveSettings, glove_session};
@@ -62,6 +64,10 @@ pub struct EmulateArgs {
     /// Seconds of rest before the motion (calibration).
     #[arg(long, allow_negative_numbers = true, default_value_t = 3.0)]
     rest: f64,
+    /// First perform the six-face calibration procedure (as `teleop --calibrate` guides a
+    /// user through it), then the rest and the scenario. Raw format only.
+    #[arg(long)]
+    six_face: bool,
     /// Wait this long after the port is ready before sending (s), so a receiver can open it.
     #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
     delay: f64,
@@ -92,6 +98,26 @@ pub fn run(args: EmulateArgs) -> Result<ExitCode> {
     glove.noise = !args.no_noise;
     glove.rest = args.rest;
     let session = glove_session(&robot, &SceneConfig::default(), &scenario, None, &glove);
+    let session = if args.six_face {
+        if args.format != WireFormat::Raw {
+            bail!(
+                "--six-face needs --format raw: a seed-format glove sends its estimate, not its readings"
+            );
+        }
+        let options = SyntheticOptions {
+            seed: args.seed,
+            noise: !args.no_noise,
+            quantise: true,
+        };
+        let procedure = generate(
+            &six_face_motion(ProcedureOptions::default()),
+            &session.profile,
+            options,
+        );
+        procedure.followed_by(session)
+    } else {
+        session
+    };
     let lines = seed_glove::lines_from(&session, args.format, baud, args.seed_source);
     let stop = common::stop_flag();
     let mut port = open_port(&args, baud)?;

@@ -57,8 +57,12 @@ pub struct TeleopArgs {
     calibrate_grip: Option<f64>,
     /// The glove's own sensor calibration (`glove calibrate --out`), applied to every raw
     /// sample before the estimator.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "calibrate")]
     calibration: Option<PathBuf>,
+    /// First guide the six-face sensor calibration on the status line (the arm waits), save
+    /// it here, and go on with it applied.
+    #[arg(long, value_name = "FILE")]
+    calibrate: Option<PathBuf>,
     /// End after this many seconds (default: run until Ctrl-C).
     #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
@@ -184,7 +188,12 @@ fn live_view(args: &TeleopArgs) -> Result<Option<Arc<LiveServer>>> {
 
 /// Runs a live session until `--duration` or Ctrl-C.
 pub fn run(args: TeleopArgs) -> Result<ExitCode> {
-    args.overwrite.check(args.record.as_deref())?;
+    args.overwrite.check(
+        args.record
+            .iter()
+            .chain(&args.calibrate)
+            .map(PathBuf::as_path),
+    )?;
     let robot = args.robot.load()?;
     let profile = checked_profile(&args)?;
     let baud = args.baud.unwrap_or(args.format.default_baud());
@@ -193,7 +202,7 @@ pub fn run(args: TeleopArgs) -> Result<ExitCode> {
     }
     let mut glove = GloveSettings::new(profile.clone(), args.estimator, 0);
     glove.noise = false;
-    if args.calibration.is_some() && args.format == WireFormat::Seed {
+    if (args.calibration.is_some() || args.calibrate.is_some()) && args.format == WireFormat::Seed {
         bail!(
             "--calibration needs --format raw: a seed-format glove sends its own estimate, not its readings"
         );
@@ -236,6 +245,7 @@ pub fn run(args: TeleopArgs) -> Result<ExitCode> {
         max_tool_speed: args.max_tool_speed,
         status: Some(status_sink(args.quiet)),
         grip_calibration: args.calibrate_grip,
+        sensor_calibration: args.calibrate.clone(),
     }));
     if !args.quiet {
         eprintln!(

@@ -172,8 +172,8 @@ pub struct FullEstimator {
     /// Since when the rate has been near zero and the force steady, whatever its magnitude.
     steady_since: Option<f64>,
     sigma: Sigma,
-    /// The orientation the initial alignment found.
-    q_aligned: UnitQuaternion<f64>,
+    /// The inverse of the orientation the initial alignment found.
+    aligned_from_start: UnitQuaternion<f64>,
 }
 
 /// What fraction of a motion's position uncertainty a zero-velocity update leaves: it removes
@@ -221,7 +221,7 @@ impl FullEstimator {
             pending_rate: 0.0,
             steady_since: None,
             sigma: Sigma::default(),
-            q_aligned: UnitQuaternion::identity(),
+            aligned_from_start: UnitQuaternion::identity(),
         }
     }
 
@@ -244,18 +244,23 @@ impl FullEstimator {
     /// Heading σ (rad): the drift, and scale and cross-axis errors over the rotation from the
     /// start pose (they undo themselves when the hand turns back, so they scale with where it
     /// is, not with how much it turned on the way).
+    ///
+    /// Per sample, so without trigonometry: the angle turned is taken as its chord
+    /// `2 sin(θ/2)` (1.41 for 90°), and roots of sums instead of `hypot` (whose overflow guard
+    /// these magnitudes never need). With `angle_to` and `hypot` the live estimator ran 44 %
+    /// slower (4.47 against 7.92 M samples/s).
     fn heading_sigma(&self) -> f64 {
-        let turned = self.q.angle_to(&self.q_aligned);
-        self.sigma.heading.hypot(self.o.turn_sigma * turned)
+        let turned = 2.0 * (self.aligned_from_start * self.q).imag().norm();
+        let t = self.o.turn_sigma * turned;
+        (self.sigma.heading * self.sigma.heading + t * t).sqrt()
     }
 
     /// Position σ (m): what grew since the last rest, what rests left, and the heading error
     /// swinging the whole displacement from the start.
     fn position_sigma(&self) -> f64 {
         let s = &self.sigma;
-        s.floor
-            .hypot(s.motion)
-            .hypot(self.p.norm() * self.heading_sigma().min(std::f64::consts::PI))
+        let swing = self.p.norm() * self.heading_sigma().min(std::f64::consts::PI);
+        (s.floor * s.floor + s.motion * s.motion + swing * swing).sqrt()
     }
 
     /// The magnitude of the specific force measured at the initial rest (m/s²): gravity as this
@@ -314,7 +319,7 @@ impl FullEstimator {
         if let Some(tilt) = UnitQuaternion::rotation_between(&f, &Vector3::z()) {
             self.q = tilt;
         }
-        self.q_aligned = self.q;
+        self.aligned_from_start = self.q.inverse();
         let bias = self.rest_sum_gyro / self.rest_n as f64;
         self.gyro_bias = Vector3::from_fn(|i, _| if s.gyro_axes[i] { bias[i] } else { 0.0 });
         self.aligned = true;

@@ -13,6 +13,7 @@ use serde::Serialize;
 pub use crate::serial::{LiveCounters, SerialRecord};
 
 use crate::estimate::{GripCalibration, HandEstimate};
+use crate::glove::GloveSample;
 use crate::robot::Pose;
 use crate::serial::{LiveFeed, LiveItem, SeedLine, WireFormat};
 use crate::world::GraspEventKind;
@@ -20,6 +21,7 @@ use crate::world::GraspEventKind;
 use super::description::{GloveSource, InputDescription};
 use super::glove_path::GlovePath;
 use super::input::{Command, GloveSettings, Input, InputReport, SessionStart};
+use super::live_calibration::{LiveCalibration, Progress};
 use super::outputs::Outputs;
 use super::stats::percentile;
 use super::synthetic_glove::describe_glove;
@@ -44,6 +46,9 @@ pub struct LiveSettings {
     /// Calibrate the flex sensors at the start (after the rest): hand open, then a fist,
     /// this many seconds each. `None`: use the profile's stored values.
     pub grip_calibration: Option<f64>,
+    /// Guide the user through the six-face sensor calibration first and save it here
+    /// (`teleop --calibrate FILE`); the session then goes on with it applied.
+    pub sensor_calibration: Option<std::path::PathBuf>,
 }
 
 /// How promptly a live session acted on its input.
@@ -223,6 +228,8 @@ pub struct LiveGloveInput {
     /// Session time of the first sample.
     first_sample: Option<f64>,
     grip_cal: Option<GripCal>,
+    sensor_cal: Option<LiveCalibration>,
+    base_from_home_tool: Pose,
     next_status: f64,
     last_status: Option<LiveStatus>,
 }
@@ -234,6 +241,11 @@ impl LiveGloveInput {
         Self {
             path: GlovePath::new(&settings.glove, &start.base_from_home_tool),
             grip_cal: settings.grip_calibration.map(GripCal::new),
+            sensor_cal: settings
+                .sensor_calibration
+                .clone()
+                .map(|out| LiveCalibration::new(out, settings.glove.profile.clone())),
+            base_from_home_tool: start.base_from_home_tool,
             settings,
             stale: true,
             hold: None,
@@ -251,7 +263,7 @@ impl LiveGloveInput {
     /// readings over `seconds` with the hand open, then as a fist, and recalibrates the grip
     /// detector.
     fn calibrate_grip(&mut self, t: f64, flex: &[f64]) {
-        if !self.path.hand().calibrated {
+        if !self.path.hand().calibrated || self.sensor_cal.is_some() {
             return;
         }
         let Some(cal) = self.grip_cal.as_mut() else {
@@ -278,11 +290,41 @@ impl LiveGloveInput {
         }
     }
 
+    /// The guided six-face procedure, while it runs: once fitted, saved and the glove rests
+    /// palm down, the glove's path starts afresh with the calibration applied.
+    fn calibrate_sensors(&mut self, s: &GloveSample, out: &mut Outputs) {
+        let Some(cal) = self.sensor_cal.as_mut() else {
+            return;
+        };
+        match cal.add(s) {
+            Progress::Collecting => {}
+            Progress::Ready(c) => {
+                out.record(|r| {
+                    r.log(
+                        s.t,
+                        2,
+                        "calibration",
+                        "sensor calibration applied; estimating afresh from this rest",
+                    )
+                });
+                self.settings.glove.calibration = Some(c);
+                self.path = GlovePath::new(&self.settings.glove, &self.base_from_home_tool);
+                self.sensor_cal = None;
+            }
+            Progress::Failed(why) => {
+                tracing::warn!("{why}");
+                out.record(|r| r.log(s.t, 3, "calibration", &why));
+                self.sensor_cal = None;
+            }
+        }
+    }
+
     /// Takes what the glove sent since the last call.
     fn poll(&mut self, t: f64, out: &mut Outputs) {
         for item in self.settings.feed.poll() {
             match item {
                 LiveItem::Sample(s) => {
+                    self.calibrate_sensors(&s, out);
                     self.calibrate_grip(s.t, &s.flex);
                     self.path.consume(&s, None, out);
                     self.sample_arrived(t);
@@ -320,7 +362,7 @@ impl LiveGloveInput {
             || feed
                 .last_sample_at()
                 .is_none_or(|s| t - s > self.settings.stale_after);
-        let wanted = if self.stale || self.grip_cal.is_some() {
+        let wanted = if self.stale || self.grip_cal.is_some() || self.sensor_cal.is_some() {
             *self.hold.get_or_insert(self.last_target.unwrap_or(mapped))
         } else {
             self.hold = None;
@@ -365,13 +407,12 @@ impl LiveGloveInput {
             grasp: grasp.map_or("no grasp".into(), |k| format!("{k:?}").to_lowercase()),
             loop_us,
             since_first_sample: self.first_sample.map_or(0.0, |f| t - f),
-            prompt: self.grip_cal.as_ref().map(|c| {
-                if hand.calibrated {
-                    c.prompt().to_string()
-                } else {
-                    "calibrating: hold still".to_string()
-                }
-            }),
+            prompt: match (&self.sensor_cal, &self.grip_cal) {
+                (Some(s), _) => Some(s.prompt().to_string()),
+                (None, Some(c)) if hand.calibrated => Some(c.prompt().to_string()),
+                (None, Some(_)) => Some("calibrating: hold still".to_string()),
+                (None, None) => None,
+            },
         }
     }
 }

@@ -21,6 +21,7 @@ pub mod eval;
 pub mod frames;
 pub mod glove_path;
 pub mod input;
+pub mod live_calibration;
 pub mod live_glove;
 pub mod outputs;
 pub mod pipeline;

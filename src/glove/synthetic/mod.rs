@@ -272,6 +272,24 @@ pub struct SyntheticSession {
     pub errors: InjectedErrors,
 }
 
+impl SyntheticSession {
+    /// This session, then `next` one sample period after its last sample (times, device
+    /// clocks and truth shifted): a glove that performs the six-face procedure, then a scenario.
+    pub fn followed_by(mut self, next: SyntheticSession) -> SyntheticSession {
+        let period = 1.0 / self.profile.rate_hz.max(1e-9);
+        let shift = self.samples.last().map_or(0.0, |s| s.t + period);
+        for (mut s, mut truth) in next.samples.into_iter().zip(next.truth) {
+            s.t += shift;
+            s.raw.t += shift;
+            s.raw.clock_ms = Some((s.raw.t * 1000.0).floor() as u32);
+            truth.t += shift;
+            self.samples.push(s);
+            self.truth.push(truth);
+        }
+        self
+    }
+}
+
 /// Generates the glove stream for `motion` read through `profile`.
 pub fn generate(
     motion: &HandMotion,

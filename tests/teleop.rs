@@ -36,6 +36,26 @@ fn json(o: &Output) -> serde_json::Value {
     })
 }
 
+/// Stops the emulator and returns the successful session's `--json` outcome.
+fn outcome(o: &Output, emu: &mut Child) -> serde_json::Value {
+    let _ = emu.kill();
+    let _ = emu.wait();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    json(o)
+}
+
+/// The texts of a recording's `/log` messages (foxglove.Log, protobuf).
+fn log_messages(recording: &glovetwin::record::Recording) -> Vec<String> {
+    use prost::Message;
+    recording
+        .messages
+        .iter()
+        .filter(|m| m.0 == "/log")
+        .filter_map(|m| foxglove::messages::Log::decode(m.2.as_slice()).ok())
+        .map(|l| l.message)
+        .collect()
+}
+
 /// Starts the emulator on a fresh pty with a link at `link`; returns once the link exists.
 fn emulator(args: &[&str], link: &Path) -> Child {
     let child = bin()
@@ -79,10 +99,7 @@ fn teleop_over_emulator(format: &str, extra_emulator: &[&str]) {
         .arg(&rec)
         .output()
         .unwrap();
-    let _ = emu.kill();
-    let _ = emu.wait();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let r = json(&o);
+    let r = outcome(&o, &mut emu);
     assert_eq!(r["grasp"]["success"], true, "{format}: no grasp: {r}");
     let live = &r["live"];
     let samples = live["samples"].as_u64().unwrap();
@@ -374,14 +391,7 @@ fn a_misbehaving_glove_costs_counted_lines_never_the_session() {
         recording.topics["/glove/serial"].count as u64,
         live["lines"].as_u64().unwrap()
     );
-    use prost::Message;
-    let logs: Vec<String> = recording
-        .messages
-        .iter()
-        .filter(|m| m.0 == "/log")
-        .filter_map(|m| foxglove::messages::Log::decode(m.2.as_slice()).ok())
-        .map(|l| l.message)
-        .collect();
+    let logs = log_messages(&recording);
     assert!(logs.iter().any(|l| l.starts_with("glove lost")), "{logs:?}");
     assert!(
         logs.iter()
@@ -402,6 +412,7 @@ fn a_misbehaving_glove_costs_counted_lines_never_the_session() {
         .iter()
         .filter(|m| m.0 == "/tool/target")
         .filter_map(|m| {
+            use prost::Message;
             let p = foxglove::messages::PoseInFrame::decode(m.2.as_slice()).ok()?;
             let v = p.pose?.position?;
             Some((m.1 as f64 * 1e-9, [v.x, v.y, v.z]))
@@ -678,24 +689,14 @@ fn teleop_guides_the_six_face_calibration_saves_it_and_grasps_with_it() {
         .arg(&rec)
         .output()
         .unwrap();
-    let _ = emu.kill();
-    let _ = emu.wait();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let r = json(&o);
+    let r = outcome(&o, &mut emu);
     assert_eq!(r["grasp"]["success"], true, "no grasp: {r}");
     let c = glovetwin::glove::SensorCalibration::load(&cal).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(c.profile, "imu6-datasheet");
     // The fit corrected something: an uncalibrated datasheet part is off by tens of mg.
     assert!(c.accel.offset().norm() > 0.02, "{c:?}");
     let recording = glovetwin::record::read(&rec).unwrap_or_else(|e| panic!("{e}"));
-    use prost::Message;
-    let logs: Vec<String> = recording
-        .messages
-        .iter()
-        .filter(|m| m.0 == "/log")
-        .filter_map(|m| foxglove::messages::Log::decode(m.2.as_slice()).ok())
-        .map(|l| l.message)
-        .collect();
+    let logs = log_messages(&recording);
     assert!(
         logs.iter()
             .any(|l| l.starts_with("sensor calibration applied")),

@@ -4,13 +4,12 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Args;
 
 use glovetwin::estimate::calibrate::{self, CalibrationFit, FitError, Hold};
 use glovetwin::files;
 use glovetwin::glove::procedure::MIN_FACE_HOLD_S;
-use glovetwin::glove::read_raw_stream;
 
 use super::common;
 
@@ -40,16 +39,8 @@ pub struct CalibrateArgs {
 pub fn run(args: CalibrateArgs) -> Result<()> {
     files::ensure_not_input(&args.out, &[args.file.as_path()])?;
     args.overwrite.check([args.out.as_path()])?;
-    let file = std::fs::File::open(&args.file)
-        .with_context(|| format!("cannot read {}", args.file.display()))?;
     let origin = args.file.display().to_string();
-    let stream = read_raw_stream(std::io::BufReader::new(file), &origin)?;
-    let name = args
-        .profile
-        .clone()
-        .or(stream.profile.clone())
-        .context("the file names no sensor profile: give --profile")?;
-    let profile = common::profile(&name)?;
+    let (stream, profile) = common::raw_stream(&args.file, args.profile.as_deref())?;
     let samples: Vec<_> = stream.samples.iter().map(|r| profile.to_si(r)).collect();
     let fit = match calibrate::fit(&samples, &profile) {
         Ok(fit) => fit,

@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 
-use glovetwin::glove::{SensorCalibration, SensorProfile};
+use glovetwin::glove::{RawStream, SensorCalibration, SensorProfile, read_raw_stream};
 use glovetwin::robot::Robot;
 use glovetwin::scenario::Scenario;
 use glovetwin::session::SessionReport;
@@ -87,6 +87,20 @@ pub fn profile(name: &str) -> Result<SensorProfile> {
             SensorProfile::NAMES.join(", ")
         )
     })
+}
+
+/// A logged raw glove stream and the profile to read it through: `profile` if given, else the
+/// one the file names.
+pub fn raw_stream(path: &Path, profile: Option<&str>) -> Result<(RawStream, SensorProfile)> {
+    let file =
+        std::fs::File::open(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let stream = read_raw_stream(std::io::BufReader::new(file), &path.display().to_string())?;
+    let name = profile
+        .map(str::to_string)
+        .or(stream.profile.clone())
+        .context("the file names no sensor profile: give --profile")?;
+    let profile = self::profile(&name)?;
+    Ok((stream, profile))
 }
 
 /// The calibration in `path` (`glove calibrate --out`), checked against the glove's profile.

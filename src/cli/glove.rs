@@ -9,7 +9,6 @@ use clap::{Args, Subcommand};
 
 use glovetwin::estimate::EstimatorKind;
 use glovetwin::files;
-use glovetwin::glove::read_raw_stream;
 use glovetwin::session::accuracy::{self, Mode};
 use glovetwin::session::stream_estimate;
 
@@ -124,16 +123,7 @@ fn accuracy(args: AccuracyArgs) -> Result<()> {
 }
 
 fn estimate(args: EstimateArgs) -> Result<()> {
-    let file = std::fs::File::open(&args.file)
-        .with_context(|| format!("cannot read {}", args.file.display()))?;
-    let origin = args.file.display().to_string();
-    let stream = read_raw_stream(std::io::BufReader::new(file), &origin)?;
-    let name = args
-        .profile
-        .clone()
-        .or(stream.profile.clone())
-        .context("the file names no sensor profile: give --profile")?;
-    let profile = common::profile(&name)?;
+    let (stream, profile) = common::raw_stream(&args.file, args.profile.as_deref())?;
     if args.mode == Mode::Offline && args.estimator == EstimatorKind::Seed {
         bail!("the seed estimator has no offline mode (it is the 2010 firmware, sample by sample)");
     }

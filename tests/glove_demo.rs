@@ -12,11 +12,17 @@ use glovetwin::session::placement::random_ball_place;
 use glovetwin::session::{GloveSettings, SessionInput, SessionOptions, SessionReport};
 
 fn run(seed: u64, profile: SensorProfile, estimator: EstimatorKind) -> SessionReport {
+    run_glove(seed, GloveSettings::new(profile, estimator, seed), None)
+}
+
+/// The demo's session through `glove`, the ball placed by `seed`, recorded to `record`.
+fn run_glove(seed: u64, glove: GloveSettings, record: Option<std::path::PathBuf>) -> SessionReport {
     let mut o = SessionOptions::default();
     o.scene.ball.position = random_ball_place(&o.scene, seed);
+    o.record = record;
     let input = SessionInput::SyntheticGlove {
         scenario: Scenario::default_scenario().unwrap_or_else(|e| panic!("{e}")),
-        glove: GloveSettings::new(profile, estimator, seed),
+        glove,
     };
     let robot = Robot::default_arm().unwrap_or_else(|e| panic!("{e}"));
     glovetwin::session::run(robot, &o, input).unwrap_or_else(|e| panic!("{e}"))
@@ -134,15 +140,8 @@ fn a_datasheet_glove_that_calibrated_itself_grasps_over_20_seeds_without_a_jump(
         let fit = calibrate::fit_synthetic(&profile, options).unwrap();
         let mut glove = GloveSettings::new(profile, EstimatorKind::Full, seed);
         glove.calibration = Some(fit.calibration);
-        let mut o = SessionOptions::default();
-        o.scene.ball.position = random_ball_place(&o.scene, seed);
         let path = dir.path().join(format!("{seed}.mcap"));
-        o.record = Some(path.clone());
-        let input = SessionInput::SyntheticGlove {
-            scenario: Scenario::default_scenario().unwrap(),
-            glove,
-        };
-        let r = glovetwin::session::run(Robot::default_arm().unwrap(), &o, input).unwrap();
+        let r = run_glove(seed, glove, Some(path.clone()));
         let g = r.glove.as_ref().unwrap();
         assert!(g.calibrated);
         assert!(

@@ -119,23 +119,9 @@ impl LiveCalibration {
         while self.recent.front().is_some_and(|f| s.t - f.t > PALM_DOWN_S) {
             self.recent.pop_front();
         }
-        let n = self.recent.len() as f64;
         let span = self.recent.front().map_or(0.0, |f| s.t - f.t);
-        let mean = self
-            .recent
-            .iter()
-            .map(|r| r.accel)
-            .sum::<nalgebra::Vector3<f64>>()
-            / n;
-        let quiet = self.recent.iter().all(|r| {
-            (r.accel - mean).norm() < self.options.still_accel
-                && r.gyro.norm() < 2f64.to_radians() + self.options.still_gyro
-        });
-        let (face, off) = Face::nearest(&mean);
         span >= PALM_DOWN_S * 0.9
-            && quiet
-            && face == Face::PlusZ
-            && off < calibrate::MAX_OFF_FACE_DEG.to_radians()
+            && calibrate::resting_face(&self.recent, &self.options) == Some(Face::PlusZ)
     }
 }
 

@@ -298,7 +298,6 @@ fn quiet_samples(samples: &[GloveSample], o: &FullOptions) -> Vec<bool> {
         next[7] += s.gyro.norm_squared();
         sums[i + 1] = next;
     }
-    let max_rate = 2f64.to_radians() + o.still_gyro;
     let (mut lo, mut hi) = (0, 0);
     (0..n)
         .map(|i| {
@@ -313,15 +312,45 @@ fn quiet_samples(samples: &[GloveSample], o: &FullOptions) -> Vec<bool> {
             }
             let k = (hi - lo) as f64;
             let d: [f64; 8] = std::array::from_fn(|c| (sums[hi][c] - sums[lo][c]) / k);
-            let spread =
-                |m: &[f64], m2: f64| (m2 - m.iter().map(|x| x * x).sum::<f64>()).max(0.0).sqrt();
-            let rate = d[4..7].iter().map(|x| x * x).sum::<f64>().sqrt();
-            k >= 3.0
-                && spread(&d[0..3], d[3]) < o.still_accel / 2.0
-                && spread(&d[4..7], d[7]) < o.still_gyro / 2.0
-                && rate < max_rate
+            k >= 3.0 && quiet(&d, o)
         })
         .collect()
+}
+
+/// Whether a window is quiet, from its means of accel (3), |accel|², gyro (3), |gyro|²: each
+/// sensor's spread (the root of its covariance's trace) under half the estimator's stillness
+/// threshold, and the mean rate under 2 °/s plus the gyro threshold (an uncalibrated gyro's
+/// offset reads as a rate).
+fn quiet(d: &[f64; 8], o: &FullOptions) -> bool {
+    let spread = |m: &[f64], m2: f64| (m2 - m.iter().map(|x| x * x).sum::<f64>()).max(0.0).sqrt();
+    let rate = d[4..7].iter().map(|x| x * x).sum::<f64>().sqrt();
+    spread(&d[0..3], d[3]) < o.still_accel / 2.0
+        && spread(&d[4..7], d[7]) < o.still_gyro / 2.0
+        && rate < 2f64.to_radians() + o.still_gyro
+}
+
+/// The face a run of samples rests on, if it is quiet (by the same test as the holds) and
+/// within [`MAX_OFF_FACE_DEG`] of a face.
+pub fn resting_face<'a>(
+    samples: impl IntoIterator<Item = &'a GloveSample>,
+    o: &FullOptions,
+) -> Option<Face> {
+    let (mut d, mut n) = ([0.0f64; 8], 0usize);
+    for s in samples {
+        for k in 0..3 {
+            d[k] += s.accel[k];
+            d[4 + k] += s.gyro[k];
+        }
+        d[3] += s.accel.norm_squared();
+        d[7] += s.gyro.norm_squared();
+        n += 1;
+    }
+    if n < 3 {
+        return None;
+    }
+    let d = d.map(|x| x / n as f64);
+    let (face, off) = Face::nearest(&Vector3::new(d[0], d[1], d[2]));
+    (quiet(&d, o) && off.to_degrees() <= MAX_OFF_FACE_DEG).then_some(face)
 }
 
 /// The holds in the recording: quiet runs of at least [`MIN_HOLD_S`], each judged.

@@ -36,6 +36,14 @@ fn json(o: &Output) -> serde_json::Value {
     })
 }
 
+/// The whole-session pty tests run one at a time: each is an emulator and a real-time teleop
+/// session (physics at 500 Hz against the wall clock). Three at once on a 2-core machine
+/// starved the 9600-baud glove once in CI (101 lines with wrong fields, a lost link).
+fn live_session() -> std::sync::MutexGuard<'static, ()> {
+    static LIVE: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    LIVE.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 /// Stops the emulator and returns the successful session's `--json` outcome.
 fn outcome(o: &Output, emu: &mut Child) -> serde_json::Value {
     let _ = emu.kill();
@@ -78,6 +86,7 @@ fn emulator(args: &[&str], link: &Path) -> Child {
 }
 
 fn teleop_over_emulator(format: &str, extra_emulator: &[&str]) {
+    let _one_at_a_time = live_session();
     let dir = tempfile::tempdir().unwrap();
     let link = dir.path().join("glove");
     let rec = dir.path().join("session.mcap");
@@ -655,6 +664,7 @@ fn teleop_guides_the_six_face_calibration_saves_it_and_grasps_with_it() {
     // A datasheet-grade glove performs the six-face procedure, then the scenario; teleop
     // --calibrate collects the procedure while the arm waits, fits and saves it, waits for the
     // glove to rest palm down, and goes on with the calibration applied.
+    let _one_at_a_time = live_session();
     let dir = tempfile::tempdir().unwrap();
     let link = dir.path().join("glove");
     let rec = dir.path().join("session.mcap");

@@ -6,13 +6,19 @@
 //! - Gyro bias: estimated while the hand is still (the gyro should read zero then).
 //! - Position: gravity removed in the start frame, trapezoidal double integration.
 //! - Zero-velocity updates: when the hand is still for a short window, velocity is set to zero.
-//!   The velocity error that reveals is, for a constant acceleration error over the motion,
-//!   `e·T`; the position error it left is `e·T²/2 = v_err·T/2`, and `e` is learnt as a
-//!   start-frame acceleration bias for the next motion. The position correction is not applied
-//!   in one sample: it is spread over [`ZUPT_SPREAD_S`], at most [`MAX_CORRECTION_SPEED`] and
-//!   [`MAX_CORRECTION_STEP_M`] per sample. Applied at once, datasheet-grade sensors made 175 of
-//!   385 corrections step the estimate by over 5 cm, the largest 215 cm: a lunge of the tool
-//!   target in teleop.
+//!   The velocity error that reveals and the acceleration error the rest reads (true linear
+//!   acceleration is zero then) go through [`super::zupt`]'s error model — a constant error, a
+//!   ramp, and the body-frame accelerometer offset turning with the hand — for the position
+//!   error the motion left. (Taken as a constant acceleration error, `v_err·T/2`, mixed motion
+//!   drifted 15.3 cm/min as shipped and 3.5 calibrated, mean of 14 seeds; with the model 4.4
+//!   and 0.8.) The correction is not applied in one sample: it is spread over
+//!   [`ZUPT_SPREAD_S`], at most [`MAX_CORRECTION_SPEED`] and [`MAX_CORRECTION_STEP_M`] per
+//!   sample. Applied at once, datasheet-grade sensors made 175 of 385 corrections step the
+//!   estimate by over 5 cm, the largest 215 cm: a lunge of the tool target in teleop.
+//! - Stillness after a turn: the accelerometer offset turns with the hand and the gyro's errors
+//!   tilt the estimate, so gravity reads off where it is expected in magnitude and direction;
+//!   the tolerances grow with the angle turned since the last rest (`turn_leak`, `norm_leak`).
+//!   Pauses of 0.3 s or more found: 94.5 % → 99.7 % as shipped (14 seeds).
 //! - Missing gyro axes (the 2010 glove has only z): those rates are taken as zero; tilt then
 //!   comes from the accelerometer when still, yaw from the single gyro.
 //! - Gaps: a time step that is non-positive or longer than `max_gap` freezes the integration
@@ -22,6 +28,7 @@ use std::collections::VecDeque;
 
 use nalgebra::{UnitQuaternion, Vector3};
 
+use super::zupt::{ErrorPriors, MotionShape};
 use super::{Estimator, HandEstimate};
 use crate::glove::{G, GloveSample, SensorProfile};
 
@@ -73,7 +80,10 @@ pub struct FullOptions {
     pub tilt_gate: f64,
     /// Gyro-bias learning rate while still (1/s).
     pub bias_rate: f64,
-    /// Learn a start-frame acceleration bias from each ZUPT (fraction of the revealed error).
+    /// Learn a start-frame acceleration bias from each ZUPT (fraction of the constant part of
+    /// the error model). Off by default: the model finds each motion's constant error itself,
+    /// and carrying it into the next motion as a bias made mixed motion drift more (as shipped,
+    /// mean of 14 seeds: 6.4 cm/min at 0.5, 4.4 at 0).
     pub accel_bias_gain: f64,
     /// Longest time step integrated (s).
     pub max_gap: f64,
@@ -85,6 +95,17 @@ pub struct FullOptions {
     pub turn_sigma: f64,
     /// Acceleration error during a motion (m/s², 1σ): what integrates into position error.
     pub accel_sigma: f64,
+    /// How much the sensor's errors move gravity's direction per radian turned since the last
+    /// rest (m/s²/rad): the accelerometer offset turning with the hand, the gyro's scale and
+    /// cross-axis errors tilting the estimate. A quiet window may point this much further from
+    /// where gravity is expected. Without it, a datasheet glove missed the 0.4 s pause of a
+    /// reach that turned 40° and tilted 20°.
+    pub turn_leak: f64,
+    /// …and its magnitude (m/s²/rad): the offset's projection on gravity changes as the hand
+    /// turns, and scale errors weigh the axes differently.
+    pub norm_leak: f64,
+    /// The sizes of the causes a rest's error model weighs (see [`super::zupt`]).
+    pub zupt_priors: ErrorPriors,
 }
 
 impl FullOptions {
@@ -121,7 +142,7 @@ impl FullOptions {
             kp_moving: if full_gyro { 0.2 } else { 0.0 },
             tilt_gate: 0.005,
             bias_rate: 0.5,
-            accel_bias_gain: 0.5,
+            accel_bias_gain: 0.0,
             max_gap: (5.0 / p.rate_hz).max(0.1),
             initial_rest: 0.5,
             // The gyro bias is relearnt at every rest: what is left is its walk over the few
@@ -135,6 +156,16 @@ impl FullOptions {
             // An accelerometer offset the tilt no longer absorbs once the hand has turned, and
             // a tilt error of ~1 mrad leaking gravity in.
             accel_sigma: p.noise.accel_bias + G * 1e-3 + accel_step / 4.0,
+            // 2σ of the offset, 1σ of the gyro's errors: the direction test guards against the
+            // peak of a smooth acceleration, which is steady only while the hand does not turn.
+            turn_leak: 2.0
+                * (p.noise.accel_bias + G * (p.noise.scale_error + p.noise.cross_axis / 2.0)),
+            norm_leak: p.noise.accel_bias + G * p.noise.scale_error,
+            zupt_priors: if full_gyro {
+                ErrorPriors::for_sensor(p.noise.accel_bias, accel_step)
+            } else {
+                ErrorPriors::constant_only()
+            },
         }
     }
 }
@@ -155,6 +186,8 @@ pub struct FullEstimator {
     window: VecDeque<(f64, Vector3<f64>, bool, Vector3<f64>)>,
     was_still: bool,
     moving_since: f64,
+    /// The rotation integrals of the motion so far, for the error model at its end.
+    shape: MotionShape,
     // Initial alignment.
     aligned: bool,
     rest_sum_accel: Vector3<f64>,
@@ -172,13 +205,19 @@ pub struct FullEstimator {
     /// Since when the rate has been near zero and the force steady, whatever its magnitude.
     steady_since: Option<f64>,
     sigma: Sigma,
+    /// The orientation the last rest ended at: the tilt was corrected there.
+    rest_orientation: UnitQuaternion<f64>,
+    /// The orientation `g_ref` was read at.
+    g_ref_orientation: UnitQuaternion<f64>,
     /// The inverse of the orientation the initial alignment found.
     aligned_from_start: UnitQuaternion<f64>,
 }
 
-/// What fraction of a motion's position uncertainty a zero-velocity update leaves: it removes
-/// the error of a constant acceleration error exactly, not what varied during the motion.
-const ZUPT_RESIDUAL: f64 = 0.3;
+/// What fraction of a motion's position uncertainty a zero-velocity update leaves: the error
+/// model removes a constant error, a ramp and a turning offset, not what varied otherwise.
+/// (0.3 with the constant error alone; kept at 0.3 with the model, the median σ was 7.9× the
+/// median error on six datasheet sessions; at 0.1, 3.1×, the error within 3σ in 98.2 %.)
+const ZUPT_RESIDUAL: f64 = 0.1;
 
 /// The estimator's own uncertainty (1σ), grown from the profile's error sizes.
 #[derive(Clone, Copy, Debug, Default)]
@@ -209,6 +248,7 @@ impl FullEstimator {
             window: VecDeque::new(),
             was_still: true,
             moving_since: 0.0,
+            shape: MotionShape::default(),
             aligned: false,
             rest_sum_accel: Vector3::zeros(),
             rest_sum_gyro: Vector3::zeros(),
@@ -221,6 +261,8 @@ impl FullEstimator {
             pending_rate: 0.0,
             steady_since: None,
             sigma: Sigma::default(),
+            rest_orientation: UnitQuaternion::identity(),
+            g_ref_orientation: UnitQuaternion::identity(),
             aligned_from_start: UnitQuaternion::identity(),
         }
     }
@@ -320,6 +362,8 @@ impl FullEstimator {
             self.q = tilt;
         }
         self.aligned_from_start = self.q.inverse();
+        self.rest_orientation = self.q;
+        self.g_ref_orientation = self.q;
         let bias = self.rest_sum_gyro / self.rest_n as f64;
         self.gyro_bias = Vector3::from_fn(|i, _| if s.gyro_axes[i] { bias[i] } else { 0.0 });
         self.aligned = true;
@@ -350,13 +394,26 @@ impl FullEstimator {
             .all(|w| w.2 && (w.1 - mean).norm() < self.o.still_accel);
         let full_window = span >= self.o.still_window * 0.9;
         let off_norm = (mean.norm() - self.g_ref).abs();
-        let quiet = full_window && steady && off_norm < self.o.still_accel;
+        // Only a steady window pays for the angles turned since the last rest and since gravity's
+        // magnitude was read.
+        let (turned, turned_norm) = if full_window && steady {
+            let angle = |from: &UnitQuaternion<f64>| 2.0 * (from.inverse() * self.q).imag().norm();
+            (
+                angle(&self.rest_orientation),
+                angle(&self.g_ref_orientation),
+            )
+        } else {
+            (0.0, 0.0)
+        };
+        let quiet =
+            full_window && steady && off_norm < self.o.still_accel + self.o.norm_leak * turned_norm;
         // At the peak of a smooth horizontal acceleration the force is steady for a moment and
         // its norm is barely above 1 g; only its direction gives it away. So a quiet window must
         // also point where gravity is expected (within ~1° of tilt) — unless it stays quiet for
         // `trust_quiet`, which recovers from an orientation error instead of feeding it.
         let gravity_body = self.q.inverse() * Vector3::new(0.0, 0.0, self.g_ref);
-        let upright = (mean - gravity_body).norm() < self.o.still_direction;
+        let upright =
+            (mean - gravity_body).norm() < self.o.still_direction + self.o.turn_leak * turned;
         if quiet {
             self.quiet_since.get_or_insert(s.t);
         } else {
@@ -381,6 +438,7 @@ impl FullEstimator {
         let long_steady = self.steady_since.is_some_and(|q| t - q > REST_ADAPT_S);
         if long_steady && (mean.norm() - self.g_ref).abs() < MAX_REST_SHIFT * G {
             self.g_ref += (mean.norm() - self.g_ref) * 0.1;
+            self.g_ref_orientation = self.q;
             return true;
         }
         false
@@ -447,6 +505,8 @@ impl FullEstimator {
             self.motion_onset(s.t, accel_world);
         } else {
             self.p += (v_before + self.v) * 0.5 * dt;
+            self.shape
+                .add(&self.q.to_rotation_matrix().into_inner(), dt);
         }
         zupt
     }
@@ -457,9 +517,14 @@ impl FullEstimator {
         let t_move = (t - self.moving_since).max(dt);
         let v_err = self.v;
         self.p += (v_before + Vector3::zeros()) * 0.5 * dt;
-        self.pending -= v_err * (t_move / 2.0);
+        let n = self.window.len().max(1) as f64;
+        let a_end = self.window.iter().map(|w| w.3).sum::<Vector3<f64>>() / n;
+        let error = self
+            .shape
+            .explain(t_move, v_err, a_end, &self.o.zupt_priors);
+        self.pending -= error.position;
         self.pending_rate = self.pending.norm() / ZUPT_SPREAD_S;
-        self.accel_bias += v_err / t_move * self.o.accel_bias_gain;
+        self.accel_bias += error.constant * self.o.accel_bias_gain;
     }
 
     /// Motion onset: integrates the window from rest, since the motion began with it.
@@ -467,6 +532,7 @@ impl FullEstimator {
         // Motion onset: the window's samples were the start of this motion (a smooth start
         // looks still for a moment), so integrate them instead of starting from rest now.
         self.moving_since = self.window.front().map(|w| w.0).unwrap_or(t_now);
+        self.shape = MotionShape::new(self.q.to_rotation_matrix().into_inner());
         let (mut v, mut p) = (Vector3::zeros(), self.p);
         let mut prev: Option<(f64, Vector3<f64>)> = None;
         for &(t, _, _, a) in &self.window {
@@ -522,6 +588,9 @@ impl Estimator for FullEstimator {
         let zupt = self.integrate_position(s, still, dt);
         self.apply_pending(dt);
         self.grow_sigma(still, zupt, dt);
+        if self.was_still && !still {
+            self.rest_orientation = self.q;
+        }
         self.was_still = still;
         self.estimate(s.t, still, zupt)
     }

@@ -13,6 +13,7 @@ mod offline;
 mod seed;
 pub mod seed_firmware;
 pub mod seed_glove;
+pub mod zupt;
 
 pub use full::{FullEstimator, FullOptions};
 pub use grip::{GripCalibration, GripCalibrationError, GripEstimate, GripEstimator};

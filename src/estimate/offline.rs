@@ -1,11 +1,17 @@
 //! Offline estimation: the whole stream is known, so each motion between two still phases can
 //! be corrected after the fact. The live `full` pass finds the still phases; then, for every
-//! motion, the velocity error that the closing ZUPT reveals is removed as a linear ramp over the
-//! motion (the signature of a constant acceleration error: bias or a fixed tilt leak), and the
+//! motion, the velocity error the closing ZUPT reveals and the acceleration error its rest reads
+//! are explained by [`super::zupt`]'s model (constant, ramp, body-frame offset turning with the
+//! hand), the modelled velocity error is taken off every sample of the motion, and the
 //! position is integrated again from the corrected velocity. Orientation is the live one.
+//! (Removing the velocity error as a linear ramp — a constant acceleration error — left the
+//! hard `reach-turn-tilt` 3.6 cm off as shipped, against 2.0 cm with the model; seed 1.)
 
 use nalgebra::Vector3;
 
+use nalgebra::Matrix3;
+
+use super::zupt::MotionShape;
 use super::{Estimator, FullEstimator, FullOptions, HandEstimate};
 use crate::glove::GloveSample;
 
@@ -74,17 +80,25 @@ pub fn estimate_offline(samples: &[GloveSample], options: FullOptions) -> Vec<Ha
         } else {
             samples[end - 1].t
         };
-        let v_err = if closed {
-            v[end - start]
-        } else {
-            Vector3::zeros()
-        };
         let span = (t1 - t0).max(1e-9);
+        let error = closed.then(|| {
+            let shape = motion_shape(samples, &out, start, end);
+            let a_end = rest_reading(samples, &out, end, gravity);
+            shape.explain(span, v[end - start], a_end, &options.zupt_priors)
+        });
+        let mut shape = MotionShape::new(start_from_body(&out, start));
         let mut prev_v = Vector3::zeros();
         let mut prev_t = t0;
         for k in start..end {
             let j = k - start;
-            let corrected = v[j + 1] - v_err * ((samples[k].t - t0) / span);
+            shape.add(
+                &out[k].orientation.to_rotation_matrix().into_inner(),
+                samples[k].t - prev_t,
+            );
+            let error_v = error
+                .map(|e| e.velocity_at(samples[k].t - t0, span, &shape))
+                .unwrap_or_default();
+            let corrected = v[j + 1] - error_v;
             position += (prev_v + corrected) * 0.5 * (samples[k].t - prev_t);
             prev_v = corrected;
             prev_t = samples[k].t;
@@ -96,4 +110,58 @@ pub fn estimate_offline(samples: &[GloveSample], options: FullOptions) -> Vec<Ha
         }
     }
     out
+}
+
+/// The orientation a motion starting at sample `start` began from (`start_from_body`).
+fn start_from_body(out: &[HandEstimate], start: usize) -> Matrix3<f64> {
+    out[start.saturating_sub(1)]
+        .orientation
+        .to_rotation_matrix()
+        .into_inner()
+}
+
+/// The rotation integrals of the motion `start..end`, for its error model.
+fn motion_shape(
+    samples: &[GloveSample],
+    out: &[HandEstimate],
+    start: usize,
+    end: usize,
+) -> MotionShape {
+    let mut shape = MotionShape::new(start_from_body(out, start));
+    for k in start..end {
+        let dt = if k > 0 {
+            samples[k].t - samples[k - 1].t
+        } else {
+            0.0
+        };
+        shape.add(&out[k].orientation.to_rotation_matrix().into_inner(), dt);
+    }
+    shape
+}
+
+/// How long the rest after a motion is read for its acceleration error (s): the stillness
+/// window.
+const REST_READING_S: f64 = 0.25;
+
+/// The start-frame acceleration the rest starting at sample `end` reads: with the hand still,
+/// it is the acceleration error the motion ended with.
+fn rest_reading(
+    samples: &[GloveSample],
+    out: &[HandEstimate],
+    end: usize,
+    gravity: Vector3<f64>,
+) -> Vector3<f64> {
+    let t_end = samples[end].t;
+    let (sum, n) = samples[end..]
+        .iter()
+        .zip(&out[end..])
+        .take_while(|(s, e)| e.still && s.t - t_end <= REST_READING_S)
+        .fold((Vector3::zeros(), 0usize), |(sum, n), (s, e)| {
+            (sum + (e.orientation * s.accel - gravity), n + 1)
+        });
+    if n == 0 {
+        Vector3::zeros()
+    } else {
+        sum / n as f64
+    }
 }

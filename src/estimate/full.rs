@@ -533,6 +533,7 @@ impl FullEstimator {
         // looks still for a moment), so integrate them instead of starting from rest now.
         self.moving_since = self.window.front().map(|w| w.0).unwrap_or(t_now);
         self.shape = MotionShape::new(self.q.to_rotation_matrix().into_inner());
+        self.rest_orientation = self.q;
         let (mut v, mut p) = (Vector3::zeros(), self.p);
         let mut prev: Option<(f64, Vector3<f64>)> = None;
         for &(t, _, _, a) in &self.window {
@@ -588,9 +589,6 @@ impl Estimator for FullEstimator {
         let zupt = self.integrate_position(s, still, dt);
         self.apply_pending(dt);
         self.grow_sigma(still, zupt, dt);
-        if self.was_still && !still {
-            self.rest_orientation = self.q;
-        }
         self.was_still = still;
         self.estimate(s.t, still, zupt)
     }

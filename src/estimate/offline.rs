@@ -7,9 +7,7 @@
 //! (Removing the velocity error as a linear ramp — a constant acceleration error — left the
 //! hard `reach-turn-tilt` 3.6 cm off as shipped, against 2.0 cm with the model; seed 1.)
 
-use nalgebra::Vector3;
-
-use nalgebra::Matrix3;
+use nalgebra::{Matrix3, Vector3};
 
 use super::zupt::MotionShape;
 use super::{Estimator, FullEstimator, FullOptions, HandEstimate};

@@ -3,7 +3,8 @@
 //! motion, the velocity error the closing ZUPT reveals and the acceleration error its rest reads
 //! are explained by [`super::zupt`]'s model (constant, ramp, body-frame offset turning with the
 //! hand), the modelled velocity error is taken off every sample of the motion, and the
-//! position is integrated again from the corrected velocity. Orientation is the live one.
+//! position is integrated again from the corrected velocity. Orientation is that of a second
+//! live pass that starts with the accelerometer offset the first pass learnt.
 //! (Removing the velocity error as a linear ramp — a constant acceleration error — left the
 //! hard `reach-turn-tilt` 3.6 cm off as shipped, against 2.0 cm with the model; seed 1.)
 
@@ -18,8 +19,22 @@ pub fn estimate_offline(samples: &[GloveSample], options: FullOptions) -> Vec<Ha
     let mut live_options = options;
     // The offline pass corrects positions itself; the live ZUPT corrections would double it.
     live_options.accel_bias_gain = 0.0;
-    let mut live = FullEstimator::new(live_options);
-    let mut out: Vec<HandEstimate> = samples.iter().map(|s| live.update(s)).collect();
+    // Two passes: the first learns the accelerometer offset from the rests after turns, the
+    // second runs with it from the first sample, so that the start tilt and every motion see
+    // it. (One pass, with the offset as the live pass had learnt it by each sample: reach
+    // endpoints up to 4.98 cm as shipped over 14 seeds and 6.7 cm/min of drift in mixed
+    // motion; two passes: 2.57 cm and 5.3 cm/min, for twice the time.)
+    let mut first = FullEstimator::new(live_options);
+    for s in samples {
+        first.update(s);
+    }
+    let mut live = FullEstimator::new(live_options).with_accel_offset(first.accel_offset());
+    // Each estimate with the accelerometer offset the live pass took off its sample: the
+    // orientation was found with it.
+    let (mut out, offsets): (Vec<HandEstimate>, Vec<Vector3<f64>>) = samples
+        .iter()
+        .map(|s| (live.update(s), live.accel_offset()))
+        .unzip();
     // Gravity as this accelerometer reads it at rest, as the live pass uses. Standard gravity
     // left the difference (0.05 m/s² for a 0.5 % scale error) to integrate over any motion no
     // rest closes: on datasheet-grade streams offline ended 2.6-3.2 m off.
@@ -28,11 +43,12 @@ pub fn estimate_offline(samples: &[GloveSample], options: FullOptions) -> Vec<Ha
     let accel: Vec<Vector3<f64>> = samples
         .iter()
         .zip(&out)
-        .map(|(s, e)| {
+        .zip(&offsets)
+        .map(|((s, e), offset)| {
             if e.still || !e.calibrated {
                 Vector3::zeros()
             } else {
-                e.orientation * s.accel - gravity
+                e.orientation * (s.accel - offset) - gravity
             }
         })
         .collect();
@@ -81,7 +97,7 @@ pub fn estimate_offline(samples: &[GloveSample], options: FullOptions) -> Vec<Ha
         let span = (t1 - t0).max(1e-9);
         let error = closed.then(|| {
             let shape = motion_shape(samples, &out, start, end);
-            let a_end = rest_reading(samples, &out, end, gravity);
+            let a_end = rest_reading(samples, &out, &offsets, end, gravity);
             shape.explain(span, v[end - start], a_end, &options.zupt_priors)
         });
         let mut shape = MotionShape::new(start_from_body(&out, start));
@@ -138,24 +154,27 @@ fn motion_shape(
 }
 
 /// How long the rest after a motion is read for its acceleration error (s): the stillness
-/// window.
+/// window, which was quiet up to the sample that found the rest.
 const REST_READING_S: f64 = 0.25;
 
-/// The start-frame acceleration the rest starting at sample `end` reads: with the hand still,
-/// it is the acceleration error the motion ended with.
+/// The start-frame acceleration the rest found at sample `end` reads, over the stillness window
+/// that found it (as the live pass reads it: before the tilt correction of the rest moves the
+/// orientation, with the offset the motion was integrated with). With the hand still it is the
+/// acceleration error the motion ended with.
 fn rest_reading(
     samples: &[GloveSample],
     out: &[HandEstimate],
+    offsets: &[Vector3<f64>],
     end: usize,
     gravity: Vector3<f64>,
 ) -> Vector3<f64> {
     let t_end = samples[end].t;
-    let (sum, n) = samples[end..]
-        .iter()
-        .zip(&out[end..])
-        .take_while(|(s, e)| e.still && s.t - t_end <= REST_READING_S)
-        .fold((Vector3::zeros(), 0usize), |(sum, n), (s, e)| {
-            (sum + (e.orientation * s.accel - gravity), n + 1)
+    let (sum, n) = (0..=end)
+        .rev()
+        .take_while(|&k| out[k].calibrated && t_end - samples[k].t <= REST_READING_S)
+        .fold((Vector3::zeros(), 0usize), |(sum, n), k| {
+            let f = samples[k].accel - offsets[k];
+            (sum + (out[k].orientation * f - gravity), n + 1)
         });
     if n == 0 {
         Vector3::zeros()

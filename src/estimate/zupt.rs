@@ -13,6 +13,9 @@
 //!   motion absorbed `R₀·x` into the tilt, so the leak is `(R(t) − R₀)·x`. Scale and cross-axis
 //!   errors of the gyro tilt the estimate in proportion to the rotation too, and look alike.
 //!
+//! The offset is the one cause that outlives its motion: its posterior is handed on, and `full`
+//! fuses it over motions and takes it off the readings (see `FullEstimator::learn_offset`).
+//!
 //! Nine unknowns against six measurements: the estimate is the Bayesian one (Gaussian priors
 //! on each cause, a small measurement noise), which needs one 6×6 solve per rest. Modelled
 //! as a constant error alone (`v_err·T/2`, the classic correction), a 30° turn during a 20 cm
@@ -97,8 +100,10 @@ pub struct MotionError {
     pub constant: Vector3<f64>,
     /// The ramp: what the error grew by over the motion, linearly in time (m/s²).
     pub ramp: Vector3<f64>,
-    /// The body-frame accelerometer offset the turns revealed (m/s²).
+    /// The body-frame accelerometer offset the turns revealed (m/s²)…
     pub body_offset: Vector3<f64>,
+    /// …and its posterior covariance ((m/s²)²): the prior's where the motion did not turn.
+    pub body_offset_cov: Matrix3<f64>,
 }
 
 impl MotionError {
@@ -109,6 +114,7 @@ impl MotionError {
             constant: v_err / t,
             ramp: Vector3::zeros(),
             body_offset: Vector3::zeros(),
+            body_offset_cov: Matrix3::zeros(),
         }
     }
 
@@ -185,15 +191,20 @@ impl MotionShape {
         let pa_t = SMatrix::<f64, 9, 6>::from_fn(|i, j| prior[i] * a[(j, i)]);
         let s = a * pa_t + SMatrix::<f64, 6, 6>::from_diagonal(&noise);
         let z = SVector::<f64, 6>::new(v_err.x, v_err.y, v_err.z, a_end.x, a_end.y, a_end.z);
-        let Some(weights) = s.cholesky().map(|ch| ch.solve(&z)) else {
+        let Some(ch) = s.cholesky() else {
             return MotionError::constant_only(t, v_err);
         };
-        let y = pa_t * weights;
+        let y = pa_t * ch.solve(&z);
+        // Posterior covariance of the offset: P − P·Aᵀ·S⁻¹·A·P, its last 3×3 block.
+        let pa_t_x = pa_t.fixed_rows::<3>(6).into_owned();
+        let gain = pa_t_x * ch.solve(&pa_t_x.transpose());
+        let prior_x = Matrix3::identity() * priors.body_offset.powi(2);
         MotionError {
             position: c * y,
             constant: Vector3::new(y[0], y[1], y[2]),
             ramp: Vector3::new(y[3], y[4], y[5]),
             body_offset: Vector3::new(y[6], y[7], y[8]),
+            body_offset_cov: prior_x - gain,
         }
     }
 }

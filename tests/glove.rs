@@ -544,3 +544,44 @@ fn the_estimators_own_uncertainty_covers_its_error_and_grows_only_in_motion() {
         heading_share * 100.0
     );
 }
+
+#[test]
+fn the_accelerometer_offset_is_learnt_from_the_rests_after_turns() {
+    // A datasheet part's offset (up to 20 mg per axis) is invisible at the first rest — its
+    // horizontal part just tilts the start frame — but each rest after a turn reads it from
+    // another side. After a minute of mixed motion the learnt horizontal offset must be nearer
+    // the injected one than zero is (what not learning leaves), in most seeds and in sum. The
+    // vertical part is not asked for: gravity's magnitude at the first rest absorbs it, and the
+    // tilts of the session (≤ 25°) barely turn it sideways. What is left (about 10 mg) is the
+    // scale and cross-axis errors, which leak gravity the same way as the hand turns.
+    let profile = SensorProfile::imu6_datasheet();
+    let motion = session("motion-60s");
+    let (mut closer, mut left_sum, mut injected_sum) = (0, 0.0, 0.0);
+    for seed in 1..=8u64 {
+        let options = SyntheticOptions {
+            seed,
+            ..Default::default()
+        };
+        let s = generate(&motion, &profile, options);
+        let mut full = FullEstimator::new(FullOptions::for_profile(&s.profile));
+        for sample in &s.samples {
+            full.update(sample);
+        }
+        let horizontal = |v: nalgebra::Vector3<f64>| v.xy().norm() / 9.81e-3;
+        let (learnt, injected) = (full.accel_offset(), s.errors.accel_bias);
+        let left = horizontal(learnt - injected);
+        println!(
+            "seed {seed}: horizontal offset injected {:.1} mg, learnt {:.1} mg, {left:.1} mg left",
+            horizontal(injected),
+            horizontal(learnt),
+        );
+        closer += usize::from(left < horizontal(injected));
+        left_sum += left;
+        injected_sum += horizontal(injected);
+    }
+    assert!(closer >= 6, "nearer than zero in {closer} of 8 seeds");
+    assert!(
+        left_sum < 0.7 * injected_sum,
+        "{left_sum:.1} mg left of {injected_sum:.1} mg injected, summed over seeds"
+    );
+}

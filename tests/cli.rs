@@ -223,12 +223,17 @@ fn bad_input_gets_a_clear_error_and_no_panic() {
 const FIXTURE: &str = "tests/fixtures/seed2010/seed2010-reach-turn-grasp";
 
 fn rms_from(stderr: &str) -> f64 {
+    number_after(stderr, "position RMS ")
+}
+
+/// The number after `label` in a `--truth` summary line (cm).
+fn number_after(stderr: &str, label: &str) -> f64 {
     stderr
-        .split("position RMS ")
+        .split(label)
         .nth(1)
         .and_then(|s| s.split(' ').next())
         .and_then(|s| s.parse().ok())
-        .unwrap_or_else(|| panic!("no position RMS in: {stderr}"))
+        .unwrap_or_else(|| panic!("no '{label}' in: {stderr}"))
 }
 
 #[test]
@@ -311,6 +316,19 @@ fn glove_estimate_full_lands_far_closer_to_the_truth_than_the_2010_algorithm() {
     );
     assert!(l < s / 2.0, "full live {l} cm vs seed {s} cm");
     assert!(f < s / 4.0, "full offline {f} cm vs seed {s} cm");
+    // Issue 12's 2010 target, met offline: the end within 10 cm, 5× better than the firmware.
+    let (seed_end, offline_end) = (
+        number_after(&text(&seed).1, "final "),
+        number_after(&text(&offline).1, "final "),
+    );
+    assert!(
+        offline_end <= 10.0,
+        "full offline ends {offline_end} cm off"
+    );
+    assert!(
+        offline_end * 5.0 <= seed_end,
+        "full offline ends {offline_end} cm off, the firmware {seed_end} cm"
+    );
 }
 
 #[test]

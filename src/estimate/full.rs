@@ -170,7 +170,7 @@ impl FullOptions {
             zupt_priors: if full_gyro {
                 ErrorPriors::for_sensor(p.noise.accel_bias, accel_step)
             } else {
-                ErrorPriors::constant_only()
+                ErrorPriors::without_full_gyro()
             },
         }
     }

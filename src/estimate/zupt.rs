@@ -77,16 +77,19 @@ impl ErrorPriors {
 }
 
 impl ErrorPriors {
-    /// The classic correction, a constant error alone (`v_err·T/2`): for a glove without a full
-    /// gyro (the 2010 board), whose tilt between rests is unobserved and whose accelerometer
-    /// steps by 0.057 m/s², the richer model made offline reaches worse (42 against 31 cm).
-    pub fn constant_only() -> Self {
+    /// For a glove without a full gyro (the 2010 board): a constant error and a ramp, no
+    /// turning offset — its turns are yaw only, its tilt between rests unobserved, and its
+    /// accelerometer steps by 0.057 m/s². With the offset in the model, offline reaches on the
+    /// accuracy set got worse (42 against 31 cm); with a constant error alone (`v_err·T/2`) the
+    /// committed 2010 fixture ended 11.9 cm off offline and 22.3 live, with the ramp 7.5 and
+    /// 14.2.
+    pub fn without_full_gyro() -> Self {
         Self {
             constant: 1.0,
-            ramp: 0.0,
+            ramp: 0.3,
             body_offset: 0.0,
-            velocity_noise: 1e-4,
-            accel_noise: 1e3,
+            velocity_noise: 0.02,
+            accel_noise: 0.1,
         }
     }
 }

@@ -712,4 +712,24 @@ fn teleop_guides_the_six_face_calibration_saves_it_and_grasps_with_it() {
             .any(|l| l.starts_with("sensor calibration applied")),
         "{logs:?}"
     );
+    // The recording carries the calibration and the sample it took effect at…
+    let applied: Vec<glovetwin::record::SensorCalibrationApplied> = recording
+        .json(glovetwin::record::topics_names::GLOVE_CALIBRATION)
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(applied.len(), 1, "{applied:?}");
+    assert_eq!(
+        applied[0].calibration, c,
+        "the recorded calibration is the saved one"
+    );
+    // …and its re-run applies it there: calibrated, the ball grasped again. (A live session's
+    // re-run is not bit for bit: its samples reached the control loop by the wall clock.)
+    let resim = bin()
+        .args(["replay", "--resim", "--json"])
+        .arg(&rec)
+        .output()
+        .unwrap();
+    let report: serde_json::Value = serde_json::from_slice(&resim.stdout)
+        .unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(&resim.stderr)));
+    assert_eq!(report["report"]["glove"]["calibrated"], true, "{report}");
+    assert_eq!(report["report"]["grasp"]["success"], true, "{report}");
 }

@@ -2,10 +2,20 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::glove::RawSample;
+use crate::glove::{RawSample, SensorCalibration};
 
 /// `/glove/raw`: the glove input exactly as received.
 pub type GloveRaw = RawSample;
+
+/// `/glove/calibration`: a sensor calibration fitted during the session, and the sample time it
+/// was applied from (that sample included); `replay --resim` applies it there too.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SensorCalibrationApplied {
+    /// Sample time it took effect from (s of session time).
+    pub t: f64,
+    /// The calibration.
+    pub calibration: SensorCalibration,
+}
 
 /// `/glove/truth`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

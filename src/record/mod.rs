@@ -26,8 +26,9 @@ pub use topics::{OPTIONAL_TOPICS, TOPICS, Topic};
 /// Topic names, for readers.
 pub mod topics_names {
     pub use super::topics::{
-        BALL, BALL_POSE, CAMERA_IMAGE, CONTACTS, GLOVE_RAW, GLOVE_SERIAL, GLOVE_TRUTH, GRASP, GRIP,
-        HAND_ESTIMATE, HAND_POSE, IK, JOINTS, LOG, SCENE, TF, TOOL_TARGET,
+        BALL, BALL_POSE, CAMERA_IMAGE, CONTACTS, GLOVE_CALIBRATION, GLOVE_RAW, GLOVE_SERIAL,
+        GLOVE_TRUTH, GRASP, GRIP, HAND_ESTIMATE, HAND_POSE, IK, JOINTS, LOG, SCENE, TF,
+        TOOL_TARGET,
     };
 }
 pub use write::{Recorder, SessionMetadata};

@@ -52,6 +52,9 @@ pub const SCENE: &str = "/scene";
 pub const CAMERA_IMAGE: &str = "/camera/image";
 /// `/glove/serial` (`glovetwin.SerialLine`, JSON): each serial line of a live glove (optional).
 pub const GLOVE_SERIAL: &str = "/glove/serial";
+/// `/glove/calibration` (`glovetwin.SensorCalibrationApplied`, JSON): a sensor calibration
+/// fitted and applied during the session (`teleop --calibrate`), at the sample it took effect.
+pub const GLOVE_CALIBRATION: &str = "/glove/calibration";
 
 /// The topics a simulated session records, as the README lists them ([`OPTIONAL_TOPICS`] holds
 /// those only some sessions write).
@@ -178,6 +181,13 @@ pub const OPTIONAL_TOPICS: &[Topic] = &[
         encoding: "json",
         rate: "every line received (live sessions)",
         what: "each line from the glove's serial port with its arrival time, and why it was skipped when it was",
+    },
+    Topic {
+        name: GLOVE_CALIBRATION,
+        schema: "glovetwin.SensorCalibrationApplied",
+        encoding: "json",
+        rate: "once, when a calibration fitted during the session is applied (`teleop --calibrate`)",
+        what: "the sample time it took effect from and the sensor calibration, as `glove calibrate` writes it",
     },
 ];
 

@@ -13,6 +13,7 @@ use super::RecordError;
 use super::foxglove::{pose_to_foxglove, quat_to_xyzw};
 use super::messages::{
     BallMsg, ContactsMsg, GripMsg, HandEstimateMsg, HandTruthMsg, IkMsg, JointStateMsg,
+    SensorCalibrationApplied,
 };
 use super::topics::{self, Topic};
 use crate::estimate::{GripEstimate, HandEstimate};
@@ -505,6 +506,15 @@ impl Recorder {
     /// A line from a live glove's serial port (`/glove/serial`).
     pub fn serial_line<T: Serialize>(&mut self, t: f64, line: &T) -> Result<(), RecordError> {
         self.json(topics::GLOVE_SERIAL, t, line)
+    }
+
+    /// A sensor calibration fitted during the session, from sample time `t` on
+    /// (`/glove/calibration`).
+    pub fn glove_calibration(
+        &mut self,
+        applied: &SensorCalibrationApplied,
+    ) -> Result<(), RecordError> {
+        self.json(topics::GLOVE_CALIBRATION, applied.t, applied)
     }
 
     /// A line on `/log` (warnings are level 3).

@@ -12,6 +12,7 @@ use nalgebra::Vector3;
 
 use crate::estimate::EstimatorKind;
 use crate::glove::{RawSample, SensorCalibration, SensorProfile};
+use crate::record::SensorCalibrationApplied;
 use crate::robot::{GripperCommand, IkWeights, Pose};
 use crate::scenario::{Scenario, ScriptedDriver};
 use crate::teleop::MappingConfig;
@@ -188,6 +189,9 @@ pub enum SessionInput {
         glove: GloveSettings,
         /// The recorded samples.
         samples: Vec<RawSample>,
+        /// A sensor calibration the recorded session fitted and applied part-way
+        /// (`teleop --calibrate`): applied from its sample on, the arm held until then.
+        calibrated_at: Option<Box<SensorCalibrationApplied>>,
     },
     /// A glove on a serial link, live: the session runs against the wall clock.
     Live(Box<LiveSettings>),
@@ -207,8 +211,24 @@ impl SessionInput {
         }
         match self {
             Self::Scripted(_) => Ok(()),
-            Self::SyntheticGlove { glove, .. } | Self::RecordedGlove { glove, .. } => {
-                glove.validate()
+            Self::SyntheticGlove { glove, .. } => glove.validate(),
+            Self::RecordedGlove {
+                glove,
+                calibrated_at,
+                ..
+            } => {
+                glove.validate()?;
+                if let Some(applied) = calibrated_at {
+                    applied.calibration.validate()?;
+                    applied.calibration.check_profile(&glove.profile.name)?;
+                    if !applied.t.is_finite() {
+                        return Err(SessionError::Option(format!(
+                            "a calibration applied at t = {} s",
+                            applied.t
+                        )));
+                    }
+                }
+                Ok(())
             }
             Self::Live(live) => live.glove.validate(),
         }
@@ -232,10 +252,12 @@ impl SessionInput {
                 scenario,
                 glove,
                 samples,
+                calibrated_at,
             } => Box::new(super::recorded_glove::RecordedGloveInput::new(
                 glove,
                 scenario.map(|s| start.driver(&s)),
                 &samples,
+                calibrated_at,
                 start,
             )),
             Self::Live(settings) => {

@@ -14,6 +14,7 @@ pub use crate::serial::{LiveCounters, SerialRecord};
 
 use crate::estimate::{GripCalibration, HandEstimate};
 use crate::glove::GloveSample;
+use crate::record::SensorCalibrationApplied;
 use crate::robot::Pose;
 use crate::serial::{LiveFeed, LiveItem, SeedLine, WireFormat};
 use crate::world::GraspEventKind;
@@ -299,7 +300,12 @@ impl LiveGloveInput {
         match cal.add(s) {
             Progress::Collecting => {}
             Progress::Ready(c) => {
+                let applied = SensorCalibrationApplied {
+                    t: s.t,
+                    calibration: c.clone(),
+                };
                 out.record(|r| {
+                    r.glove_calibration(&applied)?;
                     r.log(
                         s.t,
                         2,

@@ -2,6 +2,7 @@
 //! mapping, IK and physics (`replay --resim`); bit-exact on the same build and machine.
 
 use crate::glove::{GloveSample, RawSample};
+use crate::record::SensorCalibrationApplied;
 use crate::robot::Pose;
 use crate::scenario::ScriptedDriver;
 
@@ -9,7 +10,7 @@ use super::description::{GloveSource, InputDescription};
 use super::glove_path::GlovePath;
 use super::input::{Command, GloveSettings, Input, InputReport, SessionStart};
 use super::outputs::Outputs;
-use super::synthetic_glove::{describe_glove, feed_until};
+use super::synthetic_glove::describe_glove;
 
 /// A recorded raw stream, replayed.
 pub struct RecordedGloveInput {
@@ -20,14 +21,21 @@ pub struct RecordedGloveInput {
     path: GlovePath,
     samples: Vec<GloveSample>,
     next: usize,
+    /// A calibration the recorded session applied part-way, until its sample is reached; the
+    /// arm holds its first target until then, as it held for the live procedure.
+    calibrated_at: Option<Box<SensorCalibrationApplied>>,
+    held: Option<Pose>,
+    base_from_home_tool: Pose,
 }
 
 impl RecordedGloveInput {
-    /// Replays `raw` through the glove's profile.
+    /// Replays `raw` through the glove's profile, with the calibration `calibrated_at` applied
+    /// from its sample on.
     pub fn new(
         settings: GloveSettings,
         driver: Option<ScriptedDriver>,
         raw: &[RawSample],
+        calibrated_at: Option<Box<SensorCalibrationApplied>>,
         start: &SessionStart,
     ) -> Self {
         Self {
@@ -37,6 +45,23 @@ impl RecordedGloveInput {
             driver,
             base_from_world: start.world_from_base.inverse(),
             next: 0,
+            calibrated_at,
+            held: None,
+            base_from_home_tool: start.base_from_home_tool,
+        }
+    }
+
+    /// Feeds the samples up to `t`; at the recorded calibration's sample the glove's path
+    /// starts afresh with it, as the live session's did.
+    fn feed_until(&mut self, t: f64, out: &mut Outputs) {
+        while let Some(s) = self.samples.get(self.next).filter(|s| s.t <= t + 1e-9) {
+            if let Some(applied) = self.calibrated_at.take_if(|a| s.t >= a.t) {
+                let mut settings = self.settings.clone();
+                settings.calibration = Some(applied.calibration);
+                self.path = GlovePath::new(&settings, &self.base_from_home_tool);
+            }
+            self.path.consume(s, None, out);
+            self.next += 1;
         }
     }
 }
@@ -61,14 +86,18 @@ impl Input for RecordedGloveInput {
     }
 
     fn command(&mut self, t: f64, out: &mut Outputs) -> Command {
-        feed_until(&mut self.path, &self.samples, &[], &mut self.next, t, out);
+        self.feed_until(t, out);
         let scripted = self
             .driver
             .as_ref()
             .map(|d| self.base_from_world * d.sample(t - self.settings.rest).world_from_tool);
         let (mapped, _) = self.path.map();
-        self.path
-            .command(mapped.base_from_tool, mapped.clamped, scripted.as_ref())
+        let target = if self.calibrated_at.is_some() {
+            *self.held.get_or_insert(mapped.base_from_tool)
+        } else {
+            mapped.base_from_tool
+        };
+        self.path.command(target, mapped.clamped, scripted.as_ref())
     }
 
     fn report(&self) -> InputReport {

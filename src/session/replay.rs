@@ -7,7 +7,7 @@ use serde::Serialize;
 
 use crate::estimate::EstimatorKind;
 use crate::glove::{RawSample, SensorProfile};
-use crate::record::{self, JointStateMsg, RecordError, Recording};
+use crate::record::{self, JointStateMsg, RecordError, Recording, SensorCalibrationApplied};
 use crate::robot::{PackagePaths, Robot, Urdf};
 use crate::world::{GraspEvent, GraspEventKind};
 
@@ -269,10 +269,16 @@ pub fn rebuild(
                     message: "no /glove/raw messages to re-run from".into(),
                 });
             }
+            let calibrated_at = rec
+                .json::<SensorCalibrationApplied>(record::topics_names::GLOVE_CALIBRATION)?
+                .into_iter()
+                .next()
+                .map(Box::new);
             SessionInput::RecordedGlove {
                 scenario: g.scenario.clone(),
                 glove,
                 samples,
+                calibrated_at,
             }
         }
     };

@@ -266,3 +266,41 @@ impl SessionInput {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::{Matrix3, Vector3};
+
+    use super::*;
+    use crate::glove::SensorCorrection;
+
+    /// A recorded glove whose recording says a calibration was applied at `t`.
+    fn recorded(calibration: SensorCalibration, t: f64) -> SessionInput {
+        let glove = GloveSettings::new(SensorProfile::imu6_datasheet(), EstimatorKind::Full, 0);
+        SessionInput::RecordedGlove {
+            scenario: None,
+            glove,
+            samples: Vec::new(),
+            calibrated_at: Some(Box::new(SensorCalibrationApplied { t, calibration })),
+        }
+    }
+
+    #[test]
+    fn a_recorded_mid_session_calibration_is_checked_like_a_file() {
+        // A recording is untrusted: its /glove/calibration must pass what a --calibration file
+        // passes, for the glove the recording describes.
+        let sound = SensorCalibration::identity("imu6-datasheet");
+        assert!(recorded(sound.clone(), 12.5).validate().is_ok());
+        let other = SensorCalibration::identity("seed2010");
+        let e = recorded(other, 12.5).validate().unwrap_err().to_string();
+        assert!(e.contains("seed2010"), "{e}");
+        let mut wild = sound.clone();
+        wild.accel = SensorCorrection::new(Vector3::zeros(), Matrix3::identity() * 3.0);
+        assert!(recorded(wild, 12.5).validate().is_err());
+        let e = recorded(sound, f64::NAN)
+            .validate()
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("NaN"), "{e}");
+    }
+}

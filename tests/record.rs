@@ -281,6 +281,64 @@ with open(sys.argv[1], "rb") as f:
 }
 
 #[test]
+fn every_json_message_is_valid_against_its_topics_schema_by_an_independent_validator() {
+    // Foxglove knows a JSON topic's field names only from its JSON Schema: each must describe
+    // its fields (properties, types, required), and every message must validate against it —
+    // checked by Python's `jsonschema` (draft 2020-12), not by the code that wrote both.
+    let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
+    let path = dir.path().join("s.mcap");
+    record_glove_session(&path, 1);
+    let script = r#"
+import json, sys
+try:
+    from mcap.reader import make_reader
+    from jsonschema import Draft202012Validator
+except ImportError as e:
+    print(f"{e.name} is missing: scripts/test installs mcap and jsonschema", file=sys.stderr)
+    sys.exit(3)
+with open(sys.argv[1], "rb") as f:
+    reader = make_reader(f)
+    validators, counts = {}, {}
+    for schema, channel, message in reader.iter_messages():
+        if schema.encoding != "jsonschema":
+            continue
+        if channel.topic not in validators:
+            doc = json.loads(schema.data)
+            Draft202012Validator.check_schema(doc)
+            if not doc.get("properties"):
+                sys.exit(f"{channel.topic}: its schema names no fields")
+            validators[channel.topic] = (Draft202012Validator(doc), set(doc["properties"]))
+        validator, fields = validators[channel.topic]
+        value = json.loads(message.data)
+        errors = list(validator.iter_errors(value))
+        if errors:
+            sys.exit(f"{channel.topic}: {errors[0].message}")
+        extra = set(value) - fields
+        if extra:
+            sys.exit(f"{channel.topic}: fields the schema does not name: {sorted(extra)}")
+        counts[channel.topic] = counts.get(channel.topic, 0) + 1
+for topic, n in sorted(counts.items()):
+    print(topic, n)
+"#;
+    let out = python(script, &path);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}{stdout}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for t in record::TOPICS.iter().filter(|t| t.encoding == "json") {
+        assert!(
+            stdout
+                .lines()
+                .any(|l| l.starts_with(&format!("{} ", t.name))),
+            "{} not validated:\n{stdout}",
+            t.name
+        );
+    }
+}
+
+#[test]
 fn a_session_killed_mid_way_is_recovered_up_to_its_last_second() {
     let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
     let path = dir.path().join("killed.mcap");

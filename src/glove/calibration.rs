@@ -27,7 +27,7 @@ pub const MAX_ACCEL_OFFSET: f64 = 0.2 * G;
 pub const MAX_GYRO_OFFSET: f64 = 10.0 * std::f64::consts::PI / 180.0;
 
 /// The correction of one three-axis sensor: `corrected = matrix · (measured − offset)`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SensorCorrection {
     /// Offset removed first (m/s² or rad/s), body axes x, y, z.
@@ -95,7 +95,7 @@ impl SensorCorrection {
 }
 
 /// What one glove's sensors need, fitted for one sensor profile.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SensorCalibration {
     /// The sensor profile the fit was made through: a calibration only means something on the

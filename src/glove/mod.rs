@@ -19,7 +19,9 @@ use nalgebra::Vector3;
 
 /// Where a raw read was taken: the firmware's calibration burst at power-up (hand at rest), or
 /// the running loop.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum Phase {
     /// A read of the power-up calibration burst, hand at rest: estimators learn zero levels from it.
@@ -30,7 +32,7 @@ pub enum Phase {
 
 /// One read of the glove exactly as received: ADC (or digital IMU) counts per channel.
 /// Channels a profile lacks (the 2010 glove's x/y gyro) read 0 and are ignored.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct RawSample {
     /// Sample time (s since the session started).
     pub t: f64,

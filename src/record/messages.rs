@@ -1,5 +1,6 @@
 //! glovetwin's own JSON messages: written by the recorder, read back by replay and evaluation.
 
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use crate::glove::{RawSample, SensorCalibration};
@@ -9,7 +10,7 @@ pub type GloveRaw = RawSample;
 
 /// `/glove/calibration`: a sensor calibration fitted during the session, and the sample time it
 /// was applied from (that sample included); `replay --resim` applies it there too.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct SensorCalibrationApplied {
     /// Sample time it took effect from (s of session time).
     pub t: f64,
@@ -18,7 +19,7 @@ pub struct SensorCalibrationApplied {
 }
 
 /// `/glove/truth`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct HandTruthMsg {
     /// Sample time (s of session time).
     pub t: f64,
@@ -31,7 +32,7 @@ pub struct HandTruthMsg {
 }
 
 /// `/hand/estimate`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct HandEstimateMsg {
     /// Sample time (s of session time).
     pub t: f64,
@@ -57,7 +58,7 @@ pub struct HandEstimateMsg {
 }
 
 /// `/grip`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct GripMsg {
     /// Sample time (s of session time).
     pub t: f64,
@@ -72,7 +73,7 @@ pub struct GripMsg {
 }
 
 /// `/ik`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct IkMsg {
     /// Control tick time (s of session time).
     pub t: f64,
@@ -94,7 +95,7 @@ pub struct IkMsg {
 }
 
 /// `/joints`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct JointStateMsg {
     /// Control tick time (s of session time).
     pub t: f64,
@@ -113,7 +114,7 @@ pub struct JointStateMsg {
 }
 
 /// `/ball`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct BallMsg {
     /// Control tick time (s of session time).
     pub t: f64,
@@ -126,7 +127,7 @@ pub struct BallMsg {
 }
 
 /// `/contacts`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct ContactsMsg {
     /// Control tick time (s of session time).
     pub t: f64,

@@ -7,6 +7,7 @@ use std::path::Path;
 
 use foxglove::Encode;
 use foxglove::messages::{FrameTransform, FrameTransforms, Log, PoseInFrame, Timestamp};
+use schemars::JsonSchema;
 use serde::Serialize;
 
 use super::RecordError;
@@ -20,6 +21,7 @@ use crate::estimate::{GripEstimate, HandEstimate};
 use crate::glove::RawSample;
 use crate::glove::synthetic::HandTruth;
 use crate::robot::{IkSolution, Pose};
+use crate::serial::SerialRecord;
 use crate::world::GraspEvent;
 
 /// What the `glovetwin.session` metadata record holds: version, git hash, command line and every
@@ -235,17 +237,7 @@ impl Recorder {
         })?;
         let (name, encoding, data) = match schema {
             Some(s) => (s.name, s.encoding, s.data.into_owned()),
-            None => {
-                let json_schema = format!(
-                    r#"{{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"{}","description":"{}","type":"object"}}"#,
-                    info.schema, info.what
-                );
-                (
-                    info.schema.to_string(),
-                    "jsonschema".to_string(),
-                    json_schema.into_bytes(),
-                )
-            }
+            None => (String::new(), String::new(), Vec::new()),
         };
         let schema_id = self
             .writer
@@ -297,13 +289,19 @@ impl Recorder {
         Ok(())
     }
 
-    fn json<T: Serialize>(
+    fn json<T: Serialize + JsonSchema>(
         &mut self,
         topic: &'static str,
         t: f64,
         value: &T,
     ) -> Result<(), RecordError> {
-        let id = self.channel(topic, None)?;
+        let id = match self.channels.get(topic) {
+            Some(&id) => id,
+            None => {
+                let schema = json_schema::<T>(topic)?;
+                self.channel(topic, Some(schema))?
+            }
+        };
         let data = serde_json::to_vec(value).map_err(|e| RecordError::Encode {
             what: "json",
             message: e.to_string(),
@@ -504,7 +502,7 @@ impl Recorder {
     }
 
     /// A line from a live glove's serial port (`/glove/serial`).
-    pub fn serial_line<T: Serialize>(&mut self, t: f64, line: &T) -> Result<(), RecordError> {
+    pub fn serial_line(&mut self, t: f64, line: &SerialRecord) -> Result<(), RecordError> {
         self.json(topics::GLOVE_SERIAL, t, line)
     }
 
@@ -615,4 +613,22 @@ impl Recorder {
         self.writer.finish().map_err(|e| self.mcap_err(e))?;
         Ok(())
     }
+}
+
+/// The JSON Schema of a JSON topic's messages, from the message type (fields, types, their doc
+/// comments as descriptions), titled with the topic's schema name and described as the topic
+/// table describes it: Foxglove shows the field names from it.
+fn json_schema<T: JsonSchema>(topic: &'static str) -> Result<foxglove::Schema, RecordError> {
+    let info: &Topic = topics::find(topic).ok_or_else(|| RecordError::Encode {
+        what: "unknown topic",
+        message: topic.into(),
+    })?;
+    let mut schema = schemars::schema_for!(T);
+    schema.insert("title".into(), info.schema.into());
+    schema.insert("description".into(), info.what.into());
+    let data = serde_json::to_vec(&schema).map_err(|e| RecordError::Encode {
+        what: "json schema",
+        message: e.to_string(),
+    })?;
+    Ok(foxglove::Schema::new(info.schema, "jsonschema", data))
 }

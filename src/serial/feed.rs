@@ -50,7 +50,7 @@ pub enum LiveItem {
 }
 
 /// One received line (or bad piece), as the recording keeps it.
-#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct SerialRecord {
     /// Arrival (s of session time).
     pub t: f64,

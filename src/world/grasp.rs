@@ -26,7 +26,7 @@ impl Default for GraspCriteria {
 }
 
 /// What happened, as recorded on `/grasp` (lowercase names).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum GraspEventKind {
     /// The gripper was commanded closed.
@@ -44,7 +44,7 @@ pub enum GraspEventKind {
 }
 
 /// One grasp event: the `glovetwin.GraspEvent` message on `/grasp`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct GraspEvent {
     /// Session time (s).
     pub t: f64,

@@ -170,6 +170,27 @@ fn every_topic_round_trips_with_its_values() {
                 e.frame_id
             );
         }
+        // So are the frames every pose message names (Foxglove draws nothing in a frame it
+        // cannot place): the hand's start frame, the robot's base link.
+        for topic_name in [topic::HAND_POSE, topic::TOOL_TARGET, topic::BALL_POSE] {
+            let data = rec
+                .messages
+                .iter()
+                .find(|m| m.0 == topic_name)
+                .map(|m| m.2.clone())
+                .unwrap_or_else(|| panic!("no {topic_name}"));
+            let pose = foxglove::messages::PoseInFrame::decode(data.as_slice())
+                .unwrap_or_else(|e| panic!("{e}"));
+            assert!(
+                pose.frame_id == "world"
+                    || tf
+                        .transforms
+                        .iter()
+                        .any(|t| t.child_frame_id == pose.frame_id),
+                "{topic_name} is in frame '{}', which /tf does not place",
+                pose.frame_id
+            );
+        }
     }
     // The typed session description and the URDF attachment make the file self-contained.
     let session = rec.session();

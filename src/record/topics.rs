@@ -27,7 +27,8 @@ pub const HAND_ESTIMATE: &str = "/hand/estimate";
 pub const HAND_POSE: &str = "/hand/pose";
 /// `/grip` (`glovetwin.Grip`, JSON): grip value, per-channel grip, gripper and clutch decisions.
 pub const GRIP: &str = "/grip";
-/// `/tool/target` (`foxglove.PoseInFrame`): the end-effector target in frame `base_link`.
+/// `/tool/target` (`foxglove.PoseInFrame`): the end-effector target in the frame of the
+/// robot's base link.
 pub const TOOL_TARGET: &str = "/tool/target";
 /// `/ik` (`glovetwin.IkStatus`, JSON): the IK result and loop latency of each control tick.
 pub const IK: &str = "/ik";
@@ -106,7 +107,7 @@ pub const TOPICS: &[Topic] = &[
         schema: "foxglove.PoseInFrame",
         encoding: "protobuf",
         rate: "control rate",
-        what: "end-effector target (frame `base_link`)",
+        what: "end-effector target (in the frame of the robot's base link)",
     },
     Topic {
         name: IK,
@@ -127,7 +128,7 @@ pub const TOPICS: &[Topic] = &[
         schema: "foxglove.FrameTransforms",
         encoding: "protobuf",
         rate: "control rate",
-        what: "world → every arm link, world → ball",
+        what: "world → every arm link, world → ball, world → `hand_start` (drawn at the home tool point)",
     },
     Topic {
         name: BALL,

@@ -369,7 +369,7 @@ impl Recorder {
             e.t,
             &PoseInFrame {
                 timestamp: stamp(e.t),
-                frame_id: "hand_start".into(),
+                frame_id: HAND_START_FRAME.into(),
                 pose: Some(pose_to_foxglove(&pose)),
             },
         )
@@ -390,11 +390,13 @@ impl Recorder {
         )
     }
 
-    /// One control tick's end-effector target (`base_from_tool`, frame `base_link`) on
-    /// `/tool/target` and the IK result with the tick's compute time (µs) on `/ik`.
+    /// One control tick's end-effector target (`base_from_tool`, in the frame of the robot's
+    /// base link `base_frame`) on `/tool/target` and the IK result with the tick's compute
+    /// time (µs) on `/ik`.
     pub fn tool_target(
         &mut self,
         t: f64,
+        base_frame: &str,
         base_from_tool: &Pose,
         ik: &IkSolution,
         compute_us: f64,
@@ -404,7 +406,7 @@ impl Recorder {
             t,
             &PoseInFrame {
                 timestamp: stamp(t),
-                frame_id: "base_link".into(),
+                frame_id: base_frame.into(),
                 pose: Some(pose_to_foxglove(base_from_tool)),
             },
         )?;
@@ -428,13 +430,14 @@ impl Recorder {
         self.json(topics::JOINTS, msg.t, msg)
     }
 
-    /// World → each link, world → ball.
+    /// World → each link, world → ball, world → `hand_start` (the frame `/hand/pose` is in).
     pub fn tf(
         &mut self,
         t: f64,
         links: &[(String, Pose)],
         world_from_ball: &Pose,
         ball_velocity: [f64; 3],
+        world_from_hand_start: &Pose,
     ) -> Result<(), RecordError> {
         let transform = |child: &str, p: &Pose| {
             let fp = pose_to_foxglove(p);
@@ -449,6 +452,7 @@ impl Recorder {
         let mut transforms: Vec<FrameTransform> =
             links.iter().map(|(name, p)| transform(name, p)).collect();
         transforms.push(transform("ball", world_from_ball));
+        transforms.push(transform(HAND_START_FRAME, world_from_hand_start));
         self.proto(topics::TF, t, &FrameTransforms { transforms })?;
         let b = world_from_ball.translation.vector;
         self.json(
@@ -614,6 +618,10 @@ impl Recorder {
         Ok(())
     }
 }
+
+/// The frame `/hand/pose` is in: the hand's start frame (gravity-aligned, facing the way the
+/// arm's base faces), drawn at the home tool point, where the hand's start maps to.
+pub const HAND_START_FRAME: &str = "hand_start";
 
 /// The JSON Schema of a JSON topic's messages, from the message type (fields, types, their doc
 /// comments as descriptions), titled with the topic's schema name and described as the topic

@@ -202,6 +202,14 @@ impl<'a> Session<'a> {
         })
     }
 
+    /// The hand's start frame in the world, as the recording draws it: at the home tool point,
+    /// with the base's axes (the mapping moves the tool along them).
+    fn world_from_hand_start(&self) -> Pose {
+        let world_from_base = self.world.world_from_base();
+        let world_from_home_tool = world_from_base * self.base_from_home_tool;
+        Pose::from_parts(world_from_home_tool.translation, world_from_base.rotation)
+    }
+
     /// Where the session starts, for an input to anchor on.
     pub fn start(&self) -> SessionStart {
         let xy = self
@@ -423,10 +431,24 @@ impl<'a> Session<'a> {
         };
         let v = state.ball_velocity;
         let links = self.world.link_poses();
+        let base_frame = &self.world.robot().config.base_link;
+        let world_from_hand_start = self.world_from_hand_start();
         out.record(|r| {
-            r.tool_target(t, &command.base_from_tool, &control.ik, compute_us)?;
+            r.tool_target(
+                t,
+                base_frame,
+                &command.base_from_tool,
+                &control.ik,
+                compute_us,
+            )?;
             r.joints(&joints)?;
-            r.tf(t, &links, &state.world_from_ball, [v.x, v.y, v.z])?;
+            r.tf(
+                t,
+                &links,
+                &state.world_from_ball,
+                [v.x, v.y, v.z],
+                &world_from_hand_start,
+            )?;
             r.contacts(t, &state.finger_contacts, &state.finger_forces)
         });
     }

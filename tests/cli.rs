@@ -316,19 +316,22 @@ fn glove_estimate_full_lands_far_closer_to_the_truth_than_the_2010_algorithm() {
     );
     assert!(l < s / 2.0, "full live {l} cm vs seed {s} cm");
     assert!(f < s / 4.0, "full offline {f} cm vs seed {s} cm");
-    // Issue 12's 2010 target, met offline: the end within 10 cm, 5× better than the firmware.
-    let (seed_end, offline_end) = (
-        number_after(&text(&seed).1, "final "),
-        number_after(&text(&offline).1, "final "),
-    );
-    assert!(
-        offline_end <= 10.0,
-        "full offline ends {offline_end} cm off"
-    );
-    assert!(
-        offline_end * 5.0 <= seed_end,
-        "full offline ends {offline_end} cm off, the firmware {seed_end} cm"
-    );
+    // Issue 12's 2010 target, live and offline: the end within 10 cm, 5× better than the
+    // firmware, no step over 2 cm beyond the hand's between two samples.
+    let seed_end = number_after(&text(&seed).1, "final ");
+    for (mode, o) in [("live", &live), ("offline", &offline)] {
+        let err = text(o).1;
+        let (end, step) = (
+            number_after(&err, "final "),
+            number_after(&err, "beyond the truth's "),
+        );
+        assert!(end <= 10.0, "full {mode} ends {end} cm off");
+        assert!(
+            end * 5.0 <= seed_end,
+            "full {mode} ends {end} cm off, the firmware {seed_end} cm"
+        );
+        assert!(step <= 2.0, "full {mode} steps {step} cm in one sample");
+    }
 }
 
 #[test]

@@ -585,3 +585,73 @@ fn the_accelerometer_offset_is_learnt_from_the_rests_after_turns() {
         "{left_sum:.1} mg left of {injected_sum:.1} mg injected, summed over seeds"
     );
 }
+
+/// The 2010 board on the task its report set (a 25 cm reach, a 60° turn, a 12 cm lift with an
+/// 8° tilt its yaw-only gyro cannot see), over several gloves.
+fn the_2010_task(seed: u64) -> (HandMotion, SyntheticSession) {
+    let motion = session("reach-turn-lift");
+    let s = generate(
+        &motion,
+        &SensorProfile::seed2010(),
+        SyntheticOptions {
+            seed,
+            noise: true,
+            quantise: true,
+        },
+    );
+    (motion, s)
+}
+
+#[test]
+fn the_2010_board_ends_its_task_within_issue_12s_bounds_live_and_offline() {
+    for seed in 1..=6 {
+        let (_, s) = the_2010_task(seed);
+        let truth = s.truth.last().unwrap().position;
+        for (mode, bound) in [(Mode::Live, 0.10), (Mode::Offline, 0.05)] {
+            let e = run_estimator(&s, EstimatorKind::Full, mode);
+            let end = (e.last().unwrap().position - truth).norm();
+            assert!(
+                end <= bound,
+                "seed {seed}, {mode:?}: ends {:.1} cm off (bound {:.0} cm)",
+                end * 100.0,
+                bound * 100.0
+            );
+        }
+    }
+}
+
+#[test]
+fn a_hand_that_seems_stopped_holds_the_live_estimate_before_the_window_confirms_it() {
+    // After the lift the 8° tilt leaks 1.4 m/s² into the integration; the 2010 board's
+    // stillness window is 0.67 s. From 0.2 s into the hold until the rest is found the shown
+    // position must hold, though the integrated velocity runs on.
+    for seed in 1..=6 {
+        let (motion, s) = the_2010_task(seed);
+        let hold_from = s.motion_start + motion.keyframes[motion.keyframes.len() - 2].t;
+        let e = run_estimator(&s, EstimatorKind::Full, Mode::Live);
+        let held: Vec<&HandEstimate> = e
+            .iter()
+            .skip_while(|e| e.t < hold_from + 0.25)
+            .take_while(|e| !e.still)
+            .collect();
+        assert!(
+            held.len() >= 3,
+            "seed {seed}: the rest came too soon to test the hold"
+        );
+        let first = held[0].position;
+        let moved = held
+            .iter()
+            .map(|e| (e.position - first).norm())
+            .fold(0.0, f64::max);
+        let fastest = held.iter().map(|e| e.velocity.norm()).fold(0.0, f64::max);
+        assert!(
+            moved <= 0.005,
+            "seed {seed}: the shown position moved {:.1} cm while the hand held",
+            moved * 100.0
+        );
+        assert!(
+            fastest > 0.1,
+            "seed {seed}: the integrated velocity ({fastest:.2} m/s) leaked too little to test the hold"
+        );
+    }
+}

@@ -176,13 +176,14 @@ fn estimate(args: EstimateArgs) -> Result<()> {
             );
         }
         eprintln!(
-            "{} estimator ({:?}) vs truth, {} rows: position RMS {:.2} cm, max {:.2} cm, final {:.2} cm; yaw RMS {:.2}°",
+            "{} estimator ({:?}) vs truth, {} rows: position RMS {:.2} cm, max {:.2} cm, final {:.2} cm, largest step beyond the truth's {:.2} cm; yaw RMS {:.2}°",
             args.estimator.name(),
             args.mode,
             c.rows,
             c.position_rms_cm,
             c.position_max_cm,
             c.final_position_error_cm,
+            c.max_step_cm,
             c.yaw_rms_deg
         );
     }

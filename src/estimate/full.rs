@@ -15,6 +15,15 @@
 //!   [`ZUPT_SPREAD_S`], at most [`MAX_CORRECTION_SPEED`] and [`MAX_CORRECTION_STEP_M`] per
 //!   sample. Applied at once, datasheet-grade sensors made 175 of 385 corrections step the
 //!   estimate by over 5 cm, the largest 215 cm: a lunge of the tool target in teleop.
+//! - A rest begins where the window that found it began: that window was quiet from its first
+//!   sample, so what the integration added since is gravity leaking in through the motion's
+//!   tilt error, taken back exactly, and the error model explains the motion before it. And a
+//!   hand that seems stopped ([`SEEMS_STOPPED_S`] quiet) holds the shown position until the
+//!   window says so (or the motion goes on, and the hidden displacement comes back spread).
+//!   Both matter where the window is long: the 2010 board's 0.67 s window let the live
+//!   estimate run off at 41 cm/s while the lifted hand held, and the 2010 fixture ended 14.2 cm
+//!   off live (now 7.7); at 200 Hz (0.25 s) they change little (14 datasheet seeds: reach
+//!   endpoints 2.11 → 1.84 cm worst-case mean, drift in mixed motion 3.40 → 3.97 cm/min).
 //! - The accelerometer offset is learnt from the rests after turns: each rest's error model
 //!   gives the body-frame offset's posterior for its motion, the motions' likelihoods are
 //!   summed, and the fused offset is taken off every reading from then on — the tilt the next
@@ -35,6 +44,8 @@ use std::collections::VecDeque;
 use nalgebra::{UnitQuaternion, Vector3};
 
 use super::zupt::{ErrorPriors, MotionShape};
+
+mod rest;
 use super::{Estimator, HandEstimate};
 use crate::glove::{G, GloveSample, SensorProfile};
 
@@ -45,8 +56,15 @@ pub const ZUPT_SPREAD_S: f64 = 0.25;
 /// teleop target may step between two samples beyond what the hand moved…
 pub const MAX_CORRECTION_SPEED: f64 = 1.0;
 /// …and never more than this in one sample (m), however slow the glove: the 2010 board's
-/// 15 Hz would otherwise step 6.6 cm.
-pub const MAX_CORRECTION_STEP_M: f64 = 0.02;
+/// 15 Hz would otherwise step 6.6 cm. (At 2 cm, a correction plus the hand's own motion stepped
+/// the 2010 fixture's live estimate 2.12 cm beyond the hand; at 1.5, 1.90.)
+pub const MAX_CORRECTION_STEP_M: f64 = 0.015;
+
+/// How long the rate must stay near zero and the force steady before the shown position holds,
+/// ahead of the stillness window (s): two samples of the 2010 board. (At 0.2 s the estimate
+/// still stepped 2.12 cm beyond the hand on the 2010 fixture before the hold; at 0.12, 1.90 —
+/// on the datasheet glove, 0.90 and 0.93 cm, pauses found unchanged.)
+pub const SEEMS_STOPPED_S: f64 = 0.12;
 
 /// How long a motion must go on without a rest before the accelerometer corrects the tilt
 /// during it (s). Applied from the start of every motion, the correction cost a reach 0.17° of
@@ -208,6 +226,13 @@ pub struct FullEstimator {
     /// is applied at (m/s).
     pending: Vector3<f64>,
     pending_rate: f64,
+    /// Since when, and from what specific force, the rate has been near zero and the force
+    /// within `still_accel` of it: a hand that seems to have stopped, before a full window
+    /// can say so.
+    quiet_anchor: Option<(f64, Vector3<f64>)>,
+    /// The displacement integrated while the hand seemed stopped, not shown (m): a rest, once
+    /// found, takes it back as leaked; a motion shows it again, spread like a correction.
+    hidden: Vector3<f64>,
     /// Since when the rate has been near zero and the force steady, whatever its magnitude.
     steady_since: Option<f64>,
     sigma: Sigma,
@@ -273,6 +298,8 @@ impl FullEstimator {
             last_omega: None,
             pending: Vector3::zeros(),
             pending_rate: 0.0,
+            quiet_anchor: None,
+            hidden: Vector3::zeros(),
             steady_since: None,
             sigma: Sigma::default(),
             accel_offset: Vector3::zeros(),
@@ -329,22 +356,6 @@ impl FullEstimator {
         self.g_ref
     }
 
-    /// Applies the next piece of the pending ZUPT correction.
-    fn apply_pending(&mut self, dt: f64) {
-        let left = self.pending.norm();
-        if left == 0.0 {
-            return;
-        }
-        let cap = (MAX_CORRECTION_SPEED * dt).min(MAX_CORRECTION_STEP_M);
-        let step = (self.pending_rate * dt).min(cap).min(left);
-        let piece = self.pending * (step / left);
-        self.p += piece;
-        self.pending -= piece;
-        if step >= left {
-            self.pending = Vector3::zeros();
-        }
-    }
-
     /// The same estimator with the accelerometer offset given, not learnt: offline's second
     /// pass, with what the whole stream taught the first.
     pub fn with_accel_offset(mut self, offset: Vector3<f64>) -> Self {
@@ -366,7 +377,7 @@ impl FullEstimator {
     fn estimate(&self, t: f64, still: bool, zupt: bool) -> HandEstimate {
         HandEstimate {
             t,
-            position: self.p,
+            position: self.p - self.hidden,
             orientation: self.q,
             velocity: self.v,
             still,
@@ -399,80 +410,6 @@ impl FullEstimator {
         self.gyro_bias = Vector3::from_fn(|i, _| if s.gyro_axes[i] { bias[i] } else { 0.0 });
         self.aligned = true;
         true
-    }
-
-    /// Whether the hand is still at `s`, judged over the window `s` joins, not the orientation.
-    fn detect_still(&mut self, s: &GloveSample, f: Vector3<f64>, omega: Vector3<f64>) -> bool {
-        // Still, over a short window: the rate is near zero, the specific force does not change
-        // (a horizontal acceleration changes its direction even where it barely changes its
-        // norm) and its norm is 1 g. None of this depends on the orientation estimate, so an
-        // orientation error cannot hide stillness and feed on itself.
-        let linear = self.q * f - Vector3::new(0.0, 0.0, self.g_ref) - self.accel_bias;
-        self.window
-            .push_back((s.t, f, omega.norm() < self.o.still_gyro, linear));
-        while self
-            .window
-            .front()
-            .is_some_and(|w| s.t - w.0 > self.o.still_window)
-        {
-            self.window.pop_front();
-        }
-        let span = self.window.front().map(|w| s.t - w.0).unwrap_or(0.0);
-        let mean = self.window.iter().map(|w| w.1).sum::<Vector3<f64>>() / self.window.len() as f64;
-        let steady = self
-            .window
-            .iter()
-            .all(|w| w.2 && (w.1 - mean).norm() < self.o.still_accel);
-        let full_window = span >= self.o.still_window * 0.9;
-        let off_norm = (mean.norm() - self.g_ref).abs();
-        // Only a steady window pays for the angles turned since the last rest and since gravity's
-        // magnitude was read.
-        let (turned, turned_norm) = if full_window && steady {
-            let angle = |from: &UnitQuaternion<f64>| 2.0 * (from.inverse() * self.q).imag().norm();
-            (
-                angle(&self.rest_orientation),
-                angle(&self.g_ref_orientation),
-            )
-        } else {
-            (0.0, 0.0)
-        };
-        let quiet =
-            full_window && steady && off_norm < self.o.still_accel + self.o.norm_leak * turned_norm;
-        // At the peak of a smooth horizontal acceleration the force is steady for a moment and
-        // its norm is barely above 1 g; only its direction gives it away. So a quiet window must
-        // also point where gravity is expected (within ~1° of tilt) — unless it stays quiet for
-        // `trust_quiet`, which recovers from an orientation error instead of feeding it.
-        let gravity_body = self.q.inverse() * Vector3::new(0.0, 0.0, self.g_ref);
-        let upright =
-            (mean - gravity_body).norm() < self.o.still_direction + self.o.turn_leak * turned;
-        if quiet {
-            self.quiet_since.get_or_insert(s.t);
-        } else {
-            self.quiet_since = None;
-        }
-        let long_quiet = self
-            .quiet_since
-            .is_some_and(|q| s.t - q > self.o.trust_quiet);
-        self.steady_rest(s.t, full_window && steady, mean) || (quiet && (upright || long_quiet))
-    }
-
-    /// A hand that rests where scale and cross-axis errors read gravity a little off its first
-    /// value (0.042 m/s² was enough) is steady but never "quiet": once steady for
-    /// [`REST_ADAPT_S`] it is a rest, and the reference moves to what gravity reads there.
-    /// Before, the velocity then grew without bound (42–75 cm by the end of a stream).
-    fn steady_rest(&mut self, t: f64, steady: bool, mean: Vector3<f64>) -> bool {
-        if steady {
-            self.steady_since.get_or_insert(t);
-        } else {
-            self.steady_since = None;
-        }
-        let long_steady = self.steady_since.is_some_and(|q| t - q > REST_ADAPT_S);
-        if long_steady && (mean.norm() - self.g_ref).abs() < MAX_REST_SHIFT * G {
-            self.g_ref += (mean.norm() - self.g_ref) * 0.1;
-            self.g_ref_orientation = self.q;
-            return true;
-        }
-        false
     }
 
     /// Orientation: learns the gyro bias while still, integrates rate plus tilt correction.
@@ -548,67 +485,6 @@ impl FullEstimator {
         }
         zupt
     }
-
-    /// Rest onset: removes the position error the leftover velocity implies, learns accel bias.
-    fn zupt_onset(&mut self, t: f64, dt: f64, v_before: Vector3<f64>) {
-        // ZUPT onset: the velocity left is the integrated error of the motion.
-        let t_move = (t - self.moving_since).max(dt);
-        let v_err = self.v;
-        self.p += (v_before + Vector3::zeros()) * 0.5 * dt;
-        let n = self.window.len().max(1) as f64;
-        let a_end = self.window.iter().map(|w| w.3).sum::<Vector3<f64>>() / n;
-        let error = self
-            .shape
-            .explain(t_move, v_err, a_end, &self.o.zupt_priors);
-        self.pending -= error.position;
-        if !self.offset_fixed {
-            self.learn_offset(&error);
-        }
-        self.pending_rate = self.pending.norm() / ZUPT_SPREAD_S;
-        self.accel_bias += error.constant * self.o.accel_bias_gain;
-    }
-
-    /// Fuses what a motion said of the accelerometer offset with what the motions before it
-    /// said: its likelihood is its posterior less the prior, about the offset as it was then
-    /// taken off.
-    fn learn_offset(&mut self, error: &super::zupt::MotionError) {
-        let sigma = self.o.zupt_priors.body_offset;
-        if sigma <= 0.0 {
-            return;
-        }
-        let prior_info = nalgebra::Matrix3::identity() / (sigma * sigma);
-        let Some(post_info) = error.body_offset_cov.try_inverse() else {
-            return;
-        };
-        let likelihood = post_info - prior_info;
-        self.offset_info += likelihood;
-        self.offset_eta += post_info * error.body_offset + likelihood * self.accel_offset;
-        if let Some(cov) = (prior_info + self.offset_info).try_inverse() {
-            self.accel_offset = cov * self.offset_eta;
-        }
-    }
-
-    /// Motion onset: integrates the window from rest, since the motion began with it.
-    fn motion_onset(&mut self, t_now: f64, accel_world: Vector3<f64>) {
-        // Motion onset: the window's samples were the start of this motion (a smooth start
-        // looks still for a moment), so integrate them instead of starting from rest now.
-        self.moving_since = self.window.front().map(|w| w.0).unwrap_or(t_now);
-        self.shape = MotionShape::new(self.q.to_rotation_matrix().into_inner());
-        self.rest_orientation = self.q;
-        let (mut v, mut p) = (Vector3::zeros(), self.p);
-        let mut prev: Option<(f64, Vector3<f64>)> = None;
-        for &(t, _, _, a) in &self.window {
-            if let Some((pt, pa)) = prev {
-                let v_new = v + (pa + a) * 0.5 * (t - pt);
-                p += (v + v_new) * 0.5 * (t - pt);
-                v = v_new;
-            }
-            prev = Some((t, a));
-        }
-        self.v = v;
-        self.p = p;
-        self.last_accel = accel_world;
-    }
 }
 
 impl Estimator for FullEstimator {
@@ -648,7 +524,9 @@ impl Estimator for FullEstimator {
         self.integrate_orientation(s, f, omega, f_norm, still, dt);
 
         // Position.
+        let p_before = self.p;
         let zupt = self.integrate_position(s, f, still, dt);
+        self.hide_if_stopped(s.t, f, omega, still, self.p - p_before);
         self.apply_pending(dt);
         self.grow_sigma(still, zupt, dt);
         self.was_still = still;

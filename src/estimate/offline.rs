@@ -4,7 +4,11 @@
 //! are explained by [`super::zupt`]'s model (constant, ramp, body-frame offset turning with the
 //! hand), the modelled velocity error is taken off every sample of the motion, and the
 //! position is integrated again from the corrected velocity. Orientation is that of a second
-//! live pass that starts with the accelerometer offset the first pass learnt.
+//! live pass that starts with the accelerometer offset the first pass learnt. A motion ends
+//! where the stillness window that found its rest began (the window was quiet from there): on
+//! the synthetic 2010 board's `reach-turn-lift`, ending it at the rest's first sample left 17 cm
+//! at the end, mean of 14 gloves (the window's 0.67 s of leak explained as motion); 2.2 cm
+//! from the window's start.
 //! (Removing the velocity error as a linear ramp — a constant acceleration error — left the
 //! hard `reach-turn-tilt` 3.6 cm off as shipped, against 2.0 cm with the model; seed 1.)
 
@@ -67,9 +71,17 @@ pub fn estimate_offline(samples: &[GloveSample], options: FullOptions) -> Vec<Ha
             i += 1;
         }
         let end = i; // first still sample after the motion (or the end of the stream)
-        // Integrate the raw velocity over the motion, up to the closing still sample.
-        let mut v = vec![Vector3::zeros(); end - start + 1];
-        for k in start..end.min(out.len()) {
+        let closed = end < out.len();
+        // The stillness window that found the rest was quiet from its first sample: the motion
+        // ended there, and what the live pass integrated since was leak (see `zupt_onset`).
+        let close = if closed {
+            quiet_from(samples, start, end, options.still_window)
+        } else {
+            end
+        };
+        // Integrate the raw velocity over the motion, up to the sample that closes it.
+        let mut v = vec![Vector3::zeros(); close - start + 1];
+        for k in start..close {
             let j = k - start;
             let prev_a = if k > 0 {
                 accel[k - 1]
@@ -83,27 +95,26 @@ pub fn estimate_offline(samples: &[GloveSample], options: FullOptions) -> Vec<Ha
             };
             v[j + 1] = v[j] + (prev_a + accel[k]) * 0.5 * dt;
         }
-        let closed = end < out.len();
         let t0 = if start > 0 {
             samples[start - 1].t
         } else {
             samples[start].t
         };
         let t1 = if closed {
-            samples[end].t
+            samples[close].t
         } else {
-            samples[end - 1].t
+            samples[close - 1].t
         };
         let span = (t1 - t0).max(1e-9);
         let error = closed.then(|| {
-            let shape = motion_shape(samples, &out, start, end);
-            let a_end = rest_reading(samples, &out, &offsets, end, gravity);
-            shape.explain(span, v[end - start], a_end, &options.zupt_priors)
+            let shape = motion_shape(samples, &out, start, close);
+            let a_end = rest_reading(samples, &out, &offsets, close, end, gravity);
+            shape.explain(span, v[close - start], a_end, &options.zupt_priors)
         });
         let mut shape = MotionShape::new(start_from_body(&out, start));
         let mut prev_v = Vector3::zeros();
         let mut prev_t = t0;
-        for k in start..end {
+        for k in start..close {
             let j = k - start;
             shape.add(
                 &out[k].orientation.to_rotation_matrix().into_inner(),
@@ -120,7 +131,12 @@ pub fn estimate_offline(samples: &[GloveSample], options: FullOptions) -> Vec<Ha
             out[k].velocity = corrected;
         }
         if closed {
-            position += prev_v * 0.5 * (samples[end].t - prev_t);
+            position += prev_v * 0.5 * (samples[close].t - prev_t);
+        }
+        for e in &mut out[close..end] {
+            e.position = position;
+            e.velocity = Vector3::zeros();
+            e.still = true;
         }
     }
     out
@@ -153,29 +169,34 @@ fn motion_shape(
     shape
 }
 
-/// How long the rest after a motion is read for its acceleration error (s): the stillness
-/// window, which was quiet up to the sample that found the rest.
-const REST_READING_S: f64 = 0.25;
+/// The first sample of the motion `start..end` inside the stillness window that found the rest
+/// at `end` (`end` itself where none is).
+fn quiet_from(samples: &[GloveSample], start: usize, end: usize, window: f64) -> usize {
+    let t_end = samples[end].t;
+    (start..end)
+        .find(|&k| t_end - samples[k].t <= window)
+        .unwrap_or(end)
+}
 
-/// The start-frame acceleration the rest found at sample `end` reads, over the stillness window
-/// that found it (as the live pass reads it: before the tilt correction of the rest moves the
+/// The start-frame acceleration the rest read over the stillness window `from..=end` that found
+/// it (as the live pass reads it: before the tilt correction of the rest moves the
 /// orientation, with the offset the motion was integrated with). With the hand still it is the
 /// acceleration error the motion ended with.
 fn rest_reading(
     samples: &[GloveSample],
     out: &[HandEstimate],
     offsets: &[Vector3<f64>],
+    from: usize,
     end: usize,
     gravity: Vector3<f64>,
 ) -> Vector3<f64> {
-    let t_end = samples[end].t;
-    let (sum, n) = (0..=end)
-        .rev()
-        .take_while(|&k| out[k].calibrated && t_end - samples[k].t <= REST_READING_S)
-        .fold((Vector3::zeros(), 0usize), |(sum, n), k| {
+    let (sum, n) = (from..=end).filter(|&k| out[k].calibrated).fold(
+        (Vector3::zeros(), 0usize),
+        |(sum, n), k| {
             let f = samples[k].accel - offsets[k];
             (sum + (out[k].orientation * f - gravity), n + 1)
-        });
+        },
+    );
     if n == 0 {
         Vector3::zeros()
     } else {

@@ -82,11 +82,14 @@ impl ErrorPriors {
     /// accelerometer steps by 0.057 m/s². With the offset in the model, offline reaches on the
     /// accuracy set got worse (42 against 31 cm); with a constant error alone (`v_err·T/2`) the
     /// committed 2010 fixture ended 11.9 cm off offline and 22.3 live, with the ramp 7.5 and
-    /// 14.2.
+    /// 14.2. The ramp weighs as much as the constant: a tilt the gyro cannot see grows with the
+    /// motion that makes it (a lift that tilts the hand). At 0.3 against 1.0, the synthetic 2010
+    /// board on `reach-turn-lift` ended 8.8 cm off live and 4.6 offline, mean of 14 gloves; at
+    /// 1.0, 4.4 and 2.2.
     pub fn without_full_gyro() -> Self {
         Self {
             constant: 1.0,
-            ramp: 0.3,
+            ramp: 1.0,
             body_offset: 0.0,
             velocity_noise: 0.02,
             accel_noise: 0.1,
@@ -149,6 +152,19 @@ impl MotionShape {
         self.int2 += (self.int1 + int1) * (0.5 * dt);
         self.int1 = int1;
         self.last = m;
+    }
+
+    /// The shape `held` seconds before now, where the orientation has held since (a rest's
+    /// quiet window): `R − R₀` was `last` throughout.
+    pub fn held_back(&self, held: f64) -> Self {
+        let held = held.max(0.0);
+        let int1 = self.int1 - self.last * held;
+        Self {
+            start: self.start,
+            last: self.last,
+            int1,
+            int2: self.int2 - int1 * held - self.last * (held * held / 2.0),
+        }
     }
 
     /// The position error of a motion of `t` seconds that ended with velocity `v_err` and an

@@ -260,6 +260,9 @@ pub struct TruthComparison {
     pub final_position_error_cm: f64,
     /// Yaw error, RMS (°).
     pub yaw_rms_deg: f64,
+    /// Largest step of the estimate between two of its rows beyond the truth's over the same
+    /// interval (cm): what a teleop target would lunge by.
+    pub max_step_cm: f64,
 }
 
 /// Compares estimates with truth rows, each truth row matched to the estimate nearest in time.
@@ -303,5 +306,33 @@ pub fn compare_truth(rows: &[PoseRow], truth: &[TruthRow]) -> TruthComparison {
         position_max_cm: max,
         final_position_error_cm: last,
         yaw_rms_deg: (yaw_sq / n_f).sqrt(),
+        max_step_cm: max_step_cm(rows, &by_time, truth),
     }
+}
+
+/// Largest step between consecutive calibrated estimates (in time order) beyond the truth's,
+/// each estimate matched to the truth row nearest in time (cm).
+fn max_step_cm(rows: &[PoseRow], by_time: &[(f64, usize)], truth: &[TruthRow]) -> f64 {
+    let mut sorted: Vec<&TruthRow> = truth.iter().collect();
+    sorted.sort_by(|a, b| a.t.total_cmp(&b.t));
+    let nearest = |t: f64| -> Option<Vector3<f64>> {
+        let k = sorted.partition_point(|r| r.t < t);
+        [k.checked_sub(1), Some(k)]
+            .into_iter()
+            .flatten()
+            .filter_map(|k| sorted.get(k))
+            .min_by(|a, b| (a.t - t).abs().total_cmp(&(b.t - t).abs()))
+            .map(|r| r.position)
+    };
+    by_time
+        .windows(2)
+        .filter_map(|pair| {
+            let (a, b) = (&rows[pair[0].1].estimate, &rows[pair[1].1].estimate);
+            if !a.calibrated {
+                return None;
+            }
+            let truth_step = nearest(b.t)? - nearest(a.t)?;
+            Some(((b.position - a.position) - truth_step).norm() * 100.0)
+        })
+        .fold(0.0, f64::max)
 }

@@ -233,5 +233,20 @@ fn unkeyed_sessions() -> Vec<HandMotion> {
         name: "motion-holds-60s".into(),
         keyframes: k,
     });
+    // The 2010 report's task, as issue 12 measured the 2010 board on it: a 25 cm reach, a 60°
+    // turn, a 12 cm lift with an 8° tilt the board's yaw-only gyro cannot see. Last in the
+    // set, so the sessions before keep their seeds.
+    let (mut k, mut t) = builder(3.0);
+    for (move_s, hold_s, target) in [
+        (1.2, 1.0, ([0.25, 0.0, 0.0], 0.0, 0.0, 0.0)),
+        (1.0, 1.0, ([0.25, 0.0, 0.0], 60.0, 0.0, 0.0)),
+        (1.0, 2.0, ([0.25, 0.0, 0.12], 60.0, 8.0, 0.0)),
+    ] {
+        motion_to(&mut k, &mut t, move_s, hold_s, target);
+    }
+    out.push(HandMotion {
+        name: "reach-turn-lift".into(),
+        keyframes: k,
+    });
     out
 }

@@ -18,8 +18,9 @@
 //! - A rest begins where the window that found it began: that window was quiet from its first
 //!   sample, so what the integration added since is gravity leaking in through the motion's
 //!   tilt error, taken back exactly, and the error model explains the motion before it. And a
-//!   hand that seems stopped ([`SEEMS_STOPPED_S`] quiet) holds the shown position until the
-//!   window says so (or the motion goes on, and the hidden displacement comes back spread).
+//!   hand that seems stopped (quiet for [`FullOptions::seems_stopped`]) holds the shown
+//!   position until a rest is found (or the motion goes on, and the hidden displacement comes
+//!   back spread).
 //!   Both matter where the window is long: the 2010 board's 0.67 s window let the live
 //!   estimate run off at 41 cm/s while the lifted hand held, and the 2010 fixture ended 14.2 cm
 //!   off live (now 7.7); at 200 Hz (0.25 s) they change little (14 datasheet seeds: reach
@@ -130,6 +131,15 @@ pub struct FullOptions {
     pub norm_leak: f64,
     /// The sizes of the causes a rest's error model weighs (see [`super::zupt`]).
     pub zupt_priors: ErrorPriors,
+    /// How long the hand must seem stopped (rate near zero, force steady) before the shown
+    /// position holds until a rest is found (s): [`SEEMS_STOPPED_S`] without a full gyro, the
+    /// stillness window with one. With a full gyro the tilt is tracked in motion, so a quiet
+    /// window is a rest unless gravity reads off (after a turn, until the 1 s fallback), and a
+    /// hand accelerating steadily is quiet too: held from 0.12 s, the demo's calibrated
+    /// datasheet glove lagged its hand (RMS 1.6 → 3.7 mm, largest error 4 → 26 mm); from the
+    /// window, 2.1 and 15.5 mm. Not held at all, the datasheet glove's endpoints on
+    /// `reach-turn-lift` were 5.9 cm off on average, worst 12.1 (14 seeds); held, 2.4 and 5.3.
+    pub seems_stopped: f64,
 }
 
 impl FullOptions {
@@ -148,14 +158,15 @@ impl FullOptions {
             .map(|a| 1.0 / a.per_unit)
             .fold(0.0, f64::max);
         let full_gyro = p.gyro.iter().all(Option::is_some);
+        // Long enough that a slow reach's nearly constant mid-course velocity still shows a
+        // change of acceleration inside the window.
+        let still_window = (10.0 / p.rate_hz).max(0.25);
         Self {
             still_accel: (6.0 * p.noise.accel_noise).max(2.0 * accel_step).max(0.03),
             still_gyro: (6.0 * p.noise.gyro_noise)
                 .max(2.0 * gyro_step)
                 .max(0.5f64.to_radians()),
-            // Long enough that a slow reach's nearly constant mid-course velocity still shows a
-            // change of acceleration inside the window.
-            still_window: (10.0 / p.rate_hz).max(0.25),
+            still_window,
             still_direction: (6.0 * p.noise.accel_noise)
                 .max(2.0 * accel_step)
                 .max(G * 0.5f64.to_radians().sin()),
@@ -185,6 +196,11 @@ impl FullOptions {
             turn_leak: 2.0
                 * (p.noise.accel_bias + G * (p.noise.scale_error + p.noise.cross_axis / 2.0)),
             norm_leak: p.noise.accel_bias + G * p.noise.scale_error,
+            seems_stopped: if full_gyro {
+                still_window
+            } else {
+                SEEMS_STOPPED_S
+            },
             zupt_priors: if full_gyro {
                 ErrorPriors::for_sensor(p.noise.accel_bias, accel_step)
             } else {

@@ -7,7 +7,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 
 use super::{
     FullEstimator, MAX_CORRECTION_SPEED, MAX_CORRECTION_STEP_M, MAX_REST_SHIFT, REST_ADAPT_S,
-    SEEMS_STOPPED_S, ZUPT_SPREAD_S,
+    ZUPT_SPREAD_S,
 };
 use crate::estimate::zupt::{MotionError, MotionShape};
 use crate::glove::{G, GloveSample};
@@ -168,7 +168,7 @@ impl FullEstimator {
     }
 
     /// Holds the shown position while the hand seems to have stopped (quiet for
-    /// [`SEEMS_STOPPED_S`]) but no full window has said so: what the integration adds then is
+    /// `seems_stopped`) but no rest has been found: what the integration adds then is
     /// most likely gravity leaking through the motion's tilt error. If the motion goes on, the
     /// hidden displacement comes back spread like a correction. (The 2010 board's window is
     /// 0.67 s: on the 2010 fixture the estimate ran off at 41 cm/s, 3.8 cm per sample, while
@@ -194,7 +194,7 @@ impl FullEstimator {
         }
         let stopped = self
             .quiet_anchor
-            .is_some_and(|(t0, _)| t - t0 >= SEEMS_STOPPED_S);
+            .is_some_and(|(t0, _)| t - t0 >= self.o.seems_stopped);
         if stopped {
             self.hidden += moved;
         } else if self.hidden != Vector3::zeros() {

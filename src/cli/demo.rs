@@ -208,6 +208,12 @@ fn print_report(r: &SessionReport) {
     println!("  lift height    {:.3} m (max, while grasped)", g.max_lift);
     println!("  hold time      {:.2} s (longest)", g.max_hold);
     println!("  drops          {}", g.drops);
+    if let Some(f) = r.grip_force {
+        println!(
+            "  grip           {f:.1} N per finger (mean, gripper closed on the ball); slip in the fingers up to {:.1} mm",
+            r.max_slip * 1e3
+        );
+    }
     println!(
         "  IK             {} of {} ticks unreachable, closest-pose error up to {:.1} mm; tracking error up to {:.1} mm",
         r.ik_unreachable_ticks,

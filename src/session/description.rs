@@ -18,10 +18,12 @@ use crate::robot::RobotConfig;
 use crate::scenario::Scenario;
 use crate::serial::WireFormat;
 use crate::teleop::MappingConfig;
-use crate::world::SceneConfig;
+use crate::world::{FrictionCombine, SceneConfig};
 
-/// The layout version this build writes.
-pub const VERSION: u32 = 2;
+/// The layout version this build writes. Version 3: the scene's `friction_combine`, which
+/// recordings of versions 1 and 2 lack; they were made with rapier's average rule and
+/// resimulate with it.
+pub const VERSION: u32 = 3;
 
 /// Why a recording's description cannot be read or patched.
 #[derive(Debug, thiserror::Error)]
@@ -187,10 +189,15 @@ impl SessionDescription {
         let json = entries
             .get("description")
             .ok_or_else(|| DescriptionError::Missing("description".into()))?;
-        serde_json::from_str(json).map_err(|e| DescriptionError::Invalid {
-            key: "description".into(),
-            message: e.to_string(),
-        })
+        let mut description: Self =
+            serde_json::from_str(json).map_err(|e| DescriptionError::Invalid {
+                key: "description".into(),
+                message: e.to_string(),
+            })?;
+        if version < 3 {
+            description.scene.friction_combine = FrictionCombine::Average;
+        }
+        Ok(description)
     }
 
     /// The layout of recordings made before the description had a type: one string entry
@@ -234,7 +241,11 @@ impl SessionDescription {
             control_hz: v1.parse("control_hz")?,
             tail: v1.parse("tail")?,
             anchor: v1.json("anchor")?,
-            scene: v1.toml("scene")?,
+            // Made with rapier's average friction rule, before the scene could say.
+            scene: SceneConfig {
+                friction_combine: FrictionCombine::Average,
+                ..v1.toml("scene")?
+            },
             robot: RobotDescription {
                 name: v1.text("robot")?.to_string(),
                 urdf_origin: v1.text("robot_urdf_origin")?.to_string(),
@@ -376,7 +387,7 @@ mod tests {
     fn the_metadata_round_trips_exactly() {
         let d = description();
         let m = d.to_metadata();
-        assert_eq!(m.entries.get("version").map(String::as_str), Some("2"));
+        assert_eq!(m.entries.get("version"), Some(&VERSION.to_string()));
         let back = SessionDescription::from_metadata(&m.entries).unwrap();
         assert_eq!(json(&back), json(&d));
         let InputDescription::Glove(g) = &back.input else {
@@ -389,11 +400,33 @@ mod tests {
     }
 
     #[test]
+    fn recordings_before_version_3_resimulate_with_the_average_friction_rule() {
+        let d = description();
+        assert_eq!(d.scene.friction_combine, FrictionCombine::Min);
+        let mut m = d.to_metadata();
+        let back = SessionDescription::from_metadata(&m.entries).unwrap();
+        assert_eq!(back.scene.friction_combine, FrictionCombine::Min);
+        // A version 2 description has no such field: it was made with rapier's average rule.
+        let mut doc: serde_json::Value = serde_json::from_str(&m.entries["description"]).unwrap();
+        doc["scene"]
+            .as_object_mut()
+            .unwrap()
+            .remove("friction_combine");
+        m.set("description", doc.to_string());
+        m.set("version", "2");
+        let old = SessionDescription::from_metadata(&m.entries).unwrap();
+        assert_eq!(old.scene.friction_combine, FrictionCombine::Average);
+    }
+
+    #[test]
     fn a_newer_layout_or_a_missing_entry_is_a_clear_error() {
         let mut m = description().to_metadata();
-        m.set("version", "3");
+        m.set("version", (VERSION + 1).to_string());
         let e = SessionDescription::from_metadata(&m.entries).unwrap_err();
-        assert!(matches!(e, DescriptionError::Version(3)), "{e}");
+        assert!(
+            matches!(e, DescriptionError::Version(v) if v == VERSION + 1),
+            "{e}"
+        );
         m.set("version", "two");
         assert!(SessionDescription::from_metadata(&m.entries).is_err());
         // No version: the old layout, which needs its own entries.

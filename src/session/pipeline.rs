@@ -25,7 +25,7 @@ use super::description::{RobotDescription, SessionDescription, VERSION};
 use super::input::{Command, Input, SessionInput, SessionStart};
 use super::live_glove::LiveTiming;
 use super::outputs::Outputs;
-use super::report::{ControlFigures, SessionReport, SlipMeter};
+use super::report::{ControlFigures, GripMeter, SessionReport, SlipMeter};
 
 /// How a session runs (what drives it is its [`SessionInput`]).
 #[derive(Clone, Debug)]
@@ -389,6 +389,9 @@ impl<'a> Session<'a> {
         }
         if sane {
             self.measure_slip(ticks);
+            ticks
+                .grip
+                .observe(&self.world.finger_forces(), gripper_closed);
         }
         sane
     }
@@ -526,6 +529,7 @@ impl<'a> Session<'a> {
             max_tracking_error_at: f.max_tracking_at,
             max_slip: ticks.slip.max_slip,
             max_penetration: ticks.max_penetration,
+            grip_force: ticks.grip.mean(),
             world_sane: ticks.sane,
             final_arm_q: final_state.arm_q,
             glove: from_input.glove,
@@ -544,6 +548,7 @@ struct Ticks {
     events_recorded: usize,
     figures: ControlFigures,
     slip: SlipMeter,
+    grip: GripMeter,
     max_penetration: f64,
     sane: bool,
     joint_names: Vec<String>,
@@ -559,6 +564,7 @@ impl Ticks {
             events_recorded: 0,
             figures: ControlFigures::default(),
             slip: SlipMeter::default(),
+            grip: GripMeter::default(),
             max_penetration: 0.0,
             sane: true,
             joint_names,

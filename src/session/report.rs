@@ -50,6 +50,10 @@ pub struct SessionReport {
     pub max_slip: f64,
     /// Deepest finger-ball overlap seen (m).
     pub max_penetration: f64,
+    /// Mean normal force each finger pressed on the ball with while the gripper was closed
+    /// and every finger touched it (N); none if that never happened. What the grasp's friction
+    /// works with: it holds a ball of mass m while `fingers · μ · grip_force ≥ m · g`.
+    pub grip_force: Option<f64>,
     /// Every body stayed finite, bounded and slower than the explosion limits.
     pub world_sane: bool,
     /// Arm joints at the end (config order).
@@ -143,5 +147,29 @@ impl SlipMeter {
             (true, Some(start)) => self.max_slip = self.max_slip.max((ball_in_tool - start).norm()),
             (false, _) => self.lifted_ball_in_tool = None,
         }
+    }
+}
+
+/// The grip: the mean normal force per finger over the control ticks with the gripper closed
+/// and every finger on the ball.
+#[derive(Clone, Debug, Default)]
+pub struct GripMeter {
+    sum: f64,
+    ticks: usize,
+}
+
+impl GripMeter {
+    /// After a tick: each finger's normal force on the ball (N), and whether the gripper is
+    /// closed.
+    pub fn observe(&mut self, finger_forces: &[f64], closed: bool) {
+        if closed && !finger_forces.is_empty() && finger_forces.iter().all(|&f| f > 0.0) {
+            self.sum += finger_forces.iter().sum::<f64>() / finger_forces.len() as f64;
+            self.ticks += 1;
+        }
+    }
+
+    /// The mean per-finger force (N), if any tick gripped.
+    pub fn mean(&self) -> Option<f64> {
+        (self.ticks > 0).then(|| self.sum / self.ticks as f64)
     }
 }

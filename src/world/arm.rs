@@ -10,8 +10,8 @@ use std::path::Path;
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot, UrdfRobotHandles};
 
-use super::WorldError;
 use super::convert::to_rapier;
+use super::{SceneConfig, WorldError};
 use crate::robot::{JointKind, Pose, Robot, RobotModel};
 
 /// One driven joint of the physical arm.
@@ -54,11 +54,12 @@ impl PhysicalArm {
         world: &mut PhysicsWorld,
         robot: &Robot,
         world_from_base: &Pose,
+        scene: &SceneConfig,
     ) -> Result<Self, WorldError> {
         let model = robot.model();
         let config = &robot.config;
         let world_from_root = world_from_root(robot, world_from_base)?;
-        let urdf_robot = urdf_bodies(robot, &world_from_root);
+        let urdf_robot = urdf_bodies(robot, &world_from_root, scene);
         let link_ids: Vec<usize> = urdf_robot.links.iter().map(|l| l.urdf_link_index).collect();
         let joint_ids: Vec<usize> = urdf_robot
             .joints
@@ -324,7 +325,7 @@ fn world_from_root(robot: &Robot, world_from_base: &Pose) -> Result<Pose, WorldE
 }
 
 /// rapier3d-urdf's bodies for the robot: root fixed at `world_from_root`, arm contact settings.
-fn urdf_bodies(robot: &Robot, world_from_root: &Pose) -> UrdfRobot {
+fn urdf_bodies(robot: &Robot, world_from_root: &Pose, scene: &SceneConfig) -> UrdfRobot {
     let options = UrdfLoaderOptions {
         make_roots_fixed: true,
         shift: to_rapier(world_from_root),
@@ -332,7 +333,8 @@ fn urdf_bodies(robot: &Robot, world_from_root: &Pose) -> UrdfRobot {
         // Rubber-like pads and links; no bounce off the arm.
         collider_blueprint: ColliderBuilder::default()
             .density(0.0)
-            .friction(1.0)
+            .friction(scene.arm_friction as f32)
+            .friction_combine_rule(scene.friction_rule())
             .restitution(0.0)
             .restitution_combine_rule(CoefficientCombineRule::Min),
         ..UrdfLoaderOptions::default()

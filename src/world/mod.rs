@@ -4,7 +4,9 @@
 //! What keeps a pinched ball still is tuned in [`SceneConfig`] (see the README's physics
 //! section for the measurements): a length unit of the ball's scale, stiff contacts, PGS
 //! iterations rather than substeps, CCD on the ball, high-friction pads without restitution,
-//! and finger motors capped at the URDF effort so they squeeze with a bounded force.
+//! finger motors capped at the URDF effort so they squeeze with a bounded force, and every
+//! contact pair combining its two surfaces' coefficients by one rule (`friction_combine`, the
+//! lower of the two by default) so that the scene's coefficients are the pairs'.
 
 mod arm;
 mod convert;
@@ -16,7 +18,7 @@ pub use convert::{from_rapier, to_rapier};
 pub use grasp::{
     GraspCriteria, GraspEvent, GraspEventKind, GraspMonitor, GraspObservation, GraspSummary,
 };
-pub use scene::{BallConfig, SceneConfig, TableConfig};
+pub use scene::{BallConfig, FrictionCombine, SceneConfig, TableConfig};
 
 use nalgebra::Vector3;
 use rapier3d::prelude::*;
@@ -118,6 +120,7 @@ impl World {
             table.center[2] as f32,
         ))
         .friction(table.friction as f32)
+        .friction_combine_rule(scene.friction_rule())
         .restitution(table.restitution as f32);
         physics.colliders.insert(table_collider);
         // The floor, so a dropped ball comes to rest instead of falling for ever.
@@ -125,6 +128,7 @@ impl World {
             ColliderBuilder::cuboid(20.0, 20.0, 0.05)
                 .translation(Vector::new(0.0, 0.0, -0.05))
                 .friction(0.8)
+                .friction_combine_rule(scene.friction_rule())
                 .restitution(0.2),
         );
 
@@ -145,6 +149,7 @@ impl World {
             ColliderBuilder::ball(b.radius as f32)
                 .mass(b.mass as f32)
                 .friction(b.friction as f32)
+                .friction_combine_rule(scene.friction_rule())
                 .restitution(b.restitution as f32)
                 .restitution_combine_rule(CoefficientCombineRule::Min),
             ball,
@@ -152,7 +157,7 @@ impl World {
         );
 
         let world_from_base = scene.world_from_base();
-        let arm = PhysicalArm::insert(&mut physics, &robot, &world_from_base)?;
+        let arm = PhysicalArm::insert(&mut physics, &robot, &world_from_base, &scene)?;
         Ok(Self {
             physics,
             arm,

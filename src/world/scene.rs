@@ -38,6 +38,30 @@ pub struct SceneConfig {
     pub table: TableConfig,
     /// The ball to grasp.
     pub ball: BallConfig,
+    /// Coulomb friction coefficient of the arm's links and finger pads.
+    pub arm_friction: f64,
+    /// How two surfaces' friction coefficients combine at a contact (see [`FrictionCombine`]).
+    pub friction_combine: FrictionCombine,
+}
+
+/// How the friction coefficients of two surfaces in contact combine into the contact's.
+///
+/// rapier gives each collider a rule and uses the stronger of the two (average < min <
+/// multiply < max); glovetwin gives every collider the same one, so every pair combines the
+/// same way. With `min` every coefficient in the scene means what it says: the ball's grip in
+/// the pads is `min(ball.friction, arm_friction)`, on the table `min(ball.friction,
+/// table.friction)`. With `average` (rapier's default, and this project's before recordings of
+/// description version 3) a slippery ball in rubber pads grips at half the pads' coefficient:
+/// `ball.friction = 0.1` held a 2 kg ball under 18 N per finger, where the textbook
+/// (2 · 0.1 · 18 N = 3.7 N against 19.6 N of weight) says it slips.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FrictionCombine {
+    /// The lower of the two coefficients.
+    #[default]
+    Min,
+    /// Their mean: how recordings made before description version 3 resimulate.
+    Average,
 }
 
 /// The table: a fixed box in the world frame.
@@ -48,7 +72,8 @@ pub struct TableConfig {
     pub center: [f64; 3],
     /// Full extent of the box along world x, y, z (m; all positive).
     pub size: [f64; 3],
-    /// Coulomb friction coefficient of its surfaces.
+    /// Coulomb friction coefficient of its surfaces (combined with the other surface's by
+    /// [`SceneConfig::friction_combine`]).
     pub friction: f64,
     /// Restitution (bounciness, 0–1) of its surfaces.
     pub restitution: f64,
@@ -62,7 +87,8 @@ pub struct BallConfig {
     pub radius: f64,
     /// Mass (kg; positive).
     pub mass: f64,
-    /// Coulomb friction coefficient of its surface.
+    /// Coulomb friction coefficient of its surface: with the default `friction_combine = "min"`,
+    /// the grip in the pads is `min(ball.friction, arm_friction)`.
     pub friction: f64,
     /// Restitution (bounciness, 0–1); a contact with the ball uses the lower of the two
     /// surfaces' restitutions.
@@ -84,6 +110,8 @@ impl Default for SceneConfig {
             base_rpy: [0.0, 0.0, 0.0],
             table: TableConfig::default(),
             ball: BallConfig::default(),
+            arm_friction: 1.0,
+            friction_combine: FrictionCombine::Min,
         }
     }
 }
@@ -124,6 +152,14 @@ impl SceneConfig {
         .pose()
     }
 
+    /// rapier's combine rule for [`SceneConfig::friction_combine`], given to every collider.
+    pub fn friction_rule(&self) -> rapier3d::prelude::CoefficientCombineRule {
+        match self.friction_combine {
+            FrictionCombine::Min => rapier3d::prelude::CoefficientCombineRule::Min,
+            FrictionCombine::Average => rapier3d::prelude::CoefficientCombineRule::Average,
+        }
+    }
+
     /// Height of the table's top surface in the world (m).
     pub fn table_top(&self) -> f64 {
         self.table.center[2] + self.table.size[2] / 2.0
@@ -148,6 +184,7 @@ impl SceneConfig {
             ("ball.restitution", self.ball.restitution),
             ("table.friction", self.table.friction),
             ("table.restitution", self.table.restitution),
+            ("arm_friction", self.arm_friction),
         ];
         for (name, v) in all {
             if !v.is_finite() {
@@ -196,6 +233,7 @@ impl SceneConfig {
         for (name, v) in [
             ("ball.friction", self.ball.friction),
             ("table.friction", self.table.friction),
+            ("arm_friction", self.arm_friction),
             ("ball.restitution", self.ball.restitution),
             ("table.restitution", self.table.restitution),
         ] {

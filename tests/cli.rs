@@ -168,6 +168,42 @@ fn robot_check_resolves_package_meshes() {
 }
 
 #[test]
+fn robot_check_prints_the_fk_of_a_urdf_whose_visual_meshes_are_missing_with_a_warning() {
+    let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
+    let urdf = dir.path().join("drawn.urdf");
+    std::fs::write(
+        &urdf,
+        r#"<robot name="drawn">
+  <link name="base">
+    <visual><geometry><mesh filename="package://lost_description/meshes/base.dae"/></geometry></visual>
+    <collision><geometry><box size="0.1 0.1 0.1"/></geometry></collision>
+  </link>
+  <joint name="j" type="revolute">
+    <parent link="base"/><child link="tip"/><origin xyz="0 0 0.2"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="5" velocity="1"/>
+  </joint>
+  <link name="tip"/>
+</robot>"#,
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let path = urdf.to_string_lossy().into_owned();
+    let o = glovetwin(&["robot", "check", &path, "--fk", "0.5", "--json"]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{out}\n{err}");
+    assert!(
+        err.contains("warning:") && err.contains("package://lost_description/meshes/base.dae"),
+        "{err}"
+    );
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"));
+    assert_eq!(v["warnings"].as_array().map(Vec::len), Some(1));
+    let z = v["fk"]["position"][2].as_f64().unwrap_or(f64::NAN);
+    assert!((z - 0.2).abs() < 1e-12, "tip at z {z}");
+    // What draws or simulates the robot still needs the mesh.
+    let o = glovetwin(&["demo", "--robot", &path]);
+    assert!(!o.status.success());
+}
+
+#[test]
 fn bad_input_gets_a_clear_error_and_no_panic() {
     let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
     let broken = dir.path().join("broken.urdf");

@@ -6,7 +6,7 @@
 use std::path::{Path, PathBuf};
 
 use glovetwin::robot::{
-    DEFAULT_CONFIG, DEFAULT_URDF, PackagePaths, Robot, RobotConfig, RobotError, Urdf,
+    DEFAULT_CONFIG, DEFAULT_URDF, PackagePaths, Robot, RobotConfig, RobotError, Urdf, Visuals,
 };
 
 fn fixtures() -> PathBuf {
@@ -131,6 +131,91 @@ fn meshes_resolve_relative_and_through_package_paths() {
         .packages
         .insert("meshkit".into(), fixtures().join("pkg/meshkit"));
     assert!(Urdf::from_file(&path, &named).is_ok());
+}
+
+/// `meshes.urdf` copied to `dir/urdf/` (with the `tetra.obj` it names relatively), and the
+/// `meshkit` package's cube copied to `package_dir/meshkit/meshes/`.
+fn layout(dir: &Path, package_dir: &Path) -> PathBuf {
+    let urdf_dir = dir.join("urdf");
+    let meshes = package_dir.join("meshkit/meshes");
+    for d in [&urdf_dir, &meshes] {
+        std::fs::create_dir_all(d).unwrap();
+    }
+    let copy = |from: &str, to: PathBuf| {
+        std::fs::copy(fixtures().join(from), to).unwrap_or_else(|e| panic!("{from}: {e}"));
+    };
+    copy("urdf/meshes.urdf", urdf_dir.join("robot.urdf"));
+    copy("urdf/tetra.obj", urdf_dir.join("tetra.obj"));
+    copy("pkg/meshkit/meshes/cube.stl", meshes.join("cube.stl"));
+    urdf_dir.join("robot.urdf")
+}
+
+fn cube_resolved_under(urdf: &Urdf, dir: &Path) -> bool {
+    let dir = std::path::absolute(dir).unwrap();
+    urdf.description.links.iter().any(|l| {
+        l.collision.iter().any(|c| {
+            matches!(&c.geometry, rapier3d_urdf::urdf_rs::Geometry::Mesh { filename, .. }
+                if filename.ends_with("cube.stl") && Path::new(filename).starts_with(&dir))
+        })
+    })
+}
+
+#[test]
+fn package_uris_resolve_like_the_ros_tools_do() {
+    let tmp = tempfile::tempdir().unwrap();
+    // A folder named like the package beside the URDF's folder (or anywhere above it).
+    let beside = tmp.path().join("beside");
+    let urdf = layout(&beside, &beside);
+    let found = Urdf::from_file(&urdf, &PackagePaths::default()).unwrap_or_else(|e| panic!("{e}"));
+    assert!(cube_resolved_under(&found, &beside.join("meshkit")));
+    // A ROS_PACKAGE_PATH-style root holding a workspace: src/REPO/PACKAGE, one folder down.
+    let ws = tmp.path().join("ws/src");
+    let urdf = layout(&tmp.path().join("elsewhere"), &ws.join("meshkit_ros"));
+    assert!(Urdf::from_file(&urdf, &PackagePaths::default()).is_err());
+    let roots = |r: PathBuf| PackagePaths {
+        roots: vec![r],
+        ..PackagePaths::default()
+    };
+    let found = Urdf::from_file(&urdf, &roots(ws.clone())).unwrap_or_else(|e| panic!("{e}"));
+    assert!(cube_resolved_under(&found, &ws.join("meshkit_ros/meshkit")));
+    // A root that is the package itself.
+    let found = Urdf::from_file(&urdf, &roots(ws.join("meshkit_ros/meshkit")))
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert!(cube_resolved_under(&found, &ws.join("meshkit_ros/meshkit")));
+    // The explicit entry wins over a root that also has the package.
+    let mut both = roots(beside.clone());
+    both.packages
+        .insert("meshkit".into(), ws.join("meshkit_ros/meshkit"));
+    let found = Urdf::from_file(&urdf, &both).unwrap_or_else(|e| panic!("{e}"));
+    assert!(cube_resolved_under(&found, &ws.join("meshkit_ros/meshkit")));
+}
+
+#[test]
+fn a_missing_visual_mesh_is_left_out_only_where_visuals_are_optional() {
+    let tmp = tempfile::tempdir().unwrap();
+    let urdf = layout(tmp.path(), tmp.path());
+    let text = std::fs::read_to_string(&urdf).unwrap().replacen(
+        r#"<visual><geometry><mesh filename="package://meshkit/meshes/cube.stl"/>"#,
+        r#"<visual><geometry><mesh filename="package://gone/meshes/cube.stl"/>"#,
+        1,
+    );
+    std::fs::write(&urdf, text).unwrap();
+    let strict = Urdf::from_file(&urdf, &PackagePaths::default());
+    assert!(
+        matches!(&strict, Err(RobotError::MissingMesh { filename, .. }) if filename.contains("gone")),
+        "{strict:?}"
+    );
+    let lenient = Urdf::from_file_with(&urdf, &PackagePaths::default(), Visuals::Optional)
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(lenient.warnings.len(), 1, "{:?}", lenient.warnings);
+    assert!(lenient.warnings[0].contains("package://gone/meshes/cube.stl"));
+    assert!(lenient.description.links[0].visual.is_empty());
+    // A missing collision mesh is still an error: the physics needs it.
+    let text = std::fs::read_to_string(&urdf)
+        .unwrap()
+        .replace("tetra.obj", "nothing.obj");
+    std::fs::write(&urdf, text).unwrap();
+    assert!(Urdf::from_file_with(&urdf, &PackagePaths::default(), Visuals::Optional).is_err());
 }
 
 fn expect_err(xml: &str, check: impl Fn(&RobotError) -> bool, what: &str) {

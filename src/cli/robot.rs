@@ -7,7 +7,9 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
 use serde::Serialize;
 
-use glovetwin::robot::{Chain, JointKind, PackagePaths, Pose, RobotConfig, RobotModel, Urdf};
+use glovetwin::robot::{
+    Chain, JointKind, PackagePaths, Pose, RobotConfig, RobotModel, Urdf, Visuals,
+};
 
 use super::common::{Numbers, parse_numbers};
 
@@ -63,6 +65,8 @@ struct CheckReport {
     chain_joints: Vec<String>,
     #[serde(skip_serializing_if = "Option::is_none")]
     fk: Option<FkReport>,
+    /// What was left out reading the URDF (visuals whose mesh is missing).
+    warnings: Vec<String>,
     #[serde(skip)]
     tree: Vec<String>,
 }
@@ -127,7 +131,12 @@ fn check_report(args: &CheckArgs) -> Result<CheckReport> {
         roots: args.package_paths.clone(),
     }
     .with_env();
-    let urdf = Urdf::from_file(&args.urdf, &packages)?;
+    // Kinematics needs no visual: a URDF whose visual meshes are missing still prints its tree
+    // and FK, with a warning for each visual left out.
+    let urdf = Urdf::from_file_with(&args.urdf, &packages, Visuals::Optional)?;
+    for w in &urdf.warnings {
+        eprintln!("warning: {w}");
+    }
     let model = &urdf.model;
     if let (Some(c), Some(path)) = (&config, &args.config) {
         c.validate(model, &path.display().to_string())?;
@@ -170,6 +179,7 @@ fn check_report(args: &CheckArgs) -> Result<CheckReport> {
         tool_from_leaf: config.is_none(),
         chain_joints: chain.names.clone(),
         fk,
+        warnings: urdf.warnings.clone(),
         tree,
     })
 }

@@ -16,7 +16,7 @@ pub use error::RobotError;
 pub use ik::{IkOptions, IkSolution, IkSolver, IkStatus, IkWeights};
 pub use kinematics::Chain;
 pub use model::{Joint, JointKind, JointLimits, Link, Mimic, Pose, RobotModel};
-pub use urdf::{PackagePaths, Urdf, limits};
+pub use urdf::{PackagePaths, Urdf, Visuals, limits};
 
 use std::path::{Path, PathBuf};
 

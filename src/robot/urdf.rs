@@ -14,6 +14,7 @@ use rapier3d_urdf::urdf_rs;
 
 use super::RobotError;
 use super::model::{Joint, JointKind, JointLimits, Link, Mimic, Pose, RobotModel};
+pub use meshes::Visuals;
 use meshes::resolve_meshes;
 
 pub mod limits;
@@ -53,6 +54,8 @@ pub struct Urdf {
     /// The urdf-rs description with mesh filenames rewritten to absolute paths; the physics
     /// builds its bodies from it.
     pub description: urdf_rs::Robot,
+    /// What was left out on the way (visuals whose mesh is missing, where they may be).
+    pub warnings: Vec<String>,
 }
 
 impl Urdf {
@@ -69,8 +72,18 @@ impl Urdf {
         })
     }
 
-    /// Reads and validates a URDF file; meshes resolve relative to its directory.
+    /// Reads and validates a URDF file; meshes resolve relative to its directory, and every
+    /// one must be found.
     pub fn from_file(path: &Path, packages: &PackagePaths) -> Result<Self, RobotError> {
+        Self::from_file_with(path, packages, Visuals::Required)
+    }
+
+    /// [`Urdf::from_file`], with missing visual meshes allowed or not.
+    pub fn from_file_with(
+        path: &Path,
+        packages: &PackagePaths,
+        visuals: Visuals,
+    ) -> Result<Self, RobotError> {
         let io = |source| RobotError::Io {
             path: path.to_path_buf(),
             source,
@@ -87,16 +100,33 @@ impl Urdf {
         }
         let xml = std::fs::read_to_string(path).map_err(io)?;
         let base_dir = path.parent().unwrap_or(Path::new("."));
-        Self::from_str(&xml, &path.display().to_string(), base_dir, packages)
+        Self::from_str_with(
+            &xml,
+            &path.display().to_string(),
+            base_dir,
+            packages,
+            visuals,
+        )
     }
 
     /// Parses and validates URDF text. `origin` names it in messages; relative mesh paths
-    /// resolve against `base_dir`.
+    /// resolve against `base_dir`, and every mesh must be found.
     pub fn from_str(
         xml: &str,
         origin: &str,
         base_dir: &Path,
         packages: &PackagePaths,
+    ) -> Result<Self, RobotError> {
+        Self::from_str_with(xml, origin, base_dir, packages, Visuals::Required)
+    }
+
+    /// [`Urdf::from_str`], with missing visual meshes allowed or not.
+    pub fn from_str_with(
+        xml: &str,
+        origin: &str,
+        base_dir: &Path,
+        packages: &PackagePaths,
+        visuals: Visuals,
     ) -> Result<Self, RobotError> {
         precheck_xml(xml, origin)?;
         let mut description = urdf_rs::read_from_string(xml).map_err(|e| RobotError::Urdf {
@@ -104,12 +134,13 @@ impl Urdf {
             message: e.to_string(),
         })?;
         let model = build_model(&description, origin)?;
-        resolve_meshes(&mut description, origin, base_dir, packages)?;
+        let warnings = resolve_meshes(&mut description, origin, base_dir, packages, visuals)?;
         Ok(Self {
             origin: origin.to_string(),
             source: xml.to_string(),
             model,
             description,
+            warnings,
         })
     }
 }

@@ -3,7 +3,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
 
-use glovetwin::robot::Robot;
+use std::path::Path;
+
+use glovetwin::robot::{DEFAULT_CONFIG, DEFAULT_URDF, PackagePaths, Robot, RobotConfig, Urdf};
 use glovetwin::scenario::Scenario;
 use glovetwin::session::placement::random_ball_place;
 use glovetwin::session::{SessionInput, SessionOptions, SessionReport};
@@ -21,10 +23,51 @@ fn run(options: &SessionOptions) -> SessionReport {
     run_scenario(options, scenario())
 }
 
+fn default_arm() -> Robot {
+    Robot::default_arm().unwrap_or_else(|e| panic!("default robot: {e}"))
+}
+
 fn run_scenario(options: &SessionOptions, scenario: Scenario) -> SessionReport {
-    let robot = Robot::default_arm().unwrap_or_else(|e| panic!("default robot: {e}"));
+    run_robot(default_arm(), options, scenario)
+}
+
+fn run_robot(robot: Robot, options: &SessionOptions, scenario: Scenario) -> SessionReport {
     glovetwin::session::run(robot, options, SessionInput::Scripted(scenario))
         .unwrap_or_else(|e| panic!("demo: {e}"))
+}
+
+/// assist6 with its right finger a mimic of the left (multiplier 1): one finger joint drives
+/// both, as a Panda's second finger follows its first.
+fn assist6_with_a_mimic_finger() -> Robot {
+    let right = r#"<axis xyz="0 -1 0"/>
+    <limit lower="0" upper="0.05" effort="20" velocity="0.15"/>"#;
+    assert_eq!(
+        DEFAULT_URDF.matches(right).count(),
+        1,
+        "assist6's right finger changed"
+    );
+    let urdf = DEFAULT_URDF.replace(
+        right,
+        &format!("{right}\n    <mimic joint=\"finger_left\" multiplier=\"1\" offset=\"0\"/>"),
+    );
+    let config = DEFAULT_CONFIG
+        .replace(
+            r#"finger_joints = ["finger_left", "finger_right"]"#,
+            r#"finger_joints = ["finger_left"]"#,
+        )
+        .replace("open = [0.05, 0.05]", "open = [0.05]")
+        .replace("closed = [0.0, 0.0]", "closed = [0.0]");
+    let urdf = Urdf::from_str(
+        &urdf,
+        "assist6-mimic.urdf",
+        Path::new("."),
+        &PackagePaths::default(),
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let config =
+        RobotConfig::from_toml(&config, "assist6-mimic.toml").unwrap_or_else(|e| panic!("{e}"));
+    assert!(urdf.model.joints.iter().any(|j| j.mimic.is_some()));
+    Robot::new(urdf, config, "assist6-mimic.toml").unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn assert_sane(r: &SessionReport) {
@@ -36,10 +79,20 @@ fn assert_sane(r: &SessionReport) {
 /// 24 ball places drawn over the reachable table area; 4 run per test so the harness can spread
 /// them over the cores.
 fn seeds_succeed(seeds: std::ops::Range<u64>) {
+    seeds_succeed_with(default_arm, seeds);
+}
+
+fn seeds_succeed_with(robot: fn() -> Robot, seeds: std::ops::Range<u64>) {
     for seed in seeds {
         let mut o = options();
         o.scene.ball.position = random_ball_place(&o.scene, seed);
-        let r = run(&o);
+        let r = run_robot(robot(), &o, scenario());
+        // Mimic joints keep their rule while gripping (0 for a robot without any).
+        assert!(
+            r.max_mimic_error <= 0.001,
+            "seed {seed}: a mimic joint was {:.2} mm off its rule",
+            r.max_mimic_error * 1e3
+        );
         assert_sane(&r);
         let g = &r.grasp;
         assert!(
@@ -126,6 +179,13 @@ fn grasp_succeeds_seeds_16_to_19() {
 #[test]
 fn grasp_succeeds_seeds_20_to_23() {
     seeds_succeed(20..24);
+}
+
+#[test]
+fn a_gripper_whose_second_finger_is_a_mimic_grasps_with_the_rule_kept() {
+    // The follower is held at the leader's measured position every physics step: the ball
+    // sits centred, does not slip, and is set down where it was carried.
+    seeds_succeed_with(assist6_with_a_mimic_finger, 0..12);
 }
 
 #[test]

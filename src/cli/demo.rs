@@ -214,6 +214,12 @@ fn print_report(r: &SessionReport) {
             r.max_slip * 1e3
         );
     }
+    if r.max_mimic_error > 0.0 {
+        println!(
+            "  mimic joints   up to {:.2} mm (or mrad) off their rule while gripping",
+            r.max_mimic_error * 1e3
+        );
+    }
     println!(
         "  IK             {} of {} ticks unreachable, closest-pose error up to {:.1} mm; tracking error up to {:.1} mm",
         r.ik_unreachable_ticks,

@@ -470,6 +470,9 @@ impl<'a> Session<'a> {
                 ball: self.world.world_from_ball().translation.vector.into(),
             });
             ticks.max_penetration = ticks.max_penetration.max(self.world.finger_penetration());
+            if gripper_closed && !contacts.is_empty() && contacts.iter().all(|&c| c) {
+                ticks.max_mimic_error = ticks.max_mimic_error.max(self.world.mimic_error());
+            }
             if !self.world.is_sane() {
                 ticks.sane = false;
                 return false;
@@ -530,6 +533,7 @@ impl<'a> Session<'a> {
             max_slip: ticks.slip.max_slip,
             max_penetration: ticks.max_penetration,
             grip_force: ticks.grip.mean(),
+            max_mimic_error: ticks.max_mimic_error,
             world_sane: ticks.sane,
             final_arm_q: final_state.arm_q,
             glove: from_input.glove,
@@ -550,6 +554,7 @@ struct Ticks {
     slip: SlipMeter,
     grip: GripMeter,
     max_penetration: f64,
+    max_mimic_error: f64,
     sane: bool,
     joint_names: Vec<String>,
     /// Live: line arrival → motor targets (µs), and how late ticks started (µs).
@@ -566,6 +571,7 @@ impl Ticks {
             slip: SlipMeter::default(),
             grip: GripMeter::default(),
             max_penetration: 0.0,
+            max_mimic_error: 0.0,
             sane: true,
             joint_names,
             latency_us: Vec::new(),

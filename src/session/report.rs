@@ -54,6 +54,9 @@ pub struct SessionReport {
     /// and every finger touched it (N); none if that never happened. What the grasp's friction
     /// works with: it holds a ball of mass m while `fingers · μ · grip_force ≥ m · g`.
     pub grip_force: Option<f64>,
+    /// Largest distance of a mimic joint from `multiplier · leader + offset` while the gripper
+    /// was closed on the ball (m or rad; 0 for a robot without mimic joints).
+    pub max_mimic_error: f64,
     /// Every body stayed finite, bounded and slower than the explosion limits.
     pub world_sane: bool,
     /// Arm joints at the end (config order).

@@ -24,7 +24,20 @@ struct Drive {
     stiffness: f32,
     damping: f32,
     max_force: f32,
+    /// For a mimic joint: the leader's drive, multiplier and offset.
+    mimic: Option<(usize, f64, f64)>,
 }
+
+/// Gains of a mimic joint's motor (acceleration-based, like the others), whose target is
+/// `multiplier · leader + offset` of the leader's measured position every physics step. It
+/// must hold against the leader's whole grip: the finger gains (1e4) let a follower sit 33 mm
+/// off under 20 N. 1e6, critically damped, holds it within a fraction of a millimetre.
+const MIMIC_STIFFNESS: f32 = 1.0e6;
+const MIMIC_DAMPING: f32 = 2.0e3;
+/// A mimic joint is a linkage: it carries whatever the leader's grip puts through it, so its
+/// motor may press with this many times its URDF effort. (At 1×, a follower the arm's motion
+/// pushed against the ball yielded 1.01 mm.)
+const MIMIC_FORCE_FACTOR: f64 = 10.0;
 
 /// Handles of the arm's bodies and motors inside a rapier world.
 #[derive(Clone, Debug)]
@@ -280,11 +293,69 @@ impl PhysicalArm {
             .collect()
     }
 
+    /// Holds every mimic joint at `multiplier · leader + offset` of where its leader is now:
+    /// called before each physics step. (Driven to the leader's *target* instead, a Panda-like
+    /// second finger sat at 0.030 m while its leader, stopped by the ball, was at 0.040.)
+    ///
+    /// The target is where the leader will be at the end of the step (`q + q̇·dt`), and the
+    /// follower's velocity target the leader's scaled: against the leader's position at the
+    /// start of the step, a finger closing onto the ball lagged 1.06 mm behind its rule, at
+    /// any stiffness (1e6 to 1e7).
+    pub fn couple_mimics(&self, world: &mut PhysicsWorld, dt: f64) {
+        for drive in &self.drives {
+            let Some((leader, multiplier, offset)) = drive.mimic else {
+                continue;
+            };
+            let Some((q, qd)) = coordinate_and_rate(world, &self.drives[leader]) else {
+                continue;
+            };
+            if let Some((mb, link_id)) = world.multibody_joints.get_mut(drive.handle)
+                && let Some(link) = mb.link_mut(link_id)
+            {
+                link.joint.data.set_motor(
+                    drive.axis,
+                    (multiplier * (q + qd * dt) + offset) as f32,
+                    (multiplier * qd) as f32,
+                    drive.stiffness,
+                    drive.damping,
+                );
+            }
+        }
+    }
+
+    /// The largest distance of a mimic joint from `multiplier · leader + offset` (m or rad;
+    /// 0 without mimic joints).
+    pub fn mimic_error(&self, world: &PhysicsWorld) -> f64 {
+        self.drives
+            .iter()
+            .filter_map(|drive| {
+                let (leader, multiplier, offset) = drive.mimic?;
+                let q = coordinate(world, drive)?;
+                let q_leader = coordinate(world, &self.drives[leader])?;
+                Some((q - (multiplier * q_leader + offset)).abs())
+            })
+            .fold(0.0, f64::max)
+    }
+
     /// Finger joint positions (config order).
     pub fn finger_positions(&self, world: &PhysicsWorld) -> Vec<f64> {
         let q = self.dof_values(world);
         self.finger_dofs.iter().map(|&d| q[d]).collect()
     }
+}
+
+/// Where a drive's joint is now.
+fn coordinate(world: &PhysicsWorld, drive: &Drive) -> Option<f64> {
+    coordinate_and_rate(world, drive).map(|(q, _)| q)
+}
+
+/// Where a drive's joint is now, and how fast it moves.
+fn coordinate_and_rate(world: &PhysicsWorld, drive: &Drive) -> Option<(f64, f64)> {
+    let (mb, link_id) = world.multibody_joints.get(drive.handle)?;
+    let link = mb.link(link_id)?;
+    let q = link.joint.coords()[coord_index(drive.axis)] as f64;
+    let qd = mb.joint_velocity(link).get(0).copied().unwrap_or(0.0) as f64;
+    Some((q, qd))
 }
 
 /// The generalized coordinate of a one-dof joint along `axis`.
@@ -386,14 +457,27 @@ fn drives(
         if let Some(dof) = joint.dof {
             dof_drive[dof] = Some(drives.len());
         }
+        let (stiffness, damping, effort) = if joint.mimic.is_some() {
+            (MIMIC_STIFFNESS, MIMIC_DAMPING, effort * MIMIC_FORCE_FACTOR)
+        } else {
+            (stiffness as f32, damping as f32, effort)
+        };
         drives.push(Drive {
             model_joint: j,
             handle,
             axis,
-            stiffness: stiffness as f32,
-            damping: damping as f32,
+            stiffness,
+            damping,
             max_force: effort as f32,
+            mimic: None,
         });
+    }
+    // Each mimic's leader drive, now that every drive exists.
+    for k in 0..drives.len() {
+        if let Some(m) = model.joints[drives[k].model_joint].mimic {
+            let leader = drives.iter().position(|d| d.model_joint == m.leader);
+            drives[k].mimic = leader.map(|l| (l, m.multiplier, m.offset));
+        }
     }
     Ok((drives, dof_drive))
 }

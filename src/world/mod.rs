@@ -209,6 +209,8 @@ impl World {
 
     /// Advances the physics by one step of [`World::dt`] and session time with it.
     pub fn step(&mut self) {
+        let dt = self.dt();
+        self.arm.couple_mimics(&mut self.physics, dt);
         self.physics.step();
         self.steps += 1;
     }
@@ -232,6 +234,12 @@ impl World {
                     .sum()
             })
             .collect()
+    }
+
+    /// How far the arm's mimic joints are from their rule (m or rad; see
+    /// [`PhysicalArm::mimic_error`]).
+    pub fn mimic_error(&self) -> f64 {
+        self.arm.mimic_error(&self.physics)
     }
 
     /// Deepest overlap (m, ≥ 0) between any finger collider and the ball in the last step.

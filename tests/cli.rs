@@ -2,7 +2,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 /// Sessions record by default: keep the tests' recordings out of the repository.
@@ -428,6 +428,61 @@ fn demo_reports_the_glove_tracking() {
     );
     let o = glovetwin(&["demo", "--profile", "nope"]);
     assert_eq!(o.status.code(), Some(2));
+}
+
+/// assist6 with two visual meshes on its base, one `package://` (the package beside the
+/// robot's folder), one relative, written under `dir`; returns the URDF and config paths.
+fn mesh_robot(dir: &Path) -> (PathBuf, PathBuf) {
+    let robot_dir = dir.join("assist6_meshes");
+    let package = dir.join("meshkit/meshes");
+    for d in [robot_dir.join("parts"), package.clone()] {
+        std::fs::create_dir_all(d).unwrap_or_else(|e| panic!("{e}"));
+    }
+    let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures");
+    let copy = |from: &str, to: PathBuf| {
+        std::fs::copy(fixtures.join(from), to).unwrap_or_else(|e| panic!("{from}: {e}"));
+    };
+    copy("pkg/meshkit/meshes/cube.stl", package.join("cube.stl"));
+    copy("urdf/tetra.obj", robot_dir.join("parts/tetra.obj"));
+    let base_visual = r#"      <material name="carbon"/>
+    </visual>"#;
+    let meshes = r#"
+    <visual><geometry><mesh filename="package://meshkit/meshes/cube.stl" scale="0.1 0.1 0.1"/></geometry></visual>
+    <visual><origin xyz="0 0 0.1"/><geometry><mesh filename="parts/tetra.obj" scale="0.05 0.05 0.05"/></geometry></visual>"#;
+    let urdf =
+        glovetwin::robot::DEFAULT_URDF.replacen(base_visual, &format!("{base_visual}{meshes}"), 1);
+    assert_ne!(urdf, glovetwin::robot::DEFAULT_URDF);
+    let urdf_path = robot_dir.join("assist6_meshes.urdf");
+    std::fs::write(&urdf_path, urdf).unwrap_or_else(|e| panic!("{e}"));
+    let config = glovetwin::robot::DEFAULT_CONFIG.replace("assist6.urdf", "assist6_meshes.urdf");
+    let config_path = robot_dir.join("assist6_meshes.toml");
+    std::fs::write(&config_path, config).unwrap_or_else(|e| panic!("{e}"));
+    (urdf_path, config_path)
+}
+
+#[test]
+fn a_mesh_robots_recording_replays_from_its_own_copies_once_the_meshes_are_gone() {
+    let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
+    let (urdf, config) = mesh_robot(dir.path());
+    let rec = dir.path().join("mesh.mcap").to_string_lossy().into_owned();
+    let (u, c) = (urdf.to_string_lossy(), config.to_string_lossy());
+    let o = glovetwin(&[
+        "demo", "--direct", "--robot", &u, "--config", &c, "--record", &rec,
+    ]);
+    assert!(o.status.success(), "{:?}", text(&o));
+    let (out, _) = text(&glovetwin(&["info", &rec]));
+    assert!(out.contains("meshes     original files"), "{out}");
+    // The robot's folder and its package are gone, as on another machine.
+    std::fs::remove_dir_all(dir.path().join("assist6_meshes")).unwrap_or_else(|e| panic!("{e}"));
+    std::fs::remove_dir_all(dir.path().join("meshkit")).unwrap_or_else(|e| panic!("{e}"));
+    let (out, _) = text(&glovetwin(&["info", &rec]));
+    assert!(out.contains("meshes     attachments"), "{out}");
+    let o = glovetwin(&["replay", &rec, "--resim"]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{out}{err}");
+    assert!(out.contains("identical"), "{out}");
+    let o = glovetwin(&["eval", &rec]);
+    assert!(o.status.success(), "{:?}", text(&o));
 }
 
 #[test]

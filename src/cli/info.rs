@@ -9,6 +9,7 @@ use clap::Args;
 use serde::Serialize;
 
 use glovetwin::record::{self, TopicInfo};
+use glovetwin::session::attached::MeshSource;
 use glovetwin::session::replay::{self, RecordingSummary};
 
 /// `glovetwin info` options.
@@ -28,6 +29,9 @@ struct Info<'a> {
     /// Per topic: schema, schema and message encodings, count, first and last log time (ns).
     topic_list: &'a BTreeMap<String, TopicInfo>,
     attachments: Vec<&'a str>,
+    /// Where a replay takes the robot's meshes from: `original files`, `attachments` (the
+    /// originals are gone), or why the robot does not load.
+    meshes: String,
     /// What was left out as damaged: byte offset and length, record kind, chunk time span.
     damage: &'a [record::bounds::Damage],
 }
@@ -40,6 +44,14 @@ pub fn run(args: InfoArgs) -> Result<()> {
         summary: replay::summarise(&rec)?,
         topic_list: &rec.topics,
         attachments: rec.attachments.iter().map(|a| a.0.as_str()).collect(),
+        meshes: match replay::recorded_mesh_source(&rec) {
+            Ok(MeshSource::OriginalFiles) => "original files".into(),
+            Ok(MeshSource::Attachments) => {
+                "attachments (the original files are gone: replays use the recording's copies)"
+                    .into()
+            }
+            Err(e) => format!("the robot does not load: {e}"),
+        },
         damage: &rec.damage,
     };
     if args.json {
@@ -72,5 +84,6 @@ pub fn run(args: InfoArgs) -> Result<()> {
         );
     }
     println!("  attachments {}", info.attachments.join(", "));
+    println!("  meshes     {}", info.meshes);
     Ok(())
 }

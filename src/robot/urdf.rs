@@ -56,6 +56,9 @@ pub struct Urdf {
     pub description: urdf_rs::Robot,
     /// What was left out on the way (visuals whose mesh is missing, where they may be).
     pub warnings: Vec<String>,
+    /// The folder the mesh paths point into when the meshes were extracted from a recording:
+    /// kept alive as long as this URDF, since the physics and the renderer read them by path.
+    pub extracted_meshes: Option<std::sync::Arc<tempfile::TempDir>>,
 }
 
 impl Urdf {
@@ -141,6 +144,7 @@ impl Urdf {
             model,
             description,
             warnings,
+            extracted_meshes: None,
         })
     }
 }

@@ -16,6 +16,7 @@
 //!   [`stats`].
 
 pub mod accuracy;
+pub mod attached;
 pub mod description;
 pub mod eval;
 pub mod frames;

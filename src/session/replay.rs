@@ -11,6 +11,7 @@ use crate::record::{self, JointStateMsg, RecordError, Recording, SensorCalibrati
 use crate::robot::{PackagePaths, Robot, Urdf};
 use crate::world::{GraspEvent, GraspEventKind};
 
+use super::attached::{self, MeshSource};
 use super::description::{
     DescriptionError, InputDescription, RobotDescription, SessionDescription,
 };
@@ -169,10 +170,18 @@ impl ResimOutcome {
 
 /// The robot of a recording: its attached URDF with the recorded config.
 pub fn recorded_robot(rec: &Recording) -> Result<Robot, ReplayError> {
-    robot_of(rec, &description(rec)?.robot)
+    Ok(robot_of(rec, &description(rec)?.robot)?.0)
 }
 
-fn robot_of(rec: &Recording, robot: &RobotDescription) -> Result<Robot, ReplayError> {
+/// Where the robot's meshes come from when this recording is replayed: the original files, or
+/// the recording's own copies where those are gone.
+pub fn recorded_mesh_source(rec: &Recording) -> Result<MeshSource, ReplayError> {
+    Ok(robot_of(rec, &description(rec)?.robot)?.1)
+}
+
+/// The recorded robot, its meshes from the original files where they all still are, else from
+/// the recording's attachments.
+fn robot_of(rec: &Recording, robot: &RobotDescription) -> Result<(Robot, MeshSource), ReplayError> {
     let urdf_text = rec
         .attachments
         .iter()
@@ -192,17 +201,31 @@ fn robot_of(rec: &Recording, robot: &RobotDescription) -> Result<Robot, ReplayEr
         roots: Vec::new(),
     }
     .with_env();
-    let urdf = Urdf::from_str(
-        &urdf_text,
-        &format!("{} (robot.urdf attached to {})", origin, rec.path),
-        base_dir,
-        &packages,
-    )?;
-    Ok(Robot::new(
+    let label = format!("{} (robot.urdf attached to {})", origin, rec.path);
+    let (urdf, source) = match Urdf::from_str(&urdf_text, &label, base_dir, &packages) {
+        Ok(urdf) => (urdf, MeshSource::OriginalFiles),
+        Err(missing @ crate::robot::RobotError::MissingMesh { .. }) => {
+            let extracted = attached::extract(&urdf_text, &rec.attachments).map_err(|e| {
+                ReplayError::Recording {
+                    path: rec.path.clone(),
+                    message: format!("cannot extract the attached meshes: {e}"),
+                }
+            })?;
+            let Some(x) = extracted else {
+                return Err(missing.into());
+            };
+            let mut urdf = Urdf::from_str(&urdf_text, &label, &x.base_dir, &x.packages)?;
+            urdf.extracted_meshes = Some(x.dir);
+            (urdf, MeshSource::Attachments)
+        }
+        Err(e) => return Err(e.into()),
+    };
+    let robot = Robot::new(
         urdf,
         robot.config.clone(),
         "robot config (recording metadata)",
-    )?)
+    )?;
+    Ok((robot, source))
 }
 
 /// The scene config of a recording.
@@ -241,7 +264,7 @@ pub fn rebuild(
                 source,
             })?
     };
-    let robot = robot_of(rec, &d.robot)?;
+    let (robot, _) = robot_of(rec, &d.robot)?;
     let options = SessionOptions {
         kind: d.session.clone(),
         scene: d.scene.clone(),

@@ -143,7 +143,13 @@ mod tests {
             safe_relative("/home/u/pkg/meshes/a.stl"),
             Some(PathBuf::from("home/u/pkg/meshes/a.stl"))
         );
-        for bad in ["/home/../../etc/passwd", "../x.stl", "/a/b/../../../c", "", "/"] {
+        for bad in [
+            "/home/../../etc/passwd",
+            "../x.stl",
+            "/a/b/../../../c",
+            "",
+            "/",
+        ] {
             assert_eq!(safe_relative(bad), None, "{bad}");
         }
     }

@@ -181,6 +181,64 @@ fn grasp_succeeds_seeds_20_to_23() {
     seeds_succeed(20..24);
 }
 
+/// assist6 without its fingers and tool point (a bare arm whose flange is `gripper_link`), and
+/// a config for it, written to a temporary folder; `gripper` is the config's `[gripper]` table.
+fn bare_assist6(gripper: &str, tool: &str) -> (tempfile::TempDir, Robot) {
+    let cut = DEFAULT_URDF
+        .find(r#"  <joint name="finger_left""#)
+        .expect("assist6's fingers");
+    let urdf = format!("{}</robot>\n", &DEFAULT_URDF[..cut]);
+    let config = format!(
+        r#"urdf = "bare.urdf"
+base_link = "base_link"
+arm_joints = ["shoulder_pan", "shoulder_lift", "elbow", "wrist_roll_1", "wrist_pitch", "wrist_roll_2"]
+home = [0.0, 0.3, 1.9, 0.0, 0.94, 0.0]
+{tool}
+{gripper}
+"#
+    );
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("bare.urdf"), urdf).unwrap();
+    std::fs::write(dir.path().join("bare.toml"), config).unwrap();
+    let robot = Robot::load(None, Some(&dir.path().join("bare.toml")), &[])
+        .unwrap_or_else(|e| panic!("{e}"));
+    (dir, robot)
+}
+
+#[test]
+fn a_bare_arm_with_the_add_on_gripper_mounted_grasps() {
+    for seed in 0..4 {
+        let (_dir, robot) = bare_assist6("[gripper]\nmount = \"gripper_link\"\nstroke = 0.05", "");
+        assert_eq!(robot.config.tool_link, "glovetwin_tcp");
+        assert_eq!(robot.config.finger_joints.len(), 2);
+        let mut o = options();
+        o.scene.ball.position = random_ball_place(&o.scene, seed);
+        let r = run_robot(robot, &o, scenario());
+        assert!(!r.reach_only);
+        assert!(
+            r.grasp.success && r.grasp.drops == 0 && r.max_slip < 0.002,
+            "seed {seed}: {:?}, slip {:.2} mm",
+            r.grasp.events,
+            r.max_slip * 1e3
+        );
+    }
+}
+
+#[test]
+fn an_arm_without_a_gripper_runs_reach_only_and_says_so() {
+    let (_dir, robot) = bare_assist6(
+        "",
+        "tool_link = \"gripper_link\"\ntool_offset = { xyz = [0, 0, 0.085] }",
+    );
+    assert!(!robot.config.has_gripper());
+    let r = run_robot(robot, &options(), scenario());
+    assert!(r.reach_only && r.world_sane);
+    assert!(!r.grasp.success);
+    assert_eq!(r.ik_unreachable_ticks, 0, "the reach itself is reachable");
+    // The tool went down to the ball: the scenario's reach was followed.
+    assert!(r.max_tracking_error < 0.02, "{:.3} m", r.max_tracking_error);
+}
+
 #[test]
 fn a_gripper_whose_second_finger_is_a_mimic_grasps_with_the_rule_kept() {
     // The follower is held at the leader's measured position every physics step: the ball

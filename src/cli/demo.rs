@@ -90,7 +90,8 @@ pub struct DemoArgs {
     overwrite: common::Overwrite,
 }
 
-/// Runs the demo; exit 0 on a successful grasp in a sane world, 1 otherwise.
+/// Runs the demo; exit 0 on a successful grasp (or a reach-only session of a robot without a
+/// gripper) in a sane world, 1 otherwise.
 pub fn run(args: DemoArgs) -> Result<ExitCode> {
     // Outputs first: an existing file is not replaced without --force, and nothing runs.
     args.overwrite.check(
@@ -163,11 +164,13 @@ pub fn run(args: DemoArgs) -> Result<ExitCode> {
         let r = frames::render_recording(&rec, &args.render.options(into))?;
         print_frames(&r);
     }
-    Ok(if report.grasp.success && report.world_sane {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::FAILURE
-    })
+    Ok(
+        if (report.grasp.success || report.reach_only) && report.world_sane {
+            ExitCode::SUCCESS
+        } else {
+            ExitCode::FAILURE
+        },
+    )
 }
 
 /// The calibration the demo's glove applies: `--calibration`, none with `--uncalibrated`, else
@@ -204,7 +207,11 @@ fn print_report(r: &SessionReport) {
             e.lift
         );
     }
-    println!("  grasp success  {}", if g.success { "yes" } else { "NO" });
+    if r.reach_only {
+        println!("  grasp          none: reach-only (the robot has no gripper)");
+    } else {
+        println!("  grasp success  {}", if g.success { "yes" } else { "NO" });
+    }
     println!("  lift height    {:.3} m (max, while grasped)", g.max_lift);
     println!("  hold time      {:.2} s (longest)", g.max_hold);
     println!("  drops          {}", g.drops);

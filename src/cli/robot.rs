@@ -8,7 +8,7 @@ use clap::{Args, Subcommand};
 use serde::Serialize;
 
 use glovetwin::robot::{
-    Chain, JointKind, PackagePaths, Pose, RobotConfig, RobotModel, Urdf, Visuals,
+    Chain, JointKind, PackagePaths, Pose, RobotConfig, RobotModel, Visuals, read_urdf,
 };
 
 use super::common::{Numbers, parse_numbers};
@@ -133,7 +133,11 @@ fn check_report(args: &CheckArgs) -> Result<CheckReport> {
     .with_env();
     // Kinematics needs no visual: a URDF whose visual meshes are missing still prints its tree
     // and FK, with a warning for each visual left out.
-    let urdf = Urdf::from_file_with(&args.urdf, &packages, Visuals::Optional)?;
+    let gripper = config
+        .as_ref()
+        .map(|c| c.gripper.clone())
+        .unwrap_or_default();
+    let urdf = read_urdf(&args.urdf, &packages, Visuals::Optional, &gripper)?;
     for w in &urdf.warnings {
         eprintln!("warning: {w}");
     }

@@ -21,6 +21,9 @@ pub struct RobotConfig {
     /// The link the arm's chain starts from; tool poses and IK targets are in its frame.
     pub base_link: String,
     /// The link the arm's chain ends at (before `tool_offset`); must lie below `base_link`.
+    /// With a mounted gripper ([`GripperConfig::mount`]) it defaults to the gripper's tool
+    /// centre point.
+    #[serde(default)]
     pub tool_link: String,
     /// Tool centre point relative to `tool_link` (default: identity).
     #[serde(default)]
@@ -30,10 +33,13 @@ pub struct RobotConfig {
     pub arm_joints: Vec<String>,
     /// The gripper's joints (movable, none of them an arm joint; a mimic follower need not be
     /// listed, it follows its leader), in the order `gripper.open` and `gripper.closed` use.
+    /// Empty, with no gripper mounted: the arm has no gripper and sessions run reach-only.
+    #[serde(default)]
     pub finger_joints: Vec<String>,
     /// Home pose, in `arm_joints` order.
     pub home: Vec<f64>,
-    /// Finger joint values for the open and closed gripper commands.
+    /// Finger joint values for the open and closed gripper commands, or the gripper to mount.
+    #[serde(default)]
     pub gripper: GripperConfig,
     /// Position-motor gains for the physics; defaults when the `[motors]` table is absent.
     #[serde(default)]
@@ -66,14 +72,31 @@ impl OriginConfig {
     }
 }
 
-/// Finger joint values for the two gripper commands; each within the URDF limits.
-#[derive(Clone, Debug, Deserialize, Serialize)]
+/// Finger joint values for the two gripper commands; each within the URDF limits. Or, for an
+/// arm without a gripper, the project's own parallel gripper to mount on one of its links
+/// (see [`super::add_on`]): `finger_joints`, `open`, `closed` and `tool_link` then default to
+/// the mounted gripper's.
+#[derive(Clone, Debug, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct GripperConfig {
     /// Finger joint values when open, in `finger_joints` order.
+    #[serde(default)]
     pub open: Vec<f64>,
     /// Finger joint values when closed (on nothing), in `finger_joints` order.
+    #[serde(default)]
     pub closed: Vec<f64>,
+    /// Mount the project's parallel gripper on this link (an arm's flange).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mount: Option<String>,
+    /// Where on the mount link the gripper's palm sits (default: its origin, the palm along z).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mount_origin: Option<OriginConfig>,
+    /// Travel of each finger of the mounted gripper (m; default 0.04, an 8 cm opening).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stroke: Option<f64>,
+    /// Each finger's effort limit on the mounted gripper (N; default 20).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grip_force: Option<f64>,
 }
 
 /// Position-motor gains. Acceleration-based motors make the gains independent of link mass,
@@ -128,10 +151,38 @@ impl RobotConfig {
     /// Parses config TOML; `origin` names it in errors. Paths stay as written and nothing is
     /// checked against a URDF yet (see [`Self::validate`]).
     pub fn from_toml(text: &str, origin: &str) -> Result<Self, RobotError> {
-        toml::from_str(text).map_err(|e| RobotError::Config {
+        let mut config: Self = toml::from_str(text).map_err(|e| RobotError::Config {
             origin: origin.to_string(),
             message: e.to_string(),
-        })
+        })?;
+        config.fill_from_mounted_gripper();
+        Ok(config)
+    }
+
+    /// With a gripper mounted, what the config leaves out comes from it: its finger joints,
+    /// open at the stroke and closed at 0, and its tool centre point as the tool link.
+    fn fill_from_mounted_gripper(&mut self) {
+        if self.gripper.mount.is_none() {
+            return;
+        }
+        let stroke = self.gripper.stroke.unwrap_or(super::add_on::DEFAULT_STROKE);
+        if self.finger_joints.is_empty() {
+            self.finger_joints = super::add_on::FINGERS.map(String::from).to_vec();
+        }
+        if self.gripper.open.is_empty() {
+            self.gripper.open = vec![stroke; self.finger_joints.len()];
+        }
+        if self.gripper.closed.is_empty() {
+            self.gripper.closed = vec![0.0; self.finger_joints.len()];
+        }
+        if self.tool_link.is_empty() {
+            self.tool_link = super::add_on::TCP.to_string();
+        }
+    }
+
+    /// Whether the arm has a gripper: false runs sessions reach-only.
+    pub fn has_gripper(&self) -> bool {
+        !self.finger_joints.is_empty()
     }
 
     /// Reads a config file and resolves its `urdf` and `packages` paths against the file's
@@ -271,10 +322,28 @@ impl RobotConfig {
         model: &RobotModel,
         err: &impl Fn(String) -> RobotError,
     ) -> Result<(), RobotError> {
+        if let Some(stroke) = self.gripper.stroke
+            && !(stroke.is_finite() && stroke > 0.0 && stroke <= 0.2)
+        {
+            return Err(err(format!(
+                "gripper.stroke {stroke} must be within (0, 0.2] m"
+            )));
+        }
+        if let Some(force) = self.gripper.grip_force
+            && !(force.is_finite() && force > 0.0)
+        {
+            return Err(err(format!("gripper.grip_force {force} must be positive")));
+        }
         if self.finger_joints.is_empty() {
-            return Err(err(
-                "finger_joints is empty: a gripper needs at least one finger joint".into(),
-            ));
+            // No gripper: reach-only, and nothing to open or close.
+            if !self.gripper.open.is_empty() || !self.gripper.closed.is_empty() {
+                return Err(err(
+                    "gripper.open and gripper.closed are given but finger_joints is empty \
+                     (no finger joints: the arm runs reach-only, with neither)"
+                        .into(),
+                ));
+            }
+            return Ok(());
         }
         for (what, values) in [
             ("gripper.open", &self.gripper.open),

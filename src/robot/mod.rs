@@ -10,6 +10,7 @@ mod kinematics;
 mod model;
 mod urdf;
 
+pub mod add_on;
 pub use config::{GripperConfig, MotorConfig, OriginConfig, RobotConfig};
 pub use controller::{ArmController, ControlOutput, GripperCommand};
 pub use error::RobotError;
@@ -83,7 +84,7 @@ impl Robot {
             roots: extra_packages.to_vec(),
         }
         .with_env();
-        let urdf = Urdf::from_file(&urdf_path, &packages)?;
+        let urdf = read_urdf(&urdf_path, &packages, Visuals::Required, &config.gripper)?;
         Self::new(urdf, config, &config_path.display().to_string())
     }
 
@@ -121,4 +122,21 @@ impl Robot {
         };
         self.model().dof_names().into_iter().map(value).collect()
     }
+}
+
+/// Reads a URDF file, with the project's gripper mounted into it where `gripper` says so
+/// ([`add_on`]).
+pub fn read_urdf(
+    path: &Path,
+    packages: &PackagePaths,
+    visuals: Visuals,
+    gripper: &GripperConfig,
+) -> Result<Urdf, RobotError> {
+    if gripper.mount.is_none() {
+        return Urdf::from_file_with(path, packages, visuals);
+    }
+    let origin = path.display().to_string();
+    let text = add_on::splice(&Urdf::read_text(path)?, gripper, &origin)?;
+    let base_dir = path.parent().unwrap_or(Path::new("."));
+    Urdf::from_str_with(&text, &origin, base_dir, packages, visuals)
 }

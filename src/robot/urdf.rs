@@ -87,6 +87,19 @@ impl Urdf {
         packages: &PackagePaths,
         visuals: Visuals,
     ) -> Result<Self, RobotError> {
+        let xml = Self::read_text(path)?;
+        let base_dir = path.parent().unwrap_or(Path::new("."));
+        Self::from_str_with(
+            &xml,
+            &path.display().to_string(),
+            base_dir,
+            packages,
+            visuals,
+        )
+    }
+
+    /// A URDF file's text, held to [`limits::MAX_URDF_BYTES`].
+    pub fn read_text(path: &Path) -> Result<String, RobotError> {
         let io = |source| RobotError::Io {
             path: path.to_path_buf(),
             source,
@@ -101,15 +114,7 @@ impl Urdf {
                 ),
             });
         }
-        let xml = std::fs::read_to_string(path).map_err(io)?;
-        let base_dir = path.parent().unwrap_or(Path::new("."));
-        Self::from_str_with(
-            &xml,
-            &path.display().to_string(),
-            base_dir,
-            packages,
-            visuals,
-        )
+        std::fs::read_to_string(path).map_err(io)
     }
 
     /// Parses and validates URDF text. `origin` names it in messages; relative mesh paths

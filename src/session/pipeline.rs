@@ -534,6 +534,7 @@ impl<'a> Session<'a> {
             max_penetration: ticks.max_penetration,
             grip_force: ticks.grip.mean(),
             max_mimic_error: ticks.max_mimic_error,
+            reach_only: !self.world.robot().config.has_gripper(),
             world_sane: ticks.sane,
             final_arm_q: final_state.arm_q,
             glove: from_input.glove,

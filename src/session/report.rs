@@ -57,6 +57,9 @@ pub struct SessionReport {
     /// Largest distance of a mimic joint from `multiplier · leader + offset` while the gripper
     /// was closed on the ball (m or rad; 0 for a robot without mimic joints).
     pub max_mimic_error: f64,
+    /// The robot has no gripper: the session reached for the ball without grasping (no grasp
+    /// is expected, and none counts as a failure).
+    pub reach_only: bool,
     /// Every body stayed finite, bounded and slower than the explosion limits.
     pub world_sane: bool,
     /// Arm joints at the end (config order).

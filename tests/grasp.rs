@@ -239,6 +239,27 @@ fn an_arm_without_a_gripper_runs_reach_only_and_says_so() {
     assert!(r.max_tracking_error < 0.02, "{:.3} m", r.max_tracking_error);
 }
 
+/// assist6 with no tool link in its config: the tool point comes from the pads.
+fn assist6_tool_from_the_fingers() -> Robot {
+    let config = DEFAULT_CONFIG.replace("tool_link = \"tcp\"\n", "");
+    let urdf = Urdf::from_str(
+        DEFAULT_URDF,
+        "assist6.urdf",
+        Path::new("."),
+        &PackagePaths::default(),
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let config = RobotConfig::from_toml(&config, "no-tool.toml").unwrap_or_else(|e| panic!("{e}"));
+    let robot = Robot::new(urdf, config, "no-tool.toml").unwrap_or_else(|e| panic!("{e}"));
+    assert!(robot.derived_tool.is_some());
+    robot
+}
+
+#[test]
+fn a_tool_point_found_from_the_fingers_grasps() {
+    seeds_succeed_with(assist6_tool_from_the_fingers, 0..4);
+}
+
 #[test]
 fn a_gripper_whose_second_finger_is_a_mimic_grasps_with_the_rule_kept() {
     // The follower is held at the leader's measured position every physics step: the ball

@@ -218,6 +218,73 @@ fn a_missing_visual_mesh_is_left_out_only_where_visuals_are_optional() {
     assert!(Urdf::from_file_with(&urdf, &PackagePaths::default(), Visuals::Optional).is_err());
 }
 
+#[test]
+fn without_a_tool_link_the_tool_point_is_the_pads_mid_point() {
+    // assist6's pads: 12 mm boxes centred 35 mm above their fingers' joints, which sit 40 mm
+    // above gripper_link: closed, the mid-point is 75 mm out of the palm.
+    let config = DEFAULT_CONFIG.replace("tool_link = \"tcp\"\n", "");
+    assert_ne!(config, DEFAULT_CONFIG);
+    let config = RobotConfig::from_toml(&config, "no-tool.toml").unwrap();
+    let urdf = Urdf::from_str(
+        DEFAULT_URDF,
+        "assist6.urdf",
+        Path::new("."),
+        &PackagePaths::default(),
+    )
+    .unwrap();
+    let robot = Robot::new(urdf, config, "no-tool.toml").unwrap_or_else(|e| panic!("{e}"));
+    let derived = robot
+        .derived_tool
+        .as_ref()
+        .expect("derived from the fingers");
+    assert_eq!(derived.link, "gripper_link");
+    let [x, y, z] = derived.offset;
+    assert!(
+        x.abs() < 1e-12 && y.abs() < 1e-12 && (z - 0.075).abs() < 1e-12,
+        "{:?}",
+        derived.offset
+    );
+    assert_eq!(robot.config.tool_link, "gripper_link");
+    // A mesh pad counts by its bounding box's centre, not its file's origin.
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(
+        tmp.path().join("pad.stl"),
+        "solid pad\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0.05\n   vertex 0.01 0 0.07\n   vertex 0 0.01 0.06\n  endloop\n endfacet\nendsolid pad\n",
+    )
+    .unwrap();
+    // The right pad is the left turned half a turn about z: its box centre mirrors.
+    let finger = |name: &str, side: &str, yaw: f64| {
+        format!(
+            r#"<joint name="{name}" type="prismatic"><parent link="palm"/><child link="{name}_link"/>
+  <origin xyz="0 0 0.1"/><axis xyz="0 {side}1 0"/><limit lower="0" upper="0.04" effort="10" velocity="0.1"/></joint>
+<link name="{name}_link"><collision><origin rpy="0 0 {yaw}"/><geometry><mesh filename="pad.stl"/></geometry></collision></link>"#
+        )
+    };
+    let xml = format!(
+        r#"<robot name="pads"><link name="palm"/>{}{}</robot>"#,
+        finger("left", "", 0.0),
+        finger("right", "-", std::f64::consts::PI)
+    );
+    let urdf = Urdf::from_str(&xml, "pads.urdf", tmp.path(), &PackagePaths::default())
+        .unwrap_or_else(|e| panic!("{e}"));
+    let config = RobotConfig::from_toml(
+        "base_link = \"palm\"\narm_joints = []\nfinger_joints = [\"left\", \"right\"]\nhome = []\n[gripper]\nopen = [0.04, 0.04]\nclosed = [0.0, 0.0]\n",
+        "pads.toml",
+    )
+    .unwrap();
+    let d = glovetwin::robot::tool_point::from_fingers(&urdf, &config, "pads.toml")
+        .unwrap_or_else(|e| panic!("{e}"));
+    let expected = [0.0, 0.0, 0.16];
+    assert!(
+        d.offset
+            .iter()
+            .zip(expected)
+            .all(|(a, b)| (a - b).abs() < 1e-6),
+        "{:?}",
+        d.offset
+    );
+}
+
 fn expect_err(xml: &str, check: impl Fn(&RobotError) -> bool, what: &str) {
     match load(xml) {
         Ok(_) => panic!("{what}: loaded a broken URDF"),

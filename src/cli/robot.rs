@@ -8,7 +8,7 @@ use clap::{Args, Subcommand};
 use serde::Serialize;
 
 use glovetwin::robot::{
-    Chain, JointKind, PackagePaths, Pose, RobotConfig, RobotModel, Visuals, read_urdf,
+    Chain, JointKind, PackagePaths, Pose, RobotConfig, RobotModel, Visuals, read_urdf, tool_point,
 };
 
 use super::common::{Numbers, parse_numbers};
@@ -67,6 +67,9 @@ struct CheckReport {
     fk: Option<FkReport>,
     /// What was left out reading the URDF (visuals whose mesh is missing).
     warnings: Vec<String>,
+    /// How the tool point was found, when the config named no tool link.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    tool_from_fingers: Option<String>,
     #[serde(skip)]
     tree: Vec<String>,
 }
@@ -142,8 +145,12 @@ fn check_report(args: &CheckArgs) -> Result<CheckReport> {
         eprintln!("warning: {w}");
     }
     let model = &urdf.model;
-    if let (Some(c), Some(path)) = (&config, &args.config) {
-        c.validate(model, &path.display().to_string())?;
+    let mut config = config;
+    let mut derived_tool = None;
+    if let (Some(c), Some(path)) = (&mut config, &args.config) {
+        let origin = path.display().to_string();
+        derived_tool = tool_point::fill(&urdf, c, &origin)?;
+        c.validate(model, &origin)?;
     }
     let (base, tool, tool_offset) = match &config {
         Some(c) => (
@@ -184,6 +191,12 @@ fn check_report(args: &CheckArgs) -> Result<CheckReport> {
         chain_joints: chain.names.clone(),
         fk,
         warnings: urdf.warnings.clone(),
+        tool_from_fingers: derived_tool.map(|d| {
+            format!(
+                "{} at ({:.4}, {:.4}, {:.4}) m: {}",
+                d.link, d.offset[0], d.offset[1], d.offset[2], d.how
+            )
+        }),
         tree,
     })
 }
@@ -335,6 +348,9 @@ fn print_check(r: &CheckReport) {
         ""
     };
     println!("tool frame: {} (base {}){how}", r.tool_link, r.base_link);
+    if let Some(found) = &r.tool_from_fingers {
+        println!("tool point from the fingers: {found}");
+    }
     if let Some(fk) = &r.fk {
         let [x, y, z] = fk.position;
         let [qx, qy, qz, qw] = fk.quaternion_xyzw;

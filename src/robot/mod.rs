@@ -11,6 +11,7 @@ mod model;
 mod urdf;
 
 pub mod add_on;
+pub mod tool_point;
 pub use config::{GripperConfig, MotorConfig, OriginConfig, RobotConfig};
 pub use controller::{ArmController, ControlOutput, GripperCommand};
 pub use error::RobotError;
@@ -36,6 +37,9 @@ pub struct Robot {
     /// The arm's chain from `base_link` to the tool centre point (tool offset included), in
     /// `arm_joints` order.
     pub chain: Chain,
+    /// Where the tool point came from when the config named no tool link (see
+    /// [`tool_point`]).
+    pub derived_tool: Option<tool_point::DerivedTool>,
 }
 
 impl Robot {
@@ -90,13 +94,19 @@ impl Robot {
 
     /// Validates `config` against `urdf` (`config_origin` names the config in errors) and builds
     /// the arm's chain.
-    pub fn new(urdf: Urdf, config: RobotConfig, config_origin: &str) -> Result<Self, RobotError> {
+    pub fn new(
+        urdf: Urdf,
+        mut config: RobotConfig,
+        config_origin: &str,
+    ) -> Result<Self, RobotError> {
+        let derived_tool = tool_point::fill(&urdf, &mut config, config_origin)?;
         config.validate(&urdf.model, config_origin)?;
         let chain = Chain::from_config(&urdf.model, &config)?;
         Ok(Self {
             urdf,
             config,
             chain,
+            derived_tool,
         })
     }
 

@@ -136,7 +136,7 @@ impl Urdf {
         packages: &PackagePaths,
         visuals: Visuals,
     ) -> Result<Self, RobotError> {
-        precheck_xml(xml, origin)?;
+        limits::precheck_xml(xml, origin)?;
         let mut description = urdf_rs::read_from_string(xml).map_err(|e| RobotError::Urdf {
             origin: origin.to_string(),
             message: e.to_string(),
@@ -152,70 +152,6 @@ impl Urdf {
             extracted_meshes: None,
         })
     }
-}
-
-const URDF_JOINT_TYPES: [&str; 7] = [
-    "revolute",
-    "continuous",
-    "prismatic",
-    "fixed",
-    "floating",
-    "planar",
-    "spherical",
-];
-
-/// Well-formedness, size, nesting and joint types, checked on the raw XML so the message can
-/// carry a line number and the joint's name (urdf-rs's serde errors name neither), and so
-/// urdf-rs's recursive parser is never handed more nesting than [`limits::MAX_XML_DEPTH`].
-fn precheck_xml(xml: &str, origin: &str) -> Result<(), RobotError> {
-    let too_big = |message: String| RobotError::Urdf {
-        origin: origin.to_string(),
-        message,
-    };
-    if xml.len() as u64 > limits::MAX_URDF_BYTES {
-        return Err(too_big(format!(
-            "{} bytes, over the limit of {} for a URDF",
-            xml.len(),
-            limits::MAX_URDF_BYTES
-        )));
-    }
-    limits::check_xml_depth(xml).map_err(too_big)?;
-    let doc = roxmltree::Document::parse(xml).map_err(|e| RobotError::Xml {
-        origin: origin.to_string(),
-        message: e.to_string(),
-    })?;
-    let root = doc.root_element();
-    for tag in ["link", "joint"] {
-        let n = root.children().filter(|c| c.has_tag_name(tag)).count();
-        if n > limits::MAX_LINKS {
-            return Err(too_big(format!(
-                "{n} <{tag}> elements, over the limit of {}",
-                limits::MAX_LINKS
-            )));
-        }
-    }
-    if root.tag_name().name() != "robot" {
-        return Err(RobotError::Urdf {
-            origin: origin.to_string(),
-            message: format!(
-                "the root element is <{}>, expected <robot>",
-                root.tag_name().name()
-            ),
-        });
-    }
-    for joint in root.children().filter(|n| n.has_tag_name("joint")) {
-        let name = joint.attribute("name").unwrap_or("<unnamed>");
-        let kind = joint.attribute("type").unwrap_or("");
-        if !URDF_JOINT_TYPES.contains(&kind) {
-            let pos = doc.text_pos_at(joint.range().start);
-            return Err(RobotError::UnknownJointType {
-                origin: format!("{origin}:{}", pos.row),
-                joint: name.to_string(),
-                kind: kind.to_string(),
-            });
-        }
-    }
-    Ok(())
 }
 
 fn pose_from_urdf(pose: &urdf_rs::Pose) -> Pose {

@@ -10,6 +10,8 @@
 
 use std::collections::HashMap;
 
+use crate::robot::RobotError;
+
 /// Largest URDF read (bytes). Real descriptions are 10–500 KB (a Panda's is 13 KB).
 pub const MAX_URDF_BYTES: u64 = 64 * 1024 * 1024;
 /// Deepest XML nesting accepted in a URDF or a COLLADA mesh. A URDF nests 4–6 levels; CAD
@@ -143,6 +145,70 @@ fn check_indices(doc: &roxmltree::Document) -> Result<(), String> {
                     }
                 }
             }
+        }
+    }
+    Ok(())
+}
+
+const URDF_JOINT_TYPES: [&str; 7] = [
+    "revolute",
+    "continuous",
+    "prismatic",
+    "fixed",
+    "floating",
+    "planar",
+    "spherical",
+];
+
+/// Well-formedness, size, nesting and joint types, checked on the raw XML so the message can
+/// carry a line number and the joint's name (urdf-rs's serde errors name neither), and so
+/// urdf-rs's recursive parser is never handed more nesting than [`MAX_XML_DEPTH`].
+pub(super) fn precheck_xml(xml: &str, origin: &str) -> Result<(), RobotError> {
+    let too_big = |message: String| RobotError::Urdf {
+        origin: origin.to_string(),
+        message,
+    };
+    if xml.len() as u64 > MAX_URDF_BYTES {
+        return Err(too_big(format!(
+            "{} bytes, over the limit of {} for a URDF",
+            xml.len(),
+            MAX_URDF_BYTES
+        )));
+    }
+    check_xml_depth(xml).map_err(too_big)?;
+    let doc = roxmltree::Document::parse(xml).map_err(|e| RobotError::Xml {
+        origin: origin.to_string(),
+        message: e.to_string(),
+    })?;
+    let root = doc.root_element();
+    for tag in ["link", "joint"] {
+        let n = root.children().filter(|c| c.has_tag_name(tag)).count();
+        if n > MAX_LINKS {
+            return Err(too_big(format!(
+                "{n} <{tag}> elements, over the limit of {}",
+                MAX_LINKS
+            )));
+        }
+    }
+    if root.tag_name().name() != "robot" {
+        return Err(RobotError::Urdf {
+            origin: origin.to_string(),
+            message: format!(
+                "the root element is <{}>, expected <robot>",
+                root.tag_name().name()
+            ),
+        });
+    }
+    for joint in root.children().filter(|n| n.has_tag_name("joint")) {
+        let name = joint.attribute("name").unwrap_or("<unnamed>");
+        let kind = joint.attribute("type").unwrap_or("");
+        if !URDF_JOINT_TYPES.contains(&kind) {
+            let pos = doc.text_pos_at(joint.range().start);
+            return Err(RobotError::UnknownJointType {
+                origin: format!("{origin}:{}", pos.row),
+                joint: name.to_string(),
+                kind: kind.to_string(),
+            });
         }
     }
     Ok(())

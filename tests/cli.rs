@@ -204,6 +204,48 @@ fn robot_check_prints_the_fk_of_a_urdf_whose_visual_meshes_are_missing_with_a_wa
 }
 
 #[test]
+fn robot_init_drafts_a_config_that_grasps_and_demo_points_to_it() {
+    let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
+    let urdf = dir.path().join("arm.urdf");
+    std::fs::write(&urdf, glovetwin::robot::DEFAULT_URDF).unwrap_or_else(|e| panic!("{e}"));
+    let u = urdf.to_string_lossy().into_owned();
+    // Without a config, demo says how to get one.
+    let (_, err) = text(&glovetwin(&["demo", "--robot", &u]));
+    assert!(err.contains("glovetwin robot init"), "{err}");
+    let draft = dir.path().join("arm.toml");
+    let d = draft.to_string_lossy().into_owned();
+    let o = glovetwin(&["robot", "init", &u, "--out", &d]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{out}{err}");
+    for needle in [
+        "urdf = \"arm.urdf\"",
+        "base_link = \"base_link\"",
+        r#"arm_joints = ["shoulder_pan", "shoulder_lift", "elbow", "wrist_roll_1", "wrist_pitch", "wrist_roll_2"]"#,
+        r#"finger_joints = ["finger_left", "finger_right"]"#,
+        "open = [0.0500, 0.0500]",
+        "closed = [0.0000, 0.0000]",
+        "the tool pointing down",
+    ] {
+        assert!(
+            out.contains(needle),
+            "'{needle}' missing from the draft:\n{out}"
+        );
+    }
+    assert!(!out.contains("mid-ranges"), "IK found no home:\n{out}");
+    // The draft is a working config: the robot loads and the scripted grasp succeeds.
+    let o = glovetwin(&["demo", "--direct", "--config", &d]);
+    assert!(o.status.success(), "{:?}", text(&o));
+    // And it is not written over without --force.
+    let o = glovetwin(&["robot", "init", &u, "--out", &d]);
+    assert!(!o.status.success());
+    assert!(
+        glovetwin(&["robot", "init", &u, "--out", &d, "--force"])
+            .status
+            .success()
+    );
+}
+
+#[test]
 fn bad_input_gets_a_clear_error_and_no_panic() {
     let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
     let broken = dir.path().join("broken.urdf");

@@ -39,7 +39,10 @@ impl RobotArgs {
                     "no robot config for {}: looked for {} beside it. A config says what a URDF \
                      cannot: base_link, tool_link, arm_joints, finger_joints, home and [gripper] \
                      open/closed (see robots/assist6/assist6.toml and the README's \"Robot config\"); \
-                     write one there or give --config FILE",
+                     draft one with `glovetwin robot init {} --out {}` and review it, or give \
+                     --config FILE",
+                    urdf.display(),
+                    wanted.display(),
                     urdf.display(),
                     wanted.display()
                 )

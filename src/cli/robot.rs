@@ -1,7 +1,7 @@
 //! `glovetwin robot check`: a URDF's kinematic tree, joints, limits and tool frame, and the
 //! pose of a link for given joint values.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
@@ -18,6 +18,23 @@ use super::common::{Numbers, parse_numbers};
 pub enum RobotCommand {
     /// Print a URDF's kinematic tree, joints and limits, and the tool pose for given joints.
     Check(CheckArgs),
+    /// Draft a robot config for a URDF (base, tool, arm and finger joints, mimics, a home pose
+    /// over the table found by IK, gripper open/closed from the limits), for you to review.
+    Init(InitArgs),
+}
+
+/// `glovetwin robot init` options.
+#[derive(Args)]
+pub struct InitArgs {
+    urdf: PathBuf,
+    /// Where to write the draft (TOML); `urdf` in it is relative to this file's folder.
+    #[arg(long)]
+    out: PathBuf,
+    /// Directories holding `package://` packages.
+    #[arg(long = "package-path")]
+    package_paths: Vec<PathBuf>,
+    #[command(flatten)]
+    overwrite: super::common::Overwrite,
 }
 
 /// `glovetwin robot check` options.
@@ -45,6 +62,7 @@ pub struct CheckArgs {
 pub fn run(command: RobotCommand) -> Result<()> {
     match command {
         RobotCommand::Check(args) => check(args),
+        RobotCommand::Init(args) => init(args),
     }
 }
 
@@ -360,4 +378,48 @@ fn print_check(r: &CheckReport) {
         println!("  quaternion xyzw {qx:.9} {qy:.9} {qz:.9} {qw:.9}");
         println!("  rpy            {roll:.9} {pitch:.9} {yaw:.9} rad");
     }
+}
+
+/// Writes a draft config for the URDF, and says what to check.
+fn init(args: InitArgs) -> Result<()> {
+    glovetwin::files::ensure_not_input(&args.out, &[args.urdf.as_path()])?;
+    args.overwrite.check([args.out.as_path()])?;
+    let packages = PackagePaths {
+        roots: args.package_paths.clone(),
+        ..PackagePaths::default()
+    }
+    .with_env();
+    let urdf = read_urdf(
+        &args.urdf,
+        &packages,
+        Visuals::Optional,
+        &Default::default(),
+    )?;
+    for w in &urdf.warnings {
+        eprintln!("warning: {w}");
+    }
+    let out_dir = args.out.parent().filter(|d| !d.as_os_str().is_empty());
+    let urdf_file = relative_to(&args.urdf, out_dir.unwrap_or(Path::new(".")));
+    let text = glovetwin::robot::draft::draft(&urdf, &urdf_file)?;
+    glovetwin::files::write_atomic(&args.out, |w| w.write_all(text.as_bytes()))?;
+    println!("{text}");
+    eprintln!(
+        "wrote {}: a draft. Review it, then `glovetwin robot check {} --config {}` and `glovetwin demo --config {}`.",
+        args.out.display(),
+        args.urdf.display(),
+        args.out.display(),
+        args.out.display()
+    );
+    Ok(())
+}
+
+/// `path` relative to `dir` when it lies below it (both made absolute), else absolute.
+fn relative_to(path: &Path, dir: &Path) -> String {
+    let abs = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+    let (path, dir) = (abs(path), abs(dir));
+    path.strip_prefix(&dir)
+        .map(Path::to_path_buf)
+        .unwrap_or(path)
+        .display()
+        .to_string()
 }

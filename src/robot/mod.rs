@@ -11,6 +11,7 @@ mod model;
 mod urdf;
 
 pub mod add_on;
+pub mod draft;
 pub mod tool_point;
 pub use config::{GripperConfig, MotorConfig, OriginConfig, RobotConfig};
 pub use controller::{ArmController, ControlOutput, GripperCommand};

@@ -206,11 +206,9 @@ impl PhysicalArm {
             let Some(drive) = drive.map(|d| &self.drives[d]) else {
                 continue;
             };
-            if let Some((mb, link_id)) = world.multibody_joints.get(drive.handle)
-                && let Some(link) = mb.link(link_id)
-            {
-                q[dof] = link.joint.coords()[coord_index(drive.axis)] as f64;
-                qd[dof] = mb.joint_velocity(link).get(0).copied().unwrap_or(0.0) as f64;
+            if let Some((position, rate)) = coordinate_and_rate(world, drive) {
+                q[dof] = position;
+                qd[dof] = rate;
             }
         }
         (q, qd)

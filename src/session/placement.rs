@@ -1,16 +1,10 @@
-//! Random ball places within the reachable part of the table, for `demo --seed`.
+//! Random ball places within the reachable part of the table, for `demo --seed`: the scene's
+//! [`crate::world::PlacementConfig`] sector, where the table leaves room for the carry.
 
 use rand::{Rng, SeedableRng, rngs::SmallRng};
 
 use crate::world::SceneConfig;
 
-/// The annulus around the arm's base where a top-down grasp stays inside the arm's workspace
-/// (m from the base axis).
-pub const MIN_RADIUS: f64 = 0.36;
-/// Outer radius of that annulus (m).
-pub const MAX_RADIUS: f64 = 0.58;
-/// Half-angle of the sector in front of the arm (rad).
-pub const MAX_BEARING: f64 = 0.9;
 /// The scenario carries the ball this far towards the base (−x) before setting it down, so a
 /// place must leave that much table behind it.
 pub const CARRY_BACK: f64 = 0.08;
@@ -27,8 +21,9 @@ pub fn is_valid_place(scene: &SceneConfig, xy: [f64; 2]) -> bool {
         (x - t.center[0]).abs() <= t.size[0] / 2.0 - margin
             && (y - t.center[1]).abs() <= t.size[1] / 2.0 - margin
     };
-    (MIN_RADIUS..=MAX_RADIUS).contains(&r)
-        && bearing.abs() <= MAX_BEARING
+    let p = &scene.placement;
+    (p.min_radius..=p.max_radius).contains(&r)
+        && bearing.abs() <= p.max_bearing
         && on_table(xy[0], xy[1])
         && on_table(xy[0] - CARRY_BACK, xy[1])
 }
@@ -37,11 +32,12 @@ pub fn is_valid_place(scene: &SceneConfig, xy: [f64; 2]) -> bool {
 /// valid area. Falls back to the scene's own ball place if the table leaves no valid area.
 pub fn random_ball_place(scene: &SceneConfig, seed: u64) -> [f64; 2] {
     let mut rng = SmallRng::seed_from_u64(seed);
+    let p = &scene.placement;
     for _ in 0..10_000 {
         let r = rng
-            .random_range(MIN_RADIUS * MIN_RADIUS..=MAX_RADIUS * MAX_RADIUS)
+            .random_range(p.min_radius * p.min_radius..=p.max_radius * p.max_radius)
             .sqrt();
-        let bearing = rng.random_range(-MAX_BEARING..=MAX_BEARING);
+        let bearing = rng.random_range(-p.max_bearing..=p.max_bearing);
         let xy = [
             scene.base_xyz[0] + r * bearing.cos(),
             scene.base_xyz[1] + r * bearing.sin(),
@@ -56,7 +52,8 @@ pub fn random_ball_place(scene: &SceneConfig, seed: u64) -> [f64; 2] {
 /// The extreme valid places: nearest and farthest radius, at the widest valid bearing each side.
 pub fn corners(scene: &SceneConfig) -> Vec<[f64; 2]> {
     let mut out = Vec::new();
-    for r in [MIN_RADIUS, MAX_RADIUS] {
+    let p = &scene.placement;
+    for r in [p.min_radius, p.max_radius] {
         for sign in [-1.0, 1.0] {
             // Widest bearing that is still valid at this radius, found by bisection.
             let at = |b: f64| {
@@ -65,7 +62,7 @@ pub fn corners(scene: &SceneConfig) -> Vec<[f64; 2]> {
                     scene.base_xyz[1] + sign * r * b.sin(),
                 ]
             };
-            let (mut lo, mut hi) = (0.0, MAX_BEARING);
+            let (mut lo, mut hi) = (0.0, p.max_bearing);
             if is_valid_place(scene, at(hi)) {
                 lo = hi;
             } else {
@@ -114,5 +111,25 @@ mod tests {
         assert!(c.iter().all(|&xy| is_valid_place(&scene, xy)));
         let edge = scene.table.center[0] - scene.table.size[0] / 2.0;
         assert!(!is_valid_place(&scene, [edge + 0.05, 0.0]));
+    }
+
+    #[test]
+    fn the_scene_sets_where_balls_go() {
+        let mut scene = SceneConfig::default();
+        scene.placement.min_radius = 0.40;
+        scene.placement.max_radius = 0.45;
+        scene.placement.max_bearing = 0.2;
+        for seed in 0..100 {
+            let [x, y] = random_ball_place(&scene, seed);
+            let (dx, dy) = (x - scene.base_xyz[0], y - scene.base_xyz[1]);
+            assert!(
+                (0.40..=0.45).contains(&dx.hypot(dy)),
+                "seed {seed}: {x}, {y}"
+            );
+            assert!(dy.atan2(dx).abs() <= 0.2);
+        }
+        scene.placement.min_radius = 0.4;
+        scene.placement.max_radius = 0.3;
+        assert!(scene.validate().is_err());
     }
 }

@@ -18,7 +18,7 @@ pub use convert::{from_rapier, to_rapier};
 pub use grasp::{
     GraspCriteria, GraspEvent, GraspEventKind, GraspMonitor, GraspObservation, GraspSummary,
 };
-pub use scene::{BallConfig, FrictionCombine, SceneConfig, TableConfig};
+pub use scene::{BallConfig, FrictionCombine, PlacementConfig, SceneConfig, TableConfig};
 
 use nalgebra::Vector3;
 use rapier3d::prelude::*;

@@ -38,10 +38,37 @@ pub struct SceneConfig {
     pub table: TableConfig,
     /// The ball to grasp.
     pub ball: BallConfig,
+    /// Where `demo --seed` may place the ball: an annulus sector around the arm's base.
+    pub placement: PlacementConfig,
     /// Coulomb friction coefficient of the arm's links and finger pads.
     pub arm_friction: f64,
     /// How two surfaces' friction coefficients combine at a contact (see [`FrictionCombine`]).
     pub friction_combine: FrictionCombine,
+}
+
+/// The part of the table `demo --seed` draws ball places from: between two radii of the arm's
+/// base axis, within a bearing either side of straight ahead (its x axis in the world). The
+/// defaults are assist6's top-down workspace; an arm of another reach sets its own.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlacementConfig {
+    /// Nearest ball place to the base axis (m).
+    pub min_radius: f64,
+    /// Farthest (m).
+    pub max_radius: f64,
+    /// Widest bearing either side of straight ahead (rad).
+    pub max_bearing: f64,
+}
+
+impl Default for PlacementConfig {
+    fn default() -> Self {
+        // Where a top-down grasp stays inside assist6's workspace.
+        Self {
+            min_radius: 0.36,
+            max_radius: 0.58,
+            max_bearing: 0.9,
+        }
+    }
 }
 
 /// How the friction coefficients of two surfaces in contact combine into the contact's.
@@ -110,6 +137,7 @@ impl Default for SceneConfig {
             base_rpy: [0.0, 0.0, 0.0],
             table: TableConfig::default(),
             ball: BallConfig::default(),
+            placement: PlacementConfig::default(),
             arm_friction: 1.0,
             friction_combine: FrictionCombine::Min,
         }
@@ -240,6 +268,22 @@ impl SceneConfig {
             if v < 0.0 {
                 return bad(name, &format!("{v} is negative"));
             }
+        }
+        let p = &self.placement;
+        if ![p.min_radius, p.max_radius, p.max_bearing]
+            .iter()
+            .all(|v| v.is_finite())
+            || p.min_radius < 0.0
+            || p.min_radius >= p.max_radius
+            || !(0.0..=std::f64::consts::PI).contains(&p.max_bearing)
+        {
+            return bad(
+                "placement",
+                &format!(
+                    "needs 0 <= min_radius < max_radius and max_bearing within 0..pi (got {}, {}, {})",
+                    p.min_radius, p.max_radius, p.max_bearing
+                ),
+            );
         }
         for (name, v) in [
             ("ball.restitution", self.ball.restitution),

@@ -17,6 +17,7 @@
 use std::fmt::Write as _;
 
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng, rngs::SmallRng};
 
 use super::config::{GripperConfig, RobotConfig};
 use super::ik::{IkOptions, IkSolver, IkWeights};
@@ -253,22 +254,18 @@ fn home_pose(chain: &Chain) -> (Vec<f64>, String) {
             }
         })
         .collect();
-    let mut rng = 0x2545_f491_4f6c_dd1du64;
+    let mut rng = SmallRng::seed_from_u64(0x2545_f491_4f6c_dd1d);
     let mut reach: f64 = 0.0;
     for _ in 0..256 {
         let q: Vec<f64> = chain
             .limits
             .iter()
             .map(|l| {
-                rng ^= rng << 13;
-                rng ^= rng >> 7;
-                rng ^= rng << 17;
-                let u = (rng >> 11) as f64 / (1u64 << 53) as f64;
                 let (lo, hi) = (
                     l.lower.max(-std::f64::consts::PI),
                     l.upper.min(std::f64::consts::PI),
                 );
-                lo + (hi - lo) * u
+                lo + (hi - lo) * rng.random::<f64>()
             })
             .collect();
         reach = reach.max(chain.forward(&q).translation.vector.norm());

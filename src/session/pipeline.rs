@@ -388,10 +388,7 @@ impl<'a> Session<'a> {
             ticks.events_recorded = events.len();
         }
         if sane {
-            self.measure_slip(ticks);
-            ticks
-                .grip
-                .observe(&self.world.finger_forces(), gripper_closed);
+            self.measure_slip(ticks, gripper_closed);
         }
         sane
     }
@@ -481,8 +478,10 @@ impl<'a> Session<'a> {
         true
     }
 
-    fn measure_slip(&mut self, ticks: &mut Ticks) {
+    /// The ball's slip in the fingers and the grip, from one read of the world after a tick.
+    fn measure_slip(&mut self, ticks: &mut Ticks, gripper_closed: bool) {
         let after = self.world.state();
+        ticks.grip.observe(&after.finger_forces, gripper_closed);
         let world_from_tool =
             *self.world.world_from_base() * self.controller.solver().chain().forward(&after.arm_q);
         let ball_in_tool = world_from_tool

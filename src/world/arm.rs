@@ -28,17 +28,6 @@ struct Drive {
     mimic: Option<(usize, f64, f64)>,
 }
 
-/// Gains of a mimic joint's motor (acceleration-based, like the others), whose target is
-/// `multiplier · leader + offset` of the leader's measured position every physics step. It
-/// must hold against the leader's whole grip: the finger gains (1e4) let a follower sit 33 mm
-/// off under 20 N. 1e6, critically damped, holds it within a fraction of a millimetre.
-const MIMIC_STIFFNESS: f32 = 1.0e6;
-const MIMIC_DAMPING: f32 = 2.0e3;
-/// A mimic joint is a linkage: it carries whatever the leader's grip puts through it, so its
-/// motor may press with this many times its URDF effort. (At 1×, a follower the arm's motion
-/// pushed against the ball yielded 1.01 mm.)
-const MIMIC_FORCE_FACTOR: f64 = 10.0;
-
 /// Handles of the arm's bodies and motors inside a rapier world.
 #[derive(Clone, Debug)]
 pub struct PhysicalArm {
@@ -114,6 +103,7 @@ impl PhysicalArm {
             ndofs: model.dofs.len(),
         };
         arm.go_home(world, robot)?;
+        arm.couple_mimics(world)?;
         Ok(arm)
     }
 
@@ -291,34 +281,48 @@ impl PhysicalArm {
             .collect()
     }
 
-    /// Holds every mimic joint at `multiplier · leader + offset` of where its leader is now:
-    /// called before each physics step. (Driven to the leader's *target* instead, a Panda-like
-    /// second finger sat at 0.030 m while its leader, stopped by the ball, was at 0.040.)
+    /// Couples every mimic joint to its leader inside the multibody: rapier's holonomic DoF
+    /// coupling, `follower = multiplier · leader + offset`, solved as an equality constraint
+    /// with the contacts. It works both ways, as a linkage does: what presses on a follower
+    /// (a mimic finger on the ball, an xArm-like four-bar's knuckles and fingers) is carried
+    /// back to the leader's motor, and the follower has no motor of its own.
     ///
-    /// The target is where the leader will be at the end of the step (`q + q̇·dt`), and the
-    /// follower's velocity target the leader's scaled: against the leader's position at the
-    /// start of the step, a finger closing onto the ball lagged 1.06 mm behind its rule, at
-    /// any stiffness (1e6 to 1e7).
-    pub fn couple_mimics(&self, world: &mut PhysicsWorld, dt: f64) {
+    /// Measured before, with a stiff follower motor aimed at the leader's measured position
+    /// every step (one way): an xArm-like four-bar's light finger links sat 41–54 mrad off
+    /// their rule under the grip (an acceleration-based motor on 2·10⁻⁵ kg·m² of inertia is
+    /// weak), the follower side squeezed with 10× the leader's effort, and the ball slipped
+    /// 28–47 mm.
+    fn couple_mimics(&self, world: &mut PhysicsWorld) -> Result<(), WorldError> {
         for drive in &self.drives {
             let Some((leader, multiplier, offset)) = drive.mimic else {
                 continue;
             };
-            let Some((q, qd)) = coordinate_and_rate(world, &self.drives[leader]) else {
-                continue;
+            let lead = &self.drives[leader];
+            let pair = world
+                .multibody_joints
+                .get(lead.handle)
+                .zip(world.multibody_joints.get(drive.handle));
+            let Some(((_, link1), (_, link2))) =
+                pair.filter(|((a, _), (b, _))| std::ptr::eq(*a, *b))
+            else {
+                return Err(WorldError::Robot(
+                    "a mimic joint and its leader are not in one multibody".into(),
+                ));
             };
-            if let Some((mb, link_id)) = world.multibody_joints.get_mut(drive.handle)
-                && let Some(link) = mb.link_mut(link_id)
-            {
-                link.joint.data.set_motor(
-                    drive.axis,
-                    (multiplier * (q + qd * dt) + offset) as f32,
-                    (multiplier * qd) as f32,
-                    drive.stiffness,
-                    drive.damping,
-                );
+            if let Some((mb, _)) = world.multibody_joints.get_mut(drive.handle) {
+                mb.add_dof_coupling(MultibodyDofCoupling {
+                    link1,
+                    dof1: 0,
+                    axis1: coord_index(lead.axis),
+                    link2,
+                    dof2: 0,
+                    axis2: coord_index(drive.axis),
+                    coeff: multiplier as Real,
+                    offset: offset as Real,
+                });
             }
         }
+        Ok(())
     }
 
     /// The largest distance of a mimic joint from `multiplier · leader + offset` (m or rad;
@@ -455,8 +459,9 @@ fn drives(
         if let Some(dof) = joint.dof {
             dof_drive[dof] = Some(drives.len());
         }
+        // A mimic joint has no motor: the coupling moves it (see `couple_mimics`).
         let (stiffness, damping, effort) = if joint.mimic.is_some() {
-            (MIMIC_STIFFNESS, MIMIC_DAMPING, effort * MIMIC_FORCE_FACTOR)
+            (0.0, 0.0, 0.0)
         } else {
             (stiffness as f32, damping as f32, effort)
         };

@@ -209,8 +209,6 @@ impl World {
 
     /// Advances the physics by one step of [`World::dt`] and session time with it.
     pub fn step(&mut self) {
-        let dt = self.dt();
-        self.arm.couple_mimics(&mut self.physics, dt);
         self.physics.step();
         self.steps += 1;
     }

@@ -158,3 +158,123 @@ fn a_free_roll_axis_is_left_where_it_is() {
         );
     }
 }
+
+fn shipped(name: &str) -> Robot {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("robots")
+        .join(name);
+    Robot::load(
+        Some(&dir.join(format!("{name}.urdf"))),
+        Some(&dir.join(format!("{name}.toml"))),
+        &[],
+    )
+    .unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+/// Follows a line from home out 1.5 m along x, past the reach, and back, 7.5 mm per tick:
+/// the largest joint step of one tick, the ticks out of reach, and where it ended.
+fn out_and_back(robot: &Robot, options: IkOptions) -> (f64, usize, Pose) {
+    let solver = IkSolver::new(robot.chain.clone(), options);
+    let home = robot.chain.forward(&robot.config.home);
+    let mut q = robot.config.home.clone();
+    let (mut largest_step, mut unreachable) = (0.0f64, 0);
+    for i in 0..=400 {
+        let s = if i <= 200 { i } else { 400 - i } as f64 * 0.0075;
+        let mut target = home;
+        target.translation.vector.x += s;
+        let sol = solver.solve(&target, &IkWeights::FULL, &q);
+        assert!(sol.q.iter().all(|v| v.is_finite()));
+        let step = sol.q.iter().zip(&q).map(|(a, b)| (a - b).abs());
+        largest_step = largest_step.max(step.fold(0.0, f64::max));
+        unreachable += usize::from(!sol.converged());
+        q = sol.q;
+    }
+    (largest_step, unreachable, robot.chain.forward(&q))
+}
+
+#[test]
+fn tracking_never_leaves_the_branch_it_starts_on_even_past_the_reach() {
+    // The session's solver follows the line on one branch (no joint jumps), stops at the
+    // closest pose while it is out of reach, and comes back home.
+    for name in ["iiwa7", "panda7"] {
+        let robot = shipped(name);
+        let home = robot.chain.forward(&robot.config.home);
+        let (largest_step, unreachable, end) = out_and_back(&robot, IkOptions::tracking());
+        assert!(unreachable > 50, "{name}: the line should leave the reach");
+        assert!(
+            largest_step < 0.3,
+            "{name}: a joint jumped {largest_step:.2} rad in one tick"
+        );
+        assert!(
+            (end.translation.vector - home.translation.vector).norm() < 1e-3,
+            "{name}: did not come back home"
+        );
+    }
+    // The restarting solver, asked the same, swings over to another branch.
+    let (largest_step, _, _) = out_and_back(&shipped("iiwa7"), IkOptions::default());
+    assert!(
+        largest_step > 1.0,
+        "restarts jumped only {largest_step:.2} rad"
+    );
+}
+
+#[test]
+fn the_null_space_pull_moves_a_redundant_arm_to_mid_range_without_moving_the_tool() {
+    let robot = shipped("panda7");
+    let chain = &robot.chain;
+    let pull = IkSolver::new(chain.clone(), IkOptions::tracking());
+    let still = IkSolver::new(
+        chain.clone(),
+        IkOptions {
+            null_space_gain: 0.0,
+            ..IkOptions::tracking()
+        },
+    );
+    let spread = |q: &[f64]| -> f64 {
+        q.iter()
+            .zip(&chain.limits)
+            .map(|(v, l)| ((v - (l.lower + l.upper) / 2.0) / ((l.upper - l.lower) / 2.0)).powi(2))
+            .sum()
+    };
+    // Start near joint 1's and joint 7's limits, and hold the tool where that puts it.
+    let mut q = robot.config.home.clone();
+    q[0] = 2.5;
+    q[2] = -2.4;
+    let target = chain.forward(&q);
+    let (mut a, mut b) = (q.clone(), q.clone());
+    for _ in 0..200 {
+        a = pull.solve(&target, &IkWeights::FULL, &a).q;
+        b = still.solve(&target, &IkWeights::FULL, &b).q;
+    }
+    let reached = chain.forward(&a);
+    assert!((reached.translation.vector - target.translation.vector).norm() < 1e-4);
+    assert!(rotation_error(&reached, &target) < 1e-3);
+    assert!(
+        spread(&a) < 0.8 * spread(&q),
+        "spread {:.3} → {:.3}",
+        spread(&q),
+        spread(&a)
+    );
+    assert!(
+        (spread(&b) - spread(&q)).abs() < 1e-6,
+        "without the pull it stays put"
+    );
+}
+
+#[test]
+fn a_spent_time_budget_returns_the_start_marked_unreachable() {
+    let robot = robot();
+    let solver = IkSolver::new(
+        robot.chain.clone(),
+        IkOptions {
+            time_budget: Some(std::time::Duration::ZERO),
+            ..IkOptions::default()
+        },
+    );
+    let mut rng = SmallRng::seed_from_u64(3);
+    let target = robot.chain.forward(&random_q(&robot, &mut rng));
+    let s = solver.solve(&target, &IkWeights::FULL, &robot.config.home);
+    assert_eq!(s.status, IkStatus::Unreachable);
+    assert_eq!((s.iterations, s.restarts), (0, 0));
+    assert_eq!(s.q, robot.config.home);
+}

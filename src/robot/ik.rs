@@ -5,6 +5,8 @@
 //! seeded random restarts when a start gets stuck. It never returns NaN: when the target cannot
 //! be reached it returns the closest pose it found (in the weighted error) and says so.
 
+use std::time::{Duration, Instant};
+
 use nalgebra::{DMatrix, DVector, Matrix3, UnitQuaternion, Vector3, Vector6};
 use rand::{Rng, SeedableRng, rngs::SmallRng};
 
@@ -27,6 +29,32 @@ pub struct IkOptions {
     /// Seed of the restart generator, reseeded on every solve: the same target and start give the
     /// same answer.
     pub seed: u64,
+    /// Gain of the secondary task for redundant chains (0: none): once the target is reached,
+    /// the joints step this fraction of the way towards mid-range, inside the Jacobian's null
+    /// space, so the tool does not move. Keeps a 7-DOF arm's elbow away from its limits over a
+    /// long session instead of drifting wherever the warm start left it.
+    pub null_space_gain: f64,
+    /// Wall-clock budget of one solve (`None`: only the iteration budget): when it runs out the
+    /// best pose found so far is returned, marked unreachable if it has not converged. A
+    /// control loop wants an answer in time more than a perfect one; a replay wants the same
+    /// answer every time, which a clock cannot give, so sessions leave this off and rely on the
+    /// bounded iterations of [`IkOptions::tracking`].
+    pub time_budget: Option<Duration>,
+}
+
+impl IkOptions {
+    /// For a control loop following a moving target from the arm's current joints: no random
+    /// restarts (a restart lands on whatever branch it finds, and the arm would swing over to
+    /// it mid-session), at most 100 iterations, and the null-space pull towards mid-range.
+    /// The answer stays on the branch of the start; a target off that branch gets the closest
+    /// pose on it.
+    pub fn tracking() -> Self {
+        Self {
+            restarts: 0,
+            null_space_gain: 0.05,
+            ..Self::default()
+        }
+    }
 }
 
 impl Default for IkOptions {
@@ -37,6 +65,31 @@ impl Default for IkOptions {
             rotation_tolerance: 1e-3,
             restarts: 40,
             seed: 0x9e37_79b9,
+            null_space_gain: 0.0,
+            time_budget: None,
+        }
+    }
+}
+
+/// How a session's controller solves IK each tick, kept in a recording's description so a
+/// resim solves the same way.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum IkMode {
+    /// [`IkOptions::tracking`]: one branch, no restarts, the null-space pull (version 4 on).
+    #[default]
+    Tracking,
+    /// [`IkOptions::default`]: random restarts whenever the warm start fails, no null-space
+    /// pull. How sessions recorded before description version 4 solved, and resimulate.
+    Restarts,
+}
+
+impl IkMode {
+    /// The solver options of this mode.
+    pub fn options(self) -> IkOptions {
+        match self {
+            Self::Tracking => IkOptions::tracking(),
+            Self::Restarts => IkOptions::default(),
         }
     }
 }
@@ -186,13 +239,20 @@ impl IkSolver {
                 false,
             );
         }
+        let deadline = self.options.time_budget.map(|b| Instant::now() + b);
         let mut rng = SmallRng::seed_from_u64(self.options.seed);
-        let (mut best, converged) = self.descend(base_from_tool_target, weights, start.clone());
+        let (mut best, converged) =
+            self.descend(base_from_tool_target, weights, start.clone(), deadline);
         let mut total_iterations = best.iterations;
         if converged {
+            let best = self.toward_mid_range(base_from_tool_target, weights, best);
             return self.finish(best, 0, true);
         }
         for restart in 1..=self.options.restarts {
+            if deadline.is_some_and(|d| Instant::now() >= d) {
+                best.iterations = total_iterations;
+                return self.finish(best, restart - 1, false);
+            }
             for (qi, limits) in start.iter_mut().zip(&self.chain.limits) {
                 let (lo, hi) = if limits.is_bounded() {
                     (limits.lower, limits.upper)
@@ -205,7 +265,8 @@ impl IkSolver {
                     lo
                 };
             }
-            let (attempt, converged) = self.descend(base_from_tool_target, weights, start.clone());
+            let (attempt, converged) =
+                self.descend(base_from_tool_target, weights, start.clone(), deadline);
             total_iterations += attempt.iterations;
             if converged || attempt.cost < best.cost {
                 best = attempt;
@@ -241,8 +302,15 @@ impl IkSolver {
             && e.fixed_rows::<3>(3).norm() < self.options.rotation_tolerance
     }
 
-    /// One Levenberg–Marquardt descent from `q`.
-    fn descend(&self, target: &Pose, w: &IkWeights, mut q: Vec<f64>) -> (Attempt, bool) {
+    /// One Levenberg–Marquardt descent from `q`, until converged, stuck, out of iterations or
+    /// past `deadline`.
+    fn descend(
+        &self,
+        target: &Pose,
+        w: &IkWeights,
+        mut q: Vec<f64>,
+        deadline: Option<Instant>,
+    ) -> (Attempt, bool) {
         let n = self.chain.dof();
         let target_from_base = target.rotation.inverse().to_rotation_matrix().into_inner();
         let mut jacobian = DMatrix::zeros(6, n);
@@ -251,40 +319,14 @@ impl IkSolver {
         let mut cost = error.norm_squared();
         let mut lambda = 1e-3;
         let mut trial = vec![0.0; n];
-        let wrow = [
-            w.position[0],
-            w.position[1],
-            w.position[2],
-            w.rotation[0],
-            w.rotation[1],
-            w.rotation[2],
-        ];
+        let wrow = weight_rows(w);
         let mut iterations = 0;
         while iterations < self.options.max_iterations {
-            if self.is_converged(&error) {
-                return (
-                    Attempt {
-                        q,
-                        cost,
-                        error,
-                        iterations,
-                    },
-                    true,
-                );
+            if self.is_converged(&error) || deadline.is_some_and(|d| Instant::now() >= d) {
+                break;
             }
             iterations += 1;
-            // The Jacobian of the weighted error, in the target frame.
-            let mut jw = DMatrix::zeros(6, n);
-            for c in 0..n {
-                let lin = target_from_base
-                    * Vector3::new(jacobian[(0, c)], jacobian[(1, c)], jacobian[(2, c)]);
-                let ang = target_from_base
-                    * Vector3::new(jacobian[(3, c)], jacobian[(4, c)], jacobian[(5, c)]);
-                for r in 0..3 {
-                    jw[(r, c)] = lin[r] * wrow[r];
-                    jw[(r + 3, c)] = ang[r] * wrow[r + 3];
-                }
-            }
+            let jw = weighted_jacobian(&jacobian, &target_from_base, &wrow);
             let jt = jw.transpose();
             let gradient: DVector<f64> = &jt * DVector::from_column_slice(error.as_slice());
             let normal = &jt * &jw;
@@ -335,4 +377,110 @@ impl IkSolver {
             converged,
         )
     }
+
+    /// For a redundant chain at a converged `best`: one step towards the joints' mid-range
+    /// inside the null space of the weighted Jacobian (the tool stays put to first order), then
+    /// a few iterations to take the second-order drift back out. Kept only if it still
+    /// converges and moves the joints nearer mid-range.
+    fn toward_mid_range(&self, target: &Pose, w: &IkWeights, best: Attempt) -> Attempt {
+        let gain = self.options.null_space_gain;
+        let n = self.chain.dof();
+        if gain <= 0.0 || n == 0 {
+            return best;
+        }
+        let target_from_base = target.rotation.inverse().to_rotation_matrix().into_inner();
+        let mut jacobian = DMatrix::zeros(6, n);
+        self.chain.forward_with_jacobian(&best.q, &mut jacobian);
+        let jw = weighted_jacobian(&jacobian, &target_from_base, &weight_rows(w));
+        let svd = jw.clone().svd(true, true);
+        let rank = svd.singular_values.iter().filter(|s| **s > 1e-6).count();
+        let Ok(pinv) = svd.pseudo_inverse(1e-6) else {
+            return best;
+        };
+        if rank >= n {
+            return best;
+        }
+        let (mid, half) = self.mid_range();
+        let mean_half = half.iter().sum::<f64>() / n as f64;
+        // The gradient of Σ ((q − mid) / half)², scaled so a joint of average range moves
+        // `gain` of its way to mid-range: tight joints are pulled harder.
+        let pull = DVector::from_iterator(
+            n,
+            (0..n).map(|i| {
+                if half[i].is_finite() && half[i] > 0.0 {
+                    gain * (mid[i] - best.q[i]) * (mean_half / half[i]).powi(2)
+                } else {
+                    0.0
+                }
+            }),
+        );
+        let projector = DMatrix::identity(n, n) - &pinv * &jw;
+        let dq = projector * pull;
+        let trial: Vec<f64> = (0..n)
+            .map(|i| self.chain.limits[i].clamp(best.q[i] + dq[i]))
+            .collect();
+        let (moved, converged) = self.descend(target, w, trial, None);
+        let spread = |q: &[f64]| -> f64 {
+            (0..n)
+                .filter(|&i| half[i].is_finite() && half[i] > 0.0)
+                .map(|i| ((q[i] - mid[i]) / half[i]).powi(2))
+                .sum()
+        };
+        if converged && spread(&moved.q) < spread(&best.q) {
+            Attempt {
+                iterations: best.iterations + moved.iterations,
+                ..moved
+            }
+        } else {
+            best
+        }
+    }
+
+    /// Each joint's mid-range and half range (infinite for an unbounded joint).
+    fn mid_range(&self) -> (Vec<f64>, Vec<f64>) {
+        self.chain
+            .limits
+            .iter()
+            .map(|l| {
+                if l.is_bounded() {
+                    ((l.lower + l.upper) / 2.0, (l.upper - l.lower) / 2.0)
+                } else {
+                    (0.0, f64::INFINITY)
+                }
+            })
+            .unzip()
+    }
+}
+
+/// The six rows' weights: position x, y, z, then rotation x, y, z.
+fn weight_rows(w: &IkWeights) -> [f64; 6] {
+    [
+        w.position[0],
+        w.position[1],
+        w.position[2],
+        w.rotation[0],
+        w.rotation[1],
+        w.rotation[2],
+    ]
+}
+
+/// The Jacobian of the weighted error, in the target frame, from the chain's base-frame one.
+fn weighted_jacobian(
+    jacobian: &DMatrix<f64>,
+    target_from_base: &Matrix3<f64>,
+    wrow: &[f64; 6],
+) -> DMatrix<f64> {
+    let n = jacobian.ncols();
+    let mut jw = DMatrix::zeros(6, n);
+    for c in 0..n {
+        let lin =
+            target_from_base * Vector3::new(jacobian[(0, c)], jacobian[(1, c)], jacobian[(2, c)]);
+        let ang =
+            target_from_base * Vector3::new(jacobian[(3, c)], jacobian[(4, c)], jacobian[(5, c)]);
+        for r in 0..3 {
+            jw[(r, c)] = lin[r] * wrow[r];
+            jw[(r + 3, c)] = ang[r] * wrow[r + 3];
+        }
+    }
+    jw
 }

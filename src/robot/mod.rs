@@ -16,7 +16,7 @@ pub mod tool_point;
 pub use config::{GripperConfig, MotorConfig, OriginConfig, RobotConfig};
 pub use controller::{ArmController, ControlOutput, GripperCommand};
 pub use error::RobotError;
-pub use ik::{IkOptions, IkSolution, IkSolver, IkStatus, IkWeights};
+pub use ik::{IkMode, IkOptions, IkSolution, IkSolver, IkStatus, IkWeights};
 pub use kinematics::Chain;
 pub use model::{Joint, JointKind, JointLimits, Link, Mimic, Pose, RobotModel};
 pub use urdf::{PackagePaths, Urdf, Visuals, limits};

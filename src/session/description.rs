@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 use crate::estimate::EstimatorKind;
 use crate::glove::SensorCalibration;
 use crate::record::SessionMetadata;
-use crate::robot::RobotConfig;
+use crate::robot::{IkMode, RobotConfig};
 use crate::scenario::Scenario;
 use crate::serial::WireFormat;
 use crate::teleop::MappingConfig;
@@ -22,8 +22,9 @@ use crate::world::{FrictionCombine, SceneConfig};
 
 /// The layout version this build writes. Version 3: the scene's `friction_combine`, which
 /// recordings of versions 1 and 2 lack; they were made with rapier's average rule and
-/// resimulate with it.
-pub const VERSION: u32 = 3;
+/// resimulate with it. Version 4: `ik`, the controller's IK mode; recordings before it solved
+/// with random restarts ([`IkMode::Restarts`]) and resimulate so.
+pub const VERSION: u32 = 4;
 
 /// Why a recording's description cannot be read or patched.
 #[derive(Debug, thiserror::Error)]
@@ -74,6 +75,14 @@ pub struct SessionDescription {
     /// Free-form notes: command line, ball seed, serial port, what a resim re-ran.
     #[serde(default)]
     pub notes: BTreeMap<String, String>,
+    /// How the controller solved IK (absent before version 4: restarts).
+    #[serde(default = "restarts")]
+    pub ik: IkMode,
+}
+
+/// The IK mode of a description that names none: made before version 4.
+fn restarts() -> IkMode {
+    IkMode::Restarts
 }
 
 /// The robot of a session (its URDF travels as the `robot.urdf` attachment).
@@ -197,6 +206,9 @@ impl SessionDescription {
         if version < 3 {
             description.scene.friction_combine = FrictionCombine::Average;
         }
+        if version < 4 {
+            description.ik = IkMode::Restarts;
+        }
         Ok(description)
     }
 
@@ -253,6 +265,7 @@ impl SessionDescription {
             },
             input,
             notes,
+            ik: IkMode::Restarts,
         })
     }
 
@@ -354,6 +367,7 @@ mod tests {
             control_hz: 100.0,
             tail: 0.5,
             anchor: Some([0.4, -0.1]),
+            ik: IkMode::Tracking,
             scene: SceneConfig::default(),
             robot: RobotDescription {
                 name: robot.model().name.clone(),
@@ -416,6 +430,20 @@ mod tests {
         m.set("version", "2");
         let old = SessionDescription::from_metadata(&m.entries).unwrap();
         assert_eq!(old.scene.friction_combine, FrictionCombine::Average);
+    }
+
+    #[test]
+    fn recordings_before_version_4_resimulate_with_the_restarting_ik() {
+        let d = description();
+        let mut m = d.to_metadata();
+        let back = SessionDescription::from_metadata(&m.entries).unwrap();
+        assert_eq!(back.ik, IkMode::Tracking);
+        let mut doc: serde_json::Value = serde_json::from_str(&m.entries["description"]).unwrap();
+        doc.as_object_mut().unwrap().remove("ik");
+        m.set("description", doc.to_string());
+        m.set("version", "3");
+        let old = SessionDescription::from_metadata(&m.entries).unwrap();
+        assert_eq!(old.ik, IkMode::Restarts);
     }
 
     #[test]

@@ -16,7 +16,7 @@ use std::time::{Duration, Instant};
 use nalgebra::Vector3;
 
 use crate::record::{JointStateMsg, LiveServer};
-use crate::robot::{ArmController, ControlOutput, IkOptions, Pose, Robot};
+use crate::robot::{ArmController, ControlOutput, IkMode, Pose, Robot};
 use crate::world::{
     GraspCriteria, GraspMonitor, GraspObservation, JointTargets, SceneConfig, World, WorldError,
 };
@@ -58,6 +58,8 @@ pub struct SessionOptions {
     pub duration: Option<f64>,
     /// Stream the session live to Foxglove (every recorded topic) through this server.
     pub live_view: Option<Arc<LiveServer>>,
+    /// How the controller solves IK each tick (a resim takes the recording's).
+    pub ik: IkMode,
 }
 
 impl Default for SessionOptions {
@@ -75,6 +77,7 @@ impl Default for SessionOptions {
             stop: None,
             duration: None,
             live_view: None,
+            ik: IkMode::default(),
         }
     }
 }
@@ -181,7 +184,7 @@ impl<'a> Session<'a> {
                 options.control_hz
             )));
         }
-        let controller = ArmController::new(&robot, IkOptions::default());
+        let controller = ArmController::new(&robot, options.ik.options());
         let robot_name = robot.model().name.clone();
         let base_from_home_tool = robot.chain.forward(&robot.config.home);
         let world = World::new(robot, options.scene.clone())?;
@@ -240,6 +243,7 @@ impl<'a> Session<'a> {
             },
             input: input.describe(),
             notes: self.options.notes.clone(),
+            ik: self.options.ik,
         }
     }
 

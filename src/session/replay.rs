@@ -271,6 +271,7 @@ pub fn rebuild(
         anchor: d.anchor,
         control_hz: d.control_hz,
         tail: d.tail,
+        ik: d.ik,
         ..SessionOptions::default()
     };
     let input = match &d.input {

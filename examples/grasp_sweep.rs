@@ -7,7 +7,7 @@
 use anyhow::{Context, Result};
 use glovetwin::robot::Robot;
 use glovetwin::scenario::Scenario;
-use glovetwin::session::placement::{CARRY_BACK, random_ball_place};
+use glovetwin::session::placement::{CARRY_BACK, placement_for, random_ball_place};
 use glovetwin::session::{SessionInput, SessionOptions};
 use glovetwin::world::GraspEventKind;
 
@@ -44,6 +44,7 @@ fn main() -> Result<()> {
     };
     let robot = Robot::default_arm()?;
     let scenario = Scenario::default_scenario()?;
+    let placement = placement_for(&robot, &SessionOptions::default().scene, &scenario)?;
     println!(
         "substeps pgs  success drops  release-offset  rest-offset  slip    penetration  rtf(median)   [max over seeds, mm]"
     );
@@ -57,7 +58,7 @@ fn main() -> Result<()> {
             o.scene.pgs_iterations = pgs;
             o.scene.length_unit = length_unit;
             o.scene.contact_hz = contact_hz;
-            o.scene.ball.position = random_ball_place(&o.scene, seed);
+            o.scene.ball.position = random_ball_place(&o.scene, &placement, seed);
             let r = glovetwin::session::run(
                 robot.clone(),
                 &o,

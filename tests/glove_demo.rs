@@ -8,7 +8,7 @@ use glovetwin::estimate::EstimatorKind;
 use glovetwin::glove::SensorProfile;
 use glovetwin::robot::Robot;
 use glovetwin::scenario::Scenario;
-use glovetwin::session::placement::random_ball_place;
+use glovetwin::session::placement::{placement_for, random_ball_place};
 use glovetwin::session::{GloveSettings, SessionInput, SessionOptions, SessionReport};
 
 fn run(seed: u64, profile: SensorProfile, estimator: EstimatorKind) -> SessionReport {
@@ -18,13 +18,12 @@ fn run(seed: u64, profile: SensorProfile, estimator: EstimatorKind) -> SessionRe
 /// The demo's session through `glove`, the ball placed by `seed`, recorded to `record`.
 fn run_glove(seed: u64, glove: GloveSettings, record: Option<std::path::PathBuf>) -> SessionReport {
     let mut o = SessionOptions::default();
-    o.scene.ball.position = random_ball_place(&o.scene, seed);
-    o.record = record;
-    let input = SessionInput::SyntheticGlove {
-        scenario: Scenario::default_scenario().unwrap_or_else(|e| panic!("{e}")),
-        glove,
-    };
+    let scenario = Scenario::default_scenario().unwrap_or_else(|e| panic!("{e}"));
     let robot = Robot::default_arm().unwrap_or_else(|e| panic!("{e}"));
+    let p = placement_for(&robot, &o.scene, &scenario).unwrap_or_else(|e| panic!("{e}"));
+    o.scene.ball.position = random_ball_place(&o.scene, &p, seed);
+    o.record = record;
+    let input = SessionInput::SyntheticGlove { scenario, glove };
     glovetwin::session::run(robot, &o, input).unwrap_or_else(|e| panic!("{e}"))
 }
 

@@ -7,9 +7,10 @@ use std::path::Path;
 
 use glovetwin::robot::{DEFAULT_CONFIG, DEFAULT_URDF, PackagePaths, Robot, RobotConfig, Urdf};
 use glovetwin::scenario::Scenario;
-use glovetwin::session::placement::random_ball_place;
+use glovetwin::session::placement::{placement_for, random_ball_place};
 use glovetwin::session::{SessionInput, SessionOptions, SessionReport};
 use glovetwin::world::GraspEventKind;
+use glovetwin::world::PlacementConfig;
 
 fn options() -> SessionOptions {
     SessionOptions::default()
@@ -70,6 +71,11 @@ fn assist6_with_a_mimic_finger() -> Robot {
     Robot::new(urdf, config, "assist6-mimic.toml").unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// Where `demo --seed` places balls for `robot` in the default scene: its own reach.
+fn placement(robot: &Robot) -> PlacementConfig {
+    placement_for(robot, &options().scene, &scenario()).unwrap_or_else(|e| panic!("{e}"))
+}
+
 fn assert_sane(r: &SessionReport) {
     assert!(r.world_sane, "the world exploded");
     assert!(r.final_arm_q.iter().all(|q| q.is_finite()));
@@ -83,9 +89,10 @@ fn seeds_succeed(seeds: std::ops::Range<u64>) {
 }
 
 fn seeds_succeed_with(robot: fn() -> Robot, seeds: std::ops::Range<u64>) {
+    let p = placement(&robot());
     for seed in seeds {
         let mut o = options();
-        o.scene.ball.position = random_ball_place(&o.scene, seed);
+        o.scene.ball.position = random_ball_place(&o.scene, &p, seed);
         let r = run_robot(robot(), &o, scenario());
         // Mimic joints keep their rule while gripping (0 for a robot without any).
         assert!(
@@ -212,7 +219,7 @@ fn a_bare_arm_with_the_add_on_gripper_mounted_grasps() {
         assert_eq!(robot.config.tool_link, "glovetwin_tcp");
         assert_eq!(robot.config.finger_joints.len(), 2);
         let mut o = options();
-        o.scene.ball.position = random_ball_place(&o.scene, seed);
+        o.scene.ball.position = random_ball_place(&o.scene, &placement(&robot), seed);
         let r = run_robot(robot, &o, scenario());
         assert!(!r.reach_only);
         assert!(
@@ -269,7 +276,8 @@ fn a_gripper_whose_second_finger_is_a_mimic_grasps_with_the_rule_kept() {
 
 #[test]
 fn grasp_succeeds_at_the_corners_of_the_reachable_area() {
-    let corners = glovetwin::session::placement::corners(&options().scene);
+    let corners =
+        glovetwin::session::placement::corners(&options().scene, &placement(&default_arm()));
     assert_eq!(corners.len(), 4);
     for xy in corners {
         let mut o = options();

@@ -107,6 +107,14 @@ pub fn run(args: DemoArgs) -> Result<ExitCode> {
     } else {
         scenario
     };
+    let mut options = SessionOptions {
+        control_hz: args.control_hz,
+        scene: common::load_scene(args.scene.as_deref())?,
+        pace: args.pace,
+        stop: Some(common::stop_flag()),
+        ..SessionOptions::default()
+    };
+    place_ball(&args, &robot, &scenario, &mut options.scene)?;
     let input = if args.direct {
         SessionInput::Scripted(scenario)
     } else {
@@ -119,19 +127,6 @@ pub fn run(args: DemoArgs) -> Result<ExitCode> {
         glove.mapping.translation_scale = scale;
         SessionInput::SyntheticGlove { scenario, glove }
     };
-    let mut options = SessionOptions {
-        control_hz: args.control_hz,
-        scene: common::load_scene(args.scene.as_deref())?,
-        pace: args.pace,
-        stop: Some(common::stop_flag()),
-        ..SessionOptions::default()
-    };
-    if let Some(seed) = args.seed {
-        options.scene.ball.position = placement::random_ball_place(&options.scene, seed);
-    }
-    if let Some(xy) = args.ball {
-        options.scene.ball.position = xy;
-    }
     // Rendering works from the recording: without one, record to a temporary file.
     let render = args.render.wanted() || args.images;
     let scratch = if args.no_record && render {
@@ -165,7 +160,10 @@ pub fn run(args: DemoArgs) -> Result<ExitCode> {
         print_frames(&r);
     }
     Ok(
-        if (report.grasp.success || report.reach_only) && report.world_sane {
+        // A ball lifted and held, then dropped on the floor, is not a demo that worked.
+        if ((report.grasp.success && report.grasp.drops == 0) || report.reach_only)
+            && report.world_sane
+        {
             ExitCode::SUCCESS
         } else {
             ExitCode::FAILURE
@@ -210,7 +208,12 @@ fn print_report(r: &SessionReport) {
     if r.reach_only {
         println!("  grasp          none: reach-only (the robot has no gripper)");
     } else {
-        println!("  grasp success  {}", if g.success { "yes" } else { "NO" });
+        let verdict = match (g.success, g.drops) {
+            (true, 0) => "yes".to_string(),
+            (true, n) => format!("held, then DROPPED ({n}×): the demo fails"),
+            (false, _) => "NO".to_string(),
+        };
+        println!("  grasp success  {verdict}");
     }
     println!("  lift height    {:.3} m (max, while grasped)", g.max_lift);
     println!("  hold time      {:.2} s (longest)", g.max_hold);
@@ -270,4 +273,39 @@ fn print_report(r: &SessionReport) {
     );
     println!("  wall time      {:.3} s", r.wall_time);
     println!("  real-time      {:.1}x", r.real_time_factor);
+}
+
+/// Where the ball starts: `--ball`, or drawn by `--seed` from the placement (the scene's, or
+/// the robot's reach); with neither and the default scene, the default place when the robot
+/// can perform the scenario there, else the middle of its reach straight ahead.
+fn place_ball(
+    args: &DemoArgs,
+    robot: &glovetwin::robot::Robot,
+    scenario: &glovetwin::scenario::Scenario,
+    scene: &mut glovetwin::world::SceneConfig,
+) -> Result<()> {
+    if let Some(xy) = args.ball {
+        scene.ball.position = xy;
+        return Ok(());
+    }
+    if args.seed.is_none() && args.scene.is_some() {
+        return Ok(());
+    }
+    let p = placement::placement_for(robot, scene, scenario)?;
+    if let Some(seed) = args.seed {
+        scene.ball.position = placement::random_ball_place(scene, &p, seed);
+    } else if !placement::is_valid_place(scene, &p, scene.ball.position) {
+        let r = 0.5 * (p.min_radius + p.max_radius);
+        scene.ball.position = [scene.base_xyz[0] + r, scene.base_xyz[1]];
+        eprintln!(
+            "the ball starts at ({:.2}, {:.2}), the middle of {}'s reach over the table \
+             ({:.2}-{:.2} m from its base; --ball X,Y or --seed N to choose)",
+            scene.ball.position[0],
+            scene.ball.position[1],
+            robot.model().name,
+            p.min_radius,
+            p.max_radius
+        );
+    }
+    Ok(())
 }

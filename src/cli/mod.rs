@@ -38,7 +38,7 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Subcommand)]
 pub enum Command {
-    /// Scripted reach, grasp and lift of a ball; exit 0 when the grasp succeeds.
+    /// Scripted reach, grasp and lift of a ball; exit 0 when the grasp succeeds without a drop.
     Demo(demo::DemoArgs),
     /// Robot description tools.
     #[command(subcommand)]

@@ -88,6 +88,11 @@ struct CheckReport {
     /// How the tool point was found, when the config named no tool link.
     #[serde(skip_serializing_if = "Option::is_none")]
     tool_from_fingers: Option<String>,
+    /// With a config: where `demo --seed` places the ball in the default scene (the sector
+    /// the arm performs the default scenario over, sampled with its IK); `None` without a
+    /// config, or when it reaches no place straight ahead.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    placement: Option<glovetwin::world::PlacementConfig>,
     #[serde(skip)]
     tree: Vec<String>,
 }
@@ -179,6 +184,10 @@ fn check_report(args: &CheckArgs) -> Result<CheckReport> {
         None => (model.root, model.deepest_leaf(), Pose::identity()),
     };
     let chain = Chain::between(model, base, tool, tool_offset)?;
+    let placement = match (&config, &args.config) {
+        (Some(c), Some(path)) => reach(&urdf, c, path)?,
+        _ => None,
+    };
     let fk = match &args.fk {
         Some(Numbers(q)) => Some(fk_report(
             model,
@@ -216,7 +225,23 @@ fn check_report(args: &CheckArgs) -> Result<CheckReport> {
             )
         }),
         tree,
+        placement,
     })
+}
+
+/// The ball placement the robot can perform the default scenario over, in the default scene.
+fn reach(
+    urdf: &glovetwin::robot::Urdf,
+    config: &RobotConfig,
+    path: &Path,
+) -> Result<Option<glovetwin::world::PlacementConfig>> {
+    let robot =
+        glovetwin::robot::Robot::new(urdf.clone(), config.clone(), &path.display().to_string())?;
+    let scenario = glovetwin::scenario::Scenario::default_scenario()?;
+    let scene = glovetwin::world::SceneConfig::default();
+    Ok(glovetwin::session::workspace::reachable_placement(
+        &robot, &scene, &scenario,
+    ))
 }
 
 fn joint_report(model: &RobotModel, j: &glovetwin::robot::Joint) -> JointReport {
@@ -368,6 +393,13 @@ fn print_check(r: &CheckReport) {
     println!("tool frame: {} (base {}){how}", r.tool_link, r.base_link);
     if let Some(found) = &r.tool_from_fingers {
         println!("tool point from the fingers: {found}");
+    }
+    if let Some(p) = &r.placement {
+        println!(
+            "ball placement  {:.2}-{:.2} m from the base, within ±{:.2} rad (where it performs the \
+             default scenario in the default scene; a scene's [placement] overrides it)",
+            p.min_radius, p.max_radius, p.max_bearing
+        );
     }
     if let Some(fk) = &r.fk {
         let [x, y, z] = fk.position;

@@ -36,6 +36,7 @@ pub mod scripted;
 pub mod stats;
 pub mod stream_estimate;
 pub mod synthetic_glove;
+pub mod workspace;
 
 pub use description::SessionDescription;
 pub use input::{Command, GloveSettings, Input, SessionInput, SessionStart};

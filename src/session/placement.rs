@@ -1,16 +1,41 @@
-//! Random ball places within the reachable part of the table, for `demo --seed`: the scene's
-//! [`crate::world::PlacementConfig`] sector, where the table leaves room for the carry.
+//! Random ball places within the reachable part of the table, for `demo --seed`: a
+//! [`PlacementConfig`] sector (the scene's, or the robot's own from [`super::workspace`]),
+//! where the table leaves room for the carry.
 
 use rand::{Rng, SeedableRng, rngs::SmallRng};
 
-use crate::world::SceneConfig;
+use super::SessionError;
+use super::workspace::reachable_placement;
+use crate::robot::Robot;
+use crate::scenario::Scenario;
+use crate::world::{PlacementConfig, SceneConfig};
+
+/// The placement for `robot` in `scene` performing `scenario`: the scene's `[placement]` when
+/// it sets one, else the sector the robot can perform the scenario over (sampled with its IK;
+/// a fraction of a second).
+pub fn placement_for(
+    robot: &Robot,
+    scene: &SceneConfig,
+    scenario: &Scenario,
+) -> Result<PlacementConfig, SessionError> {
+    if let Some(p) = &scene.placement {
+        return Ok(p.clone());
+    }
+    reachable_placement(robot, scene, scenario).ok_or_else(|| {
+        SessionError::Option(format!(
+            "{} cannot perform the scenario anywhere straight ahead of its base over the table \
+             (check its home pose and the scene's base_xyz), or set [placement] in the scene",
+            robot.model().name
+        ))
+    })
+}
 
 /// The scenario carries the ball this far towards the base (−x) before setting it down, so a
 /// place must leave that much table behind it.
 pub const CARRY_BACK: f64 = 0.08;
 
 /// Whether the ball can start at `xy` (world) and be carried back and set down on the table.
-pub fn is_valid_place(scene: &SceneConfig, xy: [f64; 2]) -> bool {
+pub fn is_valid_place(scene: &SceneConfig, p: &PlacementConfig, xy: [f64; 2]) -> bool {
     let (dx, dy) = (xy[0] - scene.base_xyz[0], xy[1] - scene.base_xyz[1]);
     let r = dx.hypot(dy);
     let bearing = dy.atan2(dx);
@@ -21,7 +46,6 @@ pub fn is_valid_place(scene: &SceneConfig, xy: [f64; 2]) -> bool {
         (x - t.center[0]).abs() <= t.size[0] / 2.0 - margin
             && (y - t.center[1]).abs() <= t.size[1] / 2.0 - margin
     };
-    let p = &scene.placement;
     (p.min_radius..=p.max_radius).contains(&r)
         && bearing.abs() <= p.max_bearing
         && on_table(xy[0], xy[1])
@@ -30,9 +54,8 @@ pub fn is_valid_place(scene: &SceneConfig, xy: [f64; 2]) -> bool {
 
 /// A valid ball place (x, y in the world) drawn from `seed`, deterministic; uniform over the
 /// valid area. Falls back to the scene's own ball place if the table leaves no valid area.
-pub fn random_ball_place(scene: &SceneConfig, seed: u64) -> [f64; 2] {
+pub fn random_ball_place(scene: &SceneConfig, p: &PlacementConfig, seed: u64) -> [f64; 2] {
     let mut rng = SmallRng::seed_from_u64(seed);
-    let p = &scene.placement;
     for _ in 0..10_000 {
         let r = rng
             .random_range(p.min_radius * p.min_radius..=p.max_radius * p.max_radius)
@@ -42,7 +65,7 @@ pub fn random_ball_place(scene: &SceneConfig, seed: u64) -> [f64; 2] {
             scene.base_xyz[0] + r * bearing.cos(),
             scene.base_xyz[1] + r * bearing.sin(),
         ];
-        if is_valid_place(scene, xy) {
+        if is_valid_place(scene, p, xy) {
             return xy;
         }
     }
@@ -50,9 +73,8 @@ pub fn random_ball_place(scene: &SceneConfig, seed: u64) -> [f64; 2] {
 }
 
 /// The extreme valid places: nearest and farthest radius, at the widest valid bearing each side.
-pub fn corners(scene: &SceneConfig) -> Vec<[f64; 2]> {
+pub fn corners(scene: &SceneConfig, p: &PlacementConfig) -> Vec<[f64; 2]> {
     let mut out = Vec::new();
-    let p = &scene.placement;
     for r in [p.min_radius, p.max_radius] {
         for sign in [-1.0, 1.0] {
             // Widest bearing that is still valid at this radius, found by bisection.
@@ -63,19 +85,19 @@ pub fn corners(scene: &SceneConfig) -> Vec<[f64; 2]> {
                 ]
             };
             let (mut lo, mut hi) = (0.0, p.max_bearing);
-            if is_valid_place(scene, at(hi)) {
+            if is_valid_place(scene, p, at(hi)) {
                 lo = hi;
             } else {
                 for _ in 0..40 {
                     let mid = 0.5 * (lo + hi);
-                    if is_valid_place(scene, at(mid)) {
+                    if is_valid_place(scene, p, at(mid)) {
                         lo = mid
                     } else {
                         hi = mid
                     }
                 }
             }
-            if is_valid_place(scene, at(lo)) {
+            if is_valid_place(scene, p, at(lo)) {
                 out.push(at(lo));
             }
         }
@@ -90,11 +112,12 @@ mod tests {
     #[test]
     fn places_are_deterministic_and_valid() {
         let scene = SceneConfig::default();
+        let p = PlacementConfig::default();
         let mut spread = (f64::MAX, f64::MIN);
         for seed in 0..500 {
-            let xy = random_ball_place(&scene, seed);
-            assert_eq!(xy, random_ball_place(&scene, seed));
-            assert!(is_valid_place(&scene, xy), "seed {seed}: {xy:?}");
+            let xy = random_ball_place(&scene, &p, seed);
+            assert_eq!(xy, random_ball_place(&scene, &p, seed));
+            assert!(is_valid_place(&scene, &p, xy), "seed {seed}: {xy:?}");
             spread = (spread.0.min(xy[1]), spread.1.max(xy[1]));
         }
         assert!(
@@ -106,21 +129,27 @@ mod tests {
     #[test]
     fn corners_are_valid_and_the_table_edge_is_not() {
         let scene = SceneConfig::default();
-        let c = corners(&scene);
+        let p = PlacementConfig::default();
+        let c = corners(&scene, &p);
         assert_eq!(c.len(), 4);
-        assert!(c.iter().all(|&xy| is_valid_place(&scene, xy)));
+        assert!(c.iter().all(|&xy| is_valid_place(&scene, &p, xy)));
         let edge = scene.table.center[0] - scene.table.size[0] / 2.0;
-        assert!(!is_valid_place(&scene, [edge + 0.05, 0.0]));
+        assert!(!is_valid_place(&scene, &p, [edge + 0.05, 0.0]));
     }
 
     #[test]
     fn the_scene_sets_where_balls_go() {
         let mut scene = SceneConfig::default();
-        scene.placement.min_radius = 0.40;
-        scene.placement.max_radius = 0.45;
-        scene.placement.max_bearing = 0.2;
+        let robot = Robot::default_arm().unwrap_or_else(|e| panic!("{e}"));
+        let scenario = Scenario::default_scenario().unwrap_or_else(|e| panic!("{e}"));
+        scene.placement = Some(PlacementConfig {
+            min_radius: 0.40,
+            max_radius: 0.45,
+            max_bearing: 0.2,
+        });
+        let p = placement_for(&robot, &scene, &scenario).unwrap_or_else(|e| panic!("{e}"));
         for seed in 0..100 {
-            let [x, y] = random_ball_place(&scene, seed);
+            let [x, y] = random_ball_place(&scene, &p, seed);
             let (dx, dy) = (x - scene.base_xyz[0], y - scene.base_xyz[1]);
             assert!(
                 (0.40..=0.45).contains(&dx.hypot(dy)),
@@ -128,8 +157,11 @@ mod tests {
             );
             assert!(dy.atan2(dx).abs() <= 0.2);
         }
-        scene.placement.min_radius = 0.4;
-        scene.placement.max_radius = 0.3;
+        scene.placement = Some(PlacementConfig {
+            min_radius: 0.4,
+            max_radius: 0.3,
+            max_bearing: 0.2,
+        });
         assert!(scene.validate().is_err());
     }
 }

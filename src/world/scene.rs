@@ -38,8 +38,10 @@ pub struct SceneConfig {
     pub table: TableConfig,
     /// The ball to grasp.
     pub ball: BallConfig,
-    /// Where `demo --seed` may place the ball: an annulus sector around the arm's base.
-    pub placement: PlacementConfig,
+    /// Where `demo --seed` may place the ball: an annulus sector around the arm's base. When
+    /// the scene sets none, the session finds the robot's own (sampled with its IK over the
+    /// scenario: `session::workspace`).
+    pub placement: Option<PlacementConfig>,
     /// Coulomb friction coefficient of the arm's links and finger pads.
     pub arm_friction: f64,
     /// How two surfaces' friction coefficients combine at a contact (see [`FrictionCombine`]).
@@ -137,7 +139,7 @@ impl Default for SceneConfig {
             base_rpy: [0.0, 0.0, 0.0],
             table: TableConfig::default(),
             ball: BallConfig::default(),
-            placement: PlacementConfig::default(),
+            placement: None,
             arm_friction: 1.0,
             friction_combine: FrictionCombine::Min,
         }
@@ -269,7 +271,26 @@ impl SceneConfig {
                 return bad(name, &format!("{v} is negative"));
             }
         }
-        let p = &self.placement;
+        if let Some(p) = &self.placement {
+            p.validate()?;
+        }
+        for (name, v) in [
+            ("ball.restitution", self.ball.restitution),
+            ("table.restitution", self.table.restitution),
+        ] {
+            if v > 1.0 {
+                return bad(name, &format!("{v} is over 1 (a bounce would gain energy)"));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl PlacementConfig {
+    /// Radii and bearing in range: `0 <= min_radius < max_radius`, `max_bearing` in `0..=π`.
+    pub fn validate(&self) -> Result<(), super::WorldError> {
+        let p = self;
+        let bad = |field: &str, why: &str| Err(super::WorldError::Scene(format!("{field} {why}")));
         if ![p.min_radius, p.max_radius, p.max_bearing]
             .iter()
             .all(|v| v.is_finite())
@@ -284,14 +305,6 @@ impl SceneConfig {
                     p.min_radius, p.max_radius, p.max_bearing
                 ),
             );
-        }
-        for (name, v) in [
-            ("ball.restitution", self.ball.restitution),
-            ("table.restitution", self.table.restitution),
-        ] {
-            if v > 1.0 {
-                return bad(name, &format!("{v} is over 1 (a bounce would gain energy)"));
-            }
         }
         Ok(())
     }

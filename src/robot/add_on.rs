@@ -3,9 +3,11 @@
 //! written into the URDF text before it is read, so the kinematics, the physics, the renderer
 //! and the recording (which attaches that text) all see one robot.
 //!
-//! It is assist6's gripper scaled to its stroke: a 4 cm deep palm box, two prismatic fingers
-//! with 12 mm × 20 mm × 70 mm pads, and a tool centre point between the pad centres, 8.5 cm out
-//! of the palm.
+//! It is assist6's gripper scaled to its stroke, with wider pads: a 4 cm deep palm box, two
+//! prismatic fingers with 12 mm × 40 mm × 70 mm pads (assist6's 20 mm wide ones held an
+//! iiwa-like arm's ball by their edge when the glove's hand was 1 cm off across them, and it
+//! crept 23 mm down the pads during the carry), and a tool centre point between the pad
+//! centres, 8.5 cm out of the palm.
 
 use super::RobotError;
 use super::config::{GripperConfig, OriginConfig};
@@ -60,10 +62,10 @@ fn elements(mount: &str, at: Option<&OriginConfig>, stroke: f64, force: f64) -> 
   </joint>
   <link name="{name}_link">
     <inertial><origin xyz="0 {pad} 0.035"/><mass value="0.06"/>
-      <inertia ixx="0.0000252" ixy="0" ixz="0" iyy="0.0000265" iyz="0" izz="0.0000027"/></inertial>
-    <visual><origin xyz="0 {pad} 0.035"/><geometry><box size="0.02 0.012 0.07"/></geometry>
+      <inertia ixx="0.0000252" ixy="0" ixz="0" iyy="0.0000325" iyz="0" izz="0.0000087"/></inertial>
+    <visual><origin xyz="0 {pad} 0.035"/><geometry><box size="0.04 0.012 0.07"/></geometry>
       <material name="glovetwin_pad"><color rgba="0.2 0.4 0.8 1"/></material></visual>
-    <collision><origin xyz="0 {pad} 0.035"/><geometry><box size="0.02 0.012 0.07"/></geometry></collision>
+    <collision><origin xyz="0 {pad} 0.035"/><geometry><box size="0.04 0.012 0.07"/></geometry></collision>
   </link>"#,
             pad = 0.006 * side,
         )

@@ -6,7 +6,8 @@
 //! - the base is the URDF's root link;
 //! - the gripper's palm is the deepest link with at least two movable joints in the subtrees
 //!   below it that are not on the way to the deepest leaf, or with one whose name says
-//!   `finger`, `gripper` or `jaw`; its independent joints are the fingers (mimics follow), and
+//!   `finger`, `gripper` or `jaw`, and with an independent joint below it (an xArm's knuckle,
+//!   whose finger joint is a mimic, is not a palm); its independent joints are the fingers (mimics follow), and
 //!   the tool point is the pads' mid-point ([`super::tool_point`]). No palm: reach-only, the
 //!   tool at the deepest leaf;
 //! - a prismatic finger opens at its upper limit, a revolute one at its lower (a Panda's
@@ -35,7 +36,7 @@ pub fn draft(urdf: &Urdf, urdf_file: &str) -> Result<String, RobotError> {
         .chain_joints(model.root, tool)
         .unwrap_or_default()
         .into_iter()
-        .filter(|&j| model.joints[j].kind.is_movable())
+        .filter(|&j| model.joints[j].kind.is_movable() && model.joints[j].mimic.is_none())
         .collect();
     let config = guessed_config(model, &arm, &fingers)?;
     let derived = if fingers.is_empty() {
@@ -218,7 +219,10 @@ fn find_palm(model: &RobotModel) -> Option<usize> {
                 .copied()
                 .filter(|&j| model.joints[j].kind.is_movable())
                 .collect();
-            moving.len() >= 2 || moving.iter().any(|&j| named(j))
+            // A palm drives something: a link whose movable joints are all mimics (a four-bar's
+            // knuckle carrying its finger) is part of a gripper, not its palm.
+            (moving.len() >= 2 || moving.iter().any(|&j| named(j)))
+                && !subtree_independent_joints(model, l).is_empty()
         })
         .max_by_key(|&l| depth(l))
 }

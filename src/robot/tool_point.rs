@@ -81,24 +81,31 @@ pub fn from_fingers(
     }
     let poses = model.link_poses(&q)?;
     let palm_from_root = poses[palm].inverse();
-    // The fingers: the children of the palm that move (the finger joints and their mimics).
+    // The fingers: the children of the palm that move (the finger joints and their mimics),
+    // each with the collision shapes of its whole subtree (a four-bar's pad hangs from a
+    // knuckle).
     let mut centres = Vec::new();
     let mut shapes = 0;
     for &j in &model.links[palm].child_joints {
-        let joint = &model.joints[j];
-        if !joint.kind.is_movable() {
+        if !model.joints[j].kind.is_movable() {
             continue;
         }
-        let link = &model.links[joint.child_link];
-        let Some(described) = urdf.description.links.iter().find(|l| l.name == link.name) else {
-            continue;
-        };
-        let pads: Vec<Vector3<f64>> = described
-            .collision
-            .iter()
-            .filter_map(shape_centre)
-            .map(|centre_in_link| {
-                (palm_from_root * poses[joint.child_link] * Point3::from(centre_in_link)).coords
+        let pads: Vec<Vector3<f64>> = subtree_links(model, model.joints[j].child_link)
+            .into_iter()
+            .filter_map(|l| {
+                let name = &model.links[l].name;
+                let described = urdf.description.links.iter().find(|d| &d.name == name)?;
+                Some((l, described))
+            })
+            .flat_map(|(l, described)| {
+                described
+                    .collision
+                    .iter()
+                    .filter_map(shape_centre)
+                    .map(move |c| (l, c))
+            })
+            .map(|(l, centre_in_link)| {
+                (palm_from_root * poses[l] * Point3::from(centre_in_link)).coords
             })
             .collect();
         if !pads.is_empty() {
@@ -123,6 +130,22 @@ pub fn from_fingers(
             model.links[palm].name
         ),
     })
+}
+
+/// `link` and every link below it.
+fn subtree_links(model: &super::model::RobotModel, link: usize) -> Vec<usize> {
+    let mut out = vec![link];
+    let mut i = 0;
+    while i < out.len() {
+        out.extend(
+            model.links[out[i]]
+                .child_joints
+                .iter()
+                .map(|&j| model.joints[j].child_link),
+        );
+        i += 1;
+    }
+    out
 }
 
 /// A collision shape's centre in its link's frame: the origin of a primitive, the bounding-box

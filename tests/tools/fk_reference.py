@@ -14,6 +14,9 @@ import yourdfpy
 CASES = [
     ("robots/assist6/assist6.urdf", ["tcp", "gripper_link", "forearm_link", "finger_left_link"]),
     ("tests/fixtures/urdf/two_link.urdf", ["tip", "l3"]),
+    ("robots/panda7/panda7.urdf", ["panda_hand_tcp", "panda_link4", "panda_rightfinger"]),
+    ("robots/xarm6/xarm6.urdf", ["link_tcp", "link3", "left_finger", "right_finger", "right_inner_knuckle"]),
+    ("robots/iiwa7/iiwa7.urdf", ["iiwa_link_ee", "iiwa_link_4"]),
 ]
 
 

@@ -514,6 +514,31 @@ fn a_mesh_robots_recording_replays_from_its_own_copies_once_the_meshes_are_gone(
     assert!(o.status.success(), "{:?}", text(&o));
     let (out, _) = text(&glovetwin(&["info", &rec]));
     assert!(out.contains("meshes     original files"), "{out}");
+    // Foxglove draws the meshes from /scene itself: embedded as indexed triangle lists, the
+    // cube's 12 triangles (1 cm, scaled by 0.1) and the tetrahedron's 4, in the base link's frame.
+    {
+        use prost::Message;
+        let r = glovetwin::record::read(Path::new(&rec)).unwrap_or_else(|e| panic!("{e}"));
+        let data = r
+            .messages
+            .iter()
+            .find(|m| m.0 == glovetwin::record::topics_names::SCENE)
+            .map(|m| m.2.clone())
+            .unwrap_or_else(|| panic!("no /scene"));
+        let scene = foxglove::messages::SceneUpdate::decode(data.as_slice())
+            .unwrap_or_else(|e| panic!("{e}"));
+        let base = scene
+            .entities
+            .iter()
+            .find(|e| e.id == "link/base_link")
+            .unwrap_or_else(|| panic!("no base link in /scene"));
+        let sizes: Vec<usize> = base.triangles.iter().map(|t| t.indices.len() / 3).collect();
+        assert_eq!(sizes, vec![12, 4], "triangles per mesh");
+        let cube = &base.triangles[0];
+        let extent = cube.points.iter().map(|p| p.x.abs().max(p.y.abs()).max(p.z.abs()));
+        assert!((extent.fold(0.0, f64::max) - 0.0005).abs() < 1e-9, "the cube is scaled");
+        assert!(cube.indices.iter().all(|&i| (i as usize) < cube.points.len()));
+    }
     // The robot's folder and its package are gone, as on another machine.
     std::fs::remove_dir_all(dir.path().join("assist6_meshes")).unwrap_or_else(|e| panic!("{e}"));
     std::fs::remove_dir_all(dir.path().join("meshkit")).unwrap_or_else(|e| panic!("{e}"));

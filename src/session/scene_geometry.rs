@@ -1,8 +1,15 @@
-//! The scene as Foxglove primitives: the arm's URDF visuals (boxes, cylinders, spheres), the
-//! table and the ball, for the recording's `/scene` topic.
+//! The scene as Foxglove primitives: the arm's URDF visuals (boxes, cylinders, spheres, and
+//! meshes as indexed triangle lists), the table and the ball, for the recording's `/scene`
+//! topic.
+//!
+//! Meshes go in as `TriangleListPrimitive`s, their vertices and indices embedded: Foxglove reads
+//! no MCAP attachment, so a mesh the recording only attaches is never drawn (a Panda's 11
+//! links, an xArm's 14 were missing). Indexed, a mesh costs 24 bytes per vertex and 12 per
+//! triangle once per recording, since `/scene` is written once.
 
 use foxglove::messages::{
-    Color, CubePrimitive, CylinderPrimitive, SceneEntity, SpherePrimitive, Vector3,
+    Color, CubePrimitive, CylinderPrimitive, Point3, SceneEntity, SpherePrimitive,
+    TriangleListPrimitive, Vector3,
 };
 use rapier3d_urdf::urdf_rs;
 
@@ -29,8 +36,7 @@ fn color(rgba: [f64; 4]) -> Option<Color> {
     })
 }
 
-/// One entity per link with visuals (meshes are left out: they would need embedding), plus the
-/// table (in `world`) and the ball (in `ball`).
+/// One entity per link with visuals, plus the table (in `world`) and the ball (in `ball`).
 pub fn entities(robot: &Robot, scene: &SceneConfig) -> Vec<SceneEntity> {
     let description = &robot.urdf.description;
     let mut out = Vec::new();
@@ -79,10 +85,23 @@ pub fn entities(robot: &Robot, scene: &SceneConfig) -> Vec<SceneEntity> {
                     }),
                     color: color(rgba),
                 }),
-                urdf_rs::Geometry::Mesh { .. } => {}
+                urdf_rs::Geometry::Mesh { filename, scale } => {
+                    let scale = scale.map_or([1.0; 3], |s| s.0);
+                    match triangles(filename, scale) {
+                        Some((points, indices)) => e.triangles.push(TriangleListPrimitive {
+                            pose: p,
+                            points,
+                            color: color(rgba),
+                            colors: Vec::new(),
+                            indices,
+                        }),
+                        None => tracing::warn!("mesh {filename} left out of /scene: unreadable"),
+                    }
+                }
             }
         }
-        if !(e.cubes.is_empty() && e.cylinders.is_empty() && e.spheres.is_empty()) {
+        let drawn = e.cubes.len() + e.cylinders.len() + e.spheres.len() + e.triangles.len();
+        if drawn > 0 {
             out.push(e);
         }
     }
@@ -114,4 +133,25 @@ pub fn entities(robot: &Robot, scene: &SceneConfig) -> Vec<SceneEntity> {
         ..Default::default()
     });
     out
+}
+
+/// A mesh file's parts as one indexed triangle list, scaled, in the visual's frame; `None`
+/// when it cannot be read (the URDF loader already checked it, so only if it changed since).
+fn triangles(filename: &str, scale: [f64; 3]) -> Option<(Vec<Point3>, Vec<u32>)> {
+    let scene = rapier3d_meshloader::mesh_loader::Loader::default()
+        .load(filename)
+        .ok()?;
+    let (mut points, mut indices) = (Vec::new(), Vec::new());
+    for part in &scene.meshes {
+        let base = u32::try_from(points.len()).ok()?;
+        points.extend(part.vertices.iter().map(|v| Point3 {
+            x: f64::from(v[0]) * scale[0],
+            y: f64::from(v[1]) * scale[1],
+            z: f64::from(v[2]) * scale[2],
+        }));
+        for f in &part.faces {
+            indices.extend(f.iter().map(|&i| base + i));
+        }
+    }
+    (!indices.is_empty()).then_some((points, indices))
 }

@@ -535,9 +535,19 @@ fn a_mesh_robots_recording_replays_from_its_own_copies_once_the_meshes_are_gone(
         let sizes: Vec<usize> = base.triangles.iter().map(|t| t.indices.len() / 3).collect();
         assert_eq!(sizes, vec![12, 4], "triangles per mesh");
         let cube = &base.triangles[0];
-        let extent = cube.points.iter().map(|p| p.x.abs().max(p.y.abs()).max(p.z.abs()));
-        assert!((extent.fold(0.0, f64::max) - 0.0005).abs() < 1e-9, "the cube is scaled");
-        assert!(cube.indices.iter().all(|&i| (i as usize) < cube.points.len()));
+        let extent = cube
+            .points
+            .iter()
+            .map(|p| p.x.abs().max(p.y.abs()).max(p.z.abs()));
+        assert!(
+            (extent.fold(0.0, f64::max) - 0.0005).abs() < 1e-9,
+            "the cube is scaled"
+        );
+        assert!(
+            cube.indices
+                .iter()
+                .all(|&i| (i as usize) < cube.points.len())
+        );
     }
     // The robot's folder and its package are gone, as on another machine.
     std::fs::remove_dir_all(dir.path().join("assist6_meshes")).unwrap_or_else(|e| panic!("{e}"));

@@ -125,3 +125,61 @@ fn the_grip_is_the_finger_effort_until_the_motor_gains_run_out() {
         "40 N fingers grip with {forty:.1} N, the gains' limit"
     );
 }
+
+/// A shipped robot from robots/NAME.
+fn shipped(name: &str) -> Robot {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("robots")
+        .join(name);
+    Robot::load(
+        Some(&dir.join(format!("{name}.urdf"))),
+        Some(&dir.join(format!("{name}.toml"))),
+        &[],
+    )
+    .unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+/// The scripted grasp by a shipped robot, the ball in the middle of its reach straight ahead.
+fn shipped_grasp(name: &str, mu: f64, mass: f64) -> SessionReport {
+    let robot = shipped(name);
+    let mut options = SessionOptions::default();
+    let scenario = Scenario::default_scenario().unwrap();
+    let p = glovetwin::session::placement::placement_for(&robot, &options.scene, &scenario)
+        .unwrap_or_else(|e| panic!("{e}"));
+    options.scene.ball.position = [
+        options.scene.base_xyz[0] + 0.5 * (p.min_radius + p.max_radius),
+        options.scene.base_xyz[1],
+    ];
+    options.scene.ball.mass = mass;
+    options.scene.ball.friction = mu;
+    glovetwin::session::run(robot, &options, SessionInput::Scripted(scenario))
+        .unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+#[test]
+fn every_shipped_gripper_holds_and_slips_where_the_textbook_says() {
+    // The Panda-like mimic gripper (one motor for both fingers), the xArm-like four-bar (its
+    // pads on parallel links) and the add-on gripper on the iiwa-like arm: 15 % either side of
+    // 2·μ·F = m·g, with F each one's measured grip.
+    for name in ["panda7", "xarm6", "iiwa7"] {
+        let f = shipped_grasp(name, 1.0, 0.08)
+            .grip_force
+            .unwrap_or_else(|| panic!("{name} never gripped"));
+        let mu = 0.4;
+        for margin in [0.85, 1.15] {
+            let mass = 2.0 * mu * f / (G * margin);
+            let r = shipped_grasp(name, mu, mass);
+            let expected = margin > 1.0;
+            eprintln!(
+                "{name}: grip {f:.1} N, mu {mu}, {mass:.3} kg ({margin} × the weight friction carries): held {}",
+                held(&r)
+            );
+            assert!(
+                held(&r) == expected,
+                "{name}: grip {f:.1} N, mu {mu}, {mass:.3} kg: {} where the textbook says {}",
+                if held(&r) { "held" } else { "slipped" },
+                if expected { "it holds" } else { "it slips" }
+            );
+        }
+    }
+}

@@ -1,6 +1,7 @@
 //! Rendering throughput on this machine's adapters: frames/s of a recorded session at 640×480
 //! and 1280×720, render only (pipelined readback) and render + PNG files written, per backend
-//! (Vulkan/lavapipe, GL/llvmpipe on a CPU-only machine), with shadows, FXAA or 4× MSAA.
+//! (Vulkan/lavapipe, GL/llvmpipe on a CPU-only machine), with shadows, FXAA or 4× MSAA; and
+//! a Panda-class mesh robot (panda7 with 70 000 mesh triangles, written at bench time).
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // bench code: a panic is a failed run with its message
 #![allow(missing_docs)] // criterion_group! generates an undocumented public function
@@ -15,6 +16,145 @@ use glovetwin::session::frames::{self, FramesOptions, Timeline};
 use glovetwin::session::replay;
 
 const FIXTURE: &str = "tests/fixtures/recordings/quick-grasp.mcap";
+
+/// A binary STL of a closed cylinder (radius `r`, length `l`, centred, along z), `segments`
+/// around and `rings` along: 2·segments·(rings + 1) triangles.
+fn cylinder_stl(r: f32, l: f32, segments: usize, rings: usize) -> Vec<u8> {
+    let p = |a: f32, z: f32| [r * a.cos(), r * a.sin(), z];
+    let mut tris = Vec::new();
+    for i in 0..segments {
+        let a0 = std::f32::consts::TAU * i as f32 / segments as f32;
+        let a1 = std::f32::consts::TAU * (i + 1) as f32 / segments as f32;
+        for k in 0..rings {
+            let z0 = -l / 2.0 + l * k as f32 / rings as f32;
+            let z1 = -l / 2.0 + l * (k + 1) as f32 / rings as f32;
+            tris.push([p(a0, z0), p(a1, z0), p(a1, z1)]);
+            tris.push([p(a0, z0), p(a1, z1), p(a0, z1)]);
+        }
+        tris.push([[0.0, 0.0, l / 2.0], p(a0, l / 2.0), p(a1, l / 2.0)]);
+        tris.push([[0.0, 0.0, -l / 2.0], p(a1, -l / 2.0), p(a0, -l / 2.0)]);
+    }
+    let mut out = vec![0u8; 80];
+    out.extend((tris.len() as u32).to_le_bytes());
+    for t in tris {
+        out.extend([0u8; 12]);
+        for v in t {
+            for c in v {
+                out.extend(c.to_le_bytes());
+            }
+        }
+        out.extend([0u8; 2]);
+    }
+    out
+}
+
+/// panda7 with every visual cylinder replaced by a dense STL mesh (100 × 24 segments, 5000
+/// triangles each, 70 000 in all): a Panda-class mesh robot, recorded doing the scripted demo
+/// into `dir`.
+fn mesh_panda_recording(dir: &Path) -> std::path::PathBuf {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/panda7");
+    let urdf = std::fs::read_to_string(root.join("panda7.urdf")).unwrap();
+    let mut out = String::new();
+    let mut rest = urdf.as_str();
+    let mut n = 0;
+    while let Some(v) = rest.find("<visual>") {
+        let end = v + rest[v..].find("</visual>").unwrap();
+        out.push_str(&rest[..v]);
+        let mut visual = rest[v..end].to_string();
+        if let Some(c) = visual.find("<cylinder radius=\"") {
+            let attrs = &visual[c..visual[c..].find("/>").unwrap() + c];
+            let num = |key: &str| -> f32 {
+                let a = attrs.find(key).unwrap() + key.len();
+                attrs[a..a + attrs[a..].find('"').unwrap()].parse().unwrap()
+            };
+            let (r, l) = (num("radius=\""), num("length=\""));
+            n += 1;
+            let name = format!("c{n}.stl");
+            std::fs::write(dir.join(&name), cylinder_stl(r, l, 100, 24)).unwrap();
+            visual = visual.replace(
+                &format!("{attrs}/>"),
+                &format!("<mesh filename=\"{name}\"/>"),
+            );
+        }
+        out.push_str(&visual);
+        rest = &rest[end..];
+    }
+    out.push_str(rest);
+    let urdf_path = dir.join("panda7_meshes.urdf");
+    std::fs::write(&urdf_path, out).unwrap();
+    let config = std::fs::read_to_string(root.join("panda7.toml"))
+        .unwrap()
+        .replace("panda7.urdf", "panda7_meshes.urdf");
+    let config_path = dir.join("panda7_meshes.toml");
+    std::fs::write(&config_path, config).unwrap();
+    let robot = glovetwin::robot::Robot::load(Some(&urdf_path), Some(&config_path), &[]).unwrap();
+    let rec = dir.join("panda7_meshes.mcap");
+    let options = glovetwin::session::SessionOptions {
+        record: Some(rec.clone()),
+        ..Default::default()
+    };
+    let scenario = glovetwin::scenario::Scenario::default_scenario().unwrap();
+    glovetwin::session::run(
+        robot,
+        &options,
+        glovetwin::session::SessionInput::Scripted(scenario),
+    )
+    .unwrap();
+    rec
+}
+
+/// The mesh robot's frames/s at 640×480 with shadows and FXAA: render only, and with PNGs.
+fn mesh_robot(dir: &Path) {
+    set_backend("vulkan");
+    let rec = record::read(&mesh_panda_recording(dir)).unwrap();
+    let robot = replay::recorded_robot(&rec).unwrap();
+    let scene = replay::recorded_scene(&rec).unwrap();
+    let full: usize = robot
+        .urdf
+        .description
+        .links
+        .iter()
+        .flat_map(|l| &l.visual)
+        .filter(|v| matches!(v.geometry, rapier3d_urdf::urdf_rs::Geometry::Mesh { .. }))
+        .count()
+        * 5000;
+    let model = SceneModel::new(&robot, &scene).unwrap();
+    let timeline = Timeline::new(&rec, &model, &scene.world_from_base(), 1.0).unwrap();
+    let (t0, t1) = timeline.span();
+    let settings = RenderSettings {
+        width: 640,
+        height: 480,
+        ..Default::default()
+    };
+    let gpu = Gpu::new().unwrap();
+    let camera = Camera::preset("three-quarter", &model.workspace).unwrap();
+    let mut r = Renderer::new(gpu, model.clone(), settings).unwrap();
+    let overlays = frames::OverlayFlags::default();
+    let times = frames::frame_times(t0, t1, 45.0);
+    r.render(&timeline.state_at(t0, overlays), &camera).unwrap();
+    let start = Instant::now();
+    let mut n = 0;
+    for &t in &times {
+        n += r
+            .submit(&timeline.state_at(t, overlays), &camera)
+            .unwrap()
+            .is_some() as usize;
+    }
+    n += r.finish().unwrap().len();
+    let render_fps = n as f64 / start.elapsed().as_secs_f64();
+    let options = FramesOptions {
+        fps: 45.0,
+        settings,
+        frames_dir: Some(dir.join("mesh-frames")),
+        ..Default::default()
+    };
+    let (report, _) = frames::render_timeline(&timeline, model.clone(), &options).unwrap();
+    println!(
+        "mesh robot (panda7, {full} mesh triangles, drawn as {} in the scene) vulkan 640x480 fxaa: render only {render_fps:.0} frames/s, render + PNG written {:.0} frames/s",
+        model.triangles(),
+        report.frames_per_s
+    );
+}
 
 fn set_backend(name: &str) {
     // SAFETY: set before any thread of this process reads the environment concurrently
@@ -34,6 +174,7 @@ fn bench(c: &mut Criterion) {
     let overlays = frames::OverlayFlags::default();
     println!("scene: {} triangles", model.triangles());
     let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
+    mesh_robot(dir.path());
     for backend in ["vulkan", "gl"] {
         set_backend(backend);
         let adapter = match Gpu::new() {

@@ -63,12 +63,17 @@ fn distribution(label: &str, solver: &IkSolver, robot: &Robot, cases: &[Case], w
             ok += 1;
         }
     }
+    summary(label, "targets, success", times, ok);
+}
+
+/// Prints how many of `times` (µs) succeeded and their median, p99 and max.
+fn summary(label: &str, what: &str, mut times: Vec<f64>, ok: usize) {
     times.sort_by(f64::total_cmp);
     let pct = |p: f64| times[((times.len() - 1) as f64 * p).round() as usize];
     println!(
-        "{label}: {} targets, success {:.1} %, median {:.1} µs, p99 {:.1} µs, max {:.1} µs",
-        cases.len(),
-        100.0 * ok as f64 / cases.len() as f64,
+        "{label}: {} {what} {:.1} %, median {:.1} µs, p99 {:.1} µs, max {:.1} µs",
+        times.len(),
+        100.0 * ok as f64 / times.len() as f64,
         pct(0.5),
         pct(0.99),
         times[times.len() - 1]
@@ -115,16 +120,7 @@ fn tracking(label: &str, robot: &Robot, targets: &[Pose]) {
         ok += usize::from(s.converged());
         q = s.q;
     }
-    times.sort_by(f64::total_cmp);
-    let pct = |p: f64| times[((times.len() - 1) as f64 * p).round() as usize];
-    println!(
-        "{label}: {} ticks, converged {:.1} %, median {:.1} µs, p99 {:.1} µs, max {:.1} µs",
-        targets.len(),
-        100.0 * ok as f64 / targets.len() as f64,
-        pct(0.5),
-        pct(0.99),
-        times[times.len() - 1]
-    );
+    summary(label, "ticks, converged", times, ok);
 }
 
 /// The shipped robots beside the embedded assist6.

@@ -103,6 +103,24 @@ fn mesh_panda_recording(dir: &Path) -> std::path::PathBuf {
     rec
 }
 
+/// Frames/s drawing `times` of `timeline` and reading them back through the ring, after one
+/// warm-up frame.
+fn render_only(r: &mut Renderer, timeline: &Timeline, camera: &Camera, times: &[f64]) -> f64 {
+    let overlays = frames::OverlayFlags::default();
+    r.render(&timeline.state_at(times[0], overlays), camera)
+        .unwrap();
+    let start = Instant::now();
+    let mut n = 0;
+    for &t in times {
+        n += r
+            .submit(&timeline.state_at(t, overlays), camera)
+            .unwrap()
+            .is_some() as usize;
+    }
+    n += r.finish().unwrap().len();
+    n as f64 / start.elapsed().as_secs_f64()
+}
+
 /// The mesh robot's frames/s at 640×480 with shadows and FXAA: render only, and with PNGs.
 fn mesh_robot(dir: &Path) {
     set_backend("vulkan");
@@ -129,19 +147,8 @@ fn mesh_robot(dir: &Path) {
     let gpu = Gpu::new().unwrap();
     let camera = Camera::preset("three-quarter", &model.workspace).unwrap();
     let mut r = Renderer::new(gpu, model.clone(), settings).unwrap();
-    let overlays = frames::OverlayFlags::default();
     let times = frames::frame_times(t0, t1, 45.0);
-    r.render(&timeline.state_at(t0, overlays), &camera).unwrap();
-    let start = Instant::now();
-    let mut n = 0;
-    for &t in &times {
-        n += r
-            .submit(&timeline.state_at(t, overlays), &camera)
-            .unwrap()
-            .is_some() as usize;
-    }
-    n += r.finish().unwrap().len();
-    let render_fps = n as f64 / start.elapsed().as_secs_f64();
+    let render_fps = render_only(&mut r, &timeline, &camera, &times);
     let options = FramesOptions {
         fps: 45.0,
         settings,
@@ -203,17 +210,7 @@ fn bench(c: &mut Criterion) {
                 let mut r =
                     Renderer::new(gpu, model.clone(), settings).unwrap_or_else(|e| panic!("{e}"));
                 let times = frames::frame_times(t0, t1, 45.0);
-                r.render(&timeline.state_at(t0, overlays), &camera).unwrap();
-                let start = Instant::now();
-                let mut n = 0;
-                for &t in &times {
-                    n += r
-                        .submit(&timeline.state_at(t, overlays), &camera)
-                        .unwrap()
-                        .is_some() as usize;
-                }
-                n += r.finish().unwrap().len();
-                let render_fps = n as f64 / start.elapsed().as_secs_f64();
+                let render_fps = render_only(&mut r, &timeline, &camera, &times);
                 // Render + PNG files: the whole `replay --frames` path, adapter set-up and
                 // pipeline compilation included.
                 let out = dir.path().join(format!("{backend}-{w}-{aa}"));

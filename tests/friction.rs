@@ -4,6 +4,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
 
+mod common;
+use common::shipped;
+
 use std::path::Path;
 
 use glovetwin::robot::{DEFAULT_CONFIG, DEFAULT_URDF, PackagePaths, Robot, RobotConfig, Urdf};
@@ -124,19 +127,6 @@ fn the_grip_is_the_finger_effort_until_the_motor_gains_run_out() {
         (15.0..25.0).contains(&forty),
         "40 N fingers grip with {forty:.1} N, the gains' limit"
     );
-}
-
-/// A shipped robot from robots/NAME.
-fn shipped(name: &str) -> Robot {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("robots")
-        .join(name);
-    Robot::load(
-        Some(&dir.join(format!("{name}.urdf"))),
-        Some(&dir.join(format!("{name}.toml"))),
-        &[],
-    )
-    .unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
 /// The scripted grasp by a shipped robot, the ball in the middle of its reach straight ahead.

@@ -3,6 +3,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
 
+mod common;
+use common::shipped;
+
 use glovetwin::robot::{IkOptions, IkSolver, IkStatus, IkWeights, Pose, Robot};
 use rand::{Rng, SeedableRng, rngs::SmallRng};
 
@@ -157,18 +160,6 @@ fn a_free_roll_axis_is_left_where_it_is() {
             s.q[5]
         );
     }
-}
-
-fn shipped(name: &str) -> Robot {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("robots")
-        .join(name);
-    Robot::load(
-        Some(&dir.join(format!("{name}.urdf"))),
-        Some(&dir.join(format!("{name}.toml"))),
-        &[],
-    )
-    .unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
 /// Follows a line from home out 1.5 m along x, past the reach, and back, 7.5 mm per tick:

@@ -7,6 +7,8 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use glovetwin::estimate::EstimatorKind;
@@ -42,8 +44,7 @@ fn path(robot: &Shipped, ext: &str) -> PathBuf {
 }
 
 fn load(robot: &Shipped) -> Robot {
-    Robot::load(Some(&path(robot, "urdf")), Some(&path(robot, "toml")), &[])
-        .unwrap_or_else(|e| panic!("{}: {e}", robot.name))
+    common::shipped(robot.name)
 }
 
 fn scenario() -> Scenario {

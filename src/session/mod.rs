@@ -24,6 +24,7 @@ pub mod glove_path;
 pub mod input;
 pub mod live_calibration;
 pub mod live_glove;
+pub mod options;
 pub mod outputs;
 pub mod pipeline;
 pub mod placement;

@@ -7,80 +7,24 @@
 //! only paces a session (and times a live glove's lines), so a re-run from the same input
 //! gives the same bits.
 
-use std::collections::BTreeMap;
-use std::path::PathBuf;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
 use nalgebra::Vector3;
 
-use crate::record::{JointStateMsg, LiveServer};
-use crate::robot::{ArmController, ControlOutput, IkMode, Pose, Robot};
+use crate::record::JointStateMsg;
+use crate::robot::{ArmController, ControlOutput, Pose, Robot};
 use crate::world::{
-    GraspCriteria, GraspMonitor, GraspObservation, JointTargets, SceneConfig, World, WorldError,
+    GraspCriteria, GraspMonitor, GraspObservation, JointTargets, World, WorldError,
 };
+
+pub use super::options::SessionOptions;
 
 use super::description::{RobotDescription, SessionDescription, VERSION};
 use super::input::{Command, Input, SessionInput, SessionStart};
 use super::live_glove::LiveTiming;
 use super::outputs::Outputs;
 use super::report::{ControlFigures, GripMeter, SessionReport, SlipMeter};
-
-/// How a session runs (what drives it is its [`SessionInput`]).
-#[derive(Clone, Debug)]
-pub struct SessionOptions {
-    /// What kind of session this is, for the recording: `demo`, `teleop`, …
-    pub kind: String,
-    /// Physics, table, ball, mount.
-    pub scene: SceneConfig,
-    /// Where the scenario is anchored (x, y); default: the ball's place. Anchoring it
-    /// elsewhere makes the arm close on nothing.
-    pub anchor: Option<[f64; 2]>,
-    /// Control-loop rate (Hz).
-    pub control_hz: f64,
-    /// Time simulated after the scenario ends, to see whether the ball stays put (s).
-    pub tail: f64,
-    /// What counts as a grasp.
-    pub criteria: GraspCriteria,
-    /// Record the session to this MCAP file.
-    pub record: Option<PathBuf>,
-    /// Notes for the recording's description (command line, ball seed, …).
-    pub notes: BTreeMap<String, String>,
-    /// Pace the session against the wall clock (1.0 = real time; `None` = as fast as it
-    /// runs). Only the pacing uses the clock: the simulation itself never reads it. Live
-    /// inputs always run at 1.0.
-    pub pace: Option<f64>,
-    /// Set from outside (Ctrl-C) to end the session early; the recording is finished properly.
-    pub stop: Option<Arc<AtomicBool>>,
-    /// End the session after this long (s) instead of when its input ends; a live session
-    /// without it runs until stopped.
-    pub duration: Option<f64>,
-    /// Stream the session live to Foxglove (every recorded topic) through this server.
-    pub live_view: Option<Arc<LiveServer>>,
-    /// How the controller solves IK each tick (a resim takes the recording's).
-    pub ik: IkMode,
-}
-
-impl Default for SessionOptions {
-    fn default() -> Self {
-        Self {
-            kind: "demo".into(),
-            scene: SceneConfig::default(),
-            anchor: None,
-            control_hz: 100.0,
-            tail: 0.5,
-            criteria: GraspCriteria::default(),
-            record: None,
-            notes: BTreeMap::new(),
-            pace: None,
-            stop: None,
-            duration: None,
-            live_view: None,
-            ik: IkMode::default(),
-        }
-    }
-}
 
 /// Why a session cannot run.
 #[derive(Debug, thiserror::Error)]
@@ -107,42 +51,6 @@ pub const MAX_TAIL_S: f64 = 3600.0;
 
 /// Pace factors a session accepts: from a thousandth of real time to a million times it.
 pub const PACE_RANGE: std::ops::RangeInclusive<f64> = 1e-3..=1e6;
-
-impl SessionOptions {
-    /// Checks the numbers that become loop bounds and sleeps: pace, duration, tail.
-    pub fn validate(&self) -> Result<(), SessionError> {
-        let bad = |m: String| Err(SessionError::Option(m));
-        if let Some(p) = self.pace
-            && !PACE_RANGE.contains(&p)
-        {
-            return bad(format!(
-                "pace {p} must be between {} and {} (1 = real time)",
-                PACE_RANGE.start(),
-                PACE_RANGE.end()
-            ));
-        }
-        if let Some(d) = self.duration
-            && !(d.is_finite() && d > 0.0)
-        {
-            return bad(format!(
-                "duration {d} s must be a positive number of seconds"
-            ));
-        }
-        if !(self.tail.is_finite() && self.tail <= MAX_TAIL_S) {
-            return bad(format!(
-                "tail {} s must be at most {MAX_TAIL_S} s",
-                self.tail
-            ));
-        }
-        Ok(())
-    }
-
-    /// Adds a note to the recording's description.
-    pub fn note(&mut self, key: &str, value: impl Into<String>) -> &mut Self {
-        self.notes.insert(key.to_string(), value.into());
-        self
-    }
-}
 
 /// Runs a session of `robot` driven by `input` to its end and reports its outcome.
 pub fn run(

@@ -229,17 +229,12 @@ fn find_palm(model: &RobotModel) -> Option<usize> {
 
 /// The independent movable joints in the subtree below `link`.
 fn subtree_independent_joints(model: &RobotModel, link: usize) -> Vec<usize> {
-    let mut out = Vec::new();
-    let mut stack = vec![link];
-    while let Some(l) = stack.pop() {
-        for &j in &model.links[l].child_joints {
-            let joint = &model.joints[j];
-            if joint.kind.is_movable() && joint.mimic.is_none() {
-                out.push(j);
-            }
-            stack.push(joint.child_link);
-        }
-    }
+    let mut out: Vec<usize> = model
+        .subtree(link)
+        .into_iter()
+        .flat_map(|l| model.links[l].child_joints.iter().copied())
+        .filter(|&j| model.joints[j].kind.is_movable() && model.joints[j].mimic.is_none())
+        .collect();
     out.sort_unstable();
     out
 }

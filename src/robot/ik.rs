@@ -178,6 +178,10 @@ fn weighted_error(
 pub struct IkSolver {
     chain: Chain,
     options: IkOptions,
+    /// Each joint's mid-range and half range (infinite for an unbounded joint), for the
+    /// null-space pull.
+    mid: Vec<f64>,
+    half: Vec<f64>,
 }
 
 struct Attempt {
@@ -190,7 +194,23 @@ struct Attempt {
 impl IkSolver {
     /// A solver for `chain` (base link to tool frame) with these options.
     pub fn new(chain: Chain, options: IkOptions) -> Self {
-        Self { chain, options }
+        let (mid, half) = chain
+            .limits
+            .iter()
+            .map(|l| {
+                if l.is_bounded() {
+                    ((l.lower + l.upper) / 2.0, (l.upper - l.lower) / 2.0)
+                } else {
+                    (0.0, f64::INFINITY)
+                }
+            })
+            .unzip();
+        Self {
+            chain,
+            options,
+            mid,
+            half,
+        }
     }
 
     /// The chain it solves for; its [`Chain::forward`] gives the `base_from_tool` of a solution.
@@ -394,13 +414,13 @@ impl IkSolver {
         let jw = weighted_jacobian(&jacobian, &target_from_base, &weight_rows(w));
         let svd = jw.clone().svd(true, true);
         let rank = svd.singular_values.iter().filter(|s| **s > 1e-6).count();
-        let Ok(pinv) = svd.pseudo_inverse(1e-6) else {
-            return best;
-        };
         if rank >= n {
             return best;
         }
-        let (mid, half) = self.mid_range();
+        let Ok(pinv) = svd.pseudo_inverse(1e-6) else {
+            return best;
+        };
+        let (mid, half) = (&self.mid, &self.half);
         let mean_half = half.iter().sum::<f64>() / n as f64;
         // The gradient of Σ ((q − mid) / half)², scaled so a joint of average range moves
         // `gain` of its way to mid-range: tight joints are pulled harder.
@@ -434,21 +454,6 @@ impl IkSolver {
         } else {
             best
         }
-    }
-
-    /// Each joint's mid-range and half range (infinite for an unbounded joint).
-    fn mid_range(&self) -> (Vec<f64>, Vec<f64>) {
-        self.chain
-            .limits
-            .iter()
-            .map(|l| {
-                if l.is_bounded() {
-                    ((l.lower + l.upper) / 2.0, (l.upper - l.lower) / 2.0)
-                } else {
-                    (0.0, f64::INFINITY)
-                }
-            })
-            .unzip()
     }
 }
 

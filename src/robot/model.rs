@@ -205,6 +205,18 @@ impl RobotModel {
         Ok(poses)
     }
 
+    /// `link` and every link below it, `link` first, each before its children.
+    pub fn subtree(&self, link: usize) -> Vec<usize> {
+        let mut out = vec![link];
+        let mut i = 0;
+        while i < out.len() {
+            let children = self.links[out[i]].child_joints.iter();
+            out.extend(children.map(|&j| self.joints[j].child_link));
+            i += 1;
+        }
+        out
+    }
+
     /// `root_from_link` of one link.
     pub fn link_pose(&self, link: &str, q: &[f64]) -> Result<Pose, super::RobotError> {
         let index = self

@@ -90,7 +90,8 @@ pub fn from_fingers(
         if !model.joints[j].kind.is_movable() {
             continue;
         }
-        let pads: Vec<Vector3<f64>> = subtree_links(model, model.joints[j].child_link)
+        let pads: Vec<Vector3<f64>> = model
+            .subtree(model.joints[j].child_link)
             .into_iter()
             .filter_map(|l| {
                 let name = &model.links[l].name;
@@ -130,22 +131,6 @@ pub fn from_fingers(
             model.links[palm].name
         ),
     })
-}
-
-/// `link` and every link below it.
-fn subtree_links(model: &super::model::RobotModel, link: usize) -> Vec<usize> {
-    let mut out = vec![link];
-    let mut i = 0;
-    while i < out.len() {
-        out.extend(
-            model.links[out[i]]
-                .child_joints
-                .iter()
-                .map(|&j| model.joints[j].child_link),
-        );
-        i += 1;
-    }
-    out
 }
 
 /// A collision shape's centre in its link's frame: the origin of a primitive, the bounding-box

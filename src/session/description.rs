@@ -75,14 +75,9 @@ pub struct SessionDescription {
     /// Free-form notes: command line, ball seed, serial port, what a resim re-ran.
     #[serde(default)]
     pub notes: BTreeMap<String, String>,
-    /// How the controller solved IK (absent before version 4: restarts).
-    #[serde(default = "restarts")]
+    /// How the controller solved IK (absent before version 4, which read it as restarts).
+    #[serde(default)]
     pub ik: IkMode,
-}
-
-/// The IK mode of a description that names none: made before version 4.
-fn restarts() -> IkMode {
-    IkMode::Restarts
 }
 
 /// The robot of a session (its URDF travels as the `robot.urdf` attachment).

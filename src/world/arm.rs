@@ -513,18 +513,7 @@ fn finger_colliders(
         .iter()
         .map(|name| {
             let j = model.joint_index(name).unwrap_or_default();
-            let mut subtree = vec![model.joints[j].child_link];
-            let mut i = 0;
-            while i < subtree.len() {
-                let l = subtree[i];
-                subtree.extend(
-                    model.links[l]
-                        .child_joints
-                        .iter()
-                        .map(|&c| model.joints[c].child_link),
-                );
-                i += 1;
-            }
+            let subtree = model.subtree(model.joints[j].child_link);
             handles
                 .links
                 .iter()

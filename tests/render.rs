@@ -177,6 +177,83 @@ fn an_empty_table_has_no_ball_pixels() {
     assert!(ball_pixels(&img).len() > 20);
 }
 
+/// Mean of the three channels over the 5×5 pixels around `p`.
+fn brightness(img: &Image, p: [f64; 2]) -> f64 {
+    let mut sum = 0.0;
+    for dy in -2..=2 {
+        for dx in -2..=2 {
+            let px = img.pixel((p[0] as i64 + dx) as u32, (p[1] as i64 + dy) as u32);
+            sum += (px[0] as f64 + px[1] as f64 + px[2] as f64) / 3.0;
+        }
+    }
+    sum / 25.0
+}
+
+/// Pixels darker by 15 % in `with` than in `base`, the ball's own excluded.
+fn darkened(with: &Image, base: &Image) -> Vec<(f64, f64)> {
+    let sum = |p: [u8; 4]| p[0] as f64 + p[1] as f64 + p[2] as f64;
+    let mut out = Vec::new();
+    for y in 0..with.height {
+        for x in 0..with.width {
+            let (a, b) = (with.pixel(x, y), base.pixel(x, y));
+            if sum(a) < 0.85 * sum(b) && !is_ball(a) {
+                out.push((x as f64 + 0.5, y as f64 + 0.5));
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn a_raised_ball_casts_its_shadow_where_the_light_puts_it() {
+    let s = setup();
+    let model = s.model.without(Group::Robot);
+    let camera = Camera::preset("top", &model.workspace).unwrap();
+    let top = s.scene.table_top();
+    let l = nalgebra::Vector3::from(glovetwin::render::TOWARDS_LIGHT).normalize();
+    let home = &s.robot.config.home;
+    let draw = |ball, shadows| render(model.clone(), &s, home, ball, &camera, shadows);
+    for (x, y, lift) in [(0.6, -0.1, 0.12), (0.5, 0.2, 0.25)] {
+        let ball = Pose::translation(x, y, top + s.scene.ball.radius + lift);
+        let c = ball.translation.vector;
+        // Where the light's ray through the ball's centre meets the table top.
+        let shadow = c - l * ((c.z - top) / l.z);
+        let open = shadow + nalgebra::Vector3::new(-0.12, -0.12, 0.0);
+        let (with, base) = (draw(Some(ball), true), draw(None, true));
+        let at =
+            |p: nalgebra::Vector3<f64>| camera.project(p.into(), with.width, with.height).unwrap();
+        let dark = brightness(&with, at(shadow)) / brightness(&base, at(shadow));
+        assert!(
+            dark < 0.8,
+            "ball at ({x}, {y}) +{lift}: the table under its shadow keeps {dark:.2} of its light"
+        );
+        let lit = brightness(&with, at(open)) / brightness(&base, at(open));
+        assert!(
+            (0.97..=1.03).contains(&lit),
+            "ball at ({x}, {y}) +{lift}: open table at {lit:.2} of its light"
+        );
+        // The darkened pixels gather around the predicted spot.
+        let spot = darkened(&with, &base);
+        assert!(spot.len() > 30, "only {} shadowed pixels", spot.len());
+        let (cx, cy) = centroid(&spot);
+        let p = at(shadow);
+        let off = ((cx - p[0]).powi(2) + (cy - p[1]).powi(2)).sqrt();
+        assert!(
+            off < 3.0,
+            "shadow centroid ({cx:.1}, {cy:.1}) vs the light's ray ({:.1}, {:.1}): {off:.1} px",
+            p[0],
+            p[1]
+        );
+        // Without shadows the ball darkens nothing.
+        let none = darkened(&draw(Some(ball), false), &draw(None, false));
+        assert!(
+            none.len() < 5,
+            "{} pixels darkened without shadows",
+            none.len()
+        );
+    }
+}
+
 fn differs(a: [u8; 4], b: [u8; 4]) -> bool {
     (0..3)
         .map(|c| (a[c] as i32 - b[c] as i32).abs())
@@ -689,5 +766,57 @@ fn wgpu_backend_picks_the_backend() {
             stderr(&o)
         );
         assert!(stderr(&o).contains(shown), "{}", stderr(&o));
+    }
+}
+
+#[test]
+fn gl_and_vulkan_draw_the_same_pixels() {
+    // Vulkan views the sRGB scene target as bytes for FXAA; GL cannot, so its shader encodes
+    // with the same sRGB curve. The two must agree.
+    let frames = [
+        ("vulkan", tempfile::tempdir().unwrap()),
+        ("gl", tempfile::tempdir().unwrap()),
+    ];
+    for (backend, dir) in &frames {
+        let args = [
+            "replay",
+            FIXTURE,
+            "--frames",
+            dir.path().to_str().unwrap(),
+            "--from",
+            "3",
+            "--to",
+            "3.4",
+            "--fps",
+            "5",
+            "--size",
+            "320x240",
+        ];
+        let o = glovetwin(&args, &[("WGPU_BACKEND", backend)]);
+        assert!(o.status.success(), "WGPU_BACKEND={backend}: {}", stderr(&o));
+    }
+    let [a, b] = frames.each_ref().map(|(_, d)| pngs(d.path()));
+    assert!(
+        a.len() >= 2 && a.len() == b.len(),
+        "{} and {} frames",
+        a.len(),
+        b.len()
+    );
+    for (fa, fb) in a.iter().zip(&b) {
+        let [ia, ib] = [fa, fb].map(|f| Image::decode_png(&std::fs::read(f).unwrap()).unwrap());
+        let diffs: Vec<i32> = ia
+            .rgba
+            .iter()
+            .zip(&ib.rgba)
+            .map(|(x, y)| (*x as i32 - *y as i32).abs())
+            .collect();
+        let mean = diffs.iter().sum::<i32>() as f64 / diffs.len() as f64;
+        let large = diffs.iter().filter(|d| **d > 8).count() as f64 / diffs.len() as f64;
+        assert!(
+            mean < 0.5 && large < 0.002,
+            "{}: mean difference {mean:.3}/255, {:.3} % of channels off by more than 8",
+            fa.display(),
+            100.0 * large
+        );
     }
 }

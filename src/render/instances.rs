@@ -22,12 +22,11 @@ pub(super) struct Instance {
     pub params: [f32; 4],
 }
 
-/// One draw call: a mesh, its instances in the instance buffer, and how many of them (the
-/// first ones) cast shadows.
+/// The draws of one mesh: its instances in the instance buffer, per material (indexed by
+/// `material as usize`; each material has its own pipeline). The lit ones cast shadows.
 pub(super) struct Draw {
     pub mesh: usize,
-    pub instances: Range<u32>,
-    pub casters: u32,
+    pub by_material: [Range<u32>; 3],
 }
 
 /// A matrix as four `f32` columns (WGSL's `mat4x4<f32>` layout).
@@ -56,7 +55,8 @@ fn instance(world_from_mesh: &Matrix4<f64>, color: [f32; 4], material: Material)
     }
 }
 
-/// The instances of one frame, grouped by mesh: the scene's parts, then overlays.
+/// The instances of one frame, grouped by mesh and within a mesh by material (lit, floor,
+/// unlit): the scene's parts, then overlays.
 pub(super) fn instances_of(model: &SceneModel, state: &FrameState) -> Vec<Vec<Instance>> {
     let mut by_mesh: Vec<Vec<Instance>> = vec![Vec::new(); model.meshes.len()];
     for part in &model.parts {
@@ -88,6 +88,10 @@ pub(super) fn instances_of(model: &SceneModel, state: &FrameState) -> Vec<Vec<In
     for p in &o.ball_trail {
         let m = Matrix4::new_translation(&Vector3::from(*p)) * Matrix4::new_scaling(r);
         by_mesh[SPHERE].push(instance(&m, [0.9, 0.75, 0.05, 1.0], Material::Unlit));
+    }
+    for list in &mut by_mesh {
+        // Stable: parts keep their order within a material.
+        list.sort_by_key(|i| i.params[0] as u32);
     }
     by_mesh
 }
@@ -146,22 +150,28 @@ impl InstanceBuffer {
     }
 }
 
-/// One draw per mesh with instances, in the order they were flattened into the buffer.
+/// One [`Draw`] per mesh with instances, in the order they were flattened into the buffer
+/// (each mesh's list sorted by material, as [`instances_of`] gives it).
 fn draws(by_mesh: &[Vec<Instance>]) -> Vec<Draw> {
     let mut draws = Vec::new();
     let mut first = 0u32;
     for (mesh, list) in by_mesh.iter().enumerate() {
-        if !list.is_empty() {
-            // Shadow casters (lit parts) come first in each list; the floor (only
-            // receives) and overlays (neither) after them.
-            let casters = list.iter().take_while(|i| i.params[0] < 0.5).count() as u32;
-            draws.push(Draw {
-                mesh,
-                instances: first..first + list.len() as u32,
-                casters,
-            });
-            first += list.len() as u32;
+        if list.is_empty() {
+            continue;
         }
+        let by_material = Material::ALL.map(|m| {
+            let before = list
+                .iter()
+                .filter(|i| (i.params[0] as u32) < m as u32)
+                .count();
+            let of = list
+                .iter()
+                .filter(|i| i.params[0] as u32 == m as u32)
+                .count();
+            first + before as u32..first + (before + of) as u32
+        });
+        draws.push(Draw { mesh, by_material });
+        first += list.len() as u32;
     }
     draws
 }
@@ -225,21 +235,21 @@ mod tests {
     }
 
     #[test]
-    fn draws_cover_the_flattened_instances_with_casters_first() {
+    fn draws_cover_the_flattened_instances_per_material() {
         let by_mesh = vec![
             vec![lit(Material::Lit), lit(Material::Lit), lit(Material::Unlit)],
             vec![],
-            vec![lit(Material::Unlit)],
+            vec![lit(Material::Floor), lit(Material::Unlit)],
         ];
         let d = draws(&by_mesh);
         assert_eq!(d.len(), 2);
         assert_eq!(
-            (d[0].mesh, d[0].instances.clone(), d[0].casters),
-            (0, 0..3, 2)
+            (d[0].mesh, d[0].by_material.clone()),
+            (0, [0..2, 2..2, 2..3])
         );
         assert_eq!(
-            (d[1].mesh, d[1].instances.clone(), d[1].casters),
-            (2, 3..4, 0)
+            (d[1].mesh, d[1].by_material.clone()),
+            (2, [3..3, 3..4, 4..5])
         );
     }
 

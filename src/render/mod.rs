@@ -22,7 +22,7 @@ pub mod video;
 pub use camera::{Camera, PRESETS, Workspace};
 pub use gpu::Gpu;
 pub use image::{Image, contact_sheet};
-pub use renderer::{RenderSettings, Renderer};
+pub use renderer::{RenderSettings, Renderer, TOWARDS_LIGHT};
 pub use scene_model::{FrameState, Group, Overlays, SceneModel};
 
 use std::path::PathBuf;

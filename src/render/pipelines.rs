@@ -1,8 +1,10 @@
 //! The shaders' side of the renderer: the scene shader and its bind group layouts, the main
-//! and shadow pipelines (each culled and two-sided), and the FXAA post pipeline.
+//! pipelines (one per material, each culled and two-sided), the shadow pipelines, and the FXAA
+//! post pipeline.
 
 use super::instances::Instance;
 use super::mesh::Vertex;
+use super::scene_model::Material;
 use super::targets::{DEPTH_FORMAT, POST_FORMAT};
 
 /// The scene shader's uniforms (`shader.wgsl`'s `Globals`).
@@ -12,12 +14,23 @@ pub(super) struct Globals {
     pub clip_from_world: [[f32; 4]; 4],
     pub light_clip_from_world: [[f32; 4]; 4],
     pub eye: [f32; 4],
-    /// xyz: unit vector towards the light; w: 1 with shadows, 0 without.
+    /// xyz: unit vector towards the light; w: unused.
     pub light_dir: [f32; 4],
     /// rgb: light intensity; a: ambient strength.
     pub light_color: [f32; 4],
-    /// x: grid spacing (m); y: shadow-map texel size (uv); z: 1 to sRGB-encode in the shader.
+    /// x: grid spacing (m); y: shadow-map texel size (uv); zw: unused.
     pub misc: [f32; 4],
+}
+
+/// What the main pipelines draw into, and the scene shader's pipeline constants.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct SceneTarget {
+    pub format: wgpu::TextureFormat,
+    pub msaa: u32,
+    /// `SHADOWS`: look the shadow map up (compiled out without shadows).
+    pub shadows: bool,
+    /// `ENCODE`: the shader sRGB-encodes (the target is not sRGB).
+    pub encode: bool,
 }
 
 /// The scene shader's bind group layouts: group 0 (globals), group 1 (the shadow map).
@@ -110,21 +123,26 @@ fn vertex_layouts() -> [Option<wgpu::VertexBufferLayout<'static>>; 2] {
     ]
 }
 
-/// The main and shadow pipelines, indexed by `two_sided as usize`: back faces culled
-/// (closed primitives), then two-sided (meshes from files).
+/// The main pipelines, indexed by `[material as usize][two_sided as usize]`, and the shadow
+/// pipelines, by `two_sided as usize`: back faces culled (closed primitives), then two-sided
+/// (meshes from files).
 pub(super) struct ScenePipelines {
-    pub main: [wgpu::RenderPipeline; 2],
+    pub main: [[wgpu::RenderPipeline; 2]; 3],
     pub shadow: [wgpu::RenderPipeline; 2],
 }
 
+/// The scene shader's fragment entry point for `material`.
+fn fragment_entry(material: Material) -> &'static str {
+    match material {
+        Material::Lit => "fs_lit",
+        Material::Floor => "fs_floor",
+        Material::Unlit => "fs_unlit",
+    }
+}
+
 impl ScenePipelines {
-    /// Pipelines drawing into `scene_format` with `msaa` samples per pixel.
-    pub fn new(
-        device: &wgpu::Device,
-        layouts: &Layouts,
-        msaa: u32,
-        scene_format: wgpu::TextureFormat,
-    ) -> Self {
+    /// Pipelines drawing into `target`.
+    pub fn new(device: &wgpu::Device, layouts: &Layouts, target: &SceneTarget) -> Self {
         let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("glovetwin scene shader"),
             source: wgpu::ShaderSource::Wgsl(include_str!("shader.wgsl").into()),
@@ -139,16 +157,17 @@ impl ScenePipelines {
             bind_group_layouts: &[Some(&layouts.globals)],
             immediate_size: 0,
         });
-        let main = |cull| {
-            let target = (scene_format, msaa);
-            main_pipeline(device, &main_layout, &shader, cull, target)
+        let main = |material: Material| {
+            let entry = fragment_entry(material);
+            let pipeline = |cull| main_pipeline(device, &main_layout, &shader, cull, entry, target);
+            [pipeline(Some(wgpu::Face::Back)), pipeline(None)]
         };
         let shadow = |cull| shadow_pipeline(device, &shadow_layout, &shader, cull);
         // Closed primitives wind outward: culling their back faces halves the pixels shaded,
         // which is most of the cost on a CPU rasteriser. Meshes from files wind either way and
         // are drawn two-sided (the shader flips back-facing normals).
         Self {
-            main: [main(Some(wgpu::Face::Back)), main(None)],
+            main: Material::ALL.map(main),
             shadow: [shadow(Some(wgpu::Face::Back)), shadow(None)],
         }
     }
@@ -168,8 +187,14 @@ fn main_pipeline(
     layout: &wgpu::PipelineLayout,
     shader: &wgpu::ShaderModule,
     cull_mode: Option<wgpu::Face>,
-    (format, samples): (wgpu::TextureFormat, u32),
+    fragment_entry: &str,
+    target: &SceneTarget,
 ) -> wgpu::RenderPipeline {
+    let bool_constant = |b: bool| if b { 1.0 } else { 0.0 };
+    let constants = [
+        ("SHADOWS", bool_constant(target.shadows)),
+        ("ENCODE", bool_constant(target.encode)),
+    ];
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some("main"),
         layout: Some(layout),
@@ -188,15 +213,18 @@ fn main_pipeline(
             bias: Default::default(),
         }),
         multisample: wgpu::MultisampleState {
-            count: samples,
+            count: target.msaa,
             ..Default::default()
         },
         fragment: Some(wgpu::FragmentState {
             module: shader,
-            entry_point: Some("fs_main"),
-            compilation_options: Default::default(),
+            entry_point: Some(fragment_entry),
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants: &constants,
+                ..Default::default()
+            },
             targets: &[Some(wgpu::ColorTargetState {
-                format,
+                format: target.format,
                 blend: None,
                 write_mask: wgpu::ColorWrites::ALL,
             })],

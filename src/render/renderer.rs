@@ -12,9 +12,9 @@ use super::camera::Camera;
 use super::gpu::Gpu;
 use super::image::Image;
 use super::instances::{self, Draw, InstanceBuffer, MeshBuffers};
-use super::pipelines::{Globals, Layouts, ScenePipelines};
+use super::pipelines::{Globals, Layouts, ScenePipelines, SceneTarget};
 use super::readback::Readback;
-use super::scene_model::{FrameState, SceneModel};
+use super::scene_model::{FrameState, Material, SceneModel};
 use super::targets::{self, Targets};
 
 /// Image size and quality switches.
@@ -28,10 +28,11 @@ pub struct RenderSettings {
     pub msaa: u32,
     /// A post pass of FXAA: anti-aliasing at a fraction of MSAA's cost on CPU rasterisers.
     pub fxaa: bool,
-    /// A shadow pass from the light (a 3×3 PCF shadow map).
+    /// A shadow pass from the light (a shadow map, 2×2-texel PCF).
     pub shadows: bool,
-    /// Shadow-map edge (texels).
-    pub shadow_size: u32,
+    /// Shadow-map edge (texels); `None`: from the image size, about a texel per pixel (512 at
+    /// 640×480, 1024 at 1280×720).
+    pub shadow_size: Option<u32>,
 }
 
 impl Default for RenderSettings {
@@ -42,7 +43,7 @@ impl Default for RenderSettings {
             msaa: 1,
             fxaa: true,
             shadows: true,
-            shadow_size: 1024,
+            shadow_size: None,
         }
     }
 }
@@ -62,15 +63,18 @@ impl RenderSettings {
                 self.msaa
             )));
         }
-        if self.shadows && !(64..=8192).contains(&self.shadow_size) {
+        if let Some(size) = self.shadow_size.filter(|s| !(64..=8192).contains(s)) {
             return Err(RenderError::Settings(format!(
-                "shadow map size {} must be in 64..=8192",
-                self.shadow_size
+                "shadow map size {size} must be in 64..=8192"
             )));
         }
         Ok(())
     }
 }
+
+/// The direction towards the scene's one directional light (world frame, not normalised):
+/// above, in front and to the right of an arm facing +x.
+pub const TOWARDS_LIGHT: [f64; 3] = [0.45, -0.35, 1.0];
 
 /// `clip_from_world` of an orthographic light looking along `-towards_light` at a sphere of
 /// `radius` around `centre` (wgpu depth 0..1).
@@ -119,14 +123,19 @@ impl Renderer {
         let settings = targets::fit_settings(&gpu, settings)?;
         let device = &gpu.device;
         let layouts = Layouts::new(device);
-        let scene_format = targets::scene_format(&settings);
-        let pipelines = ScenePipelines::new(device, &layouts, settings.msaa, scene_format);
+        let targets = Targets::new(&gpu, &settings, &layouts.shadow);
+        let target = SceneTarget {
+            format: targets::scene_format(targets.encode_in_shader),
+            msaa: settings.msaa,
+            shadows: settings.shadows,
+            encode: targets.encode_in_shader,
+        };
+        let pipelines = ScenePipelines::new(device, &layouts, &target);
         let (globals, globals_group) = layouts.globals_binding(device);
-        let targets = Targets::new(device, &settings, &layouts.shadow);
         let meshes = MeshBuffers::upload(device, &model.meshes);
         let instances = InstanceBuffer::new(device, 256);
         let readback = Readback::new(device, settings.width, settings.height);
-        let towards_light = Vector3::new(0.45, -0.35, 1.0).normalize();
+        let towards_light = Vector3::from(TOWARDS_LIGHT).normalize();
         let w = &model.workspace;
         let light_from_world = light_clip_from_world(w.centre(), w.radius() * 1.15, towards_light);
         Ok(Self {
@@ -168,10 +177,12 @@ impl Renderer {
     /// The background, encoded the way the scene's target expects.
     fn sky(&self) -> wgpu::Color {
         let encode = |v: f64| {
-            if self.settings.fxaa {
-                v.powf(1.0 / 2.2)
-            } else {
+            if !self.targets.encode_in_shader {
                 v
+            } else if v <= 0.0031308 {
+                12.92 * v
+            } else {
+                1.055 * v.powf(1.0 / 2.4) - 0.055
             }
         };
         wgpu::Color {
@@ -195,19 +206,9 @@ impl Renderer {
                 camera.eye[2] as f32,
                 1.0,
             ],
-            light_dir: [
-                l.x as f32,
-                l.y as f32,
-                l.z as f32,
-                if s.shadows { 1.0 } else { 0.0 },
-            ],
+            light_dir: [l.x as f32, l.y as f32, l.z as f32, 0.0],
             light_color: [0.85, 0.83, 0.8, 0.32],
-            misc: [
-                0.25,
-                1.0 / s.shadow_size.max(1) as f32,
-                if s.fxaa { 1.0 } else { 0.0 },
-                0.0,
-            ],
+            misc: [0.25, 1.0 / targets::shadow_size(s) as f32, 0.0, 0.0],
         }
     }
 
@@ -315,7 +316,8 @@ impl Renderer {
                 depth_slice: None,
                 resolve_target: None,
                 ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                    // The full-screen triangle covers every pixel: no clear needed.
+                    load: wgpu::LoadOp::Load,
                     store: wgpu::StoreOp::Store,
                 },
             })],
@@ -329,30 +331,28 @@ impl Renderer {
         pass.draw(0..3, 0..1);
     }
 
-    /// One draw per mesh; the shadow pass draws only each mesh's shadow casters.
+    /// Each mesh's instances, a draw per material with its own pipeline; the shadow pass draws
+    /// only the lit ones (the floor only receives, overlays neither cast nor receive).
     fn draw(&self, pass: &mut wgpu::RenderPass<'_>, draws: &[Draw], shadow: bool) {
         let m = &self.meshes;
         pass.set_vertex_buffer(0, m.vertices.slice(..));
         pass.set_vertex_buffer(1, self.instances.buffer.slice(..));
         pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
         for d in draws {
-            // Overlays (unlit, last in each list) cast no shadows.
-            let range = if shadow {
-                d.instances.start..d.instances.start + d.casters
-            } else {
-                d.instances.clone()
-            };
-            if range.is_empty() {
-                continue;
-            }
             let (first, count, base) = m.ranges[d.mesh];
-            let pipelines = if shadow {
-                &self.pipelines.shadow
-            } else {
-                &self.pipelines.main
-            };
-            pass.set_pipeline(&pipelines[self.model.meshes[d.mesh].two_sided as usize]);
-            pass.draw_indexed(first..first + count, base, range);
+            let sides = self.model.meshes[d.mesh].two_sided as usize;
+            for material in Material::ALL {
+                let range = d.by_material[material as usize].clone();
+                if range.is_empty() || (shadow && material != Material::Lit) {
+                    continue;
+                }
+                pass.set_pipeline(if shadow {
+                    &self.pipelines.shadow[sides]
+                } else {
+                    &self.pipelines.main[material as usize][sides]
+                });
+                pass.draw_indexed(first..first + count, base, range);
+            }
         }
     }
 

@@ -45,10 +45,15 @@ pub enum Anchor {
 pub enum Material {
     /// Diffuse and a faint specular from the light, hemispheric ambient, shadowed when enabled.
     Lit = 0,
-    /// Lit, with grid lines in the world's xy.
+    /// Diffuse (no specular), with grid lines in the world's xy; shadowed when enabled.
     Floor = 1,
     /// Flat colour, no light or shadow (overlays).
     Unlit = 2,
+}
+
+impl Material {
+    /// Every material, in the order of their values (the order a mesh's instances are listed in).
+    pub const ALL: [Material; 3] = [Material::Lit, Material::Floor, Material::Unlit];
 }
 
 /// Which kind of thing a part belongs to, so views can leave groups out.

@@ -7,11 +7,14 @@ use super::gpu::Gpu;
 use super::pipelines;
 use super::renderer::RenderSettings;
 
-/// The scene's target when nothing follows: sRGB, read back as bytes.
+/// The scene's target: sRGB, read back as bytes (the hardware encodes on store).
 pub(super) const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
-/// The scene's target when a post pass follows: sRGB-encoded by the shader, read as bytes.
+/// The post pass's input view (the scene's sRGB bytes read as they are stored, the way FXAA
+/// expects) and output; also the scene's target where the adapter cannot view an sRGB
+/// texture as plain bytes (GL), and the shader then encodes.
 pub(super) const POST_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 /// Depth of the main pass and of the shadow map.
+/// (A 16-bit shadow map is slower on llvmpipe: 9.75 against 8.42 CPU-s for 628 frames.)
 pub(super) const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 /// `settings` as this adapter can render them: validated, the image within its texture limit,
@@ -28,7 +31,7 @@ pub(super) fn fit_settings(
             settings.width, settings.height
         )));
     }
-    settings.shadow_size = settings.shadow_size.min(max);
+    settings.shadow_size = Some(shadow_size(&settings).min(max));
     if settings.msaa > 1 {
         let flags = gpu.adapter.get_texture_format_features(COLOR_FORMAT).flags;
         let depth = gpu.adapter.get_texture_format_features(DEPTH_FORMAT).flags;
@@ -45,13 +48,33 @@ pub(super) fn fit_settings(
     Ok(settings)
 }
 
-/// The format the scene is drawn in: [`POST_FORMAT`] when FXAA follows, else [`COLOR_FORMAT`].
-pub(super) fn scene_format(settings: &RenderSettings) -> wgpu::TextureFormat {
-    if settings.fxaa {
+/// Whether the scene shader must sRGB-encode: with FXAA on an adapter that cannot view the
+/// sRGB scene target as plain bytes (GL). Elsewhere the target's store encodes, which on
+/// llvmpipe costs a fifth of the shader's `pow` (7.7 against 9.1 CPU-s for 628 frames).
+pub(super) fn encode_in_shader(gpu: &Gpu, settings: &RenderSettings) -> bool {
+    let flags = gpu.adapter.get_downlevel_capabilities().flags;
+    settings.fxaa && !flags.contains(wgpu::DownlevelFlags::VIEW_FORMATS)
+}
+
+/// The format the scene is drawn in: [`POST_FORMAT`] when the shader encodes, else
+/// [`COLOR_FORMAT`].
+pub(super) fn scene_format(encode_in_shader: bool) -> wgpu::TextureFormat {
+    if encode_in_shader {
         POST_FORMAT
     } else {
         COLOR_FORMAT
     }
+}
+
+/// The shadow map's edge for `settings`: as asked, or half the power of two at or above the
+/// image's longer side, within 256…2048 (512 at 640×480, 1024 at 1280×720 and up to 2048 px,
+/// 2048 above) — about one texel per pixel where the camera frames the workspace. The map's clear and raster cost
+/// grows with its area on llvmpipe: 1024² costs 1.9 ms of CPU a frame more than 256², 2048²
+/// 5.6 ms.
+pub(super) fn shadow_size(settings: &RenderSettings) -> u32 {
+    settings.shadow_size.unwrap_or_else(|| {
+        (settings.width.max(settings.height).next_power_of_two() / 2).clamp(256, 2048)
+    })
 }
 
 /// The FXAA pass: its pipeline, its input (the scene's colour), and the texture it writes.
@@ -64,6 +87,8 @@ pub(super) struct Post {
 
 /// Every texture of a frame.
 pub(super) struct Targets {
+    /// Whether the scene shader sRGB-encodes (see [`encode_in_shader`]).
+    pub encode_in_shader: bool,
     /// The multisampled colour drawn into, resolved into `color` (with MSAA only).
     pub color_msaa: Option<wgpu::TextureView>,
     pub color: wgpu::Texture,
@@ -80,31 +105,40 @@ impl Targets {
     /// The targets for `settings` (as [`fit_settings`] returns them); `shadow_layout` is the
     /// scene shader's group 1.
     pub fn new(
-        device: &wgpu::Device,
+        gpu: &Gpu,
         settings: &RenderSettings,
         shadow_layout: &wgpu::BindGroupLayout,
     ) -> Self {
-        let scene_format = scene_format(settings);
+        let device = &gpu.device;
+        let encode_in_shader = encode_in_shader(gpu, settings);
+        let scene_format = scene_format(encode_in_shader);
         let shadow_size = if settings.shadows {
-            settings.shadow_size
+            shadow_size(settings)
         } else {
             1
         };
         let (shadow_view, shadow_group) = shadow_map(device, shadow_layout, shadow_size);
-        let color = texture(
-            device,
-            settings,
-            "colour",
-            1,
-            scene_format,
-            wgpu::TextureUsages::RENDER_ATTACHMENT
-                | wgpu::TextureUsages::COPY_SRC
-                | wgpu::TextureUsages::TEXTURE_BINDING,
-        );
+        let byte_view = settings.fxaa && !encode_in_shader;
+        let color = device.create_texture(&wgpu::TextureDescriptor {
+            view_formats: if byte_view { &[POST_FORMAT] } else { &[] },
+            ..texture_descriptor(
+                settings,
+                "colour",
+                1,
+                scene_format,
+                wgpu::TextureUsages::RENDER_ATTACHMENT
+                    | wgpu::TextureUsages::COPY_SRC
+                    | wgpu::TextureUsages::TEXTURE_BINDING,
+            )
+        });
         let color_view = color.create_view(&Default::default());
-        let post = settings
-            .fxaa
-            .then(|| Post::new(device, settings, &color_view));
+        let post = settings.fxaa.then(|| {
+            let bytes = color.create_view(&wgpu::TextureViewDescriptor {
+                format: Some(POST_FORMAT),
+                ..Default::default()
+            });
+            Post::new(device, settings, &bytes)
+        });
         let color_msaa = (settings.msaa > 1).then(|| {
             let usage = wgpu::TextureUsages::RENDER_ATTACHMENT;
             let label = "colour (multisampled)";
@@ -121,6 +155,7 @@ impl Targets {
         )
         .create_view(&Default::default());
         Self {
+            encode_in_shader,
             color_msaa,
             color,
             color_view,
@@ -176,7 +211,18 @@ fn texture(
     format: wgpu::TextureFormat,
     usage: wgpu::TextureUsages,
 ) -> wgpu::Texture {
-    device.create_texture(&wgpu::TextureDescriptor {
+    device.create_texture(&texture_descriptor(settings, label, samples, format, usage))
+}
+
+/// The descriptor of an image-sized 2D texture.
+fn texture_descriptor<'a>(
+    settings: &RenderSettings,
+    label: &'a str,
+    samples: u32,
+    format: wgpu::TextureFormat,
+    usage: wgpu::TextureUsages,
+) -> wgpu::TextureDescriptor<'a> {
+    wgpu::TextureDescriptor {
         label: Some(label),
         size: wgpu::Extent3d {
             width: settings.width,
@@ -189,7 +235,7 @@ fn texture(
         format,
         usage,
         view_formats: &[],
-    })
+    }
 }
 
 /// A `size`² shadow map and its bind group (with a comparison sampler) for `layout`.
@@ -237,4 +283,27 @@ fn shadow_map(
         ],
     });
     (view, group)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shadow_map_follows_the_image_unless_asked() {
+        let size = |width, height, asked| {
+            shadow_size(&RenderSettings {
+                width,
+                height,
+                shadow_size: asked,
+                ..Default::default()
+            })
+        };
+        assert_eq!(size(640, 480, None), 512);
+        assert_eq!(size(1280, 720, None), 1024);
+        assert_eq!(size(2048, 2048, None), 1024);
+        assert_eq!(size(3840, 2160, None), 2048);
+        assert_eq!(size(64, 48, None), 256);
+        assert_eq!(size(640, 480, Some(300)), 300);
+    }
 }

@@ -1,6 +1,6 @@
-//! The robot stage: a URDF arm as data (kinematic tree, limits, config), forward kinematics
-//! and inverse kinematics. Nothing here knows about physics: the world stage builds its bodies
-//! from the same description.
+//! The robot stage: a URDF arm as data (kinematic tree, limits, config), forward kinematics,
+//! inverse kinematics, and the clearance of its collision shapes. Nothing here simulates: the
+//! world stage builds its bodies from the same description.
 
 mod config;
 mod controller;
@@ -11,6 +11,7 @@ mod model;
 mod urdf;
 
 pub mod add_on;
+pub mod clearance;
 pub mod draft;
 pub mod tool_point;
 pub use config::{GripperConfig, MotorConfig, OriginConfig, RobotConfig};

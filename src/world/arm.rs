@@ -10,8 +10,8 @@ use std::path::Path;
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot, UrdfRobotHandles};
 
-use super::convert::to_rapier;
 use super::{SceneConfig, WorldError};
+use crate::geometry::rapier::to_rapier;
 use crate::robot::{JointKind, Pose, Robot, RobotModel};
 
 /// One driven joint of the physical arm.

@@ -9,12 +9,11 @@
 //! lower of the two by default) so that the scene's coefficients are the pairs'.
 
 mod arm;
-mod convert;
 pub mod grasp;
 mod scene;
 
+pub use crate::geometry::rapier::{from_rapier, to_rapier};
 pub use arm::PhysicalArm;
-pub use convert::{from_rapier, to_rapier};
 pub use grasp::{
     GraspCriteria, GraspEvent, GraspEventKind, GraspMonitor, GraspObservation, GraspSummary,
 };
@@ -299,7 +298,7 @@ impl World {
             arm_qd,
             fingers_q: self.arm.finger_positions(&self.physics),
             world_from_ball: from_rapier(ball.position()),
-            ball_velocity: convert::vec_from_rapier(ball.linvel()),
+            ball_velocity: crate::geometry::rapier::vec_from_rapier(ball.linvel()),
             finger_forces: self.finger_forces(),
             finger_contacts: self.finger_contacts(),
         }

@@ -1,4 +1,5 @@
-//! Rigid transforms, shared by every stage, and the convention for naming them.
+//! Rigid transforms, shared by every stage, the convention for naming them, and (in
+//! [`rapier`]) their conversion to the f32 poses of rapier and parry.
 //!
 //! A [`Pose`] variable is named for the frames it maps between, the way they compose:
 //! `world_from_base * base_from_tool` is `world_from_tool`, and `world_from_hand *
@@ -6,6 +7,8 @@
 //! is.
 
 use nalgebra::Isometry3;
+
+pub mod rapier;
 
 /// A rigid transform. Names say which way it goes: `parent_from_child * point_in_child`.
 pub type Pose = Isometry3<f64>;

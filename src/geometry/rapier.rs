@@ -3,7 +3,7 @@
 use nalgebra::{Quaternion, Translation3, UnitQuaternion, Vector3};
 use rapier3d::math::{Pose as RapierPose, Rotation, Vector};
 
-use crate::robot::Pose;
+use super::Pose;
 
 /// A pose as rapier's (f32, the rotation renormalised after the cast); same frames, meaning
 /// and units (m).

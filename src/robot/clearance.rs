@@ -1,0 +1,471 @@
+//! How far the arm is from what it must not touch: its links' collision shapes, placed by
+//! forward kinematics, against obstacles given as shapes (the table, the floor, keep-out
+//! volumes around the person), and against its own non-adjacent links. The geometry the
+//! safety layer scales motion by.
+//!
+//! The shapes are the URDF's `<collision>` elements as rapier3d-urdf builds them for the
+//! physics (primitives as primitives, meshes as triangle meshes), so the distances are those of
+//! the bodies the world simulates. Distances come from parry's queries, each pair first culled
+//! by its bounding boxes grown by the cutoff: beyond the cutoff a pair is not measured.
+//!
+//! Which own pairs count: not a link and its parent (they touch at the joint by design), not
+//! two links joined rigidly (fixed joints make them one body), not two links of the gripper
+//! (fingers close onto each other), and not a pair already within [`SELF_ALLOWED`] of each
+//! other at the home pose (shapes that overlap by construction, like MoveIt's "default"
+//! collisions in an SRDF).
+
+use rapier3d::math::Pose as RapierPose;
+use rapier3d::parry::bounding_volume::BoundingVolume;
+use rapier3d::parry::query;
+use rapier3d::parry::shape::SharedShape;
+use rapier3d_urdf::{UrdfLoaderOptions, UrdfRobot};
+
+use super::{Pose, Robot, RobotError};
+use crate::geometry::rapier::{from_rapier, to_rapier};
+
+/// Own pairs nearer than this at the home pose are not checked (m).
+pub const SELF_ALLOWED: f64 = 0.005;
+
+/// Something the arm must keep clear of, in the arm's base frame.
+#[derive(Clone)]
+pub struct Obstacle {
+    /// What it is, for messages: "table", "floor", "keep-out 'wheelchair'".
+    pub name: String,
+    /// Its shape (parry's, as rapier builds colliders from).
+    pub shape: SharedShape,
+    /// `base_from_obstacle`: where the shape sits in the arm's base frame.
+    pub base_from_obstacle: Pose,
+}
+
+impl std::fmt::Debug for Obstacle {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Obstacle")
+            .field("name", &self.name)
+            .field("shape", &self.shape.shape_type())
+            .field("base_from_obstacle", &self.base_from_obstacle)
+            .finish()
+    }
+}
+
+/// The nearest pair found: its distance (m; 0 when touching or overlapping) and what the two
+/// sides are (a link's name, and a link's or an obstacle's).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Nearest {
+    /// Distance between the two shapes (m).
+    pub distance: f64,
+    /// The arm's link.
+    pub link: String,
+    /// The other link, or the obstacle.
+    pub other: String,
+}
+
+/// The nearest pairs within the cutoff, by kind; `None` where nothing is that near.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Clearances {
+    /// An arm link (not of the gripper) and an obstacle.
+    pub arm: Option<Nearest>,
+    /// A gripper link and an obstacle (fingers may come nearer: they grasp on the table).
+    pub gripper: Option<Nearest>,
+    /// Two of the arm's own links.
+    pub own: Option<Nearest>,
+}
+
+/// One collision shape of a link, in the link's frame.
+struct LinkShape {
+    link: usize,
+    shape: SharedShape,
+    link_from_shape: Pose,
+}
+
+/// The arm's collision shapes and the own pairs that count (see the module's doc).
+pub struct ClearanceModel {
+    shapes: Vec<LinkShape>,
+    /// Per model link: whether it is in the gripper's subtree.
+    in_gripper: Vec<bool>,
+    link_names: Vec<String>,
+    /// Pairs of indices into `shapes`.
+    own_pairs: Vec<(usize, usize)>,
+    /// `base_from_root`: the URDF root seen from the config's base link.
+    base_from_root: Pose,
+}
+
+impl ClearanceModel {
+    /// The shapes of `robot`'s links and the own pairs to check, found at its home pose.
+    pub fn new(robot: &Robot) -> Result<Self, RobotError> {
+        let model = robot.model();
+        let options = UrdfLoaderOptions {
+            squeeze_empty_fixed_links: false,
+            ..UrdfLoaderOptions::default()
+        };
+        // Mesh paths are absolute after validation, so the mesh directory is unused.
+        let urdf =
+            UrdfRobot::from_robot(&robot.urdf.description, options, std::path::Path::new(""));
+        let mut shapes = Vec::new();
+        for link in &urdf.links {
+            let name = &robot.urdf.description.links[link.urdf_link_index].name;
+            let Some(index) = model.link_index(name) else {
+                continue;
+            };
+            for c in &link.colliders {
+                shapes.push(LinkShape {
+                    link: index,
+                    shape: c.collider.shared_shape().clone(),
+                    link_from_shape: from_rapier(c.collider.position()),
+                });
+            }
+        }
+        let mut in_gripper = vec![false; model.links.len()];
+        if let Some(palm) = gripper_root(robot) {
+            for l in model.subtree(palm) {
+                in_gripper[l] = true;
+            }
+        }
+        let root_from_base = model.link_pose(
+            &robot.config.base_link,
+            &robot.dof_vector(&robot.config.home, &robot.config.gripper.open),
+        )?;
+        let mut clearance = Self {
+            shapes,
+            in_gripper,
+            link_names: model.links.iter().map(|l| l.name.clone()).collect(),
+            own_pairs: Vec::new(),
+            base_from_root: root_from_base.inverse(),
+        };
+        clearance.own_pairs = clearance.own_pairs_to_check(robot)?;
+        Ok(clearance)
+    }
+
+    /// Collision shapes in the model, and the own pairs checked.
+    pub fn counts(&self) -> (usize, usize) {
+        (self.shapes.len(), self.own_pairs.len())
+    }
+
+    /// The nearest pairs within `cutoff` (m) with the arm at the independent joint values
+    /// `dofs` (`Robot::dof_vector` order).
+    pub fn query(
+        &self,
+        robot: &Robot,
+        dofs: &[f64],
+        obstacles: &[Obstacle],
+        cutoff: f64,
+    ) -> Result<Clearances, RobotError> {
+        let placed = self.placed(robot, dofs)?;
+        let grow = cutoff.max(0.0) as f32;
+        let mut out = Clearances::default();
+        for (i, (pose, aabb)) in placed.iter().enumerate() {
+            let s = &self.shapes[i];
+            let aabb = aabb.loosened(grow);
+            for o in obstacles {
+                let o_pose = to_rapier(&o.base_from_obstacle);
+                if !aabb.intersects(&o.shape.compute_aabb(&o_pose)) {
+                    continue;
+                }
+                let Some(d) = distance(pose, &s.shape, &o_pose, &o.shape) else {
+                    continue;
+                };
+                let slot = if self.in_gripper[s.link] {
+                    &mut out.gripper
+                } else {
+                    &mut out.arm
+                };
+                keep_nearer(slot, d, &self.link_names[s.link], &o.name);
+            }
+        }
+        for &(a, b) in &self.own_pairs {
+            let ((pa, aabb), (pb, other)) = (&placed[a], &placed[b]);
+            if !aabb.loosened(grow).intersects(other) {
+                continue;
+            }
+            if let Some(d) = distance(pa, &self.shapes[a].shape, pb, &self.shapes[b].shape) {
+                let (la, lb) = (self.shapes[a].link, self.shapes[b].link);
+                keep_nearer(&mut out.own, d, &self.link_names[la], &self.link_names[lb]);
+            }
+        }
+        // Only pairs nearer than the cutoff count (the boxes were grown by it).
+        for slot in [&mut out.arm, &mut out.gripper, &mut out.own] {
+            if slot.as_ref().is_some_and(|n| n.distance > cutoff) {
+                *slot = None;
+            }
+        }
+        Ok(out)
+    }
+
+    /// Every shape's pose in the base frame and its bounding box, for the independent joint
+    /// values `dofs`.
+    fn placed(
+        &self,
+        robot: &Robot,
+        dofs: &[f64],
+    ) -> Result<Vec<(RapierPose, rapier3d::parry::bounding_volume::Aabb)>, RobotError> {
+        let root_from_link = robot.model().link_poses(dofs)?;
+        Ok(self
+            .shapes
+            .iter()
+            .map(|s| {
+                let pose =
+                    to_rapier(&(self.base_from_root * root_from_link[s.link] * s.link_from_shape));
+                let aabb = s.shape.compute_aabb(&pose);
+                (pose, aabb)
+            })
+            .collect())
+    }
+
+    /// Own pairs that count: see the module's doc.
+    fn own_pairs_to_check(&self, robot: &Robot) -> Result<Vec<(usize, usize)>, RobotError> {
+        let model = robot.model();
+        let body = rigid_bodies(robot);
+        let placed = self.placed(
+            robot,
+            &robot.dof_vector(&robot.config.home, &robot.config.gripper.open),
+        )?;
+        let mut pairs = Vec::new();
+        for a in 0..self.shapes.len() {
+            for b in a + 1..self.shapes.len() {
+                let (la, lb) = (self.shapes[a].link, self.shapes[b].link);
+                let (ba, bb) = (body[la], body[lb]);
+                let adjacent = model.joints.iter().any(|j| {
+                    let (p, c) = (body[j.parent_link], body[j.child_link]);
+                    (p, c) == (ba, bb) || (p, c) == (bb, ba)
+                });
+                let same_body = ba == bb;
+                let both_gripper = self.in_gripper[la] && self.in_gripper[lb];
+                if same_body || adjacent || both_gripper {
+                    continue;
+                }
+                let near_at_home = distance(
+                    &placed[a].0,
+                    &self.shapes[a].shape,
+                    &placed[b].0,
+                    &self.shapes[b].shape,
+                )
+                .is_none_or(|d| d < SELF_ALLOWED);
+                if !near_at_home {
+                    pairs.push((a, b));
+                }
+            }
+        }
+        Ok(pairs)
+    }
+}
+
+/// Keeps the nearer of `slot` and (`d`, `link`, `other`).
+fn keep_nearer(slot: &mut Option<Nearest>, d: f64, link: &str, other: &str) {
+    if slot.as_ref().is_none_or(|n| d < n.distance) {
+        *slot = Some(Nearest {
+            distance: d,
+            link: link.to_string(),
+            other: other.to_string(),
+        });
+    }
+}
+
+/// parry's distance between two placed shapes; `None` for a pair it cannot measure.
+fn distance(p1: &RapierPose, s1: &SharedShape, p2: &RapierPose, s2: &SharedShape) -> Option<f64> {
+    query::distance(p1, s1.as_ref(), p2, s2.as_ref())
+        .ok()
+        .map(|d| f64::from(d.distance).max(0.0))
+}
+
+/// Per model link, the link that heads its rigid body: itself, or the nearest ancestor reached
+/// through a movable joint's child (fixed joints merge a child into its parent's body).
+fn rigid_bodies(robot: &Robot) -> Vec<usize> {
+    let model = robot.model();
+    let mut body: Vec<usize> = (0..model.links.len()).collect();
+    // Parents are visited before children in a depth-first walk from the root.
+    let mut stack = vec![model.root];
+    while let Some(link) = stack.pop() {
+        for &j in &model.links[link].child_joints {
+            let joint = &model.joints[j];
+            if !joint.kind.is_movable() {
+                body[joint.child_link] = body[link];
+            }
+            stack.push(joint.child_link);
+        }
+    }
+    body
+}
+
+/// The link the gripper hangs from: the parent of the first finger joint.
+fn gripper_root(robot: &Robot) -> Option<usize> {
+    let model = robot.model();
+    let first = robot.config.finger_joints.first()?;
+    let joint = &model.joints[model.joint_index(first)?];
+    Some(joint.parent_link)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rapier3d::math::Vector;
+    use rapier3d::parry::shape::Cuboid;
+    use rapier3d_urdf::urdf_rs::Geometry;
+
+    fn floor(top: f64) -> Obstacle {
+        // A slab 20 m wide whose top face is at z = `top` in the base frame.
+        Obstacle {
+            name: "floor".into(),
+            shape: SharedShape::new(Cuboid::new(Vector::new(10.0, 10.0, 0.5))),
+            base_from_obstacle: Pose::translation(0.0, 0.0, top - 0.5),
+        }
+    }
+
+    /// The lowest z of a URDF collision geometry placed at `base_from_shape`, worked out from
+    /// the URDF's numbers (not from parry): a box's lowest corner, a cylinder's lowest rim point.
+    fn lowest_z(geometry: &Geometry, base_from_shape: &Pose) -> f64 {
+        let z = base_from_shape.translation.vector.z;
+        let r = base_from_shape.rotation.to_rotation_matrix();
+        let row = r.matrix().row(2);
+        match geometry {
+            Geometry::Box { size } => {
+                z - (0..3).map(|i| row[i].abs() * 0.5 * size.0[i]).sum::<f64>()
+            }
+            Geometry::Cylinder { radius, length } => {
+                let axis_z = row[2];
+                z - axis_z.abs() * 0.5 * length - radius * (1.0 - axis_z * axis_z).max(0.0).sqrt()
+            }
+            Geometry::Sphere { radius } => z - radius,
+            other => panic!("no analytic lowest point for {other:?}"),
+        }
+    }
+
+    fn random_dofs(robot: &Robot, seed: u64) -> Vec<f64> {
+        let model = robot.model();
+        let mut x = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let mut next = || {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let arm: Vec<f64> = robot
+            .config
+            .arm_joints
+            .iter()
+            .map(|name| {
+                let l = model.joints[model.joint_index(name).unwrap()].limits;
+                let (lo, hi) = if l.is_bounded() {
+                    (l.lower, l.upper)
+                } else {
+                    (-3.0, 3.0)
+                };
+                lo + (hi - lo) * next()
+            })
+            .collect();
+        robot.dof_vector(&arm, &robot.config.gripper.open)
+    }
+
+    #[test]
+    fn the_distance_to_a_floor_is_the_lowest_point_of_the_shapes() {
+        let robot = Robot::default_arm().unwrap();
+        let clearance = ClearanceModel::new(&robot).unwrap();
+        let model = robot.model();
+        let root_from_base = model
+            .link_pose(&robot.config.base_link, &random_dofs(&robot, 0))
+            .unwrap();
+        let mut checked = 0;
+        for seed in 0..200 {
+            let dofs = random_dofs(&robot, seed);
+            let root_from_link = model.link_poses(&dofs).unwrap();
+            let mut lowest = f64::INFINITY;
+            for link in &robot.urdf.description.links {
+                let i = model.link_index(&link.name).unwrap();
+                for c in &link.collision {
+                    let link_from_shape = crate::robot::OriginConfig {
+                        xyz: c.origin.xyz.0,
+                        rpy: c.origin.rpy.0,
+                    }
+                    .pose();
+                    let base_from_shape =
+                        root_from_base.inverse() * root_from_link[i] * link_from_shape;
+                    lowest = lowest.min(lowest_z(&c.geometry, &base_from_shape));
+                }
+            }
+            let top = -0.3;
+            if lowest <= top + 0.01 {
+                continue; // the arm reaches into the slab: no distance to compare
+            }
+            let c = clearance.query(&robot, &dofs, &[floor(top)], 10.0).unwrap();
+            let nearest = [c.arm, c.gripper]
+                .into_iter()
+                .flatten()
+                .map(|n| n.distance)
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                (nearest - (lowest - top)).abs() < 2e-4,
+                "seed {seed}: parry {nearest:.5} m, the URDF's lowest point {:.5} m above the floor",
+                lowest - top
+            );
+            checked += 1;
+        }
+        assert!(checked > 50, "only {checked} poses clear of the floor");
+    }
+
+    #[test]
+    fn beyond_the_cutoff_nothing_is_reported_and_the_gripper_counts_apart() {
+        let robot = Robot::default_arm().unwrap();
+        let clearance = ClearanceModel::new(&robot).unwrap();
+        let home = robot.dof_vector(&robot.config.home, &robot.config.gripper.open);
+        let far = clearance.query(&robot, &home, &[floor(-5.0)], 0.5).unwrap();
+        assert_eq!((far.arm, far.gripper), (None, None));
+        // A box just below the tool point: the gripper is nearer to it than the arm.
+        let base_from_tool = robot.chain.forward(&robot.config.home);
+        let below = Obstacle {
+            name: "block".into(),
+            shape: SharedShape::new(Cuboid::new(Vector::new(0.05, 0.05, 0.05))),
+            base_from_obstacle: Pose::translation(0.0, 0.0, -0.12) * base_from_tool,
+        };
+        let c = clearance.query(&robot, &home, &[below], 1.0).unwrap();
+        let (arm, gripper) = (c.arm.unwrap(), c.gripper.unwrap());
+        assert!(gripper.distance < arm.distance, "{gripper:?} vs {arm:?}");
+        assert_eq!(gripper.other, "block");
+    }
+
+    #[test]
+    fn own_links_are_clear_at_home_and_touch_when_folded() {
+        for name in ["assist6", "panda7", "xarm6", "iiwa7"] {
+            let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("robots")
+                .join(name);
+            let urdf = dir.join(format!("{name}.urdf"));
+            let robot = Robot::load(Some(&urdf), None, &[]).unwrap();
+            let clearance = ClearanceModel::new(&robot).unwrap();
+            let (shapes, pairs) = clearance.counts();
+            assert!(
+                shapes >= 8 && pairs > 0,
+                "{name}: {shapes} shapes, {pairs} own pairs"
+            );
+            let home = robot.dof_vector(&robot.config.home, &robot.config.gripper.open);
+            let at_home = clearance.query(&robot, &home, &[], 1.0).unwrap().own;
+            assert!(
+                at_home.as_ref().is_none_or(|n| n.distance > 0.0),
+                "{name}: {at_home:?}"
+            );
+            // Somewhere over random poses the arm folds into itself.
+            let touching = (0..400).any(|seed| {
+                let c = clearance
+                    .query(&robot, &random_dofs(&robot, seed), &[], 0.1)
+                    .unwrap();
+                c.own.is_some_and(|n| n.distance == 0.0)
+            });
+            assert!(touching, "{name}: no random pose folds the arm into itself");
+        }
+    }
+
+    #[test]
+    fn adjacent_and_rigidly_joined_links_are_not_pairs() {
+        let robot = Robot::default_arm().unwrap();
+        let clearance = ClearanceModel::new(&robot).unwrap();
+        let body = rigid_bodies(&robot);
+        let model = robot.model();
+        for &(a, b) in &clearance.own_pairs {
+            let (la, lb) = (clearance.shapes[a].link, clearance.shapes[b].link);
+            assert_ne!(body[la], body[lb]);
+            assert!(!model.joints.iter().any(|j| {
+                let (p, c) = (body[j.parent_link], body[j.child_link]);
+                (p, c) == (body[la], body[lb]) || (p, c) == (body[lb], body[la])
+            }));
+        }
+    }
+}

@@ -23,6 +23,7 @@ fn boxed(name: &str, half: [f64; 3], base_from_box: glovetwin::robot::Pose) -> O
         name: name.into(),
         shape: SharedShape::new(Cuboid::new(Vector::new(h(0), h(1), h(2)))),
         base_from_obstacle: base_from_box,
+        work_surface: name == "table",
     }
 }
 

@@ -8,11 +8,12 @@
 //! the bodies the world simulates. Distances come from parry's queries, each pair first culled
 //! by its bounding boxes grown by the cutoff: beyond the cutoff a pair is not measured.
 //!
-//! Which own pairs count: not a link and its parent (they touch at the joint by design), not
-//! two links joined rigidly (fixed joints make them one body), not two links of the gripper
-//! (fingers close onto each other), and not a pair already within [`SELF_ALLOWED`] of each
-//! other at the home pose (shapes that overlap by construction, like MoveIt's "default"
-//! collisions in an SRDF).
+//! Which own pairs count: links at least [`MIN_JOINTS_APART`] movable joints apart (a link and
+//! its parent touch at the joint by design, links joined rigidly are one body, and links two
+//! joints apart sit close by construction), not two links of the gripper (fingers close onto
+//! each other), and not a pair already within [`SELF_ALLOWED`] of each other at the home pose
+//! (shapes that overlap by construction, like MoveIt's "default" collisions in an SRDF). A
+//! sampled allowed-collision matrix, as MoveIt's setup assistant builds, would be finer.
 
 use rapier3d::math::Pose as RapierPose;
 use rapier3d::parry::bounding_volume::BoundingVolume;
@@ -25,6 +26,10 @@ use crate::geometry::rapier::{from_rapier, to_rapier};
 
 /// Own pairs nearer than this at the home pose are not checked (m).
 pub const SELF_ALLOWED: f64 = 0.005;
+/// Own pairs fewer than this many movable joints apart are not checked: a link's neighbours
+/// two joints away (the upper arm and the forearm about an elbow) sit close by construction;
+/// panda7's upper arm and forearm come within 0.8 mm of each other in the scripted grasp.
+pub const MIN_JOINTS_APART: usize = 3;
 
 /// Something the arm must keep clear of, in the arm's base frame.
 #[derive(Clone)]
@@ -35,6 +40,9 @@ pub struct Obstacle {
     pub shape: SharedShape,
     /// `base_from_obstacle`: where the shape sits in the arm's base frame.
     pub base_from_obstacle: Pose,
+    /// Whether the gripper works on it (the table): the guard then keeps the gripper only its
+    /// own, smaller margin from it.
+    pub work_surface: bool,
 }
 
 impl std::fmt::Debug for Obstacle {
@@ -43,6 +51,7 @@ impl std::fmt::Debug for Obstacle {
             .field("name", &self.name)
             .field("shape", &self.shape.shape_type())
             .field("base_from_obstacle", &self.base_from_obstacle)
+            .field("work_surface", &self.work_surface)
             .finish()
     }
 }
@@ -70,6 +79,40 @@ pub struct Clearances {
     pub own: Option<Nearest>,
 }
 
+/// Which two things a distance is between.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Pair {
+    /// One of the arm's collision shapes and an obstacle (indices into the model's shapes and
+    /// the obstacles given).
+    Obstacle {
+        /// The arm's shape.
+        shape: usize,
+        /// The obstacle.
+        obstacle: usize,
+    },
+    /// One of the own pairs the model checks (its index).
+    Own(usize),
+}
+
+impl Pair {
+    /// The arm's shape on the pair's first side.
+    fn shape(self, own_pairs: &[(usize, usize)]) -> usize {
+        match self {
+            Pair::Obstacle { shape, .. } => shape,
+            Pair::Own(k) => own_pairs[k].0,
+        }
+    }
+}
+
+/// A pair and its distance (m; 0 when touching or overlapping).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PairDistance {
+    /// The pair.
+    pub pair: Pair,
+    /// Its distance (m).
+    pub distance: f64,
+}
+
 /// One collision shape of a link, in the link's frame.
 struct LinkShape {
     link: usize,
@@ -82,6 +125,9 @@ pub struct ClearanceModel {
     shapes: Vec<LinkShape>,
     /// Per model link: whether it is in the gripper's subtree.
     in_gripper: Vec<bool>,
+    /// Per model link: whether it is rigidly joined to the base link (mounted, not checked
+    /// against obstacles).
+    mounted: Vec<bool>,
     link_names: Vec<String>,
     /// Pairs of indices into `shapes`.
     own_pairs: Vec<(usize, usize)>,
@@ -124,9 +170,15 @@ impl ClearanceModel {
             &robot.config.base_link,
             &robot.dof_vector(&robot.config.home, &robot.config.gripper.open),
         )?;
+        let body = rigid_bodies(robot);
+        let base = model
+            .link_index(&robot.config.base_link)
+            .map(|b| body[b])
+            .unwrap_or(model.root);
         let mut clearance = Self {
             shapes,
             in_gripper,
+            mounted: body.iter().map(|&b| b == base).collect(),
             link_names: model.links.iter().map(|l| l.name.clone()).collect(),
             own_pairs: Vec::new(),
             base_from_root: root_from_base.inverse(),
@@ -149,45 +201,93 @@ impl ClearanceModel {
         obstacles: &[Obstacle],
         cutoff: f64,
     ) -> Result<Clearances, RobotError> {
+        let mut out = Clearances::default();
+        for p in self.pairs(robot, dofs, obstacles, cutoff)? {
+            let (slot, other) = match p.pair {
+                Pair::Obstacle { shape, obstacle } => {
+                    let slot = if self.in_gripper[self.shapes[shape].link] {
+                        &mut out.gripper
+                    } else {
+                        &mut out.arm
+                    };
+                    (slot, obstacles[obstacle].name.as_str())
+                }
+                Pair::Own(k) => (&mut out.own, self.link_name(self.own_pairs[k].1)),
+            };
+            let link = self.link_name(p.pair.shape(&self.own_pairs));
+            keep_nearer(slot, p.distance, link, other);
+        }
+        Ok(out)
+    }
+
+    /// Every pair nearer than `cutoff` (m) with the arm at `dofs`, and its distance: each
+    /// shape against each obstacle (but the shapes of the body the base link is in: it is
+    /// mounted, and rests on what holds it), and the own pairs.
+    pub fn pairs(
+        &self,
+        robot: &Robot,
+        dofs: &[f64],
+        obstacles: &[Obstacle],
+        cutoff: f64,
+    ) -> Result<Vec<PairDistance>, RobotError> {
         let placed = self.placed(robot, dofs)?;
         let grow = cutoff.max(0.0) as f32;
-        let mut out = Clearances::default();
+        let mut out = Vec::new();
+        let mut keep = |pair, d: Option<f64>| {
+            if let Some(distance) = d.filter(|d| *d <= cutoff) {
+                out.push(PairDistance { pair, distance });
+            }
+        };
         for (i, (pose, aabb)) in placed.iter().enumerate() {
             let s = &self.shapes[i];
-            let aabb = aabb.loosened(grow);
-            for o in obstacles {
-                let o_pose = to_rapier(&o.base_from_obstacle);
-                if !aabb.intersects(&o.shape.compute_aabb(&o_pose)) {
-                    continue;
-                }
-                let Some(d) = distance(pose, &s.shape, &o_pose, &o.shape) else {
-                    continue;
-                };
-                let slot = if self.in_gripper[s.link] {
-                    &mut out.gripper
-                } else {
-                    &mut out.arm
-                };
-                keep_nearer(slot, d, &self.link_names[s.link], &o.name);
-            }
-        }
-        for &(a, b) in &self.own_pairs {
-            let ((pa, aabb), (pb, other)) = (&placed[a], &placed[b]);
-            if !aabb.loosened(grow).intersects(other) {
+            if self.mounted[s.link] {
                 continue;
             }
-            if let Some(d) = distance(pa, &self.shapes[a].shape, pb, &self.shapes[b].shape) {
-                let (la, lb) = (self.shapes[a].link, self.shapes[b].link);
-                keep_nearer(&mut out.own, d, &self.link_names[la], &self.link_names[lb]);
+            let aabb = aabb.loosened(grow);
+            for (k, o) in obstacles.iter().enumerate() {
+                let o_pose = to_rapier(&o.base_from_obstacle);
+                if aabb.intersects(&o.shape.compute_aabb(&o_pose)) {
+                    let d = distance(pose, &s.shape, &o_pose, &o.shape);
+                    keep(
+                        Pair::Obstacle {
+                            shape: i,
+                            obstacle: k,
+                        },
+                        d,
+                    );
+                }
             }
         }
-        // Only pairs nearer than the cutoff count (the boxes were grown by it).
-        for slot in [&mut out.arm, &mut out.gripper, &mut out.own] {
-            if slot.as_ref().is_some_and(|n| n.distance > cutoff) {
-                *slot = None;
+        for (k, &(a, b)) in self.own_pairs.iter().enumerate() {
+            let ((pa, aabb), (pb, other)) = (&placed[a], &placed[b]);
+            if aabb.loosened(grow).intersects(other) {
+                let d = distance(pa, &self.shapes[a].shape, pb, &self.shapes[b].shape);
+                keep(Pair::Own(k), d);
             }
         }
         Ok(out)
+    }
+
+    /// Whether a pair is of a gripper shape and an obstacle.
+    pub fn is_gripper(&self, pair: Pair) -> bool {
+        match pair {
+            Pair::Obstacle { shape, .. } => self.in_gripper[self.shapes[shape].link],
+            Pair::Own(_) => false,
+        }
+    }
+
+    /// The names of a pair's two sides: the link, and the other link or the obstacle's name.
+    pub fn names<'a>(&'a self, pair: Pair, obstacles: &'a [Obstacle]) -> (&'a str, &'a str) {
+        let link = self.link_name(pair.shape(&self.own_pairs));
+        let other = match pair {
+            Pair::Obstacle { obstacle, .. } => obstacles[obstacle].name.as_str(),
+            Pair::Own(k) => self.link_name(self.own_pairs[k].1),
+        };
+        (link, other)
+    }
+
+    fn link_name(&self, shape: usize) -> &str {
+        &self.link_names[self.shapes[shape].link]
     }
 
     /// Every shape's pose in the base frame and its bounding box, for the independent joint
@@ -213,7 +313,6 @@ impl ClearanceModel {
     /// Own pairs that count: see the module's doc.
     fn own_pairs_to_check(&self, robot: &Robot) -> Result<Vec<(usize, usize)>, RobotError> {
         let model = robot.model();
-        let body = rigid_bodies(robot);
         let placed = self.placed(
             robot,
             &robot.dof_vector(&robot.config.home, &robot.config.gripper.open),
@@ -222,14 +321,9 @@ impl ClearanceModel {
         for a in 0..self.shapes.len() {
             for b in a + 1..self.shapes.len() {
                 let (la, lb) = (self.shapes[a].link, self.shapes[b].link);
-                let (ba, bb) = (body[la], body[lb]);
-                let adjacent = model.joints.iter().any(|j| {
-                    let (p, c) = (body[j.parent_link], body[j.child_link]);
-                    (p, c) == (ba, bb) || (p, c) == (bb, ba)
-                });
-                let same_body = ba == bb;
+                let near_in_chain = movable_joints_between(model, la, lb) < MIN_JOINTS_APART;
                 let both_gripper = self.in_gripper[la] && self.in_gripper[lb];
-                if same_body || adjacent || both_gripper {
+                if near_in_chain || both_gripper {
                     continue;
                 }
                 let near_at_home = distance(
@@ -246,6 +340,31 @@ impl ClearanceModel {
         }
         Ok(pairs)
     }
+}
+
+/// Movable joints on the tree path between two links (0 for links joined rigidly).
+fn movable_joints_between(model: &super::RobotModel, a: usize, b: usize) -> usize {
+    // Each link's ancestors (itself first) with the movable joints crossed to reach them.
+    let up = |mut link: usize| {
+        let mut out = vec![(link, 0usize)];
+        let mut crossed = 0;
+        while let Some(j) = model.links[link].parent_joint {
+            crossed += usize::from(model.joints[j].kind.is_movable());
+            link = model.joints[j].parent_link;
+            out.push((link, crossed));
+        }
+        out
+    };
+    let (from_a, from_b) = (up(a), up(b));
+    from_a
+        .iter()
+        .find_map(|(link, na)| {
+            from_b
+                .iter()
+                .find(|(l, _)| l == link)
+                .map(|(_, nb)| na + nb)
+        })
+        .unwrap_or(usize::MAX)
 }
 
 /// Keeps the nearer of `slot` and (`d`, `link`, `other`).
@@ -306,6 +425,7 @@ mod tests {
             name: "floor".into(),
             shape: SharedShape::new(Cuboid::new(Vector::new(10.0, 10.0, 0.5))),
             base_from_obstacle: Pose::translation(0.0, 0.0, top - 0.5),
+            work_surface: false,
         }
     }
 
@@ -371,6 +491,9 @@ mod tests {
             let mut lowest = f64::INFINITY;
             for link in &robot.urdf.description.links {
                 let i = model.link_index(&link.name).unwrap();
+                if clearance.mounted[i] {
+                    continue; // the mounted base is not checked against obstacles
+                }
                 for c in &link.collision {
                     let link_from_shape = crate::robot::OriginConfig {
                         xyz: c.origin.xyz.0,
@@ -415,6 +538,7 @@ mod tests {
             name: "block".into(),
             shape: SharedShape::new(Cuboid::new(Vector::new(0.05, 0.05, 0.05))),
             base_from_obstacle: Pose::translation(0.0, 0.0, -0.12) * base_from_tool,
+            work_surface: false,
         };
         let c = clearance.query(&robot, &home, &[below], 1.0).unwrap();
         let (arm, gripper) = (c.arm.unwrap(), c.gripper.unwrap());
@@ -423,7 +547,7 @@ mod tests {
     }
 
     #[test]
-    fn own_links_are_clear_at_home_and_touch_when_folded() {
+    fn own_links_are_clear_at_home_and_near_when_folded() {
         for name in ["assist6", "panda7", "xarm6", "iiwa7"] {
             let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
                 .join("robots")
@@ -442,30 +566,36 @@ mod tests {
                 at_home.as_ref().is_none_or(|n| n.distance > 0.0),
                 "{name}: {at_home:?}"
             );
-            // Somewhere over random poses the arm folds into itself.
-            let touching = (0..400).any(|seed| {
+            // Somewhere over random poses the arm folds into itself (within 1 cm).
+            let touching = (0..1000).any(|seed| {
                 let c = clearance
                     .query(&robot, &random_dofs(&robot, seed), &[], 0.1)
                     .unwrap();
-                c.own.is_some_and(|n| n.distance == 0.0)
+                c.own.is_some_and(|n| n.distance < 0.01)
             });
             assert!(touching, "{name}: no random pose folds the arm into itself");
         }
     }
 
     #[test]
-    fn adjacent_and_rigidly_joined_links_are_not_pairs() {
+    fn own_pairs_are_three_movable_joints_apart() {
         let robot = Robot::default_arm().unwrap();
         let clearance = ClearanceModel::new(&robot).unwrap();
-        let body = rigid_bodies(&robot);
         let model = robot.model();
+        let link = |n: &str| model.link_index(n).unwrap();
+        // assist6: base_link -(pan)- shoulder -(lift)- upper arm -(elbow)- forearm.
+        let names: Vec<&str> = model.links.iter().map(|l| l.name.as_str()).collect();
+        assert!(names.len() > 4, "{names:?}");
         for &(a, b) in &clearance.own_pairs {
             let (la, lb) = (clearance.shapes[a].link, clearance.shapes[b].link);
-            assert_ne!(body[la], body[lb]);
-            assert!(!model.joints.iter().any(|j| {
-                let (p, c) = (body[j.parent_link], body[j.child_link]);
-                (p, c) == (body[la], body[lb]) || (p, c) == (body[lb], body[la])
-            }));
+            assert!(movable_joints_between(model, la, lb) >= MIN_JOINTS_APART);
         }
+        let tool = link(&robot.config.tool_link);
+        assert_eq!(movable_joints_between(model, tool, tool), 0);
+        let root = model.root;
+        assert_eq!(
+            movable_joints_between(model, root, tool),
+            robot.config.arm_joints.len()
+        );
     }
 }

@@ -9,6 +9,7 @@
 
 pub use crate::teleop::GripperCommand;
 
+use super::guard::{Guard, GuardStep};
 use super::ik::{IkOptions, IkSolution, IkSolver, IkWeights};
 use super::{Pose, Robot};
 
@@ -22,6 +23,8 @@ pub struct ControlOutput {
     pub fingers: Vec<f64>,
     /// This tick's IK solution for the tool target; its `q` is where `arm` is heading.
     pub ik: IkSolution,
+    /// What the clearance guard did to this tick's step (with a guard only).
+    pub guard: Option<GuardStep>,
 }
 
 /// Turns tool pose targets and gripper commands into joint targets each tick: IK warm-started
@@ -35,6 +38,7 @@ pub struct ArmController {
     finger_speed: Vec<f64>,
     open: Vec<f64>,
     closed: Vec<f64>,
+    guard: Option<Guard>,
 }
 
 impl ArmController {
@@ -58,7 +62,19 @@ impl ArmController {
             finger_speed: robot.config.finger_joints.iter().map(speed).collect(),
             open: robot.config.gripper.open.clone(),
             closed: robot.config.gripper.closed.clone(),
+            guard: None,
         }
+    }
+
+    /// The controller with `guard` scaling each step of the arm's targets by clearance.
+    pub fn with_guard(mut self, guard: Guard) -> Self {
+        self.guard = Some(guard);
+        self
+    }
+
+    /// The clearance guard, when there is one.
+    pub fn guard(&self) -> Option<&Guard> {
+        self.guard.as_ref()
     }
 
     /// The IK solver; its chain gives `base_from_tool` for measured arm joints.
@@ -88,16 +104,35 @@ impl ArmController {
         };
         let ik = self.solver.solve(base_from_tool, weights, seed);
         self.last_solution.clone_from(&ik.q);
+        let before = [self.arm_target.as_slice(), &self.finger_target].concat();
         slew(&mut self.arm_target, &ik.q, &self.arm_speed, dt);
         let goal = match gripper {
             GripperCommand::Open => &self.open,
             GripperCommand::Closed => &self.closed,
         };
         slew(&mut self.finger_target, goal, &self.finger_speed, dt);
+        let guard = self.guard.as_ref().map(|g| {
+            let after = [self.arm_target.as_slice(), &self.finger_target].concat();
+            // The guard's queries fail only on a joint vector of the wrong length, which the
+            // controller never makes; hold the arm if one ever does.
+            let (q, step) = g.step(&before, &after, dt).unwrap_or_else(|e| {
+                tracing::error!("clearance guard: {e}; holding the arm");
+                let held = GuardStep {
+                    scale: 0.0,
+                    limited_by: None,
+                };
+                (before.clone(), held)
+            });
+            let n = self.arm_target.len();
+            self.arm_target.copy_from_slice(&q[..n]);
+            self.finger_target.copy_from_slice(&q[n..]);
+            step
+        });
         ControlOutput {
             arm: self.arm_target.clone(),
             fingers: self.finger_target.clone(),
             ik,
+            guard,
         }
     }
 }

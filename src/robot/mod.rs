@@ -13,6 +13,7 @@ mod urdf;
 pub mod add_on;
 pub mod clearance;
 pub mod draft;
+pub mod guard;
 pub mod tool_point;
 pub use config::{GripperConfig, MotorConfig, OriginConfig, RobotConfig};
 pub use controller::{ArmController, ControlOutput, GripperCommand};

@@ -23,8 +23,10 @@ use crate::world::{FrictionCombine, SceneConfig};
 /// The layout version this build writes. Version 3: the scene's `friction_combine`, which
 /// recordings of versions 1 and 2 lack; they were made with rapier's average rule and
 /// resimulate with it. Version 4: `ik`, the controller's IK mode; recordings before it solved
-/// with random restarts ([`IkMode::Restarts`]) and resimulate so.
-pub const VERSION: u32 = 4;
+/// with random restarts ([`IkMode::Restarts`]) and resimulate so. Version 5: the scene's
+/// `safety` (the clearance guard) and `keep_out`; recordings before it ran without a guard and
+/// resimulate so.
+pub const VERSION: u32 = 5;
 
 /// Why a recording's description cannot be read or patched.
 #[derive(Debug, thiserror::Error)]
@@ -203,6 +205,9 @@ impl SessionDescription {
         }
         if version < 4 {
             description.ik = IkMode::Restarts;
+        }
+        if version < 5 {
+            description.scene.safety.enabled = false;
         }
         Ok(description)
     }

@@ -32,6 +32,7 @@ pub mod plot;
 pub mod recorded_glove;
 pub mod replay;
 pub mod report;
+pub mod safety;
 pub mod scene_geometry;
 pub mod scripted;
 pub mod stats;

@@ -93,6 +93,12 @@ impl<'a> Session<'a> {
             )));
         }
         let controller = ArmController::new(&robot, options.ik.options());
+        let controller = match super::safety::guard_for(&robot, &options.scene)
+            .map_err(|e| SessionError::Option(format!("the clearance guard: {e}")))?
+        {
+            Some(guard) => controller.with_guard(guard),
+            None => controller,
+        };
         let robot_name = robot.model().name.clone();
         let base_from_home_tool = robot.chain.forward(&robot.config.home);
         let world = World::new(robot, options.scene.clone())?;

@@ -10,6 +10,7 @@
 
 mod arm;
 pub mod grasp;
+pub mod keep_out;
 mod scene;
 
 pub use crate::geometry::rapier::{from_rapier, to_rapier};
@@ -17,6 +18,7 @@ pub use arm::PhysicalArm;
 pub use grasp::{
     GraspCriteria, GraspEvent, GraspEventKind, GraspMonitor, GraspObservation, GraspSummary,
 };
+pub use keep_out::{KeepOut, SafetyConfig};
 pub use scene::{BallConfig, FrictionCombine, PlacementConfig, SceneConfig, TableConfig};
 
 use nalgebra::Vector3;

@@ -3,6 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::keep_out::{KeepOut, MAX_KEEP_OUTS, SafetyConfig};
 use crate::robot::{OriginConfig, Pose};
 
 /// Most solver (and PGS) iterations per physics step accepted. The default is 1 and 4; each
@@ -46,6 +47,11 @@ pub struct SceneConfig {
     pub arm_friction: f64,
     /// How two surfaces' friction coefficients combine at a contact (see [`FrictionCombine`]).
     pub friction_combine: FrictionCombine,
+    /// The guard that keeps the arm's links clear of the table, the floor, the pedestal and
+    /// the keep-outs, and of each other (`robot::guard`).
+    pub safety: SafetyConfig,
+    /// Volumes the arm must stay out of (the person's body, a wheelchair); not simulated.
+    pub keep_out: Vec<KeepOut>,
 }
 
 /// The part of the table `demo --seed` draws ball places from: between two radii of the arm's
@@ -142,6 +148,8 @@ impl Default for SceneConfig {
             placement: None,
             arm_friction: 1.0,
             friction_combine: FrictionCombine::Min,
+            safety: SafetyConfig::default(),
+            keep_out: Vec::new(),
         }
     }
 }
@@ -281,6 +289,21 @@ impl SceneConfig {
             if v > 1.0 {
                 return bad(name, &format!("{v} is over 1 (a bounce would gain energy)"));
             }
+        }
+        self.validate_safety()
+    }
+
+    /// The guard's distances and the keep-outs (at most [`MAX_KEEP_OUTS`]).
+    fn validate_safety(&self) -> Result<(), super::WorldError> {
+        self.safety.validate().map_err(super::WorldError::Scene)?;
+        if self.keep_out.len() > MAX_KEEP_OUTS {
+            return Err(super::WorldError::Scene(format!(
+                "{} keep_out volumes, over the limit of {MAX_KEEP_OUTS}",
+                self.keep_out.len()
+            )));
+        }
+        for k in &self.keep_out {
+            k.validate().map_err(super::WorldError::Scene)?;
         }
         Ok(())
     }

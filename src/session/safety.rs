@@ -1,0 +1,92 @@
+//! The clearance guard of a session: the scene's table, floor, pedestal and keep-out volumes as
+//! the robot stage's obstacles (in the arm's base frame), and the scene's `[safety]` distances.
+
+use nalgebra::{Point3, UnitQuaternion, Vector3};
+use rapier3d::math::Vector;
+use rapier3d::parry::shape::{Capsule, Cuboid, Cylinder, SharedShape};
+
+use crate::robot::clearance::Obstacle;
+use crate::robot::guard::{Guard, GuardConfig};
+use crate::robot::{Pose, Robot, RobotError};
+use crate::world::{KeepOut, SceneConfig};
+
+/// The guard for `robot` in `scene`, or `None` when the scene's safety is off.
+pub fn guard_for(robot: &Robot, scene: &SceneConfig) -> Result<Option<Guard>, RobotError> {
+    let s = &scene.safety;
+    if !s.enabled {
+        return Ok(None);
+    }
+    let config = GuardConfig {
+        margin: s.margin,
+        gripper_margin: s.gripper_margin,
+        own_margin: s.own_margin,
+        slow_zone: s.slow_zone,
+        approach_speed: s.approach_speed,
+    };
+    Guard::new(robot, obstacles(scene), config).map(Some)
+}
+
+fn cuboid(half: [f64; 3]) -> SharedShape {
+    let h = |i: usize| half[i] as f32;
+    SharedShape::new(Cuboid::new(Vector::new(h(0), h(1), h(2))))
+}
+
+/// The table top, the floor (a slab under z = 0), the pedestal under a raised base (as the
+/// renderer draws it) and every keep-out, in the base frame.
+pub fn obstacles(scene: &SceneConfig) -> Vec<Obstacle> {
+    let base_from_world = scene.world_from_base().inverse();
+    let at = |p: [f64; 3]| base_from_world * Pose::translation(p[0], p[1], p[2]);
+    let t = &scene.table;
+    let mut out = vec![
+        Obstacle {
+            name: "table".into(),
+            shape: cuboid(t.size.map(|v| 0.5 * v)),
+            base_from_obstacle: at(t.center),
+            work_surface: true,
+        },
+        Obstacle {
+            name: "floor".into(),
+            shape: cuboid([20.0, 20.0, 0.5]),
+            base_from_obstacle: at([0.0, 0.0, -0.5]),
+            work_surface: false,
+        },
+    ];
+    let base = scene.world_from_base().translation.vector;
+    if base.z > 0.05 {
+        // parry's cylinders stand along y; the pedestal along z.
+        let upright =
+            UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2);
+        out.push(Obstacle {
+            name: "pedestal".into(),
+            shape: SharedShape::new(Cylinder::new(0.5 * base.z as f32, 0.07)),
+            base_from_obstacle: at([base.x, base.y, 0.5 * base.z]) * upright,
+            work_surface: false,
+        });
+    }
+    for k in &scene.keep_out {
+        let name = format!("keep-out '{}'", k.name());
+        out.push(match k {
+            KeepOut::Box { center, size, .. } => Obstacle {
+                name,
+                shape: cuboid(size.map(|v| 0.5 * v)),
+                base_from_obstacle: at(*center),
+                work_surface: false,
+            },
+            KeepOut::Capsule {
+                from, to, radius, ..
+            } => {
+                let point = |p: &[f64; 3]| {
+                    let q = base_from_world * Point3::from(*p);
+                    Vector::new(q.x as f32, q.y as f32, q.z as f32)
+                };
+                Obstacle {
+                    name,
+                    shape: SharedShape::new(Capsule::new(point(from), point(to), *radius as f32)),
+                    base_from_obstacle: Pose::identity(),
+                    work_surface: false,
+                }
+            }
+        });
+    }
+    out
+}

@@ -97,26 +97,34 @@ fn nearest_to(recording: &Path, obstacle: &str) -> Nearest {
     n
 }
 
-fn press(dir: &Path, safety_on: bool) -> Nearest {
-    let scenario = dir.join("press.toml");
-    std::fs::write(&scenario, PRESS).unwrap();
-    let scene = dir.join(format!("scene-{safety_on}.toml"));
-    std::fs::write(&scene, format!("[safety]\nenabled = {safety_on}\n")).unwrap();
-    let out = dir.join(format!("press-{safety_on}.mcap"));
-    let o = Command::new(env!("CARGO_BIN_EXE_glovetwin"))
-        .args(["demo", "--direct", "--scenario"])
-        .arg(&scenario)
-        .arg("--scene")
-        .arg(&scene)
+/// Runs `demo --direct` with `scene` (TOML) and, when given, `scenario` (TOML), both written
+/// into `dir` under `label`; returns the recording.
+fn demo(dir: &Path, label: &str, scene: &str, scenario: Option<&str>) -> std::path::PathBuf {
+    let scene_path = dir.join(format!("{label}-scene.toml"));
+    std::fs::write(&scene_path, scene).unwrap();
+    let out = dir.join(format!("{label}.mcap"));
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_glovetwin"));
+    cmd.args(["demo", "--direct", "--scene"])
+        .arg(&scene_path)
         .arg("--record")
-        .arg(&out)
-        .output()
-        .unwrap();
+        .arg(&out);
+    if let Some(text) = scenario {
+        let path = dir.join(format!("{label}-scenario.toml"));
+        std::fs::write(&path, text).unwrap();
+        cmd.arg("--scenario").arg(path);
+    }
+    let o = cmd.output().unwrap();
     assert!(
         out.exists(),
         "no recording: {}",
         String::from_utf8_lossy(&o.stderr)
     );
+    out
+}
+
+fn press(dir: &Path, safety_on: bool) -> Nearest {
+    let scene = format!("[safety]\nenabled = {safety_on}\n");
+    let out = demo(dir, &format!("press-{safety_on}"), &scene, Some(PRESS));
     nearest_to(&out, "table")
 }
 
@@ -141,31 +149,11 @@ fn the_tool_driven_into_the_table_stops_at_the_margin() {
     );
 }
 
-/// Runs the default scripted grasp with `scene` (TOML) written beside it; returns the recording.
-fn grasp(dir: &Path, label: &str, scene: &str) -> std::path::PathBuf {
-    let path = dir.join(format!("{label}.toml"));
-    std::fs::write(&path, scene).unwrap();
-    let out = dir.join(format!("{label}.mcap"));
-    let o = Command::new(env!("CARGO_BIN_EXE_glovetwin"))
-        .args(["demo", "--direct", "--scene"])
-        .arg(&path)
-        .arg("--record")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        out.exists(),
-        "no recording: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    out
-}
-
 #[test]
 fn a_keep_out_box_across_the_reach_is_never_entered() {
     let dir = tempfile::tempdir().unwrap();
     // Where the tool is 1.5 s into the reach without a keep-out: the box goes there.
-    let free = grasp(dir.path(), "free", "");
+    let free = demo(dir.path(), "free", "", None);
     let rec = record::read(&free).unwrap();
     let robot = replay::recorded_robot(&rec).unwrap();
     let scene = replay::recorded_scene(&rec).unwrap();
@@ -180,9 +168,12 @@ fn a_keep_out_box_across_the_reach_is_never_entered() {
             p.x, p.y, p.z
         )
     };
-    let on = nearest_to(&grasp(dir.path(), "on", &keep_out(true)), "keep-out 'box'");
+    let on = nearest_to(
+        &demo(dir.path(), "on", &keep_out(true), None),
+        "keep-out 'box'",
+    );
     let off = nearest_to(
-        &grasp(dir.path(), "off", &keep_out(false)),
+        &demo(dir.path(), "off", &keep_out(false), None),
         "keep-out 'box'",
     );
     eprintln!("keep-out: guard on {on:?}, off {off:?}");

@@ -80,7 +80,7 @@ pub struct Clearances {
 }
 
 /// Which two things a distance is between.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Pair {
     /// One of the arm's collision shapes and an obstacle (indices into the model's shapes and
     /// the obstacles given).

@@ -22,7 +22,7 @@
 //! tracking error, can come nearer than the margin by that error (a few mm at the tool when
 //! slowing down) but not into what it keeps clear of.
 
-use std::collections::HashMap;
+use std::collections::BTreeMap;
 
 use super::clearance::{ClearanceModel, Obstacle, Pair, PairDistance};
 use super::{Robot, RobotError};
@@ -159,7 +159,7 @@ impl Guard {
     ) -> Result<(Vec<f64>, GuardStep), RobotError> {
         let n_arm = self.robot.config.arm_joints.len().min(from.len());
         let cutoff = self.config.margin.max(self.config.own_margin) + self.config.slow_zone;
-        let at = |q: &[f64]| -> Result<HashMap<Pair, f64>, RobotError> {
+        let at = |q: &[f64]| -> Result<BTreeMap<Pair, f64>, RobotError> {
             let dofs = self.robot.dof_vector(&q[..n_arm], &q[n_arm..]);
             let pairs = self
                 .model
@@ -182,6 +182,7 @@ impl Guard {
         };
         // The damper: the least share of the step that keeps every pair's approach within its
         // allowed speed (the distance taken as linear along the step; the end check follows).
+        // Pairs in a fixed order, so that the pair reported is the same on every run.
         let mut scale = 1.0_f64;
         let mut limited_by = None;
         let c = &self.config;

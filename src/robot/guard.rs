@@ -207,7 +207,14 @@ impl Guard {
             if scale <= 0.0 {
                 break;
             }
-            let end = at(&lerp(scale))?;
+            // A whole step ends where `after` was measured: no second query for it.
+            let measured;
+            let end = if scale == 1.0 {
+                &after
+            } else {
+                measured = at(&lerp(scale))?;
+                &measured
+            };
             let inside = end.iter().find(|&(&pair, &d)| {
                 let d0 = before.get(&pair).copied().unwrap_or(cutoff);
                 d < d0 && d < margin(pair).min(d0)

@@ -223,10 +223,11 @@ impl SceneModel {
             }
         }
         let base = scene.world_from_base().translation.vector;
-        if base.z > 0.05 {
+        if let Some((centre, height)) = scene.pedestal() {
+            let r = crate::world::PEDESTAL_RADIUS;
             self.world_part(
                 CYLINDER,
-                translated([base.x, base.y, 0.5 * base.z], [0.07, 0.07, base.z]),
+                translated(centre, [r, r, height]),
                 [0.3, 0.3, 0.33, 1.0],
                 Group::Table,
             );

@@ -51,15 +51,15 @@ pub fn obstacles(scene: &SceneConfig) -> Vec<Obstacle> {
             work_surface: false,
         },
     ];
-    let base = scene.world_from_base().translation.vector;
-    if base.z > 0.05 {
+    if let Some((centre, height)) = scene.pedestal() {
         // parry's cylinders stand along y; the pedestal along z.
         let upright =
             UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2);
+        let radius = crate::world::PEDESTAL_RADIUS as f32;
         out.push(Obstacle {
             name: "pedestal".into(),
-            shape: SharedShape::new(Cylinder::new(0.5 * base.z as f32, 0.07)),
-            base_from_obstacle: at([base.x, base.y, 0.5 * base.z]) * upright,
+            shape: SharedShape::new(Cylinder::new(0.5 * height as f32, radius)),
+            base_from_obstacle: at(centre) * upright,
             work_surface: false,
         });
     }

@@ -19,7 +19,9 @@ pub use grasp::{
     GraspCriteria, GraspEvent, GraspEventKind, GraspMonitor, GraspObservation, GraspSummary,
 };
 pub use keep_out::{KeepOut, SafetyConfig};
-pub use scene::{BallConfig, FrictionCombine, PlacementConfig, SceneConfig, TableConfig};
+pub use scene::{
+    BallConfig, FrictionCombine, PEDESTAL_RADIUS, PlacementConfig, SceneConfig, TableConfig,
+};
 
 use nalgebra::Vector3;
 use rapier3d::prelude::*;

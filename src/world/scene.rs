@@ -6,6 +6,9 @@ use serde::{Deserialize, Serialize};
 use super::keep_out::{KeepOut, MAX_KEEP_OUTS, SafetyConfig};
 use crate::robot::{OriginConfig, Pose};
 
+/// Radius of the pedestal under a raised base (m; see [`SceneConfig::pedestal`]).
+pub const PEDESTAL_RADIUS: f64 = 0.07;
+
 /// Most solver (and PGS) iterations per physics step accepted. The default is 1 and 4; each
 /// is a full pass over the contacts and the arm's joints, so 1e9 of them never finished.
 pub const MAX_ITERATIONS: usize = 1000;
@@ -196,6 +199,14 @@ impl SceneConfig {
             FrictionCombine::Min => rapier3d::prelude::CoefficientCombineRule::Min,
             FrictionCombine::Average => rapier3d::prelude::CoefficientCombineRule::Average,
         }
+    }
+
+    /// The pedestal under a raised base (more than 5 cm above the floor), as the renderer
+    /// draws it and the guard keeps clear of: a cylinder from the floor to the base, of
+    /// [`PEDESTAL_RADIUS`]. Its centre (world frame) and height (m). Not simulated.
+    pub fn pedestal(&self) -> Option<([f64; 3], f64)> {
+        let base = self.world_from_base().translation.vector;
+        (base.z > 0.05).then(|| ([base.x, base.y, 0.5 * base.z], base.z))
     }
 
     /// Height of the table's top surface in the world (m).

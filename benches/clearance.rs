@@ -7,9 +7,11 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)] // bench code: a panic is a failed run with its message
 #![allow(missing_docs)]
 
+mod common;
+use common::shipped;
+
 use std::time::Instant;
 
-use glovetwin::robot::Robot;
 use glovetwin::robot::clearance::{ClearanceModel, Obstacle};
 use glovetwin::world::SceneConfig;
 use nalgebra::Translation3;
@@ -42,19 +44,6 @@ fn obstacles(scene: &SceneConfig) -> Vec<Obstacle> {
         boxed("keep-out torso", [0.2, 0.15, 0.4], at(0.2, -0.6, 1.0)),
         boxed("keep-out wheelchair", [0.35, 0.35, 0.3], at(0.2, -0.7, 0.3)),
     ]
-}
-
-fn shipped() -> Vec<(String, Robot)> {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let mut out = vec![("assist6".to_string(), Robot::default_arm().unwrap())];
-    for name in ["panda7", "xarm6", "iiwa7"] {
-        let urdf = root.join("robots").join(name).join(format!("{name}.urdf"));
-        out.push((
-            name.to_string(),
-            Robot::load(Some(&urdf), None, &[]).unwrap(),
-        ));
-    }
-    out
 }
 
 fn main() {

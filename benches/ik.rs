@@ -8,6 +8,9 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)] // bench code: a panic is a failed run with its message
 #![allow(missing_docs)] // criterion_group! generates an undocumented public function
 
+mod common;
+use common::shipped;
+
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -121,24 +124,6 @@ fn tracking(label: &str, robot: &Robot, targets: &[Pose]) {
         q = s.q;
     }
     summary(label, "ticks, converged", times, ok);
-}
-
-/// The shipped robots beside the embedded assist6.
-fn shipped() -> Vec<(String, Robot)> {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let mut out = vec![(
-        "assist6".to_string(),
-        Robot::default_arm().unwrap_or_else(|e| panic!("{e}")),
-    )];
-    for name in ["panda7", "xarm6", "iiwa7"] {
-        let dir = root.join("robots").join(name);
-        let urdf = dir.join(format!("{name}.urdf"));
-        let config = dir.join(format!("{name}.toml"));
-        let robot =
-            Robot::load(Some(&urdf), Some(&config), &[]).unwrap_or_else(|e| panic!("{name}: {e}"));
-        out.push((name.to_string(), robot));
-    }
-    out
 }
 
 fn bench(c: &mut Criterion) {

@@ -71,6 +71,7 @@ fn session(load: bool) -> LiveTiming {
         feed,
         stale_after: 0.5,
         max_tool_speed: 0.5,
+        max_tool_turn_rate: 120f64.to_radians(),
         status: None,
         grip_calibration: None,
         sensor_calibration: None,

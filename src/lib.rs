@@ -14,11 +14,12 @@
 //! - [`estimate`] — hand pose and grip from glove samples: the 2010 firmware reproduced
 //!   (`seed`), the full strapdown filter (`full`), offline correction, grip detection;
 //! - [`teleop`] — hand pose → tool target: scale, workspace clamp, smoothing, clutch; the
-//!   target's IK weights and gripper command;
+//!   target's IK weights and gripper command; the interventions every limit reports;
 //! - [`scenario`] — scripted tool targets (timed waypoints, gripper commands): what a direct
 //!   session follows and a synthetic glove's hand performs;
 //! - [`robot`] — the URDF arm as data: the validated [`robot::Robot`], FK, IK, joint-target
-//!   control;
+//!   control within soft limits, speed and acceleration limits, slowed near singularities and
+//!   by clearance;
 //! - [`world`] — the rapier3d physics world: the arm on joint motors, table, ball, grasp
 //!   detection;
 //! - [`record`] — sessions to MCAP (Foxglove schemas), read back, recovered, streamed live;

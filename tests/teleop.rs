@@ -232,21 +232,30 @@ fn seed_lines_at_9600_baud_read_back_as_sent() {
     assert!((13.0..17.0).contains(&rate), "{rate:.1} lines/s");
 }
 
-fn raw_lines() -> Vec<TimedLine> {
+/// The demo's reach-grasp-lift performed by a synthetic glove with `profile` (noise seed 3).
+fn demo_glove(
+    profile: glovetwin::glove::SensorProfile,
+) -> glovetwin::glove::synthetic::SyntheticSession {
     let robot = glovetwin::robot::Robot::default_arm().unwrap();
     let glove = glovetwin::session::GloveSettings::new(
-        glovetwin::glove::SensorProfile::imu6(),
+        profile,
         glovetwin::estimate::EstimatorKind::Full,
         3,
     );
-    let session = glovetwin::session::glove_session(
+    glovetwin::session::glove_session(
         &robot,
         &glovetwin::world::SceneConfig::default(),
         &glovetwin::scenario::Scenario::default_scenario().unwrap(),
         None,
         &glove,
-    );
-    emulate::raw_lines(&session, 115_200)
+    )
+}
+
+fn raw_lines() -> Vec<TimedLine> {
+    emulate::raw_lines(
+        &demo_glove(glovetwin::glove::SensorProfile::imu6()),
+        115_200,
+    )
 }
 
 fn nan_line(seq: u32) -> String {
@@ -305,6 +314,21 @@ fn send(port: &mut TTYPort, lines: &[TimedLine]) {
     assert_eq!(r.not_taken, 0);
 }
 
+/// Starts `teleop` on the glove at `link` (which need not exist yet: it retries) for `seconds`,
+/// recording to `rec`, streaming to Foxglove on a free port; its report comes as `--json`.
+fn spawn_teleop(format: &str, link: &Path, seconds: f64, rec: &Path) -> Child {
+    bin()
+        .args(["teleop", "--format", format, "--port"])
+        .arg(link)
+        .args(["--duration", &seconds.to_string(), "--json", "--quiet"])
+        .args(["--foxglove", "127.0.0.1:0", "--record"])
+        .arg(rec)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
 #[test]
 fn a_misbehaving_glove_costs_counted_lines_never_the_session() {
     let dir = tempfile::tempdir().unwrap();
@@ -313,23 +337,7 @@ fn a_misbehaving_glove_costs_counted_lines_never_the_session() {
     let lines = raw_lines();
     // teleop starts first: a child inherits open descriptors, and a copy of the pty's master
     // in it would keep the "unplugged" pty alive. Until the port exists it retries.
-    let teleop = bin()
-        .args(["teleop", "--format", "raw", "--port"])
-        .arg(&link)
-        .args([
-            "--duration",
-            "13",
-            "--json",
-            "--quiet",
-            "--foxglove",
-            "127.0.0.1:0",
-            "--record",
-        ])
-        .arg(&rec)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let teleop = spawn_teleop("raw", &link, 13.0, &rec);
     let mut port = plug(&link);
     wait_for_reader(&mut port);
     std::thread::sleep(Duration::from_millis(200));
@@ -416,16 +424,8 @@ fn a_misbehaving_glove_costs_counted_lines_never_the_session() {
         .map(|w| (w[0], w[1]))
         .max_by(|a, b| (a.1 - a.0).total_cmp(&(b.1 - b.0)))
         .unwrap();
-    let targets: Vec<(f64, [f64; 3])> = recording
-        .messages
-        .iter()
-        .filter(|m| m.0 == "/tool/target")
-        .filter_map(|m| {
-            use prost::Message;
-            let p = foxglove::messages::PoseInFrame::decode(m.2.as_slice()).ok()?;
-            let v = p.pose?.position?;
-            Some((m.1 as f64 * 1e-9, [v.x, v.y, v.z]))
-        })
+    let targets: Vec<_> = tool_targets(&recording)
+        .into_iter()
         .filter(|(t, _)| *t > g0 + 0.6 && *t < g1)
         .collect();
     assert!(
@@ -436,6 +436,45 @@ fn a_misbehaving_glove_costs_counted_lines_never_the_session() {
     assert!(
         targets.iter().all(|t| t.1 == targets[0].1),
         "the target moved while stale"
+    );
+    // Each hold is an intervention the user can see: on /safety with its cause and duration,
+    // on /log, and as the red target marker.
+    let safety: Vec<glovetwin::record::SafetyMsg> = recording.json("/safety").unwrap();
+    let stale: Vec<_> = safety
+        .iter()
+        .filter(|m| m.kind == glovetwin::teleop::InterventionKind::StaleGlove)
+        .collect();
+    let ends: Vec<_> = stale
+        .iter()
+        .filter(|m| m.edge == glovetwin::record::SafetyEdge::End)
+        .collect();
+    assert!(
+        ends.iter()
+            .any(|m| m.t > g0 && m.t < g1 + 0.2 && m.duration > 0.8 && m.scale == 0.0),
+        "no stale-glove hold over the silence {g0:.2}..{g1:.2}: {stale:?}"
+    );
+    assert!(
+        stale.iter().any(|m| m.cause.contains("glove lost")),
+        "the unplug is not named: {stale:?}"
+    );
+    assert!(
+        logs.iter().any(|l| l.starts_with("stale_glove: held")),
+        "{logs:?}"
+    );
+    let red_in_silence = recording
+        .messages
+        .iter()
+        .filter(|m| m.0 == "/tool/target/marker")
+        .filter(|m| (m.1 as f64 * 1e-9) > g0 + 0.6 && (m.1 as f64 * 1e-9) < g1)
+        .filter_map(|m| {
+            use prost::Message;
+            let u = foxglove::messages::SceneUpdate::decode(m.2.as_slice()).ok()?;
+            u.entities.first()?.spheres.first()?.color
+        })
+        .collect::<Vec<_>>();
+    assert!(
+        red_in_silence.len() > 20 && red_in_silence.iter().all(|c| c.r > 0.9 && c.g < 0.2),
+        "the marker is not red while the glove is silent: {red_in_silence:?}"
     );
     let _ = RawLine::parse(&lines[0].text).unwrap();
 }
@@ -628,6 +667,7 @@ fn last_grip(lines: &[TimedLine], calibrate: Option<f64>) -> serde_json::Value {
         feed: LiveFeed::new(rx, WireFormat::Raw, stored, now),
         stale_after: 0.5,
         max_tool_speed: 0.5,
+        max_tool_turn_rate: 120f64.to_radians(),
         status: None,
         grip_calibration: calibrate,
         sensor_calibration: None,
@@ -732,4 +772,125 @@ fn teleop_guides_the_six_face_calibration_saves_it_and_grasps_with_it() {
         .unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(&resim.stderr)));
     assert_eq!(report["report"]["glove"]["calibrated"], true, "{report}");
     assert_eq!(report["report"]["grasp"]["success"], true, "{report}");
+}
+
+/// The `/tool/target` positions of a recording, with their times (s).
+fn tool_targets(recording: &glovetwin::record::Recording) -> Vec<(f64, nalgebra::Vector3<f64>)> {
+    use prost::Message;
+    recording
+        .messages
+        .iter()
+        .filter(|m| m.0 == "/tool/target")
+        .filter_map(|m| {
+            let p = foxglove::messages::PoseInFrame::decode(m.2.as_slice()).ok()?;
+            let v = p.pose?.position?;
+            Some((m.1 as f64 * 1e-9, nalgebra::Vector3::new(v.x, v.y, v.z)))
+        })
+        .collect()
+}
+
+#[test]
+fn a_glove_unplugged_mid_reach_takes_over_where_the_arm_was_without_a_step() {
+    let _one_at_a_time = live_session();
+    let dir = tempfile::tempdir().unwrap();
+    let link: PathBuf = dir.path().join("glove");
+    let rec = dir.path().join("replug.mcap");
+    // A glove printing its absolute pose (the seed format with the true pose): after the
+    // outage its first line is wherever the hand went meanwhile.
+    let lines = glovetwin::estimate::seed_glove::lines_from(
+        &demo_glove(glovetwin::glove::SensorProfile::seed2010()),
+        WireFormat::Seed,
+        9600,
+        glovetwin::serial::SeedSource::Truth,
+    );
+    let (cut, back) = (4.0, 5.2);
+    let before: Vec<TimedLine> = lines.iter().filter(|l| l.t < cut).cloned().collect();
+    let after: Vec<TimedLine> = lines
+        .iter()
+        .filter(|l| l.t >= back && l.t < back + 2.5)
+        .cloned()
+        .collect();
+    let at = |l: &TimedLine| {
+        let p = SeedLine::parse(l.text.trim_end()).unwrap().position_cm;
+        nalgebra::Vector3::from(p) / 100.0
+    };
+    let moved = (at(&after[0]) - at(before.last().unwrap())).norm();
+    assert!(
+        moved > 0.05,
+        "the hand moved only {moved:.3} m in the outage"
+    );
+    let teleop = spawn_teleop("seed", &link, 9.0, &rec);
+    let mut port = plug(&link);
+    wait_for_reader(&mut port);
+    send(&mut port, &before);
+    std::thread::sleep(Duration::from_millis(150));
+    drop(port);
+    std::thread::sleep(Duration::from_millis(900));
+    let mut port = plug(&link);
+    wait_for_reader(&mut port);
+    send(&mut port, &after);
+    let o = teleop.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let recording = glovetwin::record::read(&rec).unwrap_or_else(|e| panic!("{e}"));
+    // The takeover: the end of the stale-glove hold.
+    let safety: Vec<glovetwin::record::SafetyMsg> = recording.json("/safety").unwrap();
+    let targets = tool_targets(&recording);
+    let last_target = targets.last().unwrap().0;
+    // (The glove falls silent again at the end, until the session ends: not a takeover.)
+    let returned = safety
+        .iter()
+        .filter(|m| {
+            m.kind == glovetwin::teleop::InterventionKind::StaleGlove
+                && m.edge == glovetwin::record::SafetyEdge::End
+                && m.duration > 0.5
+                && m.t < last_target - 1.0
+        })
+        .map(|m| m.t)
+        .next_back()
+        .unwrap_or_else(|| panic!("no stale-glove hold ended: {safety:?}"));
+    let held = targets.iter().rfind(|t| t.0 <= returned).unwrap().1;
+    // In the first 0.15 s back the target stays within 1 cm of where the arm was held
+    // (without the takeover it heads for the hand's new place, over 5 cm away, at 0.5 m/s),
+    // and no tick steps it more than the ramped-in speed limit allows.
+    let next: Vec<_> = targets
+        .iter()
+        .filter(|t| t.0 > returned && t.0 < returned + 0.15)
+        .collect();
+    assert!(next.len() > 5, "{} targets after the return", next.len());
+    let drift = next.iter().map(|t| (t.1 - held).norm()).fold(0.0, f64::max);
+    assert!(
+        drift < 0.01,
+        "the target moved {drift:.3} m right after the glove came back"
+    );
+    // From then on the tool follows the hand's motion since the return, not the hand's
+    // place: the outage's motion is never made up for.
+    let hands: Vec<glovetwin::record::HandEstimateMsg> = recording.json("/hand/estimate").unwrap();
+    let hand_at = |t: f64| {
+        let h = hands.iter().rfind(|h| h.t <= t).unwrap();
+        nalgebra::Vector3::from(h.position)
+    };
+    // (The hold's end is its last tick: the first estimate after it is the glove's return.)
+    let hand0 = nalgebra::Vector3::from(hands.iter().find(|h| h.t > returned).unwrap().position);
+    let late: Vec<f64> = targets
+        .iter()
+        .filter(|t| t.0 > returned + 0.7 && t.0 < returned + 1.2)
+        .map(|t| ((t.1 - held) - (hand_at(t.0) - hand0)).norm())
+        .collect();
+    assert!(late.len() > 20, "{} targets", late.len());
+    let off = late.iter().copied().fold(0.0, f64::max);
+    eprintln!(
+        "takeover: hand moved {moved:.3} m in the outage; target drift in 0.15 s {drift:.4} m; off the hand's motion {off:.4} m"
+    );
+    assert!(
+        off < 0.02,
+        "the target is {off:.3} m off the hand's motion since the return"
+    );
+    let steps = targets
+        .windows(2)
+        .filter(|w| w[0].0 >= returned)
+        .map(|w| (w[1].1 - w[0].1).norm() / (w[1].0 - w[0].0).max(1e-3))
+        .fold(0.0, f64::max);
+    // (Live commands are timed by the wall clock, the recorded ticks by session time: a few
+    // percent between the two.)
+    assert!(steps <= 0.5 * 1.1, "a target step at {steps:.3} m/s");
 }

@@ -72,6 +72,9 @@ pub struct TeleopArgs {
     /// Fastest the tool target may move (m/s).
     #[arg(long, allow_negative_numbers = true, default_value_t = 0.5)]
     max_tool_speed: f64,
+    /// Fastest the tool target may turn (°/s).
+    #[arg(long, allow_negative_numbers = true, default_value_t = 120.0)]
+    max_tool_turn: f64,
     #[command(flatten)]
     robot: RobotArgs,
     /// Scene TOML (table, ball, mount).
@@ -131,6 +134,7 @@ fn checked_profile(args: &TeleopArgs) -> Result<SensorProfile> {
     positive(args.scale, "--scale", "")?;
     positive(args.stale_after, "--stale-after", " of seconds")?;
     positive(args.max_tool_speed, "--max-tool-speed", " (m/s)")?;
+    positive(args.max_tool_turn, "--max-tool-turn", " (°/s)")?;
     if let Some(c) = args.calibrate_grip {
         positive(c, "--calibrate-grip", " of seconds")?;
     }
@@ -243,6 +247,7 @@ pub fn run(args: TeleopArgs) -> Result<ExitCode> {
         feed: LiveFeed::new(rx, args.format, profile, Instant::now()),
         stale_after: args.stale_after,
         max_tool_speed: args.max_tool_speed,
+        max_tool_turn_rate: args.max_tool_turn.to_radians(),
         status: Some(status_sink(args.quiet)),
         grip_calibration: args.calibrate_grip,
         sensor_calibration: args.calibrate.clone(),

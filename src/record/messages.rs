@@ -92,6 +92,10 @@ pub struct IkMsg {
     /// latency from the newest glove sample to the joint command.
     #[serde(default)]
     pub compute_us: f64,
+    /// The arm's inverse condition number at its new targets (1 far from a singularity, 0 at
+    /// one); absent from recordings before version 6.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inverse_condition: Option<f64>,
 }
 
 /// `/joints`.

@@ -12,6 +12,7 @@ pub mod bounds;
 pub mod foxglove;
 mod messages;
 mod read;
+mod safety;
 mod topics;
 mod write;
 
@@ -22,13 +23,14 @@ pub use messages::*;
 pub use read::{
     MAX_RECORDING_BYTES, Recording, TopicInfo, read, read_bytes, recover, rewrite_with_images,
 };
+pub use safety::{MarkerState, SafetyEdge, SafetyMsg};
 pub use topics::{OPTIONAL_TOPICS, TOPICS, Topic};
 /// Topic names, for readers.
 pub mod topics_names {
     pub use super::topics::{
         BALL, BALL_POSE, CAMERA_IMAGE, CONTACTS, GLOVE_CALIBRATION, GLOVE_RAW, GLOVE_SERIAL,
-        GLOVE_TRUTH, GRASP, GRIP, HAND_ESTIMATE, HAND_POSE, IK, JOINTS, LOG, SCENE, TF,
-        TOOL_TARGET,
+        GLOVE_TRUTH, GRASP, GRIP, HAND_ESTIMATE, HAND_POSE, IK, JOINTS, LOG, SAFETY, SCENE, TF,
+        TOOL_TARGET, TOOL_TARGET_MARKER,
     };
 }
 pub use write::{Recorder, SessionMetadata};

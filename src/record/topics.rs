@@ -47,6 +47,12 @@ pub const CONTACTS: &str = "/contacts";
 pub const GRASP: &str = "/grasp";
 /// `/log` (`foxglove.Log`): grasp events and live-glove connection changes as log lines.
 pub const LOG: &str = "/log";
+/// `/safety` (`glovetwin.Safety`, JSON): each intervention of the safety layer as it starts
+/// and ends: what, why, by how much, for how long.
+pub const SAFETY: &str = "/safety";
+/// `/tool/target/marker` (`foxglove.SceneUpdate`): a sphere at the tool target, green while no
+/// limit acts, amber while one slows the motion, red while one holds or clamps it.
+pub const TOOL_TARGET_MARKER: &str = "/tool/target/marker";
 /// `/scene` (`foxglove.SceneUpdate`): the arm, table and ball geometry, written once at the start.
 pub const SCENE: &str = "/scene";
 /// `/camera/image` (`foxglove.CompressedImage`): rendered PNG frames (optional, `--images`).
@@ -163,12 +169,27 @@ pub const TOPICS: &[Topic] = &[
         schema: "foxglove.Log",
         encoding: "protobuf",
         rate: "on event",
-        what: "the grasp events as log lines",
+        what: "the grasp events, the safety layer's interventions and glove link changes as log lines",
+    },
+    Topic {
+        name: TOOL_TARGET_MARKER,
+        schema: "foxglove.SceneUpdate",
+        encoding: "protobuf",
+        rate: "control rate",
+        what: "a sphere at the tool target (frame of the robot's base link): green free, amber slowed, red held or clamped",
     },
 ];
 
-/// Topics a recording holds only in some sessions (`--images`, live gloves).
+/// Topics a recording holds only in some sessions (`--images`, live gloves, a safety layer
+/// that intervened).
 pub const OPTIONAL_TOPICS: &[Topic] = &[
+    Topic {
+        name: SAFETY,
+        schema: "glovetwin.Safety",
+        encoding: "json",
+        rate: "on event: an intervention starts or ends (sessions where one did)",
+        what: "each intervention of the safety layer: kind (workspace, collision, singularity, joint_limit, speed_limit, stale_glove, clutch, calibration), start or end, cause, the share of the motion let through, duration",
+    },
     Topic {
         name: CAMERA_IMAGE,
         schema: "foxglove.CompressedImage",

@@ -63,7 +63,7 @@ fn nanos(t: f64) -> u64 {
     }
 }
 
-fn stamp(t: f64) -> Option<Timestamp> {
+pub(super) fn stamp(t: f64) -> Option<Timestamp> {
     let ns = nanos(t);
     Timestamp::new_checked(
         u32::try_from(ns / 1_000_000_000).unwrap_or(u32::MAX),
@@ -289,7 +289,7 @@ impl Recorder {
         Ok(())
     }
 
-    fn json<T: Serialize + JsonSchema>(
+    pub(super) fn json<T: Serialize + JsonSchema>(
         &mut self,
         topic: &'static str,
         t: f64,
@@ -309,7 +309,7 @@ impl Recorder {
         self.write_bytes(id, t, &data)
     }
 
-    fn proto<T: Encode>(
+    pub(super) fn proto<T: Encode>(
         &mut self,
         topic: &'static str,
         t: f64,
@@ -391,14 +391,15 @@ impl Recorder {
     }
 
     /// One control tick's end-effector target (`base_from_tool`, in the frame of the robot's
-    /// base link `base_frame`) on `/tool/target` and the IK result with the tick's compute
-    /// time (µs) on `/ik`.
+    /// base link `base_frame`) on `/tool/target` and the IK result with the arm's inverse
+    /// condition number and the tick's compute time (µs) on `/ik`.
     pub fn tool_target(
         &mut self,
         t: f64,
         base_frame: &str,
         base_from_tool: &Pose,
         ik: &IkSolution,
+        inverse_condition: f64,
         compute_us: f64,
     ) -> Result<(), RecordError> {
         self.proto(
@@ -421,6 +422,7 @@ impl Recorder {
                 iterations: ik.iterations,
                 restarts: ik.restarts,
                 compute_us,
+                inverse_condition: Some(inverse_condition),
             },
         )
     }

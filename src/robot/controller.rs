@@ -1,5 +1,13 @@
-//! From a tool pose target to joint targets: IK warm-started from the previous solution, then a
-//! slew limit so no joint target moves faster than the URDF velocity limit allows.
+//! From a tool pose target to joint targets, each tick:
+//! 1. IK warm-started from the previous solution — or, near a singularity, one damped
+//!    least-squares step from the arm's targets (see [`super::singularity`]);
+//! 2. the arm's targets step towards that goal inside soft position limits, the URDF velocity
+//!    limits and an acceleration limit ([`super::motion_limits`]); the fingers slew at their
+//!    velocity limits;
+//! 3. the step is scaled down where it goes nearer a singularity, then where it goes nearer
+//!    the table, the person or the arm's own links (the clearance [`Guard`]).
+//!
+//! Each limit that cut the step says so ([`Intervention`]), for the status line and `/safety`.
 //!
 //! Why the previous solution and not the measured joints: with a free tool axis (a yaw-free
 //! top-down grasp) the arm is redundant, and seeding from joints that lag their targets lets
@@ -11,7 +19,10 @@ pub use crate::teleop::GripperCommand;
 
 use super::guard::{Guard, GuardStep};
 use super::ik::{IkOptions, IkSolution, IkSolver, IkWeights};
+use super::motion_limits::{MotionLimiter, MotionLimitsConfig};
+use super::singularity::{self, SingularityConfig};
 use super::{Pose, Robot};
+use crate::teleop::{Intervention, InterventionKind, NOTICEABLE};
 
 /// The joint targets of one control tick, after the slew limit, and the IK answer behind them.
 #[derive(Clone, Debug)]
@@ -25,6 +36,11 @@ pub struct ControlOutput {
     pub ik: IkSolution,
     /// What the clearance guard did to this tick's step (with a guard only).
     pub guard: Option<GuardStep>,
+    /// The inverse condition number at the new arm targets, for this tick's target weights
+    /// (1 far from a singularity, 0 at one; see [`singularity`]).
+    pub inverse_condition: f64,
+    /// Every limit that cut this tick's step noticeably.
+    pub interventions: Vec<Intervention>,
 }
 
 /// Turns tool pose targets and gripper commands into joint targets each tick: IK warm-started
@@ -34,16 +50,18 @@ pub struct ArmController {
     arm_target: Vec<f64>,
     last_solution: Vec<f64>,
     finger_target: Vec<f64>,
-    arm_speed: Vec<f64>,
     finger_speed: Vec<f64>,
     open: Vec<f64>,
     closed: Vec<f64>,
     guard: Option<Guard>,
+    limiter: MotionLimiter,
+    singularity: SingularityConfig,
 }
 
 impl ArmController {
     /// A controller for `robot`, starting at the config's home pose with the gripper open; joints
-    /// without a positive URDF velocity limit are not slewed.
+    /// without a positive URDF velocity limit are not slewed. Only the URDF velocity limits
+    /// apply until [`Self::with_limits`] adds margins, acceleration and singularity limits.
     pub fn new(robot: &Robot, options: IkOptions) -> Self {
         let model = robot.model();
         let speed = |name: &String| {
@@ -58,12 +76,30 @@ impl ArmController {
             arm_target: robot.config.home.clone(),
             last_solution: robot.config.home.clone(),
             finger_target: robot.config.gripper.open.clone(),
-            arm_speed: robot.config.arm_joints.iter().map(speed).collect(),
             finger_speed: robot.config.finger_joints.iter().map(speed).collect(),
             open: robot.config.gripper.open.clone(),
             closed: robot.config.gripper.closed.clone(),
             guard: None,
+            limiter: MotionLimiter::new(robot, MotionLimitsConfig::VELOCITY_ONLY),
+            singularity: SingularityConfig {
+                slow_below: 0.0,
+                hold_below: 0.0,
+                fall_rate: 0.0,
+            },
         }
+    }
+
+    /// The controller with soft joint margins and acceleration limits (`limits`) and the
+    /// slow-down near singularities (`singularity`).
+    pub fn with_limits(
+        mut self,
+        robot: &Robot,
+        limits: MotionLimitsConfig,
+        singularity: SingularityConfig,
+    ) -> Self {
+        self.limiter = MotionLimiter::new(robot, limits);
+        self.singularity = singularity;
+        self
     }
 
     /// The controller with `guard` scaling each step of the arm's targets by clearance.
@@ -103,37 +139,106 @@ impl ArmController {
             &self.last_solution
         };
         let ik = self.solver.solve(base_from_tool, weights, seed);
-        self.last_solution.clone_from(&ik.q);
+        let iota_before =
+            singularity::inverse_condition(self.solver.chain(), &self.arm_target, weights);
+        let damping = self.singularity.damping(iota_before);
+        let goal = if damping > 0.0 {
+            self.solver
+                .damped_step(base_from_tool, weights, &self.arm_target, damping)
+        } else {
+            ik.q.clone()
+        };
+        self.last_solution.clone_from(&goal);
+        let mut why = Vec::new();
         let before = [self.arm_target.as_slice(), &self.finger_target].concat();
-        slew(&mut self.arm_target, &ik.q, &self.arm_speed, dt);
-        let goal = match gripper {
+        let scale = self.singularity_scale(iota_before, &goal, weights, dt);
+        self.limiter
+            .step(&mut self.arm_target, &goal, dt, scale, &mut why);
+        let finger_goal = match gripper {
             GripperCommand::Open => &self.open,
             GripperCommand::Closed => &self.closed,
         };
-        slew(&mut self.finger_target, goal, &self.finger_speed, dt);
-        let guard = self.guard.as_ref().map(|g| {
-            let after = [self.arm_target.as_slice(), &self.finger_target].concat();
-            // The guard's queries fail only on a joint vector of the wrong length, which the
-            // controller never makes; hold the arm if one ever does.
-            let (q, step) = g.step(&before, &after, dt).unwrap_or_else(|e| {
-                tracing::error!("clearance guard: {e}; holding the arm");
-                let held = GuardStep {
-                    scale: 0.0,
-                    limited_by: None,
-                };
-                (before.clone(), held)
-            });
-            let n = self.arm_target.len();
-            self.arm_target.copy_from_slice(&q[..n]);
-            self.finger_target.copy_from_slice(&q[n..]);
-            step
-        });
+        slew(&mut self.finger_target, finger_goal, &self.finger_speed, dt);
+        let mut inverse_condition =
+            singularity::inverse_condition(self.solver.chain(), &self.arm_target, weights);
+        if scale < NOTICEABLE {
+            why.push(Intervention::new(
+                InterventionKind::Singularity,
+                scale,
+                format!(
+                    "near a singularity: inverse condition {:.3} (slows below {:.3}, holds at {:.3})",
+                    inverse_condition, self.singularity.slow_below, self.singularity.hold_below
+                ),
+            ));
+        }
+        let guard = self.guard_step(&before, dt, &mut why);
+        if guard.as_ref().is_some_and(|g| g.scale < 1.0) {
+            inverse_condition =
+                singularity::inverse_condition(self.solver.chain(), &self.arm_target, weights);
+        }
+        let n = self.arm_target.len();
+        self.limiter.taken(&before[..n], &self.arm_target, dt);
         ControlOutput {
             arm: self.arm_target.clone(),
             fingers: self.finger_target.clone(),
             ik,
             guard,
+            inverse_condition,
+            interventions: why,
         }
+    }
+
+    /// The share of its speed the arm's step towards `goal` may take where it lowers the
+    /// inverse condition number (from `iota_before`), judged on the step at full speed.
+    fn singularity_scale(
+        &self,
+        iota_before: f64,
+        goal: &[f64],
+        weights: &IkWeights,
+        dt: f64,
+    ) -> f64 {
+        if !self.singularity.enabled() || iota_before >= 2.0 * self.singularity.slow_below {
+            return 1.0;
+        }
+        let full = self.limiter.preview(&self.arm_target, goal, dt);
+        let iota_after = singularity::inverse_condition(self.solver.chain(), &full, weights);
+        self.singularity.scale(iota_before, iota_after, dt)
+    }
+
+    /// The clearance guard on the step from `before` (arm and fingers), when there is one.
+    fn guard_step(
+        &mut self,
+        before: &[f64],
+        dt: f64,
+        why: &mut Vec<Intervention>,
+    ) -> Option<GuardStep> {
+        let g = self.guard.as_ref()?;
+        let after = [self.arm_target.as_slice(), &self.finger_target].concat();
+        // The guard's queries fail only on a joint vector of the wrong length, which the
+        // controller never makes; hold the arm if one ever does.
+        let (q, step) = g.step(before, &after, dt).unwrap_or_else(|e| {
+            tracing::error!("clearance guard: {e}; holding the arm");
+            let held = GuardStep {
+                scale: 0.0,
+                limited_by: None,
+            };
+            (before.to_vec(), held)
+        });
+        let n = self.arm_target.len();
+        self.arm_target.copy_from_slice(&q[..n]);
+        self.finger_target.copy_from_slice(&q[n..]);
+        if step.scale < NOTICEABLE {
+            let cause = match &step.limited_by {
+                Some((a, b, d)) => format!("{a} near {b}: {:.1} cm apart", d * 100.0),
+                None => "clearance query failed: holding".into(),
+            };
+            why.push(Intervention::new(
+                InterventionKind::Collision,
+                step.scale,
+                cause,
+            ));
+        }
+        Some(step)
     }
 }
 

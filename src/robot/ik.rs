@@ -300,6 +300,44 @@ impl IkSolver {
         self.finish(best, self.options.restarts, false)
     }
 
+    /// One damped-least-squares step from `q` towards `target`: Δq = Jᵀ(JJᵀ + λ²I)⁻¹e on the
+    /// weighted error, with damping `lambda` (m), the result clamped into the joint limits.
+    /// Unlike [`Self::solve`] it does not iterate: near a singularity the damping bounds the
+    /// step (|Δq| ≤ |e| / 2λ) where the converged answer may lie on another branch.
+    pub fn damped_step(&self, target: &Pose, w: &IkWeights, q: &[f64], lambda: f64) -> Vec<f64> {
+        let n = self.chain.dof();
+        let mut q: Vec<f64> = q
+            .iter()
+            .copied()
+            .chain(std::iter::repeat(0.0))
+            .take(n)
+            .collect();
+        self.chain.clamp(&mut q);
+        let target_from_base = target.rotation.inverse().to_rotation_matrix().into_inner();
+        let mut jacobian = DMatrix::zeros(6, n);
+        let current = self.chain.forward_with_jacobian(&q, &mut jacobian);
+        let error = weighted_error(&current, target, &target_from_base, w);
+        if error.iter().any(|v| !v.is_finite()) {
+            return q;
+        }
+        let jw = weighted_jacobian(&jacobian, &target_from_base, &weight_rows(w));
+        let mut a = &jw * jw.transpose();
+        for i in 0..6 {
+            // A tiny floor keeps the unweighted (all-zero) rows invertible.
+            a[(i, i)] += lambda * lambda + 1e-12;
+        }
+        let Some(chol) = a.cholesky() else {
+            return q;
+        };
+        let dq = jw.transpose() * chol.solve(&DVector::from_column_slice(error.as_slice()));
+        for (i, qi) in q.iter_mut().enumerate() {
+            if dq[i].is_finite() {
+                *qi = self.chain.limits[i].clamp(*qi + dq[i]);
+            }
+        }
+        q
+    }
+
     fn finish(&self, a: Attempt, restarts: usize, converged: bool) -> IkSolution {
         let position_error = a.error.fixed_rows::<3>(0).norm();
         let rotation_error = a.error.fixed_rows::<3>(3).norm();
@@ -458,7 +496,7 @@ impl IkSolver {
 }
 
 /// The six rows' weights: position x, y, z, then rotation x, y, z.
-fn weight_rows(w: &IkWeights) -> [f64; 6] {
+pub(super) fn weight_rows(w: &IkWeights) -> [f64; 6] {
     [
         w.position[0],
         w.position[1],

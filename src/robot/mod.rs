@@ -1,5 +1,7 @@
 //! The robot stage: a URDF arm as data (kinematic tree, limits, config), forward kinematics,
-//! inverse kinematics, and the clearance of its collision shapes. Nothing here simulates: the
+//! inverse kinematics, the clearance of its collision shapes, and the controller that turns
+//! tool targets into joint targets within the joints' limits ([`motion_limits`]), away from
+//! singularities ([`singularity`]) and obstacles ([`guard`]). Nothing here simulates: the
 //! world stage builds its bodies from the same description.
 
 mod config;
@@ -9,6 +11,9 @@ mod ik;
 mod kinematics;
 mod model;
 mod urdf;
+
+pub mod motion_limits;
+pub mod singularity;
 
 pub mod add_on;
 pub mod clearance;

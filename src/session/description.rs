@@ -25,8 +25,9 @@ use crate::world::{FrictionCombine, SceneConfig};
 /// resimulate with it. Version 4: `ik`, the controller's IK mode; recordings before it solved
 /// with random restarts ([`IkMode::Restarts`]) and resimulate so. Version 5: the scene's
 /// `safety` (the clearance guard) and `keep_out`; recordings before it ran without a guard and
-/// resimulate so.
-pub const VERSION: u32 = 5;
+/// resimulate so. Version 6: the safety layer's joint margins, acceleration limits and
+/// singularity slow-down; recordings before it had none and resimulate without.
+pub const VERSION: u32 = 6;
 
 /// Why a recording's description cannot be read or patched.
 #[derive(Debug, thiserror::Error)]
@@ -208,6 +209,9 @@ impl SessionDescription {
         }
         if version < 5 {
             description.scene.safety.enabled = false;
+        }
+        if version < 6 {
+            description.scene.safety = description.scene.safety.guard_only();
         }
         Ok(description)
     }

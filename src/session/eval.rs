@@ -6,9 +6,13 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::glove::RawSample;
+use std::collections::BTreeMap;
+
 use crate::record::{
     self, BallMsg, ContactsMsg, HandEstimateMsg, HandTruthMsg, JointStateMsg, Recording,
+    SafetyEdge, SafetyMsg,
 };
+use crate::session::interventions::KindTotals;
 use crate::session::replay::{self, ReplayError};
 use crate::session::stats::{percentile, rms_max};
 use crate::world::{GraspEvent, GraspEventKind};
@@ -61,6 +65,10 @@ pub struct SessionScore {
     pub glove_gaps: Option<usize>,
     /// Control-loop latency (glove → joint command) per tick, µs: median, p99, max.
     pub latency_us: Option<[f64; 3]>,
+    /// The safety layer's interventions per kind, from `/safety`: how many, how long in all,
+    /// the least share of motion let through. Kinds that never acted are absent; a recording
+    /// from before the topic has none.
+    pub safety: BTreeMap<String, KindTotals>,
     /// Set when the file was truncated or a part could not be scored.
     pub warnings: Vec<String>,
 }
@@ -119,7 +127,39 @@ pub fn score(rec: &Recording) -> Result<SessionScore, ReplayError> {
         ]);
     }
     score_glove_stream(rec, &mut s)?;
+    s.safety = score_safety(rec)?;
     Ok(s)
+}
+
+/// Totals per kind from the ends on `/safety` (an intervention cut off by a truncation has
+/// its start only: it counts, with no time).
+fn score_safety(rec: &Recording) -> Result<BTreeMap<String, KindTotals>, ReplayError> {
+    let msgs: Vec<SafetyMsg> = rec.json(record::topics_names::SAFETY)?;
+    let mut out: BTreeMap<String, KindTotals> = BTreeMap::new();
+    for m in &msgs {
+        let t = out.entry(m.kind.name().to_string()).or_insert(KindTotals {
+            least_scale: 1.0,
+            ..KindTotals::default()
+        });
+        t.least_scale = t.least_scale.min(m.scale);
+        match m.edge {
+            SafetyEdge::Start => t.episodes += 1,
+            SafetyEdge::End => t.seconds += m.duration,
+        }
+    }
+    Ok(out)
+}
+
+/// `collision 2 (1.3 s), speed_limit 1 (0.1 s)`, or `none`.
+fn safety_cell(safety: &BTreeMap<String, KindTotals>) -> String {
+    if safety.is_empty() {
+        return "none".into();
+    }
+    safety
+        .iter()
+        .map(|(k, t)| format!("{k} {} ({:.1} s)", t.episodes, t.seconds))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// Success, time to grasp and drops from `/grasp`; lift and hold from `/ball` and `/contacts`.
@@ -311,6 +351,8 @@ pub struct Aggregate {
     pub mean_tracking_rms: Option<f64>,
     /// The largest tracking error of any session (m).
     pub worst_tracking: Option<f64>,
+    /// Interventions per kind over all sessions (episodes).
+    pub interventions: BTreeMap<String, usize>,
 }
 
 /// Sums and means over the sessions that could be read.
@@ -331,6 +373,13 @@ pub fn aggregate(scores: &[Result<SessionScore, ReplayError>]) -> Aggregate {
         drops: ok.iter().map(|s| s.drops).sum(),
         mean_tracking_rms: mean(ok.iter().filter_map(|s| s.tracking_rms)),
         worst_tracking: ok.iter().filter_map(|s| s.tracking_max).reduce(f64::max),
+        interventions: ok
+            .iter()
+            .flat_map(|s| &s.safety)
+            .fold(BTreeMap::new(), |mut m, (k, t)| {
+                *m.entry(k.clone()).or_insert(0) += t.episodes;
+                m
+            }),
     }
 }
 
@@ -346,12 +395,12 @@ pub fn markdown(scores: &[Result<SessionScore, ReplayError>], agg: &Aggregate) -
             .unwrap_or_else(|| "–".into())
     };
     let mut out = String::from(
-        "| file | grasp | time to grasp | lift | hold | drops | tool tracking RMS / max | hand error RMS | tool jerk | limit hits (pos / vel) | glove rate / max gap | loop latency p50 / p99 |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| file | grasp | time to grasp | lift | hold | drops | tool tracking RMS / max | hand error RMS | tool jerk | limit hits (pos / vel) | glove rate / max gap | loop latency p50 / p99 | interventions |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for s in scores {
         match s {
             Ok(s) => out.push_str(&format!(
-                "| {} | {} | {} | {:.1} cm | {:.2} s | {} | {} | {} | {} | {} | {} / {} | {} |\n",
+                "| {} | {} | {} | {:.1} cm | {:.2} s | {} | {} | {} | {} | {} | {} / {} | {} | {} |\n",
                 std::path::Path::new(&s.file)
                     .file_name()
                     .map(|f| f.to_string_lossy().into_owned())
@@ -377,8 +426,9 @@ pub fn markdown(scores: &[Result<SessionScore, ReplayError>], agg: &Aggregate) -
                 s.latency_us
                     .map(|l| format!("{:.0} / {:.0} µs", l[0], l[1]))
                     .unwrap_or_else(|| "–".into()),
+                safety_cell(&s.safety),
             )),
-            Err(e) => out.push_str(&format!("| {e} | error | | | | | | | | | | |\n")),
+            Err(e) => out.push_str(&format!("| {e} | error | | | | | | | | | | | |\n")),
         }
     }
     out.push_str(&format!(
@@ -392,6 +442,14 @@ pub fn markdown(scores: &[Result<SessionScore, ReplayError>], agg: &Aggregate) -
         opt(agg.mean_tracking_rms, 1e3, " mm"),
         opt(agg.worst_tracking, 1e3, " mm"),
     ));
+    if !agg.interventions.is_empty() {
+        let kinds: Vec<String> = agg
+            .interventions
+            .iter()
+            .map(|(k, n)| format!("{k} {n}"))
+            .collect();
+        out.push_str(&format!("interventions: {}\n", kinds.join(", ")));
+    }
     for s in scores.iter().filter_map(|s| s.as_ref().ok()) {
         for w in &s.warnings {
             out.push_str(&format!("warning: {}: {w}\n", s.file));

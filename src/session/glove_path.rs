@@ -6,7 +6,7 @@ use crate::estimate::{Estimator, EstimatorKind, GripCalibration, GripEstimator, 
 use crate::glove::synthetic::HandTruth;
 use crate::glove::{GloveSample, SensorCalibration};
 use crate::robot::{GripperCommand, IkWeights, Pose};
-use crate::teleop::{Teleop, TeleopOutput, clutch_gesture};
+use crate::teleop::{Intervention, InterventionKind, Teleop, TeleopOutput, clutch_gesture};
 
 use super::input::{Command, GloveSettings};
 use super::outputs::Outputs;
@@ -136,6 +136,11 @@ impl GlovePath {
         s.n += 1;
     }
 
+    /// Restarts the mapping from `base_from_tool` (see [`Teleop::reanchor`]).
+    pub fn reanchor(&mut self, base_from_tool: Pose) {
+        self.teleop.reanchor(base_from_tool);
+    }
+
     /// Replaces the grip detector's calibration (a live grip calibration).
     pub fn recalibrate_grip(&mut self, calibration: GripCalibration) {
         self.grip = GripEstimator::new(calibration);
@@ -147,8 +152,17 @@ impl GlovePath {
         (self.teleop.update(&self.last, clutch), clutch)
     }
 
-    /// The command for `target`, scored against the `scripted` target where there is one.
-    pub fn command(&mut self, target: Pose, clamped: bool, scripted: Option<&Pose>) -> Command {
+    /// The command for `target`, with what limited it on the way, scored against the
+    /// `scripted` target where there is one.
+    pub fn command(
+        &mut self,
+        target: Pose,
+        interventions: Vec<Intervention>,
+        scripted: Option<&Pose>,
+    ) -> Command {
+        let clamped = interventions
+            .iter()
+            .any(|i| i.kind == InterventionKind::Workspace);
         let s = &mut self.scores;
         if let Some(scripted) = scripted {
             let e = (target.translation.vector - scripted.translation.vector).norm();
@@ -165,6 +179,7 @@ impl GlovePath {
                 GripperCommand::Open
             },
             weights: GLOVE_IK_WEIGHTS,
+            interventions,
         }
     }
 

@@ -15,7 +15,7 @@ use crate::glove::{RawSample, SensorCalibration, SensorProfile};
 use crate::record::SensorCalibrationApplied;
 use crate::robot::{GripperCommand, IkWeights, Pose};
 use crate::scenario::{Scenario, ScriptedDriver};
-use crate::teleop::MappingConfig;
+use crate::teleop::{Intervention, MappingConfig};
 use crate::world::GraspEventKind;
 
 use super::description::InputDescription;
@@ -33,6 +33,9 @@ pub struct Command {
     pub gripper: GripperCommand,
     /// How much each axis of the target matters to the IK.
     pub weights: IkWeights,
+    /// What the input's own limits did to the target (workspace, clutch, stale glove, tool
+    /// speed); the robot stage adds its own.
+    pub interventions: Vec<Intervention>,
 }
 
 /// Where the session starts, for inputs to anchor their targets on.
@@ -93,9 +96,16 @@ pub trait Input {
         None
     }
 
-    /// Live inputs: called every tick with the newest grasp event and the tick's work (µs),
-    /// to report a status line about 4 times a second.
-    fn status(&mut self, _t: f64, _grasp: Option<GraspEventKind>, _loop_us: f64) {}
+    /// Live inputs: called every tick with the newest grasp event, the tick's work (µs) and
+    /// the interventions acting on it, to report a status line about 4 times a second.
+    fn status(
+        &mut self,
+        _t: f64,
+        _grasp: Option<GraspEventKind>,
+        _loop_us: f64,
+        _interventions: &[Intervention],
+    ) {
+    }
 
     /// The input's part of the session report.
     fn report(&self) -> InputReport {

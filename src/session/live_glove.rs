@@ -8,7 +8,6 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use nalgebra::{UnitQuaternion, Vector3};
-use serde::Serialize;
 
 pub use crate::serial::{LiveCounters, SerialRecord};
 
@@ -17,15 +16,21 @@ use crate::glove::GloveSample;
 use crate::record::SensorCalibrationApplied;
 use crate::robot::Pose;
 use crate::serial::{LiveFeed, LiveItem, SeedLine, WireFormat};
+use crate::teleop::{Intervention, InterventionKind};
 use crate::world::GraspEventKind;
 
 use super::description::{GloveSource, InputDescription};
 use super::glove_path::GlovePath;
 use super::input::{Command, GloveSettings, Input, InputReport, SessionStart};
 use super::live_calibration::{LiveCalibration, Progress};
+pub use super::live_status::{ActiveLimit, LiveStatus, LiveTiming};
 use super::outputs::Outputs;
-use super::stats::percentile;
 use super::synthetic_glove::describe_glove;
+
+/// How long the tool's speed limits take to ramp in after a takeover (s): the arm starts from
+/// rest and reaches the full 0.5 m/s no sooner than this, so a hand already moving when the
+/// glove came back does not yank it.
+pub const RAMP_IN: f64 = 0.5;
 
 /// Where a live session reports its state (a terminal's status line, say).
 pub type StatusSink = Arc<dyn Fn(&LiveStatus) + Send + Sync>;
@@ -42,6 +47,8 @@ pub struct LiveSettings {
     pub stale_after: f64,
     /// Fastest the tool target may move (m/s).
     pub max_tool_speed: f64,
+    /// Fastest the tool target may turn (rad/s).
+    pub max_tool_turn_rate: f64,
     /// Called about 4 times a second with the session's state.
     pub status: Option<StatusSink>,
     /// Calibrate the flex sensors at the start (after the rest): hand open, then a fist,
@@ -50,112 +57,6 @@ pub struct LiveSettings {
     /// Guide the user through the six-face sensor calibration first and save it here
     /// (`teleop --calibrate FILE`); the session then goes on with it applied.
     pub sensor_calibration: Option<std::path::PathBuf>,
-}
-
-/// How promptly a live session acted on its input.
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
-pub struct LiveTiming {
-    /// From a line's arrival on the host to the motor targets it led to (µs): updates made as
-    /// input arrives, between physics ticks.
-    pub latency_p50_us: f64,
-    /// 99th percentile of that latency (µs).
-    pub latency_p99_us: f64,
-    /// Largest latency (µs).
-    pub latency_max_us: f64,
-    /// Updates made between ticks.
-    pub updates: usize,
-    /// How late control ticks started against the wall clock (µs).
-    pub tick_late_p50_us: f64,
-    /// 99th percentile of the lateness (µs).
-    pub tick_late_p99_us: f64,
-    /// Largest lateness (µs).
-    pub tick_late_max_us: f64,
-}
-
-impl LiveTiming {
-    /// The figures of the measured latencies and lateness (µs), sorted in place.
-    pub fn from_samples(latency_us: &mut [f64], late_us: &mut [f64]) -> Self {
-        Self {
-            latency_p50_us: percentile(latency_us, 50.0),
-            latency_p99_us: percentile(latency_us, 99.0),
-            latency_max_us: percentile(latency_us, 100.0),
-            updates: latency_us.len(),
-            tick_late_p50_us: percentile(late_us, 50.0),
-            tick_late_p99_us: percentile(late_us, 99.0),
-            tick_late_max_us: percentile(late_us, 100.0),
-        }
-    }
-}
-
-/// The live session's state, for a status line.
-#[derive(Clone, Debug, Serialize)]
-pub struct LiveStatus {
-    /// Session time (s).
-    pub t: f64,
-    /// The port is open.
-    pub connected: bool,
-    /// No sample for longer than `stale_after`: the arm holds.
-    pub stale: bool,
-    /// The estimator has calibrated (the hand was held still).
-    pub calibrated: bool,
-    /// Samples per second over the last second.
-    pub rate: f64,
-    /// What came over the link.
-    pub counters: LiveCounters,
-    /// The hand's estimated position (m).
-    pub hand: [f64; 3],
-    /// The estimator's position and heading uncertainty (m, °; 1σ), where it has a model.
-    pub sigma: Option<(f64, f64)>,
-    /// The grip (0 open – 1 closed).
-    pub grip: f64,
-    /// The clutch gesture is held.
-    pub clutched: bool,
-    /// The newest grasp event, or `no grasp`.
-    pub grasp: String,
-    /// Control-loop work of the last tick (µs).
-    pub loop_us: f64,
-    /// During grip calibration: what the user should do.
-    pub prompt: Option<String>,
-    /// Seconds since the first sample (calibration progress).
-    pub since_first_sample: f64,
-}
-
-impl LiveStatus {
-    /// One line for a terminal.
-    pub fn line(&self) -> String {
-        let calibrating: String;
-        let state = if let Some(p) = self.prompt.as_deref() {
-            p
-        } else if !self.connected {
-            "GLOVE LOST: holding"
-        } else if self.stale {
-            "no data: holding"
-        } else if !self.calibrated {
-            calibrating = format!("calibrating {:.1} s: hold still", self.since_first_sample);
-            &calibrating
-        } else if self.clutched {
-            "clutch"
-        } else {
-            "live"
-        };
-        let sigma = self
-            .sigma
-            .map(|(p, h)| format!(" ±{:.1} cm {:.1}°", p * 100.0, h))
-            .unwrap_or_default();
-        format!(
-            "{:7.1} s  {state:<22} {:5.1} /s  bad {:<4} lost {:<4} hand {:+.2} {:+.2} {:+.2} m{sigma}  grip {:.2}  {}  loop {:.0} µs",
-            self.t,
-            self.rate,
-            self.counters.bad_lines(),
-            self.counters.lost_samples,
-            self.hand[0],
-            self.hand[1],
-            self.hand[2],
-            self.grip,
-            self.grasp,
-            self.loop_us
-        )
-    }
 }
 
 /// Grip calibration in progress: open hand (phase 0), then a fist (phase 1).
@@ -221,6 +122,10 @@ pub struct LiveGloveInput {
     path: GlovePath,
     stale: bool,
     hold: Option<Pose>,
+    /// The arm held at the last command (no fresh glove data, or a calibration).
+    was_holding: bool,
+    /// Session time of the last takeover, from which the tool's speed limits ramp in.
+    ramp_from: Option<f64>,
     last_target: Option<Pose>,
     last_t: f64,
     /// Arrival times of the last second's samples.
@@ -250,6 +155,8 @@ impl LiveGloveInput {
             settings,
             stale: true,
             hold: None,
+            was_holding: true,
+            ramp_from: None,
             last_target: None,
             last_t: 0.0,
             arrivals: VecDeque::new(),
@@ -360,38 +267,74 @@ impl LiveGloveInput {
         self.first_sample.get_or_insert(t);
     }
 
-    /// The live target: the mapping's, held while the input is stale (or the grip is being
-    /// calibrated), at most `max_tool_speed` away from the last one.
-    fn target(&mut self, t: f64, mapped: Pose) -> Pose {
+    /// Whether the arm must hold at `t`: no fresh sample (stale or lost glove), or a
+    /// calibration running; updates `stale`.
+    fn holding(&mut self, t: f64) -> bool {
         let feed = &self.settings.feed;
         self.stale = !feed.connected()
             || feed
                 .last_sample_at()
                 .is_none_or(|s| t - s > self.settings.stale_after);
-        let wanted = if self.stale || self.grip_cal.is_some() || self.sensor_cal.is_some() {
+        self.stale || self.grip_cal.is_some() || self.sensor_cal.is_some()
+    }
+
+    /// After a hold (the start, a stale or lost glove, a calibration): the mapping restarts
+    /// from the held target, and the tool's speed limits ramp in over [`RAMP_IN`].
+    fn take_over(&mut self, t: f64) {
+        if let Some(held) = self.hold.take().or(self.last_target) {
+            self.path.reanchor(held);
+        }
+        self.ramp_from = Some(t);
+    }
+
+    /// The live target: the mapping's, held while `holding`, at most `max_tool_speed` and
+    /// `max_tool_turn_rate` (ramped in after a takeover) away from the last one; with each
+    /// hold and limit that acted, appended to `why`.
+    fn target(&mut self, t: f64, mapped: Pose, holding: bool, why: &mut Vec<Intervention>) -> Pose {
+        let wanted = if holding {
+            why.push(if self.stale {
+                Intervention::hold(InterventionKind::StaleGlove, self.stale_cause(t))
+            } else {
+                Intervention::hold(InterventionKind::Calibration, "calibrating: the arm waits")
+            });
             *self.hold.get_or_insert(self.last_target.unwrap_or(mapped))
         } else {
-            self.hold = None;
             mapped
         };
+        let ramp = self
+            .ramp_from
+            .map_or(1.0, |from| ((t - from) / RAMP_IN).clamp(0.0, 1.0));
         let target = match self.last_target {
             Some(prev) => {
-                let max = self.settings.max_tool_speed * (t - self.last_t).max(0.0);
-                let d = wanted.translation.vector - prev.translation.vector;
-                if d.norm() > max {
-                    Pose::from_parts(
-                        (prev.translation.vector + d * (max / d.norm())).into(),
-                        wanted.rotation,
-                    )
-                } else {
-                    wanted
-                }
+                let limited = limit_tool_speed(
+                    &prev,
+                    &wanted,
+                    (t - self.last_t).max(0.0),
+                    self.settings.max_tool_speed * ramp,
+                    self.settings.max_tool_turn_rate * ramp,
+                );
+                why.extend(limited.1.map(|mut l| {
+                    if ramp < 1.0 {
+                        l.cause.push_str(", ramping in after a takeover");
+                    }
+                    l
+                }));
+                limited.0
             }
             None => wanted,
         };
         self.last_target = Some(target);
         self.last_t = t;
         target
+    }
+
+    fn stale_cause(&self, t: f64) -> String {
+        let feed = &self.settings.feed;
+        match feed.last_sample_at() {
+            _ if !feed.connected() => "glove lost: holding the arm, reconnecting".into(),
+            Some(s) => format!("no glove data for {:.2} s: holding the arm", t - s),
+            None => "no glove data yet: holding the arm".into(),
+        }
     }
 
     fn snapshot(&self, t: f64, grasp: Option<GraspEventKind>, loop_us: f64) -> LiveStatus {
@@ -413,6 +356,7 @@ impl LiveGloveInput {
             grasp: grasp.map_or("no grasp".into(), |k| format!("{k:?}").to_lowercase()),
             loop_us,
             since_first_sample: self.first_sample.map_or(0.0, |f| t - f),
+            limits: Vec::new(),
             prompt: match (&self.sensor_cal, &self.grip_cal) {
                 (Some(s), _) => Some(s.prompt().to_string()),
                 (None, Some(c)) if hand.calibrated => Some(c.prompt().to_string()),
@@ -421,6 +365,52 @@ impl LiveGloveInput {
             },
         }
     }
+}
+
+/// `wanted`, moved from `prev` at most at `max_speed` (m/s) and turned at most at
+/// `max_turn_rate` (rad/s) over `dt` (s), and the speed limit that acted, if one did.
+fn limit_tool_speed(
+    prev: &Pose,
+    wanted: &Pose,
+    dt: f64,
+    max_speed: f64,
+    max_turn_rate: f64,
+) -> (Pose, Option<Intervention>) {
+    let d = wanted.translation.vector - prev.translation.vector;
+    let (step, turn) = (d.norm(), prev.rotation.angle_to(&wanted.rotation));
+    let share = |asked: f64, allowed: f64| {
+        if asked > allowed {
+            allowed / asked
+        } else {
+            1.0
+        }
+    };
+    let linear = share(step, max_speed * dt);
+    let angular = share(turn, max_turn_rate * dt);
+    if linear >= 1.0 && angular >= 1.0 {
+        return (*wanted, None);
+    }
+    let position = prev.translation.vector + d * linear;
+    let rotation = prev
+        .rotation
+        .try_slerp(&wanted.rotation, angular, 1e-9)
+        .unwrap_or(wanted.rotation);
+    let per_s = |v: f64| if dt > 0.0 { v / dt } else { f64::INFINITY };
+    let cause = if linear <= angular {
+        format!(
+            "tool speed: asked {:.2} m/s, limit {:.2} m/s",
+            per_s(step),
+            max_speed
+        )
+    } else {
+        format!(
+            "tool turn rate: asked {:.0}°/s, limit {:.0}°/s",
+            per_s(turn).to_degrees(),
+            max_turn_rate.to_degrees()
+        )
+    };
+    let limit = Intervention::new(InterventionKind::SpeedLimit, linear.min(angular), cause);
+    (Pose::from_parts(position.into(), rotation), Some(limit))
 }
 
 /// The 2010 glove's printed pose (cm, rad) as a hand estimate: planar, yaw only, always
@@ -470,10 +460,16 @@ impl Input for LiveGloveInput {
 
     fn command(&mut self, t: f64, out: &mut Outputs) -> Command {
         self.poll(t, out);
+        let holding = self.holding(t);
+        if self.was_holding && !holding {
+            self.take_over(t);
+        }
+        self.was_holding = holding;
         let (mapped, clutch) = self.path.map();
         self.clutched = clutch;
-        let target = self.target(t, mapped.base_from_tool);
-        self.path.command(target, mapped.clamped, None)
+        let mut why = mapped.interventions();
+        let target = self.target(t, mapped.base_from_tool, holding, &mut why);
+        self.path.command(target, why, None)
     }
 
     fn is_live(&self) -> bool {
@@ -488,12 +484,26 @@ impl Input for LiveGloveInput {
         self.settings.feed.last_arrival()
     }
 
-    fn status(&mut self, t: f64, grasp: Option<GraspEventKind>, loop_us: f64) {
+    fn status(
+        &mut self,
+        t: f64,
+        grasp: Option<GraspEventKind>,
+        loop_us: f64,
+        interventions: &[Intervention],
+    ) {
         if t < self.next_status {
             return;
         }
         self.next_status = t + 0.25;
-        let status = self.snapshot(t, grasp, loop_us);
+        let mut status = self.snapshot(t, grasp, loop_us);
+        status.limits = interventions
+            .iter()
+            .map(|i| ActiveLimit {
+                kind: i.kind,
+                scale: i.scale,
+                cause: i.cause.clone(),
+            })
+            .collect();
         if let Some(sink) = &self.settings.status {
             sink(&status);
         }
@@ -506,5 +516,31 @@ impl Input for LiveGloveInput {
             live: Some(self.settings.feed.counters().clone()),
             last_status: self.last_status.clone(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_tool_target_is_limited_in_speed_and_turn_rate_and_says_which() {
+        let prev = Pose::identity();
+        let far = Pose::translation(0.1, 0.0, 0.0);
+        let (p, why) = limit_tool_speed(&prev, &far, 0.01, 0.5, 2.0);
+        assert!((p.translation.vector.x - 0.005).abs() < 1e-12);
+        let why = why.unwrap();
+        assert_eq!(why.kind, InterventionKind::SpeedLimit);
+        assert!((why.scale - 0.05).abs() < 1e-12);
+        assert!(why.cause.contains("10.00 m/s"), "{}", why.cause);
+        let turned = Pose::from_parts(
+            nalgebra::Translation3::identity(),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 1.0),
+        );
+        let (p, why) = limit_tool_speed(&prev, &turned, 0.01, 0.5, 2.0);
+        assert!((p.rotation.angle() - 0.02).abs() < 1e-9);
+        assert!(why.unwrap().cause.contains("turn rate"));
+        let near = Pose::translation(0.001, 0.0, 0.0);
+        assert_eq!(limit_tool_speed(&prev, &near, 0.01, 0.5, 2.0), (near, None));
     }
 }

@@ -7,6 +7,8 @@
 //! - [`input`]: what drives it ([`Input`], [`SessionInput`]), one implementation per source:
 //!   [`scripted`], [`synthetic_glove`], [`recorded_glove`] (a recorded glove stream,
 //!   for resim), [`live_glove`] (a glove on a serial port), sharing the [`glove_path`];
+//! - [`safety`]: the controller's safety layer from the scene's `[safety]`;
+//!   [`interventions`]: what it (and the input's limits) did, as episodes for `/safety`;
 //! - [`outputs`]: the MCAP recording and the live Foxglove view; [`description`]: the typed,
 //!   versioned session description a recording carries; [`report`]: what a session reports;
 //! - after the fact: [`replay`] (summary, playback, bit-exact resim), [`eval`] (scores),
@@ -22,8 +24,10 @@ pub mod eval;
 pub mod frames;
 pub mod glove_path;
 pub mod input;
+pub mod interventions;
 pub mod live_calibration;
 pub mod live_glove;
+pub mod live_status;
 pub mod options;
 pub mod outputs;
 pub mod pipeline;

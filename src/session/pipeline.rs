@@ -22,6 +22,7 @@ pub use super::options::SessionOptions;
 
 use super::description::{RobotDescription, SessionDescription, VERSION};
 use super::input::{Command, Input, SessionInput, SessionStart};
+use super::interventions::InterventionTracker;
 use super::live_glove::LiveTiming;
 use super::outputs::Outputs;
 use super::report::{ControlFigures, GripMeter, SessionReport, SlipMeter};
@@ -92,13 +93,9 @@ impl<'a> Session<'a> {
                 options.control_hz
             )));
         }
-        let controller = ArmController::new(&robot, options.ik.options());
-        let controller = match super::safety::guard_for(&robot, &options.scene)
-            .map_err(|e| SessionError::Option(format!("the clearance guard: {e}")))?
-        {
-            Some(guard) => controller.with_guard(guard),
-            None => controller,
-        };
+        let controller =
+            super::safety::controller_for(&robot, &options.scene, options.ik.options())
+                .map_err(|e| SessionError::Option(format!("the safety layer: {e}")))?;
         let robot_name = robot.model().name.clone();
         let base_from_home_tool = robot.chain.forward(&robot.config.home);
         let world = World::new(robot, options.scene.clone())?;
@@ -279,22 +276,22 @@ impl<'a> Session<'a> {
         let control = self.control(&command, &state.arm_q, dt, t);
         let compute_us = tick_start.elapsed().as_secs_f64() * 1e6;
         out.tick(t);
+        let all: Vec<_> = command
+            .interventions
+            .iter()
+            .chain(&control.interventions)
+            .cloned()
+            .collect();
+        let edges = ticks.safety.observe(t, &all);
+        out.record(|r| edges.iter().try_for_each(|m| r.safety(m)));
         let last_event = ticks.monitor.summary().events.last().map(|e| e.kind);
-        input.status(t, last_event, compute_us);
+        input.status(t, last_event, compute_us, ticks.safety.active());
         let achieved = self.controller.solver().chain().forward(&state.arm_q);
         ticks
             .figures
             .observe(t, &control, &achieved, &command.base_from_tool);
         if out.is_active() {
-            self.record_tick(
-                t,
-                &state,
-                &command,
-                &control,
-                compute_us,
-                &ticks.joint_names,
-                out,
-            );
+            self.record_tick(t, &state, &command, &control, compute_us, ticks, out);
         }
         self.apply(&control);
         let gripper_closed = command.gripper == crate::robot::GripperCommand::Closed;
@@ -319,9 +316,10 @@ impl<'a> Session<'a> {
         command: &Command,
         control: &ControlOutput,
         compute_us: f64,
-        names: &[String],
+        ticks: &Ticks,
         out: &mut Outputs,
     ) {
+        let names = &ticks.joint_names;
         let joints = JointStateMsg {
             effort: self.world.motor_efforts(),
             t,
@@ -348,6 +346,7 @@ impl<'a> Session<'a> {
                 .collect(),
         };
         let v = state.ball_velocity;
+        let marker = ticks.safety.marker();
         let links = self.world.link_poses();
         let base_frame = &self.world.robot().config.base_link;
         let world_from_hand_start = self.world_from_hand_start();
@@ -357,8 +356,10 @@ impl<'a> Session<'a> {
                 base_frame,
                 &command.base_from_tool,
                 &control.ik,
+                control.inverse_condition,
                 compute_us,
             )?;
+            r.target_marker(t, base_frame, &command.base_from_tool, marker)?;
             r.joints(&joints)?;
             r.tf(
                 t,
@@ -415,6 +416,9 @@ impl<'a> Session<'a> {
         mut ticks: Ticks,
         interrupted: bool,
     ) -> SessionReport {
+        let mut out = out;
+        let edges = ticks.safety.finish(self.world.time());
+        out.record(|r| edges.iter().try_for_each(|m| r.safety(m)));
         let (recording, recording_error) = out.finish();
         let final_state = self.world.state();
         let ball_end = final_state.world_from_ball.translation.vector;
@@ -457,6 +461,7 @@ impl<'a> Session<'a> {
             glove: from_input.glove,
             live: from_input.live,
             live_timing,
+            safety: ticks.safety.totals(),
             interrupted,
             recording,
             recording_error,
@@ -478,6 +483,7 @@ struct Ticks {
     /// Live: line arrival → motor targets (µs), and how late ticks started (µs).
     latency_us: Vec<f64>,
     late_us: Vec<f64>,
+    safety: InterventionTracker,
 }
 
 impl Ticks {
@@ -494,6 +500,7 @@ impl Ticks {
             joint_names,
             latency_us: Vec::new(),
             late_us: Vec::new(),
+            safety: InterventionTracker::default(),
         }
     }
 }
@@ -529,6 +536,7 @@ mod tests {
                 base_from_tool: self.target,
                 gripper: GripperCommand::Open,
                 weights: IkWeights::FULL,
+                interventions: Vec::new(),
             }
         }
         fn report(&self) -> InputReport {

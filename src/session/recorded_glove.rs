@@ -97,7 +97,8 @@ impl Input for RecordedGloveInput {
         } else {
             mapped.base_from_tool
         };
-        self.path.command(target, mapped.clamped, scripted.as_ref())
+        self.path
+            .command(target, mapped.interventions(), scripted.as_ref())
     }
 
     fn report(&self) -> InputReport {

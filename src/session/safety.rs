@@ -7,8 +7,39 @@ use rapier3d::parry::shape::{Capsule, Cuboid, Cylinder, SharedShape};
 
 use crate::robot::clearance::Obstacle;
 use crate::robot::guard::{Guard, GuardConfig};
-use crate::robot::{Pose, Robot, RobotError};
+use crate::robot::motion_limits::MotionLimitsConfig;
+use crate::robot::singularity::SingularityConfig;
+use crate::robot::{ArmController, IkOptions, Pose, Robot, RobotError};
 use crate::world::{KeepOut, SceneConfig};
+
+/// The session's controller for `robot` in `scene`: IK with `ik`, and, unless the scene's
+/// safety is off, the joint margins, acceleration limits, singularity slow-down and the
+/// clearance guard of its `[safety]`.
+pub fn controller_for(
+    robot: &Robot,
+    scene: &SceneConfig,
+    ik: IkOptions,
+) -> Result<ArmController, RobotError> {
+    let controller = ArmController::new(robot, ik);
+    let s = &scene.safety;
+    if !s.enabled {
+        return Ok(controller);
+    }
+    let limits = MotionLimitsConfig {
+        position_margin: s.joint_margin,
+        accel_per_velocity: s.joint_accel,
+    };
+    let singularity = SingularityConfig {
+        slow_below: s.singular_slow,
+        hold_below: s.singular_hold,
+        fall_rate: s.singular_rate,
+    };
+    let controller = controller.with_limits(robot, limits, singularity);
+    Ok(match guard_for(robot, scene)? {
+        Some(guard) => controller.with_guard(guard),
+        None => controller,
+    })
+}
 
 /// The guard for `robot` in `scene`, or `None` when the scene's safety is off.
 pub fn guard_for(robot: &Robot, scene: &SceneConfig) -> Result<Option<Guard>, RobotError> {

@@ -43,6 +43,7 @@ impl Input for ScriptedInput {
             base_from_tool: self.base_from_world * target.world_from_tool,
             gripper: target.gripper,
             weights: target.weights,
+            interventions: Vec::new(),
         }
     }
 }

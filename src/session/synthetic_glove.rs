@@ -91,8 +91,11 @@ impl Input for SyntheticGloveInput {
         let scripted =
             self.base_from_world * self.driver.sample(t - self.settings.rest).world_from_tool;
         let (mapped, _) = self.path.map();
-        self.path
-            .command(mapped.base_from_tool, mapped.clamped, Some(&scripted))
+        self.path.command(
+            mapped.base_from_tool,
+            mapped.interventions(),
+            Some(&scripted),
+        )
     }
 
     fn report(&self) -> InputReport {

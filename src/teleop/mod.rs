@@ -21,7 +21,9 @@ use serde::{Deserialize, Serialize};
 use crate::estimate::HandEstimate;
 use crate::geometry::Pose;
 
+mod intervention;
 mod target;
+pub use intervention::{Intervention, InterventionKind, NOTICEABLE};
 pub use target::{GripperCommand, IkWeights};
 
 /// How hand motion maps to the tool target: scale, workspace box, smoothing, orientation and
@@ -114,6 +116,31 @@ pub struct TeleopOutput {
     pub clutched: bool,
     /// The target was clamped to the workspace.
     pub clamped: bool,
+    /// How far the clamp moved the target (m); 0 when it did not.
+    pub clamped_by: f64,
+}
+
+impl TeleopOutput {
+    /// What this update held or clamped: the clutch, the workspace box.
+    pub fn interventions(&self) -> Vec<Intervention> {
+        let mut out = Vec::new();
+        if self.clutched {
+            out.push(Intervention::hold(
+                InterventionKind::Clutch,
+                "clutch gesture held: the target holds, the hand re-centres",
+            ));
+        }
+        if self.clamped {
+            out.push(Intervention::hold(
+                InterventionKind::Workspace,
+                format!(
+                    "target {:.1} cm outside the workspace box, clamped to its edge",
+                    self.clamped_by * 100.0
+                ),
+            ));
+        }
+        out
+    }
 }
 
 /// The hand-to-tool mapping and its state: anchor, clutch and smoothed target (see the module
@@ -146,6 +173,16 @@ impl Teleop {
         &self.config
     }
 
+    /// Takes over from `base_from_tool` (where the arm was held while the input could not be
+    /// used: a stale or lost glove, a calibration): the target restarts there and the hand's
+    /// next pose becomes the anchor, so only the hand's motion from then on moves the tool —
+    /// never towards where the hand went meanwhile.
+    pub fn reanchor(&mut self, base_from_tool: Pose) {
+        self.anchor_hand = None;
+        self.anchor_tool = base_from_tool;
+        self.target = base_from_tool;
+    }
+
     /// One tick: the tool target for hand estimate `hand` (its time `t`, in s, sets the smoothing
     /// step) and the clutch input. While clutched, or when the estimate is not finite, the target
     /// holds and the next usable pose re-anchors.
@@ -162,6 +199,7 @@ impl Teleop {
                 base_from_tool: self.target,
                 clutched: clutch,
                 clamped: false,
+                clamped_by: 0.0,
             };
         }
         if self.clutched || self.anchor_hand.is_none() {
@@ -177,7 +215,8 @@ impl Teleop {
         let wanted = self.anchor_tool.translation.vector + displacement;
         let clamped_pos =
             Vector3::from_fn(|i, _| wanted[i].clamp(c.workspace_min[i], c.workspace_max[i]));
-        let clamped = (clamped_pos - wanted).norm() > 1e-12;
+        let clamped_by = (clamped_pos - wanted).norm();
+        let clamped = clamped_by > 1e-12;
         let rotation = if c.map_orientation {
             let turn_world = hand.orientation * q0.inverse();
             turn_world * self.anchor_tool.rotation
@@ -205,6 +244,7 @@ impl Teleop {
             base_from_tool: self.target,
             clutched: false,
             clamped,
+            clamped_by: if clamped { clamped_by } else { 0.0 },
         }
     }
 }
@@ -263,6 +303,10 @@ mod tests {
         t.update(&hand(0.0, [0.0; 3], 0.0), false);
         let out = t.update(&hand(0.1, [5.0, 0.0, -3.0], 0.0), false);
         assert!(out.clamped);
+        let why = out.interventions();
+        assert_eq!(why.len(), 1);
+        assert_eq!(why[0].kind, InterventionKind::Workspace);
+        assert!((out.clamped_by - (4.55f64.powi(2) + 2.77f64.powi(2)).sqrt()).abs() < 1e-9);
         let p = out.base_from_tool.translation.vector;
         assert!((p.x - 0.85).abs() < 1e-12 && (p.z + 0.03).abs() < 1e-12);
     }
@@ -292,6 +336,38 @@ mod tests {
             .norm()
                 < 1e-12
         );
+    }
+
+    #[test]
+    fn a_clutch_released_after_the_hand_moved_20_cm_leaves_no_step() {
+        let mut t = teleop();
+        t.update(&hand(0.0, [0.0; 3], 0.0), false);
+        let held = t.update(&hand(0.1, [0.0; 3], 0.0), false).base_from_tool;
+        for i in 0..20 {
+            t.update(
+                &hand(0.2 + 0.01 * i as f64, [0.01 * i as f64, 0.0, 0.0], 0.0),
+                true,
+            );
+        }
+        // Released 20 cm from where the clutch engaged: the target stays, then follows the
+        // hand's motion from here.
+        let out = t.update(&hand(0.5, [0.2, 0.0, 0.0], 0.0), false);
+        assert_eq!(out.base_from_tool, held);
+        let out = t.update(&hand(0.6, [0.21, 0.0, 0.0], 0.0), false);
+        let moved = out.base_from_tool.translation.vector - held.translation.vector;
+        assert!((moved - Vector3::new(0.01, 0.0, 0.0)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn a_takeover_restarts_from_where_the_arm_was_held() {
+        let mut t = teleop();
+        t.update(&hand(0.0, [0.0; 3], 0.0), false);
+        t.update(&hand(0.1, [0.1, 0.0, 0.0], 0.0), false);
+        let held = Pose::translation(0.45, 0.05, 0.2);
+        t.reanchor(held);
+        // The hand is elsewhere now: the target starts from the held pose regardless.
+        let out = t.update(&hand(0.2, [0.3, 0.2, 0.0], 0.0), false);
+        assert_eq!(out.base_from_tool, held);
     }
 
     #[test]

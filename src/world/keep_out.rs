@@ -5,17 +5,25 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::WorldError;
+
 /// Largest margin or slow-down zone accepted (m): beyond this the guard would hold an arm of
 /// any size away from the table it works on.
 pub const MAX_SAFETY_DISTANCE: f64 = 0.5;
+/// The default inverse condition number below which the arm slows near a singularity.
+pub const SINGULAR_SLOW: f64 = 0.025;
+/// The default inverse condition number the arm holds at.
+pub const SINGULAR_HOLD: f64 = 0.01;
 /// Most keep-out volumes in one scene.
 pub const MAX_KEEP_OUTS: usize = 64;
 
-/// The guard's switch and distances (TOML `[safety]`).
+/// The safety layer's switch, the guard's distances and the joint and singularity limits
+/// (TOML `[safety]`).
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct SafetyConfig {
-    /// Whether the guard runs (recordings made before it resimulate without).
+    /// Whether the safety layer runs: the clearance guard, the joint margins and acceleration
+    /// limits and the singularity slow-down (recordings made before it resimulate without).
     pub enabled: bool,
     /// Kept between the arm's links and the table, the floor, the pedestal and the keep-outs
     /// (m).
@@ -30,6 +38,18 @@ pub struct SafetyConfig {
     /// The fastest the arm may close in on anything, at the slow-down zone's outer edge (m/s);
     /// nearer, proportionally slower.
     pub approach_speed: f64,
+    /// Kept inside each joint's URDF position limit (rad or m); 0: none.
+    pub joint_margin: f64,
+    /// Joint acceleration limit as a multiple of the joint's URDF velocity limit (1/s): 8
+    /// reaches full speed in 1/8 s (Franka's published limits: 15 rad/s² over 2.175 rad/s,
+    /// about 7). 0: none.
+    pub joint_accel: f64,
+    /// Below this inverse condition number the arm slows down near a singularity (0: off).
+    pub singular_slow: f64,
+    /// A step never takes the inverse condition number below this.
+    pub singular_hold: f64,
+    /// How fast the inverse condition number may fall at `singular_slow` (1/s).
+    pub singular_rate: f64,
 }
 
 impl Default for SafetyConfig {
@@ -41,6 +61,11 @@ impl Default for SafetyConfig {
             own_margin: 0.01,
             slow_zone: 0.05,
             approach_speed: 0.5,
+            joint_margin: 0.05,
+            joint_accel: 8.0,
+            singular_slow: SINGULAR_SLOW,
+            singular_hold: SINGULAR_HOLD,
+            singular_rate: 0.5,
         }
     }
 }
@@ -73,9 +98,20 @@ pub enum KeepOut {
 }
 
 impl SafetyConfig {
+    /// The same layer with only what older recordings had: the guard, no joint margins, no
+    /// acceleration limits, no singularity slow-down (description versions before 6).
+    pub fn guard_only(&self) -> Self {
+        Self {
+            joint_margin: 0.0,
+            joint_accel: 0.0,
+            singular_slow: 0.0,
+            ..self.clone()
+        }
+    }
+
     /// Checks the distances: finite, non-negative, at most [`MAX_SAFETY_DISTANCE`]; the
-    /// slow-down zone positive.
-    pub fn validate(&self) -> Result<(), String> {
+    /// slow-down zone positive; the joint and singularity limits in range.
+    pub fn validate(&self) -> Result<(), WorldError> {
         for (name, v) in [
             ("margin", self.margin),
             ("gripper_margin", self.gripper_margin),
@@ -83,19 +119,47 @@ impl SafetyConfig {
             ("slow_zone", self.slow_zone),
         ] {
             if !(0.0..=MAX_SAFETY_DISTANCE).contains(&v) {
-                return Err(format!(
+                return Err(WorldError::Scene(format!(
                     "safety.{name} {v} must be within 0..{MAX_SAFETY_DISTANCE} m"
-                ));
+                )));
             }
         }
         if self.slow_zone <= 0.0 {
-            return Err("safety.slow_zone must be positive".into());
+            return Err(WorldError::Scene(
+                "safety.slow_zone must be positive".into(),
+            ));
         }
         if !(self.approach_speed > 0.0 && self.approach_speed <= 10.0) {
-            return Err(format!(
+            return Err(WorldError::Scene(format!(
                 "safety.approach_speed {} must be within 0..10 m/s (and not 0)",
                 self.approach_speed
-            ));
+            )));
+        }
+        if !(0.0..=0.5).contains(&self.joint_margin) {
+            return Err(WorldError::Scene(format!(
+                "safety.joint_margin {} must be within 0..0.5 (rad or m)",
+                self.joint_margin
+            )));
+        }
+        if !(0.0..=1000.0).contains(&self.joint_accel) {
+            return Err(WorldError::Scene(format!(
+                "safety.joint_accel {} must be within 0..1000 (1/s; 0: no limit)",
+                self.joint_accel
+            )));
+        }
+        let (slow, hold) = (self.singular_slow, self.singular_hold);
+        if !(0.0..1.0).contains(&slow) || !(0.0..=slow).contains(&hold) {
+            return Err(WorldError::Scene(format!(
+                "safety.singular_slow {slow} must be within 0..1 and singular_hold {hold} within 0..singular_slow"
+            )));
+        }
+        if slow > 0.0
+            && (hold >= slow || !(self.singular_rate > 0.0 && self.singular_rate <= 100.0))
+        {
+            return Err(WorldError::Scene(format!(
+                "safety.singular_hold {hold} must be below singular_slow {slow}, and singular_rate {} within 0..100 (not 0)",
+                self.singular_rate
+            )));
         }
         Ok(())
     }
@@ -110,7 +174,7 @@ impl KeepOut {
     }
 
     /// Checks the numbers: finite, sizes and radius positive.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), WorldError> {
         let what = format!("keep_out '{}'", self.name());
         let (points, sizes): (Vec<f64>, Vec<f64>) = match self {
             KeepOut::Box { center, size, .. } => (center.to_vec(), size.to_vec()),
@@ -119,10 +183,14 @@ impl KeepOut {
             } => ([from.as_slice(), to.as_slice()].concat(), vec![*radius]),
         };
         if points.iter().chain(&sizes).any(|v| !v.is_finite()) {
-            return Err(format!("{what}: every number must be finite"));
+            return Err(WorldError::Scene(format!(
+                "{what}: every number must be finite"
+            )));
         }
         if sizes.iter().any(|v| *v <= 0.0) {
-            return Err(format!("{what}: sizes and radius must be positive"));
+            return Err(WorldError::Scene(format!(
+                "{what}: sizes and radius must be positive"
+            )));
         }
         Ok(())
     }
@@ -163,11 +231,17 @@ mod tests {
         let typo =
             "[[keep_out]]\nname = \"x\"\nshape = \"box\"\ncentre = [0, 0, 0]\nsize = [1, 1, 1]\n";
         assert!(toml::from_str::<Doc>(typo).is_err());
-        assert!(bad.validate().unwrap_err().contains("arm rest"));
+        assert!(bad.validate().unwrap_err().to_string().contains("arm rest"));
         let safety = SafetyConfig {
             margin: 2.0,
             ..Default::default()
         };
-        assert!(safety.validate().unwrap_err().contains("safety.margin"));
+        assert!(
+            safety
+                .validate()
+                .unwrap_err()
+                .to_string()
+                .contains("safety.margin")
+        );
     }
 }

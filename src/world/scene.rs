@@ -306,7 +306,7 @@ impl SceneConfig {
 
     /// The guard's distances and the keep-outs (at most [`MAX_KEEP_OUTS`]).
     fn validate_safety(&self) -> Result<(), super::WorldError> {
-        self.safety.validate().map_err(super::WorldError::Scene)?;
+        self.safety.validate()?;
         if self.keep_out.len() > MAX_KEEP_OUTS {
             return Err(super::WorldError::Scene(format!(
                 "{} keep_out volumes, over the limit of {MAX_KEEP_OUTS}",
@@ -314,7 +314,7 @@ impl SceneConfig {
             )));
         }
         for k in &self.keep_out {
-            k.validate().map_err(super::WorldError::Scene)?;
+            k.validate()?;
         }
         Ok(())
     }

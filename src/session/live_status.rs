@@ -1,0 +1,148 @@
+//! What a live session shows and reports about itself: the status line's state (the glove,
+//! the estimator, the grip, the grasp and the safety layer's limits acting now) and how
+//! promptly it acted on its input.
+
+use serde::Serialize;
+
+use crate::serial::LiveCounters;
+
+use super::stats::percentile;
+use crate::teleop::InterventionKind;
+
+/// How promptly a live session acted on its input.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct LiveTiming {
+    /// From a line's arrival on the host to the motor targets it led to (µs): updates made as
+    /// input arrives, between physics ticks.
+    pub latency_p50_us: f64,
+    /// 99th percentile of that latency (µs).
+    pub latency_p99_us: f64,
+    /// Largest latency (µs).
+    pub latency_max_us: f64,
+    /// Updates made between ticks.
+    pub updates: usize,
+    /// How late control ticks started against the wall clock (µs).
+    pub tick_late_p50_us: f64,
+    /// 99th percentile of the lateness (µs).
+    pub tick_late_p99_us: f64,
+    /// Largest lateness (µs).
+    pub tick_late_max_us: f64,
+}
+
+impl LiveTiming {
+    /// The figures of the measured latencies and lateness (µs), sorted in place.
+    pub fn from_samples(latency_us: &mut [f64], late_us: &mut [f64]) -> Self {
+        Self {
+            latency_p50_us: percentile(latency_us, 50.0),
+            latency_p99_us: percentile(latency_us, 99.0),
+            latency_max_us: percentile(latency_us, 100.0),
+            updates: latency_us.len(),
+            tick_late_p50_us: percentile(late_us, 50.0),
+            tick_late_p99_us: percentile(late_us, 99.0),
+            tick_late_max_us: percentile(late_us, 100.0),
+        }
+    }
+}
+
+/// The live session's state, for a status line.
+#[derive(Clone, Debug, Serialize)]
+pub struct LiveStatus {
+    /// Session time (s).
+    pub t: f64,
+    /// The port is open.
+    pub connected: bool,
+    /// No sample for longer than `stale_after`: the arm holds.
+    pub stale: bool,
+    /// The estimator has calibrated (the hand was held still).
+    pub calibrated: bool,
+    /// Samples per second over the last second.
+    pub rate: f64,
+    /// What came over the link.
+    pub counters: LiveCounters,
+    /// The hand's estimated position (m).
+    pub hand: [f64; 3],
+    /// The estimator's position and heading uncertainty (m, °; 1σ), where it has a model.
+    pub sigma: Option<(f64, f64)>,
+    /// The grip (0 open – 1 closed).
+    pub grip: f64,
+    /// The clutch gesture is held.
+    pub clutched: bool,
+    /// The newest grasp event, or `no grasp`.
+    pub grasp: String,
+    /// Control-loop work of the last tick (µs).
+    pub loop_us: f64,
+    /// During grip calibration: what the user should do.
+    pub prompt: Option<String>,
+    /// Seconds since the first sample (calibration progress).
+    pub since_first_sample: f64,
+    /// The safety layer's limits acting now, most severe kind first.
+    pub limits: Vec<ActiveLimit>,
+}
+
+/// A limit acting on the arm, as the status line shows it.
+#[derive(Clone, Debug, Serialize)]
+pub struct ActiveLimit {
+    /// What kind of limit.
+    pub kind: InterventionKind,
+    /// The share of the asked motion it lets through (0: held).
+    pub scale: f64,
+    /// Why.
+    pub cause: String,
+}
+
+impl ActiveLimit {
+    /// `HELD collision` or `SLOWED collision 35%`, the status line's words for it.
+    pub fn label(&self) -> String {
+        if self.scale <= 0.0 {
+            format!("HELD {}", self.kind)
+        } else {
+            format!("SLOWED {} {:.0}%", self.kind, self.scale * 100.0)
+        }
+    }
+}
+
+impl LiveStatus {
+    /// One line for a terminal.
+    pub fn line(&self) -> String {
+        let owned: String;
+        let state = if let Some(p) = self.prompt.as_deref() {
+            p
+        } else if !self.connected {
+            "GLOVE LOST: holding"
+        } else if self.stale {
+            "no data: holding"
+        } else if !self.calibrated {
+            owned = format!("calibrating {:.1} s: hold still", self.since_first_sample);
+            &owned
+        } else if self.clutched {
+            "clutch"
+        } else if let Some(limit) = self.limits.iter().find(|l| {
+            !matches!(
+                l.kind,
+                InterventionKind::StaleGlove | InterventionKind::Clutch
+            )
+        }) {
+            owned = limit.label();
+            &owned
+        } else {
+            "live"
+        };
+        let sigma = self
+            .sigma
+            .map(|(p, h)| format!(" ±{:.1} cm {:.1}°", p * 100.0, h))
+            .unwrap_or_default();
+        format!(
+            "{:7.1} s  {state:<22} {:5.1} /s  bad {:<4} lost {:<4} hand {:+.2} {:+.2} {:+.2} m{sigma}  grip {:.2}  {}  loop {:.0} µs",
+            self.t,
+            self.rate,
+            self.counters.bad_lines(),
+            self.counters.lost_samples,
+            self.hand[0],
+            self.hand[1],
+            self.hand[2],
+            self.grip,
+            self.grasp,
+            self.loop_us
+        )
+    }
+}

@@ -13,6 +13,8 @@ use common::shipped;
 
 use std::time::Instant;
 
+use glovetwin::robot::motion_limits::MotionLimitsConfig;
+use glovetwin::robot::singularity::SingularityConfig;
 use glovetwin::robot::{ArmController, IkMode, Robot};
 use glovetwin::scenario::Scenario;
 use glovetwin::session::{SessionStart, safety};
@@ -77,17 +79,43 @@ fn pct(times: &mut [f64], p: f64) -> f64 {
     times[((times.len() - 1) as f64 * p).round() as usize]
 }
 
+/// Ticks of `ROUNDS` runs of the scenario, each with a fresh controller from `make`: enough
+/// ticks (6 750) for a p99 that holds still between runs.
+fn rounds(robot: &Robot, scene: &SceneConfig, make: impl Fn() -> ArmController) -> Vec<f64> {
+    (0..ROUNDS)
+        .flat_map(|_| run(robot, scene, make()))
+        .collect()
+}
+
+const ROUNDS: usize = 5;
+
 fn main() {
     let scene = scene();
     let ik = IkMode::Tracking.options();
+    let s = &scene.safety;
+    let limits = MotionLimitsConfig {
+        position_margin: s.joint_margin,
+        accel_per_velocity: s.joint_accel,
+    };
+    let singularity = SingularityConfig {
+        slow_below: s.singular_slow,
+        hold_below: s.singular_hold,
+        fall_rate: s.singular_rate,
+    };
     for (name, robot) in shipped() {
-        let mut plain = run(&robot, &scene, ArmController::new(&robot, ik));
-        let guarded = safety::controller_for(&robot, &scene, ik).unwrap();
-        let mut with = run(&robot, &scene, guarded);
+        let mut plain = rounds(&robot, &scene, || ArmController::new(&robot, ik));
+        let mut with = rounds(&robot, &scene, || {
+            safety::controller_for(&robot, &scene, ik).unwrap()
+        });
+        // The layer without its clearance guard: joint limits and the singularity damper.
+        let mut unguarded = rounds(&robot, &scene, || {
+            ArmController::new(&robot, ik).with_limits(&robot, limits, singularity)
+        });
         let (p50, p99) = (pct(&mut plain, 0.5), pct(&mut plain, 0.99));
         let (s50, s99) = (pct(&mut with, 0.5), pct(&mut with, 0.99));
+        let (l50, l99) = (pct(&mut unguarded, 0.5), pct(&mut unguarded, 0.99));
         println!(
-            "{name} control tick over {} ticks: without the safety layer median {p50:.1} µs, p99 {p99:.1} µs; with it median {s50:.1} µs, p99 {s99:.1} µs; the layer costs {:.1} µs at the median, {:.1} µs at p99",
+            "{name} control tick over {} ticks: without the safety layer median {p50:.1} µs, p99 {p99:.1} µs; with it median {s50:.1} µs, p99 {s99:.1} µs (joint limits and singularity damper alone: {l50:.1} / {l99:.1} µs); the layer costs {:.1} µs at the median, {:.1} µs at p99",
             plain.len(),
             s50 - p50,
             s99 - p99

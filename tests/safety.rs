@@ -255,13 +255,22 @@ struct WristRun {
     iota_min: f64,
     joint4_turn: f64,
     singular_ticks: usize,
+    /// How far the tool is from the path's last target at the end (m).
+    final_error: f64,
 }
 
 fn turn_the_wrist(safety_on: bool, miss: f64) -> WristRun {
+    turn_the_wrist_with(safety_on, miss, None)
+}
+
+fn turn_the_wrist_with(safety_on: bool, miss: f64, singular_slow: Option<f64>) -> WristRun {
     use glovetwin::robot::{GripperCommand, IkMode, IkWeights, singularity};
     let robot = common::shipped("xarm6");
     let mut scene = glovetwin::world::SceneConfig::default();
     scene.safety.enabled = safety_on;
+    if let Some(v) = singular_slow {
+        scene.safety.singular_slow = v;
+    }
     let accel_per_velocity = scene.safety.joint_accel;
     let mut c = safety::controller_for(&robot, &scene, IkMode::Tracking.options()).unwrap();
     // The glove's weights: the tool's own axis is free.
@@ -283,6 +292,7 @@ fn turn_the_wrist(safety_on: bool, miss: f64) -> WristRun {
         iota_min: 1.0,
         joint4_turn: 0.0,
         singular_ticks: 0,
+        final_error: 0.0,
     };
     for t in &targets {
         let out = c.update(t, &w, GripperCommand::Open, &q, dt);
@@ -304,26 +314,40 @@ fn turn_the_wrist(safety_on: bool, miss: f64) -> WristRun {
             .filter(|i| i.kind == glovetwin::teleop::InterventionKind::Singularity)
             .count();
     }
+    let last = targets[targets.len() - 1].translation.vector;
+    run.final_error = (robot.chain.forward(&q).translation.vector - last).norm();
     run
 }
 
 #[test]
-fn a_wrist_turned_past_its_singularity_slows_and_holds_without_a_flip_or_a_jerk() {
-    let hold = glovetwin::world::SceneConfig::default()
-        .safety
-        .singular_hold;
-    for miss in [0.02, 0.05] {
+fn a_wrist_turned_past_its_singularity_slows_without_a_jerk_a_spin_or_a_halt() {
+    for miss in [0.0, 0.02, 0.05] {
         let on = turn_the_wrist(true, miss);
+        let limits_only = turn_the_wrist_with(true, miss, Some(0.0));
         let off = turn_the_wrist(false, miss);
-        eprintln!("{miss} rad from the singularity: with {on:?}, without {off:?}");
-        assert!(on.singular_ticks > 50, "{on:?}");
-        assert!(on.iota_min >= hold - 1e-4, "{on:?}");
-        // Slowed and held at the acceleration limit: never stopped in one tick.
+        eprintln!(
+            "{miss} rad from the singularity: with the layer {on:?}; joint limits only {limits_only:?}; without {off:?}"
+        );
+        // Within the joints' speed and acceleration limits: never stopped in one tick.
         assert!(on.speed <= 1.0 + 1e-9 && on.accel <= 1.0 + 1e-6, "{on:?}");
-        // No branch switch: joint 4 does not swing over to the flipped wrist (π away).
-        assert!(on.joint4_turn < 1.2, "{on:?}");
-        // Without it the same path flips the wrist, at full speed, with steps the
-        // acceleration limit would not allow: the checks above can fail.
-        assert!(off.joint4_turn > 2.5 && off.accel > 5.0, "{off:?}");
+        // And no halt: a second after the path's end the tool is at its last target.
+        assert!(on.final_error < 0.005, "{on:?}");
+        if miss > 0.0 {
+            // Beside the singularity the wrist's rolls would spin: slowed, said so.
+            assert!(on.singular_ticks > 5, "{on:?}");
+            // Without the layer the same path turns the wrist with steps the acceleration
+            // limit would not allow: the checks above can fail.
+            assert!(off.accel > 5.0, "{off:?}");
+        }
     }
+    // 0.02 rad beside it, tracking the path exactly spins joint 4 half a turn at full speed; the
+    // damped step takes the wrist through the singular region instead.
+    let (on, limits_only) = (
+        turn_the_wrist(true, 0.02),
+        turn_the_wrist_with(true, 0.02, Some(0.0)),
+    );
+    assert!(
+        on.joint4_turn < 1.0 && limits_only.joint4_turn > 2.5,
+        "{on:?} {limits_only:?}"
+    );
 }

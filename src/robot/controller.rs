@@ -200,9 +200,17 @@ impl ArmController {
         if !self.singularity.enabled() || iota_before >= 2.0 * self.singularity.slow_below {
             return 1.0;
         }
+        let chain = self.solver.chain();
         let full = self.limiter.preview(&self.arm_target, goal, dt);
-        let iota_after = singularity::inverse_condition(self.solver.chain(), &full, weights);
-        self.singularity.scale(iota_before, iota_after, dt)
+        let iota_after = singularity::inverse_condition(chain, &full, weights);
+        let step: Vec<f64> = full
+            .iter()
+            .zip(&self.arm_target)
+            .map(|(a, b)| a - b)
+            .collect();
+        let losing = singularity::losing_direction(chain, &self.arm_target, weights);
+        self.singularity
+            .directed_scale(iota_before, iota_after, dt, &step, losing.as_ref())
     }
 
     /// The clearance guard on the step from `before` (arm and fingers), when there is one.

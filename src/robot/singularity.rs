@@ -17,9 +17,14 @@
 //! - a step that lowers ι is slowed in proportion to how much room is left above
 //!   [`SingularityConfig::hold_below`] — the same velocity damper the clearance guard uses on
 //!   distance — so ι approaches the hold level exponentially and stops there; a step that
-//!   raises ι (away from the singularity) is never slowed, so the user can always back out.
+//!   raises ι (away from the singularity) is never slowed, so the user can always back out;
+//! - the slow-down is weighted by how much of the step goes along the joint direction being
+//!   lost ([`losing_direction`]): passing straight through a singularity needs no joint to
+//!   spin and is not held (the scripted grasps of balls near assist6's base pitch its wrist
+//!   through ι = 0.0001 and grasp; held there, they missed the ball), passing just beside one
+//!   does, and is.
 
-use nalgebra::{DMatrix, Matrix3};
+use nalgebra::{DMatrix, DVector, Matrix3};
 
 use super::ik::weight_rows;
 use super::kinematics::Chain;
@@ -65,6 +70,28 @@ pub fn inverse_condition(chain: &Chain, q: &[f64], weights: &IkWeights) -> f64 {
     singular.min() / max
 }
 
+/// The joint-space direction the arm is losing at joints `q` (the right singular vector of
+/// the smallest singular value of the constrained rows, unit length), or `None` when the
+/// rows do not decompose. Far from a singularity it is just the stiffest direction; near one
+/// it is the motion that needs unbounded joint speed — at a spherical wrist, its two roll
+/// joints turning against each other.
+pub fn losing_direction(chain: &Chain, q: &[f64], weights: &IkWeights) -> Option<DVector<f64>> {
+    let mut jacobian = DMatrix::zeros(6, chain.dof());
+    let base_from_tool = chain.forward_with_jacobian(q, &mut jacobian);
+    let rows = constrained_rows(&jacobian, &base_from_tool, weights);
+    if rows.nrows() == 0 || rows.ncols() < rows.nrows() {
+        return None;
+    }
+    let svd = rows.svd(false, true);
+    let v_t = svd.v_t?;
+    let (i, _) = svd
+        .singular_values
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(b.1))?;
+    Some(v_t.row(i).transpose())
+}
+
 /// The Jacobian rows (tool frame, rotation rows times [`ROTATION_LENGTH`]) whose weight is
 /// not zero, each times its weight.
 fn constrained_rows(jacobian: &DMatrix<f64>, base_from_tool: &Pose, w: &IkWeights) -> DMatrix<f64> {
@@ -105,7 +132,7 @@ impl SingularityConfig {
     }
 
     /// The share (0–1) of a step from ι `before` to ι `after`, over `dt` seconds, that the
-    /// damper lets through.
+    /// damper lets through, when the whole step goes into the direction being lost.
     pub fn scale(&self, before: f64, after: f64, dt: f64) -> f64 {
         if !self.enabled() || after >= before || after >= self.slow_below {
             return 1.0;
@@ -113,6 +140,36 @@ impl SingularityConfig {
         let room = (before - self.hold_below) / (self.slow_below - self.hold_below);
         let allowed = self.fall_rate * dt * room.clamp(0.0, 1.0);
         (allowed / (before - after)).clamp(0.0, 1.0)
+    }
+
+    /// The share (0–1) of the joint step `step` the damper lets through from ι `before` to
+    /// `after`: only the part of the step along the direction being lost (`losing`, unit
+    /// length) is dangerous, so the damper's cut is weighted by that part's share. A wrist
+    /// that pitches straight through its singularity (the scripted top-down grasps of balls
+    /// near assist6's base do, at ι 0.0001) moves across that direction and is not slowed; a
+    /// target that passes just beside it asks the two rolls to spin against each other, along
+    /// it, and is.
+    pub fn directed_scale(
+        &self,
+        before: f64,
+        after: f64,
+        dt: f64,
+        step: &[f64],
+        losing: Option<&DVector<f64>>,
+    ) -> f64 {
+        let cut = 1.0 - self.scale(before, after, dt);
+        if cut <= 0.0 {
+            return 1.0;
+        }
+        let norm = step.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let along = match losing {
+            Some(v) if norm > 0.0 && v.len() == step.len() => {
+                (v.iter().zip(step).map(|(a, b)| a * b).sum::<f64>() / norm).abs()
+            }
+            // Without a direction, count the whole step as dangerous.
+            _ => 1.0,
+        };
+        1.0 - cut * along.clamp(0.0, 1.0)
     }
 }
 
@@ -154,6 +211,21 @@ mod tests {
             assert!(iota >= CONFIG.hold_below - 1e-12);
         }
         assert!(iota - CONFIG.hold_below < 1e-3);
+    }
+
+    #[test]
+    fn only_the_part_of_a_step_along_the_lost_direction_is_slowed() {
+        let losing = DVector::from_vec(vec![0.0, 1.0]);
+        let full = CONFIG.scale(0.03, 0.02, 0.01);
+        assert!(full < 0.5);
+        let along = CONFIG.directed_scale(0.03, 0.02, 0.01, &[0.0, 0.2], Some(&losing));
+        let across = CONFIG.directed_scale(0.03, 0.02, 0.01, &[0.2, 0.0], Some(&losing));
+        let half = CONFIG.directed_scale(0.03, 0.02, 0.01, &[0.1, 0.1], Some(&losing));
+        assert!((along - full).abs() < 1e-12, "{along} {full}");
+        assert!((across - 1.0).abs() < 1e-12, "{across}");
+        assert!(half > full && half < 1.0, "{half}");
+        let unknown = CONFIG.directed_scale(0.03, 0.02, 0.01, &[0.1, 0.1], None);
+        assert!((unknown - full).abs() < 1e-12, "{unknown} {full}");
     }
 
     #[test]

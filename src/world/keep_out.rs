@@ -148,16 +148,19 @@ impl SafetyConfig {
             )));
         }
         let (slow, hold) = (self.singular_slow, self.singular_hold);
-        if !(0.0..1.0).contains(&slow) || !(0.0..=slow).contains(&hold) {
+        if !(0.0..1.0).contains(&slow) {
             return Err(WorldError::Scene(format!(
-                "safety.singular_slow {slow} must be within 0..1 and singular_hold {hold} within 0..singular_slow"
+                "safety.singular_slow {slow} must be within 0..1 (0: off)"
             )));
         }
-        if slow > 0.0
-            && (hold >= slow || !(self.singular_rate > 0.0 && self.singular_rate <= 100.0))
-        {
+        if slow > 0.0 && !(0.0..slow).contains(&hold) {
             return Err(WorldError::Scene(format!(
-                "safety.singular_hold {hold} must be below singular_slow {slow}, and singular_rate {} within 0..100 (not 0)",
+                "safety.singular_hold {hold} must be within 0..singular_slow ({slow})"
+            )));
+        }
+        if slow > 0.0 && !(self.singular_rate > 0.0 && self.singular_rate <= 100.0) {
+            return Err(WorldError::Scene(format!(
+                "safety.singular_rate {} must be within 0..100 1/s (and not 0)",
                 self.singular_rate
             )));
         }

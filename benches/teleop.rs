@@ -21,10 +21,15 @@ use glovetwin::session::{
 };
 use serialport::SerialPort;
 
-fn session(load: bool) -> LiveTiming {
+/// A live session, recorded to a scratch file: its timing, and each stage's latency (p50, p99
+/// µs) from the recording's `/latency`.
+fn session(load: bool) -> (LiveTiming, Vec<(String, [f64; 2])>) {
+    let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
+    let recording = dir.path().join("teleop.mcap");
     let robot = Robot::default_arm().unwrap_or_else(|e| panic!("{e}"));
     let options = SessionOptions {
         duration: Some(17.5),
+        record: Some(recording.clone()),
         ..SessionOptions::default()
     };
     let scenario = Scenario::default_scenario().unwrap_or_else(|e| panic!("{e}"));
@@ -84,12 +89,14 @@ fn session(load: bool) -> LiveTiming {
         let _ = h.join();
     }
     assert!(report.grasp.success, "live session did not grasp");
-    report.live_timing.unwrap_or_default()
+    let rec = glovetwin::record::read(&recording).unwrap_or_else(|e| panic!("{e}"));
+    let score = glovetwin::session::eval::score(&rec).unwrap_or_else(|e| panic!("{e}"));
+    (report.live_timing.unwrap_or_default(), score.latency_stages)
 }
 
 fn main() {
     for load in [false, true] {
-        let t = session(load);
+        let (t, stages) = session(load);
         println!(
             "teleop {}: line arrival → motor targets p50 {:.0} µs, p99 {:.0} µs, max {:.0} µs ({} updates); control ticks late p50 {:.0} µs, p99 {:.0} µs, max {:.0} µs",
             if load {
@@ -105,5 +112,10 @@ fn main() {
             t.tick_late_p99_us,
             t.tick_late_max_us
         );
+        let stages: Vec<String> = stages
+            .iter()
+            .map(|(k, p)| format!("{k} {:.0} / {:.0}", p[0], p[1]))
+            .collect();
+        println!("  per stage, p50 / p99 µs: {}", stages.join(", "));
     }
 }

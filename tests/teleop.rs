@@ -133,6 +133,26 @@ fn teleop_over_emulator(format: &str, extra_emulator: &[&str]) {
     assert!(recording.topics["/joints"].count > 1500);
     let events: Vec<serde_json::Value> = recording.json("/grasp").unwrap();
     assert!(events.iter().any(|e| e["kind"] == "held"), "{events:?}");
+    // Every sample's way through the stages is traced, and the stages add up to the total.
+    let traced: Vec<glovetwin::record::LatencyMsg> = recording.json("/latency").unwrap();
+    assert!(
+        traced.len() as u64 > samples / 2,
+        "{format}: {} traces for {samples} samples",
+        traced.len()
+    );
+    for m in &traced {
+        let sum = m.queued_us + m.estimate_us + m.map_us + m.ik_us + m.motors_us + m.physics_us;
+        assert!(
+            (sum - m.total_us).abs() < 2.0 && m.total_us > 0.0 && m.recorded_us.is_some(),
+            "{m:?}"
+        );
+    }
+    let mut totals: Vec<f64> = traced.iter().map(|m| m.total_us).collect();
+    totals.sort_by(f64::total_cmp);
+    let p50 = totals[totals.len() / 2];
+    // The physics steps at control ticks, 10 ms apart: a median total above 20 ms would mean
+    // samples wait for something else.
+    assert!(p50 < 20_000.0, "{format}: median latency {p50:.0} µs");
 }
 
 #[test]

@@ -98,6 +98,32 @@ pub struct IkMsg {
     pub inverse_condition: Option<f64>,
 }
 
+/// `/latency`: one live glove sample's way through the stages, in µs of wall-clock time.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct LatencyMsg {
+    /// Session time of the control tick whose physics first used the sample (s).
+    pub t: f64,
+    /// From the line's arrival on the host to the control loop parsing it (its wait in the
+    /// link's queue, then the parse).
+    pub queued_us: f64,
+    /// Through the estimator (and the grip detector).
+    pub estimate_us: f64,
+    /// Through the teleop mapping and the input's limits to the tool target.
+    pub map_us: f64,
+    /// IK and the controller's limits, to joint targets.
+    pub ik_us: f64,
+    /// Setting the motor targets in the world.
+    pub motors_us: f64,
+    /// From the motor targets to the end of the first physics step that used them.
+    pub physics_us: f64,
+    /// From the line's arrival to the end of that physics step.
+    pub total_us: f64,
+    /// From the line's arrival to the tick's messages being written (absent when nothing
+    /// records).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub recorded_us: Option<f64>,
+}
+
 /// `/joints`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct JointStateMsg {

@@ -53,6 +53,8 @@ pub const SAFETY: &str = "/safety";
 /// `/tool/target/marker` (`foxglove.SceneUpdate`): a sphere at the tool target, green while no
 /// limit acts, amber while one slows the motion, red while one holds or clamps it.
 pub const TOOL_TARGET_MARKER: &str = "/tool/target/marker";
+/// `/latency` (`glovetwin.Latency`, JSON): each live glove sample's way through the stages.
+pub const LATENCY: &str = "/latency";
 /// `/scene` (`foxglove.SceneUpdate`): the arm, table and ball geometry, written once at the start.
 pub const SCENE: &str = "/scene";
 /// `/camera/image` (`foxglove.CompressedImage`): rendered PNG frames (optional, `--images`).
@@ -203,6 +205,13 @@ pub const OPTIONAL_TOPICS: &[Topic] = &[
         encoding: "json",
         rate: "every line received (live sessions)",
         what: "each line from the glove's serial port with its arrival time, and why it was skipped when it was",
+    },
+    Topic {
+        name: LATENCY,
+        schema: "glovetwin.Latency",
+        encoding: "json",
+        rate: "each new glove sample (live sessions)",
+        what: "wall-clock µs from the line's arrival: queued and parsed, estimated, mapped, IK, motor targets, first physics step; the total, and to the tick's recording",
     },
     Topic {
         name: GLOVE_CALIBRATION,

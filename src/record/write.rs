@@ -13,7 +13,7 @@ use serde::Serialize;
 use super::RecordError;
 use super::foxglove::{pose_to_foxglove, quat_to_xyzw};
 use super::messages::{
-    BallMsg, ContactsMsg, GripMsg, HandEstimateMsg, HandTruthMsg, IkMsg, JointStateMsg,
+    BallMsg, ContactsMsg, GripMsg, HandEstimateMsg, HandTruthMsg, IkMsg, JointStateMsg, LatencyMsg,
     SensorCalibrationApplied,
 };
 use super::topics::{self, Topic};
@@ -425,6 +425,11 @@ impl Recorder {
                 inverse_condition: Some(inverse_condition),
             },
         )
+    }
+
+    /// One live glove sample's stage latencies on `/latency`.
+    pub fn latency(&mut self, msg: &LatencyMsg) -> Result<(), RecordError> {
+        self.json(topics::LATENCY, msg.t, msg)
     }
 
     /// The arm and finger joint state on `/joints`, at the message's own `t`.

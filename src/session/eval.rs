@@ -9,8 +9,8 @@ use crate::glove::RawSample;
 use std::collections::BTreeMap;
 
 use crate::record::{
-    self, BallMsg, ContactsMsg, HandEstimateMsg, HandTruthMsg, JointStateMsg, Recording,
-    SafetyEdge, SafetyMsg,
+    self, BallMsg, ContactsMsg, HandEstimateMsg, HandTruthMsg, JointStateMsg, LatencyMsg,
+    Recording, SafetyEdge, SafetyMsg,
 };
 use crate::session::interventions::KindTotals;
 use crate::session::replay::{self, ReplayError};
@@ -69,6 +69,10 @@ pub struct SessionScore {
     /// the least share of motion let through. Kinds that never acted are absent; a recording
     /// from before the topic has none.
     pub safety: BTreeMap<String, KindTotals>,
+    /// A live session's latency per stage from `/latency` (µs: p50, p99), in the stages'
+    /// order: `queued`, `estimate`, `map`, `ik`, `motors`, `physics`, `total`, `recorded`;
+    /// empty for a simulated session.
+    pub latency_stages: Vec<(String, [f64; 2])>,
     /// Set when the file was truncated or a part could not be scored.
     pub warnings: Vec<String>,
 }
@@ -128,7 +132,39 @@ pub fn score(rec: &Recording) -> Result<SessionScore, ReplayError> {
     }
     score_glove_stream(rec, &mut s)?;
     s.safety = score_safety(rec)?;
+    s.latency_stages = score_latency(rec)?;
     Ok(s)
+}
+
+/// One stage's figure of a `/latency` message.
+type StageOf = fn(&LatencyMsg) -> Option<f64>;
+
+/// p50 and p99 of each stage on `/latency`.
+fn score_latency(rec: &Recording) -> Result<Vec<(String, [f64; 2])>, ReplayError> {
+    let msgs: Vec<LatencyMsg> = rec.json(record::topics_names::LATENCY)?;
+    if msgs.is_empty() {
+        return Ok(Vec::new());
+    }
+    let stages: [(&str, StageOf); 8] = [
+        ("queued", |m| Some(m.queued_us)),
+        ("estimate", |m| Some(m.estimate_us)),
+        ("map", |m| Some(m.map_us)),
+        ("ik", |m| Some(m.ik_us)),
+        ("motors", |m| Some(m.motors_us)),
+        ("physics", |m| Some(m.physics_us)),
+        ("total", |m| Some(m.total_us)),
+        ("recorded", |m| m.recorded_us),
+    ];
+    Ok(stages
+        .iter()
+        .filter_map(|(name, f)| {
+            let mut v: Vec<f64> = msgs.iter().filter_map(f).collect();
+            (!v.is_empty()).then(|| {
+                let p = [percentile(&mut v, 50.0), percentile(&mut v, 99.0)];
+                (name.to_string(), p)
+            })
+        })
+        .collect())
 }
 
 /// Totals per kind from the ends on `/safety` (an intervention cut off by a truncation has
@@ -449,6 +485,20 @@ pub fn markdown(scores: &[Result<SessionScore, ReplayError>], agg: &Aggregate) -
             .map(|(k, n)| format!("{k} {n}"))
             .collect();
         out.push_str(&format!("interventions: {}\n", kinds.join(", ")));
+    }
+    for s in scores.iter().filter_map(|s| s.as_ref().ok()) {
+        if !s.latency_stages.is_empty() {
+            let stages: Vec<String> = s
+                .latency_stages
+                .iter()
+                .map(|(k, p)| format!("{k} {:.0}/{:.0}", p[0], p[1]))
+                .collect();
+            out.push_str(&format!(
+                "latency p50/p99 (µs): {}: {}\n",
+                s.file,
+                stages.join(", ")
+            ));
+        }
     }
     for s in scores.iter().filter_map(|s| s.as_ref().ok()) {
         for w in &s.warnings {

@@ -19,6 +19,7 @@ use crate::teleop::{Intervention, MappingConfig};
 use crate::world::GraspEventKind;
 
 use super::description::InputDescription;
+use super::latency::StageTimes;
 use super::live_glove::{LiveCounters, LiveSettings, LiveStatus};
 use super::outputs::Outputs;
 use super::pipeline::SessionError;
@@ -93,6 +94,11 @@ pub trait Input {
 
     /// Live inputs: when the newest input taken by [`Input::command`] arrived.
     fn last_arrival(&self) -> Option<Instant> {
+        None
+    }
+
+    /// Live inputs: the stage times of a sample new since the last call, once.
+    fn take_trace(&mut self) -> Option<StageTimes> {
         None
     }
 

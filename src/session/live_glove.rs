@@ -22,6 +22,7 @@ use crate::world::GraspEventKind;
 use super::description::{GloveSource, InputDescription};
 use super::glove_path::GlovePath;
 use super::input::{Command, GloveSettings, Input, InputReport, SessionStart};
+use super::latency::StageTimes;
 use super::live_calibration::{LiveCalibration, Progress};
 pub use super::live_status::{ActiveLimit, LiveStatus, LiveTiming};
 use super::outputs::Outputs;
@@ -138,6 +139,8 @@ pub struct LiveGloveInput {
     base_from_home_tool: Pose,
     next_status: f64,
     last_status: Option<LiveStatus>,
+    /// The stage times of the newest sample, until the pipeline takes them.
+    trace: Option<StageTimes>,
 }
 
 impl LiveGloveInput {
@@ -164,6 +167,7 @@ impl LiveGloveInput {
             first_sample: None,
             next_status: 0.0,
             last_status: None,
+            trace: None,
         }
     }
 
@@ -233,8 +237,14 @@ impl LiveGloveInput {
     }
 
     /// Takes what the glove sent since the last call.
-    fn poll(&mut self, t: f64, out: &mut Outputs) {
-        for item in self.settings.feed.poll() {
+    /// Takes what the glove sent since the last call; the stage times of the newest sample,
+    /// when one came (parsed and estimated; the target is stamped by the command).
+    fn poll(&mut self, t: f64, out: &mut Outputs) -> Option<(Instant, Instant)> {
+        let items = self.settings.feed.poll();
+        let parsed = Instant::now();
+        let mut samples = 0;
+        for item in items {
+            samples += usize::from(matches!(item, LiveItem::Sample(_) | LiveItem::Pose { .. }));
             match item {
                 LiveItem::Sample(s) => {
                     self.calibrate_sensors(&s, out);
@@ -260,6 +270,7 @@ impl LiveGloveInput {
         while self.arrivals.front().is_some_and(|&a| a < t - 1.0) {
             self.arrivals.pop_front();
         }
+        (samples > 0).then(|| (parsed, Instant::now()))
     }
 
     fn sample_arrived(&mut self, t: f64) {
@@ -459,7 +470,7 @@ impl Input for LiveGloveInput {
     }
 
     fn command(&mut self, t: f64, out: &mut Outputs) -> Command {
-        self.poll(t, out);
+        let stamped = self.poll(t, out);
         let holding = self.holding(t);
         if self.was_holding && !holding {
             self.take_over(t);
@@ -469,7 +480,22 @@ impl Input for LiveGloveInput {
         self.clutched = clutch;
         let mut why = mapped.interventions();
         let target = self.target(t, mapped.base_from_tool, holding, &mut why);
-        self.path.command(target, why, None)
+        let command = self.path.command(target, why, None);
+        if let (Some((parsed, estimated)), Some(arrival)) =
+            (stamped, self.settings.feed.last_arrival())
+        {
+            self.trace = Some(StageTimes {
+                arrival,
+                parsed,
+                estimated,
+                target: Instant::now(),
+            });
+        }
+        command
+    }
+
+    fn take_trace(&mut self) -> Option<StageTimes> {
+        self.trace.take()
     }
 
     fn is_live(&self) -> bool {

@@ -25,6 +25,7 @@ pub mod frames;
 pub mod glove_path;
 pub mod input;
 pub mod interventions;
+pub mod latency;
 pub mod live_calibration;
 pub mod live_glove;
 pub mod live_status;

@@ -23,6 +23,7 @@ pub use super::options::SessionOptions;
 use super::description::{RobotDescription, SessionDescription, VERSION};
 use super::input::{Command, Input, SessionInput, SessionStart};
 use super::interventions::InterventionTracker;
+use super::latency::LatencyTracker;
 use super::live_glove::LiveTiming;
 use super::outputs::Outputs;
 use super::report::{ControlFigures, GripMeter, SessionReport, SlipMeter};
@@ -221,7 +222,11 @@ impl<'a> Session<'a> {
             let arm_q = self.world.state().arm_q;
             let dt = (now - self.last_command_t).max(0.0);
             let control = self.control(&command, &arm_q, dt, now);
+            let ik = Instant::now();
             self.apply(&control);
+            if let Some(stages) = input.take_trace() {
+                ticks.trace.commanded(stages, ik, Instant::now());
+            }
             if let Some(arrived) = input.last_arrival() {
                 ticks.latency_us.push(arrived.elapsed().as_secs_f64() * 1e6);
             }
@@ -274,6 +279,7 @@ impl<'a> Session<'a> {
             tick_dt
         };
         let control = self.control(&command, &state.arm_q, dt, t);
+        let ik_at = Instant::now();
         let compute_us = tick_start.elapsed().as_secs_f64() * 1e6;
         out.tick(t);
         let all: Vec<_> = command
@@ -293,9 +299,18 @@ impl<'a> Session<'a> {
         if out.is_active() {
             self.record_tick(t, &state, &command, &control, compute_us, ticks, out);
         }
+        let recorded_at = out.is_active().then(Instant::now);
         self.apply(&control);
+        if let Some(stages) = input.take_trace() {
+            ticks.trace.commanded(stages, ik_at, Instant::now());
+        }
         let gripper_closed = command.gripper == crate::robot::GripperCommand::Closed;
-        let sane = self.step_physics(gripper_closed, ticks);
+        let mut first_step = None;
+        let sane = self.step_physics(gripper_closed, ticks, &mut first_step);
+        let traced = ticks
+            .trace
+            .stepped(t, recorded_at, first_step.unwrap_or_else(Instant::now));
+        out.record(|r| traced.iter().try_for_each(|m| r.latency(m)));
         let events = &ticks.monitor.summary().events;
         if events.len() > ticks.events_recorded {
             let new = &events[ticks.events_recorded..];
@@ -372,11 +387,18 @@ impl<'a> Session<'a> {
         });
     }
 
-    /// The physics steps of one control period, each observed by the grasp monitor; false as
-    /// soon as the world is not sane.
-    fn step_physics(&mut self, gripper_closed: bool, ticks: &mut Ticks) -> bool {
+    /// The physics steps of one control period, each observed by the grasp monitor (the end of
+    /// the first in `first_step`, for the latency trace); false as soon as the world is not
+    /// sane.
+    fn step_physics(
+        &mut self,
+        gripper_closed: bool,
+        ticks: &mut Ticks,
+        first_step: &mut Option<Instant>,
+    ) -> bool {
         for _ in 0..self.steps_per_tick {
             self.world.step();
+            first_step.get_or_insert_with(Instant::now);
             let contacts = self.world.finger_contacts();
             ticks.monitor.observe(&GraspObservation {
                 t: self.world.time(),
@@ -484,6 +506,7 @@ struct Ticks {
     latency_us: Vec<f64>,
     late_us: Vec<f64>,
     safety: InterventionTracker,
+    trace: LatencyTracker,
 }
 
 impl Ticks {
@@ -501,6 +524,7 @@ impl Ticks {
             latency_us: Vec::new(),
             late_us: Vec::new(),
             safety: InterventionTracker::default(),
+            trace: LatencyTracker::default(),
         }
     }
 }

@@ -150,9 +150,10 @@ fn teleop_over_emulator(format: &str, extra_emulator: &[&str]) {
     let mut totals: Vec<f64> = traced.iter().map(|m| m.total_us).collect();
     totals.sort_by(f64::total_cmp);
     let p50 = totals[totals.len() / 2];
-    // The physics steps at control ticks, 10 ms apart: a median total above 20 ms would mean
-    // samples wait for something else.
-    assert!(p50 < 20_000.0, "{format}: median latency {p50:.0} µs");
+    // A live session steps its physics every 2 ms against the wall clock, acting on lines
+    // between the steps: a sample's targets are used within a step (1.2-1.7 ms at the median
+    // in the bench; 5.6-7.6 ms when the five steps of a tick ran together).
+    assert!(p50 < 5_000.0, "{format}: median latency {p50:.0} µs");
 }
 
 #[test]

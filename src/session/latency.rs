@@ -1,7 +1,8 @@
 //! The latency of a live glove traced per stage: for each new glove sample, when its line
 //! arrived on the host (the link thread's clock), was parsed, estimated, mapped to a tool
-//! target, solved by IK, set as motor targets, first stepped by the physics and recorded. One
-//! `/latency` message per sample; `eval` gives each stage's p50 and p99.
+//! target, solved by IK, set as motor targets, first stepped by the physics, and recorded (the
+//! tick whose `/joints` carry the targets it led to). One `/latency` message per sample;
+//! `eval` gives each stage's p50 and p99.
 //!
 //! Why per stage and not only the total: the total of a live session is dominated by the wait
 //! between a line's arrival and the control loop taking it (the loop sleeps until the next
@@ -30,10 +31,12 @@ struct Pending {
     motors: Instant,
 }
 
-/// Traces waiting for the physics step that first uses their motor targets.
+/// Traces waiting for the physics step that first uses their motor targets, then for the
+/// tick that records those targets.
 #[derive(Default)]
 pub struct LatencyTracker {
     pending: Vec<Pending>,
+    stepped: Vec<(Pending, f64, Instant)>,
 }
 
 fn us(from: Instant, to: Instant) -> f64 {
@@ -46,31 +49,45 @@ impl LatencyTracker {
         self.pending.push(Pending { stages, ik, motors });
     }
 
-    /// The tick at session time `t` recorded at `recorded` (if it recorded) and stepped the
-    /// physics first at `physics`: every pending trace is complete.
+    /// A physics step ended at `physics` (session time `t`): the pending traces' targets were
+    /// used. With `recorded` (the first step of a tick that recorded them, at that instant)
+    /// they are complete; otherwise they wait for the next tick's record.
     pub fn stepped(
         &mut self,
         t: f64,
-        recorded: Option<Instant>,
         physics: Instant,
+        recorded: Option<Instant>,
     ) -> Vec<LatencyMsg> {
-        self.pending
-            .drain(..)
-            .map(|p| {
-                let s = p.stages;
-                LatencyMsg {
-                    t,
-                    queued_us: us(s.arrival, s.parsed),
-                    estimate_us: us(s.parsed, s.estimated),
-                    map_us: us(s.estimated, s.target),
-                    ik_us: us(s.target, p.ik),
-                    motors_us: us(p.ik, p.motors),
-                    physics_us: us(p.motors, physics),
-                    total_us: us(s.arrival, physics),
-                    recorded_us: recorded.map(|r| us(s.arrival, r)),
-                }
-            })
-            .collect()
+        let done: Vec<(Pending, f64, Instant)> =
+            self.pending.drain(..).map(|p| (p, t, physics)).collect();
+        match recorded {
+            Some(at) => done.into_iter().map(|d| message(d, Some(at))).collect(),
+            None => {
+                self.stepped.extend(done);
+                Vec::new()
+            }
+        }
+    }
+
+    /// A tick's messages were written at `at` (or, with `None`, nothing records): the traces
+    /// whose targets it carries are complete.
+    pub fn recorded(&mut self, at: Option<Instant>) -> Vec<LatencyMsg> {
+        self.stepped.drain(..).map(|d| message(d, at)).collect()
+    }
+}
+
+fn message((p, t, physics): (Pending, f64, Instant), recorded: Option<Instant>) -> LatencyMsg {
+    let s = p.stages;
+    LatencyMsg {
+        t,
+        queued_us: us(s.arrival, s.parsed),
+        estimate_us: us(s.parsed, s.estimated),
+        map_us: us(s.estimated, s.target),
+        ik_us: us(s.target, p.ik),
+        motors_us: us(p.ik, p.motors),
+        physics_us: us(p.motors, physics),
+        total_us: us(s.arrival, physics),
+        recorded_us: recorded.map(|r| us(s.arrival, r)),
     }
 }
 
@@ -91,12 +108,18 @@ mod tests {
             target: at(5),
         };
         tracker.commanded(stages, at(6), at(7));
-        let msgs = tracker.stepped(1.0, Some(at(8)), at(10));
+        // Used by a step within a tick: complete once the next tick records.
+        assert!(tracker.stepped(1.0, at(10), None).is_empty());
+        let msgs = tracker.recorded(Some(at(12)));
         assert_eq!(msgs.len(), 1);
         let m = &msgs[0];
         let sum = m.queued_us + m.estimate_us + m.map_us + m.ik_us + m.motors_us + m.physics_us;
         assert!((sum - m.total_us).abs() < 1e-6 && (m.total_us - 10_000.0).abs() < 1e-6);
-        assert_eq!(m.recorded_us, Some(8000.0));
-        assert!(tracker.stepped(1.01, None, at(20)).is_empty());
+        assert_eq!(m.recorded_us, Some(12_000.0));
+        assert!(tracker.recorded(Some(at(20))).is_empty());
+        // Commanded at a tick, before its record: complete at its first step.
+        tracker.commanded(stages, at(6), at(7));
+        let msgs = tracker.stepped(1.0, at(10), Some(at(6)));
+        assert_eq!(msgs[0].recorded_us, Some(6000.0));
     }
 }

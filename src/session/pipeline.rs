@@ -191,7 +191,7 @@ impl<'a> Session<'a> {
                 break;
             }
             if let Some(pace) = pace.filter(|p| *p > 0.0 && p.is_finite()) {
-                self.wait_for(pace, input, &mut out, &mut ticks);
+                self.wait_for(pace, input, &mut out, &mut ticks, true);
             }
             if !self.tick(input, &mut out, &mut ticks) {
                 break;
@@ -200,9 +200,17 @@ impl<'a> Session<'a> {
         Ok(self.report(input, out, ticks, interrupted))
     }
 
-    /// Waits until the next tick is due at `pace`; a live input is acted on as it arrives
-    /// meanwhile: glove → estimate → target → IK → motor targets now, not at the next tick.
-    fn wait_for(&mut self, pace: f64, input: &mut dyn Input, out: &mut Outputs, ticks: &mut Ticks) {
+    /// Waits until the next tick (or, within a tick, `is_tick` false, the next physics step) is
+    /// due at `pace`; a live input is acted on as it arrives meanwhile: glove → estimate →
+    /// target → IK → motor targets now, not at the next tick.
+    fn wait_for(
+        &mut self,
+        pace: f64,
+        input: &mut dyn Input,
+        out: &mut Outputs,
+        ticks: &mut Ticks,
+        is_tick: bool,
+    ) {
         let due = Duration::from_secs_f64(self.world.time() / pace);
         if !input.is_live() {
             if let Some(wait) = due.checked_sub(self.wall.elapsed()) {
@@ -231,9 +239,11 @@ impl<'a> Session<'a> {
                 ticks.latency_us.push(arrived.elapsed().as_secs_f64() * 1e6);
             }
         }
-        ticks
-            .late_us
-            .push(self.wall.elapsed().saturating_sub(due).as_secs_f64() * 1e6);
+        if is_tick {
+            ticks
+                .late_us
+                .push(self.wall.elapsed().saturating_sub(due).as_secs_f64() * 1e6);
+        }
     }
 
     /// The control step, the one place a command becomes motor targets: IK from the arm's
@@ -300,17 +310,14 @@ impl<'a> Session<'a> {
             self.record_tick(t, &state, &command, &control, compute_us, ticks, out);
         }
         let recorded_at = out.is_active().then(Instant::now);
+        let traced = ticks.trace.recorded(recorded_at);
+        out.record(|r| traced.iter().try_for_each(|m| r.latency(m)));
         self.apply(&control);
         if let Some(stages) = input.take_trace() {
             ticks.trace.commanded(stages, ik_at, Instant::now());
         }
         let gripper_closed = command.gripper == crate::robot::GripperCommand::Closed;
-        let mut first_step = None;
-        let sane = self.step_physics(gripper_closed, ticks, &mut first_step);
-        let traced = ticks
-            .trace
-            .stepped(t, recorded_at, first_step.unwrap_or_else(Instant::now));
-        out.record(|r| traced.iter().try_for_each(|m| r.latency(m)));
+        let sane = self.step_physics(gripper_closed, recorded_at, input, out, ticks);
         let events = &ticks.monitor.summary().events;
         if events.len() > ticks.events_recorded {
             let new = &events[ticks.events_recorded..];
@@ -387,34 +394,57 @@ impl<'a> Session<'a> {
         });
     }
 
-    /// The physics steps of one control period, each observed by the grasp monitor (the end of
-    /// the first in `first_step`, for the latency trace); false as soon as the world is not
-    /// sane.
+    /// The physics steps of one control period; false as soon as the world is not sane. For a
+    /// live input each step after the first waits for its wall-clock time and acts on what
+    /// arrives meanwhile, so a glove sample's motor targets are used by the next 2 ms step, not
+    /// the next 10 ms tick (measured: the wait for the physics was 5.5-6.8 ms at the median when
+    /// the steps ran together). The latency traces complete at the step that first used their
+    /// targets; `recorded_at` is when this tick's messages were written.
     fn step_physics(
         &mut self,
         gripper_closed: bool,
+        recorded_at: Option<Instant>,
+        input: &mut dyn Input,
+        out: &mut Outputs,
         ticks: &mut Ticks,
-        first_step: &mut Option<Instant>,
     ) -> bool {
-        for _ in 0..self.steps_per_tick {
-            self.world.step();
-            first_step.get_or_insert_with(Instant::now);
-            let contacts = self.world.finger_contacts();
-            ticks.monitor.observe(&GraspObservation {
-                t: self.world.time(),
-                gripper_closed,
-                all_fingers_in_contact: !contacts.is_empty() && contacts.iter().all(|&c| c),
-                lift: self.world.ball_lift(),
-                ball: self.world.world_from_ball().translation.vector.into(),
-            });
-            ticks.max_penetration = ticks.max_penetration.max(self.world.finger_penetration());
-            if gripper_closed && !contacts.is_empty() && contacts.iter().all(|&c| c) {
-                ticks.max_mimic_error = ticks.max_mimic_error.max(self.world.mimic_error());
+        for i in 0..self.steps_per_tick {
+            if i > 0 && input.is_live() {
+                self.wait_for(1.0, input, out, ticks, false);
             }
-            if !self.world.is_sane() {
-                ticks.sane = false;
+            let sane = self.physics_step(gripper_closed, ticks);
+            // At the first step the targets are this tick's, already recorded; later steps use
+            // targets the next tick records.
+            let recorded = if i == 0 { recorded_at } else { None };
+            let traced = ticks
+                .trace
+                .stepped(self.world.time(), Instant::now(), recorded);
+            out.record(|r| traced.iter().try_for_each(|m| r.latency(m)));
+            if !sane {
                 return false;
             }
+        }
+        true
+    }
+
+    /// One physics step, observed by the grasp monitor; false when the world is not sane.
+    fn physics_step(&mut self, gripper_closed: bool, ticks: &mut Ticks) -> bool {
+        self.world.step();
+        let contacts = self.world.finger_contacts();
+        ticks.monitor.observe(&GraspObservation {
+            t: self.world.time(),
+            gripper_closed,
+            all_fingers_in_contact: !contacts.is_empty() && contacts.iter().all(|&c| c),
+            lift: self.world.ball_lift(),
+            ball: self.world.world_from_ball().translation.vector.into(),
+        });
+        ticks.max_penetration = ticks.max_penetration.max(self.world.finger_penetration());
+        if gripper_closed && !contacts.is_empty() && contacts.iter().all(|&c| c) {
+            ticks.max_mimic_error = ticks.max_mimic_error.max(self.world.mimic_error());
+        }
+        if !self.world.is_sane() {
+            ticks.sane = false;
+            return false;
         }
         true
     }

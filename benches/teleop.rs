@@ -80,6 +80,7 @@ fn session(load: bool) -> (LiveTiming, Vec<(String, [f64; 2])>) {
         status: None,
         grip_calibration: None,
         sensor_calibration: None,
+        feedback: None,
     }));
     let report = glovetwin::session::run(robot, &options, input).unwrap_or_else(|e| panic!("{e}"));
     stop.store(true, Ordering::Relaxed);

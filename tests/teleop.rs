@@ -110,6 +110,26 @@ fn teleop_over_emulator(format: &str, extra_emulator: &[&str]) {
         .unwrap();
     let r = outcome(&o, &mut emu);
     assert_eq!(r["grasp"]["success"], true, "{format}: no grasp: {r}");
+    // What the emulated glove received the other way: vibration patterns (raw only).
+    let mut heard = String::new();
+    use std::io::Read;
+    let _ = emu.stderr.take().unwrap().read_to_string(&mut heard);
+    let felt: Vec<&str> = heard
+        .lines()
+        .filter_map(|l| l.strip_prefix("feedback "))
+        .collect();
+    eprintln!("{format}: the glove felt {felt:?}");
+    if format == "raw" {
+        for pattern in ["regained", "contact", "held"] {
+            assert!(
+                felt.iter().any(|l| l.ends_with(&format!(" {pattern}"))),
+                "no {pattern} feedback at the glove: {heard}"
+            );
+        }
+        assert!(!heard.contains("feedback: skipped"), "{heard}");
+    } else {
+        assert!(felt.is_empty(), "a seed glove got feedback: {heard}");
+    }
     let live = &r["live"];
     let samples = live["samples"].as_u64().unwrap();
     let expected = if format == "raw" { 3000 } else { 200 };
@@ -692,6 +712,7 @@ fn last_grip(lines: &[TimedLine], calibrate: Option<f64>) -> serde_json::Value {
         status: None,
         grip_calibration: calibrate,
         sensor_calibration: None,
+        feedback: None,
     }));
     let options = SessionOptions {
         duration: Some(0.3),

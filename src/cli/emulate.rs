@@ -15,7 +15,7 @@ use glovetwin::estimate::{EstimatorKind, seed_glove};
 use glovetwin::glove::procedure::{ProcedureOptions, six_face_motion};
 use glovetwin::glove::synthetic::{SyntheticOptions, generate};
 use glovetwin::robot::Robot;
-use glovetwin::serial::{SeedSource, WireFormat, emulate};
+use glovetwin::serial::{Frame, LineFramer, SeedSource, WireFormat, emulate, parse_feedback};
 use glovetwin::session::{GloveSettings, glove_session};
 use glovetwin::world::SceneConfig;
 
@@ -121,6 +121,15 @@ pub fn run(args: EmulateArgs) -> Result<ExitCode> {
     let lines = seed_glove::lines_from(&session, args.format, baud, args.seed_source);
     let stop = common::stop_flag();
     let mut port = open_port(&args, baud)?;
+    if args.format == WireFormat::Raw {
+        // What a glove's firmware does with the host's feedback lines: here, log them.
+        let reader = port
+            .try_clone()
+            .context("cannot listen on the port for feedback")?;
+        std::thread::Builder::new()
+            .name("feedback".into())
+            .spawn(move || log_feedback(reader))?;
+    }
     let _ = std::io::stdout().flush();
     eprintln!(
         "emulating a {} glove ({:?} format, {baud} baud): {} lines over {:.1} s; Ctrl-C stops",
@@ -166,6 +175,32 @@ fn open_port(args: &EmulateArgs, baud: u32) -> Result<Box<dyn SerialPort>> {
             Ok(Box::new(master))
         }
         (None, false) => bail!("give --port PATH or --pty"),
+    }
+}
+
+/// Reads the host's `$GF` feedback lines from `port` and logs each on stderr
+/// (`feedback 3 held`), as a glove's firmware would drive its motor; until the process ends.
+fn log_feedback(mut port: Box<dyn SerialPort>) {
+    let mut framer = LineFramer::new(64).starting_at_line_boundary();
+    let (mut buf, mut frames) = ([0u8; 256], Vec::new());
+    loop {
+        match port.read(&mut buf) {
+            Ok(n) if n > 0 => framer.push(&buf[..n], &mut frames),
+            Ok(_) => std::thread::sleep(Duration::from_millis(10)),
+            Err(e) if e.kind() == std::io::ErrorKind::TimedOut => {}
+            // A pseudo-terminal nobody has open reads as an error: wait for the receiver.
+            Err(_) => std::thread::sleep(Duration::from_millis(20)),
+        }
+        for frame in frames.drain(..) {
+            match frame {
+                Frame::Line(text) if text.trim().is_empty() => {}
+                Frame::Line(text) => match parse_feedback(&text) {
+                    Ok((seq, pattern)) => eprintln!("feedback {seq} {}", pattern.name()),
+                    Err(e) => eprintln!("feedback: skipped `{}`: {e}", text.escape_debug()),
+                },
+                Frame::Bad(why) => eprintln!("feedback: skipped bytes ({why:?})"),
+            }
+        }
     }
 }
 

@@ -13,7 +13,7 @@ use clap::Args;
 use glovetwin::estimate::EstimatorKind;
 use glovetwin::glove::SensorProfile;
 use glovetwin::record::LiveServer;
-use glovetwin::serial::link::{LinkOptions, read_link};
+use glovetwin::serial::link::{LinkOptions, serve_link};
 use glovetwin::serial::{LiveFeed, WireFormat};
 use glovetwin::session::{
     GloveSettings, LiveSettings, SessionInput, SessionOptions, SessionReport, StatusSink,
@@ -72,6 +72,10 @@ pub struct TeleopArgs {
     /// Fastest the tool target may move (m/s).
     #[arg(long, allow_negative_numbers = true, default_value_t = 0.5)]
     max_tool_speed: f64,
+    /// Send no vibration feedback to the glove (a `raw` glove gets `$GF` lines for contact,
+    /// grasp held, slowed or limited, glove lost and regained; a `seed` glove never does).
+    #[arg(long)]
+    no_feedback: bool,
     /// Fastest the tool target may turn (°/s).
     #[arg(long, allow_negative_numbers = true, default_value_t = 120.0)]
     max_tool_turn: f64,
@@ -235,11 +239,17 @@ pub fn run(args: TeleopArgs) -> Result<ExitCode> {
         max_backoff: Duration::from_secs(2),
         trust_first_line: args.format == WireFormat::Raw,
     };
+    let (feedback, outgoing) = if args.format == WireFormat::Raw && !args.no_feedback {
+        let (ftx, frx) = mpsc::channel();
+        (Some(ftx), Some(frx))
+    } else {
+        (None, None)
+    };
     let reader = {
         let stop = reader_stop.clone();
         std::thread::Builder::new()
             .name("glove-reader".into())
-            .spawn(move || read_link(link, stop, tx))?
+            .spawn(move || serve_link(link, stop, tx, outgoing))?
     };
     let input = SessionInput::Live(Box::new(LiveSettings {
         glove,
@@ -251,6 +261,7 @@ pub fn run(args: TeleopArgs) -> Result<ExitCode> {
         status: Some(status_sink(args.quiet)),
         grip_calibration: args.calibrate_grip,
         sensor_calibration: args.calibrate.clone(),
+        feedback,
     }));
     if !args.quiet {
         eprintln!(

@@ -1,9 +1,10 @@
 //! The glove's serial link, read on its own thread: framed lines with their arrival times, bad
 //! lines, and the link going away and coming back (reopened with back-off), as events.
 
+use std::io::Write;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::Sender;
+use std::sync::mpsc::{Receiver, Sender};
 use std::time::{Duration, Instant};
 
 use super::{BadLine, Frame, LineFramer};
@@ -58,6 +59,18 @@ pub struct LinkOptions {
 /// Reads `options.path` until `stop` is set, sending events to `tx`. Never panics on what the
 /// port does; returns when `stop` is set or the receiver is gone.
 pub fn read_link(options: LinkOptions, stop: Arc<AtomicBool>, tx: Sender<LinkEvent>) {
+    serve_link(options, stop, tx, None);
+}
+
+/// [`read_link`], and between reads (at most 20 ms apart) writes every line received on
+/// `outgoing` to the port: host-to-glove feedback. Lines sent while the port is away are
+/// dropped (a vibration meant for then would only confuse later).
+pub fn serve_link(
+    options: LinkOptions,
+    stop: Arc<AtomicBool>,
+    tx: Sender<LinkEvent>,
+    outgoing: Option<Receiver<String>>,
+) {
     let mut backoff = Duration::from_millis(50);
     let mut lost_reported = false;
     while !stop.load(Ordering::Relaxed) {
@@ -104,6 +117,12 @@ pub fn read_link(options: LinkOptions, stop: Arc<AtomicBool>, tx: Sender<LinkEve
             if stop.load(Ordering::Relaxed) {
                 return;
             }
+            if let Some(out) = &outgoing {
+                for line in out.try_iter() {
+                    // A failed write shows as a failed read next, which reopens the port.
+                    let _ = port.write_all(line.as_bytes());
+                }
+            }
             match port.read(&mut buf) {
                 Ok(0) => break "end of stream".to_string(),
                 Ok(n) => {
@@ -130,6 +149,9 @@ pub fn read_link(options: LinkOptions, stop: Arc<AtomicBool>, tx: Sender<LinkEve
         });
         lost_reported = true;
         drop(port);
+        if let Some(out) = &outgoing {
+            let _ = out.try_iter().count();
+        }
         sleep_unless_stopped(backoff, &stop);
     }
 }

@@ -8,6 +8,7 @@
 //! - [`feed`]: link events → what a session consumes ([`LiveItem`]): sensor samples timed by
 //!   the device clock, the glove's printed pose as plain data, every line as recorded, and
 //!   every fault counted by a typed [`BadReason`], none fatal.
+//! - [`feedback`]: the one line the other way, host to a `raw` glove: a vibration pattern.
 //! - [`emulate`]: `raw` lines from a synthetic session and real-time playing onto a port (the
 //!   `seed` lines come from the firmware reproduction in `estimate::seed_glove`).
 //! - What a port is ([`ports`]) and how fast it carries bytes ([`wire_time`], [`Pacer`]).
@@ -16,6 +17,7 @@
 
 pub mod emulate;
 pub mod feed;
+pub mod feedback;
 pub mod format;
 pub mod framing;
 pub mod link;
@@ -25,6 +27,7 @@ pub mod seed_format;
 use std::time::{Duration, Instant};
 
 pub use feed::{BadReason, LiveCounters, LiveFeed, LiveItem, MAX_CLOCK_STEP, SerialRecord};
+pub use feedback::{FeedbackError, Haptic, feedback_line, parse_feedback};
 pub use format::{SeedSource, UnknownName, WireFormat};
 pub use framing::{BadLine, Frame, LineFramer};
 pub use raw_format::{RawLine, RawLineError};

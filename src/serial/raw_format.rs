@@ -57,7 +57,7 @@ pub enum RawLineError {
     TooLong(usize),
 }
 
-fn checksum(body: &str) -> u8 {
+pub(crate) fn checksum(body: &str) -> u8 {
     body.bytes().fold(0, |a, b| a ^ b)
 }
 

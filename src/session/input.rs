@@ -15,6 +15,7 @@ use crate::glove::{RawSample, SensorCalibration, SensorProfile};
 use crate::record::SensorCalibrationApplied;
 use crate::robot::{GripperCommand, IkWeights, Pose};
 use crate::scenario::{Scenario, ScriptedDriver};
+use crate::serial::Haptic;
 use crate::teleop::{Intervention, MappingConfig};
 use crate::world::GraspEventKind;
 
@@ -101,6 +102,9 @@ pub trait Input {
     fn take_trace(&mut self) -> Option<StageTimes> {
         None
     }
+
+    /// Live inputs: make the user feel `pattern` on the glove, if it listens.
+    fn feedback(&mut self, _pattern: Haptic) {}
 
     /// Live inputs: called every tick with the newest grasp event, the tick's work (µs) and
     /// the interventions acting on it, to report a status line about 4 times a second.

@@ -5,6 +5,7 @@
 
 use std::collections::VecDeque;
 use std::sync::Arc;
+use std::sync::mpsc::Sender;
 use std::time::{Duration, Instant};
 
 use nalgebra::{UnitQuaternion, Vector3};
@@ -15,7 +16,7 @@ use crate::estimate::{GripCalibration, HandEstimate};
 use crate::glove::GloveSample;
 use crate::record::SensorCalibrationApplied;
 use crate::robot::Pose;
-use crate::serial::{LiveFeed, LiveItem, SeedLine, WireFormat};
+use crate::serial::{Haptic, LiveFeed, LiveItem, SeedLine, WireFormat, feedback_line};
 use crate::teleop::{Intervention, InterventionKind};
 use crate::world::GraspEventKind;
 
@@ -58,6 +59,9 @@ pub struct LiveSettings {
     /// Guide the user through the six-face sensor calibration first and save it here
     /// (`teleop --calibrate FILE`); the session then goes on with it applied.
     pub sensor_calibration: Option<std::path::PathBuf>,
+    /// Where feedback lines for the glove's vibration motor go (the link writes them to the
+    /// port); `None`: no feedback (`--no-feedback`, or a `seed` glove, which only talks).
+    pub feedback: Option<Sender<String>>,
 }
 
 /// Grip calibration in progress: open hand (phase 0), then a fist (phase 1).
@@ -141,6 +145,8 @@ pub struct LiveGloveInput {
     last_status: Option<LiveStatus>,
     /// The stage times of the newest sample, until the pipeline takes them.
     trace: Option<StageTimes>,
+    /// The next feedback line's number.
+    feedback_seq: u32,
 }
 
 impl LiveGloveInput {
@@ -168,6 +174,7 @@ impl LiveGloveInput {
             next_status: 0.0,
             last_status: None,
             trace: None,
+            feedback_seq: 0,
         }
     }
 
@@ -342,9 +349,9 @@ impl LiveGloveInput {
     fn stale_cause(&self, t: f64) -> String {
         let feed = &self.settings.feed;
         match feed.last_sample_at() {
+            None => "no glove data yet: holding the arm".into(),
             _ if !feed.connected() => "glove lost: holding the arm, reconnecting".into(),
             Some(s) => format!("no glove data for {:.2} s: holding the arm", t - s),
-            None => "no glove data yet: holding the arm".into(),
         }
     }
 
@@ -387,6 +394,11 @@ fn limit_tool_speed(
     max_speed: f64,
     max_turn_rate: f64,
 ) -> (Pose, Option<Intervention>) {
+    if dt <= 0.0 {
+        // Two commands at one instant (a line and a tick together): no time, no motion, and
+        // no limit acting either.
+        return (*prev, None);
+    }
     let d = wanted.translation.vector - prev.translation.vector;
     let (step, turn) = (d.norm(), prev.rotation.angle_to(&wanted.rotation));
     let share = |asked: f64, allowed: f64| {
@@ -406,7 +418,7 @@ fn limit_tool_speed(
         .rotation
         .try_slerp(&wanted.rotation, angular, 1e-9)
         .unwrap_or(wanted.rotation);
-    let per_s = |v: f64| if dt > 0.0 { v / dt } else { f64::INFINITY };
+    let per_s = |v: f64| v / dt;
     let cause = if linear <= angular {
         format!(
             "tool speed: asked {:.2} m/s, limit {:.2} m/s",
@@ -498,6 +510,18 @@ impl Input for LiveGloveInput {
         self.trace.take()
     }
 
+    fn feedback(&mut self, pattern: Haptic) {
+        // Before the first sample the glove has not been lost: it has not started.
+        if pattern == Haptic::Lost && self.first_sample.is_none() {
+            return;
+        }
+        if let Some(tx) = &self.settings.feedback {
+            // The link thread gone (the session ending) is not this input's business.
+            let _ = tx.send(feedback_line(self.feedback_seq, pattern));
+            self.feedback_seq = self.feedback_seq.wrapping_add(1);
+        }
+    }
+
     fn is_live(&self) -> bool {
         true
     }
@@ -568,5 +592,6 @@ mod tests {
         assert!(why.unwrap().cause.contains("turn rate"));
         let near = Pose::translation(0.001, 0.0, 0.0);
         assert_eq!(limit_tool_speed(&prev, &near, 0.01, 0.5, 2.0), (near, None));
+        assert_eq!(limit_tool_speed(&prev, &far, 0.0, 0.5, 2.0), (prev, None));
     }
 }

@@ -23,6 +23,7 @@ pub mod description;
 pub mod eval;
 pub mod frames;
 pub mod glove_path;
+pub mod haptics;
 pub mod input;
 pub mod interventions;
 pub mod latency;

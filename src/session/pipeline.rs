@@ -21,6 +21,7 @@ use crate::world::{
 pub use super::options::SessionOptions;
 
 use super::description::{RobotDescription, SessionDescription, VERSION};
+use super::haptics;
 use super::input::{Command, Input, SessionInput, SessionStart};
 use super::interventions::InterventionTracker;
 use super::latency::LatencyTracker;
@@ -300,6 +301,9 @@ impl<'a> Session<'a> {
             .collect();
         let edges = ticks.safety.observe(t, &all);
         out.record(|r| edges.iter().try_for_each(|m| r.safety(m)));
+        haptics::from_safety(&edges)
+            .into_iter()
+            .for_each(|h| input.feedback(h));
         let last_event = ticks.monitor.summary().events.last().map(|e| e.kind);
         input.status(t, last_event, compute_us, ticks.safety.active());
         let achieved = self.controller.solver().chain().forward(&state.arm_q);
@@ -322,6 +326,9 @@ impl<'a> Session<'a> {
         if events.len() > ticks.events_recorded {
             let new = &events[ticks.events_recorded..];
             out.record(|r| new.iter().try_for_each(|e| r.grasp_event(e)));
+            haptics::from_grasp(new)
+                .into_iter()
+                .for_each(|h| input.feedback(h));
             ticks.events_recorded = events.len();
         }
         if sane {

@@ -9,11 +9,35 @@
 // with `teleop --calibrate-grip`, or give `--grip-open/--grip-closed`). Axes must match the hand
 // frame (x forward along the fingers, y to the left, z up out of the back of the hand): mount
 // the board that way, or swap/negate below.
+//
+// Feedback: the host sends `$GF,<seq>,<pattern>*<CS>\r\n` lines (contact C, held H, limited S,
+// lost L, regained R); a vibration motor on pin MOTOR_PIN (through a transistor, with a
+// flyback diode) plays each pattern without blocking the sampling: pulses timed by millis().
 
 #include <Wire.h>
 
 const uint8_t MPU = 0x68;
 const unsigned long PERIOD_US = 5000;  // 200 Hz
+const uint8_t MOTOR_PIN = 9;           // PWM: the strength is the duty cycle
+
+// A pattern: up to 3 pulses of `on_ms`, `off_ms` apart, at `strength` (0-255).
+struct Pattern {
+  char code;
+  uint8_t pulses;
+  uint16_t on_ms;
+  uint16_t off_ms;
+  uint8_t strength;
+};
+const Pattern PATTERNS[] = {
+    {'C', 1, 60, 0, 200},    // contact: one short pulse
+    {'H', 2, 60, 80, 255},   // held: two short pulses
+    {'S', 1, 400, 0, 110},   // limited: a long, weak buzz
+    {'L', 3, 250, 150, 255}, // lost: three long pulses
+    {'R', 1, 300, 0, 200},   // regained: one long pulse
+};
+const Pattern *playing = 0;
+uint8_t pulse;
+unsigned long pattern_ms;
 
 uint32_t seq = 0;
 unsigned long next_us;
@@ -33,7 +57,62 @@ void setup() {
   writeRegister(0x1A, 0x03);  // CONFIG: 44 Hz digital low-pass
   writeRegister(0x1B, 0x18);  // GYRO_CONFIG: ±2000 °/s
   writeRegister(0x1C, 0x10);  // ACCEL_CONFIG: ±8 g
+  pinMode(MOTOR_PIN, OUTPUT);
+  analogWrite(MOTOR_PIN, 0);
   next_us = micros();
+}
+
+// Feedback lines from the host, read a byte at a time between samples.
+char rx[24];
+uint8_t rx_len;
+
+uint8_t hexValue(char c) {
+  if (c >= '0' && c <= '9') return c - '0';
+  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+  return 255;
+}
+
+// `$GF,<seq>,<p>*<CS>` with a good checksum starts pattern <p>; anything else is ignored.
+void feedbackLine() {
+  char *star = (char *)memchr(rx, '*', rx_len);
+  if (rx_len < 10 || rx[0] != '$' || !star || star + 3 > rx + rx_len) return;
+  uint8_t cs = 0;
+  for (char *c = rx + 1; c < star; c++) cs ^= (uint8_t)*c;
+  uint8_t hi = hexValue(star[1]), lo = hexValue(star[2]);
+  if (hi == 255 || lo == 255 || cs != (uint8_t)(hi << 4 | lo)) return;
+  if (strncmp(rx + 1, "GF,", 3) != 0 || star[-2] != ',') return;
+  for (const Pattern &p : PATTERNS) {
+    if (p.code == star[-1]) {
+      playing = &p;
+      pulse = 0;
+      pattern_ms = millis();
+    }
+  }
+}
+
+void readFeedback() {
+  while (Serial.available()) {
+    char c = Serial.read();
+    if (c == '\n' || c == '\r') {
+      feedbackLine();
+      rx_len = 0;
+    } else if (rx_len < sizeof(rx)) {
+      rx[rx_len++] = c;
+    }
+  }
+}
+
+// Drives the motor through the pattern playing, if any.
+void playPattern() {
+  if (!playing) return;
+  unsigned long in = millis() - pattern_ms;
+  unsigned long period = playing->on_ms + playing->off_ms;
+  if (in >= period * playing->pulses) {
+    analogWrite(MOTOR_PIN, 0);
+    playing = 0;
+    return;
+  }
+  analogWrite(MOTOR_PIN, in % period < playing->on_ms ? playing->strength : 0);
 }
 
 int16_t read16() {
@@ -71,6 +150,8 @@ void putUnsigned(unsigned long v) {
 void loop() {
   // Fixed rate: wait for the next slot (micros() wraps every ~71.6 min; the receiver unwraps).
   while ((long)(micros() - next_us) < 0) {
+    readFeedback();
+    playPattern();
   }
   next_us += PERIOD_US;
   unsigned long t_us = micros();

@@ -13,8 +13,6 @@ use common::shipped;
 
 use std::time::Instant;
 
-use glovetwin::robot::motion_limits::MotionLimitsConfig;
-use glovetwin::robot::singularity::SingularityConfig;
 use glovetwin::robot::{ArmController, IkMode, Robot};
 use glovetwin::scenario::Scenario;
 use glovetwin::session::{SessionStart, safety};
@@ -92,16 +90,7 @@ const ROUNDS: usize = 5;
 fn main() {
     let scene = scene();
     let ik = IkMode::Tracking.options();
-    let s = &scene.safety;
-    let limits = MotionLimitsConfig {
-        position_margin: s.joint_margin,
-        accel_per_velocity: s.joint_accel,
-    };
-    let singularity = SingularityConfig {
-        slow_below: s.singular_slow,
-        hold_below: s.singular_hold,
-        fall_rate: s.singular_rate,
-    };
+    let (limits, singularity) = safety::limits_for(&scene);
     for (name, robot) in shipped() {
         let mut plain = rounds(&robot, &scene, || ArmController::new(&robot, ik));
         let mut with = rounds(&robot, &scene, || {

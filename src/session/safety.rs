@@ -21,10 +21,20 @@ pub fn controller_for(
     ik: IkOptions,
 ) -> Result<ArmController, RobotError> {
     let controller = ArmController::new(robot, ik);
-    let s = &scene.safety;
-    if !s.enabled {
+    if !scene.safety.enabled {
         return Ok(controller);
     }
+    let (limits, singularity) = limits_for(scene);
+    let controller = controller.with_limits(robot, limits, singularity);
+    Ok(match guard_for(robot, scene)? {
+        Some(guard) => controller.with_guard(guard),
+        None => controller,
+    })
+}
+
+/// The joint limits and the singularity slow-down of the scene's `[safety]`.
+pub fn limits_for(scene: &SceneConfig) -> (MotionLimitsConfig, SingularityConfig) {
+    let s = &scene.safety;
     let limits = MotionLimitsConfig {
         position_margin: s.joint_margin,
         accel_per_velocity: s.joint_accel,
@@ -34,11 +44,7 @@ pub fn controller_for(
         hold_below: s.singular_hold,
         fall_rate: s.singular_rate,
     };
-    let controller = controller.with_limits(robot, limits, singularity);
-    Ok(match guard_for(robot, scene)? {
-        Some(guard) => controller.with_guard(guard),
-        None => controller,
-    })
+    (limits, singularity)
 }
 
 /// The guard for `robot` in `scene`, or `None` when the scene's safety is off.

@@ -351,3 +351,87 @@ fn a_wrist_turned_past_its_singularity_slows_without_a_jerk_a_spin_or_a_halt() {
         "{on:?} {limits_only:?}"
     );
 }
+
+/// The press through the real path: `glove emulate` performs [`PRESS`] with a synthetic raw
+/// glove onto a pseudo-terminal (the hand 37 cm down in 0.3 s), `teleop` reads it, estimates
+/// the hand, maps it and drives the arm. The tool target is asked into the table; the arm's targets keep the margins, nothing
+/// touches the table, and the hold is on `/safety`.
+#[test]
+fn a_glove_driving_the_tool_into_the_table_over_a_pty_stops_at_the_margin() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = dir.path().join("press.toml");
+    std::fs::write(&scenario, PRESS).unwrap();
+    let link = dir.path().join("glove");
+    let recording = dir.path().join("press-live.mcap");
+    let bin = || Command::new(env!("CARGO_BIN_EXE_glovetwin"));
+    let mut emulator = bin()
+        .args(["glove", "emulate", "--pty", "--delay", "1.5", "--link"])
+        .arg(&link)
+        .arg("--scenario")
+        .arg(&scenario)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    while std::fs::symlink_metadata(&link).is_err() {
+        assert!(start.elapsed().as_secs() < 20, "the emulator made no pty");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let out = bin()
+        .args([
+            "teleop",
+            "--no-foxglove",
+            "--quiet",
+            "--json",
+            "--duration",
+            "9.5",
+        ])
+        // The hand comes down at 1.2 m/s: let the target follow it that fast.
+        .args(["--max-tool-speed", "1.5"])
+        .arg("--port")
+        .arg(&link)
+        .arg("--record")
+        .arg(&recording)
+        .output()
+        .unwrap();
+    let _ = emulator.kill();
+    let _ = emulator.wait();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let near = nearest_to(&recording, "table");
+    eprintln!("pty press: {near:?}");
+    assert!(
+        near.arm_target >= 0.02 - 1e-4 && near.gripper_target >= 0.005 - 1e-4,
+        "{near:?}"
+    );
+    assert!(near.gripper > 0.0 && near.arm > 0.01, "{near:?}");
+    // It was asked into the table: the tool target went below the table's top.
+    let rec = record::read(&recording).unwrap();
+    let scene = replay::recorded_scene(&rec).unwrap();
+    let top = scene.table.center[2] + 0.5 * scene.table.size[2];
+    let lowest = rec
+        .messages
+        .iter()
+        .filter(|m| m.0 == record::topics_names::TOOL_TARGET)
+        .filter_map(|m| {
+            use prost::Message;
+            let p = foxglove::messages::PoseInFrame::decode(m.2.as_slice()).ok()?;
+            let v = p.pose?.position?;
+            Some((scene.world_from_base() * nalgebra::Point3::new(v.x, v.y, v.z)).z)
+        })
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        lowest < top,
+        "the target stayed {:.3} m above the table",
+        lowest - top
+    );
+    let hits = interventions(&recording, InterventionKind::Collision);
+    assert!(
+        hits.iter().any(|m| m.cause.contains("table")),
+        "no collision hold on /safety: {hits:?}"
+    );
+}

@@ -1,7 +1,6 @@
 //! The glove's serial link, read on its own thread: framed lines with their arrival times, bad
 //! lines, and the link going away and coming back (reopened with back-off), as events.
 
-use std::io::Write;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, Sender};
@@ -107,41 +106,8 @@ pub fn serve_link(
         {
             return;
         }
-        let mut framer = LineFramer::new(options.max_line);
-        if options.trust_first_line {
-            framer = framer.starting_at_line_boundary();
-        }
-        let mut buf = [0u8; 4096];
-        let mut frames = Vec::new();
-        let why = loop {
-            if stop.load(Ordering::Relaxed) {
-                return;
-            }
-            if let Some(out) = &outgoing {
-                for line in out.try_iter() {
-                    // A failed write shows as a failed read next, which reopens the port.
-                    let _ = port.write_all(line.as_bytes());
-                }
-            }
-            match port.read(&mut buf) {
-                Ok(0) => break "end of stream".to_string(),
-                Ok(n) => {
-                    let at = Instant::now();
-                    framer.push(&buf[..n], &mut frames);
-                    for f in frames.drain(..) {
-                        let event = match f {
-                            Frame::Line(text) => LinkEvent::Line { at, text },
-                            Frame::Bad(why) => LinkEvent::Bad { at, why },
-                        };
-                        if tx.send(event).is_err() {
-                            return;
-                        }
-                    }
-                }
-                Err(e) if e.kind() == std::io::ErrorKind::TimedOut => {}
-                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
-                Err(e) => break e.to_string(),
-            }
+        let Some(why) = serve_port(port.as_mut(), &options, &stop, &tx, outgoing.as_ref()) else {
+            return;
         };
         let _ = tx.send(LinkEvent::Lost {
             at: Instant::now(),
@@ -153,6 +119,49 @@ pub fn serve_link(
             let _ = out.try_iter().count();
         }
         sleep_unless_stopped(backoff, &stop);
+    }
+}
+
+/// Reads an open port, sending its lines and bad bytes as events and writing `outgoing`'s
+/// lines between reads, until it fails: why; `None` when `stop` is set or the receiver gone.
+fn serve_port(
+    port: &mut dyn serialport::SerialPort,
+    options: &LinkOptions,
+    stop: &AtomicBool,
+    tx: &Sender<LinkEvent>,
+    outgoing: Option<&Receiver<String>>,
+) -> Option<String> {
+    let mut framer = LineFramer::new(options.max_line);
+    if options.trust_first_line {
+        framer = framer.starting_at_line_boundary();
+    }
+    let mut buf = [0u8; 4096];
+    let mut frames = Vec::new();
+    loop {
+        if stop.load(Ordering::Relaxed) {
+            return None;
+        }
+        for line in outgoing.into_iter().flat_map(|o| o.try_iter()) {
+            // A failed write shows as a failed read next, which reopens the port.
+            let _ = port.write_all(line.as_bytes());
+        }
+        match port.read(&mut buf) {
+            Ok(0) => return Some("end of stream".to_string()),
+            Ok(n) => {
+                let at = Instant::now();
+                framer.push(&buf[..n], &mut frames);
+                for f in frames.drain(..) {
+                    let event = match f {
+                        Frame::Line(text) => LinkEvent::Line { at, text },
+                        Frame::Bad(why) => LinkEvent::Bad { at, why },
+                    };
+                    tx.send(event).ok()?;
+                }
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::TimedOut => {}
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Some(e.to_string()),
+        }
     }
 }
 

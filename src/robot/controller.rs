@@ -220,7 +220,7 @@ impl ArmController {
         dt: f64,
         why: &mut Vec<Intervention>,
     ) -> Option<GuardStep> {
-        let g = self.guard.as_ref()?;
+        let g = self.guard.as_mut()?;
         let after = [self.arm_target.as_slice(), &self.finger_target].concat();
         // The guard's queries fail only on a joint vector of the wrong length, which the
         // controller never makes; hold the arm if one ever does.

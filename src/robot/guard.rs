@@ -71,7 +71,13 @@ pub struct Guard {
     model: ClearanceModel,
     obstacles: Vec<Obstacle>,
     config: GuardConfig,
+    /// The distances at the joints the last step ended at: the next tick's step starts there,
+    /// so its start needs no query (one clearance query per unlimited tick instead of two).
+    last_end: Option<(Vec<f64>, Distances)>,
 }
+
+/// Each pair's distance within the cutoff.
+type Distances = BTreeMap<Pair, f64>;
 
 /// Halvings of a step whose end is inside a margin before it is not taken.
 const HALVINGS: usize = 6;
@@ -91,6 +97,7 @@ impl Guard {
             model: ClearanceModel::new(robot)?,
             obstacles,
             config,
+            last_end: None,
         })
     }
 
@@ -112,7 +119,7 @@ impl Guard {
     /// limited: a long step's ends can both be clear with the arm passing through something
     /// between them.
     pub fn step(
-        &self,
+        &mut self,
         from: &[f64],
         to: &[f64],
         dt: f64,
@@ -124,52 +131,63 @@ impl Guard {
             .fold(0.0, f64::max);
         let pieces = (longest / MAX_SUBSTEP).ceil().max(1.0) as usize;
         let mut q = from.to_vec();
+        let mut at_q = match self.last_end.take() {
+            Some((end, distances)) if end == from => distances,
+            _ => self.distances(from)?,
+        };
         let mut taken = 0.0;
         for k in 1..=pieces {
             let s = k as f64 / pieces as f64;
             let goal: Vec<f64> = from.iter().zip(to).map(|(a, b)| a + s * (b - a)).collect();
-            let (next, piece) = self.substep(&q, &goal, dt / pieces as f64)?;
+            let (next, piece, at_next) = self.substep(&q, &goal, dt / pieces as f64, at_q)?;
             q = next;
+            at_q = at_next;
             taken += piece.scale / pieces as f64;
             if piece.scale < 1.0 {
-                return Ok((
-                    q,
-                    GuardStep {
-                        scale: taken,
-                        ..piece
-                    },
-                ));
+                self.last_end = Some((q.clone(), at_q));
+                let step = GuardStep {
+                    scale: taken,
+                    ..piece
+                };
+                return Ok((q, step));
             }
         }
-        Ok((
-            q,
-            GuardStep {
-                scale: 1.0,
-                limited_by: None,
-            },
-        ))
+        self.last_end = Some((q.clone(), at_q));
+        let step = GuardStep {
+            scale: 1.0,
+            limited_by: None,
+        };
+        Ok((q, step))
     }
 
-    /// One piece of a step (see [`Guard::step`]).
+    /// Each pair's distance at joints `q` (arm then fingers) within the slow-down cutoff.
+    fn distances(&self, q: &[f64]) -> Result<Distances, RobotError> {
+        let n_arm = self.robot.config.arm_joints.len().min(q.len());
+        let dofs = self.robot.dof_vector(&q[..n_arm], &q[n_arm..]);
+        let pairs = self
+            .model
+            .pairs(&self.robot, &dofs, &self.obstacles, self.cutoff())?;
+        Ok(pairs
+            .into_iter()
+            .map(|PairDistance { pair, distance }| (pair, distance))
+            .collect())
+    }
+
+    fn cutoff(&self) -> f64 {
+        self.config.margin.max(self.config.own_margin) + self.config.slow_zone
+    }
+
+    /// One piece of a step (see [`Guard::step`]) from `from`, where the distances are
+    /// `before`; also the distances where it ends.
     fn substep(
         &self,
         from: &[f64],
         to: &[f64],
         dt: f64,
-    ) -> Result<(Vec<f64>, GuardStep), RobotError> {
-        let n_arm = self.robot.config.arm_joints.len().min(from.len());
-        let cutoff = self.config.margin.max(self.config.own_margin) + self.config.slow_zone;
-        let at = |q: &[f64]| -> Result<BTreeMap<Pair, f64>, RobotError> {
-            let dofs = self.robot.dof_vector(&q[..n_arm], &q[n_arm..]);
-            let pairs = self
-                .model
-                .pairs(&self.robot, &dofs, &self.obstacles, cutoff)?;
-            Ok(pairs
-                .into_iter()
-                .map(|PairDistance { pair, distance }| (pair, distance))
-                .collect())
-        };
-        let before = at(from)?;
+        before: Distances,
+    ) -> Result<(Vec<f64>, GuardStep, Distances), RobotError> {
+        let cutoff = self.cutoff();
+        let at = |q: &[f64]| self.distances(q);
         let after = at(to)?;
         let margin = |pair: Pair| match pair {
             Pair::Obstacle { obstacle, .. }
@@ -203,38 +221,45 @@ impl Guard {
             |s: f64| -> Vec<f64> { from.iter().zip(to).map(|(a, b)| a + s * (b - a)).collect() };
         // The end check: no pair the step brings nearer ends inside its margin (or, already
         // inside, nearer than it was).
+        let mut end = None;
         for _ in 0..=HALVINGS {
             if scale <= 0.0 {
                 break;
             }
             // A whole step ends where `after` was measured: no second query for it.
-            let measured;
-            let end = if scale == 1.0 {
-                &after
+            let measured = if scale == 1.0 {
+                after.clone()
             } else {
-                measured = at(&lerp(scale))?;
-                &measured
+                at(&lerp(scale))?
             };
-            let inside = end.iter().find(|&(&pair, &d)| {
+            let inside = measured.iter().find(|&(&pair, &d)| {
                 let d0 = before.get(&pair).copied().unwrap_or(cutoff);
                 d < d0 && d < margin(pair).min(d0)
             });
             match inside {
-                None => break,
+                None => {
+                    end = Some(measured);
+                    break;
+                }
                 Some((&pair, _)) => {
                     scale *= 0.5;
                     limited_by = Some((pair, before.get(&pair).copied().unwrap_or(cutoff)));
                 }
             }
         }
-        if scale < 1.0 / (1 << HALVINGS) as f64 {
+        if end.is_none() || scale < 1.0 / (1 << HALVINGS) as f64 {
             scale = 0.0;
         }
         let limited_by = limited_by.filter(|_| scale < 1.0).map(|(pair, d0)| {
             let (a, b) = self.model.names(pair, &self.obstacles);
             (a.to_string(), b.to_string(), d0)
         });
-        Ok((lerp(scale), GuardStep { scale, limited_by }))
+        // Held: it ends where it started.
+        let end = match end {
+            Some(end) if scale > 0.0 => end,
+            _ => before,
+        };
+        Ok((lerp(scale), GuardStep { scale, limited_by }, end))
     }
 }
 
@@ -282,7 +307,7 @@ mod tests {
         // A slab 5 cm below the arm's lowest shape at home.
         let probe = Guard::new(&robot, vec![slab(-10.0)], GuardConfig::default()).unwrap();
         let top = arm_distance(&probe, &home) - 10.0 - 0.05;
-        let guard = Guard::new(&robot, vec![slab(top)], GuardConfig::default()).unwrap();
+        let mut guard = Guard::new(&robot, vec![slab(top)], GuardConfig::default()).unwrap();
         assert!((arm_distance(&guard, &home) - 0.05).abs() < 1e-3);
         // Each tick asks for the shoulder to pitch down by 0.01 rad (about 5 mm at the wrist).
         let shoulder = 1;
@@ -342,7 +367,7 @@ mod tests {
         let home = [robot.config.home.clone(), robot.config.gripper.open.clone()].concat();
         let probe = Guard::new(&robot, vec![slab(-10.0)], GuardConfig::default()).unwrap();
         let top = arm_distance(&probe, &home) - 10.0 - 0.03;
-        let guard = Guard::new(&robot, vec![slab(top)], GuardConfig::default()).unwrap();
+        let mut guard = Guard::new(&robot, vec![slab(top)], GuardConfig::default()).unwrap();
         // One big step that would sink the arm 20 cm into the slab.
         let mut to = home.clone();
         to[1] += 0.6;

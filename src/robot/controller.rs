@@ -56,6 +56,8 @@ pub struct ArmController {
     guard: Option<Guard>,
     limiter: MotionLimiter,
     singularity: SingularityConfig,
+    /// The inverse condition number at the current arm targets, for these weights.
+    last_iota: Option<(IkWeights, f64)>,
 }
 
 impl ArmController {
@@ -86,6 +88,7 @@ impl ArmController {
                 hold_below: 0.0,
                 fall_rate: 0.0,
             },
+            last_iota: None,
         }
     }
 
@@ -139,8 +142,11 @@ impl ArmController {
             &self.last_solution
         };
         let ik = self.solver.solve(base_from_tool, weights, seed);
-        let iota_before =
-            singularity::inverse_condition(self.solver.chain(), &self.arm_target, weights);
+        // Where the last tick ended, for the same weights, its value is already known.
+        let iota_before = match self.last_iota.take() {
+            Some((w, iota)) if w == *weights => iota,
+            _ => singularity::inverse_condition(self.solver.chain(), &self.arm_target, weights),
+        };
         let damping = self.singularity.damping(iota_before);
         let goal = if damping > 0.0 {
             self.solver
@@ -178,6 +184,7 @@ impl ArmController {
         }
         let n = self.arm_target.len();
         self.limiter.taken(&before[..n], &self.arm_target, dt);
+        self.last_iota = Some((*weights, inverse_condition));
         ControlOutput {
             arm: self.arm_target.clone(),
             fingers: self.finger_target.clone(),

@@ -3,6 +3,8 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -309,45 +311,7 @@ fn every_json_message_is_valid_against_its_topics_schema_by_an_independent_valid
     let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
     let path = dir.path().join("s.mcap");
     record_glove_session(&path, 1);
-    let script = r#"
-import json, sys
-try:
-    from mcap.reader import make_reader
-    from jsonschema import Draft202012Validator
-except ImportError as e:
-    print(f"{e.name} is missing: scripts/test installs mcap and jsonschema", file=sys.stderr)
-    sys.exit(3)
-with open(sys.argv[1], "rb") as f:
-    reader = make_reader(f)
-    validators, counts = {}, {}
-    for schema, channel, message in reader.iter_messages():
-        if schema.encoding != "jsonschema":
-            continue
-        if channel.topic not in validators:
-            doc = json.loads(schema.data)
-            Draft202012Validator.check_schema(doc)
-            if not doc.get("properties"):
-                sys.exit(f"{channel.topic}: its schema names no fields")
-            validators[channel.topic] = (Draft202012Validator(doc), set(doc["properties"]))
-        validator, fields = validators[channel.topic]
-        value = json.loads(message.data)
-        errors = list(validator.iter_errors(value))
-        if errors:
-            sys.exit(f"{channel.topic}: {errors[0].message}")
-        extra = set(value) - fields
-        if extra:
-            sys.exit(f"{channel.topic}: fields the schema does not name: {sorted(extra)}")
-        counts[channel.topic] = counts.get(channel.topic, 0) + 1
-for topic, n in sorted(counts.items()):
-    print(topic, n)
-"#;
-    let out = python(script, &path);
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{}{stdout}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let stdout = common::json_topics_validated(&path);
     for t in record::TOPICS.iter().filter(|t| t.encoding == "json") {
         assert!(
             stdout

@@ -434,4 +434,14 @@ fn a_glove_driving_the_tool_into_the_table_over_a_pty_stops_at_the_margin() {
         hits.iter().any(|m| m.cause.contains("table")),
         "no collision hold on /safety: {hits:?}"
     );
+    // A live session's own topics, checked against their schemas by an independent validator.
+    let validated = common::json_topics_validated(&recording);
+    for topic in ["/safety", "/latency", "/glove/serial"] {
+        assert!(
+            validated
+                .lines()
+                .any(|l| l.starts_with(&format!("{topic} "))),
+            "{topic} not validated:\n{validated}"
+        );
+    }
 }

@@ -1,6 +1,9 @@
-//! What several end-to-end tests share: the robots shipped in `robots/`.
+//! What several end-to-end tests share: the robots shipped in `robots/`, and the independent
+//! check of a recording's JSON topics. (Each test crate uses some of these.)
+#![allow(dead_code)]
 
 use std::path::Path;
+use std::process::Command;
 
 use glovetwin::robot::Robot;
 
@@ -15,4 +18,56 @@ pub fn shipped(name: &str) -> Robot {
         &[],
     )
     .unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+/// Validates every JSON message of the recording at `path` against its channel's JSON Schema
+/// with Python's `jsonschema` (draft 2020-12), not with the code that wrote both; fails the
+/// test on the first invalid message, a schema that names no fields, or a field the schema
+/// does not name. Returns the validator's `<topic> <count>` lines.
+pub fn json_topics_validated(path: &Path) -> String {
+    let script = r#"
+import json, sys
+try:
+    from mcap.reader import make_reader
+    from jsonschema import Draft202012Validator
+except ImportError as e:
+    print(f"{e.name} is missing: scripts/test installs mcap and jsonschema", file=sys.stderr)
+    sys.exit(3)
+with open(sys.argv[1], "rb") as f:
+    reader = make_reader(f)
+    validators, counts = {}, {}
+    for schema, channel, message in reader.iter_messages():
+        if schema.encoding != "jsonschema":
+            continue
+        if channel.topic not in validators:
+            doc = json.loads(schema.data)
+            Draft202012Validator.check_schema(doc)
+            if not doc.get("properties"):
+                sys.exit(f"{channel.topic}: its schema names no fields")
+            validators[channel.topic] = (Draft202012Validator(doc), set(doc["properties"]))
+        validator, fields = validators[channel.topic]
+        value = json.loads(message.data)
+        errors = list(validator.iter_errors(value))
+        if errors:
+            sys.exit(f"{channel.topic}: {errors[0].message}")
+        extra = set(value) - fields
+        if extra:
+            sys.exit(f"{channel.topic}: fields the schema does not name: {sorted(extra)}")
+        counts[channel.topic] = counts.get(channel.topic, 0) + 1
+for topic, n in sorted(counts.items()):
+    print(topic, n)
+"#;
+    let out = Command::new("python3")
+        .arg("-c")
+        .arg(script)
+        .arg(path)
+        .output()
+        .unwrap_or_else(|e| panic!("python3: {e}"));
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(
+        out.status.success(),
+        "{}{stdout}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    stdout
 }

@@ -413,16 +413,9 @@ fn a_glove_driving_the_tool_into_the_table_over_a_pty_stops_at_the_margin() {
     let rec = record::read(&recording).unwrap();
     let scene = replay::recorded_scene(&rec).unwrap();
     let top = scene.table.center[2] + 0.5 * scene.table.size[2];
-    let lowest = rec
-        .messages
-        .iter()
-        .filter(|m| m.0 == record::topics_names::TOOL_TARGET)
-        .filter_map(|m| {
-            use prost::Message;
-            let p = foxglove::messages::PoseInFrame::decode(m.2.as_slice()).ok()?;
-            let v = p.pose?.position?;
-            Some((scene.world_from_base() * nalgebra::Point3::new(v.x, v.y, v.z)).z)
-        })
+    let lowest = glovetwin::session::eval::tool_targets(&rec)
+        .into_iter()
+        .map(|p| (scene.world_from_base() * nalgebra::Point3::from(p)).z)
         .fold(f64::INFINITY, f64::min);
     assert!(
         lowest < top,

@@ -222,15 +222,15 @@ impl Guard {
         // The end check: no pair the step brings nearer ends inside its margin (or, already
         // inside, nearer than it was).
         let mut end = None;
+        // A whole step ends where `after` was measured: no second query for it.
+        let mut whole = Some(after);
         for _ in 0..=HALVINGS {
             if scale <= 0.0 {
                 break;
             }
-            // A whole step ends where `after` was measured: no second query for it.
-            let measured = if scale == 1.0 {
-                after.clone()
-            } else {
-                at(&lerp(scale))?
+            let measured = match whole.take() {
+                Some(after) if scale == 1.0 => after,
+                _ => at(&lerp(scale))?,
             };
             let inside = measured.iter().find(|&(&pair, &d)| {
                 let d0 = before.get(&pair).copied().unwrap_or(cutoff);

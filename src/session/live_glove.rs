@@ -25,7 +25,7 @@ use super::glove_path::GlovePath;
 use super::input::{Command, GloveSettings, Input, InputReport, SessionStart};
 use super::latency::StageTimes;
 use super::live_calibration::{LiveCalibration, Progress};
-pub use super::live_status::{ActiveLimit, LiveStatus, LiveTiming};
+pub use super::live_status::{LiveStatus, LiveTiming};
 use super::outputs::Outputs;
 use super::synthetic_glove::describe_glove;
 
@@ -546,14 +546,7 @@ impl Input for LiveGloveInput {
         }
         self.next_status = t + 0.25;
         let mut status = self.snapshot(t, grasp, loop_us);
-        status.limits = interventions
-            .iter()
-            .map(|i| ActiveLimit {
-                kind: i.kind,
-                scale: i.scale,
-                cause: i.cause.clone(),
-            })
-            .collect();
+        status.limits = interventions.to_vec();
         if let Some(sink) = &self.settings.status {
             sink(&status);
         }

@@ -7,7 +7,7 @@ use serde::Serialize;
 use crate::serial::LiveCounters;
 
 use super::stats::percentile;
-use crate::teleop::InterventionKind;
+use crate::teleop::{Intervention, InterventionKind};
 
 /// How promptly a live session acted on its input.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
@@ -76,29 +76,7 @@ pub struct LiveStatus {
     /// Seconds since the first sample (calibration progress).
     pub since_first_sample: f64,
     /// The safety layer's limits acting now, most severe kind first.
-    pub limits: Vec<ActiveLimit>,
-}
-
-/// A limit acting on the arm, as the status line shows it.
-#[derive(Clone, Debug, Serialize)]
-pub struct ActiveLimit {
-    /// What kind of limit.
-    pub kind: InterventionKind,
-    /// The share of the asked motion it lets through (0: held).
-    pub scale: f64,
-    /// Why.
-    pub cause: String,
-}
-
-impl ActiveLimit {
-    /// `HELD collision` or `SLOWED collision 35%`, the status line's words for it.
-    pub fn label(&self) -> String {
-        if self.scale <= 0.0 {
-            format!("HELD {}", self.kind)
-        } else {
-            format!("SLOWED {} {:.0}%", self.kind, self.scale * 100.0)
-        }
-    }
+    pub limits: Vec<Intervention>,
 }
 
 impl LiveStatus {

@@ -101,6 +101,15 @@ impl Intervention {
     pub fn hold(kind: InterventionKind, cause: impl Into<String>) -> Self {
         Self::new(kind, 0.0, cause)
     }
+
+    /// `HELD collision` or `SLOWED collision 35%`: a status line's words for it.
+    pub fn label(&self) -> String {
+        if self.scale <= 0.0 {
+            format!("HELD {}", self.kind)
+        } else {
+            format!("SLOWED {} {:.0}%", self.kind, self.scale * 100.0)
+        }
+    }
 }
 
 /// A step this close to the asked one is not an intervention worth showing: the slowdown of

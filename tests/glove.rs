@@ -25,6 +25,7 @@ fn kf(t: f64, p: [f64; 3], yaw: f64, pitch: f64) -> HandKeyframe {
         pitch_deg: pitch,
         roll_deg: 0.0,
         grip: 0.0,
+        clutch: false,
         label: "hold".into(),
         overlay: Default::default(),
     }

@@ -8,6 +8,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 
+use glovetwin::glove::synthetic::HandMotion;
 use glovetwin::glove::{RawStream, SensorCalibration, SensorProfile, read_raw_stream};
 use glovetwin::robot::Robot;
 use glovetwin::scenario::Scenario;
@@ -80,6 +81,12 @@ pub fn load_scenario(path: Option<&Path>) -> Result<Scenario> {
         }
         None => Scenario::default_scenario()?,
     })
+}
+
+/// A hand motion file (`glove emulate --motion`).
+pub fn load_motion(path: &Path) -> Result<HandMotion> {
+    let text = read_toml(path)?;
+    Ok(HandMotion::from_toml(&text, &path.display().to_string())?)
 }
 
 /// The built-in sensor profile called `name`.

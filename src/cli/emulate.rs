@@ -16,7 +16,7 @@ use glovetwin::glove::procedure::{ProcedureOptions, six_face_motion};
 use glovetwin::glove::synthetic::{SyntheticOptions, generate};
 use glovetwin::robot::Robot;
 use glovetwin::serial::{Frame, LineFramer, SeedSource, WireFormat, emulate, parse_feedback};
-use glovetwin::session::{GloveSettings, glove_session};
+use glovetwin::session::{GloveSettings, glove_session, motion_session};
 use glovetwin::world::SceneConfig;
 
 use super::common::{self, named};
@@ -37,6 +37,12 @@ pub struct EmulateArgs {
     /// Scenario TOML the hand performs (default: the demo's reach-grasp-lift).
     #[arg(long)]
     scenario: Option<PathBuf>,
+    /// A hand motion TOML to perform instead of a scenario: `name`, then `[[keyframe]]`
+    /// tables with `t`, `position` (m, from where the hand starts), `yaw_deg`, `pitch_deg`,
+    /// `roll_deg`, `grip` (0 open … 1 fist) or `clutch = true` (thumb flexed, index straight).
+    /// It says what the hand does, so it can clutch and re-centre, which a scenario cannot.
+    #[arg(long, conflicts_with = "scenario")]
+    motion: Option<PathBuf>,
     /// Sensor profile (default: seed2010 for seed, imu6 for raw).
     #[arg(long)]
     profile: Option<String>,
@@ -97,7 +103,10 @@ pub fn run(args: EmulateArgs) -> Result<ExitCode> {
     let mut glove = GloveSettings::new(profile, EstimatorKind::Full, args.seed);
     glove.noise = !args.no_noise;
     glove.rest = args.rest;
-    let session = glove_session(&robot, &SceneConfig::default(), &scenario, None, &glove);
+    let session = match &args.motion {
+        Some(path) => motion_session(&common::load_motion(path)?, &glove),
+        None => glove_session(&robot, &SceneConfig::default(), &scenario, None, &glove),
+    };
     let session = if args.six_face {
         if args.format != WireFormat::Raw {
             bail!(

@@ -148,6 +148,7 @@ pub fn six_face_motion(o: ProcedureOptions) -> HandMotion {
             pitch_deg: pitch + tilt,
             roll_deg: roll + if pitch.abs() > 45.0 { 0.0 } else { tilt },
             grip: 0.0,
+            clutch: false,
             label,
             overlay: Default::default(),
         };

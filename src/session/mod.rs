@@ -51,4 +51,4 @@ pub use input::{Command, GloveSettings, Input, SessionInput, SessionStart};
 pub use live_glove::{LiveSettings, LiveStatus, LiveTiming, StatusSink};
 pub use pipeline::{Session, SessionError, SessionOptions, run};
 pub use report::{GloveReport, SessionReport};
-pub use synthetic_glove::glove_session;
+pub use synthetic_glove::{glove_session, motion_session};

@@ -156,6 +156,7 @@ fn hand_session(
             } else {
                 0.0
             },
+            clutch: false,
             label: "waypoint".into(),
             overlay: Default::default(),
         });
@@ -196,4 +197,21 @@ pub fn glove_session(
         &world_from_base.inverse(),
         &base_from_home_tool,
     )
+}
+
+/// The synthetic glove session of a hand performing `motion` (a motion file's keyframes,
+/// relative to where the hand starts) after `settings.rest` seconds at its first pose: what
+/// `glove emulate --motion` plays. Unlike a scenario, a motion says what the hand does, not
+/// where the tool should go, so it can clutch, re-centre and turn the wrist.
+pub fn motion_session(motion: &HandMotion, settings: &GloveSettings) -> SyntheticSession {
+    let mut motion = motion.clone();
+    for k in &mut motion.keyframes {
+        k.t += settings.rest;
+    }
+    let options = SyntheticOptions {
+        seed: settings.noise_seed,
+        noise: settings.noise,
+        quantise: true,
+    };
+    generate(&motion, &settings.profile, options)
 }

@@ -1,6 +1,11 @@
-//! What several end-to-end tests share: the robots shipped in `robots/`, and the independent
-//! check of a recording's JSON topics. (Each test crate uses some of these.)
+//! What several end-to-end tests share: the robots shipped in `robots/`, the independent
+//! check of a recording's JSON topics, how near a recording came to an obstacle
+//! ([`clearance`]), and live sessions over pseudo-terminals ([`pty`]).
+//! (Each test crate uses some of these.)
 #![allow(dead_code)]
+
+pub mod clearance;
+pub mod pty;
 
 use std::path::Path;
 use std::process::Command;

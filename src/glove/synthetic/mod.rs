@@ -7,233 +7,21 @@
 //! noise, then clips to the sensor range and quantises to counts. Ground truth travels with
 //! every sample. Everything is deterministic for a seed.
 
-use nalgebra::{Rotation3, UnitQuaternion, Vector3};
+use nalgebra::Vector3;
 use rand::{SeedableRng, rngs::SmallRng};
 use rand_distr::Distribution;
-use serde::{Deserialize, Serialize};
 
 use super::{G, GloveSample, Phase, RawSample, SensorProfile};
 
+mod motion;
 mod overlay;
 mod sensor_errors;
 
+pub use motion::{HandKeyframe, HandMotion, HandTruth, MotionError};
 pub use overlay::SegmentOverlay;
 
 pub use sensor_errors::InjectedErrors;
 use sensor_errors::{SensorErrors, normal};
-
-/// One pose of a scripted hand motion and the time it is reached; fields a motion file leaves
-/// out are 0 (the start pose, open hand).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct HandKeyframe {
-    /// Arrival time (s from the start of the motion).
-    pub t: f64,
-    /// Hand position relative to where it started, world axes (m).
-    #[serde(default)]
-    pub position: [f64; 3],
-    /// Orientation relative to the start: R = Rz(yaw) · Ry(pitch) · Rx(roll) (degrees).
-    #[serde(default)]
-    pub yaw_deg: f64,
-    /// Pitch (degrees), about y: see `yaw_deg`.
-    #[serde(default)]
-    pub pitch_deg: f64,
-    /// Roll (degrees), about x: see `yaw_deg`.
-    #[serde(default)]
-    pub roll_deg: f64,
-    /// 0 = open hand, 1 = fist.
-    #[serde(default)]
-    pub grip: f64,
-    /// A name for this phase of the motion, carried into [`HandTruth::label`].
-    #[serde(default)]
-    pub label: String,
-    /// What the hand also does on the way to this keyframe: circling, shaking.
-    #[serde(default)]
-    pub overlay: SegmentOverlay,
-}
-
-impl HandKeyframe {
-    /// The hand at its start pose, open, at time `t`.
-    pub fn at_start(t: f64, label: &str) -> Self {
-        Self {
-            t,
-            position: [0.0; 3],
-            yaw_deg: 0.0,
-            pitch_deg: 0.0,
-            roll_deg: 0.0,
-            grip: 0.0,
-            label: label.into(),
-            overlay: SegmentOverlay::default(),
-        }
-    }
-}
-
-/// A scripted hand motion: keyframes with minimum-jerk segments between them.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct HandMotion {
-    /// The motion's name, used in error messages.
-    pub name: String,
-    /// The poses to pass through, in time order (`keyframe` entries in a motion file); the hand
-    /// holds the first until its time and the last after it.
-    #[serde(rename = "keyframe")]
-    pub keyframes: Vec<HandKeyframe>,
-}
-
-/// The true state of the hand at one instant.
-#[derive(Clone, Debug, PartialEq)]
-pub struct HandTruth {
-    /// Time (s): from the motion's start in [`HandMotion::truth`], session time in a
-    /// [`SyntheticSession`].
-    pub t: f64,
-    /// `start_from_hand` position (m).
-    pub position: Vector3<f64>,
-    /// Velocity (m/s), start-frame (world) axes.
-    pub velocity: Vector3<f64>,
-    /// Linear acceleration (m/s²), start-frame axes, gravity not included.
-    pub acceleration: Vector3<f64>,
-    /// `start_from_hand` rotation.
-    pub orientation: UnitQuaternion<f64>,
-    /// Angular rate in the hand's own frame (rad/s): what a gyro reads.
-    pub angular_velocity: Vector3<f64>,
-    /// Grip: 0 = open hand, 1 = fist.
-    pub grip: f64,
-    /// The label of the keyframe being moved towards (the last one once the motion is over).
-    pub label: String,
-}
-
-/// Minimum-jerk profile s(u) and its first two derivatives with respect to u.
-fn min_jerk(u: f64) -> (f64, f64, f64) {
-    let u = u.clamp(0.0, 1.0);
-    let (u2, u3) = (u * u, u * u * u);
-    (
-        10.0 * u3 - 15.0 * u3 * u + 6.0 * u3 * u2,
-        30.0 * u2 - 60.0 * u3 + 30.0 * u2 * u2,
-        60.0 * u - 180.0 * u2 + 120.0 * u3,
-    )
-}
-
-/// What is wrong with a hand motion.
-#[derive(Debug, PartialEq, thiserror::Error)]
-pub enum MotionError {
-    /// No keyframes at all.
-    #[error("motion '{motion}' has no keyframes")]
-    Empty {
-        /// The motion's name.
-        motion: String,
-    },
-    /// A value that is not finite.
-    #[error("keyframe '{label}' at {t} s: values must be finite")]
-    NotFinite {
-        /// The keyframe's label.
-        label: String,
-        /// Its time (s).
-        t: f64,
-    },
-    /// A keyframe earlier than the one before it.
-    #[error("keyframe '{label}': times must not decrease")]
-    Decreasing {
-        /// The keyframe's label.
-        label: String,
-    },
-}
-
-impl HandMotion {
-    /// The motion's length (s): the last keyframe's time; 0 without keyframes.
-    pub fn duration(&self) -> f64 {
-        self.keyframes.last().map(|k| k.t).unwrap_or(0.0)
-    }
-
-    /// Checks times are finite and increasing, values finite.
-    pub fn validate(&self) -> Result<(), MotionError> {
-        if self.keyframes.is_empty() {
-            return Err(MotionError::Empty {
-                motion: self.name.clone(),
-            });
-        }
-        let mut last = f64::NEG_INFINITY;
-        for k in &self.keyframes {
-            let values = [
-                k.t,
-                k.position[0],
-                k.position[1],
-                k.position[2],
-                k.yaw_deg,
-                k.pitch_deg,
-                k.roll_deg,
-                k.grip,
-            ];
-            if values.iter().any(|v| !v.is_finite()) || !k.overlay.is_finite() {
-                return Err(MotionError::NotFinite {
-                    label: k.label.clone(),
-                    t: k.t,
-                });
-            }
-            if k.t < last {
-                return Err(MotionError::Decreasing {
-                    label: k.label.clone(),
-                });
-            }
-            last = k.t;
-        }
-        Ok(())
-    }
-
-    /// The hand at time `t` (clamped to the motion's span).
-    pub fn truth(&self, t: f64) -> HandTruth {
-        let k = &self.keyframes;
-        let next = k.iter().position(|f| f.t > t).unwrap_or(k.len());
-        let (a, b, u, span) = if next == 0 {
-            (&k[0], &k[0], 0.0, 1.0)
-        } else if next == k.len() {
-            (&k[k.len() - 1], &k[k.len() - 1], 0.0, 1.0)
-        } else {
-            let (a, b) = (&k[next - 1], &k[next]);
-            let span = b.t - a.t;
-            (a, b, (t - a.t) / span, span)
-        };
-        let (s, ds, dds) = min_jerk(u);
-        let lerp = |x: f64, y: f64| {
-            (
-                x + (y - x) * s,
-                (y - x) * ds / span,
-                (y - x) * dds / (span * span),
-            )
-        };
-        let axes: Vec<(f64, f64, f64)> =
-            (0..3).map(|i| lerp(a.position[i], b.position[i])).collect();
-        let (yaw, dyaw, _) = lerp(a.yaw_deg.to_radians(), b.yaw_deg.to_radians());
-        let (pitch, dpitch, _) = lerp(a.pitch_deg.to_radians(), b.pitch_deg.to_radians());
-        let (roll, droll, _) = lerp(a.roll_deg.to_radians(), b.roll_deg.to_radians());
-        let (grip, _, _) = lerp(a.grip, b.grip);
-        let extra = if next == 0 || next == k.len() {
-            b.overlay.at(-1.0, span, min_jerk)
-        } else {
-            b.overlay.at(u, span, min_jerk)
-        };
-        let (roll, droll) = (roll + extra.roll, droll + extra.roll_rate);
-        // Body rates of R = Rz(yaw) Ry(pitch) Rx(roll).
-        let angular_velocity = Vector3::new(
-            droll - dyaw * pitch.sin(),
-            dpitch * roll.cos() + dyaw * pitch.cos() * roll.sin(),
-            -dpitch * roll.sin() + dyaw * pitch.cos() * roll.cos(),
-        );
-        HandTruth {
-            t,
-            position: Vector3::new(axes[0].0, axes[1].0, axes[2].0) + extra.position,
-            velocity: Vector3::new(axes[0].1, axes[1].1, axes[2].1) + extra.velocity,
-            acceleration: Vector3::new(axes[0].2, axes[1].2, axes[2].2) + extra.acceleration,
-            orientation: UnitQuaternion::from_rotation_matrix(&Rotation3::from_euler_angles(
-                roll, pitch, yaw,
-            )),
-            angular_velocity,
-            grip,
-            label: if next == 0 {
-                a.label.clone()
-            } else {
-                b.label.clone()
-            },
-        }
-    }
-}
 
 /// How the synthetic glove reads: with the profile's noise or none, quantised or exact.
 #[derive(Clone, Copy, Debug)]
@@ -342,11 +130,16 @@ pub fn generate(
         let specific_force = truth.orientation.inverse() * (truth.acceleration - gravity);
         let (gyro, accel) = errors.read(&mut rng, t, dt, &truth.angular_velocity, &specific_force);
         let (gyro_counts, accel_counts) = profile.quantise(&gyro, &accel);
+        // Channel 0 is the index, 1 the thumb (a third channel would bend with the thumb).
         let flex: Vec<i32> = profile
             .flex_open
             .iter()
             .zip(&profile.flex_closed)
-            .map(|(&o, &c)| (o + (c - o) * truth.grip + flex_noise.sample(&mut rng)).round() as i32)
+            .enumerate()
+            .map(|(i, (&o, &c))| {
+                let bend = truth.fingers[i.min(1)];
+                (o + (c - o) * bend + flex_noise.sample(&mut rng)).round() as i32
+            })
             .collect();
         let raw = RawSample {
             t,
@@ -403,6 +196,7 @@ mod tests {
             pitch_deg: pitch,
             roll_deg: roll,
             grip: 0.0,
+            clutch: false,
             label: String::new(),
             overlay: Default::default(),
         };

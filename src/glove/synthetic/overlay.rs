@@ -120,7 +120,7 @@ mod tests {
     use super::*;
 
     fn min_jerk(u: f64) -> (f64, f64, f64) {
-        super::super::min_jerk(u)
+        super::super::motion::min_jerk(u)
     }
 
     #[test]

@@ -11,6 +11,7 @@ fn kf(t: f64, position: [f64; 3], yaw: f64, pitch: f64, roll: f64, label: &str) 
         pitch_deg: pitch,
         roll_deg: roll,
         grip: 0.0,
+        clutch: false,
         label: label.into(),
         overlay: Default::default(),
     }

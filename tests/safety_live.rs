@@ -1,0 +1,311 @@
+//! The safety layer through the real pty path: `glove emulate` plays a synthetic raw glove
+//! onto a pseudo-terminal, `teleop` reads it, estimates the hand, maps it and drives the arm.
+//! The glove drives the tool into the table at 1.2 m/s, reaches through a keep-out box, and
+//! turns xArm6's wrist through its singularity; each run checks what the recording's joints
+//! did, not what the controller meant to do.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
+
+mod common;
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+
+use glovetwin::record::{self, JointStateMsg};
+use glovetwin::session::replay;
+use glovetwin::teleop::InterventionKind;
+
+use common::clearance::{PRESS, demo, interventions, nearest_to};
+use common::pty::live_session;
+
+/// The press through the real path: `glove emulate` performs [`PRESS`] with a synthetic raw
+/// glove onto a pseudo-terminal (the hand 37 cm down in 0.3 s), `teleop` reads it, estimates
+/// the hand, maps it and drives the arm. The tool target is asked into the table; the arm's targets keep the margins, nothing
+/// touches the table, and the hold is on `/safety`.
+/// One live session: `glove emulate` with `emulator` arguments on a fresh pty (it starts
+/// sending 1.5 s after), `teleop` with `teleop` arguments reading it for `seconds`; returns
+/// the recording, in `dir` under `label`.
+fn live(
+    dir: &Path,
+    label: &str,
+    emulator: &[&str],
+    teleop: &[&str],
+    seconds: f64,
+) -> std::path::PathBuf {
+    let _one_at_a_time = live_session();
+    let link = dir.join(format!("{label}-glove"));
+    let recording = dir.join(format!("{label}.mcap"));
+    let mut glove = common::pty::emulator(&[&["--delay", "1.5"], emulator].concat(), &link);
+    let out = Command::new(env!("CARGO_BIN_EXE_glovetwin"))
+        .args(["teleop", "--no-foxglove", "--quiet", "--json", "--duration"])
+        .arg(seconds.to_string())
+        .args(teleop)
+        .arg("--port")
+        .arg(&link)
+        .arg("--record")
+        .arg(&recording)
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    let _ = glove.kill();
+    let _ = glove.wait();
+    assert!(
+        out.status.success(),
+        "{label}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    recording
+}
+
+/// Writes `text` into `dir` as `name` and returns its path as a string.
+fn file(dir: &Path, name: &str, text: &str) -> String {
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path.to_str().unwrap().to_owned()
+}
+
+/// The press through the real path: `glove emulate` performs [`PRESS`] with a synthetic raw
+/// glove onto a pseudo-terminal (the hand 37 cm down in 0.3 s), `teleop` reads it, estimates
+/// the hand, maps it and drives the arm. The tool target is asked into the table; the arm's
+/// targets keep the margins, nothing touches the table, and the hold is on `/safety`.
+#[test]
+fn a_glove_driving_the_tool_into_the_table_over_a_pty_stops_at_the_margin() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = file(dir.path(), "press.toml", PRESS);
+    // The hand comes down at 1.2 m/s: let the target follow it that fast.
+    let recording = live(
+        dir.path(),
+        "press",
+        &["--scenario", &scenario],
+        &["--max-tool-speed", "1.5"],
+        9.5,
+    );
+    let near = nearest_to(&recording, "table");
+    eprintln!("pty press: {near:?}");
+    assert!(
+        near.arm_target >= 0.02 - 1e-4 && near.gripper_target >= 0.005 - 1e-4,
+        "{near:?}"
+    );
+    assert!(near.gripper > 0.0 && near.arm > 0.01, "{near:?}");
+    // It was asked into the table: the tool target went below the table's top.
+    let rec = record::read(&recording).unwrap();
+    let scene = replay::recorded_scene(&rec).unwrap();
+    let top = scene.table.center[2] + 0.5 * scene.table.size[2];
+    let lowest = glovetwin::session::eval::tool_targets(&rec)
+        .into_iter()
+        .map(|p| (scene.world_from_base() * nalgebra::Point3::from(p)).z)
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        lowest < top,
+        "the target stayed {:.3} m above the table",
+        lowest - top
+    );
+    let hits = interventions(&recording, InterventionKind::Collision);
+    assert!(
+        hits.iter().any(|m| m.cause.contains("table")),
+        "no collision hold on /safety: {hits:?}"
+    );
+    // A live session's own topics, checked against their schemas by an independent validator.
+    let validated = common::json_topics_validated(&recording);
+    for topic in ["/safety", "/latency", "/glove/serial"] {
+        assert!(
+            validated
+                .lines()
+                .any(|l| l.starts_with(&format!("{topic} "))),
+            "{topic} not validated:\n{validated}"
+        );
+    }
+}
+
+/// How far `p` is from an axis-aligned box (0 inside it).
+fn outside_box(p: &nalgebra::Point3<f64>, center: &nalgebra::Point3<f64>, size: f64) -> f64 {
+    let d = (p - center).abs().add_scalar(-0.5 * size);
+    d.map(|v| v.max(0.0)).norm()
+}
+
+/// The demo's reach through the real path with an 8 cm keep-out box where the tool is 1.5 s
+/// into a free reach: the glove asks the tool through the box, the arm goes round it with the
+/// whole margin, and the hold names the box.
+#[test]
+fn a_glove_reaching_through_a_keep_out_box_over_a_pty_never_enters_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let free = demo(dir.path(), "free", "", None);
+    let rec = record::read(&free).unwrap();
+    let robot = replay::recorded_robot(&rec).unwrap();
+    let scene = replay::recorded_scene(&rec).unwrap();
+    let joints: Vec<JointStateMsg> = rec.json(record::topics_names::JOINTS).unwrap();
+    let j = joints.iter().find(|j| j.t >= 1.5).unwrap();
+    let base_from_tool = robot
+        .chain
+        .forward(&j.position[..robot.config.arm_joints.len()]);
+    let center =
+        scene.world_from_base() * nalgebra::Point3::from(base_from_tool.translation.vector);
+    let keep_out = format!(
+        "[[keep_out]]\nname = \"box\"\nshape = \"box\"\ncenter = [{}, {}, {}]\nsize = [0.08, 0.08, 0.08]\n",
+        center.x, center.y, center.z
+    );
+    let scene_path = file(dir.path(), "keep-out.toml", &keep_out);
+    let recording = live(dir.path(), "keep-out", &[], &["--scene", &scene_path], 10.0);
+    let near = nearest_to(&recording, "keep-out 'box'");
+    let rec = record::read(&recording).unwrap();
+    let scene = replay::recorded_scene(&rec).unwrap();
+    let deepest = glovetwin::session::eval::tool_targets(&rec)
+        .into_iter()
+        .map(|p| {
+            outside_box(
+                &(scene.world_from_base() * nalgebra::Point3::from(p)),
+                &center,
+                0.08,
+            )
+        })
+        .fold(f64::INFINITY, f64::min);
+    eprintln!("pty keep-out: {near:?}; the tool target came within {deepest:.3} m of the box");
+    // The hand asked the tool into the margin (so the guard had something to refuse)…
+    assert!(
+        deepest < 0.01,
+        "the tool target kept {deepest:.3} m from the box"
+    );
+    // …and the whole arm, gripper included, kept the full 2 cm on its targets; measured, it
+    // kept most of it and never touched.
+    assert!(
+        near.arm_target >= 0.02 - 1e-4 && near.gripper_target >= 0.02 - 1e-4,
+        "{near:?}"
+    );
+    assert!(near.arm > 0.01 && near.gripper > 0.01, "{near:?}");
+    let named = interventions(&recording, InterventionKind::Collision);
+    assert!(
+        named.iter().any(|m| m.cause.contains("keep-out 'box'")),
+        "the keep-out is not named on /safety: {named:?}"
+    );
+}
+
+/// A hand motion that turns xArm6's tool as its wrist joint 5 would turn from home (1.05 rad)
+/// to −0.35 rad, through 0 where joints 4 and 6 line up, in seven 0.5 s segments, then holds
+/// still for 2.5 s; the hand moves with the tool's point, so only the wrist has to turn.
+fn wrist_turn(robot: &glovetwin::robot::Robot) -> String {
+    let home = robot.chain.forward(&robot.config.home);
+    // Tilted 0.02 rad about the tool's x axis from the first segment on, the path passes just
+    // beside the singularity: where an unguarded wrist spins joints 4 and 6 against each other.
+    let tilt = nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Vector3::x_axis(), 0.02);
+    let mut text = String::from("name = \"through-the-wrist\"\n");
+    for (k, t) in (0..=7)
+        .chain([7])
+        .zip([0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 6.0])
+    {
+        let mut q = robot.config.home.clone();
+        q[4] += (-0.35 - q[4]) * k as f64 / 7.0;
+        let p = robot.chain.forward(&q);
+        let d = p.translation.vector - home.translation.vector;
+        let tool = if k == 0 {
+            p.rotation
+        } else {
+            p.rotation * tilt
+        };
+        let (roll, pitch, yaw) = (tool * home.rotation.inverse()).euler_angles();
+        text += &format!(
+            "[[keyframe]]\nt = {t}\nposition = [{}, {}, {}]\nroll_deg = {}\npitch_deg = {}\nyaw_deg = {}\n",
+            d.x,
+            d.y,
+            d.z,
+            roll.to_degrees(),
+            pitch.to_degrees(),
+            yaw.to_degrees()
+        );
+    }
+    text
+}
+
+/// What the arm did over a live [`wrist_turn`]: the fastest joint target and measured joint
+/// speed as shares of the limits, how far joints 4 and 6 turned, the lowest inverse condition,
+/// where joint 5 ended and the position error left.
+#[derive(Debug)]
+struct WristLive {
+    target_speed: f64,
+    speed: f64,
+    turn4: f64,
+    turn6: f64,
+    iota: f64,
+    wrist_end: f64,
+    final_error: f64,
+}
+
+fn wrist_live(dir: &Path, robot: &glovetwin::robot::Robot, safety_on: bool) -> WristLive {
+    let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/xarm6/xarm6.urdf");
+    let motion = file(dir, "wrist.toml", &wrist_turn(robot));
+    let label = format!("wrist-{safety_on}");
+    let scene = file(
+        dir,
+        &format!("{label}.toml"),
+        &format!("[safety]\nenabled = {safety_on}\n"),
+    );
+    // A noise-free glove (quantised only): turning 80° in 3.5 s, the datasheet glove's scale
+    // errors leak gravity into its position estimate (18 cm by the end of the turn, taken back
+    // at the stop), and that, not the wrist, would decide the run.
+    let recording = live(
+        dir,
+        &label,
+        &["--motion", &motion, "--no-noise"],
+        &["--robot", urdf.to_str().unwrap(), "--scene", &scene],
+        11.0,
+    );
+    let rec = record::read(&recording).unwrap();
+    let joints: Vec<JointStateMsg> = rec.json(record::topics_names::JOINTS).unwrap();
+    let (mut target_speed, mut speed) = (0.0f64, 0.0f64);
+    for w in joints.windows(2) {
+        let dt = w[1].t - w[0].t;
+        if dt <= 0.0 {
+            continue;
+        }
+        for (i, l) in robot.chain.limits.iter().enumerate() {
+            target_speed =
+                target_speed.max((w[1].target[i] - w[0].target[i]).abs() / dt / l.velocity);
+            speed = speed.max(w[1].velocity[i].abs() / l.velocity);
+        }
+    }
+    let q0 = &joints[0].position;
+    let turn = |i: usize| {
+        joints
+            .iter()
+            .map(|j| (j.position[i] - q0[i]).abs())
+            .fold(0.0, f64::max)
+    };
+    let iks: Vec<glovetwin::record::IkMsg> = rec.json(record::topics_names::IK).unwrap();
+    WristLive {
+        target_speed,
+        speed,
+        turn4: turn(3),
+        turn6: turn(5),
+        iota: iks
+            .iter()
+            .filter_map(|m| m.inverse_condition)
+            .fold(1.0, f64::min),
+        wrist_end: joints.last().unwrap().position[4],
+        final_error: iks.last().map_or(1.0, |m| m.position_error),
+    }
+}
+
+/// The wrist turned just beside its singularity over the real path: no joint target faster
+/// than its limit, no measured joint much faster, no wrist flip (joints 4 and 6 stay near
+/// where they were), and the arm ends where the hand asked. Unguarded, joint 4 spins.
+#[test]
+fn a_glove_turning_xarm6s_wrist_past_its_singularity_over_a_pty_never_spins_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let robot = common::shipped("xarm6");
+    let on = wrist_live(dir.path(), &robot, true);
+    let off = wrist_live(dir.path(), &robot, false);
+    eprintln!("pty wrist: guard on {on:?}\n           guard off {off:?}");
+    // It went past: joint 5 crossed 0 and the arm came near the singularity.
+    assert!(on.wrist_end < -0.3, "{on:?}");
+    assert!(on.iota < 0.01, "{on:?}");
+    assert!(
+        on.target_speed <= 1.0 + 1e-6,
+        "a joint target too fast: {on:?}"
+    );
+    assert!(on.speed <= 1.1, "a joint too fast: {on:?}");
+    assert!(on.turn4 < 1.0 && on.turn6 < 1.0, "a wrist flip: {on:?}");
+    assert!(on.final_error < 0.005, "{on:?}");
+    assert!(
+        off.turn4 > 2.0 * on.turn4.max(0.5),
+        "without the guard the wrist should spin: {off:?}"
+    );
+}

@@ -14,6 +14,7 @@ use glovetwin::record;
 use glovetwin::session::{
     GloveSettings, SessionInput, SessionOptions, SessionReport, frames, placement,
 };
+use glovetwin::teleop::Prediction;
 
 use super::common::{self, RobotArgs, named, parse_xy};
 use super::render_args::{RenderArgs, print_frames};
@@ -68,6 +69,10 @@ pub struct DemoArgs {
     /// Translation scale of the teleop mapping (tool displacement per hand displacement).
     #[arg(long, allow_negative_numbers = true, default_value_t = 1.0)]
     scale: f64,
+    /// Extrapolate the hand ahead by its velocity: `off`, `auto` (the smoothing's lag plus the
+    /// estimate's measured age each tick) or a lead in seconds (0 to 0.2). Position only.
+    #[arg(long, default_value = "off", value_parser = Prediction::parse)]
+    predict: Prediction,
     /// Print the outcome as JSON.
     #[arg(long)]
     json: bool,
@@ -125,6 +130,7 @@ pub fn run(args: DemoArgs) -> Result<ExitCode> {
         glove.noise = !args.no_noise;
         glove.calibration = glove_calibration(&args, &glove)?;
         glove.mapping.translation_scale = scale;
+        glove.mapping.predict = args.predict;
         SessionInput::SyntheticGlove { scenario, glove }
     };
     // Rendering works from the recording: without one, record to a temporary file.

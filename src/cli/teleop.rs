@@ -18,6 +18,7 @@ use glovetwin::serial::{LiveFeed, WireFormat};
 use glovetwin::session::{
     GloveSettings, LiveSettings, SessionInput, SessionOptions, SessionReport, StatusSink,
 };
+use glovetwin::teleop::Prediction;
 
 use super::common::{self, Numbers, RobotArgs, named, parse_numbers, positive};
 
@@ -79,6 +80,10 @@ pub struct TeleopArgs {
     /// Fastest the tool target may turn (°/s).
     #[arg(long, allow_negative_numbers = true, default_value_t = 120.0)]
     max_tool_turn: f64,
+    /// Extrapolate the hand ahead by its velocity: `off`, `auto` (the smoothing's lag plus the
+    /// estimate's measured age each tick) or a lead in seconds (0 to 0.2). Position only.
+    #[arg(long, default_value = "off", value_parser = Prediction::parse)]
+    predict: Prediction,
     #[command(flatten)]
     robot: RobotArgs,
     /// Scene TOML (table, ball, mount).
@@ -217,6 +222,7 @@ pub fn run(args: TeleopArgs) -> Result<ExitCode> {
     }
     glove.calibration = common::calibration(args.calibration.as_deref(), &profile)?;
     glove.mapping.translation_scale = args.scale;
+    glove.mapping.predict = args.predict;
     let mut options = SessionOptions {
         kind: "teleop".into(),
         scene: common::load_scene(args.scene.as_deref())?,

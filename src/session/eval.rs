@@ -12,6 +12,7 @@ use crate::record::{
     self, BallMsg, ContactsMsg, HandEstimateMsg, HandTruthMsg, JointStateMsg, LatencyMsg,
     Recording, SafetyEdge, SafetyMsg,
 };
+use crate::session::description::InputDescription;
 use crate::session::interventions::KindTotals;
 use crate::session::replay::{self, ReplayError};
 use crate::session::stats::{percentile, rms_max};
@@ -40,6 +41,12 @@ pub struct SessionScore {
     pub tracking_rms: Option<f64>,
     /// Largest tracking error (m).
     pub tracking_max: Option<f64>,
+    /// The achieved tool position against where the true hand, mapped, puts it (m): the whole
+    /// chain's error (sensors, estimator, mapping lag, arm lag), where the session is
+    /// synthetic: RMS and max.
+    pub follow_rms: Option<f64>,
+    /// Largest such error (m).
+    pub follow_max: Option<f64>,
     /// Estimated vs true hand position (m), where the session is synthetic.
     pub hand_error_rms: Option<f64>,
     /// Largest hand position error (m).
@@ -280,6 +287,43 @@ fn score_tool(
     (s.tracking_rms, s.tracking_max) = (Some(rms), Some(max));
     let (length, jerk) = normalised_jerk(&times, &tool);
     (s.tool_path, s.tool_jerk) = (Some(length), Some(jerk));
+    match score_follow(rec, &path) {
+        Ok(Some((rms, max))) => (s.follow_rms, s.follow_max) = (Some(rms), Some(max)),
+        Ok(None) => {}
+        Err(e) => s.warnings.push(format!("hand following not scored: {e}")),
+    }
+}
+
+/// The achieved tool path against the true hand's, where a synthetic glove recorded its truth:
+/// the tool should be where it started plus the hand's displacement since then times the
+/// mapping's scale (the anchor is the session's start: a synthetic glove neither clutches nor
+/// goes stale). RMS and max, or `None` without a truth.
+fn score_follow(
+    rec: &Recording,
+    path: &[(f64, Vector3<f64>)],
+) -> Result<Option<(f64, f64)>, ReplayError> {
+    let truth: Vec<HandTruthMsg> = rec.json(record::topics_names::GLOVE_TRUTH)?;
+    let scale = match replay::description(rec)?.input {
+        InputDescription::Glove(g) => g.mapping.translation_scale,
+        InputDescription::Direct { .. } => return Ok(None),
+    };
+    let (Some(first), Some(&(t0, p0))) = (truth.first(), path.first()) else {
+        return Ok(None);
+    };
+    let hand_at = |t: f64| {
+        let i = truth.partition_point(|h| h.t <= t).saturating_sub(1);
+        Vector3::from(truth[i].position)
+    };
+    let h0 = if first.t <= t0 {
+        hand_at(t0)
+    } else {
+        Vector3::from(first.position)
+    };
+    let errors: Vec<f64> = path
+        .iter()
+        .map(|(t, p)| (p - (p0 + (hand_at(*t) - h0) * scale)).norm())
+        .collect();
+    Ok(Some(rms_max(&errors)))
 }
 
 /// The hand's path and smoothness, and its error against the truth where there is one.

@@ -50,6 +50,8 @@ struct Scores {
     target_max: f64,
     target_ticks: usize,
     clamped: usize,
+    lead_sum: f64,
+    mapped: usize,
 }
 
 impl GlovePath {
@@ -146,10 +148,16 @@ impl GlovePath {
         self.grip = GripEstimator::new(calibration);
     }
 
-    /// The tool target the newest hand estimate maps to, and whether the clutch is held.
-    pub fn map(&mut self) -> (TeleopOutput, bool) {
+    /// The tool target the newest hand estimate maps to at `now` (s of session time: the
+    /// estimate's age sets an `auto` prediction's lead), and whether the clutch is held.
+    pub fn map(&mut self, now: f64) -> (TeleopOutput, bool) {
         let clutch = clutch_gesture(&self.channels, self.clutch_threshold);
-        (self.teleop.update(&self.last, clutch), clutch)
+        let out = self.teleop.update_at(&self.last, clutch, now);
+        if out.lead > 0.0 {
+            self.scores.lead_sum += out.lead;
+            self.scores.mapped += 1;
+        }
+        (out, clutch)
     }
 
     /// The command for `target`, with what limited it on the way, scored against the
@@ -210,6 +218,7 @@ impl GlovePath {
             target_error_rms: scripted.then(|| (s.target_sq / s.target_ticks as f64).sqrt()),
             target_error_max: scripted.then_some(s.target_max),
             clamped_ticks: s.clamped,
+            predict_lead_ms: (s.mapped > 0).then(|| 1e3 * s.lead_sum / s.mapped as f64),
         }
     }
 }

@@ -488,7 +488,7 @@ impl Input for LiveGloveInput {
             self.take_over(t);
         }
         self.was_holding = holding;
-        let (mapped, clutch) = self.path.map();
+        let (mapped, clutch) = self.path.map(t);
         self.clutched = clutch;
         let mut why = mapped.interventions();
         let target = self.target(t, mapped.base_from_tool, holding, &mut why);

@@ -91,7 +91,7 @@ impl Input for RecordedGloveInput {
             .driver
             .as_ref()
             .map(|d| self.base_from_world * d.sample(t - self.settings.rest).world_from_tool);
-        let (mapped, _) = self.path.map();
+        let (mapped, _) = self.path.map(t);
         let target = if self.calibrated_at.is_some() {
             *self.held.get_or_insert(mapped.base_from_tool)
         } else {

@@ -106,6 +106,9 @@ pub struct GloveReport {
     pub target_error_max: Option<f64>,
     /// Ticks whose target the workspace clamped.
     pub clamped_ticks: usize,
+    /// The mean lead the mapping extrapolated the hand by (ms), over the ticks it did;
+    /// `None` with prediction off.
+    pub predict_lead_ms: Option<f64>,
 }
 
 /// The control figures gathered tick by tick.

@@ -90,7 +90,7 @@ impl Input for SyntheticGloveInput {
         );
         let scripted =
             self.base_from_world * self.driver.sample(t - self.settings.rest).world_from_tool;
-        let (mapped, _) = self.path.map();
+        let (mapped, _) = self.path.map(t);
         self.path.command(
             mapped.base_from_tool,
             mapped.interventions(),

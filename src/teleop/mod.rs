@@ -9,6 +9,10 @@
 //!   tool about its own origin (turn the hand 30° about the vertical and the tool turns 30°
 //!   about the vertical), if `map_orientation`.
 //! - Smoothing: a first-order low-pass on position and rotation.
+//! - Prediction (off by default): the hand's position extrapolated by its estimated velocity
+//!   over a lead, to take back the lag the smoothing and the estimate's age add (see
+//!   [`Prediction`]). Position only: the estimate carries no angular rate to extrapolate the
+//!   rotation by.
 //! - Clutch: while engaged the target holds still whatever the hand does; on release the hand's
 //!   pose at that moment becomes the new anchor for the target where it stopped, so the user
 //!   can re-centre (bring the hand back to a comfortable place) and continue. The glove signals
@@ -45,6 +49,72 @@ pub struct MappingConfig {
     pub map_orientation: bool,
     /// Clutch gesture: thumb grip above this, index grip below `1 − clutch_threshold`.
     pub clutch_threshold: f64,
+    /// Whether and how far ahead the hand's position is extrapolated (TOML `"off"`, `"auto"`,
+    /// or `{ lead = 0.03 }`).
+    pub predict: Prediction,
+}
+
+/// How far ahead the mapping extrapolates the hand: the target lags the hand by the
+/// smoothing's time constant (a first-order low-pass delays a ramp by exactly τ) plus the
+/// newest estimate's age when the control tick maps it (live: the link's queue and the wait
+/// for the tick; 1 to 5 ms measured), so extrapolating by `v · lead` takes that lag back at
+/// steady speed.
+///
+/// The trade-off: the extrapolation passes the velocity estimate's noise on, times the lead
+/// (at 30 ms, a 1 cm/s velocity error is 0.3 mm), and at a stop it runs ahead for about three
+/// leads (a minimum-jerk stop overshoots by 4·c·lead³, under 0.1 mm at 30 ms). It does not
+/// take back the arm's own servo lag behind its targets: extrapolating further than the
+/// mapping's lag would amplify the estimate's noise for what the arm's dynamics then lose.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Prediction {
+    /// No extrapolation: the target follows the smoothed hand.
+    #[default]
+    Off,
+    /// The lag measured each tick: the smoothing's τ plus the estimate's age (capped at
+    /// [`MAX_PREDICTED_AGE_S`]).
+    Auto,
+    /// A fixed lead (s), 0 to [`MAX_LEAD_S`].
+    Lead(f64),
+}
+
+/// The longest lead a mapping takes (s): past this an extrapolated hand is a guess.
+pub const MAX_LEAD_S: f64 = 0.2;
+/// The oldest estimate `auto` extrapolates over (s); an older one is about to go stale.
+pub const MAX_PREDICTED_AGE_S: f64 = 0.1;
+
+impl Prediction {
+    /// The names `--predict` takes besides a number of seconds.
+    pub const NAMES: &'static [&'static str] = &["off", "auto"];
+
+    /// `off`, `auto` or a lead in seconds.
+    pub fn parse(text: &str) -> Result<Self, MappingError> {
+        match text {
+            "off" => Ok(Self::Off),
+            "auto" => Ok(Self::Auto),
+            s => match s.parse::<f64>() {
+                Ok(lead) => {
+                    let p = Self::Lead(lead);
+                    p.validate()?;
+                    Ok(p)
+                }
+                Err(_) => Err(MappingError(format!(
+                    "predict '{s}': give off, auto or a lead in seconds"
+                ))),
+            },
+        }
+    }
+
+    fn validate(&self) -> Result<(), MappingError> {
+        match self {
+            Self::Lead(s) if !(s.is_finite() && (0.0..=MAX_LEAD_S).contains(s)) => {
+                Err(MappingError(format!(
+                    "predict lead {s} s must be between 0 and {MAX_LEAD_S}"
+                )))
+            }
+            _ => Ok(()),
+        }
+    }
 }
 
 impl Default for MappingConfig {
@@ -57,6 +127,7 @@ impl Default for MappingConfig {
             smoothing_tau: 0.03,
             map_orientation: true,
             clutch_threshold: 0.6,
+            predict: Prediction::Off,
         }
     }
 }
@@ -93,7 +164,7 @@ impl MappingConfig {
                 self.clutch_threshold
             ));
         }
-        Ok(())
+        self.predict.validate()
     }
 }
 
@@ -118,6 +189,8 @@ pub struct TeleopOutput {
     pub clamped: bool,
     /// How far the clamp moved the target (m); 0 when it did not.
     pub clamped_by: f64,
+    /// How far ahead the hand was extrapolated (s); 0 without prediction or while held.
+    pub lead: f64,
 }
 
 impl TeleopOutput {
@@ -183,10 +256,27 @@ impl Teleop {
         self.target = base_from_tool;
     }
 
-    /// One tick: the tool target for hand estimate `hand` (its time `t`, in s, sets the smoothing
-    /// step) and the clutch input. While clutched, or when the estimate is not finite, the target
-    /// holds and the next usable pose re-anchors.
+    /// One tick at the estimate's own time: [`Teleop::update_at`] with `now` = `hand.t`.
     pub fn update(&mut self, hand: &HandEstimate, clutch: bool) -> TeleopOutput {
+        self.update_at(hand, clutch, hand.t)
+    }
+
+    /// How far ahead to extrapolate `hand` when mapping it at `now` (s of session time).
+    pub fn lead(&self, hand: &HandEstimate, now: f64) -> f64 {
+        match self.config.predict {
+            Prediction::Off => 0.0,
+            Prediction::Lead(s) => s,
+            Prediction::Auto => {
+                let age = (now - hand.t).clamp(0.0, MAX_PREDICTED_AGE_S);
+                (self.config.smoothing_tau + age).min(MAX_LEAD_S)
+            }
+        }
+    }
+
+    /// One tick at `now`: the tool target for hand estimate `hand` (its time, in s, sets the
+    /// smoothing step) and the clutch input. While clutched, or when the estimate is not finite,
+    /// the target holds and the next usable pose re-anchors.
+    pub fn update_at(&mut self, hand: &HandEstimate, clutch: bool, now: f64) -> TeleopOutput {
         let dt = self.last_t.map(|l| (hand.t - l).max(0.0)).unwrap_or(0.0);
         self.last_t = Some(hand.t);
         let finite = hand.position.iter().all(|v| v.is_finite())
@@ -200,18 +290,25 @@ impl Teleop {
                 clutched: clutch,
                 clamped: false,
                 clamped_by: 0.0,
+                lead: 0.0,
             };
         }
+        let lead = self.lead(hand, now);
+        // The anchor is taken on the extrapolated hand too, so turning prediction on or a
+        // re-anchor while the hand moves steps nothing.
+        let position = if lead > 0.0 && hand.velocity.iter().all(|v| v.is_finite()) {
+            hand.position + hand.velocity * lead
+        } else {
+            hand.position
+        };
         if self.clutched || self.anchor_hand.is_none() {
             self.clutched = false;
-            self.anchor_hand = Some((hand.position, hand.orientation));
+            self.anchor_hand = Some((position, hand.orientation));
             self.anchor_tool = self.target;
         }
-        let (p0, q0) = self
-            .anchor_hand
-            .unwrap_or((hand.position, hand.orientation));
+        let (p0, q0) = self.anchor_hand.unwrap_or((position, hand.orientation));
         let c = &self.config;
-        let displacement = (hand.position - p0) * c.translation_scale;
+        let displacement = (position - p0) * c.translation_scale;
         let wanted = self.anchor_tool.translation.vector + displacement;
         let clamped_pos =
             Vector3::from_fn(|i, _| wanted[i].clamp(c.workspace_min[i], c.workspace_max[i]));
@@ -245,6 +342,7 @@ impl Teleop {
             clutched: false,
             clamped,
             clamped_by: if clamped { clamped_by } else { 0.0 },
+            lead,
         }
     }
 }
@@ -376,5 +474,88 @@ mod tests {
         assert!(!clutch_gesture(&[0.9, 0.9], 0.6), "a fist is a grasp");
         assert!(!clutch_gesture(&[0.1, 0.1], 0.6));
         assert!(!clutch_gesture(&[0.5], 0.6));
+    }
+
+    /// A hand moving at a steady 0.3 m/s along x, its velocity estimated exactly.
+    fn moving(t: f64) -> HandEstimate {
+        HandEstimate {
+            velocity: Vector3::new(0.3, 0.0, 0.0),
+            still: false,
+            ..hand(t, [0.3 * t, 0.0, 0.0], 0.0)
+        }
+    }
+
+    fn predicting(predict: Prediction, smoothing_tau: f64) -> Teleop {
+        let config = MappingConfig {
+            smoothing_tau,
+            predict,
+            ..MappingConfig::default()
+        };
+        Teleop::new(config, Pose::translation(0.4, 0.0, 0.2))
+    }
+
+    /// How far behind the hand's displacement the target is after 1 s at steady speed, from
+    /// rest (m).
+    fn lag(t: &mut Teleop) -> f64 {
+        let mut out = t.update(&hand(0.0, [0.0; 3], 0.0), false);
+        for i in 1..=100 {
+            out = t.update(&moving(i as f64 * 0.01), false);
+        }
+        0.3 - (out.base_from_tool.translation.x - 0.4)
+    }
+
+    #[test]
+    fn prediction_takes_back_the_smoothings_lag_at_steady_speed() {
+        // A first-order low-pass lags a ramp by its time constant: 30 ms at 0.3 m/s is 9 mm.
+        let off = lag(&mut predicting(Prediction::Off, 0.03));
+        assert!((off - 0.009).abs() < 1e-3, "{off}");
+        let auto = lag(&mut predicting(Prediction::Auto, 0.03));
+        assert!(auto.abs() < 1e-3, "{auto}");
+        // A fixed lead runs ahead by what exceeds the lag.
+        let ahead = lag(&mut predicting(Prediction::Lead(0.05), 0.03));
+        assert!((ahead + 0.3 * 0.02).abs() < 1e-3, "{ahead}");
+        // Without smoothing, a lead is exactly v · lead ahead of the hand.
+        let exact = lag(&mut predicting(Prediction::Lead(0.05), 0.0));
+        assert!((exact + 0.015).abs() < 1e-9, "{exact}");
+    }
+
+    #[test]
+    fn auto_leads_by_the_smoothing_plus_the_estimates_age_capped() {
+        let t = predicting(Prediction::Auto, 0.03);
+        let h = moving(1.0);
+        assert!((t.lead(&h, 1.0) - 0.03).abs() < 1e-12);
+        assert!((t.lead(&h, 1.004) - 0.034).abs() < 1e-12);
+        assert!((t.lead(&h, 5.0) - (0.03 + MAX_PREDICTED_AGE_S)).abs() < 1e-12);
+        // A clock that ran backwards is no age.
+        assert!((t.lead(&h, 0.9) - 0.03).abs() < 1e-12);
+        assert_eq!(predicting(Prediction::Off, 0.03).lead(&h, 2.0), 0.0);
+    }
+
+    #[test]
+    fn a_moving_hand_anchored_with_prediction_on_steps_nothing() {
+        // The anchor is the extrapolated hand, so the first target is the tool's own pose.
+        let mut t = predicting(Prediction::Lead(0.1), 0.0);
+        let out = t.update(&moving(3.0), false);
+        assert_eq!(out.base_from_tool, Pose::translation(0.4, 0.0, 0.2));
+        assert!((out.lead - 0.1).abs() < 1e-12);
+        let held = Pose::translation(0.45, 0.05, 0.2);
+        t.reanchor(held);
+        assert_eq!(t.update(&moving(3.1), false).base_from_tool, held);
+    }
+
+    #[test]
+    fn predict_parses_off_auto_and_a_bounded_lead() {
+        assert_eq!(Prediction::parse("off").unwrap(), Prediction::Off);
+        assert_eq!(Prediction::parse("auto").unwrap(), Prediction::Auto);
+        assert_eq!(Prediction::parse("0.04").unwrap(), Prediction::Lead(0.04));
+        for bad in ["-0.01", "0.5", "nan", "inf", "soon"] {
+            assert!(Prediction::parse(bad).is_err(), "{bad}");
+        }
+        let config: MappingConfig = toml::from_str("predict = { lead = 0.03 }").unwrap();
+        assert_eq!(config.predict, Prediction::Lead(0.03));
+        let config: MappingConfig = toml::from_str("predict = \"auto\"").unwrap();
+        assert_eq!(config.predict, Prediction::Auto);
+        let bad: MappingConfig = toml::from_str("predict = { lead = 1.0 }").unwrap();
+        assert!(bad.validate().is_err());
     }
 }

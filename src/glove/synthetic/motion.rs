@@ -179,7 +179,7 @@ impl HandMotion {
                 motion.keyframes.len()
             )));
         }
-        motion.validate()?;
+        motion.validate().map_err(|e| invalid(e.to_string()))?;
         let first = motion.keyframes[0].t;
         if first < 0.0 || motion.duration() > MAX_MOTION_S {
             return Err(invalid(format!(
@@ -294,5 +294,61 @@ impl HandMotion {
                 b.label.clone()
             },
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const CLUTCH: &str = r#"
+name = "clutch"
+[[keyframe]]
+t = 0.0
+[[keyframe]]
+t = 1.0
+clutch = true
+position = [0.1, 0.0, 0.0]
+[[keyframe]]
+t = 2.0
+grip = 1.0
+"#;
+
+    #[test]
+    fn a_motion_file_reads_and_the_clutch_bends_the_thumb_alone() {
+        let m = HandMotion::from_toml(CLUTCH, "clutch.toml").unwrap();
+        assert_eq!(m.keyframes.len(), 3);
+        assert_eq!(m.truth(1.0).fingers, [0.0, 1.0]);
+        assert_eq!(m.truth(2.0).fingers, [1.0, 1.0]);
+        // On the way into the gesture the thumb bends, the index stays straight.
+        let half = m.truth(0.5);
+        assert!(half.fingers[0] == 0.0 && (half.fingers[1] - 0.5).abs() < 1e-12);
+        assert!((half.grip - 0.25).abs() < 1e-12);
+        // From the clutch to a fist: the index bends too.
+        let on = m.truth(1.5).fingers;
+        assert!(on[0] > 0.4 && on[0] < 0.6 && on[1] == 1.0);
+    }
+
+    #[test]
+    fn a_bad_motion_file_is_refused_with_its_name_and_the_keyframe() {
+        let err = |text: &str| {
+            HandMotion::from_toml(text, "m.toml")
+                .unwrap_err()
+                .to_string()
+        };
+        assert!(err("name = \"x\"\n[[keyframe]]\nt = 0\nspeed = 3\n").contains("m.toml"));
+        assert!(err("name = \"x\"\nkeyframe = []\n").contains("no keyframes"));
+        let e = err("name = \"x\"\n[[keyframe]]\nt = 1\ngrip = 1.5\nlabel = \"fist\"\n");
+        assert!(
+            e.contains("m.toml") && e.contains("'fist'") && e.contains("between 0 and 1"),
+            "{e}"
+        );
+        assert!(err("name = \"x\"\n[[keyframe]]\nt = -1\n").contains("between 0 and 3600"));
+        assert!(err("name = \"x\"\n[[keyframe]]\nt = 4000\n").contains("between 0 and 3600"));
+        let e = err(
+            "name = \"x\"\n[[keyframe]]\nt = 2\nlabel = \"a\"\n[[keyframe]]\nt = 1\nlabel = \"b\"\n",
+        );
+        assert!(e.contains("'b'") && e.contains("must not decrease"), "{e}");
+        assert!(err("name = \"x\"\n[[keyframe]]\nt = nan\n").contains("finite"));
     }
 }

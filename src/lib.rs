@@ -33,6 +33,7 @@
 //! Frames are named in variables the way they compose: `world_from_base * base_from_tool`
 //! is `world_from_tool`. The world is Z-up with the floor at z = 0, as URDF is.
 
+pub mod campaign;
 pub mod estimate;
 pub mod files;
 pub mod fuzz;

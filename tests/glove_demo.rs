@@ -186,3 +186,46 @@ fn a_datasheet_glove_that_calibrated_itself_grasps_over_20_seeds_without_a_jump(
     );
     assert!(worst_step < 0.01, "a step of {:.1} mm", worst_step * 1e3);
 }
+
+/// A campaign's glove conditions act as they say: lost samples are missing from the stream,
+/// added latency makes the tool target trail the script further, and a glove with its errors
+/// scaled to nothing tracks the hand nearly exactly.
+#[test]
+fn glove_conditions_lose_delay_and_scale_as_asked() {
+    let nominal = GloveSettings::new(SensorProfile::imu6(), EstimatorKind::Full, 3);
+    let with = |f: &dyn Fn(&mut glovetwin::session::GloveConditions)| {
+        let mut g = nominal.clone();
+        f(&mut g.conditions);
+        let r = run_glove(3, g, None);
+        r.glove.unwrap_or_else(|| panic!("no glove report"))
+    };
+    let base = with(&|_| {});
+    let lossy = with(&|c| c.sample_loss = 0.5);
+    let share = lossy.samples as f64 / base.samples as f64;
+    assert!(
+        (0.45..0.55).contains(&share),
+        "kept {share:.3} of the samples"
+    );
+    let late = with(&|c| c.latency = 0.1);
+    assert_eq!(late.samples, base.samples);
+    let (t0, t1) = (
+        base.target_error_rms.unwrap(),
+        late.target_error_rms.unwrap(),
+    );
+    assert!(
+        t1 > t0 + 0.005,
+        "100 ms late: target error {t0:.4} -> {t1:.4} m"
+    );
+    // The uncalibrated datasheet glove's errors dominate its hand estimate; scaled to
+    // nothing, what is left is quantisation and the estimator's own.
+    let datasheet = |scale: f64| {
+        let mut g = GloveSettings::new(SensorProfile::imu6_datasheet(), EstimatorKind::Full, 3);
+        g.conditions.error_scale = scale;
+        run_glove(3, g, None).glove.unwrap().hand_position_rms
+    };
+    let (worse, perfect) = (datasheet(1.0), datasheet(0.0));
+    assert!(perfect < 0.5 * worse, "{perfect} vs {worse}");
+    let mut bad = nominal.clone();
+    bad.conditions.sample_loss = 0.95;
+    assert!(bad.validate().is_err());
+}

@@ -58,7 +58,7 @@ impl RobotArgs {
 }
 
 /// A settings file's text, bounded by [`glovetwin::lines::MAX_TOML_BYTES`].
-fn read_toml(path: &Path) -> Result<String> {
+pub fn read_toml(path: &Path) -> Result<String> {
     glovetwin::lines::read_text(path, glovetwin::lines::MAX_TOML_BYTES)
         .with_context(|| format!("cannot read {}", path.display()))
 }

@@ -2,6 +2,7 @@
 //! [`common`]. Each subcommand parses its own options, calls the library, and prints.
 
 pub mod calibrate;
+pub mod campaign;
 pub mod common;
 pub mod demo;
 pub mod emulate;
@@ -58,6 +59,9 @@ pub enum Command {
     Teleop(teleop::TeleopArgs),
     /// List serial ports (USB vendor/product ids and names where the OS gives them).
     Ports(ports::PortsArgs),
+    /// Campaigns: many trials planned from a spec, run in shards anywhere, aggregated.
+    #[command(subcommand)]
+    Campaign(campaign::CampaignCommand),
 }
 
 /// Runs a parsed command: its exit status, or the error to report.
@@ -73,6 +77,7 @@ pub fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
         Command::Eval(args) => ok(eval::run(args)),
         Command::Teleop(args) => teleop::run(args),
         Command::Ports(args) => ok(ports::run(args)),
+        Command::Campaign(command) => campaign::run(command),
     }
 }
 

@@ -88,6 +88,23 @@ impl NoiseModel {
         gyro_warmup: 0.0,
         time_jitter: 0.0,
     };
+
+    /// Every term times `k`: a glove `k` times worse (or better) than this one.
+    pub fn scaled(&self, k: f64) -> Self {
+        Self {
+            gyro_noise: self.gyro_noise * k,
+            gyro_bias: self.gyro_bias * k,
+            gyro_bias_walk: self.gyro_bias_walk * k,
+            accel_noise: self.accel_noise * k,
+            accel_bias: self.accel_bias * k,
+            accel_bias_walk: self.accel_bias_walk * k,
+            scale_error: self.scale_error * k,
+            flex_noise: self.flex_noise * k,
+            cross_axis: self.cross_axis * k,
+            gyro_warmup: self.gyro_warmup * k,
+            time_jitter: self.time_jitter * k,
+        }
+    }
 }
 
 /// A glove's sensors: how to read them and how they misbehave.

@@ -17,6 +17,7 @@ use crate::record::SessionMetadata;
 use crate::robot::{IkMode, RobotConfig};
 use crate::scenario::Scenario;
 use crate::serial::WireFormat;
+use crate::session::input::GloveConditions;
 use crate::teleop::MappingConfig;
 use crate::world::{FrictionCombine, SceneConfig};
 
@@ -143,6 +144,10 @@ pub struct GloveDescription {
     /// The glove's own sensor calibration the session applied (none in older recordings).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub calibration: Option<Box<SensorCalibration>>,
+    /// A synthetic glove's conditions (error scale, added latency, sample loss), where not
+    /// nominal.
+    #[serde(default, skip_serializing_if = "GloveConditions::is_nominal")]
+    pub conditions: GloveConditions,
 }
 
 impl InputDescription {
@@ -239,6 +244,7 @@ impl SessionDescription {
                 mapping: v1.json("mapping")?,
                 format: entries.get("glove_format").and_then(|f| f.parse().ok()),
                 calibration: None,
+                conditions: GloveConditions::default(),
             }),
         };
         let notes = [
@@ -392,6 +398,11 @@ mod tests {
                 },
                 format: None,
                 calibration: None,
+                conditions: GloveConditions {
+                    error_scale: 2.5,
+                    latency: 0.05,
+                    sample_loss: 0.1,
+                },
             }),
             notes: [("command_line".to_string(), "glovetwin demo".to_string())].into(),
         }

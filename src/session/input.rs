@@ -9,6 +9,7 @@
 use std::time::{Duration, Instant};
 
 use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
 
 use crate::estimate::EstimatorKind;
 use crate::glove::{RawSample, SensorCalibration, SensorProfile};
@@ -152,6 +153,64 @@ pub struct GloveSettings {
     /// The glove's own sensor calibration (`glove calibrate`), applied to every sample before
     /// the estimator; `None`: the readings as the profile converts them.
     pub calibration: Option<SensorCalibration>,
+    /// How much worse than its profile a synthetic glove is, and how its samples reach the
+    /// host (a campaign's glove conditions); nominal by default.
+    pub conditions: GloveConditions,
+}
+
+/// A synthetic glove's departures from its profile, for robustness sweeps: its sensor errors
+/// scaled, its samples delayed, some lost. The estimator is not told: it keeps the profile's
+/// priors, as it would with a real glove worse than its datasheet.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GloveConditions {
+    /// Every noise, bias, drift and scale error of the profile times this (1: as the profile
+    /// says; 0: perfect sensors).
+    pub error_scale: f64,
+    /// Added latency (s): each sample reaches the estimator this long after it was read.
+    pub latency: f64,
+    /// Share of samples lost on the way (0 … 0.9), drawn per sample from the noise seed.
+    pub sample_loss: f64,
+}
+
+impl Default for GloveConditions {
+    fn default() -> Self {
+        Self {
+            error_scale: 1.0,
+            latency: 0.0,
+            sample_loss: 0.0,
+        }
+    }
+}
+
+/// Most a campaign scales a glove's errors by.
+pub const MAX_ERROR_SCALE: f64 = 100.0;
+/// Longest added latency (s).
+pub const MAX_ADDED_LATENCY_S: f64 = 1.0;
+/// Largest share of lost samples.
+pub const MAX_SAMPLE_LOSS: f64 = 0.9;
+
+impl GloveConditions {
+    /// Whether these are the profile's own conditions.
+    pub fn is_nominal(&self) -> bool {
+        *self == Self::default()
+    }
+
+    /// Checks every field is finite and in its range.
+    pub fn validate(&self) -> Result<(), SessionError> {
+        let check = |v: f64, max: f64, what: &str| {
+            if v.is_finite() && (0.0..=max).contains(&v) {
+                Ok(())
+            } else {
+                Err(SessionError::Option(format!(
+                    "glove {what} {v} must be between 0 and {max}"
+                )))
+            }
+        };
+        check(self.error_scale, MAX_ERROR_SCALE, "error_scale")?;
+        check(self.latency, MAX_ADDED_LATENCY_S, "latency (s)")?;
+        check(self.sample_loss, MAX_SAMPLE_LOSS, "sample_loss")
+    }
 }
 
 /// Longest rest before a scenario (s), for the same reason as the scenario's own limit.
@@ -162,6 +221,7 @@ impl GloveSettings {
     /// flags and a recording's description).
     pub fn validate(&self) -> Result<(), SessionError> {
         self.mapping.validate()?;
+        self.conditions.validate()?;
         if let Some(c) = &self.calibration {
             c.validate()?;
             c.check_profile(&self.profile.name)?;
@@ -185,6 +245,7 @@ impl GloveSettings {
             mapping: MappingConfig::default(),
             rest: 3.0,
             calibration: None,
+            conditions: GloveConditions::default(),
         }
     }
 }

@@ -47,8 +47,8 @@ pub mod synthetic_glove;
 pub mod workspace;
 
 pub use description::SessionDescription;
-pub use input::{Command, GloveSettings, Input, SessionInput, SessionStart};
+pub use input::{Command, GloveConditions, GloveSettings, Input, SessionInput, SessionStart};
 pub use live_glove::{LiveSettings, LiveStatus, LiveTiming, StatusSink};
 pub use pipeline::{Session, SessionError, SessionOptions, run};
 pub use report::{GloveReport, SessionReport};
-pub use synthetic_glove::{glove_session, motion_session};
+pub use synthetic_glove::{glove_session, motion_session, worse_profile};

@@ -41,9 +41,11 @@ fn bounds(points: impl Iterator<Item = (f64, f64)>) -> ((f64, f64), (f64, f64)) 
     (pad(x0, x1), pad(y0, y1))
 }
 
-type Series = (String, RGBColor, Vec<(f64, f64)>);
+/// A named line: its label, colour and points.
+pub(crate) type Series = (String, RGBColor, Vec<(f64, f64)>);
 
-fn chart(
+/// A line chart of `series` written to `path` as PNG.
+pub(crate) fn chart(
     path: &Path,
     title: &str,
     x_desc: &str,

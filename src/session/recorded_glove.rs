@@ -54,7 +54,13 @@ impl RecordedGloveInput {
     /// Feeds the samples up to `t`; at the recorded calibration's sample the glove's path
     /// starts afresh with it, as the live session's did.
     fn feed_until(&mut self, t: f64, out: &mut Outputs) {
-        while let Some(s) = self.samples.get(self.next).filter(|s| s.t <= t + 1e-9) {
+        // A synthetic session's added latency delays its recorded samples the same way.
+        let latency = self.settings.conditions.latency;
+        while let Some(s) = self
+            .samples
+            .get(self.next)
+            .filter(|s| s.t + latency <= t + 1e-9)
+        {
             if let Some(applied) = self.calibrated_at.take_if(|a| s.t >= a.t) {
                 let mut settings = self.settings.clone();
                 settings.calibration = Some(applied.calibration);

@@ -286,6 +286,7 @@ pub fn rebuild(
             glove.mapping = g.mapping.clone();
             glove.rest = g.rest;
             glove.calibration = g.calibration.as_deref().cloned();
+            glove.conditions = g.conditions;
             let samples: Vec<RawSample> = rec.json(record::topics_names::GLOVE_RAW)?;
             if samples.is_empty() {
                 return Err(ReplayError::Recording {

@@ -1,10 +1,13 @@
 //! The synthetic glove input: a hand wearing a synthetic glove performs the scenario, and the
 //! glove's readings go through the estimator, the grip detector and the mapping to the arm.
 
-use crate::glove::GloveSample;
+use rand::rngs::SmallRng;
+use rand::{Rng, SeedableRng};
+
 use crate::glove::synthetic::{
     HandKeyframe, HandMotion, HandTruth, SyntheticOptions, SyntheticSession, generate,
 };
+use crate::glove::{GloveSample, SensorProfile};
 use crate::robot::{GripperCommand, Pose, Robot};
 use crate::scenario::{Scenario, ScriptedDriver};
 use crate::world::SceneConfig;
@@ -35,28 +38,51 @@ impl SyntheticGloveInput {
             &base_from_world,
             &start.base_from_home_tool,
         );
+        let (samples, truth) = lose_samples(session, &settings);
         Self {
             path: GlovePath::new(&settings, &start.base_from_home_tool),
             settings,
             driver,
             base_from_world,
-            samples: session.samples,
-            truth: session.truth,
+            samples,
+            truth,
             next: 0,
         }
     }
 }
 
-/// Feeds `path` every sample of `samples[*next..]` up to time `t` (with its truth, if any).
+/// The session's samples without those its conditions lose on the way: each drawn with the
+/// conditions' `sample_loss` from a generator seeded by the noise seed (the calibration burst
+/// included: a lossy link loses those too).
+fn lose_samples(
+    session: SyntheticSession,
+    settings: &GloveSettings,
+) -> (Vec<GloveSample>, Vec<HandTruth>) {
+    let loss = settings.conditions.sample_loss;
+    if loss <= 0.0 {
+        return (session.samples, session.truth);
+    }
+    let mut rng = SmallRng::seed_from_u64(settings.noise_seed ^ 0x1055_5A3B_1E50_0001);
+    session
+        .samples
+        .into_iter()
+        .zip(session.truth)
+        .filter(|_| rng.random::<f64>() >= loss)
+        .unzip()
+}
+
+/// Feeds `path` every sample of `samples[*next..]` read by `t − latency` (with its truth, if
+/// any): a sample reaches the estimator `latency` seconds after it was read.
 pub(super) fn feed_until(
     path: &mut GlovePath,
     samples: &[GloveSample],
     truth: &[HandTruth],
     next: &mut usize,
     t: f64,
+    latency: f64,
     out: &mut Outputs,
 ) {
-    while let Some(s) = samples.get(*next).filter(|s| s.t <= t + 1e-9) {
+    while let Some(s) = samples.get(*next).filter(|s| s.t + latency <= t + 1e-9) {
         path.consume(s, truth.get(*next), out);
         *next += 1;
     }
@@ -86,6 +112,7 @@ impl Input for SyntheticGloveInput {
             &self.truth,
             &mut self.next,
             t,
+            self.settings.conditions.latency,
             out,
         );
         let scripted =
@@ -123,6 +150,7 @@ pub(super) fn describe_glove(
         mapping: settings.mapping.clone(),
         format: None,
         calibration: settings.calibration.clone().map(Box::new),
+        conditions: settings.conditions,
     })
 }
 
@@ -170,7 +198,15 @@ fn hand_session(
         noise: settings.noise,
         quantise: true,
     };
-    generate(&motion, &settings.profile, options)
+    generate(&motion, &worse_profile(settings), options)
+}
+
+/// The profile the synthetic glove's sensors really have: its errors times the conditions'
+/// `error_scale` (the estimator keeps the named profile's priors).
+pub fn worse_profile(settings: &GloveSettings) -> SensorProfile {
+    let mut profile = settings.profile.clone();
+    profile.noise = profile.noise.scaled(settings.conditions.error_scale);
+    profile
 }
 
 /// The synthetic glove session that performs `scenario` for `robot` in `scene`, anchored on

@@ -1,0 +1,408 @@
+//! A campaign spec (TOML) and its expansion into trials.
+//!
+//! ```toml
+//! name = "friction-sweep"
+//! seed = 1                  # draws the ball places
+//! places = 10               # ball places per combination, drawn in each robot's reach
+//! robots = ["assist6"]      # or URDF paths, relative to the spec
+//! inputs = ["glove"]        # direct, glove
+//! recordings = []           # recorded sessions to re-run against each physics variation
+//!
+//! [scene]                   # each list is a dimension; left out: the default scene's value
+//! ball_friction = [0.2, 0.5, 0.8]
+//! table_friction = [0.5]
+//! ball_radius = [0.03]
+//! ball_mass = [0.05]
+//!
+//! [glove]                   # for `glove` inputs
+//! profile = ["imu6-datasheet"]
+//! estimator = ["full"]
+//! noise_seeds = 2           # seeds 0, 1 (or `noise_seed = [...]`)
+//! calibrated = [true]
+//! error_scale = [1.0, 3.0]
+//! latency = [0.0, 0.05]     # s
+//! sample_loss = [0.0, 0.2]
+//! ```
+//!
+//! Trials are the product of every dimension, in a fixed order, numbered from 0; ball places
+//! are drawn at plan time, so the manifest alone says what each trial is.
+
+use std::path::Path;
+
+use serde::Deserialize;
+
+use super::CampaignError;
+use super::trial::{DEFAULT_ROBOT, GloveTrial, Trial, TrialInput, load_robot};
+use crate::estimate::EstimatorKind;
+use crate::scenario::Scenario;
+use crate::session::GloveConditions;
+use crate::session::placement::{placement_for, random_ball_place};
+use crate::world::SceneConfig;
+
+/// Most trials one spec may expand to: a manifest line is ~400 bytes, so 10 MB of manifest.
+pub const MAX_TRIALS: usize = 25_000;
+
+/// A campaign spec, as its TOML says.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CampaignSpec {
+    /// The campaign's name.
+    pub name: String,
+    /// Seed of the ball-place draws.
+    #[serde(default)]
+    pub seed: u64,
+    /// Ball places per combination, drawn in the robot's reach; 0: the scene's default place.
+    #[serde(default)]
+    pub places: usize,
+    /// `assist6` or URDF paths (relative to the spec).
+    #[serde(default = "default_robots")]
+    pub robots: Vec<String>,
+    /// `direct` and/or `glove`.
+    #[serde(default = "default_inputs")]
+    pub inputs: Vec<TrialInput>,
+    /// Recorded sessions (relative to the spec) re-run against each scene variation.
+    #[serde(default)]
+    pub recordings: Vec<String>,
+    /// Scene perturbations.
+    #[serde(default)]
+    pub scene: SceneDims,
+    /// Glove conditions.
+    #[serde(default)]
+    pub glove: GloveDims,
+}
+
+fn default_robots() -> Vec<String> {
+    vec![DEFAULT_ROBOT.into()]
+}
+
+fn default_inputs() -> Vec<TrialInput> {
+    vec![TrialInput::Glove]
+}
+
+/// The scene's dimensions; an empty list keeps the default scene's value.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SceneDims {
+    /// Ball radii (m).
+    pub ball_radius: Vec<f64>,
+    /// Ball masses (kg).
+    pub ball_mass: Vec<f64>,
+    /// Ball friction coefficients.
+    pub ball_friction: Vec<f64>,
+    /// Table friction coefficients.
+    pub table_friction: Vec<f64>,
+}
+
+/// The glove's dimensions.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GloveDims {
+    /// Sensor profiles.
+    pub profile: Vec<String>,
+    /// Estimators.
+    pub estimator: Vec<EstimatorKind>,
+    /// Noise seeds `0..noise_seeds` (when `noise_seed` is empty).
+    pub noise_seeds: u64,
+    /// Noise seeds by value.
+    pub noise_seed: Vec<u64>,
+    /// Whether the glove calibrates itself first.
+    pub calibrated: Vec<bool>,
+    /// Error scales.
+    pub error_scale: Vec<f64>,
+    /// Added latencies (s).
+    pub latency: Vec<f64>,
+    /// Shares of samples lost.
+    pub sample_loss: Vec<f64>,
+}
+
+impl Default for GloveDims {
+    fn default() -> Self {
+        Self {
+            profile: vec!["imu6-datasheet".into()],
+            estimator: vec![EstimatorKind::Full],
+            noise_seeds: 1,
+            noise_seed: Vec::new(),
+            calibrated: vec![true],
+            error_scale: vec![1.0],
+            latency: vec![0.0],
+            sample_loss: vec![0.0],
+        }
+    }
+}
+
+impl CampaignSpec {
+    /// Parses and checks a spec; `origin` names it in errors.
+    pub fn from_toml(text: &str, origin: &str) -> Result<Self, CampaignError> {
+        let spec: CampaignSpec =
+            toml::from_str(text).map_err(|e| CampaignError::invalid(origin, e.to_string()))?;
+        let bad = |m: String| Err(CampaignError::invalid(origin, m));
+        if spec.robots.is_empty() {
+            return bad("no robots".into());
+        }
+        if spec.inputs.contains(&TrialInput::Recording) {
+            return bad("inputs are direct or glove; recorded sessions go in `recordings`".into());
+        }
+        if spec.inputs.is_empty() && spec.recordings.is_empty() {
+            return bad("no inputs and no recordings: nothing to run".into());
+        }
+        let s = &spec.scene;
+        for (name, values) in [
+            ("ball_radius", &s.ball_radius),
+            ("ball_mass", &s.ball_mass),
+            ("ball_friction", &s.ball_friction),
+            ("table_friction", &s.table_friction),
+        ] {
+            if values.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
+                return bad(format!(
+                    "scene.{name} {values:?}: values must be finite and >= 0"
+                ));
+            }
+        }
+        let n = spec.trial_count();
+        if n > MAX_TRIALS as u128 {
+            return bad(format!("{n} trials, more than {MAX_TRIALS}"));
+        }
+        Ok(spec)
+    }
+
+    /// How many trials the spec expands to (computed without expanding, so that a spec of a
+    /// billion trials is refused at once).
+    pub fn trial_count(&self) -> u128 {
+        let len = |n: usize| n.max(1) as u128;
+        let s = &self.scene;
+        let scene = len(s.ball_radius.len())
+            * len(s.ball_mass.len())
+            * len(s.ball_friction.len())
+            * len(s.table_friction.len());
+        let g = &self.glove;
+        let seeds = if g.noise_seed.is_empty() {
+            g.noise_seeds.max(1) as u128
+        } else {
+            g.noise_seed.len() as u128
+        };
+        let glove = len(g.profile.len())
+            * len(g.estimator.len())
+            * seeds
+            * len(g.calibrated.len())
+            * len(g.error_scale.len())
+            * len(g.latency.len())
+            * len(g.sample_loss.len());
+        let per_input = |i: &TrialInput| match i {
+            TrialInput::Glove => glove,
+            _ => 1,
+        };
+        let inputs: u128 = self.inputs.iter().map(per_input).sum();
+        self.robots.len() as u128 * inputs * scene * len(self.places)
+            + self.recordings.len() as u128 * scene
+    }
+}
+
+/// The values of one dimension, or the one "unset" value.
+fn dim<T: Clone>(values: &[T]) -> Vec<Option<T>> {
+    if values.is_empty() {
+        vec![None]
+    } else {
+        values.iter().cloned().map(Some).collect()
+    }
+}
+
+/// One scene variation.
+type SceneCell = [Option<f64>; 4];
+
+fn scene_cells(s: &SceneDims) -> Vec<SceneCell> {
+    let mut out = Vec::new();
+    for r in dim(&s.ball_radius) {
+        for m in dim(&s.ball_mass) {
+            for f in dim(&s.ball_friction) {
+                for t in dim(&s.table_friction) {
+                    out.push([r, m, f, t]);
+                }
+            }
+        }
+    }
+    out
+}
+
+fn glove_cells(g: &GloveDims) -> Vec<GloveTrial> {
+    let seeds: Vec<u64> = if g.noise_seed.is_empty() {
+        (0..g.noise_seeds.max(1)).collect()
+    } else {
+        g.noise_seed.clone()
+    };
+    let mut out = Vec::new();
+    for profile in &g.profile {
+        for &estimator in &g.estimator {
+            for &noise_seed in &seeds {
+                for &calibrated in &g.calibrated {
+                    for &error_scale in &g.error_scale {
+                        for &latency in &g.latency {
+                            for &sample_loss in &g.sample_loss {
+                                out.push(GloveTrial {
+                                    profile: profile.clone(),
+                                    estimator,
+                                    noise_seed,
+                                    calibrated,
+                                    conditions: GloveConditions {
+                                        error_scale,
+                                        latency,
+                                        sample_loss,
+                                    },
+                                });
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Expands `spec` (read from `dir`, against which its paths resolve) into trials.
+pub fn plan(spec: &CampaignSpec, dir: &Path) -> Result<Vec<Trial>, CampaignError> {
+    let resolve = |p: &str| dir.join(p).display().to_string();
+    let scenes = scene_cells(&spec.scene);
+    let gloves = glove_cells(&spec.glove);
+    let mut trials = Vec::new();
+    let mut push = |mut t: Trial, cell: &SceneCell| {
+        [
+            t.ball_radius,
+            t.ball_mass,
+            t.ball_friction,
+            t.table_friction,
+        ] = *cell;
+        t.id = format!("{:06}", trials.len());
+        trials.push(t);
+    };
+    for robot_name in &spec.robots {
+        let robot_ref = if robot_name == DEFAULT_ROBOT {
+            robot_name.clone()
+        } else {
+            resolve(robot_name)
+        };
+        let places = ball_places(spec, &robot_ref)?;
+        for input in &spec.inputs {
+            let glove_list: Vec<Option<GloveTrial>> = match input {
+                TrialInput::Glove => gloves.iter().cloned().map(Some).collect(),
+                _ => vec![None],
+            };
+            for cell in &scenes {
+                for glove in &glove_list {
+                    for ball in &places {
+                        let t = Trial {
+                            id: String::new(),
+                            robot: robot_ref.clone(),
+                            input: *input,
+                            recording: None,
+                            ball: *ball,
+                            ball_radius: None,
+                            ball_mass: None,
+                            ball_friction: None,
+                            table_friction: None,
+                            glove: glove.clone(),
+                        };
+                        push(t, cell);
+                    }
+                }
+            }
+        }
+    }
+    for recording in &spec.recordings {
+        for cell in &scenes {
+            let t = Trial {
+                id: String::new(),
+                robot: String::new(),
+                input: TrialInput::Recording,
+                recording: Some(resolve(recording).into()),
+                ball: None,
+                ball_radius: None,
+                ball_mass: None,
+                ball_friction: None,
+                table_friction: None,
+                glove: None,
+            };
+            push(t, cell);
+        }
+    }
+    Ok(trials)
+}
+
+/// The ball places of a robot's trials: `places` draws in its reach on the default table, or
+/// the scene's default place.
+fn ball_places(spec: &CampaignSpec, robot: &str) -> Result<Vec<Option<[f64; 2]>>, CampaignError> {
+    if spec.places == 0 {
+        return Ok(vec![None]);
+    }
+    let origin = format!("campaign '{}', robot {robot}", spec.name);
+    let arm = load_robot(robot).map_err(|e| CampaignError::invalid(&origin, e))?;
+    let scene = SceneConfig::default();
+    let scenario =
+        Scenario::default_scenario().map_err(|e| CampaignError::invalid(&origin, e.to_string()))?;
+    let reach = placement_for(&arm, &scene, &scenario)
+        .map_err(|e| CampaignError::invalid(&origin, e.to_string()))?;
+    Ok((0..spec.places as u64)
+        .map(|i| {
+            Some(random_ball_place(
+                &scene,
+                &reach,
+                spec.seed.wrapping_mul(1_000_003) + i,
+            ))
+        })
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SPEC: &str = r#"
+name = "t"
+places = 2
+inputs = ["direct", "glove"]
+[scene]
+ball_friction = [0.3, 0.9]
+[glove]
+noise_seeds = 2
+latency = [0.0, 0.05]
+"#;
+
+    #[test]
+    fn a_spec_expands_to_the_product_of_its_dimensions() {
+        let spec = CampaignSpec::from_toml(SPEC, "t.toml").unwrap();
+        // direct: 2 frictions × 2 places; glove: 2 frictions × 2 seeds × 2 latencies × 2 places.
+        assert_eq!(spec.trial_count(), 4 + 16);
+        let trials = plan(&spec, Path::new(".")).unwrap();
+        assert_eq!(trials.len(), 20);
+        assert_eq!(trials[0].id, "000000");
+        assert_eq!(trials[19].id, "000019");
+        let ids: std::collections::BTreeSet<_> = trials.iter().map(|t| &t.id).collect();
+        assert_eq!(ids.len(), 20);
+        assert!(
+            trials[..4]
+                .iter()
+                .all(|t| t.input == TrialInput::Direct && t.glove.is_none())
+        );
+        assert!(
+            trials
+                .iter()
+                .all(|t| t.ball.is_some() && t.ball_friction.is_some())
+        );
+        // The same spec plans the same trials (places included).
+        assert_eq!(trials, plan(&spec, Path::new(".")).unwrap());
+    }
+
+    #[test]
+    fn bad_specs_are_refused_with_their_name() {
+        let err = |text: &str| {
+            CampaignSpec::from_toml(text, "s.toml")
+                .unwrap_err()
+                .to_string()
+        };
+        assert!(err("name = \"x\"\nrobots = []\n").contains("s.toml: no robots"));
+        assert!(err("name = \"x\"\nfriction = 1\n").contains("unknown field"));
+        assert!(err("name = \"x\"\n[scene]\nball_mass = [-1.0]\n").contains("ball_mass"));
+        let huge = "name = \"x\"\nplaces = 100000\n[glove]\nnoise_seeds = 100000\n";
+        assert!(err(huge).contains("more than"));
+        assert!(err("name = \"x\"\ninputs = []\n").contains("nothing to run"));
+    }
+}

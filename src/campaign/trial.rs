@@ -1,0 +1,321 @@
+//! One trial of a campaign as plain data (a manifest line), and what it gave (a result line).
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use crate::estimate::{EstimatorKind, calibrate};
+use crate::glove::SensorProfile;
+use crate::glove::synthetic::SyntheticOptions;
+use crate::record;
+use crate::robot::Robot;
+use crate::scenario::Scenario;
+use crate::session::{
+    self, GloveConditions, GloveSettings, SessionInput, SessionOptions, SessionReport, replay,
+    worse_profile,
+};
+use crate::world::SceneConfig;
+
+/// The embedded default arm's name in a spec.
+pub const DEFAULT_ROBOT: &str = "assist6";
+
+/// What drives the arm in a trial.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TrialInput {
+    /// The scenario's tool targets, no glove.
+    Direct,
+    /// A hand wearing a synthetic glove performs the scenario.
+    Glove,
+    /// A recorded session's input re-run (counterfactual replay): its glove samples or script,
+    /// against this trial's physics.
+    Recording,
+}
+
+/// A synthetic glove's settings in a trial.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GloveTrial {
+    /// Sensor profile name.
+    pub profile: String,
+    /// Estimator.
+    pub estimator: EstimatorKind,
+    /// Seed of the sensor errors and noise.
+    pub noise_seed: u64,
+    /// The glove first performs its six-face calibration and applies it (as `demo` does).
+    pub calibrated: bool,
+    /// Error scale, added latency and sample loss.
+    pub conditions: GloveConditions,
+}
+
+/// One trial: everything that makes it what it is, so that any node runs the same session.
+/// Unset scene values keep the default scene's.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Trial {
+    /// Unique in its manifest; results are matched by it.
+    pub id: String,
+    /// `assist6` (the embedded arm) or a URDF path (its config beside it, `NAME.toml`).
+    pub robot: String,
+    /// What drives the arm.
+    pub input: TrialInput,
+    /// The recording whose input is re-run (`input = "recording"`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub recording: Option<PathBuf>,
+    /// Ball place on the table (world x, y, m); the scene's default place when unset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ball: Option<[f64; 2]>,
+    /// Ball radius (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ball_radius: Option<f64>,
+    /// Ball mass (kg).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ball_mass: Option<f64>,
+    /// Ball friction coefficient.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ball_friction: Option<f64>,
+    /// Table friction coefficient.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub table_friction: Option<f64>,
+    /// The synthetic glove (`input = "glove"`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub glove: Option<GloveTrial>,
+}
+
+/// What a trial gave.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrialResult {
+    /// The trial's id.
+    pub id: String,
+    /// The trial itself, so a result file is self-contained.
+    pub trial: Trial,
+    /// Grasped, lifted and held without a drop, in a sane world (`demo`'s exit 0).
+    pub success: bool,
+    /// Why the trial could not run (bad robot, recording, parameter); `success` is false.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+    /// When the ball was first held (s of session time).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_to_grasp: Option<f64>,
+    /// Highest lift while grasped (m).
+    pub max_lift: f64,
+    /// Longest hold (s).
+    pub max_hold: f64,
+    /// Drops.
+    pub drops: usize,
+    /// Slip of the ball in the fingers (m).
+    pub max_slip: f64,
+    /// Every body finite and bounded throughout.
+    pub world_sane: bool,
+    /// Session time simulated (s).
+    pub sim_time: f64,
+    /// Wall time of the whole trial, set-up included (s).
+    pub wall_time: f64,
+    /// CRC-32 of the final arm joints, the ball's end and the grasp events' times, bit for
+    /// bit: equal digests are the same outcome to the last bit.
+    pub digest: String,
+}
+
+/// Runs `trial` without recording it. Never panics on a bad trial: what stops it is the
+/// result's `error`.
+pub fn run_trial(trial: &Trial) -> TrialResult {
+    let started = Instant::now();
+    let outcome = session_of(trial).and_then(|(robot, options, input)| {
+        session::run(robot, &options, input).map_err(|e| e.to_string())
+    });
+    let wall_time = started.elapsed().as_secs_f64();
+    match outcome {
+        Ok(report) => result_of(trial, &report, wall_time),
+        Err(error) => TrialResult {
+            id: trial.id.clone(),
+            trial: trial.clone(),
+            success: false,
+            error: Some(error),
+            time_to_grasp: None,
+            max_lift: 0.0,
+            max_hold: 0.0,
+            drops: 0,
+            max_slip: 0.0,
+            world_sane: false,
+            sim_time: 0.0,
+            wall_time,
+            digest: String::new(),
+        },
+    }
+}
+
+fn result_of(trial: &Trial, r: &SessionReport, wall_time: f64) -> TrialResult {
+    let g = &r.grasp;
+    let mut crc = crc32fast::Hasher::new();
+    for v in r.final_arm_q.iter().chain(&r.ball_end) {
+        crc.update(&v.to_bits().to_le_bytes());
+    }
+    for e in &g.events {
+        crc.update(&e.t.to_bits().to_le_bytes());
+    }
+    TrialResult {
+        id: trial.id.clone(),
+        trial: trial.clone(),
+        success: g.success && g.drops == 0 && r.world_sane,
+        error: None,
+        time_to_grasp: g
+            .events
+            .iter()
+            .find(|e| e.kind == crate::world::GraspEventKind::Held)
+            .map(|e| e.t),
+        max_lift: g.max_lift,
+        max_hold: g.max_hold,
+        drops: g.drops,
+        max_slip: r.max_slip,
+        world_sane: r.world_sane,
+        sim_time: r.sim_time,
+        wall_time,
+        digest: format!("{:08x}", crc.finalize()),
+    }
+}
+
+/// The trial's robot, options and input.
+fn session_of(trial: &Trial) -> Result<(Robot, SessionOptions, SessionInput), String> {
+    if trial.input == TrialInput::Recording {
+        return recorded_session(trial);
+    }
+    let robot = load_robot(&trial.robot)?;
+    let mut options = SessionOptions::default();
+    perturb(&mut options.scene, trial);
+    if let Some(xy) = trial.ball {
+        options.scene.ball.position = xy;
+    }
+    options.scene.validate().map_err(|e| e.to_string())?;
+    let scenario = Scenario::default_scenario().map_err(|e| e.to_string())?;
+    let input = match (&trial.input, &trial.glove) {
+        (TrialInput::Direct, _) => SessionInput::Scripted(scenario),
+        (TrialInput::Glove, Some(g)) => SessionInput::SyntheticGlove {
+            scenario,
+            glove: glove_settings(g)?,
+        },
+        _ => return Err("a glove trial needs its glove".into()),
+    };
+    Ok((robot, options, input))
+}
+
+/// The scene values the trial sets.
+fn perturb(scene: &mut SceneConfig, trial: &Trial) {
+    let set = |slot: &mut f64, v: Option<f64>| {
+        if let Some(v) = v {
+            *slot = v;
+        }
+    };
+    set(&mut scene.ball.radius, trial.ball_radius);
+    set(&mut scene.ball.mass, trial.ball_mass);
+    set(&mut scene.ball.friction, trial.ball_friction);
+    set(&mut scene.table.friction, trial.table_friction);
+}
+
+/// A recorded session rebuilt with the trial's physics as parameter overrides.
+fn recorded_session(trial: &Trial) -> Result<(Robot, SessionOptions, SessionInput), String> {
+    let path = trial
+        .recording
+        .as_deref()
+        .ok_or("a recording trial needs its recording")?;
+    let rec = record::read(path).map_err(|e| e.to_string())?;
+    let mut params = Vec::new();
+    for (key, value) in [
+        ("scene.ball.radius", trial.ball_radius),
+        ("scene.ball.mass", trial.ball_mass),
+        ("scene.ball.friction", trial.ball_friction),
+        ("scene.table.friction", trial.table_friction),
+    ] {
+        if let Some(v) = value {
+            params.push((key.to_string(), format!("{v:?}")));
+        }
+    }
+    let rebuilt = replay::rebuild(&rec, None, &params).map_err(|e| e.to_string())?;
+    let mut options = rebuilt.options;
+    options.record = None;
+    Ok((rebuilt.robot, options, rebuilt.input))
+}
+
+/// `assist6`, or a URDF with its config beside it.
+pub fn load_robot(name: &str) -> Result<Robot, String> {
+    if name == DEFAULT_ROBOT {
+        return Robot::default_arm().map_err(|e| e.to_string());
+    }
+    let urdf = Path::new(name);
+    let config = urdf.with_extension("toml");
+    Robot::load(Some(urdf), Some(&config), &[]).map_err(|e| e.to_string())
+}
+
+/// The synthetic glove of a trial: calibrated by its own six-face procedure, performed by the
+/// same (worse) glove, when asked.
+fn glove_settings(g: &GloveTrial) -> Result<GloveSettings, String> {
+    let profile = SensorProfile::by_name(&g.profile)
+        .ok_or_else(|| format!("unknown sensor profile '{}'", g.profile))?;
+    let mut glove = GloveSettings::new(profile, g.estimator, g.noise_seed);
+    glove.conditions = g.conditions;
+    glove.validate().map_err(|e| e.to_string())?;
+    if g.calibrated {
+        let options = SyntheticOptions {
+            seed: g.noise_seed,
+            noise: true,
+            quantise: true,
+        };
+        let fit = calibrate::fit_synthetic(&worse_profile(&glove), options)
+            .map_err(|e| format!("the glove's six-face calibration: {e}"))?;
+        let mut calibration = fit.calibration;
+        // Fitted on the worse glove, it is still this profile's calibration.
+        calibration.profile = glove.profile.name.clone();
+        glove.calibration = Some(calibration);
+    }
+    Ok(glove)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn trial(input: TrialInput) -> Trial {
+        Trial {
+            id: "t".into(),
+            robot: DEFAULT_ROBOT.into(),
+            input,
+            recording: None,
+            ball: None,
+            ball_radius: None,
+            ball_mass: None,
+            ball_friction: None,
+            table_friction: None,
+            glove: None,
+        }
+    }
+
+    #[test]
+    fn a_direct_trial_grasps_and_gives_the_same_bits_twice() {
+        let t = trial(TrialInput::Direct);
+        let (a, b) = (run_trial(&t), run_trial(&t));
+        assert!(a.success && a.error.is_none(), "{a:?}");
+        assert_eq!(a.digest, b.digest);
+        assert_eq!(a.digest.len(), 8);
+    }
+
+    #[test]
+    fn a_bad_trial_is_an_error_in_its_result_not_a_panic() {
+        let mut t = trial(TrialInput::Direct);
+        t.robot = "/nonexistent/arm.urdf".into();
+        let r = run_trial(&t);
+        assert!(
+            !r.success
+                && r.error
+                    .as_deref()
+                    .is_some_and(|e| e.contains("/nonexistent/arm.")),
+            "{r:?}"
+        );
+        let mut t = trial(TrialInput::Direct);
+        t.ball_friction = Some(-1.0);
+        assert!(run_trial(&t).error.is_some());
+        let t = trial(TrialInput::Glove);
+        assert!(run_trial(&t).error.is_some_and(|e| e.contains("glove")));
+        let t = trial(TrialInput::Recording);
+        assert!(run_trial(&t).error.is_some_and(|e| e.contains("recording")));
+    }
+}

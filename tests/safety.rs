@@ -10,11 +10,13 @@ mod common;
 use std::path::Path;
 use std::process::Command;
 
-use glovetwin::record::{self, JointStateMsg, SafetyEdge};
-use glovetwin::session::{replay, safety};
+use glovetwin::record::SafetyEdge;
+use glovetwin::session::safety;
 use glovetwin::teleop::InterventionKind;
 
-use common::clearance::{Nearest, PRESS, demo, interventions, nearest_to};
+use common::clearance::{
+    Nearest, PRESS, demo, free_reach_tool_at, interventions, keep_out_box, nearest_to,
+};
 
 fn press(dir: &Path, safety_on: bool) -> (Nearest, std::path::PathBuf) {
     let scene = format!("[safety]\nenabled = {safety_on}\n");
@@ -71,21 +73,8 @@ fn the_tool_driven_into_the_table_stops_at_the_margin() {
 fn a_keep_out_box_across_the_reach_is_never_entered() {
     let dir = tempfile::tempdir().unwrap();
     // Where the tool is 1.5 s into the reach without a keep-out: the box goes there.
-    let free = demo(dir.path(), "free", "", None);
-    let rec = record::read(&free).unwrap();
-    let robot = replay::recorded_robot(&rec).unwrap();
-    let scene = replay::recorded_scene(&rec).unwrap();
-    let joints: Vec<JointStateMsg> = rec.json(record::topics_names::JOINTS).unwrap();
-    let j = joints.iter().find(|j| j.t >= 1.5).unwrap();
-    let n_arm = robot.config.arm_joints.len();
-    let base_from_tool = robot.chain.forward(&j.position[..n_arm]);
-    let p = scene.world_from_base() * nalgebra::Point3::from(base_from_tool.translation.vector);
-    let keep_out = |enabled: bool| {
-        format!(
-            "[safety]\nenabled = {enabled}\n[[keep_out]]\nname = \"box\"\nshape = \"box\"\ncenter = [{}, {}, {}]\nsize = [0.08, 0.08, 0.08]\n",
-            p.x, p.y, p.z
-        )
-    };
+    let p = free_reach_tool_at(dir.path(), 1.5);
+    let keep_out = |enabled: bool| format!("[safety]\nenabled = {enabled}\n{}", keep_out_box(&p));
     let on_recording = demo(dir.path(), "on", &keep_out(true), None);
     let on = nearest_to(&on_recording, "keep-out 'box'");
     let named = interventions(&on_recording, InterventionKind::Collision);

@@ -15,7 +15,7 @@ use glovetwin::record::{self, JointStateMsg};
 use glovetwin::session::replay;
 use glovetwin::teleop::InterventionKind;
 
-use common::clearance::{PRESS, demo, interventions, nearest_to};
+use common::clearance::{PRESS, free_reach_tool_at, interventions, keep_out_box, nearest_to};
 use common::pty::live_session;
 
 /// The press through the real path: `glove emulate` performs [`PRESS`] with a synthetic raw
@@ -129,21 +129,8 @@ fn outside_box(p: &nalgebra::Point3<f64>, center: &nalgebra::Point3<f64>, size: 
 #[test]
 fn a_glove_reaching_through_a_keep_out_box_over_a_pty_never_enters_it() {
     let dir = tempfile::tempdir().unwrap();
-    let free = demo(dir.path(), "free", "", None);
-    let rec = record::read(&free).unwrap();
-    let robot = replay::recorded_robot(&rec).unwrap();
-    let scene = replay::recorded_scene(&rec).unwrap();
-    let joints: Vec<JointStateMsg> = rec.json(record::topics_names::JOINTS).unwrap();
-    let j = joints.iter().find(|j| j.t >= 1.5).unwrap();
-    let base_from_tool = robot
-        .chain
-        .forward(&j.position[..robot.config.arm_joints.len()]);
-    let center =
-        scene.world_from_base() * nalgebra::Point3::from(base_from_tool.translation.vector);
-    let keep_out = format!(
-        "[[keep_out]]\nname = \"box\"\nshape = \"box\"\ncenter = [{}, {}, {}]\nsize = [0.08, 0.08, 0.08]\n",
-        center.x, center.y, center.z
-    );
+    let center = free_reach_tool_at(dir.path(), 1.5);
+    let keep_out = keep_out_box(&center);
     let scene_path = file(dir.path(), "keep-out.toml", &keep_out);
     let recording = live(dir.path(), "keep-out", &[], &["--scene", &scene_path], 10.0);
     let near = nearest_to(&recording, "keep-out 'box'");

@@ -294,18 +294,7 @@ mod tests {
     use crate::campaign::trial::{DEFAULT_ROBOT, TrialInput};
 
     fn trial(id: &str) -> Trial {
-        Trial {
-            id: id.into(),
-            robot: DEFAULT_ROBOT.into(),
-            input: TrialInput::Direct,
-            recording: None,
-            ball: None,
-            ball_radius: None,
-            ball_mass: None,
-            ball_friction: None,
-            table_friction: None,
-            glove: None,
-        }
+        Trial::new(id, DEFAULT_ROBOT, TrialInput::Direct)
     }
 
     #[test]

@@ -289,18 +289,9 @@ pub fn plan(spec: &CampaignSpec, dir: &Path) -> Result<Vec<Trial>, CampaignError
             for cell in &scenes {
                 for glove in &glove_list {
                     for ball in &places {
-                        let t = Trial {
-                            id: String::new(),
-                            robot: robot_ref.clone(),
-                            input: *input,
-                            recording: None,
-                            ball: *ball,
-                            ball_radius: None,
-                            ball_mass: None,
-                            ball_friction: None,
-                            table_friction: None,
-                            glove: glove.clone(),
-                        };
+                        let mut t = Trial::new("", robot_ref.clone(), *input);
+                        t.ball = *ball;
+                        t.glove = glove.clone();
                         push(t, cell);
                     }
                 }
@@ -309,18 +300,8 @@ pub fn plan(spec: &CampaignSpec, dir: &Path) -> Result<Vec<Trial>, CampaignError
     }
     for recording in &spec.recordings {
         for cell in &scenes {
-            let t = Trial {
-                id: String::new(),
-                robot: String::new(),
-                input: TrialInput::Recording,
-                recording: Some(resolve(recording).into()),
-                ball: None,
-                ball_radius: None,
-                ball_mass: None,
-                ball_friction: None,
-                table_friction: None,
-                glove: None,
-            };
+            let mut t = Trial::new("", "", TrialInput::Recording);
+            t.recording = Some(resolve(recording).into());
             push(t, cell);
         }
     }

@@ -83,6 +83,24 @@ pub struct Trial {
     pub glove: Option<GloveTrial>,
 }
 
+impl Trial {
+    /// A trial of `robot` driven by `input`, every scene value the default scene's.
+    pub fn new(id: impl Into<String>, robot: impl Into<String>, input: TrialInput) -> Self {
+        Self {
+            id: id.into(),
+            robot: robot.into(),
+            input,
+            recording: None,
+            ball: None,
+            ball_radius: None,
+            ball_mass: None,
+            ball_friction: None,
+            table_friction: None,
+            glove: None,
+        }
+    }
+}
+
 /// What a trial gave.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TrialResult {
@@ -275,18 +293,7 @@ mod tests {
     use super::*;
 
     fn trial(input: TrialInput) -> Trial {
-        Trial {
-            id: "t".into(),
-            robot: DEFAULT_ROBOT.into(),
-            input,
-            recording: None,
-            ball: None,
-            ball_radius: None,
-            ball_mass: None,
-            ball_friction: None,
-            table_friction: None,
-            glove: None,
-        }
+        Trial::new("t", DEFAULT_ROBOT, input)
     }
 
     #[test]

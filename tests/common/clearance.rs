@@ -125,3 +125,27 @@ pub fn interventions(recording: &Path, kind: InterventionKind) -> Vec<SafetyMsg>
     let all: Vec<SafetyMsg> = rec.json(record::topics_names::SAFETY).unwrap();
     all.into_iter().filter(|m| m.kind == kind).collect()
 }
+
+/// Where the tool is (world frame) `t` seconds into the demo's free reach: a `demo --direct`
+/// run in `dir` without keep-outs, its measured joints through FK. The keep-out tests put their
+/// box there, across the reach.
+pub fn free_reach_tool_at(dir: &Path, t: f64) -> nalgebra::Point3<f64> {
+    let free = demo(dir, "free", "", None);
+    let rec = record::read(&free).unwrap();
+    let robot = replay::recorded_robot(&rec).unwrap();
+    let scene = replay::recorded_scene(&rec).unwrap();
+    let joints: Vec<JointStateMsg> = rec.json(record::topics_names::JOINTS).unwrap();
+    let j = joints.iter().find(|j| j.t >= t).unwrap();
+    let base_from_tool = robot
+        .chain
+        .forward(&j.position[..robot.config.arm_joints.len()]);
+    scene.world_from_base() * nalgebra::Point3::from(base_from_tool.translation.vector)
+}
+
+/// A scene's `[[keep_out]]` box called "box", 8 cm on a side, centred at `c`.
+pub fn keep_out_box(c: &nalgebra::Point3<f64>) -> String {
+    format!(
+        "[[keep_out]]\nname = \"box\"\nshape = \"box\"\ncenter = [{}, {}, {}]\nsize = [0.08, 0.08, 0.08]\n",
+        c.x, c.y, c.z
+    )
+}

@@ -134,6 +134,21 @@ pub struct ParameterRate {
     pub holds_over: Option<[f64; 2]>,
 }
 
+/// A numeric parameter's margin with every other varied parameter held at one value (noise
+/// seeds aside: they are replicates, pooled): the pooled table can hide that a friction holds
+/// for a light ball and not for a heavy one.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Margin {
+    /// The parameter whose margin this is.
+    pub parameter: String,
+    /// The other varied parameters' values, `name=value`.
+    pub given: Vec<String>,
+    /// The rate at each of its values, with the others held.
+    pub values: Vec<ValueRate>,
+    /// The range it holds over there, as in [`ParameterRate::holds_over`].
+    pub holds_over: Option<[f64; 2]>,
+}
+
 /// Outcomes that differ between two result sets, over the trials both ran with the same
 /// parameters.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -161,6 +176,8 @@ pub struct CampaignReport {
     pub mean_trial_s: f64,
     /// Per varied parameter.
     pub parameters: Vec<ParameterRate>,
+    /// Per numeric parameter and combination of the others, where more than one varied.
+    pub margins: Vec<Margin>,
     /// Against a baseline, where one was given.
     pub flips: Option<Flips>,
 }
@@ -178,18 +195,63 @@ pub fn report(
             by_param.entry(name).or_default().push((v, r.success));
         }
     }
-    let parameters = by_param
+    let parameters: Vec<ParameterRate> = by_param
         .into_iter()
         .filter_map(|(name, seen)| parameter_rate(name, seen))
         .collect();
+    let margins = margins(results, &parameters);
     CampaignReport {
         overall: Rate::new(results.iter().filter(|r| r.success).count(), n),
         errors: results.iter().filter(|r| r.error.is_some()).count(),
         skipped_lines,
         mean_trial_s: results.iter().map(|r| r.wall_time).sum::<f64>() / n.max(1) as f64,
         parameters,
+        margins,
         flips: baseline.map(|b| flips(b, results)),
     }
+}
+
+/// Whether a parameter has a robustness margin: numeric, and not a noise seed.
+fn has_margin(p: &ParameterRate) -> bool {
+    p.values.iter().all(|v| v.number.is_some()) && !p.name.ends_with("noise_seed")
+}
+
+/// Each numeric varied parameter's margin per combination of the other varied ones.
+fn margins(results: &[TrialResult], varied: &[ParameterRate]) -> Vec<Margin> {
+    if varied.len() < 2 {
+        return Vec::new();
+    }
+    let names: Vec<&str> = varied.iter().map(|p| p.name.as_str()).collect();
+    let mut out = Vec::new();
+    for p in varied.iter().filter(|p| has_margin(p)) {
+        let mut groups: BTreeMap<Vec<String>, Vec<(Value, bool)>> = BTreeMap::new();
+        for r in results {
+            let params = parameters(&r.trial);
+            let Some((_, v)) = params.iter().find(|(n, _)| *n == p.name) else {
+                continue;
+            };
+            let given: Vec<String> = params
+                .iter()
+                .filter(|(n, _)| *n != p.name && names.contains(n) && !n.ends_with("noise_seed"))
+                .map(|(n, v)| format!("{n}={}", v.label()))
+                .collect();
+            groups
+                .entry(given)
+                .or_default()
+                .push((v.clone(), r.success));
+        }
+        for (given, seen) in groups {
+            if let Some(rate) = parameter_rate(&p.name, seen) {
+                out.push(Margin {
+                    parameter: p.name.clone(),
+                    given,
+                    holds_over: rate.holds_over,
+                    values: rate.values,
+                });
+            }
+        }
+    }
+    out
 }
 
 /// The rates of one parameter, if it took more than one value.
@@ -313,6 +375,24 @@ impl CampaignReport {
                 ));
             }
         }
+        if !self.margins.is_empty() {
+            out.push_str("\n## Margins, the other parameters held\n\n| parameter | with | success per value | holds ≥ 90 % over |\n| --- | --- | --- | --- |\n");
+            for m in &self.margins {
+                let per: Vec<String> = m
+                    .values
+                    .iter()
+                    .map(|v| format!("{}: {}/{}", v.value, v.rate.succeeded, v.rate.trials))
+                    .collect();
+                out.push_str(&format!(
+                    "| {} | {} | {} | {} |\n",
+                    m.parameter,
+                    m.given.join(", "),
+                    per.join(", "),
+                    m.holds_over
+                        .map_or_else(|| "none".into(), |[lo, hi]| format!("{lo} … {hi}"))
+                ));
+            }
+        }
         if let Some(f) = &self.flips {
             out.push_str(&format!(
                 "\n## Against the baseline\n\n{} trials compared: {} now failing {:?}, {} now succeeding {:?}, {} with the same outcome but other bits.\n",
@@ -417,5 +497,72 @@ mod tests {
         assert_eq!(holds_over(&v), Some([0.4, 0.8]));
         let v = [rate(0.1, 0, 10), rate(0.2, 5, 10)];
         assert_eq!(holds_over(&v), None);
+    }
+
+    fn result(mass: f64, friction: f64, seed: u64, success: bool) -> TrialResult {
+        use crate::campaign::trial::{GloveTrial, TrialInput};
+        let mut t = Trial::new(
+            format!("{mass}-{friction}-{seed}"),
+            "assist6",
+            TrialInput::Glove,
+        );
+        t.ball_mass = Some(mass);
+        t.ball_friction = Some(friction);
+        t.glove = Some(GloveTrial {
+            profile: "imu6".into(),
+            estimator: crate::estimate::EstimatorKind::Full,
+            noise_seed: seed,
+            calibrated: true,
+            conditions: crate::session::GloveConditions::default(),
+        });
+        TrialResult {
+            id: t.id.clone(),
+            trial: t,
+            success,
+            error: None,
+            time_to_grasp: None,
+            max_lift: 0.0,
+            max_hold: 0.0,
+            drops: 0,
+            max_slip: 0.0,
+            world_sane: true,
+            sim_time: 0.0,
+            wall_time: 0.0,
+            digest: String::new(),
+        }
+    }
+
+    #[test]
+    fn margins_hold_the_other_parameters_and_pool_only_the_seeds() {
+        // A light ball holds at every friction; a heavy one only at the highest. Two seeds each.
+        let mut results = Vec::new();
+        for seed in 0..2 {
+            for f in [0.05, 0.3, 0.8] {
+                results.push(result(0.1, f, seed, true));
+                results.push(result(2.0, f, seed, f > 0.5));
+            }
+        }
+        let r = report(&results, 0, None);
+        let friction: Vec<&Margin> = r
+            .margins
+            .iter()
+            .filter(|m| m.parameter == "ball_friction")
+            .collect();
+        assert_eq!(friction.len(), 2, "{:?}", r.margins);
+        assert_eq!(friction[0].given, ["ball_mass=0.1"]);
+        assert_eq!(friction[0].holds_over, Some([0.05, 0.8]));
+        assert_eq!(friction[1].given, ["ball_mass=2"]);
+        assert_eq!(friction[1].holds_over, Some([0.8, 0.8]));
+        assert_eq!(friction[1].values[0].rate.trials, 2, "the seeds are pooled");
+        // Pooled over the masses, the low friction looks half as good as it is for light balls.
+        let pooled = r
+            .parameters
+            .iter()
+            .find(|p| p.name == "ball_friction")
+            .unwrap();
+        assert_eq!(pooled.values[0].rate.rate, 0.5);
+        assert!(r.to_markdown().contains(
+            "| ball_friction | ball_mass=2 | 0.05: 0/2, 0.3: 0/2, 0.8: 2/2 | 0.8 … 0.8 |"
+        ));
     }
 }

@@ -4,6 +4,8 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
 
+mod common;
+
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
@@ -60,15 +62,7 @@ fn results(dir: &Path) -> (BTreeMap<String, (bool, String)>, usize) {
 fn a_campaign_plans_runs_in_shards_survives_a_kill_and_reports() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    std::fs::write(d.join("spec.toml"), SPEC).unwrap();
-    let manifest = d.join("manifest.jsonl");
-    ok(bin()
-        .args(["campaign", "plan"])
-        .arg(d.join("spec.toml"))
-        .arg("--out")
-        .arg(&manifest)
-        .output()
-        .unwrap());
+    let manifest = common::campaign::plan(d, SPEC);
     assert_eq!(
         std::fs::read_to_string(&manifest).unwrap().lines().count(),
         8

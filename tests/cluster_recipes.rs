@@ -6,6 +6,8 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
 
+mod common;
+
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -18,21 +20,7 @@ fn recipe(name: &str) -> PathBuf {
 
 /// A manifest of `n` direct trials in `dir`.
 fn manifest(dir: &Path, n: usize) -> PathBuf {
-    std::fs::write(
-        dir.join("spec.toml"),
-        format!("name = \"recipe\"\nseed = 9\nplaces = {n}\ninputs = [\"direct\"]\n"),
-    )
-    .unwrap();
-    let out = dir.join("manifest.jsonl");
-    let o = Command::new(env!("CARGO_BIN_EXE_glovetwin"))
-        .args(["campaign", "plan"])
-        .arg(dir.join("spec.toml"))
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    out
+    common::campaign::plan(dir, &common::campaign::direct_spec("recipe", 9, n))
 }
 
 /// The ids with a result in `dir`, and how many result lines there are.

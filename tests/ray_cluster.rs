@@ -7,6 +7,8 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
 
+mod common;
+
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
@@ -124,24 +126,7 @@ fn a_ray_cluster_runs_the_shards_and_a_killed_worker_loses_nothing() {
     );
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    std::fs::write(
-        d.join("spec.toml"),
-        format!("name = \"ray\"\nseed = 2\nplaces = {TRIALS}\ninputs = [\"direct\"]\n"),
-    )
-    .unwrap();
-    let manifest = d.join("manifest.jsonl");
-    let plan = Command::new(env!("CARGO_BIN_EXE_glovetwin"))
-        .args(["campaign", "plan"])
-        .arg(d.join("spec.toml"))
-        .arg("--out")
-        .arg(&manifest)
-        .output()
-        .unwrap();
-    assert!(
-        plan.status.success(),
-        "{}",
-        String::from_utf8_lossy(&plan.stderr)
-    );
+    let manifest = common::campaign::plan(d, &common::campaign::direct_spec("ray", 2, TRIALS));
 
     // The cluster: a head (one CPU) and a worker node (one CPU), on a free port, token auth.
     let token = format!(

@@ -4,6 +4,7 @@
 //! (Each test crate uses some of these.)
 #![allow(dead_code)]
 
+pub mod campaign;
 pub mod clearance;
 pub mod pty;
 

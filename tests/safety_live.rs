@@ -238,15 +238,22 @@ fn wrist_live(dir: &Path, robot: &glovetwin::robot::Robot, safety_on: bool) -> W
     let rec = record::read(&recording).unwrap();
     let joints: Vec<JointStateMsg> = rec.json(record::topics_names::JOINTS).unwrap();
     let (mut target_speed, mut speed) = (0.0f64, 0.0f64);
-    for w in joints.windows(2) {
-        let dt = w[1].t - w[0].t;
+    // Target speeds over 50 ms (five ticks): a live tick's command is limited over its
+    // wall-clock time, its record is spaced by session time, and over single ticks that read
+    // 1.009 of the limit once on a loaded machine; over five ticks the clocks agree.
+    for w in joints.windows(6) {
+        let dt = w[5].t - w[0].t;
         if dt <= 0.0 {
             continue;
         }
         for (i, l) in robot.chain.limits.iter().enumerate() {
             target_speed =
-                target_speed.max((w[1].target[i] - w[0].target[i]).abs() / dt / l.velocity);
-            speed = speed.max(w[1].velocity[i].abs() / l.velocity);
+                target_speed.max((w[5].target[i] - w[0].target[i]).abs() / dt / l.velocity);
+        }
+    }
+    for j in &joints {
+        for (i, l) in robot.chain.limits.iter().enumerate() {
+            speed = speed.max(j.velocity[i].abs() / l.velocity);
         }
     }
     let q0 = &joints[0].position;

@@ -27,6 +27,8 @@
 //! - [`session`] — the pipeline that wires the stages at their rates
 //!   ([`session::Session`]) over one input per source, its outputs and report, and what is
 //!   done with recordings afterwards (replay, resim, eval, frames);
+//! - [`campaign`] — many sessions planned from a spec, run in shards on any node, aggregated;
+//!   [`export`] — recordings as a LeRobot v3.0 dataset (parquet frames, metadata, videos);
 //! - [`fuzz`] — entry points that drive each untrusted-input path from arbitrary bytes, for
 //!   the bounded harness in `tests/fuzz.rs` and the cargo-fuzz targets in `fuzz/`.
 //!
@@ -35,6 +37,7 @@
 
 pub mod campaign;
 pub mod estimate;
+pub mod export;
 pub mod files;
 pub mod fuzz;
 pub mod geometry;

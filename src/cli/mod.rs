@@ -7,6 +7,7 @@ pub mod common;
 pub mod demo;
 pub mod emulate;
 pub mod eval;
+pub mod export;
 pub mod glove;
 pub mod info;
 pub mod ports;
@@ -62,6 +63,9 @@ pub enum Command {
     /// Campaigns: many trials planned from a spec, run in shards anywhere, aggregated.
     #[command(subcommand)]
     Campaign(campaign::CampaignCommand),
+    /// Export recordings to other tools' formats: a LeRobot v3.0 dataset.
+    #[command(subcommand)]
+    Export(export::ExportCommand),
 }
 
 /// Runs a parsed command: its exit status, or the error to report.
@@ -78,6 +82,7 @@ pub fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
         Command::Teleop(args) => teleop::run(args),
         Command::Ports(args) => ok(ports::run(args)),
         Command::Campaign(command) => campaign::run(command),
+        Command::Export(command) => export::run(command),
     }
 }
 

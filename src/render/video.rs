@@ -14,6 +14,26 @@ pub fn ffmpeg_program() -> PathBuf {
         .unwrap_or_else(|| PathBuf::from("ffmpeg"))
 }
 
+/// How H.264 is encoded.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Encoding {
+    /// x264's constant rate factor: 0 lossless, 23 its default, 51 worst.
+    pub crf: u8,
+    /// A key frame every this many frames, and no B-frames; `None`: x264's choice (a key
+    /// frame every 250 frames at most), the smallest files for watching.
+    pub key_frame_every: Option<u32>,
+}
+
+impl Default for Encoding {
+    /// CRF 20, x264's key frames: for watching.
+    fn default() -> Self {
+        Self {
+            crf: 20,
+            key_frame_every: None,
+        }
+    }
+}
+
 /// An ffmpeg process encoding frames into one file.
 pub struct VideoWriter {
     child: Child,
@@ -29,6 +49,17 @@ impl VideoWriter {
     /// other extensions; odd sizes are padded to even. [`RenderError::Video`] when ffmpeg cannot
     /// start (not installed: install it or set `GLOVETWIN_FFMPEG`).
     pub fn create(path: &Path, width: u32, height: u32, fps: f64) -> Result<Self, RenderError> {
+        Self::with_encoding(path, width, height, fps, &Encoding::default())
+    }
+
+    /// [`VideoWriter::create`] with another H.264 quality and key-frame spacing.
+    pub fn with_encoding(
+        path: &Path,
+        width: u32,
+        height: u32,
+        fps: f64,
+        encoding: &Encoding,
+    ) -> Result<Self, RenderError> {
         let program = ffmpeg_program();
         let mut cmd = Command::new(&program);
         cmd.args(["-hide_banner", "-loglevel", "error", "-y", "-f", "rawvideo"])
@@ -40,8 +71,16 @@ impl VideoWriter {
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("mp4") || e.eq_ignore_ascii_case("mkv"))
         {
-            cmd.args(["-c:v", "libx264", "-preset", "veryfast", "-crf", "20"])
-                .args(["-pix_fmt", "yuv420p"]);
+            cmd.args(["-c:v", "libx264", "-preset", "veryfast"]).args([
+                "-crf",
+                &encoding.crf.to_string(),
+                "-pix_fmt",
+                "yuv420p",
+            ]);
+            if let Some(g) = encoding.key_frame_every {
+                // No B-frames either: every frame then decodes from the key frame before it.
+                cmd.args(["-g", &g.to_string(), "-bf", "0"]);
+            }
         }
         cmd.arg(path)
             .stdin(Stdio::piped())
@@ -50,7 +89,7 @@ impl VideoWriter {
         let mut child = cmd.spawn().map_err(|e| {
             RenderError::Video(if e.kind() == std::io::ErrorKind::NotFound {
                 format!(
-                    "'{}' not found: --video needs ffmpeg (apt-get install ffmpeg, or set GLOVETWIN_FFMPEG to its path)",
+                    "'{}' not found: writing a video needs ffmpeg (apt-get install ffmpeg, or set GLOVETWIN_FFMPEG to its path)",
                     program.display()
                 )
             } else {

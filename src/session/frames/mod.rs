@@ -198,6 +198,16 @@ pub fn render_recording(
     rec: &Recording,
     options: &FramesOptions,
 ) -> Result<FramesReport, FramesError> {
+    let (timeline, model) = recorded_timeline(rec)?;
+    let (report, pngs) = render_timeline(&timeline, model, options)?;
+    if let Some(out) = &options.images_into {
+        sinks::images_into_copy(rec, out, &pngs)?;
+    }
+    Ok(report)
+}
+
+/// The recorded states of `rec` and the scene model to draw them with.
+fn recorded_timeline(rec: &Recording) -> Result<(Timeline, SceneModel), FramesError> {
     let robot = replay::recorded_robot(rec)?;
     let scene = replay::recorded_scene(rec)?;
     let scale = rec
@@ -207,11 +217,27 @@ pub fn render_recording(
         .map_or(1.0, |m| m.translation_scale);
     let model = SceneModel::new(&robot, &scene)?;
     let timeline = Timeline::new(rec, &model, &scene.world_from_base(), scale)?;
-    let (report, pngs) = render_timeline(&timeline, model, options)?;
-    if let Some(out) = &options.images_into {
-        sinks::images_into_copy(rec, out, &pngs)?;
-    }
-    Ok(report)
+    Ok((timeline, model))
+}
+
+/// Renders `rec` at exactly `times` (s of session time, states held outside the recorded
+/// span) through `camera`, handing each frame to `deliver` in order; returns the adapter's
+/// name. For callers that put frames somewhere [`FramesOptions`] has no output for (the
+/// LeRobot export appends every episode to one video per camera).
+pub fn render_at(
+    rec: &Recording,
+    camera: &CameraSpec,
+    settings: RenderSettings,
+    times: &[f64],
+    deliver: impl FnMut(f64, Image) -> Result<(), FramesError>,
+) -> Result<String, FramesError> {
+    let (timeline, model) = recorded_timeline(rec)?;
+    settings.validate()?;
+    let camera = camera.resolve(&model.workspace)?;
+    let mut renderer = Renderer::new(Gpu::new()?, model, settings)?;
+    let overlays = OverlayFlags::default();
+    render_frames(&mut renderer, &timeline, times, &camera, overlays, deliver)?;
+    Ok(renderer.adapter())
 }
 
 /// Renders a timeline (see [`render_recording`]); also returns the encoded PNGs (session time,
@@ -243,7 +269,7 @@ pub fn render_timeline(
             timeline,
             &plan.times,
             &camera,
-            o,
+            o.overlays,
             |t, img| outputs.deliver(t, img, writers.as_ref()),
         );
         PngWriters::finish(writers, run)
@@ -350,11 +376,11 @@ fn render_frames(
     timeline: &Timeline,
     times: &[f64],
     camera: &Camera,
-    o: &FramesOptions,
+    overlays: OverlayFlags,
     mut deliver: impl FnMut(f64, Image) -> Result<(), FramesError>,
 ) -> Result<(), FramesError> {
     for &t in times {
-        let state = timeline.state_at(t, o.overlays);
+        let state = timeline.state_at(t, overlays);
         if let Some((tf, img)) = renderer.submit(&state, camera)? {
             deliver(tf, img)?;
         }

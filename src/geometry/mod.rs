@@ -1,5 +1,6 @@
-//! Rigid transforms, shared by every stage, the convention for naming them, and (in
-//! [`rapier`]) their conversion to the f32 poses of rapier and parry.
+//! Rigid transforms, shared by every stage, the convention for naming them, (in [`rapier`])
+//! their conversion to the f32 poses of rapier and parry, and (in [`boxes`]) the exact
+//! distance between two boxes.
 //!
 //! A [`Pose`] variable is named for the frames it maps between, the way they compose:
 //! `world_from_base * base_from_tool` is `world_from_tool`, and `world_from_hand *
@@ -8,6 +9,7 @@
 
 use nalgebra::Isometry3;
 
+pub mod boxes;
 pub mod rapier;
 
 /// A rigid transform. Names say which way it goes: `parent_from_child * point_in_child`.

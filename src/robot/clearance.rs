@@ -22,6 +22,7 @@ use rapier3d::parry::shape::SharedShape;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfRobot};
 
 use super::{Pose, Robot, RobotError};
+use crate::geometry::boxes::box_box_distance;
 use crate::geometry::rapier::{from_rapier, to_rapier};
 
 /// Own pairs nearer than this at the home pose are not checked (m).
@@ -378,8 +379,22 @@ fn keep_nearer(slot: &mut Option<Nearest>, d: f64, link: &str, other: &str) {
     }
 }
 
-/// parry's distance between two placed shapes; `None` for a pair it cannot measure.
+/// The distance between two placed shapes; `None` for a pair parry cannot measure. Two boxes
+/// are measured exactly in f64 ([`box_box_distance`]: parry's cuboid–cuboid distance reads up
+/// to 70 mm too far when edges are parallel), everything else by parry.
 fn distance(p1: &RapierPose, s1: &SharedShape, p2: &RapierPose, s2: &SharedShape) -> Option<f64> {
+    if let (Some(a), Some(b)) = (s1.as_cuboid(), s2.as_cuboid()) {
+        let half = |c: &rapier3d::parry::shape::Cuboid| {
+            let h = c.half_extents;
+            nalgebra::Vector3::new(f64::from(h.x), f64::from(h.y), f64::from(h.z))
+        };
+        return Some(box_box_distance(
+            &from_rapier(p1),
+            &half(a),
+            &from_rapier(p2),
+            &half(b),
+        ));
+    }
     query::distance(p1, s1.as_ref(), p2, s2.as_ref())
         .ok()
         .map(|d| f64::from(d.distance).max(0.0))

@@ -463,19 +463,36 @@ fn the_committed_recording_still_reads_and_replays_to_the_same_outcome() {
     assert!(rec.truncated.is_none());
     let summary = replay::summarise(&rec).unwrap_or_else(|e| panic!("{e}"));
     assert!(summary.grasp_success);
-    let out = replay::resim(&rec, None, &[], None).unwrap_or_else(|e| panic!("{e}"));
+    let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
+    let rerun = dir.path().join("rerun.mcap");
+    let out = replay::resim(&rec, None, &[], Some(&rerun)).unwrap_or_else(|e| panic!("{e}"));
     assert!(
         out.report.grasp.success,
         "the committed session no longer grasps"
     );
-    // Its old (version 1) description still rebuilds the very same run, bit for bit.
+    // Its old (version 1) description still rebuilds the same run: every joint state, to
+    // within 1e-5 rad (6e-8, f32's rounding, measured; not bit for bit: it was recorded before the physics was built with
+    // rapier's enhanced-determinism, whose libm math rounds otherwise; a session recorded by
+    // this build re-runs bit for bit, see `resim_reproduces_the_session_bit_for_bit_twice`).
     assert_eq!(summary.description_version, Some(1));
-    assert!(
-        out.identical(),
-        "{} of {} joint states differ",
-        out.differing,
-        out.compared
-    );
+    assert_eq!(out.compared, out.recorded_states);
+    let joints = |r: &record::Recording| -> Vec<JointStateMsg> {
+        r.json(topic::JOINTS).unwrap_or_else(|e| panic!("{e}"))
+    };
+    let again = record::read(&rerun).unwrap_or_else(|e| panic!("{e}"));
+    let worst = joints(&rec)
+        .iter()
+        .zip(joints(&again))
+        .flat_map(|(a, b)| {
+            a.position
+                .iter()
+                .zip(b.position)
+                .map(|(x, y)| (x - y).abs())
+                .collect::<Vec<_>>()
+        })
+        .fold(0.0, f64::max);
+    println!("worst joint difference from the committed run: {worst:e} rad");
+    assert!(worst < 1e-5, "joints {worst} rad from the committed run");
     let kinds = |e: &[GraspEvent]| e.iter().map(|x| x.kind).collect::<Vec<_>>();
     let recorded: Vec<GraspEvent> = rec.json(topic::GRASP).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(kinds(&out.report.grasp.events), kinds(&recorded));

@@ -9,7 +9,9 @@
 //! into its margin. Here every box pair is measured from its features: the distance between
 //! two disjoint convex polyhedra is reached at a vertex of one against the other or between
 //! two edges, so it is the least of 16 vertex–box and 144 edge–edge distances (each exact);
-//! a separating-axis test says first whether they overlap (distance 0). About 2 µs a pair.
+//! a separating-axis test says first whether they overlap (distance 0). It costs more than
+//! parry's: the clearance query of a tick (`cargo bench --bench clearance`, assist6 against a
+//! table, a floor and two keep-out boxes) went from 4.8 to 6.3 µs median, 15.6 to 34 µs p99.
 
 use nalgebra::{Point3, Vector3};
 

@@ -7,10 +7,10 @@
 #
 #   tests/tools/cross_build.sh [WORKDIR]     (two full builds: about 10 minutes on 2 cores)
 #
-# Measured on this machine: as shipped, none of the 108 trials give the same bits from both
-# builds (the same outcomes: glam's and wide's SIMD paths follow the build's CPU features);
-# with EXTRA_FEATURES="rapier3d/enhanced-determinism" all 108 do. EXTRA_FEATURES adds features
-# to both builds.
+# Measured on this machine: as shipped (rapier3d's enhanced-determinism on) all 108 trials give
+# the same bits from both builds; before it was on, none did (the same outcomes: glam's and
+# wide's SIMD paths follow the build's CPU features). EXTRA_FEATURES adds features to both
+# builds.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 work=${1:-/tmp/glovetwin-cross-build}

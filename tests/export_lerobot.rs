@@ -54,13 +54,14 @@ fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
-/// Names in `dir` that an interrupted or failed export would leave.
-fn leftovers(dir: &Path) -> Vec<String> {
-    std::fs::read_dir(dir)
+/// Fails when `dir` holds what an interrupted or failed export would leave.
+fn assert_no_leftovers(dir: &Path) {
+    let left: Vec<String> = std::fs::read_dir(dir)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .filter(|n| n.ends_with(".partial") || n.ends_with(".old"))
-        .collect()
+        .collect();
+    assert!(left.is_empty(), "left behind: {left:?}");
 }
 
 #[test]
@@ -122,11 +123,7 @@ fn a_dataset_with_videos_that_independent_readers_accept() {
     assert_eq!(measured["stats_checked"], 8, "{measured}");
     assert!(measured["state_error"].as_f64().unwrap() < 1e-5);
     assert!(measured["png_moving_frames_timed"].as_u64().unwrap() >= 3);
-    assert!(
-        leftovers(dir.path()).is_empty(),
-        "{:?}",
-        leftovers(dir.path())
-    );
+    assert_no_leftovers(dir.path());
 }
 
 #[test]
@@ -169,11 +166,7 @@ fn an_existing_dataset_is_replaced_only_when_asked() {
         serde_json::from_str(&std::fs::read_to_string(&info).unwrap()).unwrap();
     assert_eq!(info["total_episodes"], 2);
     assert!(info["video_path"].is_null());
-    assert!(
-        leftovers(dir.path()).is_empty(),
-        "{:?}",
-        leftovers(dir.path())
-    );
+    assert_no_leftovers(dir.path());
 }
 
 #[test]
@@ -225,11 +218,7 @@ fn bad_inputs_and_a_missing_ffmpeg_leave_nothing_behind() {
     );
     assert!(stderr(&odd).contains("even width"), "{}", stderr(&odd));
     assert!(!ds.exists());
-    assert!(
-        leftovers(dir.path()).is_empty(),
-        "{:?}",
-        leftovers(dir.path())
-    );
+    assert_no_leftovers(dir.path());
     // Without videos it needs no ffmpeg at all.
     ok(&glovetwin(
         &["export", "lerobot", s(&a), "--out", s(&ds), "--no-video"],

@@ -11,7 +11,7 @@
 //! two edges, so it is the least of 16 vertex–box and 144 edge–edge distances (each exact);
 //! a separating-axis test says first whether they overlap (distance 0). It costs more than
 //! parry's: the clearance query of a tick (`cargo bench --bench clearance`, assist6 against a
-//! table, a floor and two keep-out boxes) went from 4.8 to 6.3 µs median, 15.6 to 34 µs p99.
+//! table, a floor and two keep-out boxes) went from 4.8 to 5.5 µs median, 15.6 to 32 µs p99.
 
 use nalgebra::{Point3, Vector3};
 
@@ -72,31 +72,27 @@ impl Placed {
             + self.axes[2] * (signs[2] * self.half.z)
     }
 
-    fn vertices(&self) -> Vec<Point3<f64>> {
-        let mut v = Vec::with_capacity(8);
-        for i in 0..8 {
+    fn vertices(&self) -> [Point3<f64>; 8] {
+        std::array::from_fn(|i| {
             let s = |bit: usize| if i >> bit & 1 == 1 { 1.0 } else { -1.0 };
-            v.push(self.corner([s(0), s(1), s(2)]));
-        }
-        v
+            self.corner([s(0), s(1), s(2)])
+        })
     }
 
     /// The 12 edges: for each axis, the 4 edges along it.
-    fn edges(&self) -> Vec<(Point3<f64>, Point3<f64>)> {
-        let mut e = Vec::with_capacity(12);
-        for axis in 0..3 {
+    fn edges(&self) -> [(Point3<f64>, Point3<f64>); 12] {
+        std::array::from_fn(|k| {
+            let (axis, side) = (k / 4, k % 4);
             let (u, w) = ((axis + 1) % 3, (axis + 2) % 3);
-            for (su, sw) in [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)] {
-                let mut lo = [0.0; 3];
-                lo[u] = su;
-                lo[w] = sw;
-                lo[axis] = -1.0;
-                let mut hi = lo;
-                hi[axis] = 1.0;
-                e.push((self.corner(lo), self.corner(hi)));
-            }
-        }
-        e
+            let sign = |bit: usize| if side >> bit & 1 == 1 { 1.0 } else { -1.0 };
+            let mut lo = [0.0; 3];
+            lo[u] = sign(0);
+            lo[w] = sign(1);
+            lo[axis] = -1.0;
+            let mut hi = lo;
+            hi[axis] = 1.0;
+            (self.corner(lo), self.corner(hi))
+        })
     }
 
     /// Distance from a world point to the box (0 inside).
@@ -122,19 +118,16 @@ impl Placed {
 /// products of parallel edges are skipped: a face axis separates whatever they would).
 fn overlap(a: &Placed, b: &Placed) -> bool {
     let d = b.center - a.center;
-    let mut axes: Vec<Vector3<f64>> = Vec::with_capacity(15);
-    axes.extend(a.axes);
-    axes.extend(b.axes);
-    for x in &a.axes {
-        for y in &b.axes {
-            let c = x.cross(y);
-            if c.norm() > 1e-9 {
-                axes.push(c.normalize());
-            }
-        }
+    let within = |n: &Vector3<f64>| d.dot(n).abs() <= a.radius_along(n) + b.radius_along(n);
+    if !a.axes.iter().chain(&b.axes).all(within) {
+        return false;
     }
-    axes.iter()
-        .all(|n| d.dot(n).abs() <= a.radius_along(n) + b.radius_along(n))
+    a.axes.iter().all(|x| {
+        b.axes.iter().all(|y| {
+            let c = x.cross(y);
+            c.norm() <= 1e-9 || within(&c.normalize())
+        })
+    })
 }
 
 /// The distance between segments p0–p1 and q0–q1 (Ericson, Real-Time Collision Detection,

@@ -111,97 +111,103 @@ fn write_json(root: &Path, relative: &str, value: &Value) -> Result<(), ExportEr
     })
 }
 
-/// Every frame: the features, then LeRobot's five index columns.
-fn data_table(d: &Dataset) -> Table {
-    let w = d.joints().len();
-    let cat = |f: fn(&EpisodeFrames) -> &Vec<f32>| -> Vec<f32> {
-        d.episodes
-            .iter()
-            .flat_map(|e| f(&e.frames).iter().copied())
-            .collect()
-    };
-    let per_frame = |f: &dyn Fn(usize, &Episode, usize) -> i64| -> Vec<i64> {
-        let mut v = Vec::with_capacity(d.total_frames());
-        for (e, ep) in d.episodes.iter().enumerate() {
-            v.extend((0..ep.frames.len()).map(|k| f(e, ep, k)));
-        }
-        v
-    };
-    let starts = starts(d);
-    let fps = d.fps;
-    let timestamps = per_frame(&|_, _, k| k as i64)
-        .into_iter()
-        .map(|k| (k as f64 / f64::from(fps)) as f32)
-        .collect();
-    Table::new()
-        .column(
-            "observation.state",
-            Column::F32Rows {
-                width: w,
-                values: cat(|f| &f.state),
-            },
-        )
-        .column(
-            "action",
-            Column::F32Rows {
-                width: w,
-                values: cat(|f| &f.action),
-            },
-        )
-        .column(
-            "action.tool_target",
-            Column::F32Rows {
-                width: TOOL_TARGET_NAMES.len(),
-                values: cat(|f| &f.tool_target),
-            },
-        )
-        .column("timestamp", Column::F32(timestamps))
-        .column("frame_index", Column::I64(per_frame(&|_, _, k| k as i64)))
-        .column("episode_index", Column::I64(per_frame(&|e, _, _| e as i64)))
-        .column(
-            "index",
-            Column::I64(per_frame(&|e, _, k| (starts[e] + k) as i64)),
-        )
-        .column(
-            "task_index",
-            Column::I64(per_frame(&|_, ep, _| ep.task_index as i64)),
-        )
+/// The frame columns of some episodes, in row order: the features and LeRobot's five index
+/// columns. Built once for the data file and once per episode for its statistics, so the
+/// statistics are of exactly the values written.
+struct FrameColumns {
+    width: usize,
+    state: Vec<f32>,
+    action: Vec<f32>,
+    tool_target: Vec<f32>,
+    timestamp: Vec<f32>,
+    frame_index: Vec<i64>,
+    episode_index: Vec<i64>,
+    index: Vec<i64>,
+    task_index: Vec<i64>,
 }
 
-/// The statistics of one episode's (or all episodes') vector and index features.
-fn frame_stats<'a>(
-    episodes: impl Iterator<Item = (usize, &'a Episode)> + Clone,
-    starts: &[usize],
-    fps: u32,
-) -> Vec<(&'static str, Stats)> {
-    let rows = |f: fn(&EpisodeFrames) -> &Vec<f32>, width: usize| {
-        let v: Vec<f32> = episodes
-            .clone()
-            .flat_map(|(_, e)| f(&e.frames).iter().copied())
-            .collect();
-        Stats::of_rows(&v, width)
-    };
-    let scalars = |f: &dyn Fn(usize, &Episode, usize) -> f64| {
-        let mut v = Vec::new();
-        for (i, e) in episodes.clone() {
-            v.extend((0..e.frames.len()).map(|k| f(i, e, k)));
+impl FrameColumns {
+    /// `episodes`: episode index, the episode, and its first row in the whole dataset.
+    fn of<'a>(episodes: impl Iterator<Item = (usize, &'a Episode, usize)>, fps: u32) -> Self {
+        let mut c = Self {
+            width: 0,
+            state: Vec::new(),
+            action: Vec::new(),
+            tool_target: Vec::new(),
+            timestamp: Vec::new(),
+            frame_index: Vec::new(),
+            episode_index: Vec::new(),
+            index: Vec::new(),
+            task_index: Vec::new(),
+        };
+        for (e, ep, start) in episodes {
+            let f = &ep.frames;
+            c.width = f.joints.len();
+            c.state.extend(&f.state);
+            c.action.extend(&f.action);
+            c.tool_target.extend(&f.tool_target);
+            for k in 0..f.len() {
+                c.timestamp.push((k as f64 / f64::from(fps)) as f32);
+                c.frame_index.push(k as i64);
+                c.episode_index.push(e as i64);
+                c.index.push((start + k) as i64);
+                c.task_index.push(ep.task_index as i64);
+            }
         }
-        Stats::of_scalars(v.into_iter())
-    };
-    let w = episodes
-        .clone()
-        .next()
-        .map_or(0, |(_, e)| e.frames.joints.len());
-    vec![
-        ("observation.state", rows(|f| &f.state, w)),
-        ("action", rows(|f| &f.action, w)),
-        ("action.tool_target", rows(|f| &f.tool_target, 7)),
-        ("timestamp", scalars(&|_, _, k| k as f64 / f64::from(fps))),
-        ("frame_index", scalars(&|_, _, k| k as f64)),
-        ("episode_index", scalars(&|i, _, _| i as f64)),
-        ("index", scalars(&|i, _, k| (starts[i] + k) as f64)),
-        ("task_index", scalars(&|_, e, _| e.task_index as f64)),
-    ]
+        c
+    }
+
+    /// As the data file's table.
+    fn into_table(self) -> Table {
+        let rows = |width: usize, values: Vec<f32>| Column::F32Rows { width, values };
+        Table::new()
+            .column("observation.state", rows(self.width, self.state))
+            .column("action", rows(self.width, self.action))
+            .column(
+                "action.tool_target",
+                rows(TOOL_TARGET_NAMES.len(), self.tool_target),
+            )
+            .column("timestamp", Column::F32(self.timestamp))
+            .column("frame_index", Column::I64(self.frame_index))
+            .column("episode_index", Column::I64(self.episode_index))
+            .column("index", Column::I64(self.index))
+            .column("task_index", Column::I64(self.task_index))
+    }
+
+    /// Every column's statistics, by feature.
+    fn stats(&self) -> Vec<(&'static str, Stats)> {
+        let ints = |v: &[i64]| Stats::of_scalars(v.iter().map(|&x| x as f64));
+        vec![
+            ("observation.state", Stats::of_rows(&self.state, self.width)),
+            ("action", Stats::of_rows(&self.action, self.width)),
+            (
+                "action.tool_target",
+                Stats::of_rows(&self.tool_target, TOOL_TARGET_NAMES.len()),
+            ),
+            ("timestamp", Stats::of_rows(&self.timestamp, 1)),
+            ("frame_index", ints(&self.frame_index)),
+            ("episode_index", ints(&self.episode_index)),
+            ("index", ints(&self.index)),
+            ("task_index", ints(&self.task_index)),
+        ]
+    }
+}
+
+/// The columns of every episode (`None`) or of one.
+fn columns(d: &Dataset, only: Option<usize>) -> FrameColumns {
+    let starts = starts(d);
+    let episodes = d
+        .episodes
+        .iter()
+        .enumerate()
+        .filter(|(e, _)| only.is_none_or(|o| o == *e))
+        .map(|(e, ep)| (e, ep, starts[e]));
+    FrameColumns::of(episodes, d.fps)
+}
+
+/// Every frame: the features, then LeRobot's five index columns.
+fn data_table(d: &Dataset) -> Table {
+    columns(d, None).into_table()
 }
 
 fn starts(d: &Dataset) -> Vec<usize> {
@@ -271,12 +277,8 @@ fn episodes_table(d: &Dataset) -> Table {
     t = t
         .column("meta/episodes/chunk_index", zeros())
         .column("meta/episodes/file_index", zeros());
-    let per_episode: Vec<Vec<(&str, Stats)>> = d
-        .episodes
-        .iter()
-        .enumerate()
-        .map(|(i, e)| frame_stats(std::iter::once((i, e)), &starts, d.fps))
-        .collect();
+    let per_episode: Vec<Vec<(&str, Stats)>> =
+        (0..n).map(|e| columns(d, Some(e)).stats()).collect();
     if let Some(first) = per_episode.first() {
         for (f, (feature, stats)) in first.iter().enumerate() {
             for (s, (key, _)) in stats.entries().iter().enumerate() {
@@ -387,9 +389,8 @@ fn info(d: &Dataset) -> Value {
 
 /// `meta/stats.json`: every feature over all frames (images over the frames sampled).
 fn stats(d: &Dataset) -> Value {
-    let starts = starts(d);
     let mut m = serde_json::Map::new();
-    for (feature, s) in frame_stats(d.episodes.iter().enumerate(), &starts, d.fps) {
+    for (feature, s) in columns(d, None).stats() {
         m.insert(feature.into(), s.to_json());
     }
     for v in &d.videos {

@@ -13,7 +13,6 @@
 //!   rotation; a sign flip would read as a jump to a learner).
 
 use nalgebra::{UnitQuaternion, Vector3};
-use prost::Message;
 
 use super::ExportError;
 use crate::record::{self, JointStateMsg, Recording};
@@ -158,18 +157,10 @@ type Target = (f64, (Vector3<f64>, UnitQuaternion<f64>));
 
 /// `/tool/target` in time order: (log time s, base-frame position and rotation).
 fn tool_targets(rec: &Recording) -> Vec<Target> {
-    let mut targets: Vec<Target> = rec
-        .messages
-        .iter()
-        .filter(|(t, _, _)| t == record::topics_names::TOOL_TARGET)
-        .filter_map(|(_, ns, data)| {
-            let m = foxglove::messages::PoseInFrame::decode(data.as_slice()).ok()?;
-            let p = record::foxglove::pose_from_foxglove(&m.pose?)?;
-            Some((*ns as f64 * 1e-9, (p.translation.vector, p.rotation)))
-        })
-        .collect();
-    targets.sort_by(|a, b| a.0.total_cmp(&b.0));
-    targets
+    rec.tool_targets()
+        .into_iter()
+        .map(|(t, p)| (t, (p.translation.vector, p.rotation)))
+        .collect()
 }
 
 /// Whether the session held the ball, as `eval` scores it (a `held` grasp event).

@@ -74,6 +74,25 @@ impl Recording {
             .collect()
     }
 
+    /// The tool targets on `/tool/target` in time order: (log time s, `base_from_target`).
+    /// A message that does not decode to a finite pose is left out (the one decoder of the
+    /// topic: `eval`, the frame timeline and the LeRobot export read it here).
+    pub fn tool_targets(&self) -> Vec<(f64, crate::robot::Pose)> {
+        use prost::Message;
+        let mut targets: Vec<(f64, crate::robot::Pose)> = self
+            .messages
+            .iter()
+            .filter(|(t, _, _)| t == super::topics::TOOL_TARGET)
+            .filter_map(|(_, ns, data)| {
+                let m = foxglove::messages::PoseInFrame::decode(data.as_slice()).ok()?;
+                let pose = super::foxglove::pose_from_foxglove(&m.pose?)?;
+                Some((*ns as f64 * 1e-9, pose))
+            })
+            .collect();
+        targets.sort_by(|a, b| a.0.total_cmp(&b.0));
+        targets
+    }
+
     /// Session duration covered by messages (s).
     pub fn duration(&self) -> f64 {
         let first = self.topics.values().map(|t| t.first_ns).min().unwrap_or(0);

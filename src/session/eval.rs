@@ -394,16 +394,9 @@ pub fn tool_path(
 
 /// Tool targets (base frame) per control tick, decoded from `/tool/target`.
 pub fn tool_targets(rec: &Recording) -> Vec<Vector3<f64>> {
-    use prost::Message;
-    rec.messages
-        .iter()
-        .filter(|(t, _, _)| t == record::topics_names::TOOL_TARGET)
-        .filter_map(|(_, _, data)| foxglove::messages::PoseInFrame::decode(data.as_slice()).ok())
-        .filter_map(|p| {
-            p.pose
-                .and_then(|p| p.position)
-                .map(|v| Vector3::new(v.x, v.y, v.z))
-        })
+    rec.tool_targets()
+        .into_iter()
+        .map(|(_, p)| p.translation.vector)
         .collect()
 }
 

@@ -144,21 +144,11 @@ impl Timeline {
         translation_scale: f64,
     ) -> Result<Self, FramesError> {
         let mut ticks = Vec::new();
-        let mut targets = Vec::new();
         let mut hand_msgs = Vec::new();
         for (topic, log_time, data) in &rec.messages {
             let t = *log_time as f64 * 1e-9;
             match topic.as_str() {
                 record::topics_names::TF => ticks.extend(tf_tick(t, data, model)),
-                record::topics_names::TOOL_TARGET => {
-                    if let Some(p) = foxglove::messages::PoseInFrame::decode(data.as_slice())
-                        .ok()
-                        .and_then(|m| m.pose)
-                        .and_then(|p| pose_from_foxglove(&p))
-                    {
-                        targets.push((t, world_from_base * p));
-                    }
-                }
                 record::topics_names::HAND_ESTIMATE => {
                     if let Ok(m) = serde_json::from_slice::<HandEstimateMsg>(data) {
                         hand_msgs.push(m);
@@ -173,7 +163,11 @@ impl Timeline {
                 rec.path
             )));
         }
-        targets.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let targets: Vec<(f64, Pose)> = rec
+            .tool_targets()
+            .into_iter()
+            .map(|(t, base_from_target)| (t, world_from_base * base_from_target))
+            .collect();
         ticks.sort_by(|a, b| a.t.total_cmp(&b.t));
         let ticks = longest_run(ticks, &rec.path);
         let hands = hand_path(&targets, &hand_msgs, world_from_base, translation_scale);

@@ -16,6 +16,15 @@ use crate::teleop::{Intervention, InterventionKind};
 /// with it).
 pub const END_AFTER: f64 = 0.1;
 
+/// Adds `i` to `worst`, which holds the worst (least `scale`) intervention of each kind.
+pub fn keep_worst(worst: &mut Vec<Intervention>, i: &Intervention) {
+    match worst.iter_mut().find(|w| w.kind == i.kind) {
+        Some(w) if i.scale < w.scale => *w = i.clone(),
+        Some(_) => {}
+        None => worst.push(i.clone()),
+    }
+}
+
 /// Interventions of one kind over a session.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct KindTotals {
@@ -49,12 +58,7 @@ impl InterventionTracker {
         let mut out = Vec::new();
         self.active.clear();
         for i in now {
-            // The tick's worst of each kind.
-            match self.active.iter_mut().find(|a| a.kind == i.kind) {
-                Some(a) if i.scale < a.scale => *a = i.clone(),
-                Some(_) => {}
-                None => self.active.push(i.clone()),
-            }
+            keep_worst(&mut self.active, i);
         }
         self.active.sort_by_key(|a| a.kind);
         for a in &self.active {

@@ -14,6 +14,7 @@ use nalgebra::Vector3;
 
 use crate::record::JointStateMsg;
 use crate::robot::{ArmController, ControlOutput, Pose, Robot};
+use crate::teleop::Intervention;
 use crate::world::{GraspCriteria, GraspMonitor, JointTargets, World, WorldError};
 
 pub use super::options::SessionOptions;
@@ -23,7 +24,7 @@ mod physics;
 use super::description::{RobotDescription, SessionDescription, VERSION};
 use super::haptics;
 use super::input::{Command, Input, SessionInput, SessionStart};
-use super::interventions::InterventionTracker;
+use super::interventions::{InterventionTracker, keep_worst};
 use super::latency::LatencyTracker;
 use super::live_glove::LiveTiming;
 use super::outputs::Outputs;
@@ -80,6 +81,9 @@ pub struct Session<'a> {
     steps_per_tick: usize,
     /// Session time of the last motor command (live inputs command between ticks too).
     last_command_t: f64,
+    /// What limited the commands made between ticks since the last tick, the worst of each
+    /// kind: the next tick reports them with its own (a refusal between ticks is still one).
+    between_ticks: Vec<Intervention>,
 }
 
 impl<'a> Session<'a> {
@@ -115,6 +119,7 @@ impl<'a> Session<'a> {
             ball_start,
             steps_per_tick,
             last_command_t: 0.0,
+            between_ticks: Vec::new(),
         })
     }
 
@@ -229,10 +234,17 @@ impl<'a> Session<'a> {
             let now = self.wall.elapsed().as_secs_f64();
             let command = input.command(now, out);
             let arm_q = self.world.state().arm_q;
-            let dt = (now - self.last_command_t).max(0.0);
-            let control = self.control(&command, &arm_q, dt, now);
+            // The limits hold in the arm's own clock, session time, not the wall clock: on a
+            // loaded host the physics falls behind and catches up, and a step sized by wall
+            // time then moved the targets up to 1.31x their speed limit in session time.
+            let t = self.world.time();
+            let dt = (t - self.last_command_t).max(0.0);
+            let control = self.control(&command, &arm_q, dt, t);
             let ik = Instant::now();
             self.apply(&control);
+            for i in command.interventions.iter().chain(&control.interventions) {
+                keep_worst(&mut self.between_ticks, i);
+            }
             if let Some(stages) = input.take_trace() {
                 ticks.trace.commanded(stages, ik, Instant::now());
             }
@@ -293,12 +305,14 @@ impl<'a> Session<'a> {
         let ik_at = Instant::now();
         let compute_us = tick_start.elapsed().as_secs_f64() * 1e6;
         out.tick(t);
-        let all: Vec<_> = command
-            .interventions
-            .iter()
-            .chain(&control.interventions)
-            .cloned()
-            .collect();
+        let mut all = std::mem::take(&mut self.between_ticks);
+        all.extend(
+            command
+                .interventions
+                .iter()
+                .chain(&control.interventions)
+                .cloned(),
+        );
         let edges = ticks.safety.observe(t, &all);
         out.record(|r| edges.iter().try_for_each(|m| r.safety(m)));
         haptics::from_safety(&edges)

@@ -90,7 +90,7 @@ pub fn sample(rec: &Recording, fps: u32) -> Result<EpisodeFrames, ExportError> {
         )));
     }
     let times = frame_grid(first.t, last.t, fps);
-    let targets = tool_targets(rec);
+    let targets = rec.tool_targets();
     let mut frames = EpisodeFrames {
         source: rec.path.clone(),
         joints,
@@ -116,7 +116,13 @@ pub fn sample(rec: &Recording, fps: u32) -> Result<EpisodeFrames, ExportError> {
         }
         let (p, q) = match targets.is_empty() {
             true => (Vector3::zeros(), UnitQuaternion::identity()),
-            false => targets[latest_at(&targets, t, |x| x.0)].1,
+            false => {
+                let (_, base_from_target) = &targets[latest_at(&targets, t, |x| x.0)];
+                (
+                    base_from_target.translation.vector,
+                    base_from_target.rotation,
+                )
+            }
         };
         let q = continuous(q, previous_q.as_ref());
         previous_q = Some(q);
@@ -151,16 +157,6 @@ fn continuous(
         Some(p) if p.coords.dot(&q.coords) < 0.0 => UnitQuaternion::new_unchecked(-q.into_inner()),
         _ => q,
     }
-}
-
-type Target = (f64, (Vector3<f64>, UnitQuaternion<f64>));
-
-/// `/tool/target` in time order: (log time s, base-frame position and rotation).
-fn tool_targets(rec: &Recording) -> Vec<Target> {
-    rec.tool_targets()
-        .into_iter()
-        .map(|(t, p)| (t, (p.translation.vector, p.rotation)))
-        .collect()
 }
 
 /// Whether the session held the ball, as `eval` scores it (a `held` grasp event).

@@ -36,7 +36,7 @@ fn run(kind: EstimatorKind, s: &SyntheticSession) -> Vec<HandEstimate> {
 }
 
 #[test]
-fn noise_free_full_tracks_orientation_to_a_tenth_of_a_degree_and_reaches_to_a_millimetre() {
+fn noise_free_full_tracks_orientation_within_tenths_of_a_degree_and_reaches_to_a_millimetre() {
     let profile = SensorProfile::imu6();
     for name in [
         "reach-10cm",
@@ -60,10 +60,30 @@ fn noise_free_full_tracks_orientation_to_a_tenth_of_a_degree_and_reaches_to_a_mi
         );
         let e = run(EstimatorKind::Full, &s);
         let sc = score(&motion, &s, &e, "full", Mode::Live);
+        // Reported: VQF's, whose 3 s force filter a reach's acceleration pulls a little (0.35°
+        // at most, on the 30 cm reach; on real data it is what holds the tilt: 0.73° RMS on
+        // BROAD, against 3.0° for the filter this test held to 0.1°)…
         assert!(
-            sc.orientation_max_deg < 0.1,
+            sc.orientation_max_deg < 0.5,
             "{name}: orientation max {:.3}°",
             sc.orientation_max_deg
+        );
+        // …and the orientation position is integrated with, strapdown within a motion.
+        let mut full = FullEstimator::new(FullOptions::for_profile(&profile));
+        let nav_max = s
+            .samples
+            .iter()
+            .zip(&s.truth)
+            .map(|(sample, truth)| {
+                full.update(sample);
+                full.nav_orientation()
+                    .angle_to(&truth.orientation)
+                    .to_degrees()
+            })
+            .fold(0.0, f64::max);
+        assert!(
+            nav_max < 0.1,
+            "{name}: navigation orientation max {nav_max:.3}°"
         );
         assert!(
             sc.endpoint_max_cm < 0.1,

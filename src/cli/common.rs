@@ -89,11 +89,15 @@ pub fn load_motion(path: &Path) -> Result<HandMotion> {
     Ok(HandMotion::from_toml(&text, &path.display().to_string())?)
 }
 
-/// The built-in sensor profile called `name`.
+/// The sensor profile `name`: a built-in one, or a profile file (`.toml`, see
+/// `assets/profiles/`).
 pub fn profile(name: &str) -> Result<SensorProfile> {
+    if name.ends_with(".toml") {
+        return Ok(SensorProfile::load(Path::new(name))?);
+    }
     SensorProfile::by_name(name).with_context(|| {
         format!(
-            "unknown profile '{name}' (known: {})",
+            "unknown profile '{name}' (known: {}; or a profile file, NAME.toml)",
             SensorProfile::NAMES.join(", ")
         )
     })

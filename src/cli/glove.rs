@@ -145,6 +145,7 @@ fn estimate(args: EstimateArgs) -> Result<()> {
     }
     let outputs = [&args.out, &args.serial_out].into_iter().flatten();
     args.overwrite.check(outputs.map(PathBuf::as_path))?;
+    report_stream(&args.file, &stream.samples, &profile);
     let rows = stream_estimate::estimate_stream(
         &stream.samples,
         &profile,
@@ -159,6 +160,7 @@ fn estimate(args: EstimateArgs) -> Result<()> {
         }
         None => {}
     }
+    report_unreliable(&rows);
     if let Some(path) = &args.serial_out {
         let text: String = rows.iter().filter_map(|r| r.serial.clone()).collect();
         files::write_atomic(path, |w| w.write_all(text.as_bytes()))?;
@@ -188,4 +190,42 @@ fn estimate(args: EstimateArgs) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// Warns of what the stream itself says is wrong: samples at a sensor's full scale.
+fn report_stream(
+    file: &std::path::Path,
+    raw: &[glovetwin::glove::RawSample],
+    profile: &glovetwin::glove::SensorProfile,
+) {
+    let n = stream_estimate::saturation(raw, profile);
+    if n.gyro + n.accel > 0 {
+        eprintln!(
+            "warning: {}: {} samples with the accelerometer at its ±{:.1} g full scale and {} with the gyro at ±{:.0} °/s (profile {}): the estimate is wrong there; a part with a larger range, or a profile that says its range, is needed",
+            file.display(),
+            n.accel,
+            profile.accel_range / glovetwin::glove::G,
+            n.gyro,
+            profile.gyro_range.to_degrees(),
+            profile.name
+        );
+    }
+}
+
+/// Warns where the position was not to be followed (a motion too long without a rest).
+fn report_unreliable(rows: &[stream_estimate::PoseRow]) {
+    let unreliable = rows
+        .iter()
+        .filter(|r| !r.estimate.position_reliable)
+        .count();
+    if unreliable > 0 {
+        let spells = rows
+            .windows(2)
+            .filter(|w| w[0].estimate.position_reliable && !w[1].estimate.position_reliable)
+            .count();
+        eprintln!(
+            "warning: position unreliable in {unreliable} of {} samples ({spells} motions went on too long without a rest; the position held there and was re-anchored at the next rest)",
+            rows.len()
+        );
+    }
 }

@@ -46,7 +46,10 @@ use nalgebra::{UnitQuaternion, Vector3};
 
 use super::zupt::{ErrorPriors, MotionShape};
 
+mod attitude;
+mod noise;
 mod rest;
+mod uncertainty;
 use super::{Estimator, HandEstimate};
 use crate::glove::{G, GloveSample, SensorProfile};
 
@@ -66,6 +69,12 @@ pub const MAX_CORRECTION_STEP_M: f64 = 0.015;
 /// still stepped 2.12 cm beyond the hand on the 2010 fixture before the hold; at 0.12, 1.90 —
 /// on the datasheet glove, 0.90 and 0.93 cm, pauses found unchanged.)
 pub const SEEMS_STOPPED_S: f64 = 0.12;
+
+/// Position σ grown in one motion (m) beyond which the position is unreliable: a metre is more
+/// than a reach, so the arm should not follow it. (At 0.5 m the datasheet glove's 3–5 s
+/// motions of `motion-60s` held in 10 places.) On BROAD's recorded IMU, whose motions
+/// run for tens of seconds between breaks, the position ran off by hundreds of metres.
+pub const MAX_MOTION_SIGMA_M: f64 = 1.0;
 
 /// How long a motion must go on without a rest before the accelerometer corrects the tilt
 /// during it (s). Applied from the start of every motion, the correction cost a reach 0.17° of
@@ -140,6 +149,13 @@ pub struct FullOptions {
     /// window, 2.1 and 15.5 mm. Not held at all, the datasheet glove's endpoints on
     /// `reach-turn-lift` were 5.9 cm off on average, worst 12.1 (14 seeds); held, 2.4 and 5.3.
     pub seems_stopped: f64,
+    /// The orientation reported is VQF's (see `attitude`), for gloves with a full gyro;
+    /// otherwise that of the complementary filter above (`kp_still`, `kp_moving`, `bias_rate`),
+    /// for the 2010 board's single yaw gyro.
+    pub vqf: bool,
+    /// Position σ grown since the last rest (m) beyond which position is unreliable: the shown
+    /// position holds there and the next rest re-anchors it (see [`HandEstimate::position_reliable`]).
+    pub max_motion_sigma: f64,
 }
 
 impl FullOptions {
@@ -206,6 +222,8 @@ impl FullOptions {
             } else {
                 ErrorPriors::without_full_gyro()
             },
+            vqf: full_gyro,
+            max_motion_sigma: MAX_MOTION_SIGMA_M,
         }
     }
 }
@@ -251,7 +269,7 @@ pub struct FullEstimator {
     hidden: Vector3<f64>,
     /// Since when the rate has been near zero and the force steady, whatever its magnitude.
     steady_since: Option<f64>,
-    sigma: Sigma,
+    sigma: uncertainty::Sigma,
     /// The body-frame accelerometer offset learnt from the rests after turns (m/s²), taken off
     /// every reading; and the information the motions gave on it (their likelihoods summed:
     /// precision and precision-weighted mean).
@@ -266,25 +284,28 @@ pub struct FullEstimator {
     g_ref_orientation: UnitQuaternion<f64>,
     /// The inverse of the orientation the initial alignment found.
     aligned_from_start: UnitQuaternion<f64>,
-}
-
-/// What fraction of a motion's position uncertainty a zero-velocity update leaves: the error
-/// model removes a constant error, a ramp and a turning offset, not what varied otherwise.
-/// (0.3 with the constant error alone; kept at 0.3 with the model, the median σ was 7.9× the
-/// median error on six datasheet sessions; at 0.1, 3.1×, the error within 3σ in 98.2 %.)
-const ZUPT_RESIDUAL: f64 = 0.1;
-
-/// The estimator's own uncertainty (1σ), grown from the profile's error sizes.
-#[derive(Clone, Copy, Debug, Default)]
-struct Sigma {
-    /// Heading drift (rad): grows always; nothing in the sensors corrects yaw.
-    heading: f64,
-    /// Velocity (m/s) since the last rest.
-    velocity: f64,
-    /// Position (m) grown since the last rest…
-    motion: f64,
-    /// …and left over by the rests before it.
-    floor: f64,
+    /// VQF, where the glove has a full gyro: the orientation `q` is pulled to at rests and in
+    /// long motions, and the gyro bias.
+    attitude: Option<attitude::Attitude>,
+    /// What rest looks like for this glove, and the profile's stillness thresholds (force,
+    /// rate), the floor of those it implies.
+    noise: noise::RestNoise,
+    floors: (f64, f64),
+    /// Where the shown position holds while the position is unreliable (a motion whose σ grew
+    /// past `max_motion_sigma`): where it then was; `None` while it is reliable.
+    held: Option<Vector3<f64>>,
+    /// The acceleration error the rests revealed (m/s², RMS over motions, a recent motion
+    /// weighing most): each rest's leftover velocity over the motion's length. A real glove's
+    /// errors in motion can be ten times what its datasheet implies (on BROAD, tilt errors of
+    /// a degree leak 0.2 m/s² of gravity in), and σ must say so.
+    observed_accel_error: f64,
+    /// The shown position where the current motion began (m).
+    motion_start: Vector3<f64>,
+    /// The shown position is on its way back to where an unreliable motion began.
+    returning: bool,
+    /// How much noisier than its profile the glove read in the start rest (≥ 1): its errors in
+    /// motion are taken as that much larger until a rest measures them.
+    noise_ratio: f64,
 }
 
 impl FullEstimator {
@@ -317,7 +338,7 @@ impl FullEstimator {
             quiet_anchor: None,
             hidden: Vector3::zeros(),
             steady_since: None,
-            sigma: Sigma::default(),
+            sigma: uncertainty::Sigma::default(),
             accel_offset: Vector3::zeros(),
             offset_info: nalgebra::Matrix3::zeros(),
             offset_eta: Vector3::zeros(),
@@ -325,45 +346,15 @@ impl FullEstimator {
             rest_orientation: UnitQuaternion::identity(),
             g_ref_orientation: UnitQuaternion::identity(),
             aligned_from_start: UnitQuaternion::identity(),
+            attitude: None,
+            noise: noise::RestNoise::default(),
+            floors: (options.still_accel, options.still_gyro),
+            held: None,
+            noise_ratio: 1.0,
+            motion_start: Vector3::zeros(),
+            returning: false,
+            observed_accel_error: 0.0,
         }
-    }
-
-    /// Grows the uncertainty over a sample; a rest onset keeps part of the motion's.
-    fn grow_sigma(&mut self, still: bool, zupt: bool, dt: f64) {
-        let s = &mut self.sigma;
-        s.heading += self.o.heading_rate_sigma * dt;
-        if still {
-            if zupt {
-                s.floor = s.floor.hypot(ZUPT_RESIDUAL * s.motion);
-            }
-            s.velocity = 0.0;
-            s.motion = 0.0;
-        } else {
-            s.velocity += self.o.accel_sigma * dt;
-            s.motion += s.velocity * dt;
-        }
-    }
-
-    /// Heading σ (rad): the drift, and scale and cross-axis errors over the rotation from the
-    /// start pose (they undo themselves when the hand turns back, so they scale with where it
-    /// is, not with how much it turned on the way).
-    ///
-    /// Per sample, so without trigonometry: the angle turned is taken as its chord
-    /// `2 sin(θ/2)` (1.41 for 90°), and roots of sums instead of `hypot` (whose overflow guard
-    /// these magnitudes never need). With `angle_to` and `hypot` the live estimator ran 44 %
-    /// slower (4.47 against 7.92 M samples/s).
-    fn heading_sigma(&self) -> f64 {
-        let turned = 2.0 * (self.aligned_from_start * self.q).imag().norm();
-        let t = self.o.turn_sigma * turned;
-        (self.sigma.heading * self.sigma.heading + t * t).sqrt()
-    }
-
-    /// Position σ (m): what grew since the last rest, what rests left, and the heading error
-    /// swinging the whole displacement from the start.
-    fn position_sigma(&self) -> f64 {
-        let s = &self.sigma;
-        let swing = self.p.norm() * self.heading_sigma().min(std::f64::consts::PI);
-        (s.floor * s.floor + s.motion * s.motion + swing * swing).sqrt()
     }
 
     /// The magnitude of the specific force measured at the initial rest (m/s²): gravity as this
@@ -385,22 +376,44 @@ impl FullEstimator {
         self.accel_offset
     }
 
+    /// The orientation position is integrated with (`start_from_hand`), which may differ from
+    /// the one reported (see `shown_orientation`).
+    pub fn nav_orientation(&self) -> UnitQuaternion<f64> {
+        self.q
+    }
+
     /// The current gyro-bias estimate (rad/s, body frame); 0 on axes the glove lacks.
     pub fn gyro_bias(&self) -> Vector3<f64> {
         self.gyro_bias
     }
 
+    /// The orientation reported: VQF's where the glove has a full gyro and the start rest is
+    /// over, else the navigation orientation `q` that position is integrated with. Two tracks
+    /// because each is better at its own job: on BROAD's recorded IMU, reporting `q` (gyro
+    /// alone in the first 2 s of each motion, the tilt pulled to the accelerometer at rest) read
+    /// the inclination 0.84° RMS off where VQF reads 0.73°, worst in fast rotations, where a
+    /// real gyro's scale error builds up within a turn; for position, gyro-only strapdown in a
+    /// short motion leaks no motion acceleration into the tilt, which VQF's 3 s force filter
+    /// does (0.155° after a noise-free 20 cm reach).
+    fn shown_orientation(&self) -> UnitQuaternion<f64> {
+        match &self.attitude {
+            Some(a) if self.aligned => a.start_from_hand(),
+            _ => self.q,
+        }
+    }
+
     fn estimate(&self, t: f64, still: bool, zupt: bool) -> HandEstimate {
         HandEstimate {
             t,
-            position: self.p - self.hidden,
-            orientation: self.q,
+            position: self.held.unwrap_or(self.p - self.hidden),
+            orientation: self.shown_orientation(),
             velocity: self.v,
             still,
             zupt,
             calibrated: self.aligned,
             position_sigma: Some(self.position_sigma()),
             heading_sigma: Some(self.heading_sigma()),
+            position_reliable: self.held.is_none(),
         }
     }
 
@@ -411,9 +424,13 @@ impl FullEstimator {
         self.rest_sum_accel += s.accel;
         self.rest_sum_gyro += s.gyro;
         self.rest_n += 1;
+        self.noise.add_start(&s.accel, &s.gyro);
         if s.t - start < self.o.initial_rest {
             return false;
         }
+        self.noise.end_start();
+        self.update_thresholds();
+        self.noise_ratio = self.noise.accel_ratio(self.floors.0);
         let f = self.rest_sum_accel / self.rest_n as f64;
         self.g_ref = f.norm();
         if let Some(tilt) = UnitQuaternion::rotation_between(&f, &Vector3::z()) {
@@ -424,8 +441,20 @@ impl FullEstimator {
         self.g_ref_orientation = self.q;
         let bias = self.rest_sum_gyro / self.rest_n as f64;
         self.gyro_bias = Vector3::from_fn(|i, _| if s.gyro_axes[i] { bias[i] } else { 0.0 });
+        if self.o.vqf && s.gyro_axes.iter().all(|&a| a) && self.rest_n > 1 {
+            let period = (s.t - start) / (self.rest_n - 1) as f64;
+            if period > 0.0 && period.is_finite() {
+                self.attitude = Some(attitude::Attitude::new(period, self.gyro_bias, &self.q, &f));
+            }
+        }
         self.aligned = true;
         true
+    }
+
+    /// The stillness thresholds for what this glove showed at rest (see `noise`).
+    fn update_thresholds(&mut self) {
+        self.o.still_accel = self.noise.accel_threshold(self.floors.0);
+        self.o.still_gyro = self.noise.gyro_threshold(self.floors.1);
     }
 
     /// Orientation: learns the gyro bias while still, integrates rate plus tilt correction.
@@ -462,7 +491,12 @@ impl FullEstimator {
             }
         }
         // Rotating the body by +k (f × v) turns the estimated up direction v towards f.
-        // The mean of this and the previous rate (trapezoidal): second order in dt.
+        self.propagate(omega, correction, dt);
+    }
+
+    /// Integrates the rate (the mean of this and the previous one, trapezoidal: second order
+    /// in dt) plus a correction rate over `dt`.
+    fn propagate(&mut self, omega: Vector3<f64>, correction: Vector3<f64>, dt: f64) {
         let w = (omega + self.last_omega.unwrap_or(omega)) * 0.5 + correction;
         self.last_omega = Some(omega);
         self.q *= UnitQuaternion::from_scaled_axis(w * dt);
@@ -531,10 +565,18 @@ impl Estimator for FullEstimator {
             return self.estimate(s.t, false, false);
         }
 
-        let omega = s.gyro - self.gyro_bias;
         let f = s.accel - self.accel_offset;
+        let long_motion = !self.was_still && s.t - self.moving_since > LONG_MOTION_S;
+        if let Some(a) = &mut self.attitude {
+            a.update(&s.gyro, &s.accel, dt);
+            // In a long motion the bias VQF estimates in motion is newer than the last rest's.
+            if long_motion {
+                self.gyro_bias = a.bias();
+            }
+        }
+        let omega = s.gyro - self.gyro_bias;
         let f_norm = f.norm();
-        let still = self.detect_still(s, f, omega);
+        let still = self.detect_still(s, f, omega, dt);
 
         // Orientation.
         self.integrate_orientation(s, f, omega, f_norm, still, dt);
@@ -544,6 +586,7 @@ impl Estimator for FullEstimator {
         let zupt = self.integrate_position(s, f, still, dt);
         self.hide_if_stopped(s.t, f, omega, still, self.p - p_before);
         self.apply_pending(dt);
+        self.check_reliable(zupt, dt);
         self.grow_sigma(still, zupt, dt);
         self.was_still = still;
         self.estimate(s.t, still, zupt)

@@ -10,6 +10,7 @@ pub mod calibrate;
 mod full;
 mod grip;
 mod offline;
+mod offline_vqf;
 mod seed;
 pub mod seed_firmware;
 pub mod seed_glove;
@@ -49,6 +50,10 @@ pub struct HandEstimate {
     pub position_sigma: Option<f64>,
     /// Heading uncertainty (rad, 1σ), growing since the start.
     pub heading_sigma: Option<f64>,
+    /// The position can be followed: false while a motion has gone on so long without a rest
+    /// that its uncertainty outgrew a reach (the position then holds where it was, and the next
+    /// rest re-anchors it there). Estimators without an error model always say true.
+    pub position_reliable: bool,
 }
 
 fn serialize_quat<S: serde::Serializer>(q: &UnitQuaternion<f64>, s: S) -> Result<S::Ok, S::Error> {
@@ -70,6 +75,7 @@ impl HandEstimate {
             calibrated: false,
             position_sigma: None,
             heading_sigma: None,
+            position_reliable: true,
         }
     }
 }

@@ -12,7 +12,7 @@
 //! (Removing the velocity error as a linear ramp — a constant acceleration error — left the
 //! hard `reach-turn-tilt` 3.6 cm off as shipped, against 2.0 cm with the model; seed 1.)
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
 use super::zupt::MotionShape;
 use super::{Estimator, FullEstimator, FullOptions, HandEstimate};
@@ -35,10 +35,20 @@ pub fn estimate_offline(samples: &[GloveSample], options: FullOptions) -> Vec<Ha
     let mut live = FullEstimator::new(live_options).with_accel_offset(first.accel_offset());
     // Each estimate with the accelerometer offset the live pass took off its sample: the
     // orientation was found with it.
-    let (mut out, offsets): (Vec<HandEstimate>, Vec<Vector3<f64>>) = samples
-        .iter()
-        .map(|s| (live.update(s), live.accel_offset()))
-        .unzip();
+    let mut out = Vec::with_capacity(samples.len());
+    let mut offsets = Vec::with_capacity(samples.len());
+    let mut reported = Vec::with_capacity(samples.len());
+    for s in samples {
+        let mut e = live.update(s);
+        offsets.push(live.accel_offset());
+        // Positions are integrated with the navigation orientation, as live; what is reported
+        // is put back at the end.
+        reported.push(std::mem::replace(
+            &mut e.orientation,
+            live.nav_orientation(),
+        ));
+        out.push(e);
+    }
     // Gravity as this accelerometer reads it at rest, as the live pass uses. Standard gravity
     // left the difference (0.05 m/s² for a 0.5 % scale error) to integrate over any motion no
     // rest closes: on datasheet-grade streams offline ended 2.6-3.2 m off.
@@ -71,6 +81,17 @@ pub fn estimate_offline(samples: &[GloveSample], options: FullOptions) -> Vec<Ha
             i += 1;
         }
         let end = i; // first still sample after the motion (or the end of the stream)
+        if out[start..end].iter().any(|e| !e.position_reliable) {
+            // Too long without a rest for the live pass to follow, and no error model explains
+            // tens of seconds of motion after the fact either: the whole motion holds where it
+            // began, and says so.
+            for e in &mut out[start..end] {
+                e.position = position;
+                e.velocity = Vector3::zeros();
+                e.position_reliable = false;
+            }
+            continue;
+        }
         let closed = end < out.len();
         // The stillness window that found the rest was quiet from its first sample: the motion
         // ended there, and what the live pass integrated since was leak (see `zupt_onset`).
@@ -139,7 +160,59 @@ pub fn estimate_offline(samples: &[GloveSample], options: FullOptions) -> Vec<Ha
             e.still = true;
         }
     }
+    report_orientation(samples, &mut out, reported, &options);
     out
+}
+
+/// Puts the reported orientation on every estimate: offline VQF's (see [`super::offline_vqf`])
+/// for a glove with a full gyro, in the live pass's start frame; the live pass's otherwise.
+fn report_orientation(
+    samples: &[GloveSample],
+    out: &mut [HandEstimate],
+    live: Vec<UnitQuaternion<f64>>,
+    options: &FullOptions,
+) {
+    for (e, q) in out.iter_mut().zip(&live) {
+        e.orientation = *q;
+    }
+    let full_gyro = samples.iter().all(|s| s.gyro_axes.iter().all(|&a| a));
+    let Some(k0) = out.iter().position(|e| e.calibrated) else {
+        return;
+    };
+    if !options.vqf || !full_gyro || samples.len() < 2 {
+        return;
+    }
+    let period = (samples[samples.len() - 1].t - samples[0].t) / (samples.len() - 1) as f64;
+    // The start rest's mean rate taken off, as live: VQF clips its bias at 2 °/s.
+    let rest = samples
+        .iter()
+        .take_while(|s| s.t - samples[0].t < options.initial_rest)
+        .map(|s| s.gyro);
+    let (sum, n) = rest.fold((Vector3::zeros(), 0usize), |(a, n), w| (a + w, n + 1));
+    let offset = sum / n.max(1) as f64;
+    let gyro: Vec<Vector3<f64>> = samples.iter().map(|s| s.gyro - offset).collect();
+    let accel: Vec<Vector3<f64>> = samples.iter().map(|s| s.accel).collect();
+    let earth_from_hand = super::offline_vqf::orientations(&gyro, &accel, period);
+    if earth_from_hand.len() != out.len() {
+        return;
+    }
+    // VQF's earth frame turned about the vertical onto the start frame, where live aligned.
+    let start_from_earth = twist_about_z(&(out[k0].orientation * earth_from_hand[k0].inverse()));
+    for (e, q) in out.iter_mut().zip(&earth_from_hand).skip(k0) {
+        e.orientation = start_from_earth * q;
+    }
+}
+
+/// The part of `q` that turns about z (swing-twist decomposition): what is left of a rotation
+/// between two gravity-aligned frames once their tilts agree.
+fn twist_about_z(q: &UnitQuaternion<f64>) -> UnitQuaternion<f64> {
+    let c = q.quaternion();
+    let twist = nalgebra::Quaternion::new(c.w, 0.0, 0.0, c.k);
+    if twist.norm() < 1e-12 {
+        // A half turn about a horizontal axis: no twist to speak of.
+        return UnitQuaternion::identity();
+    }
+    UnitQuaternion::from_quaternion(twist)
 }
 
 /// The orientation a motion starting at sample `start` began from (`start_from_body`).

@@ -130,6 +130,7 @@ impl Estimator for SeedEstimator {
             calibrated: true,
             position_sigma: None,
             heading_sigma: None,
+            position_reliable: true,
         }
     }
 }

@@ -9,11 +9,13 @@ mod calibration;
 mod csv;
 pub mod procedure;
 mod profile;
+mod profile_file;
 pub mod synthetic;
 
 pub use calibration::{CalibrationError, SensorCalibration, SensorCorrection};
 pub use csv::{CsvError, RawStream, read_raw_csv, read_raw_stream, write_raw_csv};
 pub use profile::{AxisCalibration, NoiseModel, SensorProfile};
+pub use profile_file::ProfileError;
 
 use nalgebra::Vector3;
 

@@ -251,19 +251,47 @@ impl SensorProfile {
         p
     }
 
-    /// The profile called `name` (`seed2010`, alias `seed`, `imu6` or `imu6-datasheet`);
-    /// `None` for any other.
+    /// The profile called `name` (`seed2010`, alias `seed`, `imu6`, `imu6-datasheet`, or one
+    /// of the datasheet profiles in `assets/profiles/`); `None` for any other.
     pub fn by_name(name: &str) -> Option<Self> {
         match name {
             "seed2010" | "seed" => Some(Self::seed2010()),
             "imu6" => Some(Self::imu6()),
             "imu6-datasheet" => Some(Self::imu6_datasheet()),
-            _ => None,
+            _ => super::profile_file::shipped(name),
         }
     }
 
-    /// The names [`SensorProfile::by_name`] knows (the `seed` alias aside).
-    pub const NAMES: [&str; 3] = ["seed2010", "imu6", "imu6-datasheet"];
+    /// The names [`SensorProfile::by_name`] knows (the `seed` alias aside): the three built
+    /// in, then the datasheet profiles shipped in `assets/profiles/`.
+    pub const NAMES: [&str; 7] = [
+        "seed2010",
+        "imu6",
+        "imu6-datasheet",
+        "mpu6050",
+        "bmi270",
+        "lsm6dsox",
+        "icm42688",
+    ];
+
+    /// Which sensors of `raw` read at the end of their range (gyro, accelerometer): the
+    /// converter's limit or the part's full scale, where the true value may be anywhere beyond.
+    pub fn saturated(&self, raw: &RawSample) -> (bool, bool) {
+        let (lo, hi) = self.count_range();
+        let clipped = |cals: &[Option<AxisCalibration>; 3], counts: &[i32; 3], range: f64| {
+            cals.iter().flatten().any(|cal| {
+                let c = counts[cal.channel.min(2)];
+                // Full scale in counts, either sign; within a count of it (or past it) is at it.
+                let (a, b) = (cal.to_counts(range), cal.to_counts(-range));
+                let c = c as f64;
+                c <= lo as f64 || c >= hi as f64 || c >= a.max(b) - 1.0 || c <= a.min(b) + 1.0
+            })
+        };
+        (
+            clipped(&self.gyro, &raw.gyro, self.gyro_range),
+            clipped(&self.accel, &raw.accel, self.accel_range),
+        )
+    }
 
     /// Which body axes (x, y, z) have a gyro: the 2010 glove has only z.
     pub fn gyro_axes(&self) -> [bool; 3] {

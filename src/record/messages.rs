@@ -55,6 +55,15 @@ pub struct HandEstimateMsg {
     /// Heading uncertainty (°, 1σ).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub heading_sigma_deg: Option<f64>,
+    /// The position can be followed; false while a motion has gone on without a rest for so
+    /// long that its uncertainty outgrew a reach (the position then holds). Older recordings
+    /// have no such field and were always taken as reliable.
+    #[serde(default = "reliable")]
+    pub position_reliable: bool,
+}
+
+fn reliable() -> bool {
+    true
 }
 
 /// `/grip`.

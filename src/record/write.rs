@@ -361,6 +361,7 @@ impl Recorder {
                 calibrated: e.calibrated,
                 position_sigma: e.position_sigma,
                 heading_sigma_deg: e.heading_sigma.map(f64::to_degrees),
+                position_reliable: e.position_reliable,
             },
         )?;
         let pose = Pose::from_parts(nalgebra::Translation3::from(e.position), e.orientation);

@@ -449,6 +449,7 @@ pub fn estimate_from_seed(t: f64, line: &SeedLine) -> HandEstimate {
         calibrated: true,
         position_sigma: None,
         heading_sigma: None,
+        position_reliable: true,
     }
 }
 

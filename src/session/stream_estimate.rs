@@ -85,17 +85,40 @@ pub fn estimate_stream(
         .collect()
 }
 
+/// How many samples of a stream read at the end of a sensor's range, where the estimate
+/// cannot be right.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct Saturation {
+    /// Samples with a gyro axis at its full scale.
+    pub gyro: usize,
+    /// Samples with an accelerometer axis at its full scale.
+    pub accel: usize,
+}
+
+/// Counts the saturated samples of `raw` (see [`SensorProfile::saturated`]).
+pub fn saturation(raw: &[RawSample], profile: &SensorProfile) -> Saturation {
+    raw.iter().fold(Saturation::default(), |mut n, r| {
+        let (g, a) = profile.saturated(r);
+        n.gyro += usize::from(g);
+        n.accel += usize::from(a);
+        n
+    })
+}
+
 /// Writes the rows as CSV: time, position (m), orientation (quaternion xyzw and yaw/pitch/roll,
 /// rad), velocity (m/s), grip, still flag.
 pub fn write_poses(mut w: impl Write, rows: &[PoseRow]) -> std::io::Result<()> {
-    writeln!(w, "t,x,y,z,qx,qy,qz,qw,yaw,pitch,roll,vx,vy,vz,grip,still")?;
+    writeln!(
+        w,
+        "t,x,y,z,qx,qy,qz,qw,yaw,pitch,roll,vx,vy,vz,grip,still,position_sigma,position_reliable"
+    )?;
     for r in rows {
         let e = &r.estimate;
         let q = e.orientation.coords;
         let (roll, pitch, yaw) = e.orientation.euler_angles();
         writeln!(
             w,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             e.t,
             e.position.x,
             e.position.y,
@@ -111,7 +134,9 @@ pub fn write_poses(mut w: impl Write, rows: &[PoseRow]) -> std::io::Result<()> {
             e.velocity.y,
             e.velocity.z,
             r.grip,
-            u8::from(e.still)
+            u8::from(e.still),
+            e.position_sigma.map_or(String::new(), |v| v.to_string()),
+            u8::from(e.position_reliable)
         )?;
     }
     Ok(())

@@ -24,6 +24,9 @@ pub enum InterventionKind {
     Calibration,
     /// The clutch gesture is held: the target holds.
     Clutch,
+    /// The estimator says the hand's position cannot be followed (a motion too long without
+    /// a rest): the target holds until the next rest re-anchors it.
+    PositionUnreliable,
     /// An arm link came near the table, floor, pedestal, a keep-out volume or another link.
     Collision,
     /// The arm came near a singularity (the Jacobian's inverse condition number fell).
@@ -38,10 +41,11 @@ pub enum InterventionKind {
 
 impl InterventionKind {
     /// Every kind, in severity order.
-    pub const ALL: [Self; 8] = [
+    pub const ALL: [Self; 9] = [
         Self::StaleGlove,
         Self::Calibration,
         Self::Clutch,
+        Self::PositionUnreliable,
         Self::Collision,
         Self::Singularity,
         Self::JointLimit,
@@ -55,6 +59,7 @@ impl InterventionKind {
             Self::StaleGlove => "stale_glove",
             Self::Calibration => "calibration",
             Self::Clutch => "clutch",
+            Self::PositionUnreliable => "position_unreliable",
             Self::Collision => "collision",
             Self::Singularity => "singularity",
             Self::JointLimit => "joint_limit",

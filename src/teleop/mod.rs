@@ -185,6 +185,8 @@ pub struct TeleopOutput {
     /// The clutch is engaged, so the target held still (a non-finite hand estimate also holds
     /// it, but reports `false`).
     pub clutched: bool,
+    /// The estimate said the hand's position is unreliable, so the target held.
+    pub unreliable: bool,
     /// The target was clamped to the workspace.
     pub clamped: bool,
     /// How far the clamp moved the target (m); 0 when it did not.
@@ -201,6 +203,12 @@ impl TeleopOutput {
             out.push(Intervention::hold(
                 InterventionKind::Clutch,
                 "clutch gesture held: the target holds, the hand re-centres",
+            ));
+        }
+        if self.unreliable {
+            out.push(Intervention::hold(
+                InterventionKind::PositionUnreliable,
+                "hand position unreliable (a long motion without a rest): the target holds until the hand rests",
             ));
         }
         if self.clamped {
@@ -281,13 +289,15 @@ impl Teleop {
         self.last_t = Some(hand.t);
         let finite = hand.position.iter().all(|v| v.is_finite())
             && hand.orientation.coords.iter().all(|v| v.is_finite());
-        if clutch || !finite {
+        let unreliable = !hand.position_reliable && !clutch;
+        if clutch || !finite || unreliable {
             self.clutched = clutch;
             // Holding: the next release re-anchors at the hand's pose then.
             self.anchor_hand = None;
             return TeleopOutput {
                 base_from_tool: self.target,
                 clutched: clutch,
+                unreliable,
                 clamped: false,
                 clamped_by: 0.0,
                 lead: 0.0,
@@ -340,6 +350,7 @@ impl Teleop {
         TeleopOutput {
             base_from_tool: self.target,
             clutched: false,
+            unreliable: false,
             clamped,
             clamped_by: if clamped { clamped_by } else { 0.0 },
             lead,
@@ -362,6 +373,7 @@ mod tests {
             calibrated: true,
             position_sigma: None,
             heading_sigma: None,
+            position_reliable: true,
         }
     }
 
@@ -436,6 +448,38 @@ mod tests {
         );
     }
 
+    #[test]
+    fn an_unreliable_position_holds_the_target_and_says_so_until_it_is_reliable_again() {
+        let mut t = teleop();
+        t.update(&hand(0.0, [0.0; 3], 0.0), false);
+        let moved = t
+            .update(&hand(0.1, [0.1, 0.0, 0.0], 0.0), false)
+            .base_from_tool;
+        // The estimate runs off while unreliable: the target does not follow.
+        for i in 0..5 {
+            let lost = HandEstimate {
+                position_reliable: false,
+                ..hand(0.2 + 0.1 * i as f64, [0.1 + 3.0 * i as f64, 0.0, 0.0], 0.0)
+            };
+            let out = t.update(&lost, false);
+            assert!(out.unreliable && !out.clutched);
+            assert_eq!(out.base_from_tool, moved);
+            let why = out.interventions();
+            assert_eq!(why.len(), 1);
+            assert_eq!(why[0].kind, InterventionKind::PositionUnreliable);
+            assert_eq!(why[0].scale, 0.0);
+        }
+        // Reliable again (re-anchored wherever the estimate now is): only motion from here on
+        // moves the target.
+        t.update(&hand(1.0, [7.0, 0.0, 0.0], 0.0), false);
+        let out = t.update(&hand(1.1, [7.05, 0.0, 0.0], 0.0), false);
+        assert!(!out.unreliable);
+        let step = out.base_from_tool.translation.vector - moved.translation.vector;
+        assert!(
+            (step - Vector3::new(0.05, 0.0, 0.0)).norm() < 1e-12,
+            "{step:?}"
+        );
+    }
     #[test]
     fn a_clutch_released_after_the_hand_moved_20_cm_leaves_no_step() {
         let mut t = teleop();

@@ -5,6 +5,9 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 
+/// How much one motion's revealed acceleration error weighs against those before it.
+const OBSERVED_WEIGHT: f64 = 0.5;
+
 use super::{
     FullEstimator, MAX_CORRECTION_SPEED, MAX_CORRECTION_STEP_M, MAX_REST_SHIFT, REST_ADAPT_S,
     ZUPT_SPREAD_S,
@@ -35,6 +38,7 @@ impl FullEstimator {
         s: &GloveSample,
         f: Vector3<f64>,
         omega: Vector3<f64>,
+        dt: f64,
     ) -> bool {
         // Still, over a short window: the rate is near zero, the specific force does not change
         // (a horizontal acceleration changes its direction even where it barely changes its
@@ -89,7 +93,13 @@ impl FullEstimator {
         let long_quiet = self
             .quiet_since
             .is_some_and(|q| s.t - q > self.o.trust_quiet);
-        self.steady_rest(s.t, full_window && steady, mean) || (quiet && (upright || long_quiet))
+        let still = self.steady_rest(s.t, full_window && steady, mean)
+            || (quiet && (upright || long_quiet));
+        if still {
+            self.noise.add_rest(&(f - mean), &omega, dt);
+            self.update_thresholds();
+        }
+        still
     }
 
     /// A hand that rests where scale and cross-axis errors read gravity a little off its first
@@ -125,6 +135,9 @@ impl FullEstimator {
         let a_end = self.window.iter().map(|w| w.3).sum::<Vector3<f64>>() / n;
         let shape = self.shape.held_back(t - dt - t_quiet);
         let error = shape.explain(t_move, v_err, a_end, &self.o.zupt_priors);
+        let seen = v_err.norm() / t_move;
+        let ms = self.observed_accel_error.powi(2);
+        self.observed_accel_error = (ms + (seen * seen - ms) * OBSERVED_WEIGHT).sqrt();
         // What the output hid is already off it: take it off the state at once, the rest of
         // the correction spread.
         self.p -= self.hidden;
@@ -230,6 +243,7 @@ impl FullEstimator {
         // Motion onset: the window's samples were the start of this motion (a smooth start
         // looks still for a moment), so integrate them instead of starting from rest now.
         self.moving_since = self.window.front().map(|w| w.0).unwrap_or(t_now);
+        self.motion_start = self.p - self.hidden + self.pending;
         self.shape = MotionShape::new(self.q.to_rotation_matrix().into_inner());
         self.rest_orientation = self.q;
         let (mut v, mut p) = (Vector3::zeros(), self.p);

@@ -1,0 +1,355 @@
+//! The estimator on a real recorded IMU: two excerpts of BROAD (Laidig, Caruso, Cereatti, Seel,
+//! *Data* 6(7):72, 2021; CC BY 4.0; see tests/fixtures/broad/README.md), with their optical
+//! ground truth, and VQF's reference implementation (Python `vqf` 2.1.2, C++ core) on the same
+//! samples as the independent oracle. `scripts/test` installs `vqf`; without it these fail.
+//! Also: profile files and saturation through the CLI.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use glovetwin::glove::{SensorProfile, read_raw_stream};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+
+const TRIALS: [&str; 2] = [
+    "05_undisturbed_slow_rotation_with_breaks_B",
+    "14_undisturbed_slow_translation_with_breaks_B",
+];
+
+fn fixture(name: &str, kind: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("tests/fixtures/broad/{name}.{kind}.csv"))
+}
+
+fn glovetwin(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_glovetwin"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap()
+}
+
+/// VQF's reference outputs for a fixture, from the Python package.
+fn reference(raw: &Path, dir: &Path) -> serde_json::Value {
+    let out = dir.join("reference.json");
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/tools/broad_reference.py");
+    let o = Command::new("python3")
+        .arg(script)
+        .arg(raw)
+        .arg(&out)
+        .arg("--offline")
+        .output()
+        .unwrap_or_else(|e| panic!("python3 is needed for the VQF reference: {e}"));
+    assert!(
+        o.status.success(),
+        "VQF reference failed (install it with `python3 -m pip install vqf==2.1.2`):\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    serde_json::from_slice(&std::fs::read(out).unwrap()).unwrap()
+}
+
+fn quat(v: &serde_json::Value) -> UnitQuaternion<f64> {
+    let c: Vec<f64> = v
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    UnitQuaternion::from_quaternion(Quaternion::new(c[0], c[1], c[2], c[3]))
+}
+
+/// Gravity's direction in the hand's frame: what inclination is, whatever the heading.
+fn up(q: &UnitQuaternion<f64>) -> Vector3<f64> {
+    q.inverse() * Vector3::z()
+}
+
+/// A CSV (after `#` comments) as rows of named fields.
+fn table(path: &Path) -> Vec<std::collections::HashMap<String, String>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    lines
+        .map(|l| {
+            header
+                .iter()
+                .cloned()
+                .zip(l.split(',').map(String::from))
+                .collect()
+        })
+        .collect()
+}
+
+fn num(row: &std::collections::HashMap<String, String>, key: &str) -> Option<f64> {
+    row.get(key).and_then(|v| v.parse().ok())
+}
+
+#[test]
+fn the_vqf_port_matches_the_python_reference_sample_for_sample() {
+    let dir = tempfile::tempdir().unwrap();
+    let raw = fixture(TRIALS[0], "raw");
+    let r = reference(&raw, dir.path());
+    let stream = read_raw_stream(
+        std::io::BufReader::new(std::fs::File::open(&raw).unwrap()),
+        "fixture",
+    )
+    .unwrap();
+    let profile = SensorProfile::imu6();
+    let mut vqf = vqf_rs::VQF::new(r["Ts"].as_f64().unwrap(), None, None, None);
+    let (mut worst_angle, mut worst_bias, mut rest_differs) = (0.0f64, 0.0f64, 0usize);
+    let quats = r["quat6D"].as_array().unwrap();
+    assert_eq!(quats.len(), stream.samples.len());
+    for (k, raw) in stream.samples.iter().enumerate() {
+        let s = profile.to_si(raw);
+        vqf.update(s.gyro.into(), s.accel.into(), None);
+        let q = vqf.quat_6d();
+        let ours = UnitQuaternion::from_quaternion(Quaternion::new(q.0, q.1, q.2, q.3));
+        worst_angle = worst_angle.max(ours.angle_to(&quat(&quats[k])));
+        let b = vqf.bias_estimate().0;
+        let rb = &r["bias"][k];
+        for i in 0..3 {
+            worst_bias = worst_bias.max((b[i] - rb[i].as_f64().unwrap()).abs());
+        }
+        rest_differs +=
+            usize::from(vqf.rest_detected() != (r["restDetected"][k].as_i64() == Some(1)));
+    }
+    println!(
+        "vqf-rs against Python VQF, {} samples: orientation within {worst_angle:.2e} rad, bias {worst_bias:.2e} rad/s, rest flag differs in {rest_differs}",
+        quats.len()
+    );
+    assert!(worst_angle < 1e-6, "orientation {worst_angle} rad off");
+    assert!(worst_bias < 1e-8, "bias {worst_bias} rad/s off");
+    assert_eq!(rest_differs, 0);
+}
+
+/// Inclination RMS (°) of a pose file's orientations against the optical truth over BROAD's
+/// movement samples, and the same for VQF's `key` orientations.
+fn inclination(poses: &Path, truth: &Path, r: &serde_json::Value, key: &str) -> (f64, f64) {
+    let (p, t) = (table(poses), table(truth));
+    assert_eq!(p.len(), t.len());
+    let (mut ours, mut vqf, mut n) = (0.0, 0.0, 0usize);
+    for (k, (pose, truth)) in p.iter().zip(&t).enumerate() {
+        let Some(qw) = num(truth, "qw").filter(|_| truth["movement"] == "1") else {
+            continue;
+        };
+        let optical = UnitQuaternion::from_quaternion(Quaternion::new(
+            qw,
+            num(truth, "qx").unwrap(),
+            num(truth, "qy").unwrap(),
+            num(truth, "qz").unwrap(),
+        ));
+        let est = UnitQuaternion::from_quaternion(Quaternion::new(
+            num(pose, "qw").unwrap(),
+            num(pose, "qx").unwrap(),
+            num(pose, "qy").unwrap(),
+            num(pose, "qz").unwrap(),
+        ));
+        ours += up(&est).angle(&up(&optical)).powi(2);
+        vqf += up(&quat(&r[key][k])).angle(&up(&optical)).powi(2);
+        n += 1;
+    }
+    assert!(n > 1000, "{n} movement samples with optical truth");
+    let rms = |sq: f64| (sq / n as f64).sqrt().to_degrees();
+    (rms(ours), rms(vqf))
+}
+
+#[test]
+fn on_a_real_imu_the_tilt_is_vqfs_live_and_offline_vqfs_offline() {
+    let dir = tempfile::tempdir().unwrap();
+    for trial in TRIALS {
+        let (raw, truth) = (fixture(trial, "raw"), fixture(trial, "truth"));
+        let r = reference(&raw, dir.path());
+        for (mode, key) in [("live", "quat6D"), ("offline", "offline_quat6D")] {
+            let poses = dir.path().join(format!("{trial}.{mode}.csv"));
+            let o = glovetwin(&[
+                "glove",
+                "estimate",
+                raw.to_str().unwrap(),
+                "--mode",
+                mode,
+                "--out",
+                poses.to_str().unwrap(),
+            ]);
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            let (ours, vqf) = inclination(&poses, &truth, &r, key);
+            println!("{trial} {mode}: inclination RMS {ours:.3}° (VQF reference {vqf:.3}°)");
+            assert!(
+                ours <= vqf + 0.01,
+                "{trial} {mode}: {ours:.3}° against VQF's {vqf:.3}°"
+            );
+            assert!(ours < 1.0, "{trial} {mode}: {ours:.3}°");
+        }
+    }
+}
+
+#[test]
+fn on_a_real_imu_rests_are_found_and_the_position_comes_back_at_each_break() {
+    let dir = tempfile::tempdir().unwrap();
+    for trial in TRIALS {
+        let (raw, truth) = (fixture(trial, "raw"), fixture(trial, "truth"));
+        let poses = dir.path().join(format!("{trial}.csv"));
+        let o = glovetwin(&[
+            "glove",
+            "estimate",
+            raw.to_str().unwrap(),
+            "--out",
+            poses.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        let (p, t) = (table(&poses), table(&truth));
+        let (mut rest, mut found, mut moving, mut called_still) = (0, 0, 0, 0);
+        let mut unreliable = 0;
+        for (pose, truth) in p.iter().zip(&t) {
+            let still = pose["still"] == "1";
+            unreliable += usize::from(pose["position_reliable"] == "0");
+            if num(pose, "t").unwrap() < 2.0 {
+                continue;
+            }
+            if truth["rest"] == "1" {
+                rest += 1;
+                found += usize::from(still);
+            } else if truth["movement"] == "1" {
+                moving += 1;
+                called_still += usize::from(still);
+            }
+        }
+        let found = found as f64 / rest as f64;
+        let false_still = called_still as f64 / moving as f64;
+        // The breaks: where the truth rests after the first motion; the position there, against
+        // where the IMU truly is relative to where it started (it goes back near its start).
+        let start = p
+            .iter()
+            .zip(&t)
+            .find_map(|(_, tr)| Some(Vector3::new(num(tr, "px")?, num(tr, "py")?, num(tr, "pz")?)))
+            .unwrap();
+        let first_motion = t.iter().position(|tr| tr["movement"] == "1").unwrap();
+        let mut worst_break: f64 = 0.0;
+        for k in first_motion..p.len().saturating_sub(1) {
+            let ends_rest = t[k]["rest"] == "1" && t[k + 1]["rest"] != "1";
+            if !ends_rest {
+                continue;
+            }
+            let est = Vector3::new(
+                num(&p[k], "x").unwrap(),
+                num(&p[k], "y").unwrap(),
+                num(&p[k], "z").unwrap(),
+            );
+            let tr = &t[k];
+            let truly = Vector3::new(
+                num(tr, "px").unwrap(),
+                num(tr, "py").unwrap(),
+                num(tr, "pz").unwrap(),
+            ) - start;
+            // Headings differ between the frames; the distance from the start does not.
+            worst_break = worst_break.max((est.norm() - truly.norm()).abs());
+        }
+        println!(
+            "{trial}: rest found {:.1} %, movement called still {:.2} %, position unreliable in {unreliable} samples, worst break end {:.1} cm",
+            found * 100.0,
+            false_still * 100.0,
+            worst_break * 100.0
+        );
+        assert!(
+            found >= 0.9,
+            "{trial}: rest found in {:.1} %",
+            found * 100.0
+        );
+        assert!(
+            false_still <= 0.01,
+            "{trial}: {:.2} % of motion called still",
+            false_still * 100.0
+        );
+        assert!(
+            worst_break <= 0.10,
+            "{trial}: a break ended {:.1} cm off",
+            worst_break * 100.0
+        );
+        // Motions of tens of seconds: the position says it cannot be followed, and says so.
+        assert!(
+            unreliable > 1000,
+            "{trial}: {unreliable} unreliable samples"
+        );
+        assert!(stderr.contains("position unreliable"), "{stderr}");
+    }
+}
+
+#[test]
+fn a_profile_file_reads_a_stream_and_a_wrong_one_is_a_named_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let raw = fixture(TRIALS[0], "raw");
+    let poses = dir.path().join("poses.csv");
+    // The shipped ICM-42688 file has imu6's scales: the same stream reads the same.
+    let o = glovetwin(&[
+        "glove",
+        "estimate",
+        raw.to_str().unwrap(),
+        "--profile",
+        "assets/profiles/icm42688.toml",
+        "--out",
+        poses.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        table(&poses).len(),
+        table(&fixture(TRIALS[0], "truth")).len()
+    );
+    // By name too.
+    let o = glovetwin(&[
+        "glove",
+        "estimate",
+        raw.to_str().unwrap(),
+        "--profile",
+        "mpu6050",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(
+        &bad,
+        std::fs::read_to_string("assets/profiles/icm42688.toml")
+            .unwrap()
+            .replace("lsb_per_g = 4096.0", "lsb_per_g = 0.0"),
+    )
+    .unwrap();
+    let o = glovetwin(&[
+        "glove",
+        "estimate",
+        raw.to_str().unwrap(),
+        "--profile",
+        bad.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        err.contains("bad.toml") && err.contains("accel.lsb_per_g"),
+        "{err}"
+    );
+}
+
+#[test]
+fn saturated_samples_are_counted_and_reported() {
+    let dir = tempfile::tempdir().unwrap();
+    let raw = dir.path().join("clipped.csv");
+    let mut text = String::from("# profile imu6\nt,phase,clock_ms,gx,gy,gz,ax,ay,az\n");
+    for k in 0..400 {
+        // At rest, then 7 samples at the accelerometer's +8 g full scale and 3 at the gyro's.
+        let ax = if (300..307).contains(&k) { 32767 } else { 0 };
+        let gz = if (350..353).contains(&k) { -32768 } else { 0 };
+        text += &format!("{},run,,0,0,{gz},{ax},0,4096\n", k as f64 * 0.005);
+    }
+    std::fs::write(&raw, text).unwrap();
+    let o = glovetwin(&[
+        "glove",
+        "estimate",
+        raw.to_str().unwrap(),
+        "--out",
+        dir.path().join("p.csv").to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains(
+            "7 samples with the accelerometer at its ±8.0 g full scale and 3 with the gyro"
+        ),
+        "{err}"
+    );
+}

@@ -45,7 +45,7 @@ pub fn run(args: CalibrateArgs) -> Result<()> {
     let fit = match calibrate::fit(&samples, &profile) {
         Ok(fit) => fit,
         Err(e) => {
-            if let FitError::MissingFaces { holds, .. } = &e {
+            if let FitError::MissingFaces { holds, .. } | FitError::Implausible { holds, .. } = &e {
                 let mut err = std::io::stderr().lock();
                 writeln!(err, "holds found in {origin}:")?;
                 print_holds(&mut err, holds)?;
@@ -78,8 +78,8 @@ fn print_holds(w: &mut dyn Write, holds: &[Hold]) -> std::io::Result<()> {
         let verdict = h.problem.map(|p| p.to_string()).unwrap_or("used".into());
         writeln!(
             w,
-            "  {:7.2} – {:7.2} s  face {}  {verdict}",
-            h.start, h.end, h.face
+            "  {:7.2} – {:7.2} s  face {} ({:.1}° off it)  {verdict}",
+            h.start, h.end, h.face, h.off_face_deg
         )?;
     }
     if holds.is_empty() {

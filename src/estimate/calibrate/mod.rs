@@ -50,7 +50,7 @@ pub enum HoldProblem {
     Moved(f64),
     /// Not resting on a face: gravity this far from the nearest axis (°).
     OffFace(f64),
-    /// Another, longer hold on the same face was used.
+    /// Another hold on the same face, squarer on it, was used.
     Repeated,
 }
 
@@ -60,7 +60,7 @@ impl std::fmt::Display for HoldProblem {
             Self::TooShort => write!(f, "too short (under {MIN_FACE_HOLD_S} s)"),
             Self::Moved(d) => write!(f, "moved while still ({d:.2}°)"),
             Self::OffFace(d) => write!(f, "not on a face ({d:.1}° off)"),
-            Self::Repeated => write!(f, "face repeated; the longest hold is used"),
+            Self::Repeated => write!(f, "face repeated; the squarest hold on it is used"),
         }
     }
 }
@@ -74,6 +74,8 @@ pub struct Hold {
     pub end: f64,
     /// The face it rests on (the nearest one).
     pub face: Face,
+    /// How far gravity reads from that face's axis (°): how square the hold sits on it.
+    pub off_face_deg: f64,
     /// Mean specific force (m/s², as measured).
     pub mean_accel: [f64; 3],
     /// Mean rate (rad/s, as measured).
@@ -135,8 +137,29 @@ pub enum FitError {
         holds: Vec<Hold>,
     },
     /// The fit gave values no glove has.
-    #[error("the fit is implausible (is this a recording of the six-face procedure?): {0}")]
-    Implausible(#[from] CalibrationError),
+    #[error("the fit is implausible (is this a recording of the six-face procedure?): {source}{}", suspect_text(.holds, *.suspect))]
+    Implausible {
+        /// What was implausible.
+        #[source]
+        source: CalibrationError,
+        /// Every hold found, with what the fit made of each.
+        holds: Vec<Hold>,
+        /// The used hold that sat least square on its face (index into `holds`): the likeliest
+        /// to have broken the fit.
+        suspect: Option<usize>,
+    },
+}
+
+fn suspect_text(holds: &[Hold], suspect: Option<usize>) -> String {
+    suspect.and_then(|i| holds.get(i)).map_or(String::new(), |h| {
+        format!(
+            "; the hold least square on its face is {:.2}–{:.2} s on {} ({:.1}° off it): set the glove down flat on that face and record again",
+            h.start,
+            h.end,
+            h.face.name(),
+            h.off_face_deg
+        )
+    })
 }
 
 fn list(faces: &[Face]) -> String {
@@ -194,7 +217,18 @@ pub fn fit(samples: &[GloveSample], profile: &SensorProfile) -> Result<Calibrati
         accel,
         gyro: SensorCorrection::new(gyro_offset, matrix),
     };
-    calibration.validate()?;
+    if let Err(source) = calibration.validate() {
+        let suspect = faces
+            .iter()
+            .flatten()
+            .copied()
+            .max_by(|&a, &b| holds[a].off_face_deg.total_cmp(&holds[b].off_face_deg));
+        return Err(FitError::Implausible {
+            source,
+            holds,
+            suspect,
+        });
+    }
     Ok(CalibrationFit {
         calibration,
         accel_residual_mg,
@@ -257,8 +291,10 @@ fn weighted_rate(holds: &[&Hold]) -> Vector3<f64> {
         / total
 }
 
-/// The longest sound hold on each face (indices into `holds`, by [`face_index`]); marks the
-/// others `Repeated`.
+/// The squarest sound hold on each face (indices into `holds`, by [`face_index`]); marks the
+/// others `Repeated`. Squarest, not longest: the start rest is often the longest hold and
+/// often not set down at all (a glove held at 15° read as its `+z` face and broke the fit),
+/// while every sound hold is already long enough to average the noise out.
 fn pick_faces(holds: &mut [Hold]) -> [Option<usize>; 6] {
     let mut best: [Option<usize>; 6] = [None; 6];
     for (i, h) in holds.iter().enumerate() {
@@ -266,11 +302,8 @@ fn pick_faces(holds: &mut [Hold]) -> [Option<usize>; 6] {
             continue;
         }
         let slot = &mut best[face_index(h.face)];
-        let longer = slot.is_none_or(|b| {
-            let b = &holds[b];
-            h.end - h.start > b.end - b.start
-        });
-        if longer {
+        let squarer = slot.is_none_or(|b| h.off_face_deg < holds[b].off_face_deg);
+        if squarer {
             *slot = Some(i);
         }
     }
@@ -408,6 +441,7 @@ fn judge_hold(samples: &[GloveSample], first: usize, last: usize, o: &FullOption
         start,
         end,
         face,
+        off_face_deg: off,
         mean_accel: accel.into(),
         mean_gyro: mean(run, |s| s.gyro).into(),
         edge_gyro: [

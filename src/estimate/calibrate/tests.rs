@@ -111,6 +111,56 @@ fn missing_faces_are_named_with_every_hold_found() {
     }
 }
 
+/// The procedure with its start rest held 15° off the `+z` face for 8 s (a glove held in the
+/// hand, not set down), longer than any face hold.
+fn tilted_start() -> crate::glove::synthetic::HandMotion {
+    let mut motion = six_face_motion(ProcedureOptions {
+        start_rest_s: 8.0,
+        ..ProcedureOptions::default()
+    });
+    for k in &mut motion.keyframes[..2] {
+        k.pitch_deg = 15.0;
+    }
+    motion
+}
+
+#[test]
+fn the_squarest_hold_on_a_face_is_used_not_the_longest() {
+    let profile = SensorProfile::imu6_datasheet();
+    let s = generate(&tilted_start(), &profile, SyntheticOptions::default());
+    let fit = fit(&s.samples, &profile).unwrap_or_else(|e| panic!("{e}"));
+    let on_z: Vec<&Hold> = fit.holds.iter().filter(|h| h.face == Face::PlusZ).collect();
+    assert_eq!(on_z.len(), 2, "{on_z:?}");
+    // The tilted start rest is the longer, and is not used.
+    assert!(on_z[0].end - on_z[0].start > on_z[1].end - on_z[1].start);
+    assert!((on_z[0].off_face_deg - 15.0).abs() < 1.5, "{on_z:?}");
+    assert_eq!(on_z[0].problem, Some(HoldProblem::Repeated));
+    assert_eq!(on_z[1].problem, None);
+    assert_offsets_and_scales(&fit, &s.errors, 0);
+}
+
+#[test]
+fn a_refused_fit_lists_its_holds_and_names_the_one_that_broke_it() {
+    let profile = SensorProfile::imu6_datasheet();
+    let mut motion = tilted_start();
+    // Without the final +z hold, the tilted start rest is the only one on +z.
+    motion.keyframes.truncate(motion.keyframes.len() - 2);
+    let s = generate(&motion, &profile, SyntheticOptions::default());
+    let err = fit(&s.samples, &profile).unwrap_err();
+    let text = err.to_string();
+    let FitError::Implausible { holds, suspect, .. } = err else {
+        panic!("{text}");
+    };
+    let suspect = &holds[suspect.unwrap()];
+    assert_eq!(suspect.face, Face::PlusZ);
+    assert!(suspect.start < 1.0, "{suspect:?}");
+    assert_eq!(holds.len(), 6, "{holds:?}");
+    assert!(
+        text.contains("least square on its face") && text.contains("on +z"),
+        "{text}"
+    );
+}
+
 #[test]
 fn a_short_or_drifting_hold_is_reported_and_not_used() {
     let profile = SensorProfile::imu6_datasheet();

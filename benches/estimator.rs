@@ -1,5 +1,6 @@
 //! Estimator throughput (samples per second on one core: the hot loop of replay and batch
-//! evaluation) and the accuracy table of `glovetwin glove accuracy`.
+//! evaluation) beside VQF's own (vqf-rs, the filter `full` reports the orientation of), and the
+//! accuracy table of `glovetwin glove accuracy`.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // bench code: a panic is a failed run with its message
 #![allow(missing_docs)] // criterion_group! generates an undocumented public function
@@ -35,6 +36,19 @@ fn bench(c: &mut Criterion) {
                     let mut e = kind.build(&profile);
                     for s in &session.samples {
                         black_box(e.update(s));
+                    }
+                })
+            });
+        }
+        if profile.gyro.iter().all(Option::is_some) {
+            // The peer: VQF alone (vqf-rs, default parameters) on the same samples, which
+            // `full` runs inside it for the orientation it reports.
+            group.bench_function(format!("vqf_rs_{}_live", profile.name), |b| {
+                b.iter(|| {
+                    let mut v = vqf_rs::VQF::new(1.0 / profile.rate_hz, None, None, None);
+                    for s in &session.samples {
+                        v.update(s.gyro.into(), s.accel.into(), None);
+                        black_box(v.quat_6d());
                     }
                 })
             });

@@ -353,3 +353,58 @@ fn saturated_samples_are_counted_and_reported() {
         "{err}"
     );
 }
+
+#[test]
+fn an_si_stream_reads_as_its_counts_do_and_a_bad_value_names_its_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let raw = fixture(TRIALS[0], "raw");
+    let stream = read_raw_stream(
+        std::io::BufReader::new(std::fs::File::open(&raw).unwrap()),
+        "fixture",
+    )
+    .unwrap();
+    let profile = SensorProfile::imu6();
+    let mut text = String::from(
+        "# the fixture's samples in SI units\nt,phase,clock_ms,gx_rad_s,gy_rad_s,gz_rad_s,ax_m_s2,ay_m_s2,az_m_s2\n",
+    );
+    for r in &stream.samples {
+        let s = profile.to_si(r);
+        let (g, a) = (s.gyro, s.accel);
+        text += &format!(
+            "{},run,,{},{},{},{},{},{}\n",
+            r.t, g.x, g.y, g.z, a.x, a.y, a.z
+        );
+    }
+    let si = dir.path().join("si.csv");
+    std::fs::write(&si, &text).unwrap();
+    let mut rms = Vec::new();
+    let r = reference(&raw, dir.path());
+    for input in [&raw, &si] {
+        let poses = dir.path().join("poses.csv");
+        let o = glovetwin(&[
+            "glove",
+            "estimate",
+            input.to_str().unwrap(),
+            "--out",
+            poses.to_str().unwrap(),
+            "--force",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        rms.push(inclination(&poses, &fixture(TRIALS[0], "truth"), &r, "quat6D").0);
+    }
+    assert!(
+        (rms[0] - rms[1]).abs() < 0.005,
+        "counts {:.4}°, SI {:.4}°",
+        rms[0],
+        rms[1]
+    );
+    // A value no IMU gives, on line 3 of the file.
+    let bad = dir.path().join("bad.csv");
+    let mut lines: Vec<&str> = text.lines().collect();
+    lines[2] = "0.0,run,,0.0,0.0,nan,0.0,0.0,9.8";
+    std::fs::write(&bad, lines.join("\n")).unwrap();
+    let o = glovetwin(&["glove", "estimate", bad.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(err.contains("bad.csv:3") && err.contains("nan"), "{err}");
+}

@@ -37,7 +37,7 @@ pub enum TrialInput {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GloveTrial {
-    /// Sensor profile name.
+    /// Sensor profile: a name, or a profile file (`NAME.toml`, a path as given).
     pub profile: String,
     /// Estimator.
     pub estimator: EstimatorKind,
@@ -267,8 +267,12 @@ pub fn load_robot(name: &str) -> Result<Robot, String> {
 /// The synthetic glove of a trial: calibrated by its own six-face procedure, performed by the
 /// same (worse) glove, when asked.
 fn glove_settings(g: &GloveTrial) -> Result<GloveSettings, String> {
-    let profile = SensorProfile::by_name(&g.profile)
-        .ok_or_else(|| format!("unknown sensor profile '{}'", g.profile))?;
+    let profile = if g.profile.ends_with(".toml") {
+        SensorProfile::load(Path::new(&g.profile)).map_err(|e| e.to_string())?
+    } else {
+        SensorProfile::by_name(&g.profile)
+            .ok_or_else(|| format!("unknown sensor profile '{}'", g.profile))?
+    };
     let mut glove = GloveSettings::new(profile, g.estimator, g.noise_seed);
     glove.conditions = g.conditions;
     glove.validate().map_err(|e| e.to_string())?;
@@ -303,6 +307,21 @@ mod tests {
         assert!(a.success && a.error.is_none(), "{a:?}");
         assert_eq!(a.digest, b.digest);
         assert_eq!(a.digest.len(), 8);
+    }
+
+    #[test]
+    fn a_glove_trial_takes_a_profile_file_and_names_a_missing_one() {
+        let glove = |profile: &str| GloveTrial {
+            profile: profile.into(),
+            estimator: EstimatorKind::Full,
+            noise_seed: 1,
+            calibrated: false,
+            conditions: GloveConditions::default(),
+        };
+        let g = glove_settings(&glove("assets/profiles/mpu6050.toml")).unwrap();
+        assert_eq!(g.profile, SensorProfile::by_name("mpu6050").unwrap());
+        let e = glove_settings(&glove("/nonexistent/glove.toml")).unwrap_err();
+        assert!(e.contains("/nonexistent/glove.toml"), "{e}");
     }
 
     #[test]

@@ -3,7 +3,11 @@
 //! - `seed2010`: `phase,t_us,millis,gyro_z,ax,ay,az,flex_index,flex_thumb` (`cal` rows are the
 //!   calibration burst, `loop` rows the running loop), `#` comment lines allowed;
 //! - `glovetwin`: `t,phase,clock_ms,gx,gy,gz,ax,ay,az,flex...` with a header line of those
-//!   names (flex columns `flex0`, `flex1`, …); `clock_ms` may be empty.
+//!   names (flex columns `flex0`, `flex1`, …); `clock_ms` may be empty;
+//! - `glovetwin` in SI units: the same with `gx_rad_s,gy_rad_s,gz_rad_s,ax_m_s2,ay_m_s2,az_m_s2`
+//!   (rad/s and m/s², body axes, decimals) for the six sensor columns, for a glove whose own
+//!   firmware or driver already converts: read through the `si` profile at 10⁻⁶ of a unit per
+//!   count (see [`SensorProfile::si`](super::SensorProfile::si)), so to within ±1000 units.
 
 use std::io::{BufRead, Write};
 
@@ -45,6 +49,21 @@ pub enum CsvError {
 const MAX_LINE: usize = 4096;
 
 const SEED_HEADER: &str = "phase,t_us,millis,gyro_z,ax,ay,az,flex_index,flex_thumb";
+const COUNTS_HEADER: &str = "t,phase,clock_ms,gx,gy,gz,ax,ay,az";
+const SI_HEADER: &str = "t,phase,clock_ms,gx_rad_s,gy_rad_s,gz_rad_s,ax_m_s2,ay_m_s2,az_m_s2";
+
+/// Counts per SI unit of the SI format (µrad/s, µm/s²).
+pub const SI_COUNTS_PER_UNIT: f64 = 1e6;
+/// Largest magnitude an SI stream may carry (rad/s, m/s²): what 31-bit counts hold.
+pub const SI_LIMIT: f64 = 1000.0;
+
+/// Which of the formats a stream is in.
+#[derive(Clone, Copy, PartialEq)]
+enum Format {
+    Seed,
+    Counts,
+    Si,
+}
 
 /// A raw stream read from a file, and the sensor profile it names (the 2010 format implies
 /// `seed2010`; glovetwin's own names its profile in its first comment line).
@@ -65,7 +84,7 @@ pub fn read_raw_csv(reader: impl BufRead, origin: &str) -> Result<Vec<RawSample>
 /// Reads a raw stream and the profile its file names.
 pub fn read_raw_stream(reader: impl BufRead, origin: &str) -> Result<RawStream, CsvError> {
     let mut profile: Option<String> = None;
-    let mut format: Option<bool> = None; // Some(true) = seed2010, Some(false) = glovetwin
+    let mut format: Option<Format> = None;
     let mut flex_columns = 0;
     let mut out = Vec::new();
     for (i, line) in crate::lines::bounded_lines(reader, MAX_LINE).enumerate() {
@@ -89,15 +108,15 @@ pub fn read_raw_stream(reader: impl BufRead, origin: &str) -> Result<RawStream, 
             }
             continue;
         }
-        let Some(seed) = format else {
+        let Some(f) = format else {
             format = Some(read_header(line, origin, &mut profile, &mut flex_columns)?);
             continue;
         };
         let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-        if seed {
-            out.push(seed_row(&fields, &bad)?);
-        } else {
-            out.push(glovetwin_row(&fields, flex_columns, &bad)?);
+        match f {
+            Format::Seed => out.push(seed_row(&fields, &bad)?),
+            Format::Counts => out.push(glovetwin_row(&fields, flex_columns, false, &bad)?),
+            Format::Si => out.push(glovetwin_row(&fields, flex_columns, true, &bad)?),
         }
     }
     if format.is_none() {
@@ -111,19 +130,23 @@ pub fn read_raw_stream(reader: impl BufRead, origin: &str) -> Result<RawStream, 
     })
 }
 
-/// The format a header line starts (`true`: seed2010), noting its profile or flex columns.
+/// The format a header line starts, noting its profile or flex columns.
 fn read_header(
     line: &str,
     origin: &str,
     profile: &mut Option<String>,
     flex_columns: &mut usize,
-) -> Result<bool, CsvError> {
+) -> Result<Format, CsvError> {
     if line == SEED_HEADER {
         *profile = Some("seed2010".into());
-        Ok(true)
-    } else if line.starts_with("t,phase,clock_ms,gx,gy,gz,ax,ay,az") {
+        Ok(Format::Seed)
+    } else if line.starts_with(COUNTS_HEADER) {
         *flex_columns = line.split(',').count() - 9;
-        Ok(false)
+        Ok(Format::Counts)
+    } else if line.starts_with(SI_HEADER) {
+        *flex_columns = line.split(',').count() - 9;
+        *profile = Some("si".into());
+        Ok(Format::Si)
     } else {
         Err(CsvError::NoHeader {
             origin: origin.to_string(),
@@ -178,10 +201,12 @@ fn seed_row(fields: &[&str], bad: &impl Fn(String) -> CsvError) -> Result<RawSam
     })
 }
 
-/// One glovetwin data row: `t`, phase, optional `clock_ms`, 6 counts and `flex_columns` flex.
+/// One glovetwin data row: `t`, phase, optional `clock_ms`, 6 counts (or, `si`, six SI values)
+/// and `flex_columns` flex counts.
 fn glovetwin_row(
     fields: &[&str],
     flex_columns: usize,
+    si: bool,
     bad: &impl Fn(String) -> CsvError,
 ) -> Result<RawSample, CsvError> {
     if fields.len() != 9 + flex_columns {
@@ -215,7 +240,11 @@ fn glovetwin_row(
         )
     };
     let mut c = Vec::with_capacity(6 + flex_columns);
-    for f in &fields[3..] {
+    for (k, f) in fields[3..].iter().enumerate() {
+        if si && k < 6 {
+            c.push(si_counts(f, bad)?);
+            continue;
+        }
         c.push(
             i32::try_from(int(f, "count", bad)?)
                 .map_err(|_| bad(format!("count {f} out of range")))?,
@@ -229,6 +258,17 @@ fn glovetwin_row(
         accel: [c[3], c[4], c[5]],
         flex: c[6..].to_vec(),
     })
+}
+
+/// An SI value (rad/s or m/s²) as the `si` profile's counts.
+fn si_counts(f: &str, bad: &impl Fn(String) -> CsvError) -> Result<i32, CsvError> {
+    let v: f64 = f.parse().map_err(|e| bad(format!("value '{f}': {e}")))?;
+    if !v.is_finite() || v.abs() > SI_LIMIT {
+        return Err(bad(format!(
+            "value {f} is not a rate or force within ±{SI_LIMIT}"
+        )));
+    }
+    Ok((v * SI_COUNTS_PER_UNIT).round() as i32)
 }
 
 /// Writes samples in glovetwin's raw format.

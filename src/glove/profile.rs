@@ -251,23 +251,49 @@ impl SensorProfile {
         p
     }
 
-    /// The profile called `name` (`seed2010`, alias `seed`, `imu6`, `imu6-datasheet`, or one
-    /// of the datasheet profiles in `assets/profiles/`); `None` for any other.
+    /// What an SI-unit stream is read through (glovetwin's raw format with SI columns): counts
+    /// of 10⁻⁶ rad/s and 10⁻⁶ m/s² on the body axes, ±1000 of each. The part behind it is not
+    /// known: its noise figures are a datasheet-grade MEMS part's (`imu6-datasheet`'s), which
+    /// only set floors, since the estimator learns the glove's own noise at rest.
+    pub fn si() -> Self {
+        let axis = AxisCalibration {
+            zero: 0.0,
+            per_unit: super::csv::SI_COUNTS_PER_UNIT,
+            sign: 1.0,
+            channel: 0,
+        };
+        let axes = [0, 1, 2].map(|channel| Some(AxisCalibration { channel, ..axis }));
+        Self {
+            name: "si".into(),
+            adc_bits: 31,
+            gyro: axes,
+            accel: axes,
+            gyro_range: super::csv::SI_LIMIT,
+            accel_range: super::csv::SI_LIMIT,
+            noise: Self::imu6_datasheet().noise,
+            ..Self::imu6()
+        }
+    }
+
+    /// The profile called `name` (`seed2010`, alias `seed`, `imu6`, `imu6-datasheet`, `si`, or
+    /// one of the datasheet profiles in `assets/profiles/`); `None` for any other.
     pub fn by_name(name: &str) -> Option<Self> {
         match name {
             "seed2010" | "seed" => Some(Self::seed2010()),
             "imu6" => Some(Self::imu6()),
             "imu6-datasheet" => Some(Self::imu6_datasheet()),
+            "si" => Some(Self::si()),
             _ => super::profile_file::shipped(name),
         }
     }
 
     /// The names [`SensorProfile::by_name`] knows (the `seed` alias aside): the three built
     /// in, then the datasheet profiles shipped in `assets/profiles/`.
-    pub const NAMES: [&str; 7] = [
+    pub const NAMES: [&str; 8] = [
         "seed2010",
         "imu6",
         "imu6-datasheet",
+        "si",
         "mpu6050",
         "bmi270",
         "lsm6dsox",

@@ -12,7 +12,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use crate::estimate::EstimatorKind;
-use crate::glove::SensorCalibration;
+use crate::glove::{SensorCalibration, SensorProfile};
 use crate::record::SessionMetadata;
 use crate::robot::{IkMode, RobotConfig};
 use crate::scenario::Scenario;
@@ -148,6 +148,21 @@ pub struct GloveDescription {
     /// nominal.
     #[serde(default, skip_serializing_if = "GloveConditions::is_nominal")]
     pub conditions: GloveConditions,
+    /// The sensor profile itself, where it is not the one built in under its name (a profile
+    /// file, or grip readings given on the command line): a recording re-runs without the file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensor: Option<Box<SensorProfile>>,
+}
+
+impl GloveDescription {
+    /// The sensor profile the session ran with: the one recorded, else the built-in one of its
+    /// name; `None` for a name no longer known.
+    pub fn sensor_profile(&self) -> Option<SensorProfile> {
+        self.sensor
+            .as_deref()
+            .cloned()
+            .or_else(|| SensorProfile::by_name(&self.profile))
+    }
 }
 
 impl InputDescription {
@@ -245,6 +260,7 @@ impl SessionDescription {
                 format: entries.get("glove_format").and_then(|f| f.parse().ok()),
                 calibration: None,
                 conditions: GloveConditions::default(),
+                sensor: None,
             }),
         };
         let notes = [
@@ -403,6 +419,7 @@ mod tests {
                     latency: 0.05,
                     sample_loss: 0.1,
                 },
+                sensor: None,
             }),
             notes: [("command_line".to_string(), "glovetwin demo".to_string())].into(),
         }
@@ -426,6 +443,29 @@ mod tests {
             g.mapping.translation_scale.to_bits(),
             (0.1f64 + 0.2).to_bits()
         );
+    }
+
+    #[test]
+    fn a_profile_from_a_file_is_recorded_whole_and_a_built_in_one_by_name() {
+        let mut d = description();
+        let InputDescription::Glove(g) = &mut d.input else {
+            panic!("{:?}", d.input)
+        };
+        assert_eq!(g.sensor_profile(), SensorProfile::by_name("imu6"));
+        let mut own = SensorProfile::imu6();
+        own.name = "my-glove".into();
+        own.accel_range = 16.0 * crate::glove::G;
+        g.profile = own.name.clone();
+        g.sensor = Some(Box::new(own.clone()));
+        let back = SessionDescription::from_metadata(&d.to_metadata().entries).unwrap();
+        let InputDescription::Glove(g) = &back.input else {
+            panic!("{:?}", back.input)
+        };
+        assert_eq!(g.sensor_profile(), Some(own));
+        // A name no longer known and no profile recorded: none, for the caller to refuse.
+        let mut gone = g.clone();
+        gone.sensor = None;
+        assert_eq!(gone.sensor_profile(), None);
     }
 
     #[test]

@@ -6,7 +6,7 @@ use std::path::Path;
 use serde::Serialize;
 
 use crate::estimate::EstimatorKind;
-use crate::glove::{RawSample, SensorProfile};
+use crate::glove::RawSample;
 use crate::record::{self, JointStateMsg, RecordError, Recording, SensorCalibrationApplied};
 use crate::robot::{PackagePaths, Robot, Urdf};
 use crate::world::{GraspEvent, GraspEventKind};
@@ -277,11 +277,10 @@ pub fn rebuild(
     let input = match &d.input {
         InputDescription::Direct { scenario } => SessionInput::Scripted(scenario.clone()),
         InputDescription::Glove(g) => {
-            let profile =
-                SensorProfile::by_name(&g.profile).ok_or_else(|| ReplayError::Recording {
-                    path: rec.path.clone(),
-                    message: format!("unknown sensor profile '{}'", g.profile),
-                })?;
+            let profile = g.sensor_profile().ok_or_else(|| ReplayError::Recording {
+                path: rec.path.clone(),
+                message: format!("unknown sensor profile '{}'", g.profile),
+            })?;
             let mut glove = GloveSettings::new(profile, estimator.unwrap_or(g.estimator), 0);
             glove.mapping = g.mapping.clone();
             glove.rest = g.rest;

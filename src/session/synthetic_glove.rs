@@ -151,6 +151,9 @@ pub(super) fn describe_glove(
         format: None,
         calibration: settings.calibration.clone().map(Box::new),
         conditions: settings.conditions,
+        sensor: (SensorProfile::by_name(&settings.profile.name).as_ref()
+            != Some(&settings.profile))
+        .then(|| Box::new(settings.profile.clone())),
     })
 }
 

@@ -1,9 +1,17 @@
 //! `full`: 3D strapdown inertial navigation for the glove, live (causal).
 //!
-//! - Orientation: quaternion integration of the bias-corrected gyro, with a Mahony-style
+//! - Orientation reported: VQF's, for a glove with a full gyro (see `attitude`: on a real IMU
+//!   it reads the tilt 4× better than the filter below).
+//! - Navigation orientation (what position is integrated with, and the 2010 board's reported
+//!   one): quaternion integration of the bias-corrected gyro, with a Mahony-style
 //!   complementary correction towards the accelerometer's gravity direction, applied only when
 //!   the specific force is close to 1 g (otherwise it is mostly linear acceleration).
-//! - Gyro bias: estimated while the hand is still (the gyro should read zero then).
+//! - Gyro bias: estimated while the hand is still (the gyro should read zero then); in long
+//!   motions, VQF's estimate in motion.
+//! - Stillness: judged against thresholds learnt from the glove's own noise at rest (see
+//!   `noise`), never below the profile's.
+//! - Position reliability: a motion too long without a rest for its σ holds the position and
+//!   says so (see `uncertainty`).
 //! - Position: gravity removed in the start frame, trapezoidal double integration.
 //! - Zero-velocity updates: when the hand is still for a short window, velocity is set to zero.
 //!   The velocity error that reveals and the acceleration error the rest reads (true linear
@@ -154,7 +162,8 @@ pub struct FullOptions {
     /// for the 2010 board's single yaw gyro.
     pub vqf: bool,
     /// Position σ grown since the last rest (m) beyond which position is unreliable: the shown
-    /// position holds there and the next rest re-anchors it (see [`HandEstimate::position_reliable`]).
+    /// position holds there and the next rest re-anchors it (see
+    /// [`HandEstimate::position_reliable`]).
     pub max_motion_sigma: f64,
 }
 
@@ -284,8 +293,8 @@ pub struct FullEstimator {
     g_ref_orientation: UnitQuaternion<f64>,
     /// The inverse of the orientation the initial alignment found.
     aligned_from_start: UnitQuaternion<f64>,
-    /// VQF, where the glove has a full gyro: the orientation `q` is pulled to at rests and in
-    /// long motions, and the gyro bias.
+    /// VQF, where the glove has a full gyro, from the end of the start rest: the orientation
+    /// reported, and the gyro bias in long motions.
     attitude: Option<attitude::Attitude>,
     /// What rest looks like for this glove, and the profile's stillness thresholds (force,
     /// rate), the floor of those it implies.

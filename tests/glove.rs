@@ -676,3 +676,28 @@ fn a_hand_that_seems_stopped_holds_the_live_estimate_before_the_window_confirms_
         );
     }
 }
+
+#[test]
+fn an_mpu6050_lying_still_read_through_imu6_finds_its_rest_and_stays_put() {
+    // The example firmware's part (5x imu6's accelerometer noise, up to 20 °/s of gyro offset)
+    // read through the imu6 profile, as assets/firmware/glove_raw does: with thresholds from
+    // the datasheet it never found a rest and a glove lying still drifted kilometres.
+    let mpu = SensorProfile::by_name("mpu6050").unwrap();
+    let motion = session("rest-60s");
+    for seed in 1..=4 {
+        let s = generate(
+            &motion,
+            &mpu,
+            SyntheticOptions {
+                seed,
+                ..Default::default()
+            },
+        );
+        let mut full = FullEstimator::new(FullOptions::for_profile(&SensorProfile::imu6()));
+        let e: Vec<HandEstimate> = s.samples.iter().map(|x| full.update(x)).collect();
+        let still = e.iter().filter(|x| x.still).count() as f64 / e.len() as f64;
+        let drift = e.iter().map(|x| x.position.norm()).fold(0.0, f64::max);
+        assert!(still > 0.95, "seed {seed}: still {:.1} %", still * 100.0);
+        assert!(drift < 0.01, "seed {seed}: drifted {:.3} m", drift);
+    }
+}

@@ -9,7 +9,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use glovetwin::glove::{SensorProfile, read_raw_stream};
+use glovetwin::glove::{GloveSample, SensorProfile, read_raw_stream};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 const TRIALS: [&str; 2] = [
@@ -27,6 +27,30 @@ fn glovetwin(args: &[&str]) -> std::process::Output {
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
         .unwrap()
+}
+
+/// A fixture's samples in SI units, through the imu6 profile its file names.
+fn fixture_samples(raw: &Path) -> Vec<GloveSample> {
+    let file = std::io::BufReader::new(std::fs::File::open(raw).unwrap());
+    let stream = read_raw_stream(file, "fixture").unwrap();
+    assert_eq!(stream.profile.as_deref(), Some("imu6"));
+    let profile = SensorProfile::imu6();
+    stream.samples.iter().map(|r| profile.to_si(r)).collect()
+}
+
+/// `glovetwin glove estimate INPUT ARGS…`.
+fn estimate(input: &Path, args: &[&str]) -> std::process::Output {
+    let input = input.to_str().unwrap();
+    glovetwin(&[&["glove", "estimate", input], args].concat())
+}
+
+/// The same, writing the poses to `poses` (replacing it), which must succeed; its warnings.
+fn estimate_to(input: &Path, poses: &Path, args: &[&str]) -> String {
+    let out = ["--out", poses.to_str().unwrap(), "--force"];
+    let o = estimate(input, &[&out[..], args].concat());
+    let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(o.status.success(), "{stderr}");
+    stderr
 }
 
 /// VQF's reference outputs for a fixture, from the Python package.
@@ -88,18 +112,12 @@ fn the_vqf_port_matches_the_python_reference_sample_for_sample() {
     let dir = tempfile::tempdir().unwrap();
     let raw = fixture(TRIALS[0], "raw");
     let r = reference(&raw, dir.path());
-    let stream = read_raw_stream(
-        std::io::BufReader::new(std::fs::File::open(&raw).unwrap()),
-        "fixture",
-    )
-    .unwrap();
-    let profile = SensorProfile::imu6();
+    let samples = fixture_samples(&raw);
     let mut vqf = vqf_rs::VQF::new(r["Ts"].as_f64().unwrap(), None, None, None);
     let (mut worst_angle, mut worst_bias, mut rest_differs) = (0.0f64, 0.0f64, 0usize);
     let quats = r["quat6D"].as_array().unwrap();
-    assert_eq!(quats.len(), stream.samples.len());
-    for (k, raw) in stream.samples.iter().enumerate() {
-        let s = profile.to_si(raw);
+    assert_eq!(quats.len(), samples.len());
+    for (k, s) in samples.iter().enumerate() {
         vqf.update(s.gyro.into(), s.accel.into(), None);
         let q = vqf.quat_6d();
         let ours = UnitQuaternion::from_quaternion(Quaternion::new(q.0, q.1, q.2, q.3));
@@ -160,16 +178,7 @@ fn on_a_real_imu_the_tilt_is_vqfs_live_and_offline_vqfs_offline() {
         let r = reference(&raw, dir.path());
         for (mode, key) in [("live", "quat6D"), ("offline", "offline_quat6D")] {
             let poses = dir.path().join(format!("{trial}.{mode}.csv"));
-            let o = glovetwin(&[
-                "glove",
-                "estimate",
-                raw.to_str().unwrap(),
-                "--mode",
-                mode,
-                "--out",
-                poses.to_str().unwrap(),
-            ]);
-            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            estimate_to(&raw, &poses, &["--mode", mode]);
             let (ours, vqf) = inclination(&poses, &truth, &r, key);
             println!("{trial} {mode}: inclination RMS {ours:.3}° (VQF reference {vqf:.3}°)");
             assert!(
@@ -187,15 +196,7 @@ fn on_a_real_imu_rests_are_found_and_the_position_comes_back_at_each_break() {
     for trial in TRIALS {
         let (raw, truth) = (fixture(trial, "raw"), fixture(trial, "truth"));
         let poses = dir.path().join(format!("{trial}.csv"));
-        let o = glovetwin(&[
-            "glove",
-            "estimate",
-            raw.to_str().unwrap(),
-            "--out",
-            poses.to_str().unwrap(),
-        ]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let stderr = String::from_utf8_lossy(&o.stderr);
+        let stderr = estimate_to(&raw, &poses, &[]);
         let (p, t) = (table(&poses), table(&truth));
         let (mut rest, mut found, mut moving, mut called_still) = (0, 0, 0, 0);
         let mut unreliable = 0;
@@ -279,29 +280,17 @@ fn a_profile_file_reads_a_stream_and_a_wrong_one_is_a_named_error() {
     let raw = fixture(TRIALS[0], "raw");
     let poses = dir.path().join("poses.csv");
     // The shipped ICM-42688 file has imu6's scales: the same stream reads the same.
-    let o = glovetwin(&[
-        "glove",
-        "estimate",
-        raw.to_str().unwrap(),
-        "--profile",
-        "assets/profiles/icm42688.toml",
-        "--out",
-        poses.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    estimate_to(
+        &raw,
+        &poses,
+        &["--profile", "assets/profiles/icm42688.toml"],
+    );
     assert_eq!(
         table(&poses).len(),
         table(&fixture(TRIALS[0], "truth")).len()
     );
     // By name too.
-    let o = glovetwin(&[
-        "glove",
-        "estimate",
-        raw.to_str().unwrap(),
-        "--profile",
-        "mpu6050",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    estimate_to(&raw, &poses, &["--profile", "mpu6050"]);
     let bad = dir.path().join("bad.toml");
     std::fs::write(
         &bad,
@@ -310,13 +299,7 @@ fn a_profile_file_reads_a_stream_and_a_wrong_one_is_a_named_error() {
             .replace("lsb_per_g = 4096.0", "lsb_per_g = 0.0"),
     )
     .unwrap();
-    let o = glovetwin(&[
-        "glove",
-        "estimate",
-        raw.to_str().unwrap(),
-        "--profile",
-        bad.to_str().unwrap(),
-    ]);
+    let o = estimate(&raw, &["--profile", bad.to_str().unwrap()]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success());
     assert!(
@@ -337,15 +320,7 @@ fn saturated_samples_are_counted_and_reported() {
         text += &format!("{},run,,0,0,{gz},{ax},0,4096\n", k as f64 * 0.005);
     }
     std::fs::write(&raw, text).unwrap();
-    let o = glovetwin(&[
-        "glove",
-        "estimate",
-        raw.to_str().unwrap(),
-        "--out",
-        dir.path().join("p.csv").to_str().unwrap(),
-    ]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success(), "{err}");
+    let err = estimate_to(&raw, &dir.path().join("p.csv"), &[]);
     assert!(
         err.contains(
             "7 samples with the accelerometer at its ±8.0 g full scale and 3 with the gyro"
@@ -358,21 +333,15 @@ fn saturated_samples_are_counted_and_reported() {
 fn an_si_stream_reads_as_its_counts_do_and_a_bad_value_names_its_line() {
     let dir = tempfile::tempdir().unwrap();
     let raw = fixture(TRIALS[0], "raw");
-    let stream = read_raw_stream(
-        std::io::BufReader::new(std::fs::File::open(&raw).unwrap()),
-        "fixture",
-    )
-    .unwrap();
-    let profile = SensorProfile::imu6();
+    let samples = fixture_samples(&raw);
     let mut text = String::from(
         "# the fixture's samples in SI units\nt,phase,clock_ms,gx_rad_s,gy_rad_s,gz_rad_s,ax_m_s2,ay_m_s2,az_m_s2\n",
     );
-    for r in &stream.samples {
-        let s = profile.to_si(r);
+    for s in &samples {
         let (g, a) = (s.gyro, s.accel);
         text += &format!(
             "{},run,,{},{},{},{},{},{}\n",
-            r.t, g.x, g.y, g.z, a.x, a.y, a.z
+            s.t, g.x, g.y, g.z, a.x, a.y, a.z
         );
     }
     let si = dir.path().join("si.csv");
@@ -381,15 +350,7 @@ fn an_si_stream_reads_as_its_counts_do_and_a_bad_value_names_its_line() {
     let r = reference(&raw, dir.path());
     for input in [&raw, &si] {
         let poses = dir.path().join("poses.csv");
-        let o = glovetwin(&[
-            "glove",
-            "estimate",
-            input.to_str().unwrap(),
-            "--out",
-            poses.to_str().unwrap(),
-            "--force",
-        ]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        estimate_to(input, &poses, &[]);
         rms.push(inclination(&poses, &fixture(TRIALS[0], "truth"), &r, "quat6D").0);
     }
     assert!(
@@ -403,7 +364,7 @@ fn an_si_stream_reads_as_its_counts_do_and_a_bad_value_names_its_line() {
     let mut lines: Vec<&str> = text.lines().collect();
     lines[2] = "0.0,run,,0.0,0.0,nan,0.0,0.0,9.8";
     std::fs::write(&bad, lines.join("\n")).unwrap();
-    let o = glovetwin(&["glove", "estimate", bad.to_str().unwrap()]);
+    let o = estimate(&bad, &[]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success());
     assert!(err.contains("bad.csv:3") && err.contains("nan"), "{err}");

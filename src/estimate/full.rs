@@ -257,9 +257,6 @@ pub struct FullEstimator {
     shape: MotionShape,
     // Initial alignment.
     aligned: bool,
-    rest_sum_accel: Vector3<f64>,
-    rest_sum_gyro: Vector3<f64>,
-    rest_n: usize,
     rest_start: Option<f64>,
     quiet_since: Option<f64>,
     last_omega: Option<Vector3<f64>>,
@@ -310,6 +307,8 @@ pub struct FullEstimator {
     observed_accel_error: f64,
     /// The shown position where the current motion began (m).
     motion_start: Vector3<f64>,
+    /// The gyro offset the start rest measured (rad/s).
+    start_gyro_offset: Vector3<f64>,
     /// The shown position is on its way back to where an unreliable motion began.
     returning: bool,
     /// How much noisier than its profile the glove read in the start rest (≥ 1): its errors in
@@ -335,9 +334,6 @@ impl FullEstimator {
             moving_since: 0.0,
             shape: MotionShape::default(),
             aligned: false,
-            rest_sum_accel: Vector3::zeros(),
-            rest_sum_gyro: Vector3::zeros(),
-            rest_n: 0,
             rest_start: None,
             g_ref: G,
             quiet_since: None,
@@ -361,6 +357,7 @@ impl FullEstimator {
             held: None,
             noise_ratio: 1.0,
             motion_start: Vector3::zeros(),
+            start_gyro_offset: Vector3::zeros(),
             returning: false,
             observed_accel_error: 0.0,
         }
@@ -389,6 +386,12 @@ impl FullEstimator {
     /// the one reported (see `shown_orientation`).
     pub fn nav_orientation(&self) -> UnitQuaternion<f64> {
         self.q
+    }
+
+    /// The gyro offset the start rest measured (rad/s, body frame; 0 until it ends and on
+    /// axes the glove lacks).
+    pub fn start_gyro_offset(&self) -> Vector3<f64> {
+        self.start_gyro_offset
     }
 
     /// The current gyro-bias estimate (rad/s, body frame); 0 on axes the glove lacks.
@@ -430,9 +433,6 @@ impl FullEstimator {
     /// the start frame's definition), gyro bias from the mean rate.
     fn align(&mut self, s: &GloveSample) -> bool {
         let start = *self.rest_start.get_or_insert(s.t);
-        self.rest_sum_accel += s.accel;
-        self.rest_sum_gyro += s.gyro;
-        self.rest_n += 1;
         self.noise.add_start(&s.accel, &s.gyro);
         if s.t - start < self.o.initial_rest {
             return false;
@@ -440,7 +440,7 @@ impl FullEstimator {
         self.noise.end_start();
         self.update_thresholds();
         self.noise_ratio = self.noise.accel_ratio(self.floors.0);
-        let f = self.rest_sum_accel / self.rest_n as f64;
+        let (n, f, bias) = self.noise.start_means();
         self.g_ref = f.norm();
         if let Some(tilt) = UnitQuaternion::rotation_between(&f, &Vector3::z()) {
             self.q = tilt;
@@ -448,10 +448,10 @@ impl FullEstimator {
         self.aligned_from_start = self.q.inverse();
         self.rest_orientation = self.q;
         self.g_ref_orientation = self.q;
-        let bias = self.rest_sum_gyro / self.rest_n as f64;
         self.gyro_bias = Vector3::from_fn(|i, _| if s.gyro_axes[i] { bias[i] } else { 0.0 });
-        if self.o.vqf && s.gyro_axes.iter().all(|&a| a) && self.rest_n > 1 {
-            let period = (s.t - start) / (self.rest_n - 1) as f64;
+        self.start_gyro_offset = self.gyro_bias;
+        if self.o.vqf && s.gyro_axes.iter().all(|&a| a) && n > 1 {
+            let period = (s.t - start) / (n - 1) as f64;
             if period > 0.0 && period.is_finite() {
                 self.attitude = Some(attitude::Attitude::new(period, self.gyro_bias, &self.q, &f));
             }

@@ -160,17 +160,25 @@ pub fn estimate_offline(samples: &[GloveSample], options: FullOptions) -> Vec<Ha
             e.still = true;
         }
     }
-    report_orientation(samples, &mut out, reported, &options);
+    report_orientation(
+        samples,
+        &mut out,
+        reported,
+        &options,
+        live.start_gyro_offset(),
+    );
     out
 }
 
 /// Puts the reported orientation on every estimate: offline VQF's (see [`super::offline_vqf`])
-/// for a glove with a full gyro, in the live pass's start frame; the live pass's otherwise.
+/// for a glove with a full gyro (its rate less `offset`, the start rest's), in the live pass's
+/// start frame; the live pass's otherwise.
 fn report_orientation(
     samples: &[GloveSample],
     out: &mut [HandEstimate],
     live: Vec<UnitQuaternion<f64>>,
     options: &FullOptions,
+    offset: Vector3<f64>,
 ) {
     for (e, q) in out.iter_mut().zip(&live) {
         e.orientation = *q;
@@ -183,13 +191,7 @@ fn report_orientation(
         return;
     }
     let period = (samples[samples.len() - 1].t - samples[0].t) / (samples.len() - 1) as f64;
-    // The start rest's mean rate taken off, as live: VQF clips its bias at 2 °/s.
-    let rest = samples
-        .iter()
-        .take_while(|s| s.t - samples[0].t < options.initial_rest)
-        .map(|s| s.gyro);
-    let (sum, n) = rest.fold((Vector3::zeros(), 0usize), |(a, n), w| (a + w, n + 1));
-    let offset = sum / n.max(1) as f64;
+    // The start rest's offset taken off, as live: VQF clips its bias at 2 °/s.
     let gyro: Vec<Vector3<f64>> = samples.iter().map(|s| s.gyro - offset).collect();
     let accel: Vec<Vector3<f64>> = samples.iter().map(|s| s.accel).collect();
     let earth_from_hand = super::offline_vqf::orientations(&gyro, &accel, period);

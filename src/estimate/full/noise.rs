@@ -48,6 +48,12 @@ impl RestNoise {
         self.sum_ww += w.component_mul(w);
     }
 
+    /// The start rest's sample count, mean force (m/s²) and mean rate (rad/s).
+    pub(super) fn start_means(&self) -> (usize, Vector3<f64>, Vector3<f64>) {
+        let n = self.n.max(1.0);
+        (self.n as usize, self.sum_f / n, self.sum_w / n)
+    }
+
     /// Ends the start rest: its spread becomes the first measure of rest.
     pub(super) fn end_start(&mut self) {
         self.accel_ms = Some(variance(self.n, &self.sum_f, &self.sum_ff).sum());

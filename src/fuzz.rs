@@ -2,7 +2,7 @@
 //! takes through glovetwin the way a command does, and must return: no panic, no hang, no
 //! allocation beyond the named limits (a wrong *result* is for the other tests to find).
 //!
-//! `tests/fuzz.rs` runs every target under proptest on each test run — bounded, stable Rust,
+//! `tests/suite/fuzz.rs` runs every target under proptest on each test run — bounded, stable Rust,
 //! inputs mutated from the fixtures — and `fuzz/` runs the same functions under cargo-fuzz
 //! (libFuzzer, nightly) for as long as one likes; the README says how.
 

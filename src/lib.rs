@@ -30,7 +30,7 @@
 //! - [`campaign`] — many sessions planned from a spec, run in shards on any node, aggregated;
 //!   [`export`] — recordings as a LeRobot v3.0 dataset (parquet frames, metadata, videos);
 //! - [`fuzz`] — entry points that drive each untrusted-input path from arbitrary bytes, for
-//!   the bounded harness in `tests/fuzz.rs` and the cargo-fuzz targets in `fuzz/`.
+//!   the bounded harness in `tests/suite/fuzz.rs` and the cargo-fuzz targets in `fuzz/`.
 //!
 //! Frames are named in variables the way they compose: `world_from_base * base_from_tool`
 //! is `world_from_tool`. The world is Z-up with the floor at z = 0, as URDF is.

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Writes forward-kinematics reference poses computed by yourdfpy, an independent URDF library,
-for tests/fk_reference.rs to compare glovetwin's FK against (1e-6 m, 1e-6 rad).
+for tests/suite/fk_reference.rs to compare glovetwin's FK against (1e-6 m, 1e-6 rad).
 
     pip install yourdfpy==0.0.60
     python3 tests/tools/fk_reference.py > tests/fixtures/fk_reference.json

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Orientation of a glove stream by x-io Fusion (the `imufusion` package), an independent AHRS,
-scored against the stream's truth: the anchor tests/imufusion.rs holds glovetwin's `full`
+scored against the stream's truth: the anchor tests/suite/imufusion.rs holds glovetwin's `full`
 estimator to.
 
     python3 -m pip install imufusion==1.3.3

@@ -1,5 +1,5 @@
 //! Unit tests of the firmware reproduction: each step on hand-made reads (the fixture test is
-//! tests/seed_fixture.rs).
+//! tests/suite/seed_fixture.rs).
 
 use super::*;
 use crate::serial::SeedLine;

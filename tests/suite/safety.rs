@@ -3,9 +3,7 @@
 //! out of the table's margin and the fingers never reach it. The same run with the guard off
 //! drives them into it, so the check can fail.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
-
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::process::Command;
@@ -14,7 +12,7 @@ use glovetwin::record::SafetyEdge;
 use glovetwin::session::safety;
 use glovetwin::teleop::InterventionKind;
 
-use common::clearance::{
+use crate::common::clearance::{
     Nearest, PRESS, demo, free_reach_tool_at, interventions, keep_out_box, nearest_to,
 };
 

@@ -1,8 +1,6 @@
 //! Estimators against synthetic gloves with known truth: the accuracy the issue asks for, the
 //! 2010 algorithm's known weaknesses, bias at rest, gaps.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
-
 use glovetwin::estimate::{Estimator, EstimatorKind, FullEstimator, FullOptions, HandEstimate};
 use glovetwin::glove::SensorProfile;
 use glovetwin::glove::synthetic::{

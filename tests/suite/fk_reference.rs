@@ -1,8 +1,6 @@
 //! Forward kinematics against an independent URDF implementation (yourdfpy): the reference
 //! poses in tests/fixtures/fk_reference.json were computed by tests/tools/fk_reference.py.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
-
 use std::path::Path;
 
 use glovetwin::robot::{PackagePaths, Urdf};

@@ -5,9 +5,7 @@
 //! has written results: Ray reruns the shard on the head, the rerun skips what the dead node
 //! wrote, and at the end every trial has exactly one result.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
-
-mod common;
+use crate::common;
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;

@@ -2,10 +2,6 @@
 //! plugged back in, and a clutch held while the hand moves 20 cm, then released. Each time the
 //! tool target starts from where the arm was and follows the hand's motion from then on.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
-
-mod common;
-
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -13,7 +9,7 @@ use glovetwin::serial::SeedLine;
 use glovetwin::serial::WireFormat;
 use glovetwin::serial::emulate::TimedLine;
 
-use common::pty::{
+use crate::common::pty::{
     demo_glove, emulator, live_session, plug, send, spawn_teleop, tool_targets, wait_for_reader,
 };
 

@@ -4,21 +4,13 @@
 //! fail without leaving anything behind. LeRobot's own `LeRobotDataset` is the ignored test at
 //! the end: the `lerobot` package brings torch (8.3 GB installed), past the CI budget.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
-
+use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn glovetwin(args: &[&str], env: &[(&str, &str)]) -> Output {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_glovetwin"));
-    cmd.args(args);
-    for (k, v) in env {
-        cmd.env(k, v);
-    }
-    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
-        cmd.env("XDG_RUNTIME_DIR", std::env::temp_dir());
-    }
-    cmd.output().unwrap()
+    let env: Vec<_> = env.iter().map(|&(k, v)| (k, OsStr::new(v))).collect();
+    crate::common::glovetwin_with(args, &env)
 }
 
 fn ok(o: &Output) -> String {
@@ -229,9 +221,9 @@ fn bad_inputs_and_a_missing_ffmpeg_leave_nothing_behind() {
 
 /// LeRobot's `LeRobotDataset` on an exported directory. Needs a Python with the `lerobot`
 /// package (`pip install lerobot`: 3.5 min and 8.3 GB here with torch), named by
-/// `GLOVETWIN_LEROBOT_PYTHON`; run with `cargo test --test export_lerobot -- --ignored`.
+/// `GLOVETWIN_LEROBOT_PYTHON`; run with `cargo test --test suite export_lerobot:: -- --ignored`.
 #[test]
-#[ignore = "needs lerobot (torch, 8.3 GB): GLOVETWIN_LEROBOT_PYTHON=/path/to/python cargo test --test export_lerobot -- --ignored"]
+#[ignore = "needs lerobot (torch, 8.3 GB): GLOVETWIN_LEROBOT_PYTHON=/path/to/python cargo test --test suite export_lerobot:: -- --ignored"]
 fn lerobots_own_reader_loads_the_dataset() {
     let python = std::env::var("GLOVETWIN_LEROBOT_PYTHON").unwrap_or_else(|_| {
         panic!("set GLOVETWIN_LEROBOT_PYTHON to a Python that has the lerobot package")

@@ -2,10 +2,6 @@
 //! `glovetwin teleop` on the other, in both formats; the 2010 format's pacing and values at
 //! 9600 baud; and a glove that misbehaves in every way a cable and a firmware can.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
-
-mod common;
-
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Stdio;
@@ -18,7 +14,7 @@ use glovetwin::serial::link::{LinkEvent, LinkOptions, read_link};
 use glovetwin::serial::{RawLine, SeedLine, wire_time};
 use serialport::SerialPort;
 
-use common::pty::{
+use crate::common::pty::{
     bin, demo_glove, emulator, json, live_session, log_messages, outcome, pair, plug, send,
     spawn_teleop, tool_targets, wait_for_reader,
 };

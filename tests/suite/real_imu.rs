@@ -4,8 +4,6 @@
 //! samples as the independent oracle. `scripts/test` installs `vqf`; without it these fail.
 //! Also: profile files and saturation through the CLI.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
-
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -21,13 +19,7 @@ fn fixture(name: &str, kind: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("tests/fixtures/broad/{name}.{kind}.csv"))
 }
 
-fn glovetwin(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_glovetwin"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap()
-}
+use crate::common::glovetwin;
 
 /// A fixture's samples in SI units, through the imu6 profile its file names.
 fn fixture_samples(raw: &Path) -> Vec<GloveSample> {

@@ -3,8 +3,7 @@
 //! them. These run on whatever adapter wgpu finds (Mesa's CPU drivers in CI); no adapter is a
 //! failure, not a skip.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
-
+use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -361,18 +360,11 @@ fn turning_the_shoulder_turns_the_silhouette_seen_from_above() {
 // --- the binary -------------------------------------------------------------------------------
 
 fn glovetwin(args: &[&str], env: &[(&str, &str)]) -> Output {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_glovetwin"));
-    cmd.args(args)
-        .env(
-            "GLOVETWIN_RECORDINGS",
-            std::env::temp_dir().join(format!("glovetwin-render-tests-{}", std::process::id())),
-        )
-        .current_dir(env!("CARGO_MANIFEST_DIR"));
-    for (k, v) in env {
-        cmd.env(k, v);
-    }
-    cmd.output()
-        .unwrap_or_else(|e| panic!("cannot run glovetwin: {e}"))
+    let recordings =
+        std::env::temp_dir().join(format!("glovetwin-render-tests-{}", std::process::id()));
+    let mut all = vec![("GLOVETWIN_RECORDINGS", recordings.as_os_str())];
+    all.extend(env.iter().map(|&(k, v)| (k, OsStr::new(v))));
+    crate::common::glovetwin_with(args, &all)
 }
 
 fn stderr(o: &Output) -> String {

@@ -4,8 +4,6 @@
 //! writes; `full` runs here on the same samples. Needs python3 with imufusion 1.3.3
 //! (`scripts/test` installs it).
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
-
 use std::path::Path;
 use std::process::Command;
 
@@ -19,11 +17,7 @@ const SEED: u64 = 11;
 const FROM_S: f64 = 3.0;
 
 fn glovetwin(args: &[&str]) {
-    let o = Command::new(env!("CARGO_BIN_EXE_glovetwin"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
+    let o = crate::common::glovetwin(args);
     assert!(
         o.status.success(),
         "glovetwin {args:?}: {}",

@@ -5,7 +5,6 @@
 //!
 //! `GLOVETWIN_FUZZ_CASES=N` runs N cases per target instead of the default (the README gives
 //! a longer run, and the cargo-fuzz targets in `fuzz/` run the same functions unbounded).
-#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
@@ -97,8 +96,9 @@ fn apply(seed: &[u8], edits: &[Edit]) -> Vec<u8> {
 }
 
 /// Runs `target` on `cases` inputs: mostly mutated seeds, some random bytes. `name` is the
-/// calling test's name: the cases run in a child process of this test binary filtered to it,
-/// so that an abort or a hang fails the case instead of the whole run.
+/// calling test's full path (`concat!(module_path!(), "::NAME")`, as rusty-fork wants it): the
+/// cases run in a child process of this test binary filtered to it, so that an abort or a hang
+/// fails the case instead of the whole run.
 fn fuzz(name: &'static str, seeds: &[Vec<u8>], default_cases: u32, target: fn(&[u8])) {
     let config = Config {
         cases: cases(default_cases),
@@ -128,7 +128,12 @@ fn fuzz(name: &'static str, seeds: &[Vec<u8>], default_cases: u32, target: fn(&[
 #[test]
 fn recordings() {
     let seeds = [fixture("tests/fixtures/recordings/quick-grasp.mcap")];
-    fuzz("recordings", &seeds, 300, glovetwin::fuzz::recording);
+    fuzz(
+        concat!(module_path!(), "::recordings"),
+        &seeds,
+        300,
+        glovetwin::fuzz::recording,
+    );
 }
 
 #[test]
@@ -138,27 +143,39 @@ fn urdfs() {
         fixture("tests/fixtures/urdf/two_link.urdf"),
         fixture("tests/fixtures/urdf/meshes.urdf"),
     ];
-    fuzz("urdfs", &seeds, 1000, glovetwin::fuzz::urdf);
+    fuzz(
+        concat!(module_path!(), "::urdfs"),
+        &seeds,
+        1000,
+        glovetwin::fuzz::urdf,
+    );
 }
 
 #[test]
 fn collada_meshes() {
     let dae = [fixture("tests/fixtures/urdf/triangle.dae")];
-    fuzz("collada_meshes", &dae, 300, |d| {
-        glovetwin::fuzz::mesh("dae", d)
-    });
+    fuzz(
+        concat!(module_path!(), "::collada_meshes"),
+        &dae,
+        300,
+        |d| glovetwin::fuzz::mesh("dae", d),
+    );
 }
 
 #[test]
 fn stl_meshes() {
     let stl = [fixture("tests/fixtures/pkg/meshkit/meshes/cube.stl")];
-    fuzz("stl_meshes", &stl, 300, |d| glovetwin::fuzz::mesh("stl", d));
+    fuzz(concat!(module_path!(), "::stl_meshes"), &stl, 300, |d| {
+        glovetwin::fuzz::mesh("stl", d)
+    });
 }
 
 #[test]
 fn obj_meshes() {
     let obj = [fixture("tests/fixtures/urdf/tetra.obj")];
-    fuzz("obj_meshes", &obj, 300, |d| glovetwin::fuzz::mesh("obj", d));
+    fuzz(concat!(module_path!(), "::obj_meshes"), &obj, 300, |d| {
+        glovetwin::fuzz::mesh("obj", d)
+    });
 }
 
 #[test]
@@ -188,7 +205,12 @@ fn glove_logs() {
         .collect();
     let mut six = Vec::new();
     glovetwin::glove::write_raw_csv(&mut six, &reads, &profile.name).unwrap();
-    fuzz("glove_logs", &[head, six], 300, glovetwin::fuzz::glove_csv);
+    fuzz(
+        concat!(module_path!(), "::glove_logs"),
+        &[head, six],
+        300,
+        glovetwin::fuzz::glove_csv,
+    );
 }
 
 #[test]
@@ -196,7 +218,12 @@ fn truth_files() {
     let truth = [fixture(
         "tests/fixtures/seed2010/seed2010-reach-turn-grasp.truth.csv",
     )];
-    fuzz("truth_files", &truth, 1000, glovetwin::fuzz::truth_csv);
+    fuzz(
+        concat!(module_path!(), "::truth_files"),
+        &truth,
+        1000,
+        glovetwin::fuzz::truth_csv,
+    );
 }
 
 #[test]
@@ -215,7 +242,7 @@ fn serial_lines() {
         })
         .collect();
     fuzz(
-        "serial_lines",
+        concat!(module_path!(), "::serial_lines"),
         &[seed[..seed.len().min(4000)].to_vec(), raw.into_bytes()],
         1000,
         glovetwin::fuzz::serial,
@@ -234,5 +261,10 @@ fn settings_files() {
             .to_toml(&[])
             .into_bytes(),
     ];
-    fuzz("settings_files", &seeds, 500, glovetwin::fuzz::settings);
+    fuzz(
+        concat!(module_path!(), "::settings_files"),
+        &seeds,
+        500,
+        glovetwin::fuzz::settings,
+    );
 }

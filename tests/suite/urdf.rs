@@ -1,8 +1,6 @@
 //! Loading URDFs: forward kinematics against hand-computed poses, mesh and `package://`
 //! resolution, and one clear error (never a panic) for each kind of broken file.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
-
 use std::path::{Path, PathBuf};
 
 use glovetwin::robot::{

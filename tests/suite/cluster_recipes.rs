@@ -4,9 +4,7 @@
 //! independent parser) into a batch/v1 Indexed Job whose `--shards` equals its completions,
 //! and its container command, run once per completion index, does the same.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
-
-mod common;
+use crate::common;
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};

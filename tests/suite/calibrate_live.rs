@@ -2,10 +2,6 @@
 //! fist learnt after the rest, and the six-face sensor calibration that `teleop --calibrate`
 //! guides on its status line, saves, and then drives the arm with.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
-
-mod common;
-
 use std::sync::mpsc;
 use std::time::Instant;
 
@@ -13,7 +9,7 @@ use glovetwin::serial::WireFormat;
 use glovetwin::serial::emulate::{self, TimedLine};
 use glovetwin::serial::link::LinkEvent;
 
-use common::pty::{bin, emulator, live_session, log_messages, outcome};
+use crate::common::pty::{bin, emulator, live_session, log_messages, outcome};
 
 /// Raw lines of a hand that rests open until `fist_at`, then holds a fist until `end`, read by a
 /// glove whose flex sensors span 300 (open) … 700 (fist) counts.

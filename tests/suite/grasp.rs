@@ -1,8 +1,6 @@
 //! Grasp outcomes of the scripted demo in the real physics world: successes over randomised
 //! ball places, and the negative cases that must not count as a grasp.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
-
 use std::path::Path;
 
 use glovetwin::robot::{DEFAULT_CONFIG, DEFAULT_URDF, PackagePaths, Robot, RobotConfig, Urdf};

@@ -1,7 +1,5 @@
 //! The binary as a user runs it.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
-
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -11,12 +9,8 @@ fn recordings_dir() -> std::path::PathBuf {
 }
 
 fn glovetwin(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_glovetwin"))
-        .args(args)
-        .env("GLOVETWIN_RECORDINGS", recordings_dir())
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run glovetwin: {e}"))
+    let recordings = recordings_dir();
+    crate::common::glovetwin_with(args, &[("GLOVETWIN_RECORDINGS", recordings.as_os_str())])
 }
 
 fn text(o: &Output) -> (String, String) {

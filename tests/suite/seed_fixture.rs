@@ -5,8 +5,6 @@
 //! looser; the printed digits past the 7th significant one are AVR noise), flex counts
 //! exactly.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
-
 use std::path::PathBuf;
 
 use glovetwin::estimate::seed_firmware::{SeedFirmware, SeedOptions, SeedRaw, format_line};

@@ -2,10 +2,7 @@
 //! normal force F each holds while 2·μ·F ≥ m·g, and slips when that is clearly short. The
 //! grasp tests in CI are only as true as this.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
-
-mod common;
-use common::shipped;
+use crate::common::shipped;
 
 use std::path::Path;
 

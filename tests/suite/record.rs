@@ -1,9 +1,7 @@
 //! Recordings: round trip, an independent reader, crash safety, determinism of re-simulation,
 //! bad files, and a committed recording that must keep replaying.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
-
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};

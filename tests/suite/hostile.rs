@@ -2,22 +2,15 @@
 //! ran away with memory or was silently accepted. Each must now be a clear error that names
 //! what is wrong (exit 2), with nothing written over a user's file.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
-
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
 fn glovetwin(args: &[&str], recordings: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_glovetwin"))
-        .args(args)
-        .env("GLOVETWIN_RECORDINGS", recordings)
-        .current_dir(root())
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run glovetwin: {e}"))
+    crate::common::glovetwin_with(args, &[("GLOVETWIN_RECORDINGS", recordings.as_os_str())])
 }
 
 /// Runs the command and checks it fails cleanly (exit 2, no panic) with `needle` in stderr.

@@ -1,17 +1,37 @@
 //! What several end-to-end tests share: the robots shipped in `robots/`, the independent
 //! check of a recording's JSON topics, how near a recording came to an obstacle
 //! ([`clearance`]), and live sessions over pseudo-terminals ([`pty`]).
-//! (Each test crate uses some of these.)
-#![allow(dead_code)]
+//! (Each test module uses some of these.)
 
 pub mod campaign;
 pub mod clearance;
 pub mod pty;
 
+use std::ffi::OsStr;
 use std::path::Path;
-use std::process::Command;
+use std::process::{Command, Output};
 
 use glovetwin::robot::Robot;
+
+/// Runs the glovetwin binary as a user would, from the repository root, and waits for it.
+pub fn glovetwin(args: &[&str]) -> Output {
+    glovetwin_with(args, &[])
+}
+
+/// [`glovetwin`] with `env` added to this process's environment. Mesa's drivers warn on a
+/// machine without a runtime directory, so one is given where this process has none.
+pub fn glovetwin_with(args: &[&str], env: &[(&str, &OsStr)]) -> Output {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_glovetwin"));
+    cmd.args(args).current_dir(env!("CARGO_MANIFEST_DIR"));
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        cmd.env("XDG_RUNTIME_DIR", std::env::temp_dir());
+    }
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    cmd.output()
+        .unwrap_or_else(|e| panic!("cannot run glovetwin {args:?}: {e}"))
+}
 
 /// The shipped robot `robots/NAME/NAME.urdf` with its config `NAME.toml`.
 pub fn shipped(name: &str) -> Robot {

@@ -5,9 +5,7 @@
 //! (≤ 3 mm), set down within 2 cm of where it was carried, the mimic rule kept (≤ 1 mm for a
 //! prismatic finger, ≤ 0.01 rad for a linkage), and a recording Foxglove can draw.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
-
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 

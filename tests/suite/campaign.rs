@@ -2,9 +2,7 @@
 //! shards run (one killed mid-way with SIGKILL and rerun), the results aggregated, and a
 //! second run of the same manifest giving the same bits per trial.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
-
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 use std::path::Path;

@@ -3,8 +3,6 @@
 //! hand. With the hand extrapolated by the mapping's measured lag the tool follows the hand
 //! closer; a prediction with the wrong sign or the wrong lead would not.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
-
 use std::path::Path;
 use std::process::Command;
 

@@ -1,21 +1,12 @@
 //! The glove's own calibration as a user runs it: a synthetic glove performs the six-face
 //! procedure, `glove calibrate` fits it, and `glove estimate`, `demo` and `teleop` apply it.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
-
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 fn glovetwin(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_glovetwin"))
-        .args(args)
-        .env(
-            "GLOVETWIN_RECORDINGS",
-            std::env::temp_dir().join("glovetwin-calibration-tests"),
-        )
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run glovetwin: {e}"))
+    let recordings = std::env::temp_dir().join("glovetwin-calibration-tests");
+    crate::common::glovetwin_with(args, &[("GLOVETWIN_RECORDINGS", recordings.as_os_str())])
 }
 
 fn ok(o: &Output) -> (String, String) {

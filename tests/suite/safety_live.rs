@@ -4,9 +4,7 @@
 //! turns xArm6's wrist through its singularity; each run checks what the recording's joints
 //! did, not what the controller meant to do.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
-
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::process::{Command, Stdio};
@@ -15,8 +13,10 @@ use glovetwin::record::{self, JointStateMsg};
 use glovetwin::session::replay;
 use glovetwin::teleop::InterventionKind;
 
-use common::clearance::{PRESS, free_reach_tool_at, interventions, keep_out_box, nearest_to};
-use common::pty::live_session;
+use crate::common::clearance::{
+    PRESS, free_reach_tool_at, interventions, keep_out_box, nearest_to,
+};
+use crate::common::pty::live_session;
 
 /// The press through the real path: `glove emulate` performs [`PRESS`] with a synthetic raw
 /// glove onto a pseudo-terminal (the hand 37 cm down in 0.3 s), `teleop` reads it, estimates

@@ -2,8 +2,6 @@
 //! glove, `full` estimates it, the teleop mapping drives the arm — and the ball is grasped, for
 //! 20 seeded ball places and sensor-noise seeds.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
-
 use glovetwin::estimate::EstimatorKind;
 use glovetwin::glove::SensorProfile;
 use glovetwin::robot::Robot;

@@ -1,10 +1,7 @@
 //! IK against forward kinematics: targets are FK of random joint vectors within the limits, so
 //! each one is reachable by construction.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test with its message
-
-mod common;
-use common::shipped;
+use crate::common::shipped;
 
 use glovetwin::robot::{IkOptions, IkSolver, IkStatus, IkWeights, Pose, Robot};
 use rand::{Rng, SeedableRng, rngs::SmallRng};

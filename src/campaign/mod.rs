@@ -9,7 +9,7 @@
 //! - [`run`]: one shard of a manifest over the machine's cores, one JSON line per finished
 //!   trial, resumable (a rerun skips what is written) and never losing a written result when
 //!   killed: each line is written whole and synced before the next trial's result.
-//! - [`report`]: success rates with Wilson intervals, per perturbed parameter, the range each
+//! - [`mod@report`]: success rates with Wilson intervals, per perturbed parameter, the range each
 //!   holds over, and the outcomes that flip between two result sets.
 //!
 //! The stage sits after the session: it builds sessions' options and inputs, runs them without

@@ -115,7 +115,7 @@ pub struct FullOptions {
     /// motion when |f| is within `tilt_gate` of g.
     pub kp_still: f64,
     /// The same gain during motion (1/s), applied only within `tilt_gate` and once a motion has
-    /// gone on for [`LONG_MOTION_S`] without a rest: linear acceleration pulls the tilt off, so
+    /// gone on for `LONG_MOTION_S` (2 s) without a rest: linear acceleration pulls the tilt off, so
     /// it only pays where the gyro's drift has had long enough to cost more.
     pub kp_moving: f64,
     /// How close |f| must be to the rest |f| for `kp_moving` to apply (fraction of g).
@@ -149,7 +149,7 @@ pub struct FullOptions {
     /// The sizes of the causes a rest's error model weighs (see [`super::zupt`]).
     pub zupt_priors: ErrorPriors,
     /// How long the hand must seem stopped (rate near zero, force steady) before the shown
-    /// position holds until a rest is found (s): [`SEEMS_STOPPED_S`] without a full gyro, the
+    /// position holds until a rest is found (s): `SEEMS_STOPPED_S` (0.12 s) without a full gyro, the
     /// stillness window with one. With a full gyro the tilt is tracked in motion, so a quiet
     /// window is a rest unless gravity reads off (after a turn, until the 1 s fallback), and a
     /// hand accelerating steadily is quiet too: held from 0.12 s, the demo's calibrated

@@ -262,7 +262,7 @@ pub fn load(path: &Path) -> Result<LoadedMesh, RenderError> {
 }
 
 /// `faces` over `positions`, reduced towards `budget` triangles by edge collapse when there are
-/// more, within [`SIMPLIFY_ERROR`] of the mesh's extent; the faces unchanged when they fit, or
+/// more, within `SIMPLIFY_ERROR` (1 %) of the mesh's extent; the faces unchanged when they fit, or
 /// when the simplification cannot run (indices out of range).
 pub fn simplified(positions: &[[f32; 3]], faces: &[[u32; 3]], budget: usize) -> Vec<[u32; 3]> {
     let n = positions.len();

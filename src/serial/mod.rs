@@ -2,7 +2,7 @@
 //!
 //! - [`link`]: a port read on its own thread, reopened with back-off when it goes away;
 //!   bytes → bounded lines ([`framing`]) → [`link::LinkEvent`]s with arrival times.
-//! - The two wire formats ([`WireFormat`], [`format`]): `seed`, the line the 2010 firmware
+//! - The two wire formats ([`WireFormat`], [`mod@format`]): `seed`, the line the 2010 firmware
 //!   prints ([`seed_format`], assets/seed-glove-2010.md), and `raw`, glovetwin's checksummed
 //!   sensor samples ([`raw_format`], assets/glove-raw-protocol.md); each with a typed error.
 //! - [`feed`]: link events → what a session consumes ([`LiveItem`]): sensor samples timed by

@@ -13,7 +13,7 @@ use crate::world::{GraspCriteria, SceneConfig};
 
 use super::pipeline::{MAX_TAIL_S, PACE_RANGE, SessionError};
 
-/// How a session runs (what drives it is its [`SessionInput`]).
+/// How a session runs (what drives it is its [`SessionInput`](super::SessionInput)).
 #[derive(Clone, Debug)]
 pub struct SessionOptions {
     /// What kind of session this is, for the recording: `demo`, `teleop`, …

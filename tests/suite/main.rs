@@ -10,6 +10,9 @@
 
 mod common;
 
+// The shape of the code: the import map of lib.rs.
+mod architecture;
+
 // The glove and its estimators.
 mod calibrate_live;
 mod calibration;

@@ -10,7 +10,7 @@
 //!   off square by ε changes by 1 − cos ε (1.5e-4 at 1°): they hold on a glove. The cross-axis
 //!   terms take each face as square: a face 1° off reads as 1.7 % of cross-axis, the size of
 //!   the errors they correct, so they are only as good as the faces are flat.
-//! - Gyro: see [`gyro`]. It uses the gravity directions the corrected accelerometer gives, so
+//! - Gyro: see the `gyro` module. It uses the gravity directions the corrected accelerometer gives, so
 //!   it inherits the faces' flatness the same way.
 //!
 //! Gravity is taken as standard (9.80665 m/s²); local gravity differs by up to 0.3 %, which

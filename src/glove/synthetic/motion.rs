@@ -83,7 +83,7 @@ pub struct HandMotion {
 #[derive(Clone, Debug, PartialEq)]
 pub struct HandTruth {
     /// Time (s): from the motion's start in [`HandMotion::truth`], session time in a
-    /// [`SyntheticSession`].
+    /// [`SyntheticSession`](super::SyntheticSession).
     pub t: f64,
     /// `start_from_hand` position (m).
     pub position: Vector3<f64>,
@@ -166,7 +166,7 @@ pub const MAX_KEYFRAMES: usize = 100_000;
 
 impl HandMotion {
     /// Reads a motion file (TOML: `name`, then `[[keyframe]]` tables) and validates it; times
-    /// start at 0 and stay within [`MAX_MOTION_S`].
+    /// start at 0 and stay within `MAX_MOTION_S` (an hour).
     pub fn from_toml(text: &str, origin: &str) -> Result<Self, MotionError> {
         let invalid = |message: String| MotionError::Invalid {
             origin: origin.into(),

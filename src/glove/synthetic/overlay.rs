@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 pub struct SegmentOverlay {
     /// Whole turns of a horizontal circle the hand also makes on the way (0: none), starting
     /// and ending where the segment does: at a steady speed, reached and left over
-    /// [`CIRCLE_RAMP_S`] each, so the hand never stops in between.
+    /// `CIRCLE_RAMP_S` (0.6 s) each, so the hand never stops in between.
     #[serde(default)]
     pub circle_turns: u32,
     /// The circle's radius (m).

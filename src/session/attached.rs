@@ -1,11 +1,17 @@
 //! A recording's own copy of its robot: the URDF and the mesh files attached to it, used when
 //! the original files are gone (moved, deleted, another machine).
 //!
-//! Meshes are attached under `meshes` + the absolute path they resolved to when recorded. To
-//! use them, they are extracted into a temporary folder kept alive with the loaded URDF, and
-//! each mesh URI of the URDF is pointed at its copy by path suffix: `package://NAME/REL` at
-//! the copy ending in `NAME/REL` (or `REL`), a relative `REL` at the one ending in `REL`. An
-//! attachment name that would leave the folder (`..`, a root, a prefix) is never written.
+//! Meshes are attached under names relative to the robot, never a path of the recording
+//! machine ([`attachment_name`]): `package://NAME/REL` as `meshes/NAME/REL`; a path relative
+//! to the URDF as `meshes/` + the path, below one `_` folder for each `..` that the deepest
+//! relative mesh climbs that this one does not; an absolute path as `meshes/` + its file name.
+//! (Recordings made before named meshes `meshes` + the absolute path they resolved to; they
+//! read the same way.) To use them, they are extracted into a temporary folder kept alive with
+//! the loaded URDF, and each mesh URI of the URDF is pointed at its copy by path suffix:
+//! `package://NAME/REL` at the copy ending in `NAME/REL` (or `REL`), a relative `REL` at the
+//! one ending in `REL` with its leading `..` taken off, the URDF's folder then as many `_`
+//! folders below the copy's root as it climbed. An attachment name that would leave the folder
+//! (`..`, a root, a prefix) is never written.
 
 use std::path::{Component, Path, PathBuf};
 use std::sync::Arc;
@@ -76,13 +82,17 @@ pub fn extract(
             if let Some(root) = found.and_then(|c| strip_suffix(c, Path::new(relative))) {
                 packages.packages.entry(name.to_string()).or_insert(root);
             }
-        } else if !filename.starts_with("file://")
-            && let Some(root) = copies
+        } else if !filename.starts_with("file://") && !Path::new(&filename).has_root() {
+            let (ups, relative) = climb(&filename);
+            if let Some(root) = copies
                 .iter()
-                .find(|c| c.ends_with(&filename))
-                .and_then(|c| strip_suffix(c, Path::new(&filename)))
-        {
-            base_dir = root;
+                .find(|c| c.ends_with(&relative))
+                .and_then(|c| strip_suffix(c, &relative))
+            {
+                // `..` resolves against folders that exist: the URDF's stand-in is made.
+                base_dir = (0..ups).fold(root, |dir, _| dir.join(UP));
+                std::fs::create_dir_all(&base_dir)?;
+            }
         }
     }
     Ok(Some(Extracted {
@@ -92,8 +102,68 @@ pub fn extract(
     }))
 }
 
+/// The folder that stands for each level a relative mesh path climbs with `..`.
+const UP: &str = "_";
+
+/// How many levels a relative mesh path climbs (its `..`s), and the rest of it with them (and
+/// any `.`) taken off.
+fn climb(filename: &str) -> (usize, PathBuf) {
+    let mut ups = 0;
+    let mut rest = PathBuf::new();
+    for c in Path::new(filename).components() {
+        match c {
+            Component::ParentDir if rest.as_os_str().is_empty() => ups += 1,
+            Component::Normal(part) => rest.push(part),
+            _ => {}
+        }
+    }
+    (ups, rest)
+}
+
+/// The attachment names of a URDF's meshes, one per mesh of [`mesh_filenames`] (`written`: the
+/// filenames as the URDF's text writes them), relative to the robot: see the module doc.
+pub(crate) fn attachment_names(written: &[String]) -> Vec<String> {
+    let relative = |f: &String| !f.contains("://") && !Path::new(f).has_root();
+    let deepest = written
+        .iter()
+        .filter(|f| relative(f))
+        .map(|f| climb(f).0)
+        .max()
+        .unwrap_or(0);
+    written
+        .iter()
+        .map(|f| attachment_name(f, deepest))
+        .collect()
+}
+
+/// One mesh's attachment name: `written` as the URDF writes it, `deepest` the most `..` any
+/// relative mesh of the URDF climbs.
+pub(crate) fn attachment_name(written: &str, deepest: usize) -> String {
+    let plain = |p: &Path| -> PathBuf {
+        p.components()
+            .filter_map(|c| match c {
+                Component::Normal(part) => Some(part),
+                _ => None,
+            })
+            .collect()
+    };
+    let name = if let Some(rest) = written.strip_prefix("package://") {
+        plain(Path::new(rest))
+    } else if written.contains("://") || Path::new(written).has_root() {
+        // A path of the recording machine: only its file name travels.
+        Path::new(written.rsplit('/').next().unwrap_or(written)).to_path_buf()
+    } else {
+        let (ups, rest) = climb(written);
+        (ups..deepest)
+            .fold(PathBuf::new(), |p, _| p.join(UP))
+            .join(rest)
+    };
+    let name = name.to_string_lossy().replace('\\', "/");
+    format!("meshes/{name}")
+}
+
 /// Every mesh filename of a URDF, visual and collision, as written.
-fn mesh_filenames(robot: &urdf_rs::Robot) -> Vec<String> {
+pub(crate) fn mesh_filenames(robot: &urdf_rs::Robot) -> Vec<String> {
     robot
         .links
         .iter()
@@ -173,5 +243,64 @@ mod tests {
         assert_eq!(e.packages.packages["kit"], e.dir.path().join("ws/src/kit"));
         assert_eq!(e.base_dir, e.dir.path().join("robots/r"));
         assert!(e.dir.path().join("ws/src/kit/meshes/v.stl").is_file());
+    }
+
+    /// A URDF with a package mesh, a mesh beside it, one a level up and an absolute one.
+    const FOUR_MESHES: &str = r#"<robot name="r"><link name="a">
+        <visual><geometry><mesh filename="package://kit/meshes/v.stl"/></geometry></visual>
+        <visual><geometry><mesh filename="./parts/c.stl"/></geometry></visual>
+        <collision><geometry><mesh filename="../meshes/up.stl"/></geometry></collision>
+        <collision><geometry><mesh filename="/home/someone/venv/abs.stl"/></geometry></collision>
+    </link></robot>"#;
+
+    #[test]
+    fn attachment_names_are_relative_to_the_robot() {
+        let robot = urdf_rs::read_from_string(FOUR_MESHES).unwrap();
+        let names = attachment_names(&mesh_filenames(&robot));
+        assert_eq!(
+            names,
+            [
+                "meshes/kit/meshes/v.stl",
+                "meshes/_/parts/c.stl",
+                "meshes/meshes/up.stl",
+                "meshes/abs.stl"
+            ]
+        );
+        assert!(
+            names
+                .iter()
+                .all(|n| !n.contains("home") && !n.contains(".."))
+        );
+    }
+
+    #[test]
+    fn relative_names_resolve_back_with_their_climb() {
+        let robot = urdf_rs::read_from_string(FOUR_MESHES).unwrap();
+        let attachments: Vec<_> = attachment_names(&mesh_filenames(&robot))
+            .into_iter()
+            .map(|n| (n, "model/stl".to_string(), b"x".to_vec()))
+            .collect();
+        let e = extract(FOUR_MESHES, &attachments).unwrap().unwrap();
+        assert_eq!(e.packages.packages["kit"], e.dir.path().join("kit"));
+        // The URDF's folder stands one `_` below the root; both relative meshes resolve.
+        assert_eq!(e.base_dir, e.dir.path().join("_"));
+        assert!(e.base_dir.join("./parts/c.stl").is_file());
+        assert!(e.base_dir.join("../meshes/up.stl").is_file());
+    }
+
+    #[test]
+    fn recordings_named_by_absolute_paths_still_resolve_a_climbing_mesh() {
+        // Before: `meshes` + the absolute path each mesh resolved to.
+        let urdf = r#"<robot name="r"><link name="a">
+            <visual><geometry><mesh filename="../meshes/up.stl"/></geometry></visual>
+        </link></robot>"#;
+        let old = (
+            "meshes/home/u/robot/meshes/up.stl".to_string(),
+            String::new(),
+            b"x".to_vec(),
+        );
+        let e = extract(urdf, &[old]).unwrap().unwrap();
+        assert_eq!(e.base_dir, e.dir.path().join("home/u/robot/_"));
+        assert!(e.base_dir.join("../meshes/up.stl").is_file());
     }
 }

@@ -9,6 +9,7 @@ use crate::record::{LiveServer, RecordError, Recorder};
 use crate::robot::Robot;
 use crate::world::SceneConfig;
 
+use super::attached;
 use super::description::SessionDescription;
 
 /// The session's recorder, if any, and what went wrong with it.
@@ -127,31 +128,29 @@ impl Outputs {
     }
 }
 
-/// The robot's URDF and mesh files, so the recording is self-contained (meshes named by
-/// their resolved path).
+/// The robot's URDF and mesh files, so the recording is self-contained; meshes are named
+/// relative to the robot, never by a path of this machine ([`super::attached`]).
 fn attachments(robot: &Robot) -> Vec<(String, String, Vec<u8>)> {
     let mut out = vec![(
         "robot.urdf".to_string(),
         "application/xml".to_string(),
         robot.urdf.source.clone().into_bytes(),
     )];
-    for link in &robot.urdf.description.links {
-        let geometries = link
-            .visual
-            .iter()
-            .map(|v| &v.geometry)
-            .chain(link.collision.iter().map(|c| &c.geometry));
-        for g in geometries {
-            if let rapier3d_urdf::urdf_rs::Geometry::Mesh { filename, .. } = g
-                && !out.iter().any(|a| a.0 == format!("meshes{filename}"))
-                && let Ok(bytes) = std::fs::read(filename)
-            {
-                out.push((
-                    format!("meshes{filename}"),
-                    media_type(filename).into(),
-                    bytes,
-                ));
-            }
+    // The filenames as the URDF writes them, beside the paths they resolved to (same order).
+    let resolved = attached::mesh_filenames(&robot.urdf.description);
+    let written = rapier3d_urdf::urdf_rs::read_from_string(&robot.urdf.source)
+        .map(|r| attached::mesh_filenames(&r))
+        .ok()
+        .filter(|w| w.len() == resolved.len())
+        .unwrap_or_else(|| resolved.clone());
+    for (name, filename) in attached::attachment_names(&written)
+        .into_iter()
+        .zip(&resolved)
+    {
+        if !out.iter().any(|a| a.0 == name)
+            && let Ok(bytes) = std::fs::read(filename)
+        {
+            out.push((name, media_type(filename).into(), bytes));
         }
     }
     out

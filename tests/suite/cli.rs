@@ -508,6 +508,20 @@ fn a_mesh_robots_recording_replays_from_its_own_copies_once_the_meshes_are_gone(
     assert!(o.status.success(), "{:?}", text(&o));
     let (out, _) = text(&glovetwin(&["info", &rec]));
     assert!(out.contains("meshes     original files"), "{out}");
+    // The meshes travel under names relative to the robot: nothing of this machine's paths.
+    {
+        let r = glovetwin::record::read(Path::new(&rec)).unwrap_or_else(|e| panic!("{e}"));
+        let mut names: Vec<&str> = r.attachments.iter().map(|a| a.0.as_str()).collect();
+        names.sort();
+        assert_eq!(
+            names,
+            [
+                "meshes/meshkit/meshes/cube.stl",
+                "meshes/parts/tetra.obj",
+                "robot.urdf"
+            ]
+        );
+    }
     // Foxglove draws the meshes from /scene itself: embedded as indexed triangle lists, the
     // cube's 12 triangles (1 cm, scaled by 0.1) and the tetrahedron's 4, in the base link's frame.
     {

@@ -98,10 +98,45 @@ pub fn quiet_broken_pipes() {
     }
 }
 
-/// Logs to standard error, filtered by `RUST_LOG` or `--log`.
+/// Mesa's Vulkan device-select layer looks for a Wayland or X display to choose a default
+/// GPU, and on a headless machine libwayland prints "error: XDG_RUNTIME_DIR is invalid or not
+/// set in the environment." before rendering goes on fine: a scary line on a run that
+/// succeeds. glovetwin renders off-screen and ranks the adapters itself (`render::Gpu`), so
+/// where there is no runtime directory (and so no display to find) the layer is turned off for
+/// this process, unless the user steers it (`MESA_VK_DEVICE_SELECT`, `NODEVICE_SELECT`).
+pub fn quiet_display_probe() {
+    let runtime_dir =
+        std::env::var_os("XDG_RUNTIME_DIR").is_some_and(|d| std::path::Path::new(&d).is_dir());
+    let steered = ["MESA_VK_DEVICE_SELECT", "NODEVICE_SELECT"]
+        .iter()
+        .any(|v| std::env::var_os(v).is_some());
+    if runtime_dir || steered {
+        return;
+    }
+    // SAFETY: called first thing in `main`, before any thread starts, so nothing reads the
+    // environment while it changes.
+    unsafe {
+        std::env::set_var("NODEVICE_SELECT", "1");
+    }
+}
+
+/// Logs to standard error, filtered by `RUST_LOG` or `--log`. Unless either names wgpu_hal,
+/// its EGL messages are left out: on a machine without a GPU, Mesa's EGL fails to load a DRI
+/// driver, says so as an ERROR, and then renders on llvmpipe all the same. A render that
+/// really fails says why in its own error, listing every adapter tried.
 pub fn init_logging(filter: &str) {
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(filter));
+    use tracing_subscriber::EnvFilter;
+    let from_env = std::env::var("RUST_LOG")
+        .ok()
+        .filter(|text| !text.trim().is_empty())
+        .and_then(|text| Some((EnvFilter::try_new(&text).ok()?, text)));
+    let (mut filter, chosen) =
+        from_env.unwrap_or_else(|| (EnvFilter::new(filter), filter.to_string()));
+    if !chosen.contains("wgpu_hal")
+        && let Ok(quiet) = "wgpu_hal::gles::egl=off".parse()
+    {
+        filter = filter.add_directive(quiet);
+    }
     tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)

@@ -455,6 +455,36 @@ fn replay_writes_fps_times_duration_frames_of_the_asked_size() {
     assert!(stderr(&o).contains("rendered"), "{}", stderr(&o));
 }
 
+/// A successful render on a headless machine prints no "error:" line: Mesa's Vulkan
+/// device-select layer used to make libwayland print "error: XDG_RUNTIME_DIR is invalid or not
+/// set in the environment." twice before rendering fine.
+#[test]
+fn a_headless_render_prints_no_error_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let sheet = dir.path().join("sheet.png");
+    let o = Command::new(env!("CARGO_BIN_EXE_glovetwin"))
+        .args([
+            "replay",
+            FIXTURE,
+            "--contact-sheet",
+            sheet.to_str().unwrap(),
+        ])
+        .args(["--sheet-frames", "2", "--size", "64x48"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env_remove("XDG_RUNTIME_DIR")
+        .env_remove("NODEVICE_SELECT")
+        .env_remove("MESA_VK_DEVICE_SELECT")
+        .output()
+        .unwrap();
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(sheet.is_file());
+    assert!(
+        !err.lines().any(|l| l.to_lowercase().contains("error")),
+        "an error line on a run that succeeded:\n{err}"
+    );
+}
+
 /// `replay --contact-sheet` alone renders only the frames it tiles, and tiles the same frames
 /// (the same pixels) as when every frame is rendered for `--frames` too.
 #[test]

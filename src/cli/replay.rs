@@ -84,26 +84,44 @@ pub fn run(args: ReplayArgs) -> Result<ExitCode> {
     if args.json {
         println!("{}", serde_json::to_string_pretty(&outcome)?);
     } else {
-        println!(
-            "resim of {}: grasp {}; {} joint states compared, {} differ; grasp events {}",
-            args.file.display(),
-            if outcome.report.grasp.success {
-                "success"
-            } else {
-                "none"
-            },
-            outcome.compared,
-            outcome.differing,
-            if outcome.same_events {
-                "identical"
-            } else {
-                "DIFFERENT"
-            }
-        );
+        println!("{}", resim_line(&args.file, &outcome));
     }
     Ok(if outcome.identical() {
         ExitCode::SUCCESS
     } else {
         ExitCode::FAILURE
     })
+}
+
+/// What `replay --resim` prints: the counts, and where the re-run is not bit for bit the same,
+/// by how much each quantity differs at most.
+fn resim_line(file: &std::path::Path, outcome: &replay::ResimOutcome) -> String {
+    let grasp = if outcome.report.grasp.success {
+        "success"
+    } else {
+        "none"
+    };
+    let head = format!(
+        "resim of {}: grasp {grasp}; {} joint states compared, {} differ",
+        file.display(),
+        outcome.compared,
+        outcome.differing,
+    );
+    if outcome.identical() {
+        return format!("{head}; grasp events the same: identical, bit for bit");
+    }
+    let d = &outcome.differences;
+    let events = if d.same_event_kinds {
+        format!("{} grasp events of the same kinds", d.events[0])
+    } else {
+        format!(
+            "grasp events DIFFERENT ({} recorded, {} re-run)",
+            d.events[0], d.events[1]
+        )
+    };
+    format!(
+        "{head}; {events}; largest differences: joint position {:.3e}, joint velocity {:.3e}, \
+         ball position {:.3e} m, event time {:.3e} s, states missing {}: NOT identical",
+        d.joint_position, d.joint_velocity, d.ball_position, d.event_time, d.missing_states
+    )
 }

@@ -159,6 +159,65 @@ pub struct ResimOutcome {
     pub recorded_states: usize,
     /// The grasp events are the same.
     pub same_events: bool,
+    /// By how much the re-run differs, per quantity.
+    pub differences: ResimDifferences,
+}
+
+/// The largest difference between a re-run and its recording, per quantity: how far apart two
+/// runs that are not bit for bit the same are (0 throughout for identical ones).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct ResimDifferences {
+    /// Largest difference of a measured joint position (rad, or m for a prismatic joint) over
+    /// the joint states both runs have, tick by tick.
+    pub joint_position: f64,
+    /// Largest difference of a measured joint velocity (rad/s or m/s).
+    pub joint_velocity: f64,
+    /// Largest distance between the ball centres at the same tick (m).
+    pub ball_position: f64,
+    /// Largest difference of a grasp event's time (s), events matched in order.
+    pub event_time: f64,
+    /// Joint states one run has and the other does not.
+    pub missing_states: usize,
+    /// Grasp events in the recording and in the re-run.
+    pub events: [usize; 2],
+    /// The matched grasp events are of the same kinds, and as many.
+    pub same_event_kinds: bool,
+}
+
+impl ResimDifferences {
+    /// Compares a recording's joint states, ball states and grasp events with a re-run's.
+    pub fn between(
+        old: (&[JointStateMsg], &[record::BallMsg], &[GraspEvent]),
+        new: (&[JointStateMsg], &[record::BallMsg], &[GraspEvent]),
+    ) -> Self {
+        let largest = |a: &[f64], b: &[f64]| {
+            a.iter()
+                .zip(b)
+                .map(|(x, y)| (x - y).abs())
+                .fold(0.0, f64::max)
+        };
+        let mut d = Self {
+            missing_states: old.0.len().abs_diff(new.0.len()),
+            events: [old.2.len(), new.2.len()],
+            same_event_kinds: old.2.len() == new.2.len(),
+            ..Self::default()
+        };
+        for (a, b) in old.0.iter().zip(new.0) {
+            d.joint_position = d.joint_position.max(largest(&a.position, &b.position));
+            d.joint_velocity = d.joint_velocity.max(largest(&a.velocity, &b.velocity));
+        }
+        for (a, b) in old.1.iter().zip(new.1) {
+            let apart = (0..3)
+                .map(|k| (a.position[k] - b.position[k]).powi(2))
+                .sum::<f64>();
+            d.ball_position = d.ball_position.max(apart.sqrt());
+        }
+        for (a, b) in old.2.iter().zip(new.2) {
+            d.event_time = d.event_time.max((a.t - b.t).abs());
+            d.same_event_kinds &= a.kind == b.kind;
+        }
+        d
+    }
 }
 
 impl ResimOutcome {
@@ -363,6 +422,12 @@ pub fn resim(
         + old.len().abs_diff(new.len());
     let old_events: Vec<GraspEvent> = rec.json(record::topics_names::GRASP)?;
     let new_events: Vec<GraspEvent> = again.json(record::topics_names::GRASP)?;
+    let old_ball: Vec<record::BallMsg> = rec.json(record::topics_names::BALL)?;
+    let new_ball: Vec<record::BallMsg> = again.json(record::topics_names::BALL)?;
+    let differences = ResimDifferences::between(
+        (&old, &old_ball, &old_events),
+        (&new, &new_ball, &new_events),
+    );
     Ok(ResimOutcome {
         report,
         estimator: estimator.map(|e| e.name().to_string()),
@@ -370,6 +435,7 @@ pub fn resim(
         differing,
         recorded_states: old.len(),
         same_events: old_events == new_events,
+        differences,
     })
 }
 

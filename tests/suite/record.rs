@@ -380,6 +380,8 @@ fn resim_reproduces_the_session_bit_for_bit_twice() {
             out.compared,
             out.same_events
         );
+        assert_eq!(out.differences.joint_position, 0.0);
+        assert_eq!(out.differences.ball_position, 0.0);
         assert_eq!(out.report.grasp.events, original.grasp.events);
         assert_eq!(out.report.final_arm_q, original.final_arm_q);
     }
@@ -491,6 +493,14 @@ fn the_committed_recording_still_reads_and_replays_to_the_same_outcome() {
         .fold(0.0, f64::max);
     println!("worst joint difference from the committed run: {worst:e} rad");
     assert!(worst < 1e-5, "joints {worst} rad from the committed run");
+    // What `replay --resim` reports as the largest difference is that same figure.
+    let d = &out.differences;
+    assert_eq!(d.joint_position, worst);
+    assert!(
+        d.same_event_kinds && d.event_time < 1e-9 && d.missing_states == 0,
+        "{d:?}"
+    );
+    assert!(d.ball_position < 1e-5, "{d:?}");
     let kinds = |e: &[GraspEvent]| e.iter().map(|x| x.kind).collect::<Vec<_>>();
     let recorded: Vec<GraspEvent> = rec.json(topic::GRASP).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(kinds(&out.report.grasp.events), kinds(&recorded));
@@ -607,6 +617,10 @@ fn resim_takes_parameter_overrides() {
     let params = [("scene.ball.friction".to_string(), "0.3".to_string())];
     let out = replay::resim(&rec, None, &params, None).unwrap_or_else(|e| panic!("{e}"));
     assert!(out.differing > 0, "a changed parameter must change the run");
+    assert!(!out.identical());
+    // By how much is reported, not only that it did.
+    let d = &out.differences;
+    assert!(d.joint_position > 0.0 && d.ball_position > 0.0, "{d:?}");
     let bad = [("scene.ball.colour".to_string(), "red".to_string())];
     let err = replay::resim(&rec, None, &bad, None)
         .err()

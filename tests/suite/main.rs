@@ -48,3 +48,6 @@ mod ray_cluster;
 // Hostile input.
 mod fuzz;
 mod hostile;
+
+// The documentation, checked against the program.
+mod docs;

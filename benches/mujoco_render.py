@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """MuJoCo's offscreen renderer on a scene like glovetwin's demo, for the render comparison in
-the README: a 6-DOF arm of capsules and boxes with a two-finger gripper, a 7 cm ball, a table on
+docs/performance.md: a 6-DOF arm of capsules and boxes with a two-finger gripper, a 7 cm ball, a table on
 four legs and a floor, one light; 314 frames at 640×480 (the quick-grasp fixture's count at
 45 fps), the arm moving through its joints; with and without shadows; with each frame written as
 a PNG (Pillow), as `glovetwin replay --frames` writes them.

@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""MuJoCo's physics step on glovetwin's demo world, for the physics comparison in the README.
+"""MuJoCo's physics step on glovetwin's demo world, for the physics comparison in
+docs/campaigns.md.
 
 The same robot, loaded by MuJoCo's own URDF importer from `robots/assist6/assist6.urdf` (its
 cylinders and boxes, masses and inertias), mounted where the demo mounts it (0.74 m up), the

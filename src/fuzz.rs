@@ -4,7 +4,7 @@
 //!
 //! `tests/suite/fuzz.rs` runs every target under proptest on each test run — bounded, stable Rust,
 //! inputs mutated from the fixtures — and `fuzz/` runs the same functions under cargo-fuzz
-//! (libFuzzer, nightly) for as long as one likes; the README says how.
+//! (libFuzzer, nightly) for as long as one likes; docs/untrusted-input.md says how.
 
 use std::path::Path;
 use std::sync::mpsc;

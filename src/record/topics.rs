@@ -1,7 +1,8 @@
-//! Every topic a recording holds: name, schema, encoding and rate (the README lists the same).
+//! Every topic a recording holds: name, schema, encoding and rate (docs/recordings.md lists the
+//! same; tests/suite/docs.rs checks it).
 
-/// One MCAP topic glovetwin writes, as the README's topic table lists it; the recorder opens
-/// the topic's channel (schema, message encoding) from this entry.
+/// One MCAP topic glovetwin writes, as the topic table of docs/recordings.md lists it; the
+/// recorder opens the topic's channel (schema, message encoding) from this entry.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Topic {
     /// The MCAP topic (channel) name, e.g. `/joints`.
@@ -65,8 +66,8 @@ pub const GLOVE_SERIAL: &str = "/glove/serial";
 /// fitted and applied during the session (`teleop --calibrate`), at the sample it took effect.
 pub const GLOVE_CALIBRATION: &str = "/glove/calibration";
 
-/// The topics a simulated session records, as the README lists them ([`OPTIONAL_TOPICS`] holds
-/// those only some sessions write).
+/// The topics a simulated session records, as docs/recordings.md lists them
+/// ([`OPTIONAL_TOPICS`] holds those only some sessions write).
 pub const TOPICS: &[Topic] = &[
     Topic {
         name: SCENE,

@@ -1,8 +1,8 @@
 //! The physics stage: a rapier3d world with the arm on its mount, a table and a graspable
 //! ball, stepped at a fixed rate, and grasp detection on top.
 //!
-//! What keeps a pinched ball still is tuned in [`SceneConfig`] (see the README's physics
-//! section for the measurements): a length unit of the ball's scale, stiff contacts, PGS
+//! What keeps a pinched ball still is tuned in [`SceneConfig`] (docs/architecture.md, "How it
+//! works", has the measurements): a length unit of the ball's scale, stiff contacts, PGS
 //! iterations rather than substeps, CCD on the ball, high-friction pads without restitution,
 //! finger motors capped at the URDF effort so they squeeze with a bounded force, and every
 //! contact pair combining its two surfaces' coefficients by one rule (`friction_combine`, the

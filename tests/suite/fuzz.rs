@@ -3,7 +3,7 @@
 //! splices) and on plain random bytes. A case passes when the target returns; a panic, an
 //! abort or a case over the time limit fails the test with the input proptest shrank to.
 //!
-//! `GLOVETWIN_FUZZ_CASES=N` runs N cases per target instead of the default (the README gives
+//! `GLOVETWIN_FUZZ_CASES=N` runs N cases per target instead of the default (docs/testing.md gives
 //! a longer run, and the cargo-fuzz targets in `fuzz/` run the same functions unbounded).
 
 use proptest::prelude::*;

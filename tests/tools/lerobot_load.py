@@ -6,7 +6,7 @@ decoded frame is more than its tolerance, 1e-4 s, from the time asked for).
     python3 lerobot_load.py DATASET
 
 Needs the `lerobot` package (PyPI; it brings torch, about 8 GB installed): not part of
-scripts/test, see the README.
+scripts/test, see docs/datasets.md.
 """
 
 import json

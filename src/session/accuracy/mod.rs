@@ -242,7 +242,8 @@ pub fn evaluate(seed: u64, noise: bool) -> Vec<SessionScore> {
     out
 }
 
-/// Scores summed up per profile × estimator × mode, as the README's table shows them.
+/// Scores summed up per profile × estimator × mode, as the accuracy table of docs/glove.md shows
+/// them.
 #[derive(Clone, Debug, Serialize)]
 pub struct Summary {
     /// Sensor profile.

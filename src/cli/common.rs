@@ -39,7 +39,7 @@ impl RobotArgs {
                 bail!(
                     "no robot config for {}: looked for {} beside it. A config says what a URDF \
                      cannot: base_link, tool_link, arm_joints, finger_joints, home and [gripper] \
-                     open/closed (see robots/assist6/assist6.toml and the README's \"Robot config\"); \
+                     open/closed (see robots/assist6/assist6.toml and docs/robots.md, \"Robot config\"); \
                      draft one with `glovetwin robot init {} --out {}` and review it, or give \
                      --config FILE",
                     urdf.display(),

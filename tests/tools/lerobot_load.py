@@ -15,7 +15,7 @@ import sys
 try:
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 except ImportError as e:
-    print(f"{e.name} is missing: pip install lerobot (see the README)", file=sys.stderr)
+    print(f"{e.name} is missing: pip install lerobot (see docs/datasets.md)", file=sys.stderr)
     sys.exit(3)
 
 ds = LeRobotDataset("glovetwin/export", root=sys.argv[1])

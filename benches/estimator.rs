@@ -8,10 +8,10 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use glovetwin::estimate::evaluation::accuracy::{evaluate, markdown, sessions, summarise};
 use glovetwin::estimate::{EstimatorKind, FullOptions, estimate_offline};
 use glovetwin::glove::SensorProfile;
 use glovetwin::glove::synthetic::{SyntheticOptions, generate};
-use glovetwin::session::accuracy::{evaluate, markdown, sessions, summarise};
 
 fn bench(c: &mut Criterion) {
     println!("{}", markdown(&summarise(&evaluate(1, true))));

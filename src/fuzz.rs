@@ -11,13 +11,14 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use crate::estimate::EstimatorKind;
+use crate::estimate::evaluation::accuracy::Mode;
+use crate::estimate::evaluation::stream as stream_estimate;
 use crate::glove::SensorProfile;
 use crate::record;
 use crate::robot::{PackagePaths, RobotConfig, Urdf};
 use crate::scenario::Scenario;
 use crate::serial::{LineFramer, LiveFeed, WireFormat};
-use crate::session::accuracy::Mode;
-use crate::session::{replay, stream_estimate};
+use crate::session::replay;
 use crate::world::SceneConfig;
 
 /// Most samples a fuzzed glove stream is estimated over: the parse is the target; the filter

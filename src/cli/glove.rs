@@ -8,9 +8,9 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
 
 use glovetwin::estimate::EstimatorKind;
+use glovetwin::estimate::evaluation::accuracy::{self, Mode};
+use glovetwin::estimate::evaluation::stream as stream_estimate;
 use glovetwin::files;
-use glovetwin::session::accuracy::{self, Mode};
-use glovetwin::session::stream_estimate;
 
 use super::common::{self, named};
 

@@ -9,11 +9,11 @@ use std::path::PathBuf;
 use anyhow::{Result, bail};
 use clap::Args;
 
+use glovetwin::estimate::evaluation::accuracy;
 use glovetwin::files;
 use glovetwin::glove::procedure::{ProcedureOptions, six_face_motion};
 use glovetwin::glove::synthetic::{HandMotion, SyntheticOptions, SyntheticSession, generate};
 use glovetwin::glove::{SensorCalibration, write_raw_csv};
-use glovetwin::session::accuracy;
 
 use super::common;
 

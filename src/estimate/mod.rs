@@ -7,6 +7,7 @@
 //! has an offline mode that may use the whole stream.
 
 pub mod calibrate;
+pub mod evaluation;
 mod full;
 mod grip;
 mod offline;

@@ -12,12 +12,11 @@
 //! - [`outputs`]: the MCAP recording and the live Foxglove view; [`description`]: the typed,
 //!   versioned session description a recording carries; [`report`]: what a session reports;
 //! - after the fact: [`replay`] (summary, playback, bit-exact resim), [`eval`] (scores),
-//!   [`plot`], [`frames`] (rendering a recording), [`stream_estimate`] (`glove estimate` of
-//!   a logged stream), [`accuracy`] (the estimators' evaluation set);
+//!   [`plot`], [`frames`] (rendering a recording); the estimators' own evaluation is
+//!   [`crate::estimate::evaluation`];
 //! - helpers: [`placement`] (random ball places), [`scene_geometry`] (the `/scene` topic),
 //!   [`stats`].
 
-pub mod accuracy;
 pub mod attached;
 pub mod description;
 pub mod eval;
@@ -42,7 +41,6 @@ pub mod safety;
 pub mod scene_geometry;
 pub mod scripted;
 pub mod stats;
-pub mod stream_estimate;
 pub mod synthetic_glove;
 pub mod workspace;
 

@@ -1,12 +1,12 @@
 //! Estimators against synthetic gloves with known truth: the accuracy the issue asks for, the
 //! 2010 algorithm's known weaknesses, bias at rest, gaps.
 
+use glovetwin::estimate::evaluation::accuracy::{Mode, run_estimator, score, sessions};
 use glovetwin::estimate::{Estimator, EstimatorKind, FullEstimator, FullOptions, HandEstimate};
 use glovetwin::glove::SensorProfile;
 use glovetwin::glove::synthetic::{
     HandKeyframe, HandMotion, SyntheticOptions, SyntheticSession, generate,
 };
-use glovetwin::session::accuracy::{Mode, run_estimator, score, sessions};
 
 fn session(name: &str) -> HandMotion {
     sessions()

@@ -7,10 +7,10 @@
 use std::path::Path;
 use std::process::Command;
 
+use glovetwin::estimate::evaluation::accuracy::sessions;
 use glovetwin::estimate::{Estimator, FullEstimator, FullOptions};
 use glovetwin::glove::synthetic::{SyntheticOptions, generate};
 use glovetwin::glove::{SensorCalibration, SensorProfile};
-use glovetwin::session::accuracy::sessions;
 
 const SEED: u64 = 11;
 /// Scored from the end of the initial rest (s): both filters have aligned by then.

@@ -242,7 +242,7 @@ fn the_raw_glove_topic_is_the_stream_as_received() {
         "200 Hz, no gaps"
     );
     // And a bare regeneration of a glove stream is deterministic, so the comparison is fair.
-    let m = glovetwin::session::accuracy::sessions().remove(0);
+    let m = glovetwin::estimate::evaluation::accuracy::sessions().remove(0);
     let a = generate(
         &m,
         &SensorProfile::imu6(),

@@ -6,13 +6,13 @@ use std::io::{BufRead, Write};
 use nalgebra::Vector3;
 use serde::Serialize;
 
+use super::accuracy::Mode;
 use crate::estimate::seed_firmware::format_line;
 use crate::estimate::{
     Estimator, EstimatorKind, FullEstimator, FullOptions, GripCalibration, GripEstimator,
     HandEstimate, SeedEstimator, estimate_offline,
 };
 use crate::glove::{Phase, RawSample, SensorCalibration, SensorProfile};
-use crate::session::accuracy::Mode;
 
 /// One output row.
 #[derive(Clone, Debug, Serialize)]

@@ -153,7 +153,7 @@ const ZERO: Mat3 = [[0.0; 3]; 3];
 
 /// Why [`SeedFirmware::calibrate`] could not set the zero levels.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
-pub enum CalibrationError {
+pub enum SeedCalibrationError {
     /// No resting reads to average.
     #[error("calibration needs at least one resting read, got none")]
     NoReads,
@@ -220,10 +220,10 @@ impl SeedFirmware {
     /// The loop state (angle, velocity, position) is left as it is.
     ///
     /// # Errors
-    /// [`CalibrationError::NoReads`]: `reads` is empty, there is nothing to average.
-    pub fn calibrate(&mut self, reads: &[SeedRaw]) -> Result<(), CalibrationError> {
+    /// [`SeedCalibrationError::NoReads`]: `reads` is empty, there is nothing to average.
+    pub fn calibrate(&mut self, reads: &[SeedRaw]) -> Result<(), SeedCalibrationError> {
         if reads.is_empty() {
-            return Err(CalibrationError::NoReads);
+            return Err(SeedCalibrationError::NoReads);
         }
         let mut sums = [0u64; 4];
         for read in reads {

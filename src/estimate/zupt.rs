@@ -97,9 +97,9 @@ impl ErrorPriors {
     }
 }
 
-/// The motion's error as the model explains it.
+/// The motion's error (its drift) as the model explains it.
 #[derive(Clone, Copy, Debug)]
-pub struct MotionError {
+pub struct MotionDrift {
     /// The position error the motion left (m, start frame): subtract it.
     pub position: Vector3<f64>,
     /// The constant part of the acceleration error (m/s², start frame).
@@ -112,7 +112,7 @@ pub struct MotionError {
     pub body_offset_cov: Matrix3<f64>,
 }
 
-impl MotionError {
+impl MotionDrift {
     /// The classic correction, a constant acceleration error: where the model cannot be solved.
     fn constant_only(t: f64, v_err: Vector3<f64>) -> Self {
         Self {
@@ -175,7 +175,7 @@ impl MotionShape {
         v_err: Vector3<f64>,
         a_end: Vector3<f64>,
         priors: &ErrorPriors,
-    ) -> MotionError {
+    ) -> MotionDrift {
         let i3 = Matrix3::identity();
         // Measurements z = A·y + noise, y = [constant, ramp, body offset].
         let mut a = SMatrix::<f64, 6, 9>::zeros();
@@ -211,14 +211,14 @@ impl MotionShape {
         let s = a * pa_t + SMatrix::<f64, 6, 6>::from_diagonal(&noise);
         let z = SVector::<f64, 6>::new(v_err.x, v_err.y, v_err.z, a_end.x, a_end.y, a_end.z);
         let Some(ch) = s.cholesky() else {
-            return MotionError::constant_only(t, v_err);
+            return MotionDrift::constant_only(t, v_err);
         };
         let y = pa_t * ch.solve(&z);
         // Posterior covariance of the offset: P − P·Aᵀ·S⁻¹·A·P, its last 3×3 block.
         let pa_t_x = pa_t.fixed_rows::<3>(6).into_owned();
         let gain = pa_t_x * ch.solve(&pa_t_x.transpose());
         let prior_x = Matrix3::identity() * priors.body_offset.powi(2);
-        MotionError {
+        MotionDrift {
             position: c * y,
             constant: Vector3::new(y[0], y[1], y[2]),
             ramp: Vector3::new(y[3], y[4], y[5]),

@@ -66,8 +66,8 @@ impl SensorCorrection {
         self.matrix() * (measured - self.offset())
     }
 
-    fn check(&self, sensor: &'static str, max_offset: f64) -> Result<(), CalibrationError> {
-        let bad = |what: String, value: f64| CalibrationError::Implausible {
+    fn check(&self, sensor: &'static str, max_offset: f64) -> Result<(), SensorCalibrationError> {
+        let bad = |what: String, value: f64| SensorCalibrationError::Implausible {
             sensor,
             what,
             value,
@@ -109,7 +109,7 @@ pub struct SensorCalibration {
 
 /// A calibration file that cannot be used.
 #[derive(Debug, thiserror::Error)]
-pub enum CalibrationError {
+pub enum SensorCalibrationError {
     /// The file could not be read.
     #[error("cannot read calibration {path}: {source}")]
     Read {
@@ -157,15 +157,15 @@ impl SensorCalibration {
     }
 
     /// Refuses values no glove needs (see the module docs).
-    pub fn validate(&self) -> Result<(), CalibrationError> {
+    pub fn validate(&self) -> Result<(), SensorCalibrationError> {
         self.accel.check("accel", MAX_ACCEL_OFFSET)?;
         self.gyro.check("gyro", MAX_GYRO_OFFSET)
     }
 
     /// Refuses a calibration fitted through another profile than `profile`.
-    pub fn check_profile(&self, profile: &str) -> Result<(), CalibrationError> {
+    pub fn check_profile(&self, profile: &str) -> Result<(), SensorCalibrationError> {
         if self.profile != profile {
-            return Err(CalibrationError::WrongProfile {
+            return Err(SensorCalibrationError::WrongProfile {
                 fitted: self.profile.clone(),
                 glove: profile.into(),
             });
@@ -174,8 +174,8 @@ impl SensorCalibration {
     }
 
     /// Parses and validates a calibration's TOML; `origin` names it in errors.
-    pub fn from_toml(text: &str, origin: &str) -> Result<Self, CalibrationError> {
-        let c: Self = toml::from_str(text).map_err(|e| CalibrationError::Parse {
+    pub fn from_toml(text: &str, origin: &str) -> Result<Self, SensorCalibrationError> {
+        let c: Self = toml::from_str(text).map_err(|e| SensorCalibrationError::Parse {
             path: origin.into(),
             message: e.message().to_string(),
         })?;
@@ -184,10 +184,10 @@ impl SensorCalibration {
     }
 
     /// Reads a calibration file (bounded like every TOML input).
-    pub fn load(path: &Path) -> Result<Self, CalibrationError> {
+    pub fn load(path: &Path) -> Result<Self, SensorCalibrationError> {
         let origin = path.display().to_string();
         let text = crate::lines::read_text(path, crate::lines::MAX_TOML_BYTES).map_err(|e| {
-            CalibrationError::Read {
+            SensorCalibrationError::Read {
                 path: origin.clone(),
                 source: e,
             }
@@ -235,7 +235,7 @@ mod tests {
         c.accel.matrix[2][2] = f64::NAN;
         assert!(c.validate().is_err());
         let e = SensorCalibration::from_toml("profile = 'imu6'\nextra = 1\n", "t").unwrap_err();
-        assert!(matches!(e, CalibrationError::Parse { .. }), "{e}");
+        assert!(matches!(e, SensorCalibrationError::Parse { .. }), "{e}");
         assert!(c.check_profile("seed2010").is_err());
     }
 

@@ -12,7 +12,7 @@ mod profile;
 mod profile_file;
 pub mod synthetic;
 
-pub use calibration::{CalibrationError, SensorCalibration, SensorCorrection};
+pub use calibration::{SensorCalibration, SensorCalibrationError, SensorCorrection};
 pub use csv::{CsvError, RawStream, read_raw_csv, read_raw_stream, write_raw_csv};
 pub use profile::{AxisCalibration, NoiseModel, SensorProfile};
 pub use profile_file::ProfileError;

@@ -20,7 +20,7 @@ use crate::world::{GraspEvent, GraspEventKind};
 
 /// The scores of one recorded session.
 #[derive(Clone, Debug, Default, Serialize)]
-pub struct SessionScore {
+pub struct RecordingScore {
     /// The recording.
     pub file: String,
     /// From its first to its last message (s).
@@ -108,11 +108,11 @@ fn normalised_jerk(t: &[f64], p: &[Vector3<f64>]) -> (f64, f64) {
 }
 
 /// Scores one recording.
-pub fn score(rec: &Recording) -> Result<SessionScore, ReplayError> {
-    let mut s = SessionScore {
+pub fn score(rec: &Recording) -> Result<RecordingScore, ReplayError> {
+    let mut s = RecordingScore {
         file: rec.path.clone(),
         duration: rec.duration(),
-        ..SessionScore::default()
+        ..RecordingScore::default()
     };
     if let Some(t) = &rec.truncated {
         s.warnings.push(format!("truncated: {t}"));
@@ -206,7 +206,7 @@ fn safety_cell(safety: &BTreeMap<String, KindTotals>) -> String {
 }
 
 /// Success, time to grasp and drops from `/grasp`; lift and hold from `/ball` and `/contacts`.
-fn score_grasp(rec: &Recording, s: &mut SessionScore) -> Result<(), ReplayError> {
+fn score_grasp(rec: &Recording, s: &mut RecordingScore) -> Result<(), ReplayError> {
     let events: Vec<GraspEvent> = rec.json(record::topics_names::GRASP)?;
     s.grasp_success = events.iter().any(|e| e.kind == GraspEventKind::Held);
     s.time_to_grasp = events
@@ -244,7 +244,7 @@ fn score_tool(
     rec: &Recording,
     joints: &[JointStateMsg],
     robot: &crate::robot::Robot,
-    s: &mut SessionScore,
+    s: &mut RecordingScore,
 ) {
     let n_arm = robot.config.arm_joints.len();
     let model = robot.model();
@@ -327,7 +327,7 @@ fn score_follow(
 }
 
 /// The hand's path and smoothness, and its error against the truth where there is one.
-fn score_hand(rec: &Recording, s: &mut SessionScore) -> Result<(), ReplayError> {
+fn score_hand(rec: &Recording, s: &mut RecordingScore) -> Result<(), ReplayError> {
     let hand: Vec<HandEstimateMsg> = rec.json(record::topics_names::HAND_ESTIMATE)?;
     if hand.is_empty() {
         return Ok(());
@@ -353,7 +353,7 @@ fn score_hand(rec: &Recording, s: &mut SessionScore) -> Result<(), ReplayError> 
 }
 
 /// The glove stream's rate and gaps, of its loop (not its calibration burst).
-fn score_glove_stream(rec: &Recording, s: &mut SessionScore) -> Result<(), ReplayError> {
+fn score_glove_stream(rec: &Recording, s: &mut RecordingScore) -> Result<(), ReplayError> {
     let raw: Vec<RawSample> = rec.json(record::topics_names::GLOVE_RAW)?;
     if raw.len() < 2 {
         return Ok(());
@@ -401,7 +401,7 @@ pub fn tool_targets(rec: &Recording) -> Vec<Vector3<f64>> {
 }
 
 /// Scores many files in parallel; a file that cannot be read gets its error (which names it).
-pub fn score_files(paths: &[std::path::PathBuf]) -> Vec<Result<SessionScore, ReplayError>> {
+pub fn score_files(paths: &[std::path::PathBuf]) -> Vec<Result<RecordingScore, ReplayError>> {
     paths.par_iter().map(|p| score(&record::read(p)?)).collect()
 }
 
@@ -429,8 +429,8 @@ pub struct Aggregate {
 }
 
 /// Sums and means over the sessions that could be read.
-pub fn aggregate(scores: &[Result<SessionScore, ReplayError>]) -> Aggregate {
-    let ok: Vec<&SessionScore> = scores.iter().filter_map(|s| s.as_ref().ok()).collect();
+pub fn aggregate(scores: &[Result<RecordingScore, ReplayError>]) -> Aggregate {
+    let ok: Vec<&RecordingScore> = scores.iter().filter_map(|s| s.as_ref().ok()).collect();
     let n = ok.len().max(1) as f64;
     let ttg: Vec<f64> = ok.iter().filter_map(|s| s.time_to_grasp).collect();
     Aggregate {
@@ -462,7 +462,7 @@ fn mean(values: impl Iterator<Item = f64>) -> Option<f64> {
 }
 
 /// The Markdown table of `glovetwin eval`, then the warnings of each session.
-pub fn markdown(scores: &[Result<SessionScore, ReplayError>], agg: &Aggregate) -> String {
+pub fn markdown(scores: &[Result<RecordingScore, ReplayError>], agg: &Aggregate) -> String {
     let opt = |v: Option<f64>, scale: f64, unit: &str| {
         v.map(|x| format!("{:.1}{unit}", x * scale))
             .unwrap_or_else(|| "–".into())

@@ -9,7 +9,7 @@ use crate::robot::{GripperCommand, IkWeights, Pose};
 use crate::teleop::{Intervention, InterventionKind, Teleop, TeleopOutput, clutch_gesture};
 
 use super::input::{Command, GloveSettings};
-use super::outputs::Outputs;
+use super::outputs::SessionOutputs;
 use super::report::GloveReport;
 
 /// IK weights for glove targets: a top-down grasp leaves the rotation about the tool's axis
@@ -83,7 +83,12 @@ impl GlovePath {
 
     /// One sensor sample through the estimator and the grip detector, recorded; scored
     /// against `truth` where there is one.
-    pub fn consume(&mut self, s: &GloveSample, truth: Option<&HandTruth>, out: &mut Outputs) {
+    pub fn consume(
+        &mut self,
+        s: &GloveSample,
+        truth: Option<&HandTruth>,
+        out: &mut SessionOutputs,
+    ) {
         self.last = match &self.calibration {
             Some(c) => self.estimator.update(&c.apply(s)),
             None => self.estimator.update(s),
@@ -109,7 +114,7 @@ impl GlovePath {
 
     /// A pose the glove estimated itself (the 2010 firmware's printed line) with its flex
     /// counts, through the grip detector, recorded.
-    pub fn accept(&mut self, estimate: HandEstimate, flex: &[f64], out: &mut Outputs) {
+    pub fn accept(&mut self, estimate: HandEstimate, flex: &[f64], out: &mut SessionOutputs) {
         self.last = estimate;
         let g = self.grip.update(self.last.t, flex);
         let clutch = clutch_gesture(&g.channels, self.clutch_threshold);

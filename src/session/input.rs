@@ -23,7 +23,7 @@ use crate::world::GraspEventKind;
 use super::description::InputDescription;
 use super::latency::StageTimes;
 use super::live_glove::{LiveCounters, LiveSettings, LiveStatus};
-use super::outputs::Outputs;
+use super::outputs::SessionOutputs;
 use super::pipeline::SessionError;
 use super::report::GloveReport;
 
@@ -81,7 +81,7 @@ pub trait Input {
 
     /// The command at session time `t`; what the input consumed on the way (glove samples,
     /// estimates, serial lines) is recorded through `out`.
-    fn command(&mut self, t: f64, out: &mut Outputs) -> Command;
+    fn command(&mut self, t: f64, out: &mut SessionOutputs) -> Command;
 
     /// Live inputs run against the wall clock and act on input as it arrives.
     fn is_live(&self) -> bool {

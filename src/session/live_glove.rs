@@ -26,7 +26,7 @@ use super::input::{Command, GloveSettings, Input, InputReport, SessionStart};
 use super::latency::StageTimes;
 use super::live_calibration::{LiveCalibration, Progress};
 pub use super::live_status::{LiveStatus, LiveTiming};
-use super::outputs::Outputs;
+use super::outputs::SessionOutputs;
 use super::synthetic_glove::describe_glove;
 
 /// How long the tool's speed limits take to ramp in after a takeover (s): the arm starts from
@@ -211,7 +211,7 @@ impl LiveGloveInput {
 
     /// The guided six-face procedure, while it runs: once fitted, saved and the glove rests
     /// palm down, the glove's path starts afresh with the calibration applied.
-    fn calibrate_sensors(&mut self, s: &GloveSample, out: &mut Outputs) {
+    fn calibrate_sensors(&mut self, s: &GloveSample, out: &mut SessionOutputs) {
         let Some(cal) = self.sensor_cal.as_mut() else {
             return;
         };
@@ -246,7 +246,7 @@ impl LiveGloveInput {
     /// Takes what the glove sent since the last call.
     /// Takes what the glove sent since the last call; the stage times of the newest sample,
     /// when one came (parsed and estimated; the target is stamped by the command).
-    fn poll(&mut self, t: f64, out: &mut Outputs) -> Option<(Instant, Instant)> {
+    fn poll(&mut self, t: f64, out: &mut SessionOutputs) -> Option<(Instant, Instant)> {
         let items = self.settings.feed.poll();
         let parsed = Instant::now();
         let mut samples = 0;
@@ -453,7 +453,7 @@ pub fn estimate_from_seed(t: f64, line: &SeedLine) -> HandEstimate {
     }
 }
 
-fn link_changed(t: f64, connected: bool, why: &str, out: &mut Outputs) {
+fn link_changed(t: f64, connected: bool, why: &str, out: &mut SessionOutputs) {
     let text = if connected {
         format!("glove connected ({why})")
     } else {
@@ -482,7 +482,7 @@ impl Input for LiveGloveInput {
         None
     }
 
-    fn command(&mut self, t: f64, out: &mut Outputs) -> Command {
+    fn command(&mut self, t: f64, out: &mut SessionOutputs) -> Command {
         let stamped = self.poll(t, out);
         let holding = self.holding(t);
         if self.was_holding && !holding {

@@ -12,7 +12,7 @@ use crate::world::SceneConfig;
 use super::description::SessionDescription;
 
 /// The session's recorder, if any, and what went wrong with it.
-pub struct Outputs {
+pub struct SessionOutputs {
     recorder: Option<Recorder>,
     /// Where the recording goes (`None`: only streamed, or nothing).
     path: Option<PathBuf>,
@@ -24,7 +24,7 @@ pub struct Outputs {
     next_latch: f64,
 }
 
-impl Outputs {
+impl SessionOutputs {
     /// Nothing recorded, nothing streamed.
     pub fn none() -> Self {
         Self {

@@ -9,7 +9,7 @@ use crate::scenario::ScriptedDriver;
 use super::description::{GloveSource, InputDescription};
 use super::glove_path::GlovePath;
 use super::input::{Command, GloveSettings, Input, InputReport, SessionStart};
-use super::outputs::Outputs;
+use super::outputs::SessionOutputs;
 use super::synthetic_glove::describe_glove;
 
 /// A recorded raw stream, replayed.
@@ -53,7 +53,7 @@ impl RecordedGloveInput {
 
     /// Feeds the samples up to `t`; at the recorded calibration's sample the glove's path
     /// starts afresh with it, as the live session's did.
-    fn feed_until(&mut self, t: f64, out: &mut Outputs) {
+    fn feed_until(&mut self, t: f64, out: &mut SessionOutputs) {
         // A synthetic session's added latency delays its recorded samples the same way.
         let latency = self.settings.conditions.latency;
         while let Some(s) = self
@@ -91,7 +91,7 @@ impl Input for RecordedGloveInput {
         })
     }
 
-    fn command(&mut self, t: f64, out: &mut Outputs) -> Command {
+    fn command(&mut self, t: f64, out: &mut SessionOutputs) -> Command {
         self.feed_until(t, out);
         let scripted = self
             .driver

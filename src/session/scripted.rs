@@ -4,7 +4,7 @@ use crate::scenario::ScriptedDriver;
 
 use super::description::InputDescription;
 use super::input::{Command, Input};
-use super::outputs::Outputs;
+use super::outputs::SessionOutputs;
 
 /// Tool targets from a scenario.
 pub struct ScriptedInput {
@@ -37,7 +37,7 @@ impl Input for ScriptedInput {
         Some(self.driver.scenario().duration() + tail)
     }
 
-    fn command(&mut self, t: f64, _out: &mut Outputs) -> Command {
+    fn command(&mut self, t: f64, _out: &mut SessionOutputs) -> Command {
         let target = self.driver.sample(t);
         Command {
             base_from_tool: self.base_from_world * target.world_from_tool,

@@ -15,7 +15,7 @@ use crate::world::SceneConfig;
 use super::description::{GloveDescription, GloveSource, InputDescription};
 use super::glove_path::GlovePath;
 use super::input::{Command, GloveSettings, Input, InputReport, SessionStart};
-use super::outputs::Outputs;
+use super::outputs::SessionOutputs;
 
 /// A synthetic glove performing a scenario after `rest` seconds of rest.
 pub struct SyntheticGloveInput {
@@ -80,7 +80,7 @@ pub(super) fn feed_until(
     next: &mut usize,
     t: f64,
     latency: f64,
-    out: &mut Outputs,
+    out: &mut SessionOutputs,
 ) {
     while let Some(s) = samples.get(*next).filter(|s| s.t + latency <= t + 1e-9) {
         path.consume(s, truth.get(*next), out);
@@ -105,7 +105,7 @@ impl Input for SyntheticGloveInput {
         Some(self.settings.rest + self.driver.scenario().duration() + tail)
     }
 
-    fn command(&mut self, t: f64, out: &mut Outputs) -> Command {
+    fn command(&mut self, t: f64, out: &mut SessionOutputs) -> Command {
         feed_until(
             &mut self.path,
             &self.samples,

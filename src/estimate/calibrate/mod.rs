@@ -25,7 +25,7 @@ use super::FullOptions;
 use crate::glove::procedure::{Face, MIN_FACE_HOLD_S, ProcedureOptions, six_face_motion};
 use crate::glove::synthetic::{SyntheticOptions, generate};
 use crate::glove::{
-    CalibrationError, G, GloveSample, SensorCalibration, SensorCorrection, SensorProfile,
+    G, GloveSample, SensorCalibration, SensorCalibrationError, SensorCorrection, SensorProfile,
 };
 
 /// How much of each end of a hold gives the zero-rate offset next to a turn (s).
@@ -141,7 +141,7 @@ pub enum FitError {
     Implausible {
         /// What was implausible.
         #[source]
-        source: CalibrationError,
+        source: SensorCalibrationError,
         /// Every hold found, with what the fit made of each.
         holds: Vec<Hold>,
         /// The used hold that sat least square on its face (index into `holds`): the likeliest

@@ -12,7 +12,7 @@ use super::{
     FullEstimator, MAX_CORRECTION_SPEED, MAX_CORRECTION_STEP_M, MAX_REST_SHIFT, REST_ADAPT_S,
     ZUPT_SPREAD_S,
 };
-use crate::estimate::zupt::{MotionError, MotionShape};
+use crate::estimate::zupt::{MotionDrift, MotionShape};
 use crate::glove::{G, GloveSample};
 
 impl FullEstimator {
@@ -221,7 +221,7 @@ impl FullEstimator {
     /// Fuses what a motion said of the accelerometer offset with what the motions before it
     /// said: its likelihood is its posterior less the prior, about the offset as it was then
     /// taken off.
-    pub(super) fn learn_offset(&mut self, error: &MotionError) {
+    pub(super) fn learn_offset(&mut self, error: &MotionDrift) {
         let sigma = self.o.zupt_priors.body_offset;
         if sigma <= 0.0 {
             return;

@@ -46,7 +46,7 @@ impl std::str::FromStr for Mode {
 
 /// How one estimator did on one synthetic session of the evaluation set.
 #[derive(Clone, Debug, Serialize)]
-pub struct SessionScore {
+pub struct EstimatorScore {
     /// The session's name (`reach 20 cm`, `turn +45°`, `rest 60 s`, …).
     pub session: String,
     /// Sensor profile of the synthetic glove.
@@ -99,7 +99,7 @@ pub fn score(
     estimates: &[HandEstimate],
     estimator: &str,
     mode: Mode,
-) -> SessionScore {
+) -> EstimatorScore {
     let mut sq = 0.0;
     let mut n = 0usize;
     let mut max_deg = 0.0f64;
@@ -129,7 +129,7 @@ pub fn score(
         .unwrap_or(0.0);
     let minutes = (motion.duration() / 60.0).max(1e-9);
     let (pauses, pauses_found) = pause_recall(motion, session, estimates);
-    SessionScore {
+    EstimatorScore {
         pauses,
         pauses_found,
         max_step_cm: max_step_cm(session, estimates),
@@ -216,7 +216,7 @@ fn max_step_cm(session: &SyntheticSession, estimates: &[HandEstimate]) -> f64 {
 }
 
 /// The whole table: every session × glove × estimator (and `full` offline).
-pub fn evaluate(seed: u64, noise: bool) -> Vec<SessionScore> {
+pub fn evaluate(seed: u64, noise: bool) -> Vec<EstimatorScore> {
     let mut out = Vec::new();
     for (profile, calibrate) in conditions() {
         for (i, motion) in sessions().iter().enumerate() {
@@ -270,7 +270,7 @@ pub struct Summary {
 }
 
 /// The per-session scores summed up per profile × estimator × mode.
-pub fn summarise(scores: &[SessionScore]) -> Vec<Summary> {
+pub fn summarise(scores: &[EstimatorScore]) -> Vec<Summary> {
     let mut keys: Vec<(String, String, Mode)> = Vec::new();
     for s in scores {
         let key = (s.profile.clone(), s.estimator.clone(), s.mode);
@@ -280,11 +280,11 @@ pub fn summarise(scores: &[SessionScore]) -> Vec<Summary> {
     }
     keys.into_iter()
         .map(|(profile, estimator, mode)| {
-            let rows: Vec<&SessionScore> = scores
+            let rows: Vec<&EstimatorScore> = scores
                 .iter()
                 .filter(|s| s.profile == profile && s.estimator == estimator && s.mode == mode)
                 .collect();
-            let reaches: Vec<&&SessionScore> = rows
+            let reaches: Vec<&&EstimatorScore> = rows
                 .iter()
                 .filter(|s| s.session.starts_with("reach"))
                 .collect();

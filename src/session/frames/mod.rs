@@ -21,7 +21,7 @@ use crate::record::{RecordError, Recording};
 use crate::render::{self, Camera, Gpu, Image, RenderError, RenderSettings, Renderer, SceneModel};
 use crate::session::replay::{self, ReplayError};
 
-use sinks::{Outputs, PngWriters};
+use sinks::{FrameSinks, PngWriters};
 pub use timeline::{Timeline, frame_times};
 
 /// Why a recording could not be rendered.
@@ -260,7 +260,7 @@ pub fn render_timeline(
         renderer.adapter()
     );
     let size = (renderer.settings().width, renderer.settings().height);
-    let mut outputs = Outputs::open(o, plan.times.len(), plan.sheet, size)?;
+    let mut outputs = FrameSinks::open(o, plan.times.len(), plan.sheet, size)?;
     let started = std::time::Instant::now();
     let pngs = std::thread::scope(|scope| {
         let writers = PngWriters::start(scope, o);

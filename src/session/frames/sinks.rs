@@ -1,5 +1,5 @@
 //! Where rendered frames go: numbered PNGs written by worker threads, a video through ffmpeg,
-//! a contact sheet, and the encoded PNGs kept for a copy of the recording. [`Outputs`] hands
+//! a contact sheet, and the encoded PNGs kept for a copy of the recording. [`FrameSinks`] hands
 //! every frame to each sink asked for, in order.
 
 use std::path::{Path, PathBuf};
@@ -153,14 +153,14 @@ impl ContactSheet {
 
 /// The sinks in the render loop's thread (the video and the contact sheet) and the progress
 /// bar; the PNG writers come with each frame (they live on the loop's thread scope).
-pub(super) struct Outputs {
+pub(super) struct FrameSinks {
     video: Option<VideoWriter>,
     sheet: Option<ContactSheet>,
     progress: indicatif::ProgressBar,
     delivered: usize,
 }
 
-impl Outputs {
+impl FrameSinks {
     /// Starts ffmpeg when a video is asked, for `frames` frames of `width`×`height`;
     /// `sheet_picks` are the contact sheet's among them.
     pub fn open(

@@ -27,7 +27,7 @@ use super::input::{Command, Input, SessionInput, SessionStart};
 use super::interventions::{InterventionTracker, keep_worst};
 use super::latency::LatencyTracker;
 use super::live_glove::LiveTiming;
-use super::outputs::Outputs;
+use super::outputs::SessionOutputs;
 use super::report::{ControlFigures, GripMeter, SessionReport, SlipMeter};
 
 /// Why a session cannot run.
@@ -47,7 +47,7 @@ pub enum SessionError {
     Mapping(#[from] crate::teleop::MappingError),
     /// The glove's calibration is not usable (implausible, or for another profile).
     #[error(transparent)]
-    Calibration(#[from] crate::glove::CalibrationError),
+    Calibration(#[from] crate::glove::SensorCalibrationError),
 }
 
 /// Longest time simulated after the script (s).
@@ -168,7 +168,7 @@ impl<'a> Session<'a> {
     /// Runs the session to its end (or until stopped) and reports its outcome.
     pub fn run(mut self, input: &mut dyn Input) -> Result<SessionReport, SessionError> {
         let options = self.options;
-        let mut out = Outputs::open(
+        let mut out = SessionOutputs::open(
             options.record.as_deref(),
             options.live_view.clone(),
             &self.describe(input),
@@ -213,7 +213,7 @@ impl<'a> Session<'a> {
         &mut self,
         pace: f64,
         input: &mut dyn Input,
-        out: &mut Outputs,
+        out: &mut SessionOutputs,
         ticks: &mut Ticks,
         is_tick: bool,
     ) {
@@ -290,7 +290,7 @@ impl<'a> Session<'a> {
 
     /// One control tick: command, IK, recording, motor targets, the physics steps of one
     /// control period, grasp events and slip. False when the world became unstable.
-    fn tick(&mut self, input: &mut dyn Input, out: &mut Outputs, ticks: &mut Ticks) -> bool {
+    fn tick(&mut self, input: &mut dyn Input, out: &mut SessionOutputs, ticks: &mut Ticks) -> bool {
         let t = self.world.time();
         let tick_start = Instant::now();
         let state = self.world.state();
@@ -360,7 +360,7 @@ impl<'a> Session<'a> {
         control: &ControlOutput,
         compute_us: f64,
         ticks: &Ticks,
-        out: &mut Outputs,
+        out: &mut SessionOutputs,
     ) {
         let names = &ticks.joint_names;
         let joints = JointStateMsg {
@@ -418,7 +418,7 @@ impl<'a> Session<'a> {
     fn report(
         self,
         input: &dyn Input,
-        out: Outputs,
+        out: SessionOutputs,
         mut ticks: Ticks,
         interrupted: bool,
     ) -> SessionReport {
@@ -538,7 +538,7 @@ mod tests {
         fn end(&self, _tail: f64) -> Option<f64> {
             Some(1.0)
         }
-        fn command(&mut self, _t: f64, _out: &mut Outputs) -> Command {
+        fn command(&mut self, _t: f64, _out: &mut SessionOutputs) -> Command {
             self.commands += 1;
             Command {
                 base_from_tool: self.target,

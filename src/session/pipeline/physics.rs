@@ -6,7 +6,7 @@ use std::time::Instant;
 use crate::world::GraspObservation;
 
 use super::super::input::Input;
-use super::super::outputs::Outputs;
+use super::super::outputs::SessionOutputs;
 use super::{Session, Ticks};
 
 impl Session<'_> {
@@ -21,7 +21,7 @@ impl Session<'_> {
         gripper_closed: bool,
         recorded_at: Option<Instant>,
         input: &mut dyn Input,
-        out: &mut Outputs,
+        out: &mut SessionOutputs,
         ticks: &mut Ticks,
     ) -> bool {
         for i in 0..self.steps_per_tick {

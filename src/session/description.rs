@@ -2,10 +2,12 @@
 //! robot, input, rates — typed and versioned. The writer, `info`, `replay --resim` and `eval`
 //! share it; it travels in the recording's `glovetwin.session` metadata record.
 //!
-//! Layout version 2 (this one) stores the description as one JSON entry, `description`,
-//! beside `version = "2"`: one serde type, no per-key encodings. Version 1 recordings (before
-//! the description had a type: about 18 string keys mixing TOML, JSON and text, no `version`)
-//! are still read, by [`SessionDescription::from_v1`].
+//! Layouts from version 2 on (this build writes [`VERSION`]) store the description as one JSON
+//! entry, `description`, beside `version`: one serde type, no per-key encodings. Each later
+//! version added fields (listed at [`VERSION`]); a recording of an earlier one is read with the
+//! values it was made with. Version 1 recordings (before the description had a type: about 18
+//! string keys mixing TOML, JSON and text, no `version`) are still read, by
+//! [`SessionDescription::from_v1`].
 
 use std::collections::BTreeMap;
 
@@ -34,8 +36,11 @@ pub const VERSION: u32 = 6;
 #[derive(Debug, thiserror::Error)]
 pub enum DescriptionError {
     /// No `glovetwin.session` record, or one without what a replay needs.
-    #[error("no '{0}' in the session metadata: not a glovetwin session recording")]
-    Missing(String),
+    #[error("no '{key}' in the session metadata: not a glovetwin session recording")]
+    Missing {
+        /// The metadata key that is absent (`description`, or a version 1 key).
+        key: String,
+    },
     /// An entry that does not parse.
     #[error("session metadata '{key}': {message}")]
     Invalid {
@@ -215,7 +220,9 @@ impl SessionDescription {
         }
         let json = entries
             .get("description")
-            .ok_or_else(|| DescriptionError::Missing("description".into()))?;
+            .ok_or_else(|| DescriptionError::Missing {
+                key: "description".into(),
+            })?;
         let mut description: Self =
             serde_json::from_str(json).map_err(|e| DescriptionError::Invalid {
                 key: "description".into(),
@@ -355,7 +362,9 @@ impl V1<'_> {
         self.entries
             .get(key)
             .map(String::as_str)
-            .ok_or_else(|| DescriptionError::Missing(key.to_string()))
+            .ok_or_else(|| DescriptionError::Missing {
+                key: key.to_string(),
+            })
     }
 
     fn invalid(key: &str, e: impl std::fmt::Display) -> DescriptionError {

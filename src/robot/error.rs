@@ -33,6 +33,16 @@ pub enum RobotError {
         /// What is wrong, as urdf-rs or the structural check words it.
         message: String,
     },
+    /// A URDF beyond what its parsers are given: nested deeper than
+    /// [`MAX_XML_DEPTH`](super::limits::MAX_XML_DEPTH).
+    #[error("{origin}: invalid URDF: {source}")]
+    Limit {
+        /// The URDF at fault: its path, or the name of an embedded one.
+        origin: String,
+        /// The bound it passes.
+        #[source]
+        source: super::limits::XmlLimitError,
+    },
     /// A `<joint>`'s `type` attribute is not a URDF joint type (or is missing).
     #[error(
         "{origin}: joint '{joint}' has unknown type '{kind}' (URDF types: revolute, continuous, prismatic, fixed, floating, planar)"
@@ -166,7 +176,7 @@ pub enum RobotError {
     },
     /// A mesh file exists but the mesh loader cannot read it, or it holds no mesh; caught here
     /// because rapier3d-urdf would silently leave the shape out of the world.
-    #[error("{origin}: link '{link}': mesh '{path}' cannot be loaded: {message}")]
+    #[error("{origin}: link '{link}': mesh '{path}' cannot be loaded: {problem}")]
     MeshLoad {
         /// The URDF at fault: its path, or the name of an embedded one.
         origin: String,
@@ -174,8 +184,9 @@ pub enum RobotError {
         link: String,
         /// The resolved, absolute mesh path.
         path: PathBuf,
-        /// The loader's reason, or "the file holds no mesh".
-        message: String,
+        /// What is wrong with the file.
+        #[source]
+        problem: MeshProblem,
     },
     /// A robot config is not valid TOML for [`RobotConfig`](super::RobotConfig), or does not fit
     /// its URDF (unknown links or joints, wrong arm joint order, wrong value counts, values
@@ -199,4 +210,59 @@ pub enum RobotError {
         /// The length of the vector given.
         got: usize,
     },
+}
+
+/// Why a mesh file cannot be loaded ([`RobotError::MeshLoad`] names the file and the link).
+#[derive(Debug, thiserror::Error)]
+pub enum MeshProblem {
+    /// A file extension the loader does not read.
+    #[error("'.{extension}' is not a mesh format glovetwin reads (it reads .stl, .obj and .dae)")]
+    Format {
+        /// The extension, lowercase (empty when there is none).
+        extension: String,
+    },
+    /// The file could not be read, or the loader could not make sense of it.
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+    /// A file over [`MAX_MESH_BYTES`](super::limits::MAX_MESH_BYTES), refused before it is read.
+    #[error("the file is {size} bytes, over the limit of {limit} for a mesh")]
+    TooBig {
+        /// The file's size (bytes).
+        size: u64,
+        /// The limit.
+        limit: u64,
+    },
+    /// A COLLADA file that is not UTF-8 text.
+    #[error("not UTF-8 XML: {0}")]
+    NotUtf8(#[source] std::str::Utf8Error),
+    /// A COLLADA file beyond the loader's bounds (nesting, counts, indices) or not XML.
+    #[error(transparent)]
+    Collada(#[from] super::limits::XmlLimitError),
+    /// The loader panicked on the file.
+    #[error("the mesh loader failed on it (an internal panic)")]
+    LoaderPanic,
+    /// The file loads but holds no mesh.
+    #[error("the file holds no mesh")]
+    Empty,
+    /// A vertex with a NaN or infinite coordinate.
+    #[error("mesh '{mesh}' has a vertex that is not finite: {vertex:?}")]
+    NotFinite {
+        /// The mesh's name in the file.
+        mesh: String,
+        /// The first such vertex.
+        vertex: [f32; 3],
+    },
+    /// A face indexing a vertex the mesh does not have.
+    #[error("mesh '{mesh}' has a face {face:?} indexing past its {vertices} vertices")]
+    FaceIndex {
+        /// The mesh's name in the file.
+        mesh: String,
+        /// The first such face.
+        face: [u32; 3],
+        /// The mesh's vertex count.
+        vertices: usize,
+    },
+    /// The physics cannot make a triangle mesh of it.
+    #[error(transparent)]
+    Convert(#[from] rapier3d::geometry::MeshConverterError),
 }

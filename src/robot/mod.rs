@@ -22,7 +22,7 @@ pub mod guard;
 pub mod tool_point;
 pub use config::{GripperConfig, MotorConfig, OriginConfig, RobotConfig};
 pub use controller::{ArmController, ControlOutput, GripperCommand};
-pub use error::RobotError;
+pub use error::{MeshProblem, RobotError};
 pub use ik::{IkMode, IkOptions, IkSolution, IkSolver, IkStatus, IkWeights};
 pub use kinematics::Chain;
 pub use model::{Joint, JointKind, JointLimits, Link, Mimic, Pose, RobotModel};

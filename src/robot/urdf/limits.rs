@@ -25,11 +25,49 @@ pub const MAX_LINKS: usize = 10_000;
 /// memory whole by the loader.
 pub const MAX_MESH_BYTES: u64 = 256 * 1024 * 1024;
 
+/// What a URDF or a COLLADA mesh asks beyond this module's bounds, or a COLLADA file that is
+/// not XML; the element and the numbers at fault are named.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum XmlLimitError {
+    /// Elements nested deeper than [`MAX_XML_DEPTH`].
+    #[error("its XML nests more than {limit} levels deep (the limit)")]
+    TooDeep {
+        /// The limit passed ([`MAX_XML_DEPTH`]).
+        limit: usize,
+    },
+    /// A COLLADA document that is not well-formed XML.
+    #[error(transparent)]
+    Xml(#[from] roxmltree::Error),
+    /// A `count` attribute larger than the file could hold, which the loader would reserve
+    /// memory for.
+    #[error("<{element}> declares count=\"{count}\", more than a {file_bytes}-byte file can hold")]
+    Count {
+        /// The element's tag (`float_array`, `triangles`, …).
+        element: String,
+        /// The `count` it declares.
+        count: u64,
+        /// The file's size (bytes).
+        file_bytes: u64,
+    },
+    /// A primitive's index past the items of the source it indexes.
+    #[error("<{element}> index {index} is out of range for '{input}', which has {items} items")]
+    Index {
+        /// The primitive's tag (`triangles`, `polylist`, …).
+        element: String,
+        /// The index found in its `<p>`.
+        index: u64,
+        /// The input's `source` reference (`#positions`).
+        input: String,
+        /// The items that source holds.
+        items: u64,
+    },
+}
+
 /// Checks that `text` nests its elements at most [`MAX_XML_DEPTH`] deep, with a streaming
 /// reader (quick-xml: no recursion, no tree) before any tree-building parser sees it —
 /// roxmltree included, which overflowed a test thread's stack at 100,000 levels. Malformed
 /// XML passes here: the real parser reports it with a line number.
-pub(super) fn check_xml_depth(text: &str) -> Result<(), String> {
+pub(super) fn check_xml_depth(text: &str) -> Result<(), XmlLimitError> {
     let mut reader = quick_xml::Reader::from_str(text);
     reader.config_mut().check_end_names = false;
     let mut depth = 0usize;
@@ -38,9 +76,9 @@ pub(super) fn check_xml_depth(text: &str) -> Result<(), String> {
             Ok(quick_xml::events::Event::Start(_)) => {
                 depth += 1;
                 if depth > MAX_XML_DEPTH {
-                    return Err(format!(
-                        "its XML nests more than {MAX_XML_DEPTH} levels deep (the limit)"
-                    ));
+                    return Err(XmlLimitError::TooDeep {
+                        limit: MAX_XML_DEPTH,
+                    });
                 }
             }
             Ok(quick_xml::events::Event::End(_)) => depth = depth.saturating_sub(1),
@@ -52,9 +90,9 @@ pub(super) fn check_xml_depth(text: &str) -> Result<(), String> {
 
 /// A COLLADA document's numbers checked against what the loader does with them: nesting,
 /// element counts (it reserves memory from them) and indices (it indexes without checking).
-pub(super) fn check_collada(text: &str) -> Result<(), String> {
+pub(super) fn check_collada(text: &str) -> Result<(), XmlLimitError> {
     check_xml_depth(text)?;
-    let doc = roxmltree::Document::parse(text).map_err(|e| e.to_string())?;
+    let doc = roxmltree::Document::parse(text)?;
     let len = text.len() as u64;
     for node in doc.descendants().filter(|n| n.is_element()) {
         let Some(count) = node.attribute("count").and_then(|c| c.parse::<u64>().ok()) else {
@@ -64,10 +102,11 @@ pub(super) fn check_collada(text: &str) -> Result<(), String> {
         // primitive takes several indices, one per input of each of its vertices.
         let per_item = primitive_vertices(node.tag_name().name()) * stride(node) * 2;
         if count.saturating_mul(per_item) > len {
-            return Err(format!(
-                "<{}> declares count=\"{count}\", more than a {len}-byte file can hold",
-                node.tag_name().name()
-            ));
+            return Err(XmlLimitError::Count {
+                element: node.tag_name().name().to_string(),
+                count,
+                file_bytes: len,
+            });
         }
     }
     check_indices(&doc)
@@ -92,7 +131,7 @@ fn stride(node: roxmltree::Node) -> u64 {
 }
 
 /// Every index in a primitive's `<p>` is below the count of the source it indexes.
-fn check_indices(doc: &roxmltree::Document) -> Result<(), String> {
+fn check_indices(doc: &roxmltree::Document) -> Result<(), XmlLimitError> {
     let by_id: HashMap<&str, roxmltree::Node> = doc
         .descendants()
         .filter_map(|n| Some((n.attribute("id")?, n)))
@@ -137,11 +176,12 @@ fn check_indices(doc: &roxmltree::Document) -> Result<(), String> {
                 };
                 for &(offset, count, source) in &bounds {
                     if k % stride == offset && index >= count {
-                        return Err(format!(
-                            "<{}> index {index} is out of range for '{source}', which has \
-                             {count} items",
-                            prim.tag_name().name()
-                        ));
+                        return Err(XmlLimitError::Index {
+                            element: prim.tag_name().name().to_string(),
+                            index,
+                            input: source.to_string(),
+                            items: count,
+                        });
                     }
                 }
             }
@@ -175,7 +215,10 @@ pub(super) fn precheck_xml(xml: &str, origin: &str) -> Result<(), RobotError> {
             MAX_URDF_BYTES
         )));
     }
-    check_xml_depth(xml).map_err(too_big)?;
+    check_xml_depth(xml).map_err(|source| RobotError::Limit {
+        origin: origin.to_string(),
+        source,
+    })?;
     let doc = roxmltree::Document::parse(xml).map_err(|e| RobotError::Xml {
         origin: origin.to_string(),
         message: e.to_string(),
@@ -231,8 +274,9 @@ mod tests {
         assert_eq!(check_xml_depth(&flat), Ok(()));
         // Far past any stack: a test thread's 2 MiB once overflowed in roxmltree at 100,000.
         let deep = nested(1_000_000);
-        assert!(check_xml_depth(&deep).unwrap_err().contains("nests"));
-        assert!(check_collada(&deep).unwrap_err().contains("nests"));
+        let nests = |e: XmlLimitError| e.to_string().contains("nests");
+        assert!(nests(check_xml_depth(&deep).unwrap_err()));
+        assert!(nests(check_collada(&deep).unwrap_err()));
     }
 
     const TRIANGLE: &str = r##"<COLLADA><library_geometries><geometry id="g"><mesh>
@@ -246,7 +290,9 @@ mod tests {
     #[test]
     fn collada_counts_and_indices_are_held_to_the_file() {
         assert_eq!(check_collada(&TRIANGLE.replace("INDEX", "2")), Ok(()));
-        let out_of_range = check_collada(&TRIANGLE.replace("INDEX", "99999")).unwrap_err();
+        let out_of_range = check_collada(&TRIANGLE.replace("INDEX", "99999"))
+            .unwrap_err()
+            .to_string();
         assert!(
             out_of_range.contains("99999") && out_of_range.contains("3 items"),
             "{out_of_range}"
@@ -254,6 +300,16 @@ mod tests {
         let bomb = TRIANGLE
             .replace("INDEX", "2")
             .replace(r#"count="9""#, r#"count="4000000000""#);
-        assert!(check_collada(&bomb).unwrap_err().contains("4000000000"));
+        let bomb = check_collada(&bomb).unwrap_err();
+        assert!(
+            matches!(
+                bomb,
+                XmlLimitError::Count {
+                    count: 4_000_000_000,
+                    ..
+                }
+            ),
+            "{bomb}"
+        );
     }
 }

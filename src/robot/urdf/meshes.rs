@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use rapier3d_urdf::urdf_rs;
 
 use super::{PackagePaths, limits};
-use crate::robot::RobotError;
+use crate::robot::{MeshProblem, RobotError};
 
 /// Most entries of a `ROS_PACKAGE_PATH`-style root listed when looking one level down for a
 /// package folder (a workspace's `src/REPO/PACKAGE`): a root with more is not a workspace.
@@ -147,67 +147,64 @@ const MESH_EXTENSIONS: [&str; 3] = ["stl", "obj", "dae"];
 /// behind `catch_unwind` for what those checks cannot foresee, and every vertex must be
 /// finite (NaN vertices were accepted by the physics).
 fn check_mesh_loads(path: &Path, origin: &str, link: &str) -> Result<(), RobotError> {
-    let fail = |message: String| RobotError::MeshLoad {
+    load_mesh_file(path).map_err(|problem| RobotError::MeshLoad {
         origin: origin.to_string(),
         link: link.to_string(),
         path: path.to_path_buf(),
-        message,
-    };
+        problem,
+    })
+}
+
+/// [`check_mesh_loads`]'s checks, on the file alone.
+fn load_mesh_file(path: &Path) -> Result<(), MeshProblem> {
     let extension = path
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase)
         .unwrap_or_default();
     if !MESH_EXTENSIONS.contains(&extension.as_str()) {
-        return Err(fail(format!(
-            "'.{extension}' is not a mesh format glovetwin reads (it reads .stl, .obj and .dae)"
-        )));
+        return Err(MeshProblem::Format { extension });
     }
-    let size = std::fs::metadata(path)
-        .map_err(|e| fail(e.to_string()))?
-        .len();
+    let size = std::fs::metadata(path)?.len();
     if size > limits::MAX_MESH_BYTES {
-        return Err(fail(format!(
-            "the file is {size} bytes, over the limit of {} for a mesh",
-            limits::MAX_MESH_BYTES
-        )));
+        return Err(MeshProblem::TooBig {
+            size,
+            limit: limits::MAX_MESH_BYTES,
+        });
     }
-    let bytes = std::fs::read(path).map_err(|e| fail(e.to_string()))?;
+    let bytes = std::fs::read(path)?;
     if extension == "dae" {
-        let text = std::str::from_utf8(&bytes).map_err(|e| fail(format!("not UTF-8 XML: {e}")))?;
-        limits::check_collada(text).map_err(fail)?;
+        let text = std::str::from_utf8(&bytes).map_err(MeshProblem::NotUtf8)?;
+        limits::check_collada(text)?;
     }
     let loader = rapier3d_meshloader::mesh_loader::Loader::default();
     let load = std::panic::AssertUnwindSafe(|| loader.load_from_slice(&bytes, path));
-    let scene = std::panic::catch_unwind(load)
-        .map_err(|_| fail("the mesh loader failed on it (an internal panic)".into()))?
-        .map_err(|e| fail(e.to_string()))?;
+    let scene = std::panic::catch_unwind(load).map_err(|_| MeshProblem::LoaderPanic)??;
     if scene.meshes.is_empty() {
-        return Err(fail("the file holds no mesh".into()));
+        return Err(MeshProblem::Empty);
     }
     for mesh in &scene.meshes {
-        check_raw_mesh(mesh).map_err(&fail)?;
+        check_raw_mesh(mesh)?;
         rapier3d_meshloader::load_from_raw_mesh(
             mesh,
             &rapier3d::geometry::MeshConverter::TriMesh,
             rapier3d::math::Vector::splat(1.0),
-        )
-        .map_err(|e| fail(e.to_string()))?;
+        )?;
     }
     Ok(())
 }
 
 /// Finite vertices, faces that index them.
-fn check_raw_mesh(mesh: &rapier3d_meshloader::mesh_loader::Mesh) -> Result<(), String> {
+fn check_raw_mesh(mesh: &rapier3d_meshloader::mesh_loader::Mesh) -> Result<(), MeshProblem> {
     if let Some(v) = mesh
         .vertices
         .iter()
         .find(|v| v.iter().any(|c| !c.is_finite()))
     {
-        return Err(format!(
-            "mesh '{}' has a vertex that is not finite: {v:?}",
-            mesh.name
-        ));
+        return Err(MeshProblem::NotFinite {
+            mesh: mesh.name.clone(),
+            vertex: *v,
+        });
     }
     let n = mesh.vertices.len();
     if let Some(f) = mesh
@@ -215,10 +212,11 @@ fn check_raw_mesh(mesh: &rapier3d_meshloader::mesh_loader::Mesh) -> Result<(), S
         .iter()
         .find(|f| f.iter().any(|&i| i as usize >= n))
     {
-        return Err(format!(
-            "mesh '{}' has a face {f:?} indexing past its {n} vertices",
-            mesh.name
-        ));
+        return Err(MeshProblem::FaceIndex {
+            mesh: mesh.name.clone(),
+            face: *f,
+            vertices: n,
+        });
     }
     Ok(())
 }

@@ -79,6 +79,55 @@ impl std::fmt::Display for Damage {
     }
 }
 
+/// Why one top-level record was left out: it does not parse, or a chunk's header, contents or
+/// CRC do not hold (the text of [`Damage::why`]).
+#[derive(Debug, thiserror::Error)]
+enum RecordFault {
+    /// The record (or, for a chunk, the crate's reader over it) does not parse, or its CRC is
+    /// wrong.
+    #[error(transparent)]
+    Parse(#[from] mcap::McapError),
+    /// A record inside a chunk does not parse.
+    #[error("a record inside: {0}")]
+    Inner(#[source] mcap::McapError),
+    /// The chunk ends before the header field named.
+    #[error("too short for its {0}")]
+    Short(&'static str),
+    /// The compression name's length runs past the chunk.
+    #[error("compression name runs past the chunk")]
+    NameRunsPast,
+    /// The compression name is not UTF-8.
+    #[error("compression name is not text")]
+    NameNotText,
+    /// A compression the reader cannot decompress.
+    #[error("unknown compression '{}'", .0.escape_debug())]
+    Compression(String),
+    /// An uncompressed size over [`MAX_CHUNK_BYTES`].
+    #[error("declares {0} uncompressed bytes, over the {MAX_CHUNK_BYTES}-byte limit")]
+    TooLarge(u64),
+    /// The records' length runs past the chunk.
+    #[error("its records claim {0} bytes, past the chunk's end")]
+    RecordsPastEnd(u64),
+    /// An uncompressed size over [`MAX_COMPRESSION_RATIO`] times the compressed one.
+    #[error(
+        "{records} compressed bytes claim {uncompressed} uncompressed, over {MAX_COMPRESSION_RATIO} times as many: a bomb, not a recording"
+    )]
+    Bomb {
+        /// The compressed records' length (bytes).
+        records: u64,
+        /// The uncompressed size declared (bytes).
+        uncompressed: u64,
+    },
+    /// An uncompressed chunk whose two sizes differ.
+    #[error("uncompressed, yet it declares {uncompressed} bytes for {records} bytes of records")]
+    SizeMismatch {
+        /// The records' length (bytes).
+        records: u64,
+        /// The uncompressed size declared (bytes).
+        uncompressed: u64,
+    },
+}
+
 /// What of a file the reader may be given.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Sound {
@@ -140,7 +189,7 @@ pub fn sound_records(bytes: &[u8]) -> Sound {
         }
         match check_record(record) {
             Ok(()) => out.bytes.extend_from_slice(record),
-            Err(why) => out.damage.push(Damage {
+            Err(fault) => out.damage.push(Damage {
                 offset: pos as u64,
                 bytes: record.len() as u64,
                 record: record_name(opcode),
@@ -152,7 +201,7 @@ pub fn sound_records(bytes: &[u8]) -> Sound {
                         ))
                     })
                     .flatten(),
-                why,
+                why: fault.to_string(),
             }),
         }
         if opcode == op::DATA_END && out.damage.is_empty() {
@@ -209,13 +258,12 @@ fn summary_start(bytes: &[u8]) -> Option<usize> {
 }
 
 /// One whole top-level record (header included): does it parse, and hold what it claims?
-fn check_record(record: &[u8]) -> Result<(), String> {
+fn check_record(record: &[u8]) -> Result<(), RecordFault> {
     let opcode = record[0];
     let body = &record[RECORD_HEADER..];
     if opcode != op::CHUNK {
-        return mcap::parse_record(opcode, body)
-            .map(|_| ())
-            .map_err(|e| e.to_string());
+        mcap::parse_record(opcode, body)?;
+        return Ok(());
     }
     check_chunk_header(body)?;
     // The crate's own reader over this one chunk: it decompresses (bounded by the header
@@ -229,7 +277,7 @@ fn check_record(record: &[u8]) -> Result<(), String> {
     let mut rest = record;
     while let Some(event) = reader.next_event() {
         use mcap::sans_io::LinearReadEvent;
-        match event.map_err(|e| e.to_string())? {
+        match event? {
             LinearReadEvent::ReadRequest(need) => {
                 let len = need.min(rest.len());
                 reader.insert(len).copy_from_slice(&rest[..len]);
@@ -237,7 +285,7 @@ fn check_record(record: &[u8]) -> Result<(), String> {
                 rest = &rest[len..];
             }
             LinearReadEvent::Record { data, opcode } => {
-                mcap::parse_record(opcode, data).map_err(|e| format!("a record inside: {e}"))?;
+                mcap::parse_record(opcode, data).map_err(RecordFault::Inner)?;
             }
         }
     }
@@ -245,40 +293,38 @@ fn check_record(record: &[u8]) -> Result<(), String> {
 }
 
 /// A chunk's declared sizes and compression, checked against its own record and the limit.
-fn check_chunk_header(chunk: &[u8]) -> Result<(), String> {
-    let uncompressed = read_u64(chunk, 16).ok_or("too short for its header")?;
+fn check_chunk_header(chunk: &[u8]) -> Result<(), RecordFault> {
+    let uncompressed = read_u64(chunk, 16).ok_or(RecordFault::Short("header"))?;
     if uncompressed > MAX_CHUNK_BYTES {
-        return Err(format!(
-            "declares {uncompressed} uncompressed bytes, over the {MAX_CHUNK_BYTES}-byte limit"
-        ));
+        return Err(RecordFault::TooLarge(uncompressed));
     }
-    let name_len = read_u32(chunk, 28).ok_or("too short for its compression name")? as usize;
+    let name_len = read_u32(chunk, 28).ok_or(RecordFault::Short("compression name"))? as usize;
     let name = chunk
         .get(32..32usize.saturating_add(name_len))
-        .ok_or("compression name runs past the chunk")?;
-    let name = std::str::from_utf8(name).map_err(|_| "compression name is not text")?;
+        .ok_or(RecordFault::NameRunsPast)?;
+    let name = std::str::from_utf8(name).map_err(|_| RecordFault::NameNotText)?;
     if !COMPRESSIONS.contains(&name) {
-        return Err(format!("unknown compression '{}'", name.escape_debug()));
+        return Err(RecordFault::Compression(name.to_string()));
     }
     let records_at = 32 + name_len;
-    let records = read_u64(chunk, records_at).ok_or("too short for its records' length")?;
+    let records = read_u64(chunk, records_at).ok_or(RecordFault::Short("records' length"))?;
     if records > (chunk.len() - (records_at + 8).min(chunk.len())) as u64 {
-        return Err(format!(
-            "its records claim {records} bytes, past the chunk's end"
-        ));
+        return Err(RecordFault::RecordsPastEnd(records));
     }
     let bound = records
         .saturating_mul(MAX_COMPRESSION_RATIO)
         .max(RATIO_FREE_BYTES);
     if uncompressed > bound {
-        return Err(format!(
-            "{records} compressed bytes claim {uncompressed} uncompressed, over {MAX_COMPRESSION_RATIO} times as many: a bomb, not a recording"
-        ));
+        return Err(RecordFault::Bomb {
+            records,
+            uncompressed,
+        });
     }
     if name.is_empty() && records != uncompressed {
-        return Err(format!(
-            "uncompressed, yet it declares {uncompressed} bytes for {records} bytes of records"
-        ));
+        return Err(RecordFault::SizeMismatch {
+            records,
+            uncompressed,
+        });
     }
     Ok(())
 }

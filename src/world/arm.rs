@@ -103,7 +103,7 @@ impl PhysicalArm {
             ndofs: model.dofs.len(),
         };
         arm.go_home(world, robot)?;
-        arm.couple_mimics(world)?;
+        arm.couple_mimics(world, model)?;
         Ok(arm)
     }
 
@@ -117,10 +117,7 @@ impl PhysicalArm {
         for (&dof, &v) in self.finger_dofs.iter().zip(&config.gripper.open) {
             q[dof] = v;
         }
-        let values = robot
-            .model()
-            .joint_values(&q)
-            .map_err(|e| WorldError::Robot(e.to_string()))?;
+        let values = robot.model().joint_values(&q).map_err(WorldError::Robot)?;
         self.teleport(world, &values);
         self.set_targets(world, &values);
         Ok(())
@@ -292,7 +289,11 @@ impl PhysicalArm {
     /// their rule under the grip (an acceleration-based motor on 2·10⁻⁵ kg·m² of inertia is
     /// weak), the follower side squeezed with 10× the leader's effort, and the ball slipped
     /// 28–47 mm.
-    fn couple_mimics(&self, world: &mut PhysicsWorld) -> Result<(), WorldError> {
+    fn couple_mimics(
+        &self,
+        world: &mut PhysicsWorld,
+        model: &RobotModel,
+    ) -> Result<(), WorldError> {
         for drive in &self.drives {
             let Some((leader, multiplier, offset)) = drive.mimic else {
                 continue;
@@ -305,9 +306,10 @@ impl PhysicalArm {
             let Some(((_, link1), (_, link2))) =
                 pair.filter(|((a, _), (b, _))| std::ptr::eq(*a, *b))
             else {
-                return Err(WorldError::Robot(
-                    "a mimic joint and its leader are not in one multibody".into(),
-                ));
+                return Err(WorldError::MimicApart {
+                    joint: model.joints[drive.model_joint].name.clone(),
+                    leader: model.joints[lead.model_joint].name.clone(),
+                });
             };
             if let Some((mb, _)) = world.multibody_joints.get_mut(drive.handle) {
                 mb.add_dof_coupling(MultibodyDofCoupling {
@@ -378,21 +380,20 @@ fn world_from_root(robot: &Robot, world_from_base: &Pose) -> Result<Pose, WorldE
     let config = &robot.config;
     let base = model
         .link_index(&config.base_link)
-        .ok_or_else(|| WorldError::Robot(format!("no base link '{}'", config.base_link)))?;
+        .ok_or_else(|| WorldError::NoBaseLink {
+            link: config.base_link.clone(),
+        })?;
     let above_base = model.chain_joints(model.root, base).unwrap_or_default();
     if above_base
         .iter()
         .any(|&j| model.joints[j].kind.is_movable())
     {
-        return Err(WorldError::Robot(format!(
-            "base_link '{}' sits below movable joints of the URDF root; mount the arm at its root or at a link rigidly attached to it",
-            config.base_link
-        )));
+        return Err(WorldError::BaseBelowJoints {
+            link: config.base_link.clone(),
+        });
     }
     let zeros = vec![0.0; model.dofs.len()];
-    let poses = model
-        .link_poses(&zeros)
-        .map_err(|e| WorldError::Robot(e.to_string()))?;
+    let poses = model.link_poses(&zeros).map_err(WorldError::Robot)?;
     let world_from_root = world_from_base * poses[base].inverse();
     Ok(world_from_root)
 }
@@ -434,10 +435,9 @@ fn drives(
             continue;
         }
         let Some(handle) = h.joint else {
-            return Err(WorldError::Robot(format!(
-                "joint '{}' did not become a multibody joint",
-                joint.name
-            )));
+            return Err(WorldError::NotMultibody {
+                joint: joint.name.clone(),
+            });
         };
         // A mimic follows its leader's role (a mimic finger is a finger).
         let leader = joint.mimic.map(|m| m.leader).unwrap_or(j);
@@ -491,7 +491,9 @@ fn independent_dofs(model: &RobotModel, names: &[String]) -> Result<Vec<usize>, 
         model
             .joint_index(name)
             .and_then(|j| model.joints[j].dof)
-            .ok_or_else(|| WorldError::Robot(format!("joint '{name}' is not an independent joint")))
+            .ok_or_else(|| WorldError::NotIndependent {
+                joint: name.to_string(),
+            })
     };
     names
         .iter()

@@ -5,7 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::WorldError;
+use super::{SceneProblem, WorldError};
 
 /// Largest margin or slow-down zone accepted (m): beyond this the guard would hold an arm of
 /// any size away from the table it works on.
@@ -112,6 +112,8 @@ impl SafetyConfig {
     /// Checks the distances: finite, non-negative, at most [`MAX_SAFETY_DISTANCE`]; the
     /// slow-down zone positive; the joint and singularity limits in range.
     pub fn validate(&self) -> Result<(), WorldError> {
+        let bad = |name: &str, problem| Err(WorldError::scene(format!("safety.{name}"), problem));
+        let range = |value, range| SceneProblem::OutOfRange { value, range };
         for (name, v) in [
             ("margin", self.margin),
             ("gripper_margin", self.gripper_margin),
@@ -119,50 +121,40 @@ impl SafetyConfig {
             ("slow_zone", self.slow_zone),
         ] {
             if !(0.0..=MAX_SAFETY_DISTANCE).contains(&v) {
-                return Err(WorldError::Scene(format!(
-                    "safety.{name} {v} must be within 0..{MAX_SAFETY_DISTANCE} m"
-                )));
+                let limit = MAX_SAFETY_DISTANCE;
+                return bad(name, SceneProblem::Distance { value: v, limit });
             }
         }
         if self.slow_zone <= 0.0 {
-            return Err(WorldError::Scene(
-                "safety.slow_zone must be positive".into(),
-            ));
+            return bad("slow_zone", SceneProblem::NotPositive);
         }
         if !(self.approach_speed > 0.0 && self.approach_speed <= 10.0) {
-            return Err(WorldError::Scene(format!(
-                "safety.approach_speed {} must be within 0..10 m/s (and not 0)",
-                self.approach_speed
-            )));
+            let problem = range(self.approach_speed, "0..10 m/s (and not 0)");
+            return bad("approach_speed", problem);
         }
         if !(0.0..=0.5).contains(&self.joint_margin) {
-            return Err(WorldError::Scene(format!(
-                "safety.joint_margin {} must be within 0..0.5 (rad or m)",
-                self.joint_margin
-            )));
+            return bad(
+                "joint_margin",
+                range(self.joint_margin, "0..0.5 (rad or m)"),
+            );
         }
         if !(0.0..=1000.0).contains(&self.joint_accel) {
-            return Err(WorldError::Scene(format!(
-                "safety.joint_accel {} must be within 0..1000 (1/s; 0: no limit)",
-                self.joint_accel
-            )));
+            let problem = range(self.joint_accel, "0..1000 (1/s; 0: no limit)");
+            return bad("joint_accel", problem);
         }
         let (slow, hold) = (self.singular_slow, self.singular_hold);
         if !(0.0..1.0).contains(&slow) {
-            return Err(WorldError::Scene(format!(
-                "safety.singular_slow {slow} must be within 0..1 (0: off)"
-            )));
+            return bad("singular_slow", range(slow, "0..1 (0: off)"));
         }
         if slow > 0.0 && !(0.0..slow).contains(&hold) {
-            return Err(WorldError::Scene(format!(
-                "safety.singular_hold {hold} must be within 0..singular_slow ({slow})"
-            )));
+            return bad(
+                "singular_hold",
+                SceneProblem::AboveSlow { value: hold, slow },
+            );
         }
         if slow > 0.0 && !(self.singular_rate > 0.0 && self.singular_rate <= 100.0) {
-            return Err(WorldError::Scene(format!(
-                "safety.singular_rate {} must be within 0..100 1/s (and not 0)",
-                self.singular_rate
-            )));
+            let problem = range(self.singular_rate, "0..100 1/s (and not 0)");
+            return bad("singular_rate", problem);
         }
         Ok(())
     }
@@ -178,7 +170,12 @@ impl KeepOut {
 
     /// Checks the numbers: finite, sizes and radius positive.
     pub fn validate(&self) -> Result<(), WorldError> {
-        let what = format!("keep_out '{}'", self.name());
+        let bad = |problem| {
+            Err(WorldError::KeepOut {
+                name: self.name().to_string(),
+                problem,
+            })
+        };
         let (points, sizes): (Vec<f64>, Vec<f64>) = match self {
             KeepOut::Box { center, size, .. } => (center.to_vec(), size.to_vec()),
             KeepOut::Capsule {
@@ -186,14 +183,10 @@ impl KeepOut {
             } => ([from.as_slice(), to.as_slice()].concat(), vec![*radius]),
         };
         if points.iter().chain(&sizes).any(|v| !v.is_finite()) {
-            return Err(WorldError::Scene(format!(
-                "{what}: every number must be finite"
-            )));
+            return bad(SceneProblem::NumbersNotFinite);
         }
         if sizes.iter().any(|v| *v <= 0.0) {
-            return Err(WorldError::Scene(format!(
-                "{what}: sizes and radius must be positive"
-            )));
+            return bad(SceneProblem::SizesNotPositive);
         }
         Ok(())
     }

@@ -9,12 +9,14 @@
 //! lower of the two by default) so that the scene's coefficients are the pairs'.
 
 mod arm;
+mod error;
 pub mod grasp;
 pub mod keep_out;
 mod scene;
 
 pub use crate::geometry::rapier::{from_rapier, to_rapier};
 pub use arm::PhysicalArm;
+pub use error::{SceneProblem, WorldError};
 pub use grasp::{
     GraspCriteria, GraspEvent, GraspEventKind, GraspMonitor, GraspObservation, GraspSummary,
 };
@@ -27,19 +29,6 @@ use nalgebra::Vector3;
 use rapier3d::prelude::*;
 
 use crate::robot::{Pose, Robot};
-
-/// Why a world could not be built: the scene settings or the robot, with the reason.
-#[derive(Debug, thiserror::Error)]
-pub enum WorldError {
-    /// A scene setting the physics cannot run with (not finite, not positive, out of range);
-    /// the text names the field.
-    #[error("scene: {0}")]
-    Scene(String),
-    /// The robot's model cannot be built as a rapier multibody (missing base link, a joint
-    /// that is not independent, …).
-    #[error("robot cannot be placed in the world: {0}")]
-    Robot(String),
-}
 
 /// Joint targets for one control tick: arm joints and finger joints, in config order.
 #[derive(Clone, Debug, PartialEq)]

@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::keep_out::{KeepOut, MAX_KEEP_OUTS, SafetyConfig};
+use super::{SceneProblem, WorldError};
 use crate::robot::{OriginConfig, Pose};
 
 /// Radius of the pedestal under a raised base (m; see [`SceneConfig::pedestal`]).
@@ -220,8 +221,8 @@ impl SceneConfig {
     }
 
     /// Rejects settings the physics cannot run with, naming the field.
-    pub fn validate(&self) -> Result<(), super::WorldError> {
-        let bad = |field: &str, why: &str| Err(super::WorldError::Scene(format!("{field} {why}")));
+    pub fn validate(&self) -> Result<(), WorldError> {
+        let bad = |field: &str, problem| Err(WorldError::scene(field, problem));
         let all = [
             ("physics_hz", self.physics_hz),
             ("gravity", self.gravity),
@@ -237,7 +238,7 @@ impl SceneConfig {
         ];
         for (name, v) in all {
             if !v.is_finite() {
-                return bad(name, "must be finite");
+                return bad(name, SceneProblem::NotFinite);
             }
         }
         let vectors = [
@@ -252,22 +253,27 @@ impl SceneConfig {
             .chain(&self.ball.position)
             .any(|v| !v.is_finite())
         {
-            return bad("positions and sizes", "must be finite");
+            return bad("positions and sizes", SceneProblem::NotFinite);
         }
         if !(50.0..=20_000.0).contains(&self.physics_hz) {
-            return bad("physics_hz", "must be within 50..20000 Hz");
+            return bad(
+                "physics_hz",
+                SceneProblem::Outside {
+                    range: "50..20000 Hz",
+                },
+            );
         }
         if self.length_unit <= 0.0 || self.contact_hz <= 0.0 {
-            return bad("length_unit and contact_hz", "must be positive");
+            return bad("length_unit and contact_hz", SceneProblem::NotPositive);
         }
         if self.ball.radius <= 0.0 || self.ball.mass <= 0.0 {
-            return bad("ball", "radius and mass must be positive");
+            return bad("ball", SceneProblem::BallNotPositive);
         }
         if self.table.size.iter().any(|&s| s <= 0.0) {
-            return bad("table.size", "must be positive");
+            return bad("table.size", SceneProblem::NotPositive);
         }
         if self.solver_iterations == 0 || self.pgs_iterations == 0 {
-            return bad("solver_iterations and pgs_iterations", "must be at least 1");
+            return bad("solver_iterations and pgs_iterations", SceneProblem::Zero);
         }
         // Each iteration is a full solver pass per step: 1e9 of them never finished.
         for (name, n) in [
@@ -275,7 +281,13 @@ impl SceneConfig {
             ("pgs_iterations", self.pgs_iterations),
         ] {
             if n > MAX_ITERATIONS {
-                return bad(name, &format!("{n} is over the limit of {MAX_ITERATIONS}"));
+                return bad(
+                    name,
+                    SceneProblem::OverLimit {
+                        count: n,
+                        limit: MAX_ITERATIONS,
+                    },
+                );
             }
         }
         // A negative friction or restitution made the world blow up a few steps in.
@@ -287,7 +299,7 @@ impl SceneConfig {
             ("table.restitution", self.table.restitution),
         ] {
             if v < 0.0 {
-                return bad(name, &format!("{v} is negative"));
+                return bad(name, SceneProblem::Negative(v));
             }
         }
         if let Some(p) = &self.placement {
@@ -298,20 +310,20 @@ impl SceneConfig {
             ("table.restitution", self.table.restitution),
         ] {
             if v > 1.0 {
-                return bad(name, &format!("{v} is over 1 (a bounce would gain energy)"));
+                return bad(name, SceneProblem::GainsEnergy(v));
             }
         }
         self.validate_safety()
     }
 
     /// The guard's distances and the keep-outs (at most [`MAX_KEEP_OUTS`]).
-    fn validate_safety(&self) -> Result<(), super::WorldError> {
+    fn validate_safety(&self) -> Result<(), WorldError> {
         self.safety.validate()?;
         if self.keep_out.len() > MAX_KEEP_OUTS {
-            return Err(super::WorldError::Scene(format!(
-                "{} keep_out volumes, over the limit of {MAX_KEEP_OUTS}",
-                self.keep_out.len()
-            )));
+            return Err(WorldError::TooManyKeepOuts {
+                count: self.keep_out.len(),
+                limit: MAX_KEEP_OUTS,
+            });
         }
         for k in &self.keep_out {
             k.validate()?;
@@ -322,9 +334,8 @@ impl SceneConfig {
 
 impl PlacementConfig {
     /// Radii and bearing in range: `0 <= min_radius < max_radius`, `max_bearing` in `0..=π`.
-    pub fn validate(&self) -> Result<(), super::WorldError> {
+    pub fn validate(&self) -> Result<(), WorldError> {
         let p = self;
-        let bad = |field: &str, why: &str| Err(super::WorldError::Scene(format!("{field} {why}")));
         if ![p.min_radius, p.max_radius, p.max_bearing]
             .iter()
             .all(|v| v.is_finite())
@@ -332,13 +343,11 @@ impl PlacementConfig {
             || p.min_radius >= p.max_radius
             || !(0.0..=std::f64::consts::PI).contains(&p.max_bearing)
         {
-            return bad(
-                "placement",
-                &format!(
-                    "needs 0 <= min_radius < max_radius and max_bearing within 0..pi (got {}, {}, {})",
-                    p.min_radius, p.max_radius, p.max_bearing
-                ),
-            );
+            return Err(WorldError::Placement {
+                min_radius: p.min_radius,
+                max_radius: p.max_radius,
+                max_bearing: p.max_bearing,
+            });
         }
         Ok(())
     }

@@ -198,13 +198,11 @@ impl GloveConditions {
 
     /// Checks every field is finite and in its range.
     pub fn validate(&self) -> Result<(), SessionError> {
-        let check = |v: f64, max: f64, what: &str| {
-            if v.is_finite() && (0.0..=max).contains(&v) {
+        let check = |value: f64, max: f64, field: &'static str| {
+            if value.is_finite() && (0.0..=max).contains(&value) {
                 Ok(())
             } else {
-                Err(SessionError::Option(format!(
-                    "glove {what} {v} must be between 0 and {max}"
-                )))
+                Err(SessionError::GloveCondition { field, value, max })
             }
         };
         check(self.error_scale, MAX_ERROR_SCALE, "error_scale")?;
@@ -227,10 +225,10 @@ impl GloveSettings {
             c.check_profile(&self.profile.name)?;
         }
         if !(self.rest.is_finite() && (0.0..=MAX_REST_S).contains(&self.rest)) {
-            return Err(SessionError::Option(format!(
-                "rest {} s must be between 0 and {MAX_REST_S} s",
-                self.rest
-            )));
+            return Err(SessionError::Rest {
+                seconds: self.rest,
+                max: MAX_REST_S,
+            });
         }
         Ok(())
     }
@@ -303,10 +301,7 @@ impl SessionInput {
                     applied.calibration.validate()?;
                     applied.calibration.check_profile(&glove.profile.name)?;
                     if !applied.t.is_finite() {
-                        return Err(SessionError::Option(format!(
-                            "a calibration applied at t = {} s",
-                            applied.t
-                        )));
+                        return Err(SessionError::CalibrationTime { t: applied.t });
                     }
                 }
                 Ok(())

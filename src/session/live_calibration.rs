@@ -13,6 +13,7 @@ use std::path::PathBuf;
 
 use crate::estimate::FullOptions;
 use crate::estimate::calibrate::{self, FitError};
+use crate::files::FileError;
 use crate::glove::procedure::Face;
 use crate::glove::{GloveSample, SensorCalibration, SensorProfile};
 
@@ -30,7 +31,26 @@ pub enum Progress {
     /// The calibration was fitted and saved; the glove now rests palm down: go on with it.
     Ready(SensorCalibration),
     /// The procedure cannot finish (too long, the file could not be written): go on without.
-    Failed(String),
+    Failed(LiveCalibrationError),
+}
+
+/// Why the guided procedure stopped without a calibration.
+#[derive(Debug, thiserror::Error)]
+pub enum LiveCalibrationError {
+    /// No complete procedure within [`MAX_PROCEDURE_S`].
+    #[error(
+        "sensor calibration: no complete six-face procedure in {limit_s} s; going on without it"
+    )]
+    TooLong {
+        /// The limit passed (s).
+        limit_s: f64,
+    },
+    /// The samples cannot be fitted (other than faces still missing).
+    #[error("sensor calibration: {0}")]
+    Fit(#[source] FitError),
+    /// The fitted calibration could not be saved.
+    #[error("sensor calibration: {0}; going on without it")]
+    Save(#[source] FileError),
 }
 
 /// The guided procedure's state.
@@ -76,9 +96,9 @@ impl LiveCalibration {
         }
         self.samples.push(s.clone());
         if s.t - self.samples[0].t > MAX_PROCEDURE_S {
-            return Progress::Failed(format!(
-                "sensor calibration: no complete six-face procedure in {MAX_PROCEDURE_S} s; going on without it"
-            ));
+            return Progress::Failed(LiveCalibrationError::TooLong {
+                limit_s: MAX_PROCEDURE_S,
+            });
         }
         if s.t < self.next_check {
             return Progress::Collecting;
@@ -90,7 +110,7 @@ impl LiveCalibration {
                 self.prompt = missing_prompt(&missing);
                 Progress::Collecting
             }
-            Err(e) => Progress::Failed(format!("sensor calibration: {e}")),
+            Err(e) => Progress::Failed(LiveCalibrationError::Fit(e)),
         }
     }
 
@@ -101,7 +121,7 @@ impl LiveCalibration {
         )];
         let text = c.to_toml(&notes);
         if let Err(e) = crate::files::write_atomic(&self.out, |w| w.write_all(text.as_bytes())) {
-            return Progress::Failed(format!("sensor calibration: {e}; going on without it"));
+            return Progress::Failed(LiveCalibrationError::Save(e));
         }
         tracing::info!("sensor calibration saved to {}", self.out.display());
         self.prompt = format!(

@@ -236,6 +236,7 @@ impl LiveGloveInput {
                 self.sensor_cal = None;
             }
             Progress::Failed(why) => {
+                let why = why.to_string();
                 tracing::warn!("{why}");
                 out.record(|r| r.log(s.t, 3, "calibration", &why));
                 self.sensor_cal = None;

@@ -71,28 +71,18 @@ impl Default for SessionOptions {
 impl SessionOptions {
     /// Checks the numbers that become loop bounds and sleeps: pace, duration, tail.
     pub fn validate(&self) -> Result<(), SessionError> {
-        let bad = |m: String| Err(SessionError::Option(m));
-        if let Some(p) = self.pace
-            && !PACE_RANGE.contains(&p)
+        if let Some(pace) = self.pace
+            && !PACE_RANGE.contains(&pace)
         {
-            return bad(format!(
-                "pace {p} must be between {} and {} (1 = real time)",
-                PACE_RANGE.start(),
-                PACE_RANGE.end()
-            ));
+            return Err(SessionError::Pace { pace });
         }
-        if let Some(d) = self.duration
-            && !(d.is_finite() && d > 0.0)
+        if let Some(seconds) = self.duration
+            && !(seconds.is_finite() && seconds > 0.0)
         {
-            return bad(format!(
-                "duration {d} s must be a positive number of seconds"
-            ));
+            return Err(SessionError::Duration { seconds });
         }
         if !(self.tail.is_finite() && self.tail <= MAX_TAIL_S) {
-            return bad(format!(
-                "tail {} s must be at most {MAX_TAIL_S} s",
-                self.tail
-            ));
+            return Err(SessionError::Tail { seconds: self.tail });
         }
         Ok(())
     }

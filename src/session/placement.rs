@@ -21,12 +21,8 @@ pub fn placement_for(
     if let Some(p) = &scene.placement {
         return Ok(p.clone());
     }
-    reachable_placement(robot, scene, scenario).ok_or_else(|| {
-        SessionError::Option(format!(
-            "{} cannot perform the scenario anywhere straight ahead of its base over the table \
-             (check its home pose and the scene's base_xyz), or set [placement] in the scene",
-            robot.model().name
-        ))
+    reachable_placement(robot, scene, scenario).ok_or_else(|| SessionError::NoPlacement {
+        robot: robot.model().name.clone(),
     })
 }
 

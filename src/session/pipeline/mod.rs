@@ -15,11 +15,14 @@ use nalgebra::Vector3;
 use crate::record::JointStateMsg;
 use crate::robot::{ArmController, ControlOutput, Pose, Robot};
 use crate::teleop::Intervention;
-use crate::world::{GraspCriteria, GraspMonitor, JointTargets, World, WorldError};
+use crate::world::{GraspCriteria, GraspMonitor, JointTargets, World};
 
 pub use super::options::SessionOptions;
 
+mod error;
 mod physics;
+
+pub use error::SessionError;
 
 use super::description::{RobotDescription, SessionDescription, VERSION};
 use super::haptics;
@@ -29,26 +32,6 @@ use super::latency::LatencyTracker;
 use super::live_glove::LiveTiming;
 use super::outputs::SessionOutputs;
 use super::report::{ControlFigures, GripMeter, SessionReport, SlipMeter};
-
-/// Why a session cannot run.
-#[derive(Debug, thiserror::Error)]
-pub enum SessionError {
-    /// The scene or the robot cannot be built into a world.
-    #[error(transparent)]
-    World(#[from] WorldError),
-    /// A session option out of its range; the text names it and the range.
-    #[error("{0}")]
-    Option(String),
-    /// The input's scenario is not usable.
-    #[error(transparent)]
-    Scenario(#[from] crate::scenario::ScenarioError),
-    /// The input's teleop mapping is not usable.
-    #[error(transparent)]
-    Mapping(#[from] crate::teleop::MappingError),
-    /// The glove's calibration is not usable (implausible, or for another profile).
-    #[error(transparent)]
-    Calibration(#[from] crate::glove::SensorCalibrationError),
-}
 
 /// Longest time simulated after the script (s).
 pub const MAX_TAIL_S: f64 = 3600.0;
@@ -94,14 +77,14 @@ impl<'a> Session<'a> {
         options.scene.validate()?;
         options.validate()?;
         if !(1.0..=options.scene.physics_hz).contains(&options.control_hz) {
-            return Err(SessionError::Option(format!(
-                "control rate {} Hz must be between 1 Hz and the physics rate",
-                options.control_hz
-            )));
+            return Err(SessionError::ControlRate {
+                hz: options.control_hz,
+                physics_hz: options.scene.physics_hz,
+            });
         }
         let controller =
             super::safety::controller_for(&robot, &options.scene, options.ik.options())
-                .map_err(|e| SessionError::Option(format!("the safety layer: {e}")))?;
+                .map_err(SessionError::Safety)?;
         let robot_name = robot.model().name.clone();
         let base_from_home_tool = robot.chain.forward(&robot.config.home);
         let world = World::new(robot, options.scene.clone())?;

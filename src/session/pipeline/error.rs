@@ -1,0 +1,88 @@
+//! Why a session cannot run: the world, the input, or one of the session's options, named.
+
+use super::{MAX_TAIL_S, PACE_RANGE};
+use crate::robot::RobotError;
+use crate::world::WorldError;
+
+/// Why a session cannot run.
+#[derive(Debug, thiserror::Error)]
+pub enum SessionError {
+    /// The scene or the robot cannot be built into a world.
+    #[error(transparent)]
+    World(#[from] WorldError),
+    /// The input's scenario is not usable.
+    #[error(transparent)]
+    Scenario(#[from] crate::scenario::ScenarioError),
+    /// The input's teleop mapping is not usable.
+    #[error(transparent)]
+    Mapping(#[from] crate::teleop::MappingError),
+    /// The glove's calibration is not usable (implausible, or for another profile).
+    #[error(transparent)]
+    Calibration(#[from] crate::glove::SensorCalibrationError),
+    /// The control rate is below 1 Hz or above the physics rate.
+    #[error("control rate {hz} Hz must be between 1 Hz and the physics rate ({physics_hz} Hz)")]
+    ControlRate {
+        /// The control rate asked (Hz).
+        hz: f64,
+        /// The scene's physics rate (Hz).
+        physics_hz: f64,
+    },
+    /// The scene's safety layer cannot be built for the robot (its clearance guard).
+    #[error("the safety layer: {0}")]
+    Safety(#[source] RobotError),
+    /// A pace outside [`PACE_RANGE`].
+    #[error(
+        "pace {pace} must be between {} and {} (1 = real time)",
+        PACE_RANGE.start(),
+        PACE_RANGE.end()
+    )]
+    Pace {
+        /// The pace asked (1 = real time).
+        pace: f64,
+    },
+    /// A duration that is not a positive number of seconds.
+    #[error("duration {seconds} s must be a positive number of seconds")]
+    Duration {
+        /// The duration asked (s).
+        seconds: f64,
+    },
+    /// A tail that is not finite or longer than [`MAX_TAIL_S`].
+    #[error("tail {seconds} s must be at most {MAX_TAIL_S} s")]
+    Tail {
+        /// The tail asked (s).
+        seconds: f64,
+    },
+    /// A synthetic glove's condition (error scale, added latency, sample loss) out of range.
+    #[error("glove {field} {value} must be between 0 and {max}")]
+    GloveCondition {
+        /// The condition, with its unit where it has one (`error_scale`, `latency (s)`,
+        /// `sample_loss`).
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// Its largest accepted value.
+        max: f64,
+    },
+    /// A rest before the scenario that is not finite or out of range.
+    #[error("rest {seconds} s must be between 0 and {max} s")]
+    Rest {
+        /// The rest asked (s).
+        seconds: f64,
+        /// The longest rest accepted (s).
+        max: f64,
+    },
+    /// A recorded calibration applied at a time that is not finite.
+    #[error("a calibration applied at t = {t} s")]
+    CalibrationTime {
+        /// The time recorded (s).
+        t: f64,
+    },
+    /// No ball placement in which the robot can perform the scenario.
+    #[error(
+        "{robot} cannot perform the scenario anywhere straight ahead of its base over the table (check its home pose and the scene's base_xyz), or set [placement] in the scene"
+    )]
+    NoPlacement {
+        /// The robot's name.
+        robot: String,
+    },
+}

@@ -4,7 +4,7 @@
 use nalgebra::{Matrix4, Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
-use super::RenderError;
+use super::{CameraProblem, RenderError};
 
 /// A perspective camera in the world frame (z up).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -56,10 +56,9 @@ impl Camera {
             // Not exactly vertical so that "up" on the image stays +x.
             "top" => Vector3::new(-1e-3, 0.0, 1.0),
             _ => {
-                return Err(RenderError::Camera(format!(
-                    "unknown camera '{name}' (known: {})",
-                    PRESETS.join(", ")
-                )));
+                return Err(RenderError::UnknownCamera {
+                    name: name.to_string(),
+                });
             }
         };
         let fov_y_deg: f64 = 40.0;
@@ -79,23 +78,23 @@ impl Camera {
     /// Checks that the camera can make an image: finite, eye ≠ target, 0 < fov < 180°,
     /// 0 < near < far.
     pub fn validate(&self) -> Result<(), RenderError> {
-        let bad = |m: &str| Err(RenderError::Camera(m.to_string()));
+        let bad = |problem| Err(RenderError::Camera(problem));
         let all =
             self.eye
                 .iter()
                 .chain(&self.target)
                 .chain([&self.fov_y_deg, &self.near, &self.far]);
         if !all.into_iter().all(|v| v.is_finite()) {
-            return bad("camera values must be finite");
+            return bad(CameraProblem::NotFinite);
         }
         if (Vector3::from(self.eye) - Vector3::from(self.target)).norm() < 1e-9 {
-            return bad("camera eye and target must differ");
+            return bad(CameraProblem::EyeAtTarget);
         }
         if !(self.fov_y_deg > 0.0 && self.fov_y_deg < 179.0) {
-            return bad("camera field of view must be in (0, 179) degrees");
+            return bad(CameraProblem::FieldOfView);
         }
         if !(self.near > 0.0 && self.far > self.near) {
-            return bad("camera near and far planes need 0 < near < far");
+            return bad(CameraProblem::Planes);
         }
         Ok(())
     }

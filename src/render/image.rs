@@ -41,7 +41,7 @@ impl Image {
         encoder.set_depth(png::BitDepth::Eight);
         encoder.set_compression(png::Compression::Fast);
         encoder.set_filter(png::FilterType::Sub);
-        let png_err = |e: png::EncodingError| RenderError::Encode(e.to_string());
+        let png_err = RenderError::PngEncode;
         let mut writer = encoder.write_header().map_err(png_err)?;
         writer.write_image_data(&rgb).map_err(png_err)?;
         writer.finish().map_err(png_err)?;
@@ -60,7 +60,7 @@ impl Image {
 
     /// Decodes a PNG (RGB or RGBA, 8 bit).
     pub fn decode_png(bytes: &[u8]) -> Result<Self, RenderError> {
-        let bad = |e: png::DecodingError| RenderError::Encode(format!("PNG: {e}"));
+        let bad = RenderError::PngDecode;
         let mut reader = png::Decoder::new(std::io::Cursor::new(bytes))
             .read_info()
             .map_err(bad)?;
@@ -73,11 +73,7 @@ impl Image {
                 .chunks_exact(3)
                 .flat_map(|p| [p[0], p[1], p[2], 255])
                 .collect(),
-            other => {
-                return Err(RenderError::Encode(format!(
-                    "PNG: unsupported colour type {other:?}"
-                )));
-            }
+            (colour, depth) => return Err(RenderError::PngFormat { colour, depth }),
         };
         Ok(Self {
             width: info.width,
@@ -121,14 +117,17 @@ impl Image {
     }
 }
 
+/// A contact-sheet label that plotters could not draw.
+fn label_err<E: std::error::Error + Send + Sync + 'static>(e: E) -> RenderError {
+    RenderError::Label(Box::new(e))
+}
+
 /// One image of `frames` in a grid, each labelled with its session time (s), at most
 /// `max_width` pixels wide.
 pub fn contact_sheet(frames: &[(f64, Image)], max_width: u32) -> Result<Image, RenderError> {
     use plotters::prelude::*;
     let Some((_, first)) = frames.first() else {
-        return Err(RenderError::State(
-            "a contact sheet needs at least one frame".into(),
-        ));
+        return Err(RenderError::EmptySheet);
     };
     let cols = (frames.len() as f64).sqrt().ceil().max(1.0) as u32;
     let rows = (frames.len() as u32).div_ceil(cols);
@@ -175,12 +174,10 @@ pub fn contact_sheet(frames: &[(f64, Image)], max_width: u32) -> Result<Image, R
                 ],
                 WHITE.mix(0.8).filled(),
             ))
-            .map_err(|e| RenderError::Encode(e.to_string()))?;
-            root.draw_text(&label, &style, at)
-                .map_err(|e| RenderError::Encode(e.to_string()))?;
+            .map_err(label_err)?;
+            root.draw_text(&label, &style, at).map_err(label_err)?;
         }
-        root.present()
-            .map_err(|e| RenderError::Encode(e.to_string()))?;
+        root.present().map_err(label_err)?;
     }
     Ok(Image {
         width: w,

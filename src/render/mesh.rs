@@ -238,9 +238,9 @@ const SIMPLIFY_ERROR: f32 = 0.01;
 pub fn load(path: &Path) -> Result<LoadedMesh, RenderError> {
     let scene = mesh_loader::Loader::default()
         .load(path)
-        .map_err(|e| RenderError::Mesh {
+        .map_err(|source| RenderError::MeshRead {
             path: path.to_path_buf(),
-            message: e.to_string(),
+            source,
         })?;
     let (mut positions, mut faces) = (Vec::new(), Vec::new());
     for part in &scene.meshes {
@@ -251,9 +251,8 @@ pub fn load(path: &Path) -> Result<LoadedMesh, RenderError> {
     let faces = simplified(&positions, &faces, MAX_MESH_TRIANGLES);
     let mut out = Mesh::flat(&positions, &faces);
     if out.indices.is_empty() {
-        return Err(RenderError::Mesh {
+        return Err(RenderError::MeshEmpty {
             path: path.to_path_buf(),
-            message: "the file holds no triangles".into(),
         });
     }
     out.two_sided = true;
@@ -397,6 +396,12 @@ mod tests {
         let tetra = load(&dir.join("urdf/tetra.obj")).unwrap();
         assert_eq!(tetra.mesh.triangles(), 4);
         let err = load(&dir.join("urdf/garbage.stl")).err().unwrap();
-        assert!(matches!(err, RenderError::Mesh { .. }), "{err}");
+        assert!(
+            matches!(
+                err,
+                RenderError::MeshRead { .. } | RenderError::MeshEmpty { .. }
+            ),
+            "{err}"
+        );
     }
 }

@@ -103,10 +103,10 @@ impl Readback {
     /// Waits for the oldest frame in flight and copies it out.
     pub fn read_oldest(&mut self, device: &wgpu::Device) -> Result<(f64, Image), RenderError> {
         let Some(slot) = self.order.pop_front() else {
-            return Err(RenderError::State("no frame in flight".into()));
+            return Err(RenderError::NoFrameInFlight);
         };
         let Some((t, rx)) = self.ring[slot].pending.take() else {
-            return Err(RenderError::State("readback slot was not in flight".into()));
+            return Err(RenderError::SlotNotInFlight);
         };
         wait_mapped(device, &rx)?;
         let buffer = &self.ring[slot].buffer;
@@ -116,7 +116,7 @@ impl Readback {
             let view = buffer
                 .slice(..)
                 .get_mapped_range()
-                .map_err(|e| RenderError::Gpu(format!("mapping the frame: {e}")))?;
+                .map_err(RenderError::MapFrame)?;
             for row in view.chunks(self.padded_row as usize).take(h) {
                 rgba.extend_from_slice(&row[..4 * w]);
             }
@@ -148,17 +148,16 @@ fn wait_mapped(
     device: &wgpu::Device,
     rx: &mpsc::Receiver<Result<(), wgpu::BufferAsyncError>>,
 ) -> Result<(), RenderError> {
-    let gpu_err = |m: String| RenderError::Gpu(m);
     loop {
         match rx.try_recv() {
-            Ok(r) => return r.map_err(|e| gpu_err(format!("reading the frame back: {e}"))),
+            Ok(r) => return r.map_err(RenderError::ReadFrame),
             Err(mpsc::TryRecvError::Empty) => {
                 device
                     .poll(wgpu::PollType::wait_indefinitely())
-                    .map_err(|e| gpu_err(format!("waiting for the frame: {e}")))?;
+                    .map_err(RenderError::Poll)?;
             }
             Err(mpsc::TryRecvError::Disconnected) => {
-                return Err(gpu_err("the frame's readback was dropped".into()));
+                return Err(RenderError::ReadbackDropped);
             }
         }
     }

@@ -52,21 +52,16 @@ impl RenderSettings {
     /// Checks the size (1×1 … 8192×8192), the samples (1 or 4) and the shadow-map size.
     pub fn validate(&self) -> Result<(), RenderError> {
         if self.width == 0 || self.height == 0 || self.width > 8192 || self.height > 8192 {
-            return Err(RenderError::Settings(format!(
-                "image size {}x{} must be between 1x1 and 8192x8192",
-                self.width, self.height
-            )));
+            return Err(RenderError::ImageSize {
+                width: self.width,
+                height: self.height,
+            });
         }
         if !matches!(self.msaa, 1 | 4) {
-            return Err(RenderError::Settings(format!(
-                "msaa {} must be 1 or 4",
-                self.msaa
-            )));
+            return Err(RenderError::Msaa(self.msaa));
         }
         if let Some(size) = self.shadow_size.filter(|s| !(64..=8192).contains(s)) {
-            return Err(RenderError::Settings(format!(
-                "shadow map size {size} must be in 64..=8192"
-            )));
+            return Err(RenderError::ShadowSize(size));
         }
         Ok(())
     }
@@ -368,6 +363,6 @@ impl Renderer {
         self.finish()?
             .pop()
             .map(|(_, img)| img)
-            .ok_or_else(|| RenderError::State("the frame did not come back".into()))
+            .ok_or(RenderError::FrameLost)
     }
 }

@@ -298,7 +298,7 @@ impl SceneModel {
         let model = robot.model();
         let base_from_link = model
             .link_poses(&robot.dof_vector(arm, fingers))
-            .map_err(|e| RenderError::State(e.to_string()))?;
+            .map_err(RenderError::Poses)?;
         let world_from_base = scene.world_from_base();
         let world_from_link = self
             .links

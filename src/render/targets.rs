@@ -26,10 +26,11 @@ pub(super) fn fit_settings(
     settings.validate()?;
     let max = gpu.device.limits().max_texture_dimension_2d;
     if settings.width > max || settings.height > max {
-        return Err(RenderError::Settings(format!(
-            "image size {}x{} exceeds this adapter's {max}",
-            settings.width, settings.height
-        )));
+        return Err(RenderError::AdapterSize {
+            width: settings.width,
+            height: settings.height,
+            max,
+        });
     }
     settings.shadow_size = Some(shadow_size(&settings).min(max));
     if settings.msaa > 1 {

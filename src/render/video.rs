@@ -46,8 +46,9 @@ pub struct VideoWriter {
 impl VideoWriter {
     /// Starts ffmpeg writing `path` from raw RGBA frames of `width × height` pixels at `fps`
     /// frames per second: H.264 (yuv420p, CRF 20) for `.mp4` and `.mkv`, ffmpeg's choice for
-    /// other extensions; odd sizes are padded to even. [`RenderError::Video`] when ffmpeg cannot
-    /// start (not installed: install it or set `GLOVETWIN_FFMPEG`).
+    /// other extensions; odd sizes are padded to even. [`RenderError::FfmpegMissing`] when
+    /// ffmpeg is not installed (install it or set `GLOVETWIN_FFMPEG`),
+    /// [`RenderError::FfmpegStart`] when it cannot start.
     pub fn create(path: &Path, width: u32, height: u32, fps: f64) -> Result<Self, RenderError> {
         Self::with_encoding(path, width, height, fps, &Encoding::default())
     }
@@ -86,15 +87,13 @@ impl VideoWriter {
             .stdin(Stdio::piped())
             .stdout(Stdio::null())
             .stderr(Stdio::piped());
-        let mut child = cmd.spawn().map_err(|e| {
-            RenderError::Video(if e.kind() == std::io::ErrorKind::NotFound {
-                format!(
-                    "'{}' not found: writing a video needs ffmpeg (apt-get install ffmpeg, or set GLOVETWIN_FFMPEG to its path)",
-                    program.display()
-                )
+        let mut child = cmd.spawn().map_err(|source| {
+            let program = program.clone();
+            if source.kind() == std::io::ErrorKind::NotFound {
+                RenderError::FfmpegMissing { program }
             } else {
-                format!("starting '{}': {e}", program.display())
-            })
+                RenderError::FfmpegStart { program, source }
+            }
         })?;
         let stdin = child.stdin.take();
         let mut stderr = child.stderr.take();
@@ -114,43 +113,40 @@ impl VideoWriter {
         })
     }
 
-    /// Sends one frame, which must have the video's size. [`RenderError::Video`] for another
-    /// size, or once ffmpeg has stopped taking frames (its reason comes from
-    /// [`VideoWriter::finish`]).
+    /// Sends one frame, which must have the video's size. [`RenderError::FrameSize`] for another
+    /// size, [`RenderError::FfmpegStopped`] once ffmpeg has stopped taking frames (its reason
+    /// comes from [`VideoWriter::finish`]).
     pub fn push(&mut self, frame: &Image) -> Result<(), RenderError> {
         if (frame.width, frame.height) != self.size {
-            return Err(RenderError::Video(format!(
-                "frame of {}x{} in a {}x{} video",
-                frame.width, frame.height, self.size.0, self.size.1
-            )));
+            return Err(RenderError::FrameSize {
+                frame: (frame.width, frame.height),
+                video: self.size,
+            });
         }
         let Some(stdin) = self.stdin.as_mut() else {
-            return Err(RenderError::Video("the video is already finished".into()));
+            return Err(RenderError::VideoFinished);
         };
-        stdin.write_all(&frame.rgba).map_err(|e| {
-            RenderError::Video(format!(
-                "ffmpeg stopped taking frames for {} ({e})",
-                self.path.display()
-            ))
-        })
+        stdin
+            .write_all(&frame.rgba)
+            .map_err(|source| RenderError::FfmpegStopped {
+                path: self.path.clone(),
+                source,
+            })
     }
 
     /// Closes the stream and waits for ffmpeg; its error output on failure.
     pub fn finish(mut self) -> Result<(), RenderError> {
         drop(self.stdin.take());
-        let status = self
-            .child
-            .wait()
-            .map_err(|e| RenderError::Video(format!("waiting for ffmpeg: {e}")))?;
+        let status = self.child.wait().map_err(RenderError::FfmpegWait)?;
         let stderr = self.stderr.join().unwrap_or_default();
         if status.success() {
             Ok(())
         } else {
-            Err(RenderError::Video(format!(
-                "ffmpeg failed writing {} ({status}): {}",
-                self.path.display(),
-                stderr.trim()
-            )))
+            Err(RenderError::FfmpegFailed {
+                path: self.path.clone(),
+                status,
+                stderr,
+            })
         }
     }
 }

@@ -36,17 +36,67 @@ pub enum FramesError {
     /// Reading the recording or writing its copy with images.
     #[error(transparent)]
     Record(#[from] RecordError),
-    /// An output that cannot be written.
-    #[error("{path}: {message}")]
-    Output {
-        /// The file or directory.
+    /// A frame's PNG that cannot be written.
+    #[error("{path}: {source}")]
+    WriteFrame {
+        /// The PNG file.
         path: PathBuf,
-        /// What went wrong.
-        message: String,
+        /// The system's reason.
+        source: std::io::Error,
     },
-    /// Options that cannot be rendered (no output, bad fps, empty time range, no `/tf`).
-    #[error("{0}")]
-    Options(String),
+    /// The frames directory cannot be made or written in.
+    #[error("{path}: cannot write frames here: {source}")]
+    FramesDir {
+        /// The directory.
+        path: PathBuf,
+        /// The system's reason.
+        source: std::io::Error,
+    },
+    /// An output file's directory cannot be made.
+    #[error("{path}: cannot create its directory: {source}")]
+    OutputDir {
+        /// The output file.
+        path: PathBuf,
+        /// The system's reason.
+        source: std::io::Error,
+    },
+    /// The copy of the recording with images cannot be moved over its place.
+    #[error("{path}: moving {} into place: {source}", .from.display())]
+    MoveIntoPlace {
+        /// The output recording.
+        path: PathBuf,
+        /// The finished copy beside it.
+        from: PathBuf,
+        /// The system's reason.
+        source: std::io::Error,
+    },
+    /// No output asked for.
+    #[error("nothing to write: give --frames DIR, --video FILE, --contact-sheet FILE or --images")]
+    NothingToWrite,
+    /// A frame rate outside (0, 1000].
+    #[error("fps {0} must be in (0, 1000]")]
+    Fps(f64),
+    /// A time range with nothing in it, after clamping to the recording.
+    #[error("empty time range {from:.3}..{to:.3} s (the recording spans {first:.3}..{last:.3} s)")]
+    EmptyRange {
+        /// Start asked, clamped (s).
+        from: f64,
+        /// End asked, clamped (s).
+        to: f64,
+        /// The recording's first time (s).
+        first: f64,
+        /// The recording's last time (s).
+        last: f64,
+    },
+    /// A recording with no `/tf` messages: no poses to draw.
+    #[error("{recording}: no /tf messages: nothing to draw")]
+    NoTf {
+        /// The recording, as displayed.
+        recording: String,
+    },
+    /// The PNG writer threads stopped taking frames (their error is reported first).
+    #[error("the PNG writers stopped (see the error before)")]
+    WritersStopped,
 }
 
 /// An encoded frame and its session time (s).
@@ -304,25 +354,22 @@ fn checked_range(timeline: &Timeline, o: &FramesOptions) -> Result<(f64, f64), F
         && o.contact_sheet.is_none()
         && o.images_into.is_none()
     {
-        return Err(FramesError::Options(
-            "nothing to write: give --frames DIR, --video FILE, --contact-sheet FILE or --images"
-                .into(),
-        ));
+        return Err(FramesError::NothingToWrite);
     }
     if !(o.fps.is_finite() && o.fps > 0.0 && o.fps <= 1000.0) {
-        return Err(FramesError::Options(format!(
-            "fps {} must be in (0, 1000]",
-            o.fps
-        )));
+        return Err(FramesError::Fps(o.fps));
     }
     o.settings.validate()?;
     let (first, last) = timeline.span();
     let from = o.from.unwrap_or(first).max(first);
     let to = o.to.unwrap_or(last).min(last);
     if to.partial_cmp(&from) != Some(std::cmp::Ordering::Greater) {
-        return Err(FramesError::Options(format!(
-            "empty time range {from:.3}..{to:.3} s (the recording spans {first:.3}..{last:.3} s)"
-        )));
+        return Err(FramesError::EmptyRange {
+            from,
+            to,
+            first,
+            last,
+        });
     }
     Ok((from, to))
 }

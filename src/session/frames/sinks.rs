@@ -48,9 +48,9 @@ impl PngWriters {
 
     /// Queues a frame (blocks while the queue is full).
     pub fn send(&self, k: usize, t: f64, img: Image) -> Result<(), FramesError> {
-        self.jobs.send((k, t, img)).map_err(|_| {
-            FramesError::Options("the PNG writers stopped (see the error before)".into())
-        })
+        self.jobs
+            .send((k, t, img))
+            .map_err(|_| FramesError::WritersStopped)
     }
 
     /// Closes the queue, waits for the writers and returns the kept PNGs (index, time,
@@ -97,10 +97,8 @@ fn png_worker(
         let out = img.encode_png().map_err(FramesError::from).and_then(|png| {
             if let Some(dir) = dir {
                 let path = dir.join(format!("frame_{k:06}.png"));
-                std::fs::write(&path, &png).map_err(|e| FramesError::Output {
-                    path,
-                    message: e.to_string(),
-                })?;
+                std::fs::write(&path, &png)
+                    .map_err(|source| FramesError::WriteFrame { path, source })?;
             }
             Ok((k, t, keep_png.then_some(png)))
         });
@@ -252,17 +250,18 @@ pub(super) fn images_into_copy(
 ) -> Result<(), FramesError> {
     let tmp = out.with_extension("mcap.partial");
     record::rewrite_with_images(rec, &tmp, pngs)?;
-    std::fs::rename(&tmp, out).map_err(|e| FramesError::Output {
+    std::fs::rename(&tmp, out).map_err(|source| FramesError::MoveIntoPlace {
         path: out.to_path_buf(),
-        message: format!("moving {} into place: {e}", tmp.display()),
+        from: tmp.clone(),
+        source,
     })
 }
 
 /// Makes `dir` and checks that files can be written in it.
 pub(super) fn output_dir(dir: &Path) -> Result<(), FramesError> {
-    let fail = |e: std::io::Error| FramesError::Output {
+    let fail = |source| FramesError::FramesDir {
         path: dir.to_path_buf(),
-        message: format!("cannot write frames here: {e}"),
+        source,
     };
     std::fs::create_dir_all(dir).map_err(fail)?;
     let probe = dir.join(".glovetwin-write-probe");
@@ -274,9 +273,9 @@ pub(super) fn output_dir(dir: &Path) -> Result<(), FramesError> {
 /// Makes the directory `path` goes in.
 pub(super) fn output_file(path: &Path) -> Result<(), FramesError> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| FramesError::Output {
+        std::fs::create_dir_all(dir).map_err(|source| FramesError::OutputDir {
             path: path.to_path_buf(),
-            message: format!("cannot create its directory: {e}"),
+            source,
         })?;
     }
     Ok(())

@@ -158,10 +158,9 @@ impl Timeline {
             }
         }
         if ticks.is_empty() {
-            return Err(FramesError::Options(format!(
-                "{}: no /tf messages: nothing to draw",
-                rec.path
-            )));
+            return Err(FramesError::NoTf {
+                recording: rec.path.clone(),
+            });
         }
         let targets: Vec<(f64, Pose)> = rec
             .tool_targets()

@@ -184,9 +184,10 @@ pub enum RobotError {
         link: String,
         /// The resolved, absolute mesh path.
         path: PathBuf,
-        /// What is wrong with the file.
+        /// What is wrong with the file (boxed: it is the largest reason, and every robot error
+        /// would carry its size).
         #[source]
-        problem: MeshProblem,
+        problem: Box<MeshProblem>,
     },
     /// A robot config is not valid TOML for [`RobotConfig`](super::RobotConfig), or does not fit
     /// its URDF (unknown links or joints, wrong arm joint order, wrong value counts, values

@@ -151,7 +151,7 @@ fn check_mesh_loads(path: &Path, origin: &str, link: &str) -> Result<(), RobotEr
         origin: origin.to_string(),
         link: link.to_string(),
         path: path.to_path_buf(),
-        problem,
+        problem: Box::new(problem),
     })
 }
 

@@ -104,13 +104,13 @@ pub fn export(
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(parent).map_err(|e| ExportError::output(parent, e))?;
+    std::fs::create_dir_all(parent).map_err(|e| ExportError::io(parent, e))?;
     let name = out.file_name().map(|n| n.to_string_lossy().into_owned());
     let tmp = tempfile::Builder::new()
         .prefix(&format!(".{}.", name.unwrap_or_default()))
         .suffix(".partial")
         .tempdir_in(parent)
-        .map_err(|e| ExportError::output(parent, e))?;
+        .map_err(|e| ExportError::io(parent, e))?;
     let (dataset, adapter) = build(inputs, tmp.path(), o)?;
     meta::write(tmp.path(), &dataset)?;
     let bytes = dir_bytes(tmp.path());
@@ -136,56 +136,45 @@ pub fn export(
 /// that holds an input.
 fn check(inputs: &[PathBuf], out: &Path, o: &LeRobotOptions) -> Result<(), ExportError> {
     if inputs.is_empty() {
-        return Err(ExportError::Options("no recordings to export".into()));
+        return Err(ExportError::NoInputs);
     }
     if !(1..=1000).contains(&o.fps) {
-        return Err(ExportError::Options(format!(
-            "fps {} must be in 1..=1000",
-            o.fps
-        )));
+        return Err(ExportError::Fps(o.fps));
     }
     if let Some(c) = o.cameras.iter().find(|c| !PRESETS.contains(&c.as_str())) {
-        return Err(ExportError::Options(format!(
-            "unknown camera '{c}' (known: {})",
-            PRESETS.join(", ")
-        )));
+        return Err(ExportError::UnknownCamera { name: c.clone() });
     }
     let mut keys: Vec<String> = o.cameras.iter().map(|c| video_key(c)).collect();
     keys.sort();
-    if keys.windows(2).any(|w| w[0] == w[1]) {
-        return Err(ExportError::Options("a camera is given twice".into()));
+    if let Some(w) = keys.windows(2).find(|w| w[0] == w[1]) {
+        return Err(ExportError::CameraTwice { key: w[0].clone() });
     }
     if !o.cameras.is_empty() {
         o.settings.validate().map_err(frames::FramesError::from)?;
         let (w, h) = (o.settings.width, o.settings.height);
         if w % 2 != 0 || h % 2 != 0 {
-            return Err(ExportError::Options(format!(
-                "size {w}x{h}: H.264 in yuv420p needs an even width and height"
-            )));
+            return Err(ExportError::OddSize {
+                width: w,
+                height: h,
+            });
         }
     }
     if let Some(task) = &o.task
         && (task.trim().is_empty() || task.len() > 1000)
     {
-        return Err(ExportError::Options(
-            "the task must be 1 to 1000 bytes of text".into(),
-        ));
+        return Err(ExportError::Task);
     }
     if std::fs::symlink_metadata(out).is_ok() {
         if !o.replace {
-            return Err(ExportError::output(
-                out,
-                "exists: refusing to replace it (give --force to replace it, or choose another directory)",
-            ));
+            return Err(ExportError::Exists {
+                path: out.to_path_buf(),
+            });
         }
         if let Some(i) = inputs.iter().find(|i| inside(i, out)) {
-            return Err(ExportError::output(
-                out,
-                format!(
-                    "holds the input {}: replacing it would delete that recording",
-                    i.display()
-                ),
-            ));
+            return Err(ExportError::HoldsInput {
+                path: out.to_path_buf(),
+                input: i.clone(),
+            });
         }
     }
     Ok(())
@@ -265,7 +254,7 @@ fn open_videos(root: &Path, o: &LeRobotOptions) -> Result<Vec<CameraVideo>, Expo
         .map(|preset| {
             let key = video_key(preset);
             let dir = root.join("videos").join(&key).join("chunk-000");
-            std::fs::create_dir_all(&dir).map_err(|e| ExportError::output(&dir, e))?;
+            std::fs::create_dir_all(&dir).map_err(|e| ExportError::io(&dir, e))?;
             let (w, h) = (o.settings.width, o.settings.height);
             let writer = VideoWriter::with_encoding(
                 &dir.join("file-000.mp4"),
@@ -350,7 +339,7 @@ fn dir_bytes(dir: &Path) -> u64 {
 /// Renames the finished `tmp` onto `out`; an existing `out` (only when `replace`) is moved
 /// aside first and removed once the new one is in place.
 fn move_into_place(tmp: tempfile::TempDir, out: &Path, replace: bool) -> Result<(), ExportError> {
-    let fail = |e: std::io::Error| ExportError::output(out, e);
+    let fail = |e| ExportError::io(out, e);
     let old = if replace && std::fs::symlink_metadata(out).is_ok() {
         let aside = tmp.path().with_extension("old");
         std::fs::rename(out, &aside).map_err(fail)?;
@@ -371,7 +360,7 @@ fn move_into_place(tmp: tempfile::TempDir, out: &Path, replace: bool) -> Result<
             Ok(m) if m.is_dir() => std::fs::remove_dir_all(&aside),
             _ => std::fs::remove_file(&aside),
         };
-        removed.map_err(|e| ExportError::output(&aside, e))?;
+        removed.map_err(|e| ExportError::io(&aside, e))?;
     }
     Ok(())
 }

@@ -12,10 +12,10 @@ use std::path::Path;
 
 use serde_json::{Value, json};
 
-use super::ExportError;
 use super::episode::{EpisodeFrames, TOOL_TARGET_NAMES};
 use super::stats::Stats;
 use super::table::{Column, Table};
+use super::{DatasetWriteError, ExportError};
 
 /// LeRobot's dataset layout version this writes.
 pub const CODEBASE_VERSION: &str = "v3.0";
@@ -84,30 +84,37 @@ pub fn write(root: &Path, d: &Dataset) -> Result<(), ExportError> {
 fn write_file(
     root: &Path,
     relative: &str,
-    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> Result<(), String>,
+    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> Result<(), DatasetWriteError>,
 ) -> Result<(), ExportError> {
     let path = root.join(relative);
-    let fail = |e: String| ExportError::output(&path, e);
+    write_synced(&path, write).map_err(|source| ExportError::WriteFile { path, source })
+}
+
+/// Creates `path` (and its directory), has `write` fill it, and syncs it to disk.
+fn write_synced(
+    path: &Path,
+    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> Result<(), DatasetWriteError>,
+) -> Result<(), DatasetWriteError> {
     if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir).map_err(|e| fail(e.to_string()))?;
+        std::fs::create_dir_all(dir)?;
     }
-    let file = std::fs::File::create(&path).map_err(|e| fail(e.to_string()))?;
-    let mut w = std::io::BufWriter::new(file);
-    write(&mut w).map_err(fail)?;
-    let file = w.into_inner().map_err(|e| fail(e.to_string()))?;
-    file.sync_all().map_err(|e| fail(e.to_string()))
+    let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
+    write(&mut w)?;
+    let file = w
+        .into_inner()
+        .map_err(std::io::IntoInnerError::into_error)?;
+    file.sync_all()?;
+    Ok(())
 }
 
 fn write_table(root: &Path, relative: &str, table: &Table) -> Result<(), ExportError> {
-    write_file(root, relative, |w| {
-        table.write(w).map_err(|e| e.to_string())
-    })
+    write_file(root, relative, |w| Ok(table.write(w)?))
 }
 
 fn write_json(root: &Path, relative: &str, value: &Value) -> Result<(), ExportError> {
     write_file(root, relative, |w| {
-        serde_json::to_writer_pretty(&mut *w, value).map_err(|e| e.to_string())?;
-        w.write_all(b"\n").map_err(|e| e.to_string())
+        serde_json::to_writer_pretty(&mut *w, value)?;
+        Ok(w.write_all(b"\n")?)
     })
 }
 

@@ -23,7 +23,7 @@ pub mod trial;
 pub use report::{CampaignReport, report};
 pub use run::{RunSummary, Shard, read_results, run_shard};
 pub use spec::{CampaignSpec, plan};
-pub use trial::{GloveTrial, Trial, TrialInput, TrialResult, run_trial};
+pub use trial::{GloveTrial, Trial, TrialError, TrialInput, TrialResult, run_trial};
 
 /// Why a campaign step cannot go on; each names the file or the trial at fault.
 #[derive(Debug, thiserror::Error)]
@@ -35,6 +35,15 @@ pub enum CampaignError {
         origin: String,
         /// What is wrong.
         message: String,
+    },
+    /// A spec's robot or the scenario its ball places are drawn for cannot be set up.
+    #[error("{origin}: {source}")]
+    Setup {
+        /// The campaign and robot concerned.
+        origin: String,
+        /// Why (boxed: the other variants are a fraction of its size).
+        #[source]
+        source: Box<TrialError>,
     },
     /// A file that cannot be read or written.
     #[error("{path}: {source}")]

@@ -32,7 +32,7 @@ use std::path::Path;
 use serde::Deserialize;
 
 use super::CampaignError;
-use super::trial::{DEFAULT_ROBOT, GloveTrial, Trial, TrialInput, load_robot};
+use super::trial::{DEFAULT_ROBOT, GloveTrial, Trial, TrialError, TrialInput, load_robot};
 use crate::estimate::EstimatorKind;
 use crate::scenario::Scenario;
 use crate::session::GloveConditions;
@@ -315,12 +315,14 @@ fn ball_places(spec: &CampaignSpec, robot: &str) -> Result<Vec<Option<[f64; 2]>>
         return Ok(vec![None]);
     }
     let origin = format!("campaign '{}', robot {robot}", spec.name);
-    let arm = load_robot(robot).map_err(|e| CampaignError::invalid(&origin, e))?;
+    let setup = |e: TrialError| CampaignError::Setup {
+        origin: origin.clone(),
+        source: Box::new(e),
+    };
+    let arm = load_robot(robot).map_err(|e| setup(e.into()))?;
     let scene = SceneConfig::default();
-    let scenario =
-        Scenario::default_scenario().map_err(|e| CampaignError::invalid(&origin, e.to_string()))?;
-    let reach = placement_for(&arm, &scene, &scenario)
-        .map_err(|e| CampaignError::invalid(&origin, e.to_string()))?;
+    let scenario = Scenario::default_scenario().map_err(|e| setup(e.into()))?;
+    let reach = placement_for(&arm, &scene, &scenario).map_err(|e| setup(e.into()))?;
     Ok((0..spec.places as u64)
         .map(|i| {
             Some(random_ball_place(

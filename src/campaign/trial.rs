@@ -5,17 +5,19 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use crate::estimate::{EstimatorKind, calibrate};
-use crate::glove::SensorProfile;
+use crate::estimate::EstimatorKind;
+use crate::estimate::calibrate::{self, FitError};
 use crate::glove::synthetic::SyntheticOptions;
-use crate::record;
-use crate::robot::Robot;
-use crate::scenario::Scenario;
+use crate::glove::{ProfileError, SensorProfile};
+use crate::record::{self, RecordError};
+use crate::robot::{Robot, RobotError};
+use crate::scenario::{Scenario, ScenarioError};
+use crate::session::replay::ReplayError;
 use crate::session::{
-    self, GloveConditions, GloveSettings, SessionInput, SessionOptions, SessionReport, replay,
-    worse_profile,
+    self, GloveConditions, GloveSettings, SessionError, SessionInput, SessionOptions,
+    SessionReport, replay, worse_profile,
 };
-use crate::world::SceneConfig;
+use crate::world::{SceneConfig, WorldError};
 
 /// The embedded default arm's name in a spec.
 pub const DEFAULT_ROBOT: &str = "assist6";
@@ -101,6 +103,44 @@ impl Trial {
     }
 }
 
+/// Why a trial could not run (the text of its result's `error`).
+#[derive(Debug, thiserror::Error)]
+pub enum TrialError {
+    /// Its robot does not load.
+    #[error(transparent)]
+    Robot(#[from] RobotError),
+    /// Its scene values are not ones the physics can run with.
+    #[error(transparent)]
+    Scene(#[from] WorldError),
+    /// The default scenario does not load.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// Its glove settings, or the session itself, cannot run.
+    #[error(transparent)]
+    Session(#[from] SessionError),
+    /// A glove trial without its `glove` table.
+    #[error("a glove trial needs its glove")]
+    NoGlove,
+    /// A recording trial without its `recording`.
+    #[error("a recording trial needs its recording")]
+    NoRecording,
+    /// Its recording cannot be read.
+    #[error(transparent)]
+    Record(#[from] RecordError),
+    /// Its recording's session cannot be rebuilt.
+    #[error(transparent)]
+    Replay(#[from] ReplayError),
+    /// Its sensor profile file cannot be used.
+    #[error(transparent)]
+    Profile(#[from] ProfileError),
+    /// A sensor profile name that is none of the built-in ones.
+    #[error("unknown sensor profile '{0}'")]
+    UnknownProfile(String),
+    /// The glove's own six-face calibration cannot be fitted.
+    #[error("the glove's six-face calibration: {0}")]
+    Calibration(#[source] FitError),
+}
+
 /// What a trial gave.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TrialResult {
@@ -139,9 +179,8 @@ pub struct TrialResult {
 /// result's `error`.
 pub fn run_trial(trial: &Trial) -> TrialResult {
     let started = Instant::now();
-    let outcome = session_of(trial).and_then(|(robot, options, input)| {
-        session::run(robot, &options, input).map_err(|e| e.to_string())
-    });
+    let outcome = session_of(trial)
+        .and_then(|(robot, options, input)| Ok(session::run(robot, &options, input)?));
     let wall_time = started.elapsed().as_secs_f64();
     match outcome {
         Ok(report) => result_of(trial, &report, wall_time),
@@ -149,7 +188,7 @@ pub fn run_trial(trial: &Trial) -> TrialResult {
             id: trial.id.clone(),
             trial: trial.clone(),
             success: false,
-            error: Some(error),
+            error: Some(error.to_string()),
             time_to_grasp: None,
             max_lift: 0.0,
             max_hold: 0.0,
@@ -194,7 +233,7 @@ fn result_of(trial: &Trial, r: &SessionReport, wall_time: f64) -> TrialResult {
 }
 
 /// The trial's robot, options and input.
-fn session_of(trial: &Trial) -> Result<(Robot, SessionOptions, SessionInput), String> {
+fn session_of(trial: &Trial) -> Result<(Robot, SessionOptions, SessionInput), TrialError> {
     if trial.input == TrialInput::Recording {
         return recorded_session(trial);
     }
@@ -204,15 +243,15 @@ fn session_of(trial: &Trial) -> Result<(Robot, SessionOptions, SessionInput), St
     if let Some(xy) = trial.ball {
         options.scene.ball.position = xy;
     }
-    options.scene.validate().map_err(|e| e.to_string())?;
-    let scenario = Scenario::default_scenario().map_err(|e| e.to_string())?;
+    options.scene.validate()?;
+    let scenario = Scenario::default_scenario()?;
     let input = match (&trial.input, &trial.glove) {
         (TrialInput::Direct, _) => SessionInput::Scripted(scenario),
         (TrialInput::Glove, Some(g)) => SessionInput::SyntheticGlove {
             scenario,
             glove: glove_settings(g)?,
         },
-        _ => return Err("a glove trial needs its glove".into()),
+        _ => return Err(TrialError::NoGlove),
     };
     Ok((robot, options, input))
 }
@@ -231,12 +270,9 @@ fn perturb(scene: &mut SceneConfig, trial: &Trial) {
 }
 
 /// A recorded session rebuilt with the trial's physics as parameter overrides.
-fn recorded_session(trial: &Trial) -> Result<(Robot, SessionOptions, SessionInput), String> {
-    let path = trial
-        .recording
-        .as_deref()
-        .ok_or("a recording trial needs its recording")?;
-    let rec = record::read(path).map_err(|e| e.to_string())?;
+fn recorded_session(trial: &Trial) -> Result<(Robot, SessionOptions, SessionInput), TrialError> {
+    let path = trial.recording.as_deref().ok_or(TrialError::NoRecording)?;
+    let rec = record::read(path)?;
     let mut params = Vec::new();
     for (key, value) in [
         ("scene.ball.radius", trial.ball_radius),
@@ -248,34 +284,34 @@ fn recorded_session(trial: &Trial) -> Result<(Robot, SessionOptions, SessionInpu
             params.push((key.to_string(), format!("{v:?}")));
         }
     }
-    let rebuilt = replay::rebuild(&rec, None, &params).map_err(|e| e.to_string())?;
+    let rebuilt = replay::rebuild(&rec, None, &params)?;
     let mut options = rebuilt.options;
     options.record = None;
     Ok((rebuilt.robot, options, rebuilt.input))
 }
 
 /// `assist6`, or a URDF with its config beside it.
-pub fn load_robot(name: &str) -> Result<Robot, String> {
+pub fn load_robot(name: &str) -> Result<Robot, RobotError> {
     if name == DEFAULT_ROBOT {
-        return Robot::default_arm().map_err(|e| e.to_string());
+        return Robot::default_arm();
     }
     let urdf = Path::new(name);
     let config = urdf.with_extension("toml");
-    Robot::load(Some(urdf), Some(&config), &[]).map_err(|e| e.to_string())
+    Robot::load(Some(urdf), Some(&config), &[])
 }
 
 /// The synthetic glove of a trial: calibrated by its own six-face procedure, performed by the
 /// same (worse) glove, when asked.
-fn glove_settings(g: &GloveTrial) -> Result<GloveSettings, String> {
+fn glove_settings(g: &GloveTrial) -> Result<GloveSettings, TrialError> {
     let profile = if g.profile.ends_with(".toml") {
-        SensorProfile::load(Path::new(&g.profile)).map_err(|e| e.to_string())?
+        SensorProfile::load(Path::new(&g.profile))?
     } else {
         SensorProfile::by_name(&g.profile)
-            .ok_or_else(|| format!("unknown sensor profile '{}'", g.profile))?
+            .ok_or_else(|| TrialError::UnknownProfile(g.profile.clone()))?
     };
     let mut glove = GloveSettings::new(profile, g.estimator, g.noise_seed);
     glove.conditions = g.conditions;
-    glove.validate().map_err(|e| e.to_string())?;
+    glove.validate()?;
     if g.calibrated {
         let options = SyntheticOptions {
             seed: g.noise_seed,
@@ -283,7 +319,7 @@ fn glove_settings(g: &GloveTrial) -> Result<GloveSettings, String> {
             quantise: true,
         };
         let fit = calibrate::fit_synthetic(&worse_profile(&glove), options)
-            .map_err(|e| format!("the glove's six-face calibration: {e}"))?;
+            .map_err(TrialError::Calibration)?;
         let mut calibration = fit.calibration;
         // Fitted on the worse glove, it is still this profile's calibration.
         calibration.profile = glove.profile.name.clone();
@@ -320,7 +356,9 @@ mod tests {
         };
         let g = glove_settings(&glove("assets/profiles/mpu6050.toml")).unwrap();
         assert_eq!(g.profile, SensorProfile::by_name("mpu6050").unwrap());
-        let e = glove_settings(&glove("/nonexistent/glove.toml")).unwrap_err();
+        let e = glove_settings(&glove("/nonexistent/glove.toml"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("/nonexistent/glove.toml"), "{e}");
     }
 

@@ -15,11 +15,14 @@ use nalgebra::Vector3;
 use crate::record::JointStateMsg;
 use crate::robot::{ArmController, ControlOutput, Pose, Robot};
 use crate::teleop::Intervention;
-use crate::world::{GraspCriteria, GraspMonitor, JointTargets, World, WorldError};
+use crate::world::{GraspCriteria, GraspMonitor, JointTargets, World};
 
 pub use super::options::SessionOptions;
 
+mod error;
 mod physics;
+
+pub use error::SessionError;
 
 use super::description::{RobotDescription, SessionDescription, VERSION};
 use super::haptics;
@@ -27,28 +30,8 @@ use super::input::{Command, Input, SessionInput, SessionStart};
 use super::interventions::{InterventionTracker, keep_worst};
 use super::latency::LatencyTracker;
 use super::live_glove::LiveTiming;
-use super::outputs::Outputs;
+use super::outputs::SessionOutputs;
 use super::report::{ControlFigures, GripMeter, SessionReport, SlipMeter};
-
-/// Why a session cannot run.
-#[derive(Debug, thiserror::Error)]
-pub enum SessionError {
-    /// The scene or the robot cannot be built into a world.
-    #[error(transparent)]
-    World(#[from] WorldError),
-    /// A session option out of its range; the text names it and the range.
-    #[error("{0}")]
-    Option(String),
-    /// The input's scenario is not usable.
-    #[error(transparent)]
-    Scenario(#[from] crate::scenario::ScenarioError),
-    /// The input's teleop mapping is not usable.
-    #[error(transparent)]
-    Mapping(#[from] crate::teleop::MappingError),
-    /// The glove's calibration is not usable (implausible, or for another profile).
-    #[error(transparent)]
-    Calibration(#[from] crate::glove::CalibrationError),
-}
 
 /// Longest time simulated after the script (s).
 pub const MAX_TAIL_S: f64 = 3600.0;
@@ -94,14 +77,14 @@ impl<'a> Session<'a> {
         options.scene.validate()?;
         options.validate()?;
         if !(1.0..=options.scene.physics_hz).contains(&options.control_hz) {
-            return Err(SessionError::Option(format!(
-                "control rate {} Hz must be between 1 Hz and the physics rate",
-                options.control_hz
-            )));
+            return Err(SessionError::ControlRate {
+                hz: options.control_hz,
+                physics_hz: options.scene.physics_hz,
+            });
         }
         let controller =
             super::safety::controller_for(&robot, &options.scene, options.ik.options())
-                .map_err(|e| SessionError::Option(format!("the safety layer: {e}")))?;
+                .map_err(SessionError::Safety)?;
         let robot_name = robot.model().name.clone();
         let base_from_home_tool = robot.chain.forward(&robot.config.home);
         let world = World::new(robot, options.scene.clone())?;
@@ -168,7 +151,7 @@ impl<'a> Session<'a> {
     /// Runs the session to its end (or until stopped) and reports its outcome.
     pub fn run(mut self, input: &mut dyn Input) -> Result<SessionReport, SessionError> {
         let options = self.options;
-        let mut out = Outputs::open(
+        let mut out = SessionOutputs::open(
             options.record.as_deref(),
             options.live_view.clone(),
             &self.describe(input),
@@ -213,7 +196,7 @@ impl<'a> Session<'a> {
         &mut self,
         pace: f64,
         input: &mut dyn Input,
-        out: &mut Outputs,
+        out: &mut SessionOutputs,
         ticks: &mut Ticks,
         is_tick: bool,
     ) {
@@ -290,7 +273,7 @@ impl<'a> Session<'a> {
 
     /// One control tick: command, IK, recording, motor targets, the physics steps of one
     /// control period, grasp events and slip. False when the world became unstable.
-    fn tick(&mut self, input: &mut dyn Input, out: &mut Outputs, ticks: &mut Ticks) -> bool {
+    fn tick(&mut self, input: &mut dyn Input, out: &mut SessionOutputs, ticks: &mut Ticks) -> bool {
         let t = self.world.time();
         let tick_start = Instant::now();
         let state = self.world.state();
@@ -360,7 +343,7 @@ impl<'a> Session<'a> {
         control: &ControlOutput,
         compute_us: f64,
         ticks: &Ticks,
-        out: &mut Outputs,
+        out: &mut SessionOutputs,
     ) {
         let names = &ticks.joint_names;
         let joints = JointStateMsg {
@@ -418,7 +401,7 @@ impl<'a> Session<'a> {
     fn report(
         self,
         input: &dyn Input,
-        out: Outputs,
+        out: SessionOutputs,
         mut ticks: Ticks,
         interrupted: bool,
     ) -> SessionReport {
@@ -538,7 +521,7 @@ mod tests {
         fn end(&self, _tail: f64) -> Option<f64> {
             Some(1.0)
         }
-        fn command(&mut self, _t: f64, _out: &mut Outputs) -> Command {
+        fn command(&mut self, _t: f64, _out: &mut SessionOutputs) -> Command {
             self.commands += 1;
             Command {
                 base_from_tool: self.target,

@@ -2,7 +2,7 @@
 //! the original files are gone (moved, deleted, another machine).
 //!
 //! Meshes are attached under names relative to the robot, never a path of the recording
-//! machine ([`attachment_name`]): `package://NAME/REL` as `meshes/NAME/REL`; a path relative
+//! machine (`attachment_name`): `package://NAME/REL` as `meshes/NAME/REL`; a path relative
 //! to the URDF as `meshes/` + the path, below one `_` folder for each `..` that the deepest
 //! relative mesh climbs that this one does not; an absolute path as `meshes/` + its file name.
 //! (Recordings made before named meshes `meshes` + the absolute path they resolved to; they

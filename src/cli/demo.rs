@@ -11,10 +11,9 @@ use glovetwin::estimate::{EstimatorKind, calibrate};
 use glovetwin::glove::SensorCalibration;
 use glovetwin::glove::synthetic::SyntheticOptions;
 use glovetwin::record;
-use glovetwin::session::{
-    GloveSettings, SessionInput, SessionOptions, SessionReport, frames, placement,
-};
+use glovetwin::session::{GloveSettings, SessionInput, SessionOptions, SessionReport, frames};
 use glovetwin::teleop::Prediction;
+use glovetwin::world::placement;
 
 use super::common::{self, RobotArgs, named, parse_xy};
 use super::render_args::{RenderArgs, print_frames};

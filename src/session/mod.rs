@@ -14,7 +14,7 @@
 //! - after the fact: [`replay`] (summary, playback, bit-exact resim), [`eval`] (scores),
 //!   [`plot`], [`frames`] (rendering a recording); the estimators' own evaluation is
 //!   [`crate::estimate::evaluation`];
-//! - helpers: [`placement`] (random ball places), [`scene_geometry`] (the `/scene` topic),
+//! - helpers: [`scene_geometry`] (the `/scene` topic),
 //!   [`stats`].
 
 pub mod attached;
@@ -32,7 +32,6 @@ pub mod live_status;
 pub mod options;
 pub mod outputs;
 pub mod pipeline;
-pub mod placement;
 pub mod plot;
 pub mod recorded_glove;
 pub mod replay;
@@ -42,7 +41,6 @@ pub mod scene_geometry;
 pub mod scripted;
 pub mod stats;
 pub mod synthetic_glove;
-pub mod workspace;
 
 pub use description::SessionDescription;
 pub use input::{Command, GloveConditions, GloveSettings, Input, SessionInput, SessionStart};

@@ -44,6 +44,14 @@ pub enum WorldError {
         /// `max_bearing` as given (rad).
         max_bearing: f64,
     },
+    /// No ball placement in which the robot can perform the scenario.
+    #[error(
+        "{robot} cannot perform the scenario anywhere straight ahead of its base over the table (check its home pose and the scene's base_xyz), or set [placement] in the scene"
+    )]
+    NoPlacement {
+        /// The robot's name.
+        robot: String,
+    },
     /// The robot's model cannot be posed (its home, its base link's place).
     #[error("robot cannot be placed in the world: {0}")]
     Robot(#[source] RobotError),

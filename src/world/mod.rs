@@ -1,5 +1,7 @@
 //! The physics stage: a rapier3d world with the arm on its mount, a table and a graspable
-//! ball, stepped at a fixed rate, and grasp detection on top.
+//! ball, stepped at a fixed rate, and grasp detection on top; where the ball may be put
+//! ([`placement`]: random places within the arm's reach, which [`workspace`] probes by running
+//! the scenario's IK at candidate places).
 //!
 //! What keeps a pinched ball still is tuned in [`SceneConfig`] (docs/architecture.md, "How it
 //! works", has the measurements): a length unit of the ball's scale, stiff contacts, PGS
@@ -12,7 +14,9 @@ mod arm;
 mod error;
 pub mod grasp;
 pub mod keep_out;
+pub mod placement;
 mod scene;
+pub mod workspace;
 
 pub use crate::geometry::rapier::{from_rapier, to_rapier};
 pub use arm::PhysicalArm;

@@ -45,7 +45,7 @@ pub struct SceneConfig {
     pub ball: BallConfig,
     /// Where `demo --seed` may place the ball: an annulus sector around the arm's base. When
     /// the scene sets none, the session finds the robot's own (sampled with its IK over the
-    /// scenario: `session::workspace`).
+    /// scenario: `world::workspace`).
     pub placement: Option<PlacementConfig>,
     /// Coulomb friction coefficient of the arm's links and finger pads.
     pub arm_friction: f64,

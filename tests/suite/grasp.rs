@@ -5,10 +5,10 @@ use std::path::Path;
 
 use glovetwin::robot::{DEFAULT_CONFIG, DEFAULT_URDF, PackagePaths, Robot, RobotConfig, Urdf};
 use glovetwin::scenario::Scenario;
-use glovetwin::session::placement::{placement_for, random_ball_place};
 use glovetwin::session::{SessionInput, SessionOptions, SessionReport};
 use glovetwin::world::GraspEventKind;
 use glovetwin::world::PlacementConfig;
+use glovetwin::world::placement::{placement_for, random_ball_place};
 
 fn options() -> SessionOptions {
     SessionOptions::default()
@@ -275,7 +275,7 @@ fn a_gripper_whose_second_finger_is_a_mimic_grasps_with_the_rule_kept() {
 #[test]
 fn grasp_succeeds_at_the_corners_of_the_reachable_area() {
     let corners =
-        glovetwin::session::placement::corners(&options().scene, &placement(&default_arm()));
+        glovetwin::world::placement::corners(&options().scene, &placement(&default_arm()));
     assert_eq!(corners.len(), 4);
     for xy in corners {
         let mut o = options();

@@ -77,12 +77,4 @@ pub enum SessionError {
         /// The time recorded (s).
         t: f64,
     },
-    /// No ball placement in which the robot can perform the scenario.
-    #[error(
-        "{robot} cannot perform the scenario anywhere straight ahead of its base over the table (check its home pose and the scene's base_xyz), or set [placement] in the scene"
-    )]
-    NoPlacement {
-        /// The robot's name.
-        robot: String,
-    },
 }

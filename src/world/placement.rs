@@ -4,11 +4,11 @@
 
 use rand::{Rng, SeedableRng, rngs::SmallRng};
 
-use super::SessionError;
+use super::WorldError;
 use super::workspace::reachable_placement;
+use super::{PlacementConfig, SceneConfig};
 use crate::robot::Robot;
 use crate::scenario::Scenario;
-use crate::world::{PlacementConfig, SceneConfig};
 
 /// The placement for `robot` in `scene` performing `scenario`: the scene's `[placement]` when
 /// it sets one, else the sector the robot can perform the scenario over (sampled with its IK;
@@ -17,11 +17,11 @@ pub fn placement_for(
     robot: &Robot,
     scene: &SceneConfig,
     scenario: &Scenario,
-) -> Result<PlacementConfig, SessionError> {
+) -> Result<PlacementConfig, WorldError> {
     if let Some(p) = &scene.placement {
         return Ok(p.clone());
     }
-    reachable_placement(robot, scene, scenario).ok_or_else(|| SessionError::NoPlacement {
+    reachable_placement(robot, scene, scenario).ok_or_else(|| WorldError::NoPlacement {
         robot: robot.model().name.clone(),
     })
 }

@@ -14,9 +14,9 @@
 
 use nalgebra::{DMatrix, Vector3};
 
+use super::{PlacementConfig, SceneConfig};
 use crate::robot::{IkOptions, IkSolver, Pose, Robot};
 use crate::scenario::{Scenario, ScriptedDriver};
-use crate::world::{PlacementConfig, SceneConfig};
 
 /// Radii tried straight ahead (m): from this…
 const MIN_RADIUS: f64 = 0.10;

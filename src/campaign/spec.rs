@@ -4,7 +4,8 @@
 //! name = "friction-sweep"
 //! seed = 1                  # draws the ball places
 //! places = 10               # ball places per combination, drawn in each robot's reach
-//! robots = ["assist6"]      # or URDF paths, relative to the spec
+//! robots = ["assist6"]      # or robot configs naming their URDF, or URDF paths with their
+//!                           # config beside them; paths relative to the spec
 //! inputs = ["glove"]        # direct, glove
 //! recordings = []           # recorded sessions to re-run against each physics variation
 //!
@@ -299,13 +300,27 @@ pub fn plan(spec: &CampaignSpec, dir: &Path) -> Result<Vec<Trial>, CampaignError
         }
     }
     for recording in &spec.recordings {
+        let path = resolve(recording);
+        let robot = recorded_robot_name(spec, &path)?;
         for cell in &scenes {
-            let mut t = Trial::new("", "", TrialInput::Recording);
-            t.recording = Some(resolve(recording).into());
+            let mut t = Trial::new("", robot.clone(), TrialInput::Recording);
+            t.recording = Some(path.clone().into());
             push(t, cell);
         }
     }
     Ok(trials)
+}
+
+/// The name of the robot a recorded session ran, as its description gives it: what the report
+/// shows for its trials. A recording that cannot be read fails the plan, naming it.
+fn recorded_robot_name(spec: &CampaignSpec, path: &str) -> Result<String, CampaignError> {
+    let setup = |e: TrialError| CampaignError::Setup {
+        origin: format!("campaign '{}', recording {path}", spec.name),
+        source: Box::new(e),
+    };
+    let rec = crate::record::read(Path::new(path)).map_err(|e| setup(e.into()))?;
+    let summary = crate::session::replay::summarise(&rec).map_err(|e| setup(e.into()))?;
+    Ok(summary.robot)
 }
 
 /// The ball places of a robot's trials: `places` draws in its reach on the default table, or

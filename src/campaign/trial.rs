@@ -290,14 +290,21 @@ fn recorded_session(trial: &Trial) -> Result<(Robot, SessionOptions, SessionInpu
     Ok((rebuilt.robot, options, rebuilt.input))
 }
 
-/// `assist6`, or a URDF with its config beside it.
+/// `assist6`; a robot config (`.toml`) that names its URDF, as `demo --config` takes (what a
+/// user writes for a description in someone else's package); or a URDF with its config
+/// `NAME.toml` beside it.
 pub fn load_robot(name: &str) -> Result<Robot, RobotError> {
     if name == DEFAULT_ROBOT {
         return Robot::default_arm();
     }
-    let urdf = Path::new(name);
-    let config = urdf.with_extension("toml");
-    Robot::load(Some(urdf), Some(&config), &[])
+    let path = Path::new(name);
+    if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("toml"))
+    {
+        return Robot::load(None, Some(path), &[]);
+    }
+    Robot::load(Some(path), Some(&path.with_extension("toml")), &[])
 }
 
 /// The synthetic glove of a trial: calibrated by its own six-face procedure, performed by the

@@ -266,3 +266,67 @@ fn bad_campaign_input_gets_a_clear_error_and_writes_nothing() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("ball_mass"));
     assert!(!d.join("p.jsonl").exists());
 }
+
+/// A spec's robot may be a robot config that names its URDF (as `demo --config` takes one),
+/// and a recorded session's trials carry the name of the robot it ran, so the report names it.
+#[test]
+fn a_robot_config_is_a_robot_and_recorded_trials_name_theirs() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    // The config lives outside the robot's folder, naming its URDF by path, as a user's
+    // config for someone else's package would.
+    let config = std::fs::read_to_string(root.join("robots/assist6/assist6.toml"))
+        .unwrap()
+        .replacen(
+            "urdf = \"assist6.urdf\"",
+            &format!(
+                "urdf = {:?}",
+                root.join("robots/assist6/assist6.urdf")
+                    .display()
+                    .to_string()
+            ),
+            1,
+        );
+    assert!(config.contains("robots/assist6/assist6.urdf"));
+    std::fs::write(d.join("my-arm.toml"), config).unwrap();
+    let fixture = root.join("tests/fixtures/recordings/quick-grasp.mcap");
+    let spec = format!(
+        "name = \"foreign\"\nseed = 2\nplaces = 1\ninputs = [\"direct\"]\n\
+         robots = [\"my-arm.toml\"]\nrecordings = [{:?}]\n",
+        fixture.display().to_string()
+    );
+    let manifest = common::campaign::plan(d, &spec);
+    let trials: Vec<serde_json::Value> = std::fs::read_to_string(&manifest)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(trials.len(), 2, "{trials:?}");
+    let robots: Vec<&str> = trials
+        .iter()
+        .map(|t| t["robot"].as_str().unwrap())
+        .collect();
+    assert!(robots[0].ends_with("my-arm.toml"), "{robots:?}");
+    assert_eq!(robots[1], "assist6", "the recorded session's robot");
+    let out = d.join("results");
+    ok(bin()
+        .args(["campaign", "run", "--quiet", "--out"])
+        .arg(&out)
+        .arg(&manifest)
+        .output()
+        .unwrap());
+    let (results, _) = results(&out);
+    assert_eq!(results.len(), 2);
+    assert!(results.values().all(|(success, _)| *success), "{results:?}");
+    let report = ok(bin()
+        .args(["campaign", "report"])
+        .arg(&out)
+        .output()
+        .unwrap());
+    assert!(
+        !report.contains("| |"),
+        "a trial without its robot:\n{report}"
+    );
+    assert!(report.contains("assist6"), "{report}");
+}

@@ -26,8 +26,10 @@ use crate::estimate::HandEstimate;
 use crate::geometry::Pose;
 
 mod intervention;
+mod speed;
 mod target;
 pub use intervention::{Intervention, InterventionKind, NOTICEABLE};
+pub use speed::limit_tool_speed;
 pub use target::{GripperCommand, IkWeights};
 
 /// How hand motion maps to the tool target: scale, workspace box, smoothing, orientation and

@@ -10,10 +10,10 @@ use std::path::Path;
 use std::time::Instant;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use glovetwin::analysis::frames::{self, FramesOptions, Timeline};
+use glovetwin::analysis::replay;
 use glovetwin::record;
 use glovetwin::render::{Camera, Gpu, RenderSettings, Renderer, SceneModel};
-use glovetwin::session::frames::{self, FramesOptions, Timeline};
-use glovetwin::session::replay;
 
 const FIXTURE: &str = "tests/fixtures/recordings/quick-grasp.mcap";
 

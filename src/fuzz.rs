@@ -10,6 +10,7 @@ use std::path::Path;
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
+use crate::analysis::replay;
 use crate::estimate::EstimatorKind;
 use crate::estimate::evaluation::accuracy::Mode;
 use crate::estimate::evaluation::stream as stream_estimate;
@@ -18,7 +19,6 @@ use crate::record;
 use crate::robot::{PackagePaths, RobotConfig, Urdf};
 use crate::scenario::Scenario;
 use crate::serial::{LineFramer, LiveFeed, WireFormat};
-use crate::session::replay;
 use crate::world::SceneConfig;
 
 /// Most samples a fuzzed glove stream is estimated over: the parse is the target; the filter

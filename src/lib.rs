@@ -25,8 +25,9 @@
 //! - [`record`] — sessions to MCAP (Foxglove schemas), read back, recovered, streamed live;
 //! - [`render`] — recorded states drawn off-screen with wgpu;
 //! - [`session`] — the pipeline that wires the stages at their rates
-//!   ([`session::Session`]) over one input per source, its outputs and report, and what is
-//!   done with recordings afterwards (replay, resim, eval, frames);
+//!   ([`session::Session`]) over one input per source, its outputs and report;
+//! - [`analysis`] — what is done with recordings afterwards: replay, resim, eval, plots,
+//!   frames;
 //! - [`campaign`] — many sessions planned from a spec, run in shards on any node, aggregated;
 //!   [`export`] — recordings as a LeRobot v3.0 dataset (parquet frames, metadata, videos);
 //! - [`fuzz`] — entry points that drive each untrusted-input path from arbitrary bytes, for
@@ -35,6 +36,7 @@
 //! Frames are named in variables the way they compose: `world_from_base * base_from_tool`
 //! is `world_from_tool`. The world is Z-up with the floor at z = 0, as URDF is.
 
+pub mod analysis;
 pub mod campaign;
 pub mod estimate;
 pub mod export;

@@ -5,6 +5,8 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
+use crate::analysis::replay;
+use crate::analysis::replay::ReplayError;
 use crate::estimate::EstimatorKind;
 use crate::estimate::calibrate::{self, FitError};
 use crate::glove::synthetic::SyntheticOptions;
@@ -12,10 +14,9 @@ use crate::glove::{ProfileError, SensorProfile};
 use crate::record::{self, RecordError};
 use crate::robot::{Robot, RobotError};
 use crate::scenario::{Scenario, ScenarioError};
-use crate::session::replay::ReplayError;
 use crate::session::{
     self, GloveConditions, GloveSettings, SessionError, SessionInput, SessionOptions,
-    SessionReport, replay, worse_profile,
+    SessionReport, worse_profile,
 };
 use crate::world::{SceneConfig, WorldError};
 

@@ -7,11 +7,12 @@ use std::process::ExitCode;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 
+use glovetwin::analysis::frames;
 use glovetwin::estimate::{EstimatorKind, calibrate};
 use glovetwin::glove::SensorCalibration;
 use glovetwin::glove::synthetic::SyntheticOptions;
 use glovetwin::record;
-use glovetwin::session::{GloveSettings, SessionInput, SessionOptions, SessionReport, frames};
+use glovetwin::session::{GloveSettings, SessionInput, SessionOptions, SessionReport};
 use glovetwin::teleop::Prediction;
 use glovetwin::world::placement;
 

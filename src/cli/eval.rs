@@ -6,8 +6,8 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::Args;
 
+use glovetwin::analysis::{eval, plot};
 use glovetwin::record;
-use glovetwin::session::{eval, plot};
 
 /// `glovetwin eval` options.
 #[derive(Args)]

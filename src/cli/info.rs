@@ -8,9 +8,9 @@ use anyhow::Result;
 use clap::Args;
 use serde::Serialize;
 
+use glovetwin::analysis::replay::{self, RecordingSummary};
 use glovetwin::record::{self, TopicInfo};
 use glovetwin::session::attached::MeshSource;
-use glovetwin::session::replay::{self, RecordingSummary};
 
 /// `glovetwin info` options.
 #[derive(Args)]

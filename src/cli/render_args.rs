@@ -4,8 +4,8 @@ use std::path::PathBuf;
 
 use clap::Args;
 
+use glovetwin::analysis::frames::{CameraSpec, FramesOptions, FramesReport, OverlayFlags};
 use glovetwin::render::RenderSettings;
-use glovetwin::session::frames::{CameraSpec, FramesOptions, FramesReport, OverlayFlags};
 
 use super::common::{parse_size, parse_vec3};
 

@@ -7,9 +7,9 @@ use std::process::ExitCode;
 use anyhow::{Result, bail};
 use clap::Args;
 
+use glovetwin::analysis::{frames, replay};
 use glovetwin::estimate::EstimatorKind;
 use glovetwin::record;
-use glovetwin::session::{frames, replay};
 
 use super::common::{Overwrite, named, parse_param};
 use super::render_args::{RenderArgs, print_frames};

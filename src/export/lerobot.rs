@@ -19,10 +19,10 @@ use super::ExportError;
 use super::episode::{self, EpisodeFrames};
 use super::meta::{self, Dataset, Episode, VideoFeature};
 use super::stats::ChannelHistogram;
+use crate::analysis::frames::{self, CameraSpec};
 use crate::record;
 use crate::render::video::{Encoding, VideoWriter};
 use crate::render::{Image, PRESETS, RenderSettings};
-use crate::session::frames::{self, CameraSpec};
 
 /// The task text of an episode when none is given.
 pub const DEFAULT_TASK: &str = "reach for the ball, grasp it and lift it";
@@ -216,7 +216,7 @@ fn build(
         let frames = episode::sample(&rec, o.fps)?;
         same_joints(episodes.first().map(|e| &e.frames), &frames)?;
         if robot_type.is_empty() {
-            robot_type = crate::session::replay::description(&rec)
+            robot_type = crate::analysis::replay::description(&rec)
                 .map(|d| d.robot.name)
                 .unwrap_or_else(|_| "unknown".into());
         }

@@ -2,7 +2,7 @@
 //! (parquet frames, metadata, one H.264 video per camera) from MCAP sessions.
 //!
 //! Downstream of every other stage: it reads recordings ([`crate::record`]) and renders them
-//! ([`crate::session::frames`]); nothing imports it but the command line.
+//! ([`crate::analysis::frames`]); nothing imports it but the command line.
 
 pub mod episode;
 pub mod lerobot;
@@ -28,7 +28,7 @@ pub enum ExportError {
     },
     /// Rendering a camera's frames.
     #[error(transparent)]
-    Frames(#[from] crate::session::frames::FramesError),
+    Frames(#[from] crate::analysis::frames::FramesError),
     /// The output directory exists, and replacing it was not asked.
     #[error(
         "{path}: exists: refusing to replace it (give --force to replace it, or choose another directory)"

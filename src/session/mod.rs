@@ -11,16 +11,13 @@
 //!   [`interventions`]: what it (and the input's limits) did, as episodes for `/safety`;
 //! - [`outputs`]: the MCAP recording and the live Foxglove view; [`description`]: the typed,
 //!   versioned session description a recording carries; [`report`]: what a session reports;
-//! - after the fact: [`replay`] (summary, playback, bit-exact resim), [`eval`] (scores),
-//!   [`plot`], [`frames`] (rendering a recording); the estimators' own evaluation is
-//!   [`crate::estimate::evaluation`];
+//! - what is done with a recording afterwards is the [`crate::analysis`] stage; the
+//!   estimators' own evaluation is [`crate::estimate::evaluation`];
 //! - helpers: [`scene_geometry`] (the `/scene` topic),
 //!   [`stats`].
 
 pub mod attached;
 pub mod description;
-pub mod eval;
-pub mod frames;
 pub mod glove_path;
 pub mod haptics;
 pub mod input;
@@ -32,9 +29,7 @@ pub mod live_status;
 pub mod options;
 pub mod outputs;
 pub mod pipeline;
-pub mod plot;
 pub mod recorded_glove;
-pub mod replay;
 pub mod report;
 pub mod safety;
 pub mod scene_geometry;

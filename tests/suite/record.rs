@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+use glovetwin::analysis::replay;
 use glovetwin::estimate::EstimatorKind;
 use glovetwin::glove::synthetic::{SyntheticOptions, generate};
 use glovetwin::glove::{RawSample, SensorProfile};
@@ -15,7 +16,7 @@ use glovetwin::robot::Robot;
 use glovetwin::scenario::Scenario;
 use glovetwin::session::description::{InputDescription, SessionDescription};
 use glovetwin::session::{
-    GloveSettings, SessionInput, SessionOptions, SessionReport, glove_session, replay,
+    GloveSettings, SessionInput, SessionOptions, SessionReport, glove_session,
 };
 use glovetwin::world::GraspEvent;
 
@@ -515,7 +516,7 @@ fn eval_scores_recordings_in_parallel_and_reports_unreadable_ones() {
     let junk = dir.path().join("junk.mcap");
     std::fs::write(&junk, b"not an mcap file").unwrap_or_else(|e| panic!("{e}"));
     let committed = manifest().join("tests/fixtures/recordings/quick-grasp.mcap");
-    let scores = glovetwin::session::eval::score_files(&[good.clone(), junk, committed]);
+    let scores = glovetwin::analysis::eval::score_files(&[good.clone(), junk, committed]);
     assert_eq!(scores.len(), 3);
     let s = scores[0].as_ref().unwrap_or_else(|e| panic!("{e}"));
     assert!(s.grasp_success);
@@ -541,10 +542,10 @@ fn eval_scores_recordings_in_parallel_and_reports_unreadable_ones() {
     assert!(scores[1].is_err());
     let direct = scores[2].as_ref().unwrap_or_else(|e| panic!("{e}"));
     assert!(direct.grasp_success && direct.hand_error_rms.is_none());
-    let agg = glovetwin::session::eval::aggregate(&scores);
+    let agg = glovetwin::analysis::eval::aggregate(&scores);
     assert_eq!((agg.sessions, agg.failed_to_read), (2, 1));
     assert!((agg.grasp_success_rate - 1.0).abs() < 1e-12);
-    assert!(glovetwin::session::eval::markdown(&scores, &agg).contains("| good.mcap | yes |"));
+    assert!(glovetwin::analysis::eval::markdown(&scores, &agg).contains("| good.mcap | yes |"));
 }
 
 #[test]
@@ -586,7 +587,7 @@ fn eval_plots_are_real_pngs() {
     let rec = record::read(&manifest().join("tests/fixtures/recordings/quick-grasp.mcap"))
         .unwrap_or_else(|e| panic!("{e}"));
     let paths =
-        glovetwin::session::plot::plot_session(&rec, dir.path()).unwrap_or_else(|e| panic!("{e}"));
+        glovetwin::analysis::plot::plot_session(&rec, dir.path()).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(paths.len(), 2);
     for p in paths {
         let bytes = std::fs::read(&p).unwrap_or_else(|e| panic!("{e}"));

@@ -489,7 +489,7 @@ fn a_headless_render_prints_no_error_line() {
 /// (the same pixels) as when every frame is rendered for `--frames` too.
 #[test]
 fn a_contact_sheet_alone_renders_only_its_frames() {
-    use glovetwin::session::frames::{FramesOptions, render_recording};
+    use glovetwin::analysis::frames::{FramesOptions, render_recording};
     let rec = glovetwin::record::read(
         Path::new(env!("CARGO_MANIFEST_DIR"))
             .join(FIXTURE)

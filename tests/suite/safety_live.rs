@@ -9,8 +9,8 @@ use crate::common;
 use std::path::Path;
 use std::process::{Command, Stdio};
 
+use glovetwin::analysis::replay;
 use glovetwin::record::{self, JointStateMsg};
-use glovetwin::session::replay;
 use glovetwin::teleop::InterventionKind;
 
 use crate::common::clearance::{
@@ -91,7 +91,7 @@ fn a_glove_driving_the_tool_into_the_table_over_a_pty_stops_at_the_margin() {
     let rec = record::read(&recording).unwrap();
     let scene = replay::recorded_scene(&rec).unwrap();
     let top = scene.table.center[2] + 0.5 * scene.table.size[2];
-    let lowest = glovetwin::session::eval::tool_targets(&rec)
+    let lowest = glovetwin::analysis::eval::tool_targets(&rec)
         .into_iter()
         .map(|p| (scene.world_from_base() * nalgebra::Point3::from(p)).z)
         .fold(f64::INFINITY, f64::min);
@@ -136,7 +136,7 @@ fn a_glove_reaching_through_a_keep_out_box_over_a_pty_never_enters_it() {
     let near = nearest_to(&recording, "keep-out 'box'");
     let rec = record::read(&recording).unwrap();
     let scene = replay::recorded_scene(&rec).unwrap();
-    let deepest = glovetwin::session::eval::tool_targets(&rec)
+    let deepest = glovetwin::analysis::eval::tool_targets(&rec)
         .into_iter()
         .map(|p| {
             outside_box(

@@ -4,9 +4,10 @@
 use std::path::Path;
 use std::process::Command;
 
+use glovetwin::analysis::replay;
 use glovetwin::record::{self, JointStateMsg, SafetyMsg};
 use glovetwin::robot::clearance::ClearanceModel;
-use glovetwin::session::{replay, safety};
+use glovetwin::session::safety;
 use glovetwin::teleop::InterventionKind;
 
 /// Home, over a spot 12 cm beside the ball, then 37 cm straight down in 0.3 s (through the

@@ -17,9 +17,9 @@ use std::path::PathBuf;
 use nalgebra::Vector3;
 use serde::Serialize;
 
+use crate::analysis::replay::{self, ReplayError};
 use crate::record::{RecordError, Recording};
 use crate::render::{self, Camera, Gpu, Image, RenderError, RenderSettings, Renderer, SceneModel};
-use crate::session::replay::{self, ReplayError};
 
 use sinks::{FrameSinks, PngWriters};
 pub use timeline::{Timeline, frame_times};

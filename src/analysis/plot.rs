@@ -10,9 +10,9 @@ use std::path::{Path, PathBuf};
 use nalgebra::Vector3;
 use plotters::prelude::*;
 
+use super::replay;
 use crate::record::{self, HandEstimateMsg, HandTruthMsg, JointStateMsg, Recording};
 use crate::render::font;
-use crate::session::replay;
 
 /// A plot that could not be drawn or written.
 #[derive(Debug, thiserror::Error)]

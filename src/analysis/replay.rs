@@ -11,13 +11,13 @@ use crate::record::{self, JointStateMsg, RecordError, Recording, SensorCalibrati
 use crate::robot::{PackagePaths, Robot, Urdf};
 use crate::world::{GraspEvent, GraspEventKind};
 
-use super::attached::{self, MeshSource};
-use super::description::{
+use crate::session::attached::{self, MeshSource};
+use crate::session::description::{
     DescriptionError, InputDescription, RobotDescription, SessionDescription,
 };
-use super::input::{GloveSettings, SessionInput};
-use super::pipeline::{self, SessionOptions};
-use super::report::SessionReport;
+use crate::session::input::{GloveSettings, SessionInput};
+use crate::session::pipeline::{self, SessionOptions};
+use crate::session::report::SessionReport;
 
 /// Why a recording cannot be summarised, replayed or re-run.
 #[derive(Debug, thiserror::Error)]
@@ -50,7 +50,7 @@ pub enum ReplayError {
     World(#[from] crate::world::WorldError),
     /// Its session options are out of range.
     #[error(transparent)]
-    Session(#[from] super::pipeline::SessionError),
+    Session(#[from] crate::session::pipeline::SessionError),
     /// The re-run would be recorded over its own input.
     #[error(transparent)]
     File(#[from] crate::files::FileError),

@@ -8,13 +8,13 @@ use serde::Serialize;
 use crate::glove::RawSample;
 use std::collections::BTreeMap;
 
+use super::replay::{self, ReplayError};
 use crate::record::{
     self, BallMsg, ContactsMsg, HandEstimateMsg, HandTruthMsg, JointStateMsg, LatencyMsg,
     Recording, SafetyEdge, SafetyMsg,
 };
 use crate::session::description::InputDescription;
 use crate::session::interventions::KindTotals;
-use crate::session::replay::{self, ReplayError};
 use crate::session::stats::{percentile, rms_max};
 use crate::world::{GraspEvent, GraspEventKind};
 

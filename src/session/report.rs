@@ -7,7 +7,7 @@ use serde::Serialize;
 use crate::robot::{ControlOutput, Pose};
 use crate::world::GraspSummary;
 
-use super::live_glove::{LiveCounters, LiveTiming};
+use super::input::live::{LiveCounters, LiveTiming};
 
 /// The outcome of one session.
 #[derive(Clone, Debug, Serialize)]

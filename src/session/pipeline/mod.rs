@@ -25,11 +25,11 @@ mod physics;
 pub use error::SessionError;
 
 use super::description::{RobotDescription, SessionDescription, VERSION};
-use super::haptics;
+use super::input::live::LiveTiming;
+use super::input::live::haptics;
+use super::input::live::latency::LatencyTracker;
 use super::input::{Command, Input, SessionInput, SessionStart};
 use super::interventions::{InterventionTracker, keep_worst};
-use super::latency::LatencyTracker;
-use super::live_glove::LiveTiming;
 use super::outputs::SessionOutputs;
 use super::report::{ControlFigures, GripMeter, SessionReport, SlipMeter};
 

@@ -12,10 +12,10 @@ use crate::robot::{GripperCommand, Pose, Robot};
 use crate::scenario::{Scenario, ScriptedDriver};
 use crate::world::SceneConfig;
 
-use super::description::{GloveDescription, GloveSource, InputDescription};
 use super::glove_path::GlovePath;
-use super::input::{Command, GloveSettings, Input, InputReport, SessionStart};
-use super::outputs::SessionOutputs;
+use super::{Command, GloveSettings, Input, InputReport, SessionStart};
+use crate::session::description::{GloveDescription, GloveSource, InputDescription};
+use crate::session::outputs::SessionOutputs;
 
 /// A synthetic glove performing a scenario after `rest` seconds of rest.
 pub struct SyntheticGloveInput {

@@ -3,6 +3,11 @@
 //! this input holds the arm while the glove is stale or lost, limits the tool target's
 //! speed, runs an optional grip calibration, and reports a status line.
 
+pub mod calibration;
+pub mod haptics;
+pub mod latency;
+pub mod status;
+
 use std::collections::VecDeque;
 use std::sync::Arc;
 use std::sync::mpsc::Sender;
@@ -20,14 +25,14 @@ use crate::serial::{Haptic, LiveFeed, LiveItem, SeedLine, WireFormat, feedback_l
 use crate::teleop::{Intervention, InterventionKind, limit_tool_speed};
 use crate::world::GraspEventKind;
 
-use super::description::{GloveSource, InputDescription};
 use super::glove_path::GlovePath;
-use super::input::{Command, GloveSettings, Input, InputReport, SessionStart};
-use super::latency::StageTimes;
-use super::live_calibration::{LiveCalibration, Progress};
-pub use super::live_status::{LiveStatus, LiveTiming};
-use super::outputs::SessionOutputs;
-use super::synthetic_glove::describe_glove;
+use super::synthetic::describe_glove;
+use super::{Command, GloveSettings, Input, InputReport, SessionStart};
+use crate::session::description::{GloveSource, InputDescription};
+use crate::session::outputs::SessionOutputs;
+use calibration::{LiveCalibration, Progress};
+use latency::StageTimes;
+pub use status::{LiveStatus, LiveTiming};
 
 /// How long the tool's speed limits take to ramp in after a takeover (s): the arm starts from
 /// rest and reaches the full 0.5 m/s no sooner than this, so a hand already moving when the

@@ -6,7 +6,7 @@ use serde::Serialize;
 
 use crate::serial::LiveCounters;
 
-use super::stats::percentile;
+use crate::session::stats::percentile;
 use crate::teleop::{Intervention, InterventionKind};
 
 /// How promptly a live session acted on its input.

@@ -6,11 +6,11 @@ use crate::record::SensorCalibrationApplied;
 use crate::robot::Pose;
 use crate::scenario::ScriptedDriver;
 
-use super::description::{GloveSource, InputDescription};
 use super::glove_path::GlovePath;
-use super::input::{Command, GloveSettings, Input, InputReport, SessionStart};
-use super::outputs::SessionOutputs;
-use super::synthetic_glove::describe_glove;
+use super::synthetic::describe_glove;
+use super::{Command, GloveSettings, Input, InputReport, SessionStart};
+use crate::session::description::{GloveSource, InputDescription};
+use crate::session::outputs::SessionOutputs;
 
 /// A recorded raw stream, replayed.
 pub struct RecordedGloveInput {

@@ -1,6 +1,9 @@
 //! What drives the arm in a session: the [`Input`] trait the pipeline runs, one
-//! implementation per source, and [`SessionInput`], the plain-data choice of source that
-//! commands and tests hand to [`super::run`].
+//! implementation per source — [`scripted`] (a scenario's targets), [`synthetic`] (a
+//! synthetic glove performing it), [`recorded`] (a recording's raw glove stream, for resim),
+//! [`live`] (a glove on a serial port, with its calibration, status line, haptics and latency
+//! stamps) — the three glove inputs sharing one [`glove_path`]; and [`SessionInput`], the
+//! plain-data choice of source that commands and tests hand to [`super::run`].
 //!
 //! An input is built once the world exists ([`SessionStart`]): the scripted targets are
 //! anchored on the ball *as the physics placed it* (rapier stores f32), which is what keeps a
@@ -20,12 +23,18 @@ use crate::serial::Haptic;
 use crate::teleop::{Intervention, MappingConfig};
 use crate::world::GraspEventKind;
 
+pub mod glove_path;
+pub mod live;
+pub mod recorded;
+pub mod scripted;
+pub mod synthetic;
+
 use super::description::InputDescription;
-use super::latency::StageTimes;
-use super::live_glove::{LiveCounters, LiveSettings, LiveStatus};
 use super::outputs::SessionOutputs;
 use super::pipeline::SessionError;
 use super::report::GloveReport;
+use live::latency::StageTimes;
+use live::{LiveCounters, LiveSettings, LiveStatus};
 
 /// What the input asks of the arm at one instant.
 #[derive(Clone, Debug, PartialEq)]
@@ -313,32 +322,25 @@ impl SessionInput {
     /// Builds the running input for a session that starts at `start`.
     pub fn open(self, start: &SessionStart) -> Box<dyn Input> {
         match self {
-            Self::Scripted(scenario) => Box::new(super::scripted::ScriptedInput::new(
-                start.driver(&scenario),
-                start,
-            )),
-            Self::SyntheticGlove { scenario, glove } => {
-                Box::new(super::synthetic_glove::SyntheticGloveInput::new(
-                    glove,
-                    start.driver(&scenario),
-                    start,
-                ))
+            Self::Scripted(scenario) => {
+                Box::new(scripted::ScriptedInput::new(start.driver(&scenario), start))
             }
+            Self::SyntheticGlove { scenario, glove } => Box::new(
+                synthetic::SyntheticGloveInput::new(glove, start.driver(&scenario), start),
+            ),
             Self::RecordedGlove {
                 scenario,
                 glove,
                 samples,
                 calibrated_at,
-            } => Box::new(super::recorded_glove::RecordedGloveInput::new(
+            } => Box::new(recorded::RecordedGloveInput::new(
                 glove,
                 scenario.map(|s| start.driver(&s)),
                 &samples,
                 calibrated_at,
                 start,
             )),
-            Self::Live(settings) => {
-                Box::new(super::live_glove::LiveGloveInput::new(*settings, start))
-            }
+            Self::Live(settings) => Box::new(live::LiveGloveInput::new(*settings, start)),
         }
     }
 }

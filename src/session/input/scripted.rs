@@ -2,9 +2,9 @@
 
 use crate::scenario::ScriptedDriver;
 
-use super::description::InputDescription;
-use super::input::{Command, Input};
-use super::outputs::SessionOutputs;
+use super::{Command, Input};
+use crate::session::description::InputDescription;
+use crate::session::outputs::SessionOutputs;
 
 /// Tool targets from a scenario.
 pub struct ScriptedInput {
@@ -14,7 +14,7 @@ pub struct ScriptedInput {
 
 impl ScriptedInput {
     /// Follows `driver`'s targets.
-    pub fn new(driver: ScriptedDriver, start: &super::input::SessionStart) -> Self {
+    pub fn new(driver: ScriptedDriver, start: &super::SessionStart) -> Self {
         Self {
             driver,
             base_from_world: start.world_from_base.inverse(),

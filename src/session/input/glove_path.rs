@@ -8,9 +8,9 @@ use crate::glove::{GloveSample, SensorCalibration};
 use crate::robot::{GripperCommand, IkWeights, Pose};
 use crate::teleop::{Intervention, InterventionKind, Teleop, TeleopOutput, clutch_gesture};
 
-use super::input::{Command, GloveSettings};
-use super::outputs::SessionOutputs;
-use super::report::GloveReport;
+use super::{Command, GloveSettings};
+use crate::session::outputs::SessionOutputs;
+use crate::session::report::GloveReport;
 
 /// IK weights for glove targets: a top-down grasp leaves the rotation about the tool's axis
 /// free, as the scenario does.

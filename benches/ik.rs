@@ -1,4 +1,5 @@
-//! IK solve time and success rate on every shipped robot (assist6, panda7, xarm6, iiwa7):
+//! IK solve time and success rate on every shipped robot (assist6, panda7, xarm6, iiwa7) and a
+//! foreign one (panda-erd: Franka's Panda from example-robot-data, `tests/fixtures/foreign/`):
 //! 1000 random reachable targets cold (from home, with restarts) and warm (from a pose
 //! 0.05 rad per joint away from the answer), and tracking: the session's solver
 //! ([`IkOptions::tracking`]: no restarts, null-space pull) following a random joint-space walk
@@ -9,7 +10,7 @@
 #![allow(missing_docs)] // criterion_group! generates an undocumented public function
 
 mod common;
-use common::shipped;
+use common::robots;
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -127,7 +128,7 @@ fn tracking(label: &str, robot: &Robot, targets: &[Pose]) {
 }
 
 fn bench(c: &mut Criterion) {
-    for (name, robot) in shipped() {
+    for (name, robot) in robots() {
         let solver = IkSolver::new(robot.chain.clone(), IkOptions::default());
         let cases = cases(&robot, 1000);
         distribution(

@@ -1,4 +1,5 @@
-//! The safety layer's cost per control tick on every shipped robot: the controller's update
+//! The safety layer's cost per control tick on every shipped robot and a
+//! foreign one (panda-erd: Franka's Panda with its own collision meshes, `tests/fixtures/foreign/`): the controller's update
 //! (IK, joint limits, singularity damper, clearance guard) over the demo's reach-grasp-lift
 //! targets at 100 Hz, in a scene with the table, the floor and two keep-out boxes beside the
 //! arm (a person's torso and wheelchair), against the same controller without the safety layer
@@ -9,7 +10,7 @@
 #![allow(missing_docs)]
 
 mod common;
-use common::shipped;
+use common::robots;
 
 use std::time::Instant;
 
@@ -91,7 +92,7 @@ fn main() {
     let scene = scene();
     let ik = IkMode::Tracking.options();
     let (limits, singularity) = safety::limits_for(&scene);
-    for (name, robot) in shipped() {
+    for (name, robot) in robots() {
         let mut plain = rounds(&robot, &scene, || ArmController::new(&robot, ik));
         let mut with = rounds(&robot, &scene, || {
             safety::controller_for(&robot, &scene, ik).unwrap()

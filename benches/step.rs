@@ -1,4 +1,5 @@
-//! The physics step alone, per shipped robot, in the demo's scene (table, floor, the ball
+//! The physics step alone, per shipped robot and a foreign one (Franka's Panda with its own
+//! collision meshes), in the demo's scene (table, floor, the ball
 //! resting on the table), the arm holding its home pose: with the gripper open, and closed on
 //! nothing. Quick (a few seconds), so that two builds can be compared round by round on one
 //! machine (`benches/upstream/rapier_ab.sh`), and beside MuJoCo's step of the same robot and
@@ -50,7 +51,7 @@ fn step_us(robot: &Robot, fingers: &[f64]) -> (f64, f64) {
 fn main() {
     // `cargo bench` passes `--bench`; a name argument keeps only that robot.
     let only: Option<String> = std::env::args().skip(1).find(|a| !a.starts_with('-'));
-    for (name, robot) in common::shipped() {
+    for (name, robot) in common::robots() {
         if only.as_deref().is_some_and(|o| o != name) {
             continue;
         }

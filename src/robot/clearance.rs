@@ -3,10 +3,16 @@
 //! volumes around the person), and against its own non-adjacent links. The geometry the
 //! safety layer scales motion by.
 //!
-//! The shapes are the URDF's `<collision>` elements as rapier3d-urdf builds them for the
-//! physics (primitives as primitives, meshes as triangle meshes), so the distances are those of
-//! the bodies the world simulates. Distances come from parry's queries, each pair first culled
-//! by its bounding boxes grown by the cutoff: beyond the cutoff a pair is not measured.
+//! The shapes are the URDF's `<collision>` elements as rapier3d-urdf builds them, primitives
+//! as primitives and each mesh as its convex hull, built once when the model is. The hull is
+//! the proxy because a distance query between two triangle meshes walks their triangles: on
+//! Franka's own collision meshes (100–300 triangles a link) the clearance query took
+//! milliseconds a tick, where a hull pair is one GJK run. The trade-off is that a hull only
+//! ever reads nearer than its mesh (the mesh lies inside it), so the guard slows down early
+//! by up to the mesh's concavity, never late; a convex decomposition (V-HACD) would follow
+//! concave links closer at seconds of load time and more pairs per tick. The world still
+//! simulates the meshes themselves. Distances come from parry's queries, each pair first
+//! culled by its bounding boxes grown by the cutoff: beyond the cutoff a pair is not measured.
 //!
 //! Which own pairs count: links at least [`MIN_JOINTS_APART`] movable joints apart (a link and
 //! its parent touch at the joint by design, links joined rigidly are one body, and links two
@@ -132,13 +138,21 @@ pub struct ClearanceModel {
     link_names: Vec<String>,
     /// Pairs of indices into `shapes`.
     own_pairs: Vec<(usize, usize)>,
+    /// How many shapes came from meshes.
+    meshes: usize,
     /// `base_from_root`: the URDF root seen from the config's base link.
     base_from_root: Pose,
 }
 
 impl ClearanceModel {
-    /// The shapes of `robot`'s links and the own pairs to check, found at its home pose.
+    /// The shapes of `robot`'s links (meshes as their convex hulls) and the own pairs to
+    /// check, found at its home pose.
     pub fn new(robot: &Robot) -> Result<Self, RobotError> {
+        Self::with_meshes_as(robot, MeshProxy::ConvexHull)
+    }
+
+    /// As [`ClearanceModel::new`], with the meshes measured as `meshes` says.
+    pub fn with_meshes_as(robot: &Robot, proxy: MeshProxy) -> Result<Self, RobotError> {
         let model = robot.model();
         let options = UrdfLoaderOptions {
             squeeze_empty_fixed_links: false,
@@ -148,15 +162,17 @@ impl ClearanceModel {
         let urdf =
             UrdfRobot::from_robot(&robot.urdf.description, options, std::path::Path::new(""));
         let mut shapes = Vec::new();
+        let mut meshes = 0;
         for link in &urdf.links {
             let name = &robot.urdf.description.links[link.urdf_link_index].name;
             let Some(index) = model.link_index(name) else {
                 continue;
             };
             for c in &link.colliders {
+                meshes += usize::from(c.collider.shape().as_trimesh().is_some());
                 shapes.push(LinkShape {
                     link: index,
-                    shape: c.collider.shared_shape().clone(),
+                    shape: proxy.shape_for(c.collider.shared_shape()),
                     link_from_shape: from_rapier(c.collider.position()),
                 });
             }
@@ -182,6 +198,7 @@ impl ClearanceModel {
             mounted: body.iter().map(|&b| b == base).collect(),
             link_names: model.links.iter().map(|l| l.name.clone()).collect(),
             own_pairs: Vec::new(),
+            meshes,
             base_from_root: root_from_base.inverse(),
         };
         clearance.own_pairs = clearance.own_pairs_to_check(robot)?;
@@ -191,6 +208,11 @@ impl ClearanceModel {
     /// Collision shapes in the model, and the own pairs checked.
     pub fn counts(&self) -> (usize, usize) {
         (self.shapes.len(), self.own_pairs.len())
+    }
+
+    /// How many of the shapes came from meshes.
+    pub fn meshes(&self) -> usize {
+        self.meshes
     }
 
     /// The nearest pairs within `cutoff` (m) with the arm at the independent joint values
@@ -343,6 +365,29 @@ impl ClearanceModel {
     }
 }
 
+/// What a link's triangle mesh is measured as (see the module's doc for the trade-off).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum MeshProxy {
+    /// Its convex hull: one GJK run a pair, never farther than the mesh.
+    #[default]
+    ConvexHull,
+    /// The mesh itself: exact, at the cost of walking its triangles in every query.
+    TriMesh,
+}
+
+impl MeshProxy {
+    /// The shape measured for `shape`: anything but a mesh as it is. A mesh with no hull
+    /// (flat, or all its points on a line) stays a mesh rather than drop out of the checks.
+    fn shape_for(self, shape: &SharedShape) -> SharedShape {
+        match (self, shape.as_trimesh()) {
+            (MeshProxy::ConvexHull, Some(mesh)) => {
+                SharedShape::convex_hull(mesh.vertices()).unwrap_or_else(|| shape.clone())
+            }
+            _ => shape.clone(),
+        }
+    }
+}
+
 /// Movable joints on the tree path between two links (0 for links joined rigidly).
 fn movable_joints_between(model: &super::RobotModel, a: usize, b: usize) -> usize {
     // Each link's ancestors (itself first) with the movable joints crossed to reach them.
@@ -395,9 +440,47 @@ fn distance(p1: &RapierPose, s1: &SharedShape, p2: &RapierPose, s2: &SharedShape
             &half(b),
         ));
     }
+    if s1.as_convex_polyhedron().is_some() || s2.as_convex_polyhedron().is_some() {
+        return hull_distance(p1, s1, p2, s2);
+    }
     query::distance(p1, s1.as_ref(), p2, s2.as_ref())
         .ok()
         .map(|d| f64::from(d.distance).max(0.0))
+}
+
+/// The distance of a pair with a mesh's hull in it, never more than the truth. Parry's GJK (in
+/// f32) stops early on a hull of a hundred-odd points: on Franka's link meshes it read up to
+/// 5.7 mm farther than the mesh inside the hull. So its direction is kept and its distance
+/// replaced by how far apart the two shapes are along that direction (each one's support point
+/// towards the other): a lower bound for any direction, the distance itself for the right one.
+fn hull_distance(
+    p1: &RapierPose,
+    s1: &SharedShape,
+    p2: &RapierPose,
+    s2: &SharedShape,
+) -> Option<f64> {
+    let (Some(m1), Some(m2)) = (s1.as_support_map(), s2.as_support_map()) else {
+        return query::distance(p1, s1.as_ref(), p2, s2.as_ref())
+            .ok()
+            .map(|d| f64::from(d.distance).max(0.0));
+    };
+    match query::closest_points(p1, s1.as_ref(), p2, s2.as_ref(), f32::MAX).ok()? {
+        query::ClosestPoints::WithinMargin(a, b) => {
+            let gjk = f64::from(a.distance(b));
+            let Some(n) = (b - a).try_normalize() else {
+                return Some(0.0);
+            };
+            let along = |v: rapier3d::math::Vector| {
+                f64::from(n.x) * f64::from(v.x)
+                    + f64::from(n.y) * f64::from(v.y)
+                    + f64::from(n.z) * f64::from(v.z)
+            };
+            let apart = along(m2.support_point(p2, -n)) - along(m1.support_point(p1, n));
+            Some(apart.min(gjk).max(0.0))
+        }
+        query::ClosestPoints::Intersecting => Some(0.0),
+        query::ClosestPoints::Disjoint => None,
+    }
 }
 
 /// Per model link, the link that heads its rigid body: itself, or the nearest ancestor reached

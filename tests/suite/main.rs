@@ -23,6 +23,7 @@ mod seed_fixture;
 
 // The robot: descriptions, kinematics, the shipped arms.
 mod fk_reference;
+mod foreign;
 mod ik;
 mod robots;
 mod urdf;

@@ -6,7 +6,7 @@ use std::process::Command;
 
 use glovetwin::analysis::replay;
 use glovetwin::record::{self, JointStateMsg, SafetyMsg};
-use glovetwin::robot::clearance::ClearanceModel;
+use glovetwin::robot::clearance::{ClearanceModel, MeshProxy};
 use glovetwin::session::safety;
 use glovetwin::teleop::InterventionKind;
 
@@ -60,7 +60,8 @@ pub fn nearest_to(recording: &Path, obstacle: &str) -> Nearest {
         1,
         "no obstacle '{obstacle}' in the recorded scene"
     );
-    let model = ClearanceModel::new(&robot).unwrap();
+    // Measured on the meshes themselves, not the guard's convex hulls (which read nearer).
+    let model = ClearanceModel::with_meshes_as(&robot, MeshProxy::TriMesh).unwrap();
     let joints: Vec<JointStateMsg> = rec.json(record::topics_names::JOINTS).unwrap();
     assert!(joints.len() > 300, "{} joint states", joints.len());
     let n_arm = robot.config.arm_joints.len();
@@ -98,6 +99,17 @@ pub fn nearest_to(recording: &Path, obstacle: &str) -> Nearest {
 /// Runs `demo --direct` with `scene` (TOML) and, when given, `scenario` (TOML), both written
 /// into `dir` under `label`; returns the recording.
 pub fn demo(dir: &Path, label: &str, scene: &str, scenario: Option<&str>) -> std::path::PathBuf {
+    demo_with(dir, label, scene, scenario, &[])
+}
+
+/// As [`demo`], with more arguments for `demo` (a robot: `--config FILE`).
+pub fn demo_with(
+    dir: &Path,
+    label: &str,
+    scene: &str,
+    scenario: Option<&str>,
+    extra: &[&str],
+) -> std::path::PathBuf {
     let scene_path = dir.join(format!("{label}-scene.toml"));
     std::fs::write(&scene_path, scene).unwrap();
     let out = dir.join(format!("{label}.mcap"));
@@ -105,7 +117,8 @@ pub fn demo(dir: &Path, label: &str, scene: &str, scenario: Option<&str>) -> std
     cmd.args(["demo", "--direct", "--scene"])
         .arg(&scene_path)
         .arg("--record")
-        .arg(&out);
+        .arg(&out)
+        .args(extra);
     if let Some(text) = scenario {
         let path = dir.join(format!("{label}-scenario.toml"));
         std::fs::write(&path, text).unwrap();

@@ -300,12 +300,14 @@ fn print_report(report: &SessionReport) {
     );
     if let Some(timing) = &report.live_timing {
         println!(
-            "latency        line arrival → motor targets p50 {:.0} µs, p99 {:.0} µs ({} updates); control ticks late p50 {:.0} µs, p99 {:.0} µs",
+            "latency        line arrival → motor targets p50 {:.0} µs, p99 {:.0} µs ({} updates); control ticks late p50 {:.0} µs, p99 {:.0} µs; {} of {} ticks overran",
             timing.latency_p50_us,
             timing.latency_p99_us,
             timing.updates,
             timing.tick_late_p50_us,
-            timing.tick_late_p99_us
+            timing.tick_late_p99_us,
+            timing.tick_overruns,
+            timing.ticks
         );
     }
     for (why, n) in &live.bad {

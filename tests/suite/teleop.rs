@@ -64,6 +64,13 @@ fn teleop_over_emulator(format: &str, extra_emulator: &[&str]) {
     } else {
         assert!(felt.is_empty(), "a seed glove got feedback: {heard}");
     }
+    // Every control tick is timed against the wall clock: 20.5 s at 100 Hz; those that started
+    // a whole period late are counted (a loaded 2-core host may have a few).
+    let timing = &r["live_timing"];
+    let ticks = timing["ticks"].as_u64().unwrap();
+    let overruns = timing["tick_overruns"].as_u64().unwrap();
+    assert!((2040..=2060).contains(&ticks), "{format}: {timing}");
+    assert!(overruns < ticks / 10, "{format}: {timing}");
     let live = &r["live"];
     let samples = live["samples"].as_u64().unwrap();
     let expected = if format == "raw" { 3000 } else { 200 };

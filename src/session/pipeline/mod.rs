@@ -414,9 +414,10 @@ impl<'a> Session<'a> {
         let wall_time = self.wall.elapsed().as_secs_f64();
         let sim_time = self.world.time();
         let from_input = input.report();
-        let live_timing = input
-            .is_live()
-            .then(|| LiveTiming::from_samples(&mut ticks.latency_us, &mut ticks.late_us));
+        let live_timing = input.is_live().then(|| {
+            let period_us = 1e6 / self.options.control_hz;
+            LiveTiming::from_samples(&mut ticks.latency_us, &mut ticks.late_us, period_us)
+        });
         let f = ticks.figures;
         let b = self.ball_start;
         SessionReport {

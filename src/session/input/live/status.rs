@@ -27,12 +27,20 @@ pub struct LiveTiming {
     pub tick_late_p99_us: f64,
     /// Largest lateness (µs).
     pub tick_late_max_us: f64,
+    /// Control ticks that started more than a whole control period late: the step before ran
+    /// past its slot, and the loop ran steps back to back to catch up.
+    pub tick_overruns: usize,
+    /// Control ticks measured.
+    pub ticks: usize,
 }
 
 impl LiveTiming {
-    /// The figures of the measured latencies and lateness (µs), sorted in place.
-    pub fn from_samples(latency_us: &mut [f64], late_us: &mut [f64]) -> Self {
+    /// The figures of the measured latencies and lateness (µs), sorted in place; a tick later
+    /// than `period_us` (one control period on the wall clock) is an overrun.
+    pub fn from_samples(latency_us: &mut [f64], late_us: &mut [f64], period_us: f64) -> Self {
         Self {
+            tick_overruns: late_us.iter().filter(|l| **l > period_us).count(),
+            ticks: late_us.len(),
             latency_p50_us: percentile(latency_us, 50.0),
             latency_p99_us: percentile(latency_us, 99.0),
             latency_max_us: percentile(latency_us, 100.0),
@@ -122,5 +130,20 @@ impl LiveStatus {
             self.grasp,
             self.loop_us
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_tick_later_than_a_whole_period_is_an_overrun() {
+        let mut latency = vec![300.0, 100.0, 200.0];
+        let mut late = vec![0.0, 10_000.0, 10_001.0, 25_000.0, 40.0];
+        let t = LiveTiming::from_samples(&mut latency, &mut late, 10_000.0);
+        assert_eq!((t.tick_overruns, t.ticks, t.updates), (2, 5, 3));
+        assert_eq!(t.tick_late_max_us, 25_000.0);
+        assert_eq!(t.latency_max_us, 300.0);
     }
 }

@@ -33,6 +33,8 @@ pub mod stats;
 pub use description::SessionDescription;
 pub use input::live::{LiveSettings, LiveStatus, LiveTiming, StatusSink};
 pub use input::synthetic::{glove_session, motion_session, worse_profile};
-pub use input::{Command, GloveConditions, GloveSettings, Input, SessionInput, SessionStart};
+pub use input::{
+    Command, GloveConditions, GloveSettings, Input, SessionInput, SessionStart, TickTiming,
+};
 pub use pipeline::{Session, SessionError, SessionOptions, run};
 pub use report::{GloveReport, SessionReport};

@@ -36,6 +36,15 @@ use super::report::GloveReport;
 use live::latency::StageTimes;
 use live::{LiveCounters, LiveSettings, LiveStatus};
 
+/// How the control ticks are keeping time, for a live input's status line.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TickTiming {
+    /// This tick's work, from its start to its motor targets (µs).
+    pub loop_us: f64,
+    /// Control ticks so far that started more than a whole control period late.
+    pub overruns: usize,
+}
+
 /// What the input asks of the arm at one instant.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Command {
@@ -116,13 +125,13 @@ pub trait Input {
     /// Live inputs: make the user feel `pattern` on the glove, if it listens.
     fn feedback(&mut self, _pattern: Haptic) {}
 
-    /// Live inputs: called every tick with the newest grasp event, the tick's work (µs) and
-    /// the interventions acting on it, to report a status line about 4 times a second.
+    /// Live inputs: called every tick with the newest grasp event, the tick's timing and the
+    /// interventions acting on it, to report a status line about 4 times a second.
     fn status(
         &mut self,
         _t: f64,
         _grasp: Option<GraspEventKind>,
-        _loop_us: f64,
+        _timing: TickTiming,
         _interventions: &[Intervention],
     ) {
     }

@@ -28,7 +28,7 @@ use super::description::{RobotDescription, SessionDescription, VERSION};
 use super::input::live::LiveTiming;
 use super::input::live::haptics;
 use super::input::live::latency::LatencyTracker;
-use super::input::{Command, Input, SessionInput, SessionStart};
+use super::input::{Command, Input, SessionInput, SessionStart, TickTiming};
 use super::interventions::{InterventionTracker, keep_worst};
 use super::outputs::SessionOutputs;
 use super::report::{ControlFigures, GripMeter, SessionReport, SlipMeter};
@@ -236,9 +236,10 @@ impl<'a> Session<'a> {
             }
         }
         if is_tick {
-            ticks
-                .late_us
-                .push(self.wall.elapsed().saturating_sub(due).as_secs_f64() * 1e6);
+            let late_us = self.wall.elapsed().saturating_sub(due).as_secs_f64() * 1e6;
+            let period_us = 1e6 / self.options.control_hz;
+            ticks.overruns += usize::from(LiveTiming::overran(late_us, period_us));
+            ticks.late_us.push(late_us);
         }
     }
 
@@ -302,7 +303,11 @@ impl<'a> Session<'a> {
             .into_iter()
             .for_each(|h| input.feedback(h));
         let last_event = ticks.monitor.summary().events.last().map(|e| e.kind);
-        input.status(t, last_event, compute_us, ticks.safety.active());
+        let timing = TickTiming {
+            loop_us: compute_us,
+            overruns: ticks.overruns,
+        };
+        input.status(t, last_event, timing, ticks.safety.active());
         let achieved = self.controller.solver().chain().forward(&state.arm_q);
         ticks
             .figures
@@ -473,6 +478,8 @@ struct Ticks {
     /// Live: line arrival → motor targets (µs), and how late ticks started (µs).
     latency_us: Vec<f64>,
     late_us: Vec<f64>,
+    /// Live: ticks so far that started more than a control period late.
+    overruns: usize,
     safety: InterventionTracker,
     trace: LatencyTracker,
 }
@@ -491,6 +498,7 @@ impl Ticks {
             joint_names,
             latency_us: Vec::new(),
             late_us: Vec::new(),
+            overruns: 0,
             safety: InterventionTracker::default(),
             trace: LatencyTracker::default(),
         }

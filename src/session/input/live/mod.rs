@@ -27,7 +27,7 @@ use crate::world::GraspEventKind;
 
 use super::glove_path::GlovePath;
 use super::synthetic::describe_glove;
-use super::{Command, GloveSettings, Input, InputReport, SessionStart};
+use super::{Command, GloveSettings, Input, InputReport, SessionStart, TickTiming};
 use crate::session::description::{GloveSource, InputDescription};
 use crate::session::outputs::SessionOutputs;
 use calibration::{LiveCalibration, Progress};
@@ -361,7 +361,7 @@ impl LiveGloveInput {
         }
     }
 
-    fn snapshot(&self, t: f64, grasp: Option<GraspEventKind>, loop_us: f64) -> LiveStatus {
+    fn snapshot(&self, t: f64, grasp: Option<GraspEventKind>, timing: TickTiming) -> LiveStatus {
         let hand = self.path.hand();
         LiveStatus {
             t,
@@ -378,7 +378,8 @@ impl LiveGloveInput {
             grip: self.path.grip_value(),
             clutched: self.clutched,
             grasp: grasp.map_or("no grasp".into(), |k| format!("{k:?}").to_lowercase()),
-            loop_us,
+            loop_us: timing.loop_us,
+            overruns: timing.overruns,
             since_first_sample: self.first_sample.map_or(0.0, |f| t - f),
             limits: Vec::new(),
             prompt: match (&self.sensor_cal, &self.grip_cal) {
@@ -494,14 +495,14 @@ impl Input for LiveGloveInput {
         &mut self,
         t: f64,
         grasp: Option<GraspEventKind>,
-        loop_us: f64,
+        timing: TickTiming,
         interventions: &[Intervention],
     ) {
         if t < self.next_status {
             return;
         }
         self.next_status = t + 0.25;
-        let mut status = self.snapshot(t, grasp, loop_us);
+        let mut status = self.snapshot(t, grasp, timing);
         status.limits = interventions.to_vec();
         if let Some(sink) = &self.settings.status {
             sink(&status);

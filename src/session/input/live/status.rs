@@ -35,11 +35,20 @@ pub struct LiveTiming {
 }
 
 impl LiveTiming {
+    /// Whether a tick `late_us` late overran: started more than one control period,
+    /// `period_us`, late.
+    pub fn overran(late_us: f64, period_us: f64) -> bool {
+        late_us > period_us
+    }
+
     /// The figures of the measured latencies and lateness (µs), sorted in place; a tick later
     /// than `period_us` (one control period on the wall clock) is an overrun.
     pub fn from_samples(latency_us: &mut [f64], late_us: &mut [f64], period_us: f64) -> Self {
         Self {
-            tick_overruns: late_us.iter().filter(|l| **l > period_us).count(),
+            tick_overruns: late_us
+                .iter()
+                .filter(|l| Self::overran(**l, period_us))
+                .count(),
             ticks: late_us.len(),
             latency_p50_us: percentile(latency_us, 50.0),
             latency_p99_us: percentile(latency_us, 99.0),
@@ -79,6 +88,8 @@ pub struct LiveStatus {
     pub grasp: String,
     /// Control-loop work of the last tick (µs).
     pub loop_us: f64,
+    /// Control ticks so far that started more than a whole control period late.
+    pub overruns: usize,
     /// During grip calibration: what the user should do.
     pub prompt: Option<String>,
     /// Seconds since the first sample (calibration progress).
@@ -113,12 +124,16 @@ impl LiveStatus {
         } else {
             "live"
         };
+        let overran = match self.overruns {
+            0 => String::new(),
+            n => format!(", {n} ticks overran"),
+        };
         let sigma = self
             .sigma
             .map(|(p, h)| format!(" ±{:.1} cm {:.1}°", p * 100.0, h))
             .unwrap_or_default();
         format!(
-            "{:7.1} s  {state:<22} {:5.1} /s  bad {:<4} lost {:<4} hand {:+.2} {:+.2} {:+.2} m{sigma}  grip {:.2}  {}  loop {:.0} µs",
+            "{:7.1} s  {state:<22} {:5.1} /s  bad {:<4} lost {:<4} hand {:+.2} {:+.2} {:+.2} m{sigma}  grip {:.2}  {}  loop {:.0} µs{overran}",
             self.t,
             self.rate,
             self.counters.bad_lines(),
@@ -145,5 +160,34 @@ mod tests {
         assert_eq!((t.tick_overruns, t.ticks, t.updates), (2, 5, 3));
         assert_eq!(t.tick_late_max_us, 25_000.0);
         assert_eq!(t.latency_max_us, 300.0);
+    }
+
+    #[test]
+    fn the_status_line_says_when_ticks_overran() {
+        let mut status = LiveStatus {
+            t: 12.0,
+            connected: true,
+            stale: false,
+            calibrated: true,
+            rate: 200.0,
+            counters: LiveCounters::default(),
+            hand: [0.1, 0.0, 0.2],
+            sigma: None,
+            grip: 0.0,
+            clutched: false,
+            grasp: "no grasp".into(),
+            loop_us: 40.0,
+            overruns: 0,
+            prompt: None,
+            since_first_sample: 12.0,
+            limits: Vec::new(),
+        };
+        assert!(!status.line().contains("overran"), "{}", status.line());
+        status.overruns = 3;
+        assert!(
+            status.line().ends_with("loop 40 µs, 3 ticks overran"),
+            "{}",
+            status.line()
+        );
     }
 }

@@ -13,6 +13,7 @@
 //! keeps the wrist 0.4 m from the shoulder): 464 of 1400 ticks went unreachable there.
 
 use nalgebra::{DMatrix, Vector3};
+use rayon::prelude::*;
 
 use super::{PlacementConfig, SceneConfig};
 use crate::robot::{IkOptions, IkSolver, Pose, Robot};
@@ -46,7 +47,9 @@ pub fn reachable_placement(
     let radii: Vec<f64> = (0..=steps)
         .map(|i| MIN_RADIUS + i as f64 * RADIUS_STEP)
         .collect();
-    let ok: Vec<bool> = radii.iter().map(|&r| probe.reachable(r, 0.0)).collect();
+    // Each place is probed on its own, so the probes share the cores: the answer is the
+    // sequential one, in about half the time on two (the probe was most of `demo`'s set-up).
+    let ok: Vec<bool> = radii.par_iter().map(|&r| probe.reachable(r, 0.0)).collect();
     // The longest run of reachable radii.
     let (mut best, mut start) = (None::<(usize, usize)>, None);
     for (i, &good) in ok.iter().chain([&false]).enumerate() {
@@ -72,8 +75,9 @@ pub fn reachable_placement(
     for k in 1..=bearings {
         let bearing = k as f64 * BEARING_STEP;
         let all = [min_radius, mid, max_radius]
-            .iter()
-            .all(|&r| probe.reachable(r, bearing) && probe.reachable(r, -bearing));
+            .par_iter()
+            .flat_map(|&r| [(r, bearing), (r, -bearing)])
+            .all(|(r, b)| probe.reachable(r, b));
         if !all {
             break;
         }

@@ -14,7 +14,7 @@ use crate::record::{
     Recording, SafetyEdge, SafetyMsg,
 };
 use crate::session::description::InputDescription;
-use crate::session::interventions::KindTotals;
+use crate::session::safety::KindTotals;
 use crate::session::stats::{percentile, rms_max};
 use crate::world::{GraspEvent, GraspEventKind};
 

@@ -6,10 +6,10 @@
 //! - [`input`]: what drives it ([`Input`], [`SessionInput`]), one implementation per source
 //!   in a module of its own: `input::scripted`, `input::synthetic`, `input::recorded` (a
 //!   recorded glove stream, for resim), and `input::live` (a glove on a serial port, with its
-//!   calibration, status line, haptics and latency stamps), the glove inputs sharing
+//!   calibration, status line and latency stamps), the glove inputs sharing
 //!   `input::glove_path`;
-//! - [`safety`]: the controller's safety layer from the scene's `[safety]`;
-//!   [`interventions`]: what it (and the input's limits) did, as episodes for `/safety`;
+//! - [`safety`]: the safety layer in one place: the controller the scene's `[safety]` makes,
+//!   what it (and the input's limits) did as episodes for `/safety`, and the glove's haptics;
 //! - [`outputs`]: the MCAP recording and the live Foxglove view; [`description`]: the typed,
 //!   versioned session description a recording carries; [`report`]: what a session reports;
 //! - [`attached`]: the recording's own copy of its robot (URDF and meshes);
@@ -21,7 +21,6 @@
 pub mod attached;
 pub mod description;
 pub mod input;
-pub mod interventions;
 pub mod options;
 pub mod outputs;
 pub mod pipeline;

@@ -72,7 +72,7 @@ pub struct SessionReport {
     pub live_timing: Option<LiveTiming>,
     /// The safety layer's interventions per kind (`collision`, `speed_limit`, …): how many,
     /// for how long, how hard; kinds that never acted are absent.
-    pub safety: std::collections::BTreeMap<String, super::interventions::KindTotals>,
+    pub safety: std::collections::BTreeMap<String, super::safety::KindTotals>,
     /// The session was stopped early (Ctrl-C).
     pub interrupted: bool,
     /// Where the session was recorded.

@@ -1,7 +1,7 @@
 //! What drives the arm in a session: the [`Input`] trait the pipeline runs, one
 //! implementation per source — [`scripted`] (a scenario's targets), [`synthetic`] (a
 //! synthetic glove performing it), [`recorded`] (a recording's raw glove stream, for resim),
-//! [`live`] (a glove on a serial port, with its calibration, status line, haptics and latency
+//! [`live`] (a glove on a serial port, with its calibration, status line and latency
 //! stamps) — the three glove inputs sharing one [`glove_path`]; and [`SessionInput`], the
 //! plain-data choice of source that commands and tests hand to [`super::run`].
 //!

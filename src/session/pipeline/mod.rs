@@ -26,12 +26,11 @@ pub use error::SessionError;
 
 use super::description::{RobotDescription, SessionDescription, VERSION};
 use super::input::live::LiveTiming;
-use super::input::live::haptics;
 use super::input::live::latency::LatencyTracker;
 use super::input::{Command, Input, SessionInput, SessionStart, TickTiming};
-use super::interventions::{InterventionTracker, keep_worst};
 use super::outputs::SessionOutputs;
 use super::report::{ControlFigures, GripMeter, SessionReport, SlipMeter};
+use super::safety::{InterventionTracker, haptics, keep_worst};
 
 /// Longest time simulated after the script (s).
 pub const MAX_TAIL_S: f64 = 3600.0;

@@ -4,7 +4,6 @@
 //! speed, runs an optional grip calibration, and reports a status line.
 
 pub mod calibration;
-pub mod haptics;
 pub mod latency;
 pub mod status;
 

@@ -33,7 +33,8 @@ pub use description::SessionDescription;
 pub use input::live::{LiveSettings, LiveStatus, LiveTiming, StatusSink};
 pub use input::synthetic::{glove_session, motion_session, worse_profile};
 pub use input::{
-    Command, GloveConditions, GloveSettings, Input, SessionInput, SessionStart, TickTiming,
+    Command, GloveConditions, GloveSettings, Input, InputRecord, SessionInput, SessionStart,
+    TickTiming,
 };
 pub use pipeline::{Session, SessionError, SessionOptions, run};
 pub use report::{GloveReport, SessionReport};

@@ -11,6 +11,7 @@ use crate::world::SceneConfig;
 
 use super::attached;
 use super::description::SessionDescription;
+use super::input::InputRecord;
 
 /// The session's recorder, if any, and what went wrong with it.
 pub struct SessionOutputs {
@@ -99,6 +100,30 @@ impl SessionOutputs {
             self.error = Some(e.to_string());
             self.recorder = None;
         }
+    }
+
+    /// Writes what the input saw on the way to its command, in order: the one place the
+    /// inputs' topics are written.
+    pub fn input_records(&mut self, records: &[InputRecord]) {
+        if records.is_empty() {
+            return;
+        }
+        self.record(|r| {
+            records.iter().try_for_each(|record| match record {
+                InputRecord::GloveRaw(raw) => r.glove_raw(raw),
+                InputRecord::GloveTruth(truth) => r.glove_truth(truth),
+                InputRecord::Hand(hand) => r.hand(hand),
+                InputRecord::Grip { t, grip, clutch } => r.grip(*t, grip, *clutch),
+                InputRecord::Serial(line) => r.serial_line(line.t, line),
+                InputRecord::Calibration(applied) => r.glove_calibration(applied),
+                InputRecord::Log {
+                    t,
+                    level,
+                    source,
+                    text,
+                } => r.log(*t, *level, source, text),
+            })
+        });
     }
 
     /// Once a second of session time, the live view re-sends its latched topics.

@@ -8,8 +8,7 @@ use crate::glove::{GloveSample, SensorCalibration};
 use crate::robot::{GripperCommand, IkWeights, Pose};
 use crate::teleop::{Intervention, InterventionKind, Teleop, TeleopOutput, clutch_gesture};
 
-use super::{Command, GloveSettings};
-use crate::session::outputs::SessionOutputs;
+use super::{Command, GloveSettings, InputRecord};
 use crate::session::report::GloveReport;
 
 /// IK weights for glove targets: a top-down grasp leaves the rotation about the tool's axis
@@ -87,7 +86,7 @@ impl GlovePath {
         &mut self,
         s: &GloveSample,
         truth: Option<&HandTruth>,
-        out: &mut SessionOutputs,
+        records: &mut Vec<InputRecord>,
     ) {
         self.last = match &self.calibration {
             Some(c) => self.estimator.update(&c.apply(s)),
@@ -95,18 +94,19 @@ impl GlovePath {
         };
         let g = self.grip.update(s.t, &s.flex);
         let clutch = clutch_gesture(&g.channels, self.clutch_threshold);
-        let hand = &self.last;
-        out.record(|r| {
-            r.glove_raw(&s.raw)?;
-            if let Some(truth) = truth {
-                r.glove_truth(truth)?;
-            }
-            r.hand(hand)?;
-            r.grip(s.t, &g, clutch)
-        });
-        self.channels = g.channels;
+        records.push(InputRecord::GloveRaw(s.raw.clone()));
+        if let Some(truth) = truth {
+            records.push(InputRecord::GloveTruth(truth.clone()));
+        }
+        records.push(InputRecord::Hand(self.last.clone()));
+        self.channels = g.channels.clone();
         self.closed = g.closed;
         self.grip_value = g.value;
+        records.push(InputRecord::Grip {
+            t: s.t,
+            grip: g,
+            clutch,
+        });
         if let Some(truth) = truth.filter(|_| self.last.calibrated) {
             self.score_hand(truth);
         }
@@ -114,18 +114,19 @@ impl GlovePath {
 
     /// A pose the glove estimated itself (the 2010 firmware's printed line) with its flex
     /// counts, through the grip detector, recorded.
-    pub fn accept(&mut self, estimate: HandEstimate, flex: &[f64], out: &mut SessionOutputs) {
+    pub fn accept(&mut self, estimate: HandEstimate, flex: &[f64], records: &mut Vec<InputRecord>) {
         self.last = estimate;
         let g = self.grip.update(self.last.t, flex);
         let clutch = clutch_gesture(&g.channels, self.clutch_threshold);
-        let hand = &self.last;
-        out.record(|r| {
-            r.hand(hand)?;
-            r.grip(hand.t, &g, clutch)
-        });
-        self.channels = g.channels;
+        records.push(InputRecord::Hand(self.last.clone()));
+        self.channels = g.channels.clone();
         self.closed = g.closed;
         self.grip_value = g.value;
+        records.push(InputRecord::Grip {
+            t: self.last.t,
+            grip: g,
+            clutch,
+        });
     }
 
     fn score_hand(&mut self, truth: &HandTruth) {

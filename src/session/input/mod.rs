@@ -14,12 +14,13 @@ use std::time::{Duration, Instant};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use crate::estimate::EstimatorKind;
+use crate::estimate::{EstimatorKind, GripEstimate, HandEstimate};
+use crate::glove::synthetic::HandTruth;
 use crate::glove::{RawSample, SensorCalibration, SensorProfile};
 use crate::record::SensorCalibrationApplied;
 use crate::robot::{GripperCommand, IkWeights, Pose};
 use crate::scenario::{Scenario, ScriptedDriver};
-use crate::serial::Haptic;
+use crate::serial::{Haptic, SerialRecord};
 use crate::teleop::{Intervention, MappingConfig};
 use crate::world::GraspEventKind;
 
@@ -30,7 +31,6 @@ pub mod scripted;
 pub mod synthetic;
 
 use super::description::InputDescription;
-use super::outputs::SessionOutputs;
 use super::pipeline::SessionError;
 use super::report::GloveReport;
 use live::latency::StageTimes;
@@ -43,6 +43,42 @@ pub struct TickTiming {
     pub loop_us: f64,
     /// Control ticks so far that started more than a whole control period late.
     pub overruns: usize,
+}
+
+/// What an input saw on the way to a command, as plain data for the session to record: the
+/// input records nothing itself (the pipeline writes every topic, in one place).
+#[derive(Clone, Debug, PartialEq)]
+pub enum InputRecord {
+    /// A raw sensor sample (`/glove/raw`).
+    GloveRaw(RawSample),
+    /// The synthetic glove's true hand pose for that sample (`/glove/truth`).
+    GloveTruth(HandTruth),
+    /// The hand estimate (`/hand/estimate`).
+    Hand(HandEstimate),
+    /// The grip and whether the clutch gesture is held (`/grip`).
+    Grip {
+        /// Session time (s).
+        t: f64,
+        /// The grip detector's output.
+        grip: GripEstimate,
+        /// The clutch gesture is held.
+        clutch: bool,
+    },
+    /// A line as it came over the link (`/glove/serial`).
+    Serial(SerialRecord),
+    /// A sensor calibration the live glove fitted and applied (`/glove/calibration`).
+    Calibration(SensorCalibrationApplied),
+    /// A message for `/log`.
+    Log {
+        /// Session time (s).
+        t: f64,
+        /// Foxglove log level (2 info, 3 warning).
+        level: i32,
+        /// Who says it ("glove", "calibration").
+        source: &'static str,
+        /// What it says.
+        text: String,
+    },
 }
 
 /// What the input asks of the arm at one instant.
@@ -99,7 +135,7 @@ pub trait Input {
 
     /// The command at session time `t`; what the input consumed on the way (glove samples,
     /// estimates, serial lines) is recorded through `out`.
-    fn command(&mut self, t: f64, out: &mut SessionOutputs) -> Command;
+    fn command(&mut self, t: f64, records: &mut Vec<InputRecord>) -> Command;
 
     /// Live inputs run against the wall clock and act on input as it arrives.
     fn is_live(&self) -> bool {

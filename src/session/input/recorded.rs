@@ -8,9 +8,8 @@ use crate::scenario::ScriptedDriver;
 
 use super::glove_path::GlovePath;
 use super::synthetic::describe_glove;
-use super::{Command, GloveSettings, Input, InputReport, SessionStart};
+use super::{Command, GloveSettings, Input, InputRecord, InputReport, SessionStart};
 use crate::session::description::{GloveSource, InputDescription};
-use crate::session::outputs::SessionOutputs;
 
 /// A recorded raw stream, replayed.
 pub struct RecordedGloveInput {
@@ -53,7 +52,7 @@ impl RecordedGloveInput {
 
     /// Feeds the samples up to `t`; at the recorded calibration's sample the glove's path
     /// starts afresh with it, as the live session's did.
-    fn feed_until(&mut self, t: f64, out: &mut SessionOutputs) {
+    fn feed_until(&mut self, t: f64, records: &mut Vec<InputRecord>) {
         // A synthetic session's added latency delays its recorded samples the same way.
         let latency = self.settings.conditions.latency;
         while let Some(s) = self
@@ -66,7 +65,7 @@ impl RecordedGloveInput {
                 settings.calibration = Some(applied.calibration);
                 self.path = GlovePath::new(&settings, &self.base_from_home_tool);
             }
-            self.path.consume(s, None, out);
+            self.path.consume(s, None, records);
             self.next += 1;
         }
     }
@@ -91,8 +90,8 @@ impl Input for RecordedGloveInput {
         })
     }
 
-    fn command(&mut self, t: f64, out: &mut SessionOutputs) -> Command {
-        self.feed_until(t, out);
+    fn command(&mut self, t: f64, records: &mut Vec<InputRecord>) -> Command {
+        self.feed_until(t, records);
         let scripted = self
             .driver
             .as_ref()

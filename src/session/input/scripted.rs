@@ -2,9 +2,8 @@
 
 use crate::scenario::ScriptedDriver;
 
-use super::{Command, Input};
+use super::{Command, Input, InputRecord};
 use crate::session::description::InputDescription;
-use crate::session::outputs::SessionOutputs;
 
 /// Tool targets from a scenario.
 pub struct ScriptedInput {
@@ -37,7 +36,7 @@ impl Input for ScriptedInput {
         Some(self.driver.scenario().duration() + tail)
     }
 
-    fn command(&mut self, t: f64, _out: &mut SessionOutputs) -> Command {
+    fn command(&mut self, t: f64, _records: &mut Vec<InputRecord>) -> Command {
         let target = self.driver.sample(t);
         Command {
             base_from_tool: self.base_from_world * target.world_from_tool,

@@ -13,9 +13,8 @@ use crate::scenario::{Scenario, ScriptedDriver};
 use crate::world::SceneConfig;
 
 use super::glove_path::GlovePath;
-use super::{Command, GloveSettings, Input, InputReport, SessionStart};
+use super::{Command, GloveSettings, Input, InputRecord, InputReport, SessionStart};
 use crate::session::description::{GloveDescription, GloveSource, InputDescription};
-use crate::session::outputs::SessionOutputs;
 
 /// A synthetic glove performing a scenario after `rest` seconds of rest.
 pub struct SyntheticGloveInput {
@@ -80,10 +79,10 @@ pub(super) fn feed_until(
     next: &mut usize,
     t: f64,
     latency: f64,
-    out: &mut SessionOutputs,
+    records: &mut Vec<InputRecord>,
 ) {
     while let Some(s) = samples.get(*next).filter(|s| s.t + latency <= t + 1e-9) {
-        path.consume(s, truth.get(*next), out);
+        path.consume(s, truth.get(*next), records);
         *next += 1;
     }
 }
@@ -105,7 +104,7 @@ impl Input for SyntheticGloveInput {
         Some(self.settings.rest + self.driver.scenario().duration() + tail)
     }
 
-    fn command(&mut self, t: f64, out: &mut SessionOutputs) -> Command {
+    fn command(&mut self, t: f64, records: &mut Vec<InputRecord>) -> Command {
         feed_until(
             &mut self.path,
             &self.samples,
@@ -113,7 +112,7 @@ impl Input for SyntheticGloveInput {
             &mut self.next,
             t,
             self.settings.conditions.latency,
-            out,
+            records,
         );
         let scripted =
             self.base_from_world * self.driver.sample(t - self.settings.rest).world_from_tool;

@@ -214,7 +214,8 @@ impl<'a> Session<'a> {
                 continue;
             }
             let now = self.wall.elapsed().as_secs_f64();
-            let command = input.command(now, out);
+            let mut records = Vec::new();
+            let command = input.command(now, &mut records);
             let arm_q = self.world.state().arm_q;
             // The limits hold in the arm's own clock, session time, not the wall clock: on a
             // loaded host the physics falls behind and catches up, and a step sized by wall
@@ -224,6 +225,8 @@ impl<'a> Session<'a> {
             let control = self.control(&command, &arm_q, dt, t);
             let ik = Instant::now();
             self.apply(&control);
+            // Recorded once the motors have their targets: the writes stay off the glove's path.
+            out.input_records(&records);
             for i in command.interventions.iter().chain(&control.interventions) {
                 keep_worst(&mut self.between_ticks, i);
             }
@@ -277,7 +280,8 @@ impl<'a> Session<'a> {
         let t = self.world.time();
         let tick_start = Instant::now();
         let state = self.world.state();
-        let command = input.command(t, out);
+        let mut records = Vec::new();
+        let command = input.command(t, &mut records);
         let tick_dt = self.world.dt() * self.steps_per_tick as f64;
         let dt = if input.is_live() {
             (t - self.last_command_t).clamp(0.0, tick_dt)
@@ -287,6 +291,7 @@ impl<'a> Session<'a> {
         let control = self.control(&command, &state.arm_q, dt, t);
         let ik_at = Instant::now();
         let compute_us = tick_start.elapsed().as_secs_f64() * 1e6;
+        out.input_records(&records);
         out.tick(t);
         let mut all = std::mem::take(&mut self.between_ticks);
         all.extend(
@@ -509,7 +514,7 @@ mod tests {
     use super::*;
     use crate::robot::{GripperCommand, IkWeights};
     use crate::session::description::InputDescription;
-    use crate::session::input::InputReport;
+    use crate::session::input::{InputRecord, InputReport};
 
     /// An input of the test's own: the home pose for one second, gripper open.
     struct Hold {
@@ -529,7 +534,7 @@ mod tests {
         fn end(&self, _tail: f64) -> Option<f64> {
             Some(1.0)
         }
-        fn command(&mut self, _t: f64, _out: &mut SessionOutputs) -> Command {
+        fn command(&mut self, _t: f64, _records: &mut Vec<InputRecord>) -> Command {
             self.commands += 1;
             Command {
                 base_from_tool: self.target,

@@ -26,9 +26,8 @@ use crate::world::GraspEventKind;
 
 use super::glove_path::GlovePath;
 use super::synthetic::describe_glove;
-use super::{Command, GloveSettings, Input, InputReport, SessionStart, TickTiming};
+use super::{Command, GloveSettings, Input, InputRecord, InputReport, SessionStart, TickTiming};
 use crate::session::description::{GloveSource, InputDescription};
-use crate::session::outputs::SessionOutputs;
 use calibration::{LiveCalibration, Progress};
 use latency::StageTimes;
 pub use status::{LiveStatus, LiveTiming};
@@ -215,7 +214,7 @@ impl LiveGloveInput {
 
     /// The guided six-face procedure, while it runs: once fitted, saved and the glove rests
     /// palm down, the glove's path starts afresh with the calibration applied.
-    fn calibrate_sensors(&mut self, s: &GloveSample, out: &mut SessionOutputs) {
+    fn calibrate_sensors(&mut self, s: &GloveSample, records: &mut Vec<InputRecord>) {
         let Some(cal) = self.sensor_cal.as_mut() else {
             return;
         };
@@ -226,14 +225,12 @@ impl LiveGloveInput {
                     t: s.t,
                     calibration: c.clone(),
                 };
-                out.record(|r| {
-                    r.glove_calibration(&applied)?;
-                    r.log(
-                        s.t,
-                        2,
-                        "calibration",
-                        "sensor calibration applied; estimating afresh from this rest",
-                    )
+                records.push(InputRecord::Calibration(applied));
+                records.push(InputRecord::Log {
+                    t: s.t,
+                    level: 2,
+                    source: "calibration",
+                    text: "sensor calibration applied; estimating afresh from this rest".into(),
                 });
                 self.settings.glove.calibration = Some(c);
                 self.path = GlovePath::new(&self.settings.glove, &self.base_from_home_tool);
@@ -242,7 +239,12 @@ impl LiveGloveInput {
             Progress::Failed(why) => {
                 let why = why.to_string();
                 tracing::warn!("{why}");
-                out.record(|r| r.log(s.t, 3, "calibration", &why));
+                records.push(InputRecord::Log {
+                    t: s.t,
+                    level: 3,
+                    source: "calibration",
+                    text: why,
+                });
                 self.sensor_cal = None;
             }
         }
@@ -251,7 +253,7 @@ impl LiveGloveInput {
     /// Takes what the glove sent since the last call.
     /// Takes what the glove sent since the last call; the stage times of the newest sample,
     /// when one came (parsed and estimated; the target is stamped by the command).
-    fn poll(&mut self, t: f64, out: &mut SessionOutputs) -> Option<(Instant, Instant)> {
+    fn poll(&mut self, t: f64, records: &mut Vec<InputRecord>) -> Option<(Instant, Instant)> {
         let items = self.settings.feed.poll();
         let parsed = Instant::now();
         let mut samples = 0;
@@ -259,24 +261,24 @@ impl LiveGloveInput {
             samples += usize::from(matches!(item, LiveItem::Sample(_) | LiveItem::Pose { .. }));
             match item {
                 LiveItem::Sample(s) => {
-                    self.calibrate_sensors(&s, out);
+                    self.calibrate_sensors(&s, records);
                     self.calibrate_grip(s.t, &s.flex);
-                    self.path.consume(&s, None, out);
+                    self.path.consume(&s, None, records);
                     self.sample_arrived(t);
                 }
                 LiveItem::Pose { t: at, line } => {
                     let estimate = estimate_from_seed(at, &line);
                     let flex = [f64::from(line.index), f64::from(line.thumb)];
                     self.calibrate_grip(at, &flex);
-                    self.path.accept(estimate, &flex, out);
+                    self.path.accept(estimate, &flex, records);
                     self.sample_arrived(t);
                 }
-                LiveItem::Serial(line) => out.record(|r| r.serial_line(line.t, &line)),
+                LiveItem::Serial(line) => records.push(InputRecord::Serial(line)),
                 LiveItem::Link {
                     t: at,
                     connected,
                     why,
-                } => link_changed(at, connected, &why, out),
+                } => records.push(link_changed(at, connected, &why)),
             }
         }
         while self.arrivals.front().is_some_and(|&a| a < t - 1.0) {
@@ -408,7 +410,8 @@ pub fn estimate_from_seed(t: f64, line: &SeedLine) -> HandEstimate {
     }
 }
 
-fn link_changed(t: f64, connected: bool, why: &str, out: &mut SessionOutputs) {
+/// The `/log` message for a link that came or went.
+fn link_changed(t: f64, connected: bool, why: &str) -> InputRecord {
     let text = if connected {
         format!("glove connected ({why})")
     } else {
@@ -417,7 +420,12 @@ fn link_changed(t: f64, connected: bool, why: &str, out: &mut SessionOutputs) {
     if !connected {
         tracing::warn!("{text}");
     }
-    out.record(|r| r.log(t, if connected { 2 } else { 3 }, "glove", &text));
+    InputRecord::Log {
+        t,
+        level: if connected { 2 } else { 3 },
+        source: "glove",
+        text,
+    }
 }
 
 impl Input for LiveGloveInput {
@@ -437,8 +445,8 @@ impl Input for LiveGloveInput {
         None
     }
 
-    fn command(&mut self, t: f64, out: &mut SessionOutputs) -> Command {
-        let stamped = self.poll(t, out);
+    fn command(&mut self, t: f64, records: &mut Vec<InputRecord>) -> Command {
+        let stamped = self.poll(t, records);
         let holding = self.holding(t);
         if self.was_holding && !holding {
             self.take_over(t);

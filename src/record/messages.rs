@@ -131,6 +131,11 @@ pub struct LatencyMsg {
     /// records).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub recorded_us: Option<f64>,
+    /// How late the control tick in which the sample's targets were first stepped had
+    /// started against the wall clock; over one control period it overran (absent from
+    /// recordings before 2026-12-23).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tick_late_us: Option<f64>,
 }
 
 /// `/joints`.

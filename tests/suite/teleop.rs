@@ -107,6 +107,8 @@ fn teleop_over_emulator(format: &str, extra_emulator: &[&str]) {
             (sum - m.total_us).abs() < 2.0 && m.total_us > 0.0 && m.recorded_us.is_some(),
             "{m:?}"
         );
+        // And how late its tick started: what the loop's lateness was when it acted on it.
+        assert!(m.tick_late_us.is_some_and(|l| l >= 0.0), "{m:?}");
     }
     let mut totals: Vec<f64> = traced.iter().map(|m| m.total_us).collect();
     totals.sort_by(f64::total_cmp);

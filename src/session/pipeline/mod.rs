@@ -241,6 +241,7 @@ impl<'a> Session<'a> {
             let late_us = self.wall.elapsed().saturating_sub(due).as_secs_f64() * 1e6;
             let period_us = 1e6 / self.options.control_hz;
             ticks.overruns += usize::from(LiveTiming::overran(late_us, period_us));
+            ticks.trace.tick_started(late_us);
             ticks.late_us.push(late_us);
         }
     }

@@ -36,7 +36,9 @@ struct Pending {
 #[derive(Default)]
 pub struct LatencyTracker {
     pending: Vec<Pending>,
-    stepped: Vec<(Pending, f64, Instant)>,
+    stepped: Vec<(Pending, f64, Instant, Option<f64>)>,
+    /// How late the current control tick started (µs), once one has.
+    tick_late_us: Option<f64>,
 }
 
 fn us(from: Instant, to: Instant) -> f64 {
@@ -44,6 +46,11 @@ fn us(from: Instant, to: Instant) -> f64 {
 }
 
 impl LatencyTracker {
+    /// A control tick started `late_us` late: the traces stepped in it carry that.
+    pub fn tick_started(&mut self, late_us: f64) {
+        self.tick_late_us = Some(late_us);
+    }
+
     /// A sample's stages, IK solved at `ik` and motor targets set at `motors`.
     pub fn commanded(&mut self, stages: StageTimes, ik: Instant, motors: Instant) {
         self.pending.push(Pending { stages, ik, motors });
@@ -58,8 +65,12 @@ impl LatencyTracker {
         physics: Instant,
         recorded: Option<Instant>,
     ) -> Vec<LatencyMsg> {
-        let done: Vec<(Pending, f64, Instant)> =
-            self.pending.drain(..).map(|p| (p, t, physics)).collect();
+        let late = self.tick_late_us;
+        let done: Vec<(Pending, f64, Instant, Option<f64>)> = self
+            .pending
+            .drain(..)
+            .map(|p| (p, t, physics, late))
+            .collect();
         match recorded {
             Some(at) => done.into_iter().map(|d| message(d, Some(at))).collect(),
             None => {
@@ -76,7 +87,10 @@ impl LatencyTracker {
     }
 }
 
-fn message((p, t, physics): (Pending, f64, Instant), recorded: Option<Instant>) -> LatencyMsg {
+fn message(
+    (p, t, physics, tick_late_us): (Pending, f64, Instant, Option<f64>),
+    recorded: Option<Instant>,
+) -> LatencyMsg {
     let s = p.stages;
     LatencyMsg {
         t,
@@ -88,6 +102,7 @@ fn message((p, t, physics): (Pending, f64, Instant), recorded: Option<Instant>) 
         physics_us: us(p.motors, physics),
         total_us: us(s.arrival, physics),
         recorded_us: recorded.map(|r| us(s.arrival, r)),
+        tick_late_us,
     }
 }
 
@@ -116,10 +131,15 @@ mod tests {
         let sum = m.queued_us + m.estimate_us + m.map_us + m.ik_us + m.motors_us + m.physics_us;
         assert!((sum - m.total_us).abs() < 1e-6 && (m.total_us - 10_000.0).abs() < 1e-6);
         assert_eq!(m.recorded_us, Some(12_000.0));
+        // No tick had started: no lateness to carry.
+        assert_eq!(m.tick_late_us, None);
         assert!(tracker.recorded(Some(at(20))).is_empty());
-        // Commanded at a tick, before its record: complete at its first step.
+        // Commanded at a tick, before its record: complete at its first step, carrying how
+        // late the tick it was stepped in started.
+        tracker.tick_started(15_000.0);
         tracker.commanded(stages, at(6), at(7));
         let msgs = tracker.stepped(1.0, at(10), Some(at(6)));
         assert_eq!(msgs[0].recorded_us, Some(6000.0));
+        assert_eq!(msgs[0].tick_late_us, Some(15_000.0));
     }
 }

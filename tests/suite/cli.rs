@@ -13,6 +13,13 @@ fn glovetwin(args: &[&str]) -> Output {
     crate::common::glovetwin_with(args, &[("GLOVETWIN_RECORDINGS", recordings.as_os_str())])
 }
 
+/// A run that succeeded, its `--json` output parsed; both streams shown when it did not.
+fn json_ok(o: &Output) -> serde_json::Value {
+    let (out, err) = text(o);
+    assert!(o.status.success(), "{out}\n{err}");
+    serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"))
+}
+
 fn text(o: &Output) -> (String, String) {
     (
         String::from_utf8_lossy(&o.stdout).into_owned(),
@@ -60,10 +67,7 @@ fn demo_with_a_robot_from_files_and_json_output() {
         "5",
         "--json",
     ]);
-    let (out, err) = text(&o);
-    assert!(o.status.success(), "{out}\n{err}");
-    let report: serde_json::Value =
-        serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"));
+    let report = json_ok(&o);
     assert_eq!(report["grasp"]["success"], true);
     assert!(report["grasp"]["max_hold"].as_f64().unwrap_or(0.0) >= 1.0);
     assert!(report["real_time_factor"].as_f64().unwrap_or(0.0) > 0.0);
@@ -108,9 +112,7 @@ fn robot_check_json_fk_matches_the_library() {
         &arg,
         "--json",
     ]);
-    let (out, err) = text(&o);
-    assert!(o.status.success(), "{out}\n{err}");
-    let v: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"));
+    let v = json_ok(&o);
     // Without a config the tool frame is the leaf of the longest chain.
     assert_eq!(v["tool_link"], "tcp");
     assert_eq!(v["dof"], 8);
@@ -614,9 +616,7 @@ fn info_recover_replay_and_eval_work_on_a_recorded_demo() {
     );
     assert!(!text(&glovetwin(&["info", &fixed])).0.contains("truncated"));
     let o = glovetwin(&["eval", &r, &fixed, "--json"]);
-    let (out, err) = text(&o);
-    assert!(o.status.success(), "{err}");
-    let v: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"));
+    let v = json_ok(&o);
     assert_eq!(v["aggregate"]["sessions"], 2);
     assert_eq!(v["sessions"][0]["grasp_success"], true);
     let o = glovetwin(&["info", "Cargo.toml"]);
@@ -635,9 +635,7 @@ fn list_flags_take_negative_values() {
         "-0.5,0.3,1.9,0,0.94,0,0.05,0.05",
         "--json",
     ]);
-    let (out, err) = text(&o);
-    assert!(o.status.success(), "{out}\n{err}");
-    let v: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"));
+    let v = json_ok(&o);
     // A shoulder pan of -0.5 rad swings the tool to negative y.
     assert!(
         v["fk"]["position"][1].as_f64().unwrap_or(0.0) < -0.05,
@@ -651,9 +649,7 @@ fn list_flags_take_negative_values() {
         "0.45,-0.1",
         "--json",
     ]);
-    let (out, err) = text(&o);
-    assert!(o.status.success(), "{err}");
-    let v: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"));
+    let v = json_ok(&o);
     assert!(
         (v["ball_start"][1].as_f64().unwrap_or(0.0) + 0.1).abs() < 1e-6,
         "{v}"
@@ -697,9 +693,7 @@ fn a_urdf_without_its_config_says_what_was_looked_for() {
 fn info_json_lists_every_topic_with_its_count_schema_and_encoding() {
     let fixture = "tests/fixtures/recordings/quick-grasp.mcap";
     let o = glovetwin(&["info", fixture, "--json"]);
-    let (out, err) = text(&o);
-    assert!(o.status.success(), "{err}");
-    let v: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"));
+    let v = json_ok(&o);
     let rec = glovetwin::record::read(&Path::new(env!("CARGO_MANIFEST_DIR")).join(fixture))
         .unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(v["topics"], rec.topics.len());

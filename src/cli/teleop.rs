@@ -18,7 +18,7 @@ use glovetwin::session::{
     GloveSettings, GuidedCalibration, LiveSettings, SessionInput, SessionOptions, SessionReport,
     StatusSink,
 };
-use glovetwin::teleop::Prediction;
+use glovetwin::teleop::{Prediction, TeleopMode};
 
 use super::common::{self, Numbers, RobotArgs, named, parse_numbers, positive};
 
@@ -88,6 +88,11 @@ pub struct TeleopArgs {
     /// canceller needs its sample rate).
     #[arg(long)]
     tremor_filter: bool,
+    /// The mode the mapping starts in: `position` (the tool follows the hand's motion) or
+    /// `rate` (the hand's tilt from neutral sets the tool's velocity; no position drift).
+    /// Two clutch taps switch between them.
+    #[arg(long, default_value = "position", value_parser = TeleopMode::parse)]
+    mode: TeleopMode,
     #[command(flatten)]
     robot: RobotArgs,
     /// Scene TOML (table, ball, mount).
@@ -227,6 +232,7 @@ pub fn run(args: TeleopArgs) -> Result<ExitCode> {
     glove.calibration = common::calibration(args.calibration.as_deref(), &profile)?;
     glove.mapping.translation_scale = args.scale;
     glove.mapping.predict = args.predict;
+    glove.mapping.mode = args.mode;
     if args.tremor_filter {
         glove.mapping.tremor_filter = glovetwin::teleop::TremorFilter::TREMOR_BAND;
     }

@@ -68,6 +68,9 @@ pub const GLOVE_LINK: &str = "/glove/link";
 /// `/glove/calibration` (`glovetwin.SensorCalibrationApplied`, JSON): a sensor calibration
 /// fitted and applied during the session (`teleop --calibrate`), at the sample it took effect.
 pub const GLOVE_CALIBRATION: &str = "/glove/calibration";
+/// `/assist` (`glovetwin.ModeChange`, JSON): the glove mapping's mode (position or rate) at the
+/// start of a glove session and at each switch by the gesture.
+pub const ASSIST: &str = "/assist";
 
 /// The topics a simulated session records, as docs/recordings.md lists them
 /// ([`OPTIONAL_TOPICS`] holds those only some sessions write).
@@ -230,6 +233,13 @@ pub const OPTIONAL_TOPICS: &[Topic] = &[
         encoding: "json",
         rate: "once, when a calibration fitted during the session is applied (`teleop --calibrate`)",
         what: "the sample time it took effect from and the sensor calibration, as `glove calibrate` writes it",
+    },
+    Topic {
+        name: ASSIST,
+        schema: "glovetwin.ModeChange",
+        encoding: "json",
+        rate: "on event: the first glove sample, and each mode switch (glove sessions)",
+        what: "the teleop mapping's mode from then on (`position` or `rate`) and why (`start`, or `gesture`: two clutch taps)",
     },
 ];
 

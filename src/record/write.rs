@@ -22,6 +22,7 @@ use crate::glove::RawSample;
 use crate::glove::synthetic::HandTruth;
 use crate::robot::{IkSolution, Pose};
 use crate::serial::{LinkRecord, SerialRecord};
+use crate::teleop::ModeChange;
 use crate::world::GraspEvent;
 
 /// What the `glovetwin.session` metadata record holds: version, git hash, command line and every
@@ -516,6 +517,11 @@ impl Recorder {
     /// A glove link's record in session time (`/glove/link`).
     pub fn link_record(&mut self, record: &LinkRecord) -> Result<(), RecordError> {
         self.json(topics::GLOVE_LINK, record.t, record)
+    }
+
+    /// The teleop mapping's mode taking effect (`/assist`).
+    pub fn mode_change(&mut self, change: &ModeChange) -> Result<(), RecordError> {
+        self.json(topics::ASSIST, change.t, change)
     }
 
     /// A line from a live glove's serial port (`/glove/serial`).

@@ -25,16 +25,22 @@ pub enum Haptic {
     Lost,
     /// The host takes the glove's motion again: one long pulse.
     Regained,
+    /// The mode gesture switched to rate mode: three short pulses.
+    RateMode,
+    /// The mode gesture switched to position mode: one medium pulse.
+    PositionMode,
 }
 
 impl Haptic {
     /// Every pattern.
-    pub const ALL: [Self; 5] = [
+    pub const ALL: [Self; 7] = [
         Self::Contact,
         Self::Held,
         Self::Limited,
         Self::Lost,
         Self::Regained,
+        Self::RateMode,
+        Self::PositionMode,
     ];
 
     /// The pattern's letter on the wire.
@@ -45,6 +51,8 @@ impl Haptic {
             Self::Limited => 'S',
             Self::Lost => 'L',
             Self::Regained => 'R',
+            Self::RateMode => 'V',
+            Self::PositionMode => 'P',
         }
     }
 
@@ -53,7 +61,8 @@ impl Haptic {
         Self::ALL.into_iter().find(|h| h.code() == c)
     }
 
-    /// Its name, for logs: `contact`, `held`, `limited`, `lost`, `regained`.
+    /// Its name, for logs: `contact`, `held`, `limited`, `lost`, `regained`, `rate_mode`,
+    /// `position_mode`.
     pub fn name(self) -> &'static str {
         match self {
             Self::Contact => "contact",
@@ -61,6 +70,8 @@ impl Haptic {
             Self::Limited => "limited",
             Self::Lost => "lost",
             Self::Regained => "regained",
+            Self::RateMode => "rate_mode",
+            Self::PositionMode => "position_mode",
         }
     }
 }

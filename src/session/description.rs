@@ -30,8 +30,10 @@ use crate::world::{FrictionCombine, SceneConfig};
 /// with random restarts ([`IkMode::Restarts`]) and resimulate so. Version 5: the scene's
 /// `safety` (the clearance guard) and `keep_out`; recordings before it ran without a guard and
 /// resimulate so. Version 6: the safety layer's joint margins, acceleration limits and
-/// singularity slow-down; recordings before it had none and resimulate without.
-pub const VERSION: u32 = 6;
+/// singularity slow-down; recordings before it had none and resimulate without. Version 7:
+/// the glove mapping's `mode`, `rate` and `mode_gesture`; recordings before it had no mode
+/// gesture (two clutch taps were two clutches) and resimulate so.
+pub const VERSION: u32 = 7;
 
 /// Why a recording's description cannot be read or patched.
 #[derive(Debug, thiserror::Error)]
@@ -266,7 +268,18 @@ impl SessionDescription {
         if version < 6 {
             description.scene.safety = description.scene.safety.guard_only();
         }
+        if version < 7 {
+            description.without_mode_gesture();
+        }
         Ok(description)
+    }
+
+    /// A glove input's mapping as it was before the mode gesture existed: two clutch taps
+    /// are two clutches.
+    fn without_mode_gesture(&mut self) {
+        if let InputDescription::Glove(glove) = &mut self.input {
+            glove.mapping.mode_gesture = false;
+        }
     }
 
     /// The layout of recordings made before the description had a type: one string entry
@@ -308,7 +321,7 @@ impl SessionDescription {
         .iter()
         .filter_map(|k| entries.get(*k).map(|v| (k.to_string(), v.clone())))
         .collect();
-        Ok(Self {
+        let mut description = Self {
             version: 1,
             session: v1.text("session").unwrap_or("demo").to_string(),
             control_hz: v1.parse("control_hz")?,
@@ -327,7 +340,9 @@ impl SessionDescription {
             input,
             notes,
             ik: IkMode::Restarts,
-        })
+        };
+        description.without_mode_gesture();
+        Ok(description)
     }
 
     /// Applies `key=value` overrides: `mapping.<field>` (the teleop mapping), `rest`,

@@ -167,6 +167,7 @@ impl SessionOutputs {
                 InputRecord::Serial(line) => r.serial_line(line.t, line),
                 InputRecord::Link(record) => r.link_record(record),
                 InputRecord::Calibration(applied) => r.glove_calibration(applied),
+                InputRecord::Mode(change) => r.mode_change(change),
                 InputRecord::Log {
                     t,
                     level,

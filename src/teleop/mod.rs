@@ -21,6 +21,10 @@
 //!   can re-centre (bring the hand back to a comfortable place) and continue. The glove signals
 //!   it by a gesture no grasp makes: the thumb flexed while the index finger stays straight
 //!   (see [`clutch_gesture`]).
+//! - Modes: position (all of the above) or rate, where the hand's tilt from a neutral pose
+//!   sets the tool's velocity and no position estimate is used, so nothing drifts (see
+//!   [`RateConfig`]). Two short clutch taps switch between them with the tool held still
+//!   (see [`ModeGesture`]).
 
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
@@ -28,11 +32,15 @@ use serde::{Deserialize, Serialize};
 use crate::estimate::HandEstimate;
 use crate::geometry::Pose;
 
+mod gesture;
 mod intervention;
+mod rate;
 mod speed;
 mod target;
 mod tremor;
+pub use gesture::{ModeGesture, TAP_GAP_S, TAP_MAX_S, TAP_MIN_S, clutch_gesture};
 pub use intervention::{Intervention, InterventionKind, NOTICEABLE};
+pub use rate::{ModeChange, ModeChangeCause, RateConfig, TeleopMode};
 pub use speed::limit_tool_speed;
 pub use target::{GripperCommand, IkWeights};
 pub use tremor::{TremorCanceller, TremorFilter};
@@ -62,6 +70,13 @@ pub struct MappingConfig {
     /// Whether a tremor is cancelled from the hand's pose before it is mapped (TOML `"off"` or
     /// `{ band = [4.0, 12.0] }`; see [`TremorCanceller`]).
     pub tremor_filter: TremorFilter,
+    /// The mode a session starts in (TOML `"position"` or `"rate"`).
+    pub mode: TeleopMode,
+    /// Rate mode's dead band, gain and top speed.
+    pub rate: RateConfig,
+    /// Whether two clutch taps switch the mode (recordings made before the gesture existed
+    /// read as `false`, so they re-run as made).
+    pub mode_gesture: bool,
 }
 
 /// How far ahead the mapping extrapolates the hand: the target lags the hand by the
@@ -108,9 +123,7 @@ impl Prediction {
                     p.validate()?;
                     Ok(p)
                 }
-                Err(_) => Err(MappingError(format!(
-                    "predict '{s}': give off, auto or a lead in seconds"
-                ))),
+                Err(_) => Err(MappingError::Predict(s.to_string())),
             },
         }
     }
@@ -118,9 +131,11 @@ impl Prediction {
     fn validate(&self) -> Result<(), MappingError> {
         match self {
             Self::Lead(s) if !(s.is_finite() && (0.0..=MAX_LEAD_S).contains(s)) => {
-                Err(MappingError(format!(
-                    "predict lead {s} s must be between 0 and {MAX_LEAD_S}"
-                )))
+                Err(MappingError::Field {
+                    field: "predict.lead",
+                    value: *s,
+                    wanted: "between 0 and 0.2 s",
+                })
             }
             _ => Ok(()),
         }
@@ -139,53 +154,75 @@ impl Default for MappingConfig {
             clutch_threshold: 0.6,
             predict: Prediction::Off,
             tremor_filter: TremorFilter::Off,
+            mode: TeleopMode::Position,
+            rate: RateConfig::default(),
+            mode_gesture: true,
         }
     }
 }
 
-/// A mapping that cannot be used; the text names the field.
+/// A mapping that cannot be used, named by its field.
 #[derive(Debug, thiserror::Error)]
-#[error("teleop mapping: {0}")]
-pub struct MappingError(pub String);
+pub enum MappingError {
+    /// A number out of its range.
+    #[error("teleop mapping: {field} {value} must be {wanted}")]
+    Field {
+        /// The field, as a config names it (`translation_scale`, `rate.gain`).
+        field: &'static str,
+        /// Its value.
+        value: f64,
+        /// What it must be.
+        wanted: &'static str,
+    },
+    /// A workspace box whose minimum is not below its maximum, or not finite.
+    #[error(
+        "teleop mapping: workspace_min {min:?} must be finite and below workspace_max {max:?} on every axis"
+    )]
+    Workspace {
+        /// `workspace_min`.
+        min: [f64; 3],
+        /// `workspace_max`.
+        max: [f64; 3],
+    },
+    /// A `predict` that is neither `off`, `auto` nor a number.
+    #[error("teleop mapping: predict '{0}': give off, auto or a lead in seconds")]
+    Predict(String),
+    /// A mode name that is neither `position` nor `rate`.
+    #[error("teleop mapping: mode '{0}': give position or rate")]
+    Mode(String),
+    /// A tremor band outside 2–20 Hz, or low not below high.
+    #[error("teleop mapping: tremor_filter band {0:?} Hz must lie within 2–20 Hz, low below high")]
+    TremorBand([f64; 2]),
+}
 
 impl MappingConfig {
     /// Checks every field: finite, a positive scale, a workspace whose minimum is below its
     /// maximum on every axis (`f64::clamp` panics otherwise), a non-negative smoothing time
     /// constant and a clutch threshold in [0.5, 1].
     pub fn validate(&self) -> Result<(), MappingError> {
-        let bad = |m: String| Err(MappingError(m));
+        let field = |field, value, wanted| {
+            Err(MappingError::Field {
+                field,
+                value,
+                wanted,
+            })
+        };
         if !(self.translation_scale.is_finite() && self.translation_scale > 0.0) {
-            return bad(format!(
-                "translation_scale {} must be positive",
-                self.translation_scale
-            ));
+            return field("translation_scale", self.translation_scale, "positive");
         }
         let (lo, hi) = (self.workspace_min, self.workspace_max);
         if lo.iter().chain(&hi).any(|v| !v.is_finite()) || (0..3).any(|i| lo[i] > hi[i]) {
-            return bad(format!(
-                "workspace_min {lo:?} must be finite and below workspace_max {hi:?} on every axis"
-            ));
+            return Err(MappingError::Workspace { min: lo, max: hi });
         }
         if !(self.smoothing_tau.is_finite() && self.smoothing_tau >= 0.0) {
-            return bad(format!("smoothing_tau {} must be >= 0", self.smoothing_tau));
+            return field("smoothing_tau", self.smoothing_tau, ">= 0");
         }
         if !(0.5..=1.0).contains(&self.clutch_threshold) {
-            return bad(format!(
-                "clutch_threshold {} must be in [0.5, 1]",
-                self.clutch_threshold
-            ));
+            return field("clutch_threshold", self.clutch_threshold, "in [0.5, 1]");
         }
         self.predict.validate()?;
+        self.rate.validate()?;
         self.tremor_filter.check()
-    }
-}
-
-/// The clutch gesture from per-channel grip values (channel 0 index, 1 thumb): thumb flexed,
-/// index straight. A fist (both flexed) is a grasp, not a clutch.
-pub fn clutch_gesture(channels: &[f64], threshold: f64) -> bool {
-    match channels {
-        [index, thumb, ..] => *thumb > threshold && *index < 1.0 - threshold,
-        _ => false,
     }
 }
 
@@ -205,6 +242,11 @@ pub struct TeleopOutput {
     pub clamped_by: f64,
     /// How far ahead the hand was extrapolated (s); 0 without prediction or while held.
     pub lead: f64,
+    /// The mode the target was made in.
+    pub mode: TeleopMode,
+    /// Rate mode: the tool velocity the hand's tilt asked for (m/s, base axes); zero in
+    /// position mode or while held.
+    pub velocity: Vector3<f64>,
 }
 
 impl TeleopOutput {
@@ -220,7 +262,7 @@ impl TeleopOutput {
         if self.unreliable {
             out.push(Intervention::hold(
                 InterventionKind::PositionUnreliable,
-                "hand position unreliable (a long motion without a rest): the target holds until the hand rests",
+                "hand position unreliable (a long motion without a rest): the target holds until the hand rests (two clutch taps switch to rate mode, which needs no position)",
             ));
         }
         if self.clamped {
@@ -240,8 +282,11 @@ impl TeleopOutput {
 /// docs).
 pub struct Teleop {
     config: MappingConfig,
+    mode: TeleopMode,
     anchor_hand: Option<(Vector3<f64>, UnitQuaternion<f64>)>,
     anchor_tool: Pose,
+    /// Rate mode: the integrated, clamped tool point the smoothed target follows.
+    rate_point: Vector3<f64>,
     target: Pose,
     clutched: bool,
     last_t: Option<f64>,
@@ -252,13 +297,27 @@ impl Teleop {
     /// pose received becomes the anchor.
     pub fn new(config: MappingConfig, base_from_home_tool: Pose) -> Self {
         Self {
+            mode: config.mode,
             config,
             anchor_hand: None,
             anchor_tool: base_from_home_tool,
+            rate_point: base_from_home_tool.translation.vector,
             target: base_from_home_tool,
             clutched: false,
             last_t: None,
         }
+    }
+
+    /// The mode the mapping is in.
+    pub fn mode(&self) -> TeleopMode {
+        self.mode
+    }
+
+    /// Switches to `mode` where the target is now: the hand's next pose becomes the anchor
+    /// (position) or the neutral (rate), so the switch itself moves nothing.
+    pub fn set_mode(&mut self, mode: TeleopMode) {
+        self.mode = mode;
+        self.reanchor(self.target);
     }
 
     /// The mapping parameters in use.
@@ -273,6 +332,7 @@ impl Teleop {
     pub fn reanchor(&mut self, base_from_tool: Pose) {
         self.anchor_hand = None;
         self.anchor_tool = base_from_tool;
+        self.rate_point = base_from_tool.translation.vector;
         self.target = base_from_tool;
     }
 
@@ -295,13 +355,16 @@ impl Teleop {
 
     /// One tick at `now`: the tool target for hand estimate `hand` (its time, in s, sets the
     /// smoothing step) and the clutch input. While clutched, or when the estimate is not finite,
-    /// the target holds and the next usable pose re-anchors.
+    /// the target holds and the next usable pose re-anchors (or, in rate mode, becomes the
+    /// neutral).
     pub fn update_at(&mut self, hand: &HandEstimate, clutch: bool, now: f64) -> TeleopOutput {
         let dt = self.last_t.map(|l| (hand.t - l).max(0.0)).unwrap_or(0.0);
         self.last_t = Some(hand.t);
-        let finite = hand.position.iter().all(|v| v.is_finite())
+        let rate = self.mode == TeleopMode::Rate;
+        let finite = (rate || hand.position.iter().all(|v| v.is_finite()))
             && hand.orientation.coords.iter().all(|v| v.is_finite());
-        let unreliable = !hand.position_reliable && !clutch;
+        // Rate mode reads no position, so an unreliable one holds nothing there.
+        let unreliable = !rate && !hand.position_reliable && !clutch;
         if clutch || !finite || unreliable {
             self.clutched = clutch;
             // Holding: the next release re-anchors at the hand's pose then.
@@ -313,7 +376,12 @@ impl Teleop {
                 clamped: false,
                 clamped_by: 0.0,
                 lead: 0.0,
+                mode: self.mode,
+                velocity: Vector3::zeros(),
             };
+        }
+        if rate {
+            return self.rate_update(hand, dt);
         }
         let lead = self.lead(hand, now);
         // The anchor is taken on the extrapolated hand too, so turning prediction on or a
@@ -332,286 +400,84 @@ impl Teleop {
         let c = &self.config;
         let displacement = (position - p0) * c.translation_scale;
         let wanted = self.anchor_tool.translation.vector + displacement;
-        let clamped_pos =
-            Vector3::from_fn(|i, _| wanted[i].clamp(c.workspace_min[i], c.workspace_max[i]));
-        let clamped_by = (clamped_pos - wanted).norm();
-        let clamped = clamped_by > 1e-12;
+        let (clamped_pos, clamped_by) = self.clamp(&wanted);
         let rotation = if c.map_orientation {
             let turn_world = hand.orientation * q0.inverse();
             turn_world * self.anchor_tool.rotation
         } else {
             self.anchor_tool.rotation
         };
-        let alpha = if c.smoothing_tau > 0.0 {
-            dt / (c.smoothing_tau + dt)
-        } else {
-            1.0
-        };
-        let alpha = if dt == 0.0 && c.smoothing_tau > 0.0 {
-            0.0
-        } else {
-            alpha
-        };
-        let position = self.target.translation.vector.lerp(&clamped_pos, alpha);
-        let rotation = self
-            .target
-            .rotation
-            .try_slerp(&rotation, alpha, 1e-9)
-            .unwrap_or(rotation);
-        self.target = Pose::from_parts(Translation3::from(position), rotation);
+        self.smooth_toward(&clamped_pos, &rotation, dt);
         TeleopOutput {
             base_from_tool: self.target,
             clutched: false,
             unreliable: false,
-            clamped,
-            clamped_by: if clamped { clamped_by } else { 0.0 },
+            clamped: clamped_by > 0.0,
+            clamped_by,
             lead,
+            mode: self.mode,
+            velocity: Vector3::zeros(),
         }
+    }
+
+    /// Rate mode's tick: the hand's tilt from its neutral sets the velocity the clamped tool
+    /// point moves at; the tool's orientation holds where the mode began.
+    fn rate_update(&mut self, hand: &HandEstimate, dt: f64) -> TeleopOutput {
+        if self.clutched || self.anchor_hand.is_none() {
+            self.clutched = false;
+            self.anchor_hand = Some((Vector3::zeros(), hand.orientation));
+            self.anchor_tool = self.target;
+            self.rate_point = self.target.translation.vector;
+        }
+        let (_, neutral) = self
+            .anchor_hand
+            .unwrap_or((Vector3::zeros(), hand.orientation));
+        let velocity = self
+            .config
+            .rate
+            .velocity(&(hand.orientation * neutral.inverse()));
+        // The point is kept inside the box: pushing against a wall winds nothing up, and
+        // tilting back moves away from it at once.
+        let (point, clamped_by) = self.clamp(&(self.rate_point + velocity * dt));
+        self.rate_point = point;
+        let rotation = self.anchor_tool.rotation;
+        self.smooth_toward(&point, &rotation, dt);
+        TeleopOutput {
+            base_from_tool: self.target,
+            clutched: false,
+            unreliable: false,
+            clamped: clamped_by > 0.0,
+            clamped_by,
+            lead: 0.0,
+            mode: self.mode,
+            velocity,
+        }
+    }
+
+    /// `wanted` clamped into the workspace box, and how far the clamp moved it (0 when
+    /// inside, below 1e-12 m counted as inside).
+    fn clamp(&self, wanted: &Vector3<f64>) -> (Vector3<f64>, f64) {
+        let c = &self.config;
+        let clamped =
+            Vector3::from_fn(|i, _| wanted[i].clamp(c.workspace_min[i], c.workspace_max[i]));
+        let by = (clamped - wanted).norm();
+        (clamped, if by > 1e-12 { by } else { 0.0 })
+    }
+
+    /// Moves the target toward `position` and `rotation` through the low-pass, one `dt` step.
+    fn smooth_toward(&mut self, position: &Vector3<f64>, rotation: &UnitQuaternion<f64>, dt: f64) {
+        let tau = self.config.smoothing_tau;
+        // A repeated estimate (dt 0) moves a smoothed target nowhere.
+        let alpha = if tau > 0.0 { dt / (tau + dt) } else { 1.0 };
+        let p = self.target.translation.vector.lerp(position, alpha);
+        let r = self
+            .target
+            .rotation
+            .try_slerp(rotation, alpha, 1e-9)
+            .unwrap_or(*rotation);
+        self.target = Pose::from_parts(Translation3::from(p), r);
     }
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn hand(t: f64, p: [f64; 3], yaw_deg: f64) -> HandEstimate {
-        HandEstimate {
-            t,
-            position: Vector3::from(p),
-            orientation: UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw_deg.to_radians()),
-            velocity: Vector3::zeros(),
-            still: true,
-            zupt: false,
-            calibrated: true,
-            position_sigma: None,
-            heading_sigma: None,
-            position_reliable: true,
-        }
-    }
-
-    fn teleop() -> Teleop {
-        let config = MappingConfig {
-            smoothing_tau: 0.0,
-            ..MappingConfig::default()
-        };
-        Teleop::new(config, Pose::translation(0.4, 0.0, 0.2))
-    }
-
-    #[test]
-    fn start_maps_to_home_and_motion_is_scaled() {
-        let mut t = Teleop::new(
-            MappingConfig {
-                translation_scale: 2.0,
-                smoothing_tau: 0.0,
-                ..MappingConfig::default()
-            },
-            Pose::translation(0.4, 0.0, 0.2),
-        );
-        let out = t.update(&hand(0.0, [1.0, 1.0, 1.0], 0.0), false);
-        assert!(
-            (out.base_from_tool.translation.vector - Vector3::new(0.4, 0.0, 0.2)).norm() < 1e-12
-        );
-        let out = t.update(&hand(0.1, [1.05, 1.0, 0.98], 30.0), false);
-        assert!(
-            (out.base_from_tool.translation.vector - Vector3::new(0.5, 0.0, 0.16)).norm() < 1e-12
-        );
-        let yaw = out.base_from_tool.rotation.euler_angles().2;
-        assert!((yaw - 30f64.to_radians()).abs() < 1e-9);
-    }
-
-    #[test]
-    fn the_workspace_clamps_the_target() {
-        let mut t = teleop();
-        t.update(&hand(0.0, [0.0; 3], 0.0), false);
-        let out = t.update(&hand(0.1, [5.0, 0.0, -3.0], 0.0), false);
-        assert!(out.clamped);
-        let why = out.interventions();
-        assert_eq!(why.len(), 1);
-        assert_eq!(why[0].kind, InterventionKind::Workspace);
-        assert!((out.clamped_by - (4.55f64.powi(2) + 2.77f64.powi(2)).sqrt()).abs() < 1e-9);
-        let p = out.base_from_tool.translation.vector;
-        assert!((p.x - 0.85).abs() < 1e-12 && (p.z + 0.03).abs() < 1e-12);
-    }
-
-    #[test]
-    fn the_clutch_holds_and_re_centres() {
-        let mut t = teleop();
-        t.update(&hand(0.0, [0.0; 3], 0.0), false);
-        let moved = t
-            .update(&hand(0.1, [0.1, 0.0, 0.0], 0.0), false)
-            .base_from_tool;
-        // Clutched: the hand goes back to the start, the target stays.
-        for i in 0..5 {
-            let out = t.update(
-                &hand(0.2 + 0.1 * i as f64, [0.1 - 0.02 * i as f64, 0.0, 0.0], 0.0),
-                true,
-            );
-            assert!(out.clutched);
-            assert_eq!(out.base_from_tool, moved);
-        }
-        // Released at the start position: moving 5 cm now moves the target 5 cm from where it held.
-        t.update(&hand(1.0, [0.0; 3], 0.0), false);
-        let out = t.update(&hand(1.1, [0.05, 0.0, 0.0], 0.0), false);
-        assert!(
-            (out.base_from_tool.translation.vector
-                - (moved.translation.vector + Vector3::new(0.05, 0.0, 0.0)))
-            .norm()
-                < 1e-12
-        );
-    }
-
-    #[test]
-    fn an_unreliable_position_holds_the_target_and_says_so_until_it_is_reliable_again() {
-        let mut t = teleop();
-        t.update(&hand(0.0, [0.0; 3], 0.0), false);
-        let moved = t
-            .update(&hand(0.1, [0.1, 0.0, 0.0], 0.0), false)
-            .base_from_tool;
-        // The estimate runs off while unreliable: the target does not follow.
-        for i in 0..5 {
-            let lost = HandEstimate {
-                position_reliable: false,
-                ..hand(0.2 + 0.1 * i as f64, [0.1 + 3.0 * i as f64, 0.0, 0.0], 0.0)
-            };
-            let out = t.update(&lost, false);
-            assert!(out.unreliable && !out.clutched);
-            assert_eq!(out.base_from_tool, moved);
-            let why = out.interventions();
-            assert_eq!(why.len(), 1);
-            assert_eq!(why[0].kind, InterventionKind::PositionUnreliable);
-            assert_eq!(why[0].scale, 0.0);
-        }
-        // Reliable again (re-anchored wherever the estimate now is): only motion from here on
-        // moves the target.
-        t.update(&hand(1.0, [7.0, 0.0, 0.0], 0.0), false);
-        let out = t.update(&hand(1.1, [7.05, 0.0, 0.0], 0.0), false);
-        assert!(!out.unreliable);
-        let step = out.base_from_tool.translation.vector - moved.translation.vector;
-        assert!(
-            (step - Vector3::new(0.05, 0.0, 0.0)).norm() < 1e-12,
-            "{step:?}"
-        );
-    }
-    #[test]
-    fn a_clutch_released_after_the_hand_moved_20_cm_leaves_no_step() {
-        let mut t = teleop();
-        t.update(&hand(0.0, [0.0; 3], 0.0), false);
-        let held = t.update(&hand(0.1, [0.0; 3], 0.0), false).base_from_tool;
-        for i in 0..20 {
-            t.update(
-                &hand(0.2 + 0.01 * i as f64, [0.01 * i as f64, 0.0, 0.0], 0.0),
-                true,
-            );
-        }
-        // Released 20 cm from where the clutch engaged: the target stays, then follows the
-        // hand's motion from here.
-        let out = t.update(&hand(0.5, [0.2, 0.0, 0.0], 0.0), false);
-        assert_eq!(out.base_from_tool, held);
-        let out = t.update(&hand(0.6, [0.21, 0.0, 0.0], 0.0), false);
-        let moved = out.base_from_tool.translation.vector - held.translation.vector;
-        assert!((moved - Vector3::new(0.01, 0.0, 0.0)).norm() < 1e-12);
-    }
-
-    #[test]
-    fn a_takeover_restarts_from_where_the_arm_was_held() {
-        let mut t = teleop();
-        t.update(&hand(0.0, [0.0; 3], 0.0), false);
-        t.update(&hand(0.1, [0.1, 0.0, 0.0], 0.0), false);
-        let held = Pose::translation(0.45, 0.05, 0.2);
-        t.reanchor(held);
-        // The hand is elsewhere now: the target starts from the held pose regardless.
-        let out = t.update(&hand(0.2, [0.3, 0.2, 0.0], 0.0), false);
-        assert_eq!(out.base_from_tool, held);
-    }
-
-    #[test]
-    fn the_clutch_gesture_is_thumb_without_index() {
-        assert!(clutch_gesture(&[0.1, 0.9], 0.6));
-        assert!(!clutch_gesture(&[0.9, 0.9], 0.6), "a fist is a grasp");
-        assert!(!clutch_gesture(&[0.1, 0.1], 0.6));
-        assert!(!clutch_gesture(&[0.5], 0.6));
-    }
-
-    /// A hand moving at a steady 0.3 m/s along x, its velocity estimated exactly.
-    fn moving(t: f64) -> HandEstimate {
-        HandEstimate {
-            velocity: Vector3::new(0.3, 0.0, 0.0),
-            still: false,
-            ..hand(t, [0.3 * t, 0.0, 0.0], 0.0)
-        }
-    }
-
-    fn predicting(predict: Prediction, smoothing_tau: f64) -> Teleop {
-        let config = MappingConfig {
-            smoothing_tau,
-            predict,
-            ..MappingConfig::default()
-        };
-        Teleop::new(config, Pose::translation(0.4, 0.0, 0.2))
-    }
-
-    /// How far behind the hand's displacement the target is after 1 s at steady speed, from
-    /// rest (m).
-    fn lag(t: &mut Teleop) -> f64 {
-        let mut out = t.update(&hand(0.0, [0.0; 3], 0.0), false);
-        for i in 1..=100 {
-            out = t.update(&moving(i as f64 * 0.01), false);
-        }
-        0.3 - (out.base_from_tool.translation.x - 0.4)
-    }
-
-    #[test]
-    fn prediction_takes_back_the_smoothings_lag_at_steady_speed() {
-        // A first-order low-pass lags a ramp by its time constant: 30 ms at 0.3 m/s is 9 mm.
-        let off = lag(&mut predicting(Prediction::Off, 0.03));
-        assert!((off - 0.009).abs() < 1e-3, "{off}");
-        let auto = lag(&mut predicting(Prediction::Auto, 0.03));
-        assert!(auto.abs() < 1e-3, "{auto}");
-        // A fixed lead runs ahead by what exceeds the lag.
-        let ahead = lag(&mut predicting(Prediction::Lead(0.05), 0.03));
-        assert!((ahead + 0.3 * 0.02).abs() < 1e-3, "{ahead}");
-        // Without smoothing, a lead is exactly v · lead ahead of the hand.
-        let exact = lag(&mut predicting(Prediction::Lead(0.05), 0.0));
-        assert!((exact + 0.015).abs() < 1e-9, "{exact}");
-    }
-
-    #[test]
-    fn auto_leads_by_the_smoothing_plus_the_estimates_age_capped() {
-        let t = predicting(Prediction::Auto, 0.03);
-        let h = moving(1.0);
-        assert!((t.lead(&h, 1.0) - 0.03).abs() < 1e-12);
-        assert!((t.lead(&h, 1.004) - 0.034).abs() < 1e-12);
-        assert!((t.lead(&h, 5.0) - (0.03 + MAX_PREDICTED_AGE_S)).abs() < 1e-12);
-        // A clock that ran backwards is no age.
-        assert!((t.lead(&h, 0.9) - 0.03).abs() < 1e-12);
-        assert_eq!(predicting(Prediction::Off, 0.03).lead(&h, 2.0), 0.0);
-    }
-
-    #[test]
-    fn a_moving_hand_anchored_with_prediction_on_steps_nothing() {
-        // The anchor is the extrapolated hand, so the first target is the tool's own pose.
-        let mut t = predicting(Prediction::Lead(0.1), 0.0);
-        let out = t.update(&moving(3.0), false);
-        assert_eq!(out.base_from_tool, Pose::translation(0.4, 0.0, 0.2));
-        assert!((out.lead - 0.1).abs() < 1e-12);
-        let held = Pose::translation(0.45, 0.05, 0.2);
-        t.reanchor(held);
-        assert_eq!(t.update(&moving(3.1), false).base_from_tool, held);
-    }
-
-    #[test]
-    fn predict_parses_off_auto_and_a_bounded_lead() {
-        assert_eq!(Prediction::parse("off").unwrap(), Prediction::Off);
-        assert_eq!(Prediction::parse("auto").unwrap(), Prediction::Auto);
-        assert_eq!(Prediction::parse("0.04").unwrap(), Prediction::Lead(0.04));
-        for bad in ["-0.01", "0.5", "nan", "inf", "soon"] {
-            assert!(Prediction::parse(bad).is_err(), "{bad}");
-        }
-        let config: MappingConfig = toml::from_str("predict = { lead = 0.03 }").unwrap();
-        assert_eq!(config.predict, Prediction::Lead(0.03));
-        let config: MappingConfig = toml::from_str("predict = \"auto\"").unwrap();
-        assert_eq!(config.predict, Prediction::Auto);
-        let bad: MappingConfig = toml::from_str("predict = { lead = 1.0 }").unwrap();
-        assert!(bad.validate().is_err());
-    }
-}
+mod tests;

@@ -62,9 +62,7 @@ impl TremorFilter {
             {
                 Ok(())
             }
-            Self::Band(b) => Err(super::MappingError(format!(
-                "tremor_filter band {b:?} Hz must lie within 2–20 Hz, low below high"
-            ))),
+            Self::Band(b) => Err(super::MappingError::TremorBand(*b)),
         }
     }
 }

@@ -38,6 +38,7 @@ mod safety_live;
 mod cli;
 mod glove_demo;
 mod prediction;
+mod rate_mode;
 mod record;
 mod render;
 mod takeover;

@@ -361,3 +361,74 @@ fn an_si_stream_reads_as_its_counts_do_and_a_bad_value_names_its_line() {
     assert!(!o.status.success());
     assert!(err.contains("bad.csv:3") && err.contains("nan"), "{err}");
 }
+
+/// Rate mode on the real IMU: at each rest (the truth's: the 4–11 s before the first motion,
+/// and the 8–9 s break after 30 s of rotating or translating, in whatever pose the IMU was
+/// left), a user re-takes the neutral 1 s in, as the clutch does; the tool target must then
+/// hold within 2 mm for the rest of it. Neither trial tuned rate mode: its dead band was set
+/// from tremor amplitudes before it met this data.
+#[test]
+fn on_a_real_imu_rate_mode_holds_the_tool_still_through_every_break() {
+    use glovetwin::estimate::EstimatorKind;
+    use glovetwin::robot::Pose;
+    use glovetwin::teleop::{MappingConfig, Teleop, TeleopMode};
+    for trial in TRIALS {
+        let samples = fixture_samples(&fixture(trial, "raw"));
+        let truth = table(&fixture(trial, "truth"));
+        assert_eq!(samples.len(), truth.len());
+        let mut estimator = EstimatorKind::Full.build(&SensorProfile::imu6());
+        let config = MappingConfig {
+            mode: TeleopMode::Rate,
+            ..MappingConfig::default()
+        };
+        let mut teleop = Teleop::new(config, Pose::translation(0.4, 0.0, 0.2));
+        let (mut breaks, mut worst, mut worst_turn) = (0, 0.0f64, 0.0f64);
+        let mut held: Option<(f64, Pose, nalgebra::UnitQuaternion<f64>)> = None;
+        let mut rest_since: Option<f64> = None;
+        let mut next_tick = 0.0;
+        for (s, row) in samples.iter().zip(&truth) {
+            let hand = estimator.update(s);
+            let resting = row["rest"] == "1";
+            rest_since = if resting {
+                rest_since.or(Some(s.t))
+            } else {
+                None
+            };
+            if !resting {
+                held = None;
+                continue;
+            }
+            if s.t < next_tick {
+                continue;
+            }
+            next_tick = s.t + 0.01;
+            match held {
+                // 1 s into a rest the user re-takes the neutral.
+                None if rest_since.is_some_and(|r| s.t - r >= 1.0) => {
+                    teleop.set_mode(TeleopMode::Rate);
+                    let out = teleop.update(&hand, false);
+                    held = Some((s.t, out.base_from_tool, hand.orientation));
+                    breaks += 1;
+                }
+                Some((_, pose, neutral)) => {
+                    let out = teleop.update(&hand, false);
+                    let off =
+                        (out.base_from_tool.translation.vector - pose.translation.vector).norm();
+                    worst = worst.max(off);
+                    worst_turn = worst_turn.max(hand.orientation.angle_to(&neutral).to_degrees());
+                }
+                None => {}
+            }
+        }
+        println!(
+            "{trial}: {breaks} rests; the target held within {:.3} mm, the estimate turned at most {worst_turn:.2}° from the neutral",
+            worst * 1e3
+        );
+        assert_eq!(breaks, 2, "{trial}: {breaks} rests");
+        assert!(
+            worst <= 0.002,
+            "{trial}: the target moved {:.2} mm",
+            worst * 1e3
+        );
+    }
+}

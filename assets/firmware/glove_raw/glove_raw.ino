@@ -34,6 +34,8 @@ const Pattern PATTERNS[] = {
     {'S', 1, 400, 0, 110},   // limited: a long, weak buzz
     {'L', 3, 250, 150, 255}, // lost: three long pulses
     {'R', 1, 300, 0, 200},   // regained: one long pulse
+    {'V', 3, 60, 60, 200},   // rate mode: three short pulses
+    {'P', 1, 150, 0, 200},   // position mode: one medium pulse
 };
 const Pattern *playing = 0;
 uint8_t pulse;

@@ -7,8 +7,8 @@ use crate::glove::synthetic::HandTruth;
 use crate::glove::{GloveSample, SensorCalibration};
 use crate::robot::{GripperCommand, IkWeights, Pose};
 use crate::teleop::{
-    Intervention, InterventionKind, Teleop, TeleopOutput, TremorCanceller, TremorFilter,
-    clutch_gesture,
+    Intervention, InterventionKind, ModeChange, ModeChangeCause, ModeGesture, Teleop, TeleopMode,
+    TeleopOutput, TremorCanceller, TremorFilter, clutch_gesture,
 };
 
 use super::{Command, GloveSettings, InputRecord};
@@ -36,6 +36,12 @@ pub struct GlovePath {
     /// while it cannot run), when the mapping follows `last`.
     tremor: Option<TremorCanceller>,
     steady: Option<HandEstimate>,
+    /// The mode gesture's detector (`mapping.mode_gesture`), and a switch not yet taken by
+    /// [`GlovePath::take_mode_change`].
+    gesture: Option<ModeGesture>,
+    mode_change: Option<TeleopMode>,
+    /// The starting mode has been recorded.
+    mode_recorded: bool,
     /// Per-channel grip of the newest sample (0 open – 1 closed).
     channels: Vec<f64>,
     /// The newest overall grip value, and whether it reads as closed.
@@ -83,6 +89,9 @@ impl GlovePath {
             calibration: settings.calibration.clone(),
             grip: GripEstimator::new(calibration),
             clutch_threshold: mapping.clutch_threshold,
+            gesture: mapping.mode_gesture.then(ModeGesture::default),
+            mode_change: None,
+            mode_recorded: false,
             teleop: Teleop::new(mapping, *base_from_home_tool),
             last: HandEstimate::at_start(0.0),
             channels: Vec::new(),
@@ -122,6 +131,7 @@ impl GlovePath {
             grip: g,
             clutch,
         });
+        self.watch_mode(s.t, clutch, records);
         if let Some(truth) = truth.filter(|_| self.last.calibrated) {
             self.score_hand(truth);
         }
@@ -143,6 +153,50 @@ impl GlovePath {
             grip: g,
             clutch,
         });
+        self.watch_mode(self.last.t, clutch, records);
+    }
+
+    /// The mode at the first sample, and a switch when two clutch taps complete at `t`
+    /// (recorded on `/assist` and `/log`).
+    fn watch_mode(&mut self, t: f64, clutch: bool, records: &mut Vec<InputRecord>) {
+        let mut cause = None;
+        if !self.mode_recorded {
+            self.mode_recorded = true;
+            cause = Some(ModeChangeCause::Start);
+        }
+        if self.gesture.as_mut().is_some_and(|g| g.update(t, clutch)) {
+            let mode = self.teleop.mode().other();
+            self.teleop.set_mode(mode);
+            self.mode_change = Some(mode);
+            cause = Some(ModeChangeCause::Gesture);
+        }
+        let Some(cause) = cause else {
+            return;
+        };
+        let change = ModeChange {
+            t,
+            mode: self.teleop.mode(),
+            cause,
+        };
+        if cause == ModeChangeCause::Gesture {
+            records.push(InputRecord::Log {
+                t,
+                level: 2,
+                source: "teleop",
+                text: change.describe(),
+            });
+        }
+        records.push(InputRecord::Mode(change));
+    }
+
+    /// The mode the gesture switched to since this was last asked, if it did.
+    pub fn take_mode_change(&mut self) -> Option<TeleopMode> {
+        self.mode_change.take()
+    }
+
+    /// The mapping's mode now.
+    pub fn mode(&self) -> TeleopMode {
+        self.teleop.mode()
     }
 
     /// `hand` with its tremor taken out by `canceller`; `None` without one, or when the

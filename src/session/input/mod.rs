@@ -21,7 +21,7 @@ use crate::record::SensorCalibrationApplied;
 use crate::robot::{GripperCommand, IkWeights, Pose};
 use crate::scenario::{Scenario, ScriptedDriver};
 use crate::serial::{Haptic, LinkRecord, SerialRecord};
-use crate::teleop::{Intervention, MappingConfig};
+use crate::teleop::{Intervention, MappingConfig, ModeChange};
 use crate::world::GraspEventKind;
 
 pub mod glove_path;
@@ -68,6 +68,8 @@ pub enum InputRecord {
     Serial(SerialRecord),
     /// The link's record in session time, as the edge stamped it (`/glove/link`).
     Link(LinkRecord),
+    /// The teleop mapping's mode taking effect (`/assist`).
+    Mode(ModeChange),
     /// A sensor calibration the live glove fitted and applied (`/glove/calibration`).
     Calibration(SensorCalibrationApplied),
     /// A message for `/log`.

@@ -21,7 +21,7 @@ use crate::glove::GloveSample;
 use crate::record::SensorCalibrationApplied;
 use crate::robot::Pose;
 use crate::serial::{Haptic, LiveFeed, LiveItem, SeedLine, WireFormat, feedback_line};
-use crate::teleop::{Intervention, InterventionKind, limit_tool_speed};
+use crate::teleop::{Intervention, InterventionKind, TeleopMode, limit_tool_speed};
 use crate::world::GraspEventKind;
 
 use super::glove_path::GlovePath;
@@ -294,6 +294,13 @@ impl LiveGloveInput {
         while self.arrivals.front().is_some_and(|&a| a < t - 1.0) {
             self.arrivals.pop_front();
         }
+        // The glove confirms a mode switch: the user made it blind, with the tool held still.
+        if let Some(mode) = self.path.take_mode_change() {
+            self.feedback(match mode {
+                TeleopMode::Rate => Haptic::RateMode,
+                TeleopMode::Position => Haptic::PositionMode,
+            });
+        }
         (samples > 0).then(|| (parsed, Instant::now()))
     }
 
@@ -388,6 +395,7 @@ impl LiveGloveInput {
                 .map(|(p, h)| (p, h.to_degrees())),
             grip: self.path.grip_value(),
             clutched: self.clutched,
+            mode: self.path.mode(),
             grasp: grasp.map_or("no grasp".into(), |k| format!("{k:?}").to_lowercase()),
             loop_us: timing.loop_us,
             overruns: timing.overruns,

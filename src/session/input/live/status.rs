@@ -7,7 +7,7 @@ use serde::Serialize;
 use crate::serial::LiveCounters;
 
 use crate::session::stats::percentile;
-use crate::teleop::{Intervention, InterventionKind};
+use crate::teleop::{Intervention, InterventionKind, TeleopMode};
 
 /// How promptly a live session acted on its input.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
@@ -84,6 +84,8 @@ pub struct LiveStatus {
     pub grip: f64,
     /// The clutch gesture is held.
     pub clutched: bool,
+    /// The mapping's mode.
+    pub mode: TeleopMode,
     /// The newest grasp event, or `no grasp`.
     pub grasp: String,
     /// Control-loop work of the last tick (µs).
@@ -122,7 +124,10 @@ impl LiveStatus {
             owned = limit.label();
             &owned
         } else {
-            "live"
+            match self.mode {
+                TeleopMode::Position => "live",
+                TeleopMode::Rate => "live: rate mode",
+            }
         };
         let overran = match self.overruns {
             0 => String::new(),
@@ -175,6 +180,7 @@ mod tests {
             sigma: None,
             grip: 0.0,
             clutched: false,
+            mode: TeleopMode::Position,
             grasp: "no grasp".into(),
             loop_us: 40.0,
             overruns: 0,
@@ -183,6 +189,13 @@ mod tests {
             limits: Vec::new(),
         };
         assert!(!status.line().contains("overran"), "{}", status.line());
+        assert!(!status.line().contains("rate mode"), "{}", status.line());
+        status.mode = TeleopMode::Rate;
+        assert!(
+            status.line().contains("live: rate mode"),
+            "{}",
+            status.line()
+        );
         status.overruns = 3;
         assert!(
             status.line().ends_with("loop 40 µs, 3 ticks overran"),

@@ -80,6 +80,10 @@ pub struct DemoArgs {
     /// Cancel a 4–12 Hz tremor from the hand's pose before the mapping.
     #[arg(long)]
     tremor_filter: bool,
+    /// Follow the hand's estimate through its rests too, playing out what the estimator
+    /// corrects there (by default the target holds at a rest and re-anchors after it).
+    #[arg(long)]
+    no_hold_at_rest: bool,
     /// Print the outcome as JSON.
     #[arg(long)]
     json: bool,
@@ -149,6 +153,7 @@ pub fn run(args: DemoArgs) -> Result<ExitCode> {
         glove.calibration = glove_calibration(&args, &glove)?;
         glove.mapping.translation_scale = scale;
         glove.mapping.predict = args.predict;
+        glove.mapping.hold_at_rest = !args.no_hold_at_rest;
         glove.tremor = match args.tremor {
             TremorKind::None => Tremor::NONE,
             TremorKind::Essential => Tremor::ESSENTIAL,

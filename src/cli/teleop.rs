@@ -93,6 +93,10 @@ pub struct TeleopArgs {
     /// Two clutch taps switch between them.
     #[arg(long, default_value = "position", value_parser = TeleopMode::parse)]
     mode: TeleopMode,
+    /// Follow the hand's estimate through its rests too, playing out what the estimator
+    /// corrects there (by default the target holds at a rest and re-anchors after it).
+    #[arg(long)]
+    no_hold_at_rest: bool,
     #[command(flatten)]
     robot: RobotArgs,
     /// Scene TOML (table, ball, mount).
@@ -232,6 +236,7 @@ pub fn run(args: TeleopArgs) -> Result<ExitCode> {
     glove.calibration = common::calibration(args.calibration.as_deref(), &profile)?;
     glove.mapping.translation_scale = args.scale;
     glove.mapping.predict = args.predict;
+    glove.mapping.hold_at_rest = !args.no_hold_at_rest;
     glove.mapping.mode = args.mode;
     if args.tremor_filter {
         glove.mapping.tremor_filter = glovetwin::teleop::TremorFilter::TREMOR_BAND;

@@ -31,8 +31,9 @@ use crate::world::{FrictionCombine, SceneConfig};
 /// `safety` (the clearance guard) and `keep_out`; recordings before it ran without a guard and
 /// resimulate so. Version 6: the safety layer's joint margins, acceleration limits and
 /// singularity slow-down; recordings before it had none and resimulate without. Version 7:
-/// the glove mapping's `mode`, `rate` and `mode_gesture`; recordings before it had no mode
-/// gesture (two clutch taps were two clutches) and resimulate so.
+/// the glove mapping's `mode`, `rate`, `mode_gesture` and `hold_at_rest`; recordings before
+/// it had no mode gesture (two clutch taps were two clutches) and no hold at rests, and
+/// resimulate so.
 pub const VERSION: u32 = 7;
 
 /// Why a recording's description cannot be read or patched.
@@ -274,11 +275,12 @@ impl SessionDescription {
         Ok(description)
     }
 
-    /// A glove input's mapping as it was before the mode gesture existed: two clutch taps
-    /// are two clutches.
+    /// A glove input's mapping as it was before version 7: two clutch taps are two clutches,
+    /// and the target follows the estimate through rests.
     fn without_mode_gesture(&mut self) {
         if let InputDescription::Glove(glove) = &mut self.input {
             glove.mapping.mode_gesture = false;
+            glove.mapping.hold_at_rest = false;
         }
     }
 

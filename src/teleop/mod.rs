@@ -77,6 +77,11 @@ pub struct MappingConfig {
     /// Whether two clutch taps switch the mode (recordings made before the gesture existed
     /// read as `false`, so they re-run as made).
     pub mode_gesture: bool,
+    /// Position mode: whether the target holds while the estimator finds the hand at rest,
+    /// re-anchoring when it moves again, so what a rest corrects (velocity zeroed, tilt
+    /// re-levelled, bias relearned, the motion's drift taken back) is absorbed instead of played
+    /// out as motion. Recordings made before it existed read as `false`.
+    pub hold_at_rest: bool,
 }
 
 /// How far ahead the mapping extrapolates the hand: the target lags the hand by the
@@ -157,6 +162,7 @@ impl Default for MappingConfig {
             mode: TeleopMode::Position,
             rate: RateConfig::default(),
             mode_gesture: true,
+            hold_at_rest: true,
         }
     }
 }
@@ -247,6 +253,9 @@ pub struct TeleopOutput {
     /// Rate mode: the tool velocity the hand's tilt asked for (m/s, base axes); zero in
     /// position mode or while held.
     pub velocity: Vector3<f64>,
+    /// Position mode: the estimator found the hand at rest, so the target held
+    /// (`hold_at_rest`).
+    pub resting: bool,
 }
 
 impl TeleopOutput {
@@ -370,18 +379,22 @@ impl Teleop {
             // Holding: the next release re-anchors at the hand's pose then.
             self.anchor_hand = None;
             return TeleopOutput {
-                base_from_tool: self.target,
                 clutched: clutch,
                 unreliable,
-                clamped: false,
-                clamped_by: 0.0,
-                lead: 0.0,
-                mode: self.mode,
-                velocity: Vector3::zeros(),
+                ..self.output()
             };
         }
         if rate {
             return self.rate_update(hand, dt);
+        }
+        if self.config.hold_at_rest && hand.still && hand.calibrated {
+            // What the estimator corrects at a rest is bookkeeping, not the hand's motion: the
+            // target holds, and the pose the hand leaves the rest in becomes the anchor.
+            self.anchor_hand = None;
+            return TeleopOutput {
+                resting: true,
+                ..self.output()
+            };
         }
         let lead = self.lead(hand, now);
         // The anchor is taken on the extrapolated hand too, so turning prediction on or a
@@ -409,14 +422,10 @@ impl Teleop {
         };
         self.smooth_toward(&clamped_pos, &rotation, dt);
         TeleopOutput {
-            base_from_tool: self.target,
-            clutched: false,
-            unreliable: false,
             clamped: clamped_by > 0.0,
             clamped_by,
             lead,
-            mode: self.mode,
-            velocity: Vector3::zeros(),
+            ..self.output()
         }
     }
 
@@ -443,14 +452,25 @@ impl Teleop {
         let rotation = self.anchor_tool.rotation;
         self.smooth_toward(&point, &rotation, dt);
         TeleopOutput {
+            clamped: clamped_by > 0.0,
+            clamped_by,
+            velocity,
+            ..self.output()
+        }
+    }
+
+    /// The target as it is, in the present mode, with nothing held, clamped or led.
+    fn output(&self) -> TeleopOutput {
+        TeleopOutput {
             base_from_tool: self.target,
             clutched: false,
             unreliable: false,
-            clamped: clamped_by > 0.0,
-            clamped_by,
+            clamped: false,
+            clamped_by: 0.0,
             lead: 0.0,
             mode: self.mode,
-            velocity,
+            velocity: Vector3::zeros(),
+            resting: false,
         }
     }
 

@@ -337,3 +337,45 @@ fn a_mode_switch_moves_nothing_and_the_wall_winds_nothing_up() {
     turned.t += 0.01;
     assert!(same(&t.update(&turned, false).base_from_tool, &back));
 }
+
+#[test]
+fn what_a_rest_corrects_is_absorbed_not_played_out_as_motion() {
+    let mut t = teleop();
+    t.update(&hand(0.0, [0.0; 3], 0.0), false);
+    let reached = t
+        .update(&hand(1.0, [0.10, 0.0, 0.0], 0.0), false)
+        .base_from_tool;
+    // At rest the estimator takes back 3 cm of drift and re-levels: the target holds.
+    for i in 1..=50 {
+        let mut h = hand(
+            1.0 + 0.01 * i as f64,
+            [0.10 - 0.0006 * i as f64, 0.0, 0.0],
+            0.0,
+        );
+        h.still = true;
+        let out = t.update(&h, false);
+        assert!(out.resting && out.interventions().is_empty());
+        assert!(same(&out.base_from_tool, &reached));
+    }
+    // Moving again from the corrected 7 cm: the target follows the motion from the rest on.
+    t.update(&hand(1.6, [0.07, 0.0, 0.0], 0.0), false);
+    let out = t.update(&hand(1.7, [0.12, 0.0, 0.0], 0.0), false);
+    let moved = out.base_from_tool.translation.vector - reached.translation.vector;
+    assert!(
+        (moved - Vector3::new(0.05, 0.0, 0.0)).norm() < 1e-12,
+        "{moved}"
+    );
+    // Without the hold (recordings made before it), the correction is played out.
+    let mut old = Teleop::new(
+        MappingConfig {
+            hold_at_rest: false,
+            smoothing_tau: 0.0,
+            ..MappingConfig::default()
+        },
+        Pose::translation(0.4, 0.0, 0.2),
+    );
+    old.update(&hand(0.0, [0.0; 3], 0.0), false);
+    let mut h = hand(1.0, [0.07, 0.0, 0.0], 0.0);
+    h.still = true;
+    assert!((old.update(&h, false).base_from_tool.translation.x - 0.47).abs() < 1e-12);
+}

@@ -227,3 +227,51 @@ fn glove_conditions_lose_delay_and_scale_as_asked() {
     bad.conditions.sample_loss = 0.95;
     assert!(bad.validate().is_err());
 }
+
+/// What a rest corrects is absorbed, not played out as motion: on the default demo (the
+/// datasheet glove that calibrated itself), the target moves at most 4 mm while the true hand
+/// rests (without the hold at rests: 4.3–12.7 mm on seeds 0–7), and less of its path is not the
+/// hand's than the hold-less mapping of the same session plays out.
+#[test]
+fn at_the_hands_rests_the_target_holds_instead_of_playing_out_the_estimators_corrections() {
+    use glovetwin::estimate::calibrate;
+    use glovetwin::glove::synthetic::SyntheticOptions;
+    let dir = tempfile::tempdir().unwrap();
+    for seed in 0..4 {
+        let profile = SensorProfile::imu6_datasheet();
+        let options = SyntheticOptions {
+            seed,
+            noise: true,
+            quantise: true,
+        };
+        let fit = calibrate::fit_synthetic(&profile, options).unwrap();
+        let mut scores = Vec::new();
+        for hold in [true, false] {
+            let mut glove = GloveSettings::new(profile.clone(), EstimatorKind::Full, seed);
+            glove.calibration = Some(fit.calibration.clone());
+            glove.mapping.hold_at_rest = hold;
+            let path = dir.path().join(format!("{seed}-{hold}.mcap"));
+            let r = run_glove(seed, glove, Some(path.clone()));
+            assert!(r.grasp.success, "seed {seed}, hold {hold}: no grasp");
+            let rec = glovetwin::record::read(&path).unwrap();
+            let p = glovetwin::analysis::phantom::score(&rec).unwrap().unwrap();
+            assert!(p.rests >= 2, "{} rests", p.rests);
+            scores.push(p);
+        }
+        let (held, played) = (&scores[0], &scores[1]);
+        eprintln!(
+            "seed {seed}: at rests {:.1} mm with the hold, {:.1} without; not the hand's {:.0} / {:.0} mm",
+            held.still_drift_max * 1e3,
+            played.still_drift_max * 1e3,
+            held.path * 1e3,
+            played.path * 1e3
+        );
+        assert!(
+            held.still_drift_max <= 0.004,
+            "seed {seed}: {:.1} mm",
+            held.still_drift_max * 1e3
+        );
+        assert!(held.still_drift_max < played.still_drift_max);
+        assert!(held.path < played.path);
+    }
+}

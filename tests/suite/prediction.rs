@@ -44,12 +44,18 @@ fn demo(dir: &Path, label: &str, args: &[&str]) -> (serde_json::Value, serde_jso
 #[test]
 fn predicting_the_hand_by_the_measured_lag_keeps_the_tool_closer_to_it() {
     let dir = tempfile::tempdir().unwrap();
+    // The hold at rests leaves each motion's drift in the target as an offset from the hand
+    // (docs/teleop.md, "Phantom motion"): not lag, so it is left out of what this measures.
     for seed in ["2", "9"] {
-        let (off_report, off) = demo(dir.path(), &format!("off-{seed}"), &["--seed", seed]);
+        let (off_report, off) = demo(
+            dir.path(),
+            &format!("off-{seed}"),
+            &["--seed", seed, "--no-hold-at-rest"],
+        );
         let (auto_report, auto) = demo(
             dir.path(),
             &format!("auto-{seed}"),
-            &["--seed", seed, "--predict", "auto"],
+            &["--seed", seed, "--predict", "auto", "--no-hold-at-rest"],
         );
         let follow = |s: &serde_json::Value| s["follow_rms"].as_f64().unwrap();
         let target = |r: &serde_json::Value| r["glove"]["target_error_rms"].as_f64().unwrap();

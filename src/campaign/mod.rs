@@ -28,14 +28,37 @@ pub use trial::{GloveTrial, Trial, TrialError, TrialInput, TrialResult, run_tria
 /// Why a campaign step cannot go on; each names the file or the trial at fault.
 #[derive(Debug, thiserror::Error)]
 pub enum CampaignError {
-    /// A spec or manifest that does not parse or does not make sense.
-    #[error("{origin}: {message}")]
-    Invalid {
-        /// The file (and line, for a manifest).
+    /// A spec that is not TOML of a spec's shape.
+    #[error("{origin}: {source}")]
+    SpecSyntax {
+        /// The spec file.
         origin: String,
-        /// What is wrong.
-        message: String,
+        /// The TOML reader's reason (with the line and column).
+        #[source]
+        source: Box<toml::de::Error>,
     },
+    /// A spec that parses but cannot be run.
+    #[error("{origin}: {problem}")]
+    Spec {
+        /// The spec file.
+        origin: String,
+        /// What is wrong with it.
+        problem: SpecProblem,
+    },
+    /// A manifest line that is not a trial of this manifest.
+    #[error("{origin}: {problem}")]
+    Manifest {
+        /// The manifest and the line.
+        origin: String,
+        /// What is wrong with the line.
+        problem: ManifestProblem,
+    },
+    /// A `--shard` that is not `I/N` with `0 <= I < N`.
+    #[error("--shard '{0}': give I/N, 0 <= I < N")]
+    Shard(String),
+    /// The worker pool for `--jobs` could not start.
+    #[error("--jobs: {0}")]
+    Pool(#[from] rayon::ThreadPoolBuildError),
     /// A spec's robot or the scenario its ball places are drawn for cannot be set up.
     #[error("{origin}: {source}")]
     Setup {
@@ -56,14 +79,49 @@ pub enum CampaignError {
     },
 }
 
-impl CampaignError {
-    pub(crate) fn invalid(origin: impl Into<String>, message: impl Into<String>) -> Self {
-        Self::Invalid {
-            origin: origin.into(),
-            message: message.into(),
-        }
-    }
+/// What makes a parsed spec unrunnable.
+#[derive(Debug, PartialEq, thiserror::Error)]
+pub enum SpecProblem {
+    /// `robots` is empty.
+    #[error("no robots")]
+    NoRobots,
+    /// `inputs` names `recording`.
+    #[error("inputs are direct or glove; recorded sessions go in `recordings`")]
+    RecordingInput,
+    /// Neither `inputs` nor `recordings`.
+    #[error("no inputs and no recordings: nothing to run")]
+    NothingToRun,
+    /// A scene value that is negative or not finite.
+    #[error("scene.{field} {values:?}: values must be finite and >= 0")]
+    SceneValue {
+        /// The field under `scene`.
+        field: &'static str,
+        /// Its values.
+        values: Vec<f64>,
+    },
+    /// More trials than a campaign runs.
+    #[error("{0} trials, more than {max}", max = spec::MAX_TRIALS)]
+    TooManyTrials(u128),
+}
 
+/// What makes a manifest line unusable.
+#[derive(Debug, thiserror::Error)]
+pub enum ManifestProblem {
+    /// Longer than a trial line can be.
+    #[error("a line over {max} bytes", max = run::MAX_LINE)]
+    TooLong,
+    /// Not a trial's JSON.
+    #[error("not a trial: {0}")]
+    NotATrial(#[source] serde_json::Error),
+    /// A trial id seen before.
+    #[error("trial id '{0}' twice")]
+    DuplicateId(String),
+    /// More trials than a campaign runs.
+    #[error("more than {max} trials", max = spec::MAX_TRIALS)]
+    TooManyTrials,
+}
+
+impl CampaignError {
     pub(crate) fn io(path: &std::path::Path, source: std::io::Error) -> Self {
         Self::Io {
             path: path.display().to_string(),

@@ -16,9 +16,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use rayon::prelude::*;
 
-use super::CampaignError;
 use super::spec::MAX_TRIALS;
 use super::trial::{Trial, TrialResult, run_trial};
+use super::{CampaignError, ManifestProblem};
 
 /// Longest manifest or result line read (bytes): a trial is ~400, a result ~800.
 pub const MAX_LINE: usize = 64 * 1024;
@@ -39,7 +39,7 @@ impl Shard {
 
     /// `I/N`, with `0 <= I < N`.
     pub fn parse(text: &str) -> Result<Self, CampaignError> {
-        let bad = || CampaignError::invalid("--shard", format!("'{text}': give I/N, 0 <= I < N"));
+        let bad = || CampaignError::Shard(text.to_string());
         let (i, n) = text.split_once('/').ok_or_else(bad)?;
         let (index, count) = (
             i.trim().parse().map_err(|_| bad())?,
@@ -103,30 +103,24 @@ pub fn read_manifest(path: &Path) -> Result<Vec<Trial>, CampaignError> {
         read_line(&mut reader, &mut buf).map_err(|e| CampaignError::io(path, e))?
     {
         line += 1;
-        let origin = || format!("{}:{line}", path.display());
+        let bad = |problem| CampaignError::Manifest {
+            origin: format!("{}:{line}", path.display()),
+            problem,
+        };
         if !fits {
-            return Err(CampaignError::invalid(
-                origin(),
-                format!("a line over {MAX_LINE} bytes"),
-            ));
+            return Err(bad(ManifestProblem::TooLong));
         }
         let text = String::from_utf8_lossy(&buf);
         if text.trim().is_empty() {
             continue;
         }
-        let trial: Trial = serde_json::from_str(&text)
-            .map_err(|e| CampaignError::invalid(origin(), format!("not a trial: {e}")))?;
+        let trial: Trial =
+            serde_json::from_str(&text).map_err(|e| bad(ManifestProblem::NotATrial(e)))?;
         if !ids.insert(trial.id.clone()) {
-            return Err(CampaignError::invalid(
-                origin(),
-                format!("trial id '{}' twice", trial.id),
-            ));
+            return Err(bad(ManifestProblem::DuplicateId(trial.id)));
         }
         if trials.len() == MAX_TRIALS {
-            return Err(CampaignError::invalid(
-                origin(),
-                format!("more than {MAX_TRIALS} trials"),
-            ));
+            return Err(bad(ManifestProblem::TooManyTrials));
         }
         trials.push(trial);
     }
@@ -248,8 +242,7 @@ pub fn run_shard(
     let failure: Mutex<Option<CampaignError>> = Mutex::new(None);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.max(1))
-        .build()
-        .map_err(|e| CampaignError::invalid("--jobs", e.to_string()))?;
+        .build()?;
     let results: Vec<TrialResult> = pool.install(|| {
         todo.par_iter()
             .filter_map(|t| {

@@ -32,8 +32,8 @@ use std::path::Path;
 
 use serde::Deserialize;
 
-use super::CampaignError;
 use super::trial::{DEFAULT_ROBOT, GloveTrial, Trial, TrialError, TrialInput, load_robot};
+use super::{CampaignError, SpecProblem};
 use crate::estimate::EstimatorKind;
 use crate::scenario::Scenario;
 use crate::session::GloveConditions;
@@ -134,17 +134,24 @@ impl Default for GloveDims {
 impl CampaignSpec {
     /// Parses and checks a spec; `origin` names it in errors.
     pub fn from_toml(text: &str, origin: &str) -> Result<Self, CampaignError> {
-        let spec: CampaignSpec =
-            toml::from_str(text).map_err(|e| CampaignError::invalid(origin, e.to_string()))?;
-        let bad = |m: String| Err(CampaignError::invalid(origin, m));
+        let spec: CampaignSpec = toml::from_str(text).map_err(|e| CampaignError::SpecSyntax {
+            origin: origin.to_string(),
+            source: Box::new(e),
+        })?;
+        let bad = |problem| {
+            Err(CampaignError::Spec {
+                origin: origin.to_string(),
+                problem,
+            })
+        };
         if spec.robots.is_empty() {
-            return bad("no robots".into());
+            return bad(SpecProblem::NoRobots);
         }
         if spec.inputs.contains(&TrialInput::Recording) {
-            return bad("inputs are direct or glove; recorded sessions go in `recordings`".into());
+            return bad(SpecProblem::RecordingInput);
         }
         if spec.inputs.is_empty() && spec.recordings.is_empty() {
-            return bad("no inputs and no recordings: nothing to run".into());
+            return bad(SpecProblem::NothingToRun);
         }
         let s = &spec.scene;
         for (name, values) in [
@@ -154,14 +161,15 @@ impl CampaignSpec {
             ("table_friction", &s.table_friction),
         ] {
             if values.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
-                return bad(format!(
-                    "scene.{name} {values:?}: values must be finite and >= 0"
-                ));
+                return bad(SpecProblem::SceneValue {
+                    field: name,
+                    values: values.clone(),
+                });
             }
         }
         let n = spec.trial_count();
         if n > MAX_TRIALS as u128 {
-            return bad(format!("{n} trials, more than {MAX_TRIALS}"));
+            return bad(SpecProblem::TooManyTrials(n));
         }
         Ok(spec)
     }

@@ -54,8 +54,11 @@ pub enum CampaignError {
         problem: ManifestProblem,
     },
     /// A `--shard` that is not `I/N` with `0 <= I < N`.
-    #[error("--shard '{0}': give I/N, 0 <= I < N")]
-    Shard(String),
+    #[error("--shard '{given}': give I/N, 0 <= I < N")]
+    Shard {
+        /// What was given.
+        given: String,
+    },
     /// The worker pool for `--jobs` could not start.
     #[error("--jobs: {0}")]
     Pool(#[from] rayon::ThreadPoolBuildError),
@@ -114,8 +117,11 @@ pub enum ManifestProblem {
     #[error("not a trial: {0}")]
     NotATrial(#[source] serde_json::Error),
     /// A trial id seen before.
-    #[error("trial id '{0}' twice")]
-    DuplicateId(String),
+    #[error("trial id '{id}' twice")]
+    DuplicateId {
+        /// The id.
+        id: String,
+    },
     /// More trials than a campaign runs.
     #[error("more than {max} trials", max = spec::MAX_TRIALS)]
     TooManyTrials,

@@ -39,7 +39,9 @@ impl Shard {
 
     /// `I/N`, with `0 <= I < N`.
     pub fn parse(text: &str) -> Result<Self, CampaignError> {
-        let bad = || CampaignError::Shard(text.to_string());
+        let bad = || CampaignError::Shard {
+            given: text.to_string(),
+        };
         let (i, n) = text.split_once('/').ok_or_else(bad)?;
         let (index, count) = (
             i.trim().parse().map_err(|_| bad())?,
@@ -117,7 +119,7 @@ pub fn read_manifest(path: &Path) -> Result<Vec<Trial>, CampaignError> {
         let trial: Trial =
             serde_json::from_str(&text).map_err(|e| bad(ManifestProblem::NotATrial(e)))?;
         if !ids.insert(trial.id.clone()) {
-            return Err(bad(ManifestProblem::DuplicateId(trial.id)));
+            return Err(bad(ManifestProblem::DuplicateId { id: trial.id }));
         }
         if trials.len() == MAX_TRIALS {
             return Err(bad(ManifestProblem::TooManyTrials));

@@ -128,7 +128,9 @@ impl Prediction {
                     p.validate()?;
                     Ok(p)
                 }
-                Err(_) => Err(MappingError::Predict(s.to_string())),
+                Err(_) => Err(MappingError::Predict {
+                    given: s.to_string(),
+                }),
             },
         }
     }
@@ -191,11 +193,17 @@ pub enum MappingError {
         max: [f64; 3],
     },
     /// A `predict` that is neither `off`, `auto` nor a number.
-    #[error("teleop mapping: predict '{0}': give off, auto or a lead in seconds")]
-    Predict(String),
+    #[error("teleop mapping: predict '{given}': give off, auto or a lead in seconds")]
+    Predict {
+        /// What was given.
+        given: String,
+    },
     /// A mode name that is neither `position` nor `rate`.
-    #[error("teleop mapping: mode '{0}': give position or rate")]
-    Mode(String),
+    #[error("teleop mapping: mode '{given}': give position or rate")]
+    Mode {
+        /// What was given.
+        given: String,
+    },
     /// A tremor band outside 2–20 Hz, or low not below high.
     #[error("teleop mapping: tremor_filter band {0:?} Hz must lie within 2–20 Hz, low below high")]
     TremorBand([f64; 2]),

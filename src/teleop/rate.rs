@@ -51,7 +51,9 @@ impl TeleopMode {
         match text {
             "position" => Ok(Self::Position),
             "rate" => Ok(Self::Rate),
-            other => Err(MappingError::Mode(other.to_string())),
+            other => Err(MappingError::Mode {
+                given: other.to_string(),
+            }),
         }
     }
 

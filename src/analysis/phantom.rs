@@ -8,7 +8,11 @@
 //! - **phantom path**: the target's path length less what the hand explains, tick by tick
 //!   (`Σ |Δtarget − scale·Δhand|`);
 //! - **still drift**: the farthest the target moves from where it was while the true hand
-//!   stays still (slower than [`STILL_SPEED`] for at least [`MIN_REST_S`]), over every such rest.
+//!   stays still (slower than [`STILL_SPEED`] for at least [`MIN_REST_S`]), over every such rest;
+//! - **motion match**: from the end of one rest to the end of the next — a reach as the user
+//!   sees it, the correction at its end included — how far the target's displacement is from
+//!   the hand's (mapped), against an allowance of [`MOTION_SHARE`] of the hand's plus
+//!   [`MOTION_SLACK`].
 
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -23,6 +27,12 @@ pub const STILL_SPEED: f64 = 0.005;
 /// A rest lasts at least this long (s): a hand turning back passes zero speed too.
 pub const MIN_REST_S: f64 = 0.3;
 
+/// The share of a motion's mapped displacement its target may miss by, besides
+/// [`MOTION_SLACK`].
+pub const MOTION_SHARE: f64 = 0.15;
+/// What a motion's target may miss by whatever its length (m).
+pub const MOTION_SLACK: f64 = 0.01;
+
 /// Phantom motion of one synthetic session.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct Phantom {
@@ -34,6 +44,13 @@ pub struct Phantom {
     pub still_drift_max: f64,
     /// Rests of the true hand that were measured.
     pub rests: usize,
+    /// Motions between two rests that were measured.
+    pub motions: usize,
+    /// Largest miss of a motion's target displacement against the hand's, mapped (m).
+    pub motion_error_max: f64,
+    /// Motions whose miss is within [`MOTION_SHARE`] of the hand's displacement plus
+    /// [`MOTION_SLACK`].
+    pub motions_within: usize,
 }
 
 /// A synthetic glove's recorded truth and the mapping's translation scale; `None` for a
@@ -92,6 +109,8 @@ fn measure(truth: &[HandTruthMsg], targets: &[(f64, Vector3<f64>)], scale: f64) 
     let mut out = Phantom::default();
     // The rest in progress: its start time and the target there, and the farthest so far.
     let mut rest: Option<(f64, Vector3<f64>, f64)> = None;
+    // When each measured rest ended: the last tick before the hand moved on.
+    let mut rest_ends = Vec::new();
     for w in targets.windows(2) {
         let ((ta, pa), (tb, pb)) = (w[0], w[1]);
         let moved = pb - pa;
@@ -104,13 +123,24 @@ fn measure(truth: &[HandTruthMsg], targets: &[(f64, Vector3<f64>)], scale: f64) 
                 out.still_drift_max = out.still_drift_max.max(*far);
             }
         } else if let Some((start, _, _)) = rest.take()
-            && tb - start >= MIN_REST_S
+            && ta - start >= MIN_REST_S
         {
             out.rests += 1;
+            rest_ends.push((ta, pa));
         }
     }
-    if rest.is_some_and(|(start, _, _)| targets[targets.len() - 1].0 - start >= MIN_REST_S) {
+    let (t_end, p_end) = targets[targets.len() - 1];
+    if rest.is_some_and(|(start, _, _)| t_end - start >= MIN_REST_S) {
         out.rests += 1;
+        rest_ends.push((t_end, p_end));
+    }
+    for w in rest_ends.windows(2) {
+        let ((ta, pa), (tb, pb)) = (w[0], w[1]);
+        let hand = (hand_at(tb) - hand_at(ta)) * scale;
+        let miss = ((pb - pa) - hand).norm();
+        out.motions += 1;
+        out.motion_error_max = out.motion_error_max.max(miss);
+        out.motions_within += usize::from(miss <= MOTION_SHARE * hand.norm() + MOTION_SLACK);
     }
     out
 }
@@ -150,6 +180,8 @@ mod tests {
         );
         assert!((clean.target_path - 0.2).abs() < 1e-9);
         assert_eq!(clean.rests, 1);
+        // One rest: no motion between two.
+        assert_eq!((clean.motions, clean.motion_error_max), (0, 0.0));
         // The same, but at 2 s the target is pulled back 3 cm over 0.1 s while the hand rests.
         let corrected: Vec<(f64, Vector3<f64>)> = follow
             .iter()
@@ -163,5 +195,45 @@ mod tests {
         let c = measure(&hand, &corrected, 2.0);
         assert!((c.still_drift_max - 0.03).abs() < 1e-9, "{c:?}");
         assert!((c.path - 0.03).abs() < 1e-9, "{c:?}");
+    }
+
+    #[test]
+    fn a_motion_between_rests_is_held_to_the_hands_displacement() {
+        // Rest 1 s, 10 cm in 1 s, rest 1 s, 10 cm back in 1 s, rest 1 s.
+        let x = |t: f64| 0.1 * ((t - 1.0).clamp(0.0, 1.0) - (t - 3.0).clamp(0.0, 1.0));
+        let hand: Vec<HandTruthMsg> = (0..=1000)
+            .map(|i| truth(i as f64 * 0.005, x(i as f64 * 0.005)))
+            .collect();
+        // The target makes the first reach 2.5 cm short (within 15 % + 1 cm of 10 cm) and the
+        // way back exactly: both within.
+        let target: Vec<(f64, Vector3<f64>)> = (0..=500)
+            .map(|i| {
+                let t = i as f64 * 0.01;
+                let short = 0.025 * (t - 1.0).clamp(0.0, 1.0);
+                (t, Vector3::new(x(t) - short, 0.0, 0.0))
+            })
+            .collect();
+        let m = measure(&hand, &target, 1.0);
+        assert_eq!((m.rests, m.motions, m.motions_within), (3, 2, 2), "{m:?}");
+        assert!((m.motion_error_max - 0.025).abs() < 1e-9, "{m:?}");
+        // Scaled by 2, the hand asks for 20 cm each way: the target's 7.5 and 10 cm miss both.
+        let m2 = measure(&hand, &target, 2.0);
+        assert_eq!(
+            m2.motions_within, 0,
+            "the target moves 1x where 2x is asked: {m2:?}"
+        );
+        // A target 4 cm short of the first reach misses by more than 2.5 cm.
+        let far: Vec<(f64, Vector3<f64>)> = target
+            .iter()
+            .map(|&(t, p)| {
+                (
+                    t,
+                    p - Vector3::new(0.015 * (t - 1.0).clamp(0.0, 1.0), 0.0, 0.0),
+                )
+            })
+            .collect();
+        let f = measure(&hand, &far, 1.0);
+        assert_eq!(f.motions_within, 1, "{f:?}");
+        assert!((f.motion_error_max - 0.04).abs() < 1e-9, "{f:?}");
     }
 }

@@ -77,10 +77,11 @@ pub struct MappingConfig {
     /// Whether two clutch taps switch the mode (recordings made before the gesture existed
     /// read as `false`, so they re-run as made).
     pub mode_gesture: bool,
-    /// Position mode: whether the target holds while the estimator finds the hand at rest,
-    /// re-anchoring when it moves again, so what a rest corrects (velocity zeroed, tilt
-    /// re-levelled, bias relearned, the motion's drift taken back) is absorbed instead of played
-    /// out as motion. Recordings made before it existed read as `false`.
+    /// Position mode: whether the target holds while the estimator finds the hand at rest, so
+    /// what a rest corrects (velocity zeroed, tilt re-levelled, bias relearned, the motion's
+    /// drift taken back) is not played out as motion; the held correction is paid back during
+    /// the next motion, at most [`PAYBACK_SHARE`] of it. Recordings made before it existed read
+    /// as `false`.
     pub hold_at_rest: bool,
 }
 
@@ -107,6 +108,11 @@ pub enum Prediction {
     /// A fixed lead (s), 0 to [`MAX_LEAD_S`].
     Lead(f64),
 }
+
+/// The most of a motion's own displacement by which the target pays back a correction held at
+/// the rest before it: small enough to pass as part of the motion (a reach of 20 cm takes
+/// back 2 cm), large enough that the target ends where the hand is after a reach or two.
+pub const PAYBACK_SHARE: f64 = 0.1;
 
 /// The longest lead a mapping takes (s): past this an extrapolated hand is a guess.
 pub const MAX_LEAD_S: f64 = 0.2;
@@ -304,6 +310,11 @@ pub struct Teleop {
     anchor_tool: Pose,
     /// Rate mode: the integrated, clamped tool point the smoothed target follows.
     rate_point: Vector3<f64>,
+    /// Position mode: what rests moved the mapped hand by while the target held, not yet paid
+    /// back (m); the mapped hand of the last tick; whether that tick was at rest.
+    rest_offset: Vector3<f64>,
+    last_raw: Option<Vector3<f64>>,
+    at_rest: bool,
     target: Pose,
     clutched: bool,
     last_t: Option<f64>,
@@ -319,6 +330,9 @@ impl Teleop {
             anchor_hand: None,
             anchor_tool: base_from_home_tool,
             rate_point: base_from_home_tool.translation.vector,
+            rest_offset: Vector3::zeros(),
+            last_raw: None,
+            at_rest: false,
             target: base_from_home_tool,
             clutched: false,
             last_t: None,
@@ -395,15 +409,6 @@ impl Teleop {
         if rate {
             return self.rate_update(hand, dt);
         }
-        if self.config.hold_at_rest && hand.still && hand.calibrated {
-            // What the estimator corrects at a rest is bookkeeping, not the hand's motion: the
-            // target holds, and the pose the hand leaves the rest in becomes the anchor.
-            self.anchor_hand = None;
-            return TeleopOutput {
-                resting: true,
-                ..self.output()
-            };
-        }
         let lead = self.lead(hand, now);
         // The anchor is taken on the extrapolated hand too, so turning prediction on or a
         // re-anchor while the hand moves steps nothing.
@@ -416,12 +421,36 @@ impl Teleop {
             self.clutched = false;
             self.anchor_hand = Some((position, hand.orientation));
             self.anchor_tool = self.target;
+            self.rest_offset = Vector3::zeros();
+            self.last_raw = None;
+            self.at_rest = false;
         }
         let (p0, q0) = self.anchor_hand.unwrap_or((position, hand.orientation));
         let c = &self.config;
-        let displacement = (position - p0) * c.translation_scale;
-        let wanted = self.anchor_tool.translation.vector + displacement;
-        let (clamped_pos, clamped_by) = self.clamp(&wanted);
+        let raw = self.anchor_tool.translation.vector + (position - p0) * c.translation_scale;
+        let step = self.last_raw.map_or(Vector3::zeros(), |last| raw - last);
+        self.last_raw = Some(raw);
+        if c.hold_at_rest && hand.still && hand.calibrated {
+            // What the estimator corrects at a rest is bookkeeping, not the hand's motion: the
+            // target holds and the correction is kept, to be paid back as the hand moves on.
+            self.rest_offset += step;
+            self.at_rest = true;
+            return TeleopOutput {
+                resting: true,
+                ..self.output()
+            };
+        }
+        if std::mem::take(&mut self.at_rest) {
+            // The turn re-anchors where the target held: a re-levelled tilt steps nothing.
+            self.anchor_hand = Some((p0, hand.orientation));
+            self.anchor_tool.rotation = self.target.rotation;
+        }
+        let pay = (PAYBACK_SHARE * step.norm()).min(self.rest_offset.norm());
+        if pay > 0.0 {
+            self.rest_offset -= self.rest_offset.normalize() * pay;
+        }
+        let (clamped_pos, clamped_by) = self.clamp(&(raw - self.rest_offset));
+        let q0 = self.anchor_hand.map_or(q0, |(_, q)| q);
         let rotation = if c.map_orientation {
             let turn_world = hand.orientation * q0.inverse();
             turn_world * self.anchor_tool.rotation

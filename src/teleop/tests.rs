@@ -357,14 +357,23 @@ fn what_a_rest_corrects_is_absorbed_not_played_out_as_motion() {
         assert!(out.resting && out.interventions().is_empty());
         assert!(same(&out.base_from_tool, &reached));
     }
-    // Moving again from the corrected 7 cm: the target follows the motion from the rest on.
+    // Moving again from the corrected 7 cm: the target follows the motion, less a tenth of it
+    // paid back of the 3 cm held at the rest.
     t.update(&hand(1.6, [0.07, 0.0, 0.0], 0.0), false);
     let out = t.update(&hand(1.7, [0.12, 0.0, 0.0], 0.0), false);
     let moved = out.base_from_tool.translation.vector - reached.translation.vector;
     assert!(
-        (moved - Vector3::new(0.05, 0.0, 0.0)).norm() < 1e-12,
+        (moved - Vector3::new(0.045, 0.0, 0.0)).norm() < 1e-12,
         "{moved}"
     );
+    // After 25 cm more the 3 cm are paid back: the target is where the hand maps to again.
+    for i in 1..=25 {
+        let x = 0.12 + 0.01 * i as f64;
+        t.update(&hand(1.7 + 0.01 * i as f64, [x, 0.0, 0.0], 0.0), false);
+    }
+    let out = t.update(&hand(2.0, [0.37, 0.0, 0.0], 0.0), false);
+    let x = out.base_from_tool.translation.x;
+    assert!((x - (0.4 + 0.37)).abs() < 1e-9, "{x}");
     // Without the hold (recordings made before it), the correction is played out.
     let mut old = Teleop::new(
         MappingConfig {

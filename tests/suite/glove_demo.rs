@@ -228,10 +228,12 @@ fn glove_conditions_lose_delay_and_scale_as_asked() {
     assert!(bad.validate().is_err());
 }
 
-/// What a rest corrects is absorbed, not played out as motion: on the default demo (the
-/// datasheet glove that calibrated itself), the target moves at most 4 mm while the true hand
-/// rests (without the hold at rests: 4.3–12.7 mm on seeds 0–7), and less of its path is not the
-/// hand's than the hold-less mapping of the same session plays out.
+/// What a rest corrects is held, not played out as motion, and paid back in the next motions:
+/// on the default demo (the datasheet glove that calibrated itself), the target moves at most
+/// 4 mm while the true hand rests (without the hold at rests: 4.3–12.7 mm on seeds 0–7), less
+/// of its path is not the hand's than the hold-less mapping of the same session plays out,
+/// every motion between rests moves it as the hand moved within 15 % + 1 cm, and it stays
+/// within 7 mm RMS of the scripted tool path (the correction kept for good: up to 13.6).
 #[test]
 fn at_the_hands_rests_the_target_holds_instead_of_playing_out_the_estimators_corrections() {
     use glovetwin::estimate::calibrate;
@@ -245,7 +247,7 @@ fn at_the_hands_rests_the_target_holds_instead_of_playing_out_the_estimators_cor
             quantise: true,
         };
         let fit = calibrate::fit_synthetic(&profile, options).unwrap();
-        let mut scores = Vec::new();
+        let (mut scores, mut scripted) = (Vec::new(), Vec::new());
         for hold in [true, false] {
             let mut glove = GloveSettings::new(profile.clone(), EstimatorKind::Full, seed);
             glove.calibration = Some(fit.calibration.clone());
@@ -253,6 +255,7 @@ fn at_the_hands_rests_the_target_holds_instead_of_playing_out_the_estimators_cor
             let path = dir.path().join(format!("{seed}-{hold}.mcap"));
             let r = run_glove(seed, glove, Some(path.clone()));
             assert!(r.grasp.success, "seed {seed}, hold {hold}: no grasp");
+            scripted.push(r.glove.as_ref().unwrap().target_error_rms.unwrap());
             let rec = glovetwin::record::read(&path).unwrap();
             let p = glovetwin::analysis::phantom::score(&rec).unwrap().unwrap();
             assert!(p.rests >= 2, "{} rests", p.rests);
@@ -273,5 +276,12 @@ fn at_the_hands_rests_the_target_holds_instead_of_playing_out_the_estimators_cor
         );
         assert!(held.still_drift_max < played.still_drift_max);
         assert!(held.path < played.path);
+        assert!(held.motions >= 4, "{held:?}");
+        assert_eq!(held.motions_within, held.motions, "{held:?}");
+        assert!(
+            scripted[0] < 0.007,
+            "{:.1} mm from the script",
+            scripted[0] * 1e3
+        );
     }
 }

@@ -13,8 +13,9 @@
 //!   (device clock, sequence loss, range checks), the emulator's pacing;
 //! - [`estimate`] — hand pose and grip from glove samples: the 2010 firmware reproduced
 //!   (`seed`), the full strapdown filter (`full`), offline correction, grip detection;
-//! - [`teleop`] — hand pose → tool target: scale, workspace clamp, smoothing, clutch; the
-//!   target's IK weights and gripper command; the interventions every limit reports;
+//! - [`teleop`] — hand pose → tool target: position or rate mode, scale, workspace clamp,
+//!   smoothing, clutch and mode gestures, the hold at rests, the tremor canceller; the target's
+//!   IK weights and gripper command; the interventions every limit reports;
 //! - [`scenario`] — scripted tool targets (timed waypoints, gripper commands): what a direct
 //!   session follows and a synthetic glove's hand performs;
 //! - [`robot`] — the URDF arm as data: the validated [`robot::Robot`], FK, IK, joint-target

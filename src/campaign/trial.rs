@@ -135,8 +135,11 @@ pub enum TrialError {
     #[error(transparent)]
     Profile(#[from] ProfileError),
     /// A sensor profile name that is none of the built-in ones.
-    #[error("unknown sensor profile '{0}'")]
-    UnknownProfile(String),
+    #[error("unknown sensor profile '{name}'")]
+    UnknownProfile {
+        /// The name given.
+        name: String,
+    },
     /// The glove's own six-face calibration cannot be fitted.
     #[error("the glove's six-face calibration: {0}")]
     Calibration(#[source] FitError),
@@ -314,8 +317,9 @@ fn glove_settings(g: &GloveTrial) -> Result<GloveSettings, TrialError> {
     let profile = if g.profile.ends_with(".toml") {
         SensorProfile::load(Path::new(&g.profile))?
     } else {
-        SensorProfile::by_name(&g.profile)
-            .ok_or_else(|| TrialError::UnknownProfile(g.profile.clone()))?
+        SensorProfile::by_name(&g.profile).ok_or_else(|| TrialError::UnknownProfile {
+            name: g.profile.clone(),
+        })?
     };
     let mut glove = GloveSettings::new(profile, g.estimator, g.noise_seed);
     glove.conditions = g.conditions;

@@ -100,8 +100,11 @@ enum RecordFault {
     #[error("compression name is not text")]
     NameNotText,
     /// A compression the reader cannot decompress.
-    #[error("unknown compression '{}'", .0.escape_debug())]
-    Compression(String),
+    #[error("unknown compression '{}'", .name.escape_debug())]
+    Compression {
+        /// The name the chunk gives.
+        name: String,
+    },
     /// An uncompressed size over [`MAX_CHUNK_BYTES`].
     #[error("declares {0} uncompressed bytes, over the {MAX_CHUNK_BYTES}-byte limit")]
     TooLarge(u64),
@@ -304,7 +307,9 @@ fn check_chunk_header(chunk: &[u8]) -> Result<(), RecordFault> {
         .ok_or(RecordFault::NameRunsPast)?;
     let name = std::str::from_utf8(name).map_err(|_| RecordFault::NameNotText)?;
     if !COMPRESSIONS.contains(&name) {
-        return Err(RecordFault::Compression(name.to_string()));
+        return Err(RecordFault::Compression {
+            name: name.to_string(),
+        });
     }
     let records_at = 32 + name_len;
     let records = read_u64(chunk, records_at).ok_or(RecordFault::Short("records' length"))?;

@@ -201,8 +201,11 @@ pub enum RobotError {
         message: String,
     },
     /// A link was asked for by a name the robot does not have.
-    #[error("no link named '{0}' in the robot")]
-    UnknownLink(String),
+    #[error("no link named '{name}' in the robot")]
+    UnknownLink {
+        /// The name asked for.
+        name: String,
+    },
     /// A joint vector does not have one value per independent joint.
     #[error("expected {expected} joint values, got {got}")]
     JointCount {

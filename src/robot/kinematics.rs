@@ -33,10 +33,14 @@ impl Chain {
     pub fn from_config(model: &RobotModel, config: &RobotConfig) -> Result<Self, RobotError> {
         let base = model
             .link_index(&config.base_link)
-            .ok_or_else(|| RobotError::UnknownLink(config.base_link.clone()))?;
+            .ok_or_else(|| RobotError::UnknownLink {
+                name: config.base_link.clone(),
+            })?;
         let tool = model
             .link_index(&config.tool_link)
-            .ok_or_else(|| RobotError::UnknownLink(config.tool_link.clone()))?;
+            .ok_or_else(|| RobotError::UnknownLink {
+                name: config.tool_link.clone(),
+            })?;
         Self::between(model, base, tool, config.tool_offset())
     }
 

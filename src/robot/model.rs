@@ -221,7 +221,9 @@ impl RobotModel {
     pub fn link_pose(&self, link: &str, q: &[f64]) -> Result<Pose, super::RobotError> {
         let index = self
             .link_index(link)
-            .ok_or_else(|| super::RobotError::UnknownLink(link.to_string()))?;
+            .ok_or_else(|| super::RobotError::UnknownLink {
+                name: link.to_string(),
+            })?;
         Ok(self.link_poses(q)?[index])
     }
 

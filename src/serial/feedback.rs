@@ -91,8 +91,11 @@ pub enum FeedbackError {
         want: u8,
     },
     /// A pattern letter this protocol version does not define.
-    #[error("unknown pattern `{0}`")]
-    Pattern(String),
+    #[error("unknown pattern `{letter}`")]
+    Pattern {
+        /// The pattern field as sent.
+        letter: String,
+    },
 }
 
 /// The feedback line number `seq` asking for `pattern`, CRLF included.
@@ -123,7 +126,9 @@ pub fn parse_feedback(line: &str) -> Result<(u32, Haptic), FeedbackError> {
     let mut chars = pattern.chars();
     match (chars.next().and_then(Haptic::from_code), chars.next()) {
         (Some(h), None) => Ok((seq, h)),
-        _ => Err(FeedbackError::Pattern(pattern.into())),
+        _ => Err(FeedbackError::Pattern {
+            letter: pattern.into(),
+        }),
     }
 }
 
@@ -148,7 +153,7 @@ mod tests {
         let unknown = format!("${body}*{:02X}", checksum(body));
         assert_eq!(
             parse_feedback(&unknown),
-            Err(FeedbackError::Pattern("X".into()))
+            Err(FeedbackError::Pattern { letter: "X".into() })
         );
         assert_eq!(
             parse_feedback("$GT,1,2*00"),

@@ -60,11 +60,17 @@ pub enum SeedLineError {
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum SeedFloatError {
     /// The firmware printed `nan`, `inf` or `ovf`.
-    #[error("firmware printed `{0}`: value was non-finite or overflowed")]
-    NotFinite(String),
+    #[error("firmware printed `{text}`: value was non-finite or overflowed")]
+    NotFinite {
+        /// The field as received.
+        text: String,
+    },
     /// Not `-?digits[.digits]` (exponents, `+` and blanks are not the firmware's).
-    #[error("`{0}` is not a decimal number")]
-    NotDecimal(String),
+    #[error("`{text}` is not a decimal number")]
+    NotDecimal {
+        /// The field as received.
+        text: String,
+    },
     /// Decimal digits that still do not parse as an `f64`.
     #[error("`{text}`: {reason}")]
     Unparsable {
@@ -79,11 +85,17 @@ pub enum SeedFloatError {
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum SeedCountError {
     /// Not plain digits.
-    #[error("`{0}` is not a non-negative integer")]
-    NotInteger(String),
+    #[error("`{text}` is not a non-negative integer")]
+    NotInteger {
+        /// The field as received.
+        text: String,
+    },
     /// Digits, but above 1023.
-    #[error("`{0}` is not a 10-bit ADC count (0-1023)")]
-    OutOfRange(String),
+    #[error("`{text}` is not a 10-bit ADC count (0-1023)")]
+    OutOfRange {
+        /// The field as received.
+        text: String,
+    },
 }
 
 impl SeedLine {
@@ -143,7 +155,9 @@ impl SeedLine {
 /// One `printFloat` field: `-?digits[.digits]`.
 fn parse_float_field(field: &str) -> Result<f64, SeedFloatError> {
     if matches!(field, "nan" | "inf" | "-inf" | "ovf") {
-        return Err(SeedFloatError::NotFinite(field.to_string()));
+        return Err(SeedFloatError::NotFinite {
+            text: field.to_string(),
+        });
     }
     let unsigned = field.strip_prefix('-').unwrap_or(field);
     let (int_part, frac_part) = match unsigned.split_once('.') {
@@ -152,7 +166,9 @@ fn parse_float_field(field: &str) -> Result<f64, SeedFloatError> {
     };
     let all_digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
     if !all_digits(int_part) || frac_part.is_some_and(|f| !all_digits(f)) {
-        return Err(SeedFloatError::NotDecimal(field.to_string()));
+        return Err(SeedFloatError::NotDecimal {
+            text: field.to_string(),
+        });
     }
     field
         .parse::<f64>()
@@ -165,11 +181,15 @@ fn parse_float_field(field: &str) -> Result<f64, SeedFloatError> {
 /// One raw ADC count field: plain digits, 0–1023.
 fn parse_count_field(field: &str) -> Result<u16, SeedCountError> {
     if field.is_empty() || !field.bytes().all(|b| b.is_ascii_digit()) {
-        return Err(SeedCountError::NotInteger(field.to_string()));
+        return Err(SeedCountError::NotInteger {
+            text: field.to_string(),
+        });
     }
     match field.parse::<u16>() {
         Ok(count) if count <= MAX_COUNT => Ok(count),
-        _ => Err(SeedCountError::OutOfRange(field.to_string())),
+        _ => Err(SeedCountError::OutOfRange {
+            text: field.to_string(),
+        }),
     }
 }
 
@@ -323,14 +343,16 @@ mod tests {
             Err(SeedLineError::Count {
                 field: 6,
                 name: "thumb",
-                error: SeedCountError::OutOfRange("2000".into()),
+                error: SeedCountError::OutOfRange {
+                    text: "2000".into(),
+                },
             })
         );
         assert!(matches!(
             SeedLine::parse("0.1,ovf,0.3,0.4,5,6"),
             Err(SeedLineError::Float {
                 field: 2,
-                error: SeedFloatError::NotFinite(_),
+                error: SeedFloatError::NotFinite { .. },
                 ..
             })
         ));

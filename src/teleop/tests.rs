@@ -5,16 +5,11 @@ use super::*;
 /// A hand estimate in motion (not at rest) at `p`, turned `yaw_deg` about the vertical.
 fn hand(t: f64, p: [f64; 3], yaw_deg: f64) -> HandEstimate {
     HandEstimate {
-        t,
         position: Vector3::from(p),
         orientation: UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw_deg.to_radians()),
-        velocity: Vector3::zeros(),
         still: false,
-        zupt: false,
         calibrated: true,
-        position_sigma: None,
-        heading_sigma: None,
-        position_reliable: true,
+        ..HandEstimate::at_start(t)
     }
 }
 

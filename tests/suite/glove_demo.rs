@@ -25,6 +25,22 @@ fn run_glove(seed: u64, glove: GloveSettings, record: Option<std::path::PathBuf>
     glovetwin::session::run(robot, &o, input).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// The demo's default glove for noise seed `seed`: the datasheet part, which performs the
+/// six-face procedure first and has its fit applied.
+fn self_calibrated(seed: u64) -> GloveSettings {
+    use glovetwin::glove::synthetic::SyntheticOptions;
+    let profile = SensorProfile::imu6_datasheet();
+    let options = SyntheticOptions {
+        seed,
+        noise: true,
+        quantise: true,
+    };
+    let fit = glovetwin::estimate::calibrate::fit_synthetic(&profile, options).unwrap();
+    let mut glove = GloveSettings::new(profile, EstimatorKind::Full, seed);
+    glove.calibration = Some(fit.calibration);
+    glove
+}
+
 fn glove_grasps(seeds: std::ops::Range<u64>) {
     for seed in seeds {
         let r = run(seed, SensorProfile::imu6(), EstimatorKind::Full);
@@ -120,23 +136,13 @@ fn a_datasheet_grade_glove_grasps_over_20_seeds() {
 
 #[test]
 fn a_datasheet_glove_that_calibrated_itself_grasps_over_20_seeds_without_a_jump() {
-    use glovetwin::estimate::calibrate;
-    use glovetwin::glove::synthetic::SyntheticOptions;
     use glovetwin::record::{self, HandEstimateMsg, HandTruthMsg};
     // What the demo does by default: the same glove (seed) performs the six-face procedure,
     // its fit is applied, then it performs the scenario.
     let dir = tempfile::tempdir().unwrap();
     let (mut worst_rms, mut worst_step): (f64, f64) = (0.0, 0.0);
     for seed in 0..20 {
-        let profile = SensorProfile::imu6_datasheet();
-        let options = SyntheticOptions {
-            seed,
-            noise: true,
-            quantise: true,
-        };
-        let fit = calibrate::fit_synthetic(&profile, options).unwrap();
-        let mut glove = GloveSettings::new(profile, EstimatorKind::Full, seed);
-        glove.calibration = Some(fit.calibration);
+        let glove = self_calibrated(seed);
         let path = dir.path().join(format!("{seed}.mcap"));
         let r = run_glove(seed, glove, Some(path.clone()));
         let g = r.glove.as_ref().unwrap();
@@ -236,21 +242,12 @@ fn glove_conditions_lose_delay_and_scale_as_asked() {
 /// within 7 mm RMS of the scripted tool path (the correction kept for good: up to 13.6).
 #[test]
 fn at_the_hands_rests_the_target_holds_instead_of_playing_out_the_estimators_corrections() {
-    use glovetwin::estimate::calibrate;
-    use glovetwin::glove::synthetic::SyntheticOptions;
     let dir = tempfile::tempdir().unwrap();
     for seed in 0..4 {
-        let profile = SensorProfile::imu6_datasheet();
-        let options = SyntheticOptions {
-            seed,
-            noise: true,
-            quantise: true,
-        };
-        let fit = calibrate::fit_synthetic(&profile, options).unwrap();
+        let calibrated = self_calibrated(seed);
         let (mut scores, mut scripted) = (Vec::new(), Vec::new());
         for hold in [true, false] {
-            let mut glove = GloveSettings::new(profile.clone(), EstimatorKind::Full, seed);
-            glove.calibration = Some(fit.calibration.clone());
+            let mut glove = calibrated.clone();
             glove.mapping.hold_at_rest = hold;
             let path = dir.path().join(format!("{seed}-{hold}.mcap"));
             let r = run_glove(seed, glove, Some(path.clone()));

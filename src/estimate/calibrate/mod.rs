@@ -126,8 +126,13 @@ pub struct CalibrationFit {
 #[derive(Debug, thiserror::Error)]
 pub enum FitError {
     /// The profile has no three-axis accelerometer.
-    #[error("the six-face calibration needs a three-axis accelerometer; profile '{0}' has none")]
-    NoAccelerometer(String),
+    #[error(
+        "the six-face calibration needs a three-axis accelerometer; profile '{profile}' has none"
+    )]
+    NoAccelerometer {
+        /// The profile's name.
+        profile: String,
+    },
     /// Faces without a usable hold.
     #[error("no usable hold on face(s) {}: rest the glove on each of its six faces for at least {MIN_FACE_HOLD_S} s", list(.missing))]
     MissingFaces {
@@ -174,7 +179,9 @@ fn list(faces: &[Face]) -> String {
 /// profile converts them).
 pub fn fit(samples: &[GloveSample], profile: &SensorProfile) -> Result<CalibrationFit, FitError> {
     if profile.accel.iter().any(Option::is_none) {
-        return Err(FitError::NoAccelerometer(profile.name.clone()));
+        return Err(FitError::NoAccelerometer {
+            profile: profile.name.clone(),
+        });
     }
     let mut holds = find_holds(samples, &FullOptions::for_profile(profile));
     let faces = pick_faces(&mut holds);

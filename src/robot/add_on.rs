@@ -9,8 +9,8 @@
 //! crept 23 mm down the pads during the carry), and a tool centre point between the pad
 //! centres, 8.5 cm out of the palm.
 
-use super::RobotError;
 use super::config::{GripperConfig, OriginConfig};
+use super::{RobotError, UrdfProblem};
 
 /// Name of the palm link; every link and joint of the add-on starts with `glovetwin_`.
 pub const PALM: &str = "glovetwin_gripper_link";
@@ -35,7 +35,7 @@ pub fn splice(urdf: &str, gripper: &GripperConfig, origin: &str) -> Result<Strin
     }
     let end = urdf.rfind("</robot>").ok_or_else(|| RobotError::Urdf {
         origin: origin.to_string(),
-        message: "no closing </robot> to mount the gripper in".into(),
+        problem: UrdfProblem::NoClosingTag,
     })?;
     let elements = elements(
         mount,

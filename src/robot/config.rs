@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::RobotError;
 use super::model::{JointKind, Pose, RobotModel};
+use super::{ConfigProblem, FingerProblem, RobotError};
 
 /// What a URDF cannot say about an arm, read from TOML: base and tool links, which joints are
 /// the arm and which the fingers, the home pose, gripper positions and motor gains. Check it
@@ -153,7 +153,7 @@ impl RobotConfig {
     pub fn from_toml(text: &str, origin: &str) -> Result<Self, RobotError> {
         let mut config: Self = toml::from_str(text).map_err(|e| RobotError::Config {
             origin: origin.to_string(),
-            message: e.to_string(),
+            problem: ConfigProblem::Toml(Box::new(e)),
         })?;
         config.fill_from_mounted_gripper();
         Ok(config)
@@ -216,18 +216,16 @@ impl RobotConfig {
     /// Checks the config against the robot it is meant for: names exist, the arm joints are
     /// exactly the movable joints between base and tool, values are within the URDF limits.
     pub fn validate(&self, model: &RobotModel, origin: &str) -> Result<(), RobotError> {
-        let err = |message: String| RobotError::Config {
+        let err = |problem: ConfigProblem| RobotError::Config {
             origin: origin.to_string(),
-            message,
+            problem,
         };
         self.validate_arm_joints(model, &err)?;
         if let Some(o) = &self.tool_offset
             && let Some(v) = o.xyz.iter().chain(&o.rpy).find(|v| !v.is_finite())
         {
             // A NaN offset once ran the whole session with every tick unreachable.
-            return Err(err(format!(
-                "tool_offset holds {v}: every value must be finite"
-            )));
+            return Err(err(ConfigProblem::ToolOffset { value: *v }));
         }
         self.validate_home(model, &err)?;
         self.validate_gripper(model, &err)?;
@@ -238,23 +236,24 @@ impl RobotConfig {
     fn validate_arm_joints(
         &self,
         model: &RobotModel,
-        err: &impl Fn(String) -> RobotError,
+        err: &impl Fn(ConfigProblem) -> RobotError,
     ) -> Result<(), RobotError> {
-        let link = |name: &str, role: &str| {
+        let link = |name: &str, key: &'static str| {
             model.link_index(name).ok_or_else(|| {
-                err(format!(
-                    "{role} '{name}' is not a link of robot '{}'",
-                    model.name
-                ))
+                err(ConfigProblem::NotALink {
+                    key,
+                    link: name.to_string(),
+                    robot: model.name.clone(),
+                })
             })
         };
         let base = link(&self.base_link, "base_link")?;
         let tool = link(&self.tool_link, "tool_link")?;
         let chain = model.chain_joints(base, tool).ok_or_else(|| {
-            err(format!(
-                "tool_link '{}' is not below base_link '{}'",
-                self.tool_link, self.base_link
-            ))
+            err(ConfigProblem::NotBelow {
+                tool: self.tool_link.clone(),
+                base: self.base_link.clone(),
+            })
         })?;
         let movable: Vec<&str> = chain
             .iter()
@@ -262,11 +261,10 @@ impl RobotConfig {
             .map(|&j| model.joints[j].name.as_str())
             .collect();
         if movable.is_empty() {
-            return Err(err(format!(
-                "no movable joint lies between base_link '{}' and tool_link '{}': the arm \
-                 needs at least one",
-                self.base_link, self.tool_link
-            )));
+            return Err(err(ConfigProblem::NoMovableJoint {
+                base: self.base_link.clone(),
+                tool: self.tool_link.clone(),
+            }));
         }
         if movable
             != self
@@ -275,17 +273,18 @@ impl RobotConfig {
                 .map(String::as_str)
                 .collect::<Vec<_>>()
         {
-            return Err(err(format!(
-                "arm_joints must be the movable joints from base_link to tool_link, in order: [{}]",
-                movable.join(", ")
-            )));
+            return Err(err(ConfigProblem::ArmJoints {
+                expected: movable.iter().map(|s| s.to_string()).collect(),
+            }));
         }
         for name in &self.arm_joints {
-            let j = &model.joints[model
-                .joint_index(name)
-                .ok_or_else(|| err(format!("no joint '{name}'")))?];
+            let j = &model.joints[model.joint_index(name).ok_or_else(|| {
+                err(ConfigProblem::ArmJoints {
+                    expected: movable.iter().map(|s| s.to_string()).collect(),
+                })
+            })?];
             if j.mimic.is_some() {
-                return Err(err(format!("arm joint '{name}' is a mimic joint")));
+                return Err(err(ConfigProblem::MimicArmJoint { name: name.clone() }));
             }
         }
         Ok(())
@@ -295,22 +294,26 @@ impl RobotConfig {
     fn validate_home(
         &self,
         model: &RobotModel,
-        err: &impl Fn(String) -> RobotError,
+        err: &impl Fn(ConfigProblem) -> RobotError,
     ) -> Result<(), RobotError> {
         if self.home.len() != self.arm_joints.len() {
-            return Err(err(format!(
-                "home has {} values for {} arm joints",
-                self.home.len(),
-                self.arm_joints.len()
-            )));
+            return Err(err(ConfigProblem::Count {
+                key: "home",
+                got: self.home.len(),
+                want: self.arm_joints.len(),
+                of: "arm",
+            }));
         }
         for (name, &q) in self.arm_joints.iter().zip(&self.home) {
             let j = &model.joints[model.joint_index(name).unwrap_or_default()];
             if !q.is_finite() || j.limits.clamp(q) != q {
-                return Err(err(format!(
-                    "home value {q} of '{name}' is outside its limits [{}, {}]",
-                    j.limits.lower, j.limits.upper
-                )));
+                return Err(err(ConfigProblem::OutsideLimits {
+                    what: "home",
+                    value: q,
+                    joint: name.clone(),
+                    lower: j.limits.lower,
+                    upper: j.limits.upper,
+                }));
             }
         }
         Ok(())
@@ -320,78 +323,77 @@ impl RobotConfig {
     fn validate_gripper(
         &self,
         model: &RobotModel,
-        err: &impl Fn(String) -> RobotError,
+        err: &impl Fn(ConfigProblem) -> RobotError,
     ) -> Result<(), RobotError> {
         if let Some(stroke) = self.gripper.stroke
             && !(stroke.is_finite() && stroke > 0.0 && stroke <= 0.2)
         {
-            return Err(err(format!(
-                "gripper.stroke {stroke} must be within (0, 0.2] m"
-            )));
+            return Err(err(ConfigProblem::Stroke { value: stroke }));
         }
         if let Some(force) = self.gripper.grip_force
             && !(force.is_finite() && force > 0.0)
         {
-            return Err(err(format!("gripper.grip_force {force} must be positive")));
+            return Err(err(ConfigProblem::GripForce { value: force }));
         }
         if self.finger_joints.is_empty() {
             // No gripper: reach-only, and nothing to open or close.
             if !self.gripper.open.is_empty() || !self.gripper.closed.is_empty() {
-                return Err(err(
-                    "gripper.open and gripper.closed are given but finger_joints is empty \
-                     (no finger joints: the arm runs reach-only, with neither)"
-                        .into(),
-                ));
+                return Err(err(ConfigProblem::ValuesWithoutFingers));
             }
             return Ok(());
         }
-        for (what, values) in [
+        for (key, values) in [
             ("gripper.open", &self.gripper.open),
             ("gripper.closed", &self.gripper.closed),
         ] {
             if values.len() != self.finger_joints.len() {
-                return Err(err(format!(
-                    "{what} has {} values for {} finger joints",
-                    values.len(),
-                    self.finger_joints.len()
-                )));
+                return Err(err(ConfigProblem::Count {
+                    key,
+                    got: values.len(),
+                    want: self.finger_joints.len(),
+                    of: "finger",
+                }));
             }
         }
         if self.gripper.open == self.gripper.closed {
-            return Err(err(format!(
-                "gripper.open and gripper.closed are both {:?}: the gripper would never move",
-                self.gripper.open
-            )));
+            return Err(err(ConfigProblem::GripperNeverMoves {
+                values: self.gripper.open.clone(),
+            }));
         }
         for (i, name) in self.finger_joints.iter().enumerate() {
+            let finger = |problem| {
+                err(ConfigProblem::Finger {
+                    name: name.clone(),
+                    problem,
+                })
+            };
             let index = model
                 .joint_index(name)
-                .ok_or_else(|| err(format!("finger joint '{name}' is not a joint of the robot")))?;
+                .ok_or_else(|| finger(FingerProblem::NotAJoint))?;
             let j = &model.joints[index];
             if j.kind == JointKind::Fixed {
-                return Err(err(format!("finger joint '{name}' is fixed")));
+                return Err(finger(FingerProblem::Fixed));
             }
             if self.finger_joints[..i].contains(name) {
-                return Err(err(format!("finger joint '{name}' is listed twice")));
+                return Err(finger(FingerProblem::Twice));
             }
             if let Some(m) = &j.mimic {
-                return Err(err(format!(
-                    "finger joint '{name}' is a mimic of '{}': list the joint it follows \
-                     instead",
-                    model.joints[m.leader].name
-                )));
+                return Err(finger(FingerProblem::Mimic {
+                    leader: model.joints[m.leader].name.clone(),
+                }));
             }
             if self.arm_joints.contains(name) {
-                return Err(err(format!(
-                    "'{name}' is listed both as arm and as finger joint"
-                )));
+                return Err(err(ConfigProblem::ArmAndFinger { name: name.clone() }));
             }
             for q in [self.gripper.open[i], self.gripper.closed[i]] {
                 if !q.is_finite() || j.limits.clamp(q) != q {
-                    return Err(err(format!(
-                        "gripper value {q} of '{name}' is outside its limits [{}, {}]",
-                        j.limits.lower, j.limits.upper
-                    )));
+                    return Err(err(ConfigProblem::OutsideLimits {
+                        what: "gripper",
+                        value: q,
+                        joint: name.clone(),
+                        lower: j.limits.lower,
+                        upper: j.limits.upper,
+                    }));
                 }
             }
         }
@@ -399,18 +401,19 @@ impl RobotConfig {
     }
 
     /// Every motor gain is finite and non-negative.
-    fn validate_motors(&self, err: &impl Fn(String) -> RobotError) -> Result<(), RobotError> {
+    fn validate_motors(
+        &self,
+        err: &impl Fn(ConfigProblem) -> RobotError,
+    ) -> Result<(), RobotError> {
         let m = &self.motors;
-        for (name, v) in [
+        for (key, v) in [
             ("arm_stiffness", m.arm_stiffness),
             ("arm_damping", m.arm_damping),
             ("finger_stiffness", m.finger_stiffness),
             ("finger_damping", m.finger_damping),
         ] {
             if !v.is_finite() || v < 0.0 {
-                return Err(err(format!(
-                    "motors.{name} must be a finite, non-negative number, not {v}"
-                )));
+                return Err(err(ConfigProblem::Motor { key, value: v }));
             }
         }
         Ok(())

@@ -17,21 +17,23 @@ pub enum RobotError {
         source: std::io::Error,
     },
     /// The URDF is not well-formed XML; checked before any URDF parsing.
-    #[error("{origin}: not well-formed XML: {message}")]
+    #[error("{origin}: not well-formed XML: {source}")]
     Xml {
         /// The URDF at fault: its path, or the name of an embedded one.
         origin: String,
-        /// The XML parser's message, ending with the `line:column` at fault.
-        message: String,
+        /// The XML parser's reason, ending with the `line:column` at fault.
+        #[source]
+        source: roxmltree::Error,
     },
     /// Well-formed XML that is not a usable URDF: the root element is not `<robot>`, urdf-rs
     /// rejects an element or attribute, or the robot has no `<link>`.
-    #[error("{origin}: invalid URDF: {message}")]
+    #[error("{origin}: invalid URDF: {problem}")]
     Urdf {
         /// The URDF at fault: its path, or the name of an embedded one.
         origin: String,
-        /// What is wrong, as urdf-rs or the structural check words it.
-        message: String,
+        /// What is wrong with it.
+        #[source]
+        problem: UrdfProblem,
     },
     /// A URDF beyond what its parsers are given: nested deeper than
     /// [`MAX_XML_DEPTH`](super::limits::MAX_XML_DEPTH).
@@ -139,14 +141,14 @@ pub enum RobotError {
     },
     /// A finite value that makes no physical sense: a negative mass, geometry size, effort or
     /// velocity limit, a lower limit above the upper one, or a zero axis on a movable joint.
-    #[error("{origin}: {element}: {message}")]
+    #[error("{origin}: {element}: {problem}")]
     BadValue {
         /// The URDF at fault: its path, or the name of an embedded one.
         origin: String,
         /// The element holding the value, e.g. `link 'wrist' <collision>` or `joint 'elbow'`.
         element: String,
         /// What is wrong, with the value(s) at fault.
-        message: String,
+        problem: ValueProblem,
     },
     /// A joint's `<mimic>` names a leader it cannot follow.
     #[error("{origin}: joint '{joint}' mimics '{leader}', which {problem}")]
@@ -192,13 +194,14 @@ pub enum RobotError {
     /// A robot config is not valid TOML for [`RobotConfig`](super::RobotConfig), or does not fit
     /// its URDF (unknown links or joints, wrong arm joint order, wrong value counts, values
     /// outside the URDF limits, bad motor gains); also a load with neither URDF nor config named.
-    #[error("robot config {origin}: {message}")]
+    #[error("robot config {origin}: {problem}")]
     Config {
         /// The config at fault: its path, `command line`, or the robot's name when a chain is
         /// asked for between unrelated links.
         origin: String,
         /// What is wrong, naming the config key (`arm_joints`, `home`, `gripper.open`, …).
-        message: String,
+        #[source]
+        problem: ConfigProblem,
     },
     /// A link was asked for by a name the robot does not have.
     #[error("no link named '{name}' in the robot")]
@@ -213,6 +216,268 @@ pub enum RobotError {
         expected: usize,
         /// The length of the vector given.
         got: usize,
+    },
+}
+
+/// Why well-formed XML is not a URDF glovetwin can load ([`RobotError::Urdf`] names the file).
+#[derive(Debug, thiserror::Error)]
+pub enum UrdfProblem {
+    /// A file over [`MAX_URDF_BYTES`](super::limits::MAX_URDF_BYTES), refused before it is read.
+    #[error("the file is {size} bytes, over the limit of {limit} for a URDF")]
+    TooBig {
+        /// Its size (bytes).
+        size: u64,
+        /// The limit.
+        limit: u64,
+    },
+    /// More `<link>` or `<joint>` elements than [`MAX_LINKS`](super::limits::MAX_LINKS).
+    #[error("{count} <{tag}> elements, over the limit of {limit}")]
+    TooMany {
+        /// `link` or `joint`.
+        tag: &'static str,
+        /// How many there are.
+        count: usize,
+        /// The limit.
+        limit: usize,
+    },
+    /// The root element is not `<robot>`.
+    #[error("the root element is <{found}>, expected <robot>")]
+    Root {
+        /// The root element's name.
+        found: String,
+    },
+    /// urdf-rs rejects an element or attribute.
+    #[error(transparent)]
+    Parse(#[from] rapier3d_urdf::urdf_rs::UrdfError),
+    /// The robot has no `<link>`.
+    #[error("the robot has no links")]
+    NoLinks,
+    /// A gripper is to be mounted, but the text has no `</robot>` to put it before.
+    #[error("no closing </robot> to mount the gripper in")]
+    NoClosingTag,
+}
+
+/// A finite URDF value that makes no physical sense ([`RobotError::BadValue`] names the element).
+#[derive(Debug, thiserror::Error)]
+pub enum ValueProblem {
+    /// A link's mass below zero.
+    #[error("mass {mass} is negative")]
+    NegativeMass {
+        /// The mass (kg).
+        mass: f64,
+    },
+    /// A principal moment of inertia below zero.
+    #[error("inertia {axis} {value} is negative")]
+    NegativeInertia {
+        /// `ixx`, `iyy` or `izz`.
+        axis: &'static str,
+        /// The moment (kg·m²).
+        value: f64,
+    },
+    /// A box side, cylinder or sphere size, or mesh scale below zero.
+    #[error("geometry size is negative")]
+    NegativeSize,
+    /// A movable joint whose lower limit is above its upper one.
+    #[error("limit lower {lower} is above upper {upper}")]
+    LimitOrder {
+        /// The lower limit.
+        lower: f64,
+        /// The upper limit.
+        upper: f64,
+    },
+    /// An effort or velocity limit below zero.
+    #[error("negative effort or velocity limit")]
+    NegativeLimit,
+    /// A movable joint whose axis is the zero vector.
+    #[error("axis is the zero vector")]
+    ZeroAxis,
+}
+
+/// Why a robot config does not fit its URDF, or cannot be read as one ([`RobotError::Config`]
+/// names the config). Each names the key at fault.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigProblem {
+    /// Not TOML, or not the shape of a [`RobotConfig`](super::RobotConfig).
+    #[error(transparent)]
+    Toml(Box<toml::de::Error>),
+    /// A load given a URDF and a config, both absent.
+    #[error("give a URDF, a config, or neither (for the default robot)")]
+    NothingGiven,
+    /// A config with no `urdf` entry, and no URDF given beside it.
+    #[error("no `urdf` entry and no URDF given on the command line")]
+    NoUrdf,
+    /// `base_link` or `tool_link` names no link.
+    #[error("{key} '{link}' is not a link of robot '{robot}'")]
+    NotALink {
+        /// `base_link` or `tool_link`.
+        key: &'static str,
+        /// The name given.
+        link: String,
+        /// The robot's name.
+        robot: String,
+    },
+    /// The tool link does not hang below the base link.
+    #[error("tool_link '{tool}' is not below base_link '{base}'")]
+    NotBelow {
+        /// The tool link's name.
+        tool: String,
+        /// The base link's name.
+        base: String,
+    },
+    /// A kinematic chain asked for between links that are not one above the other.
+    #[error("link '{tool}' is not below link '{base}'")]
+    ChainNotBelow {
+        /// The lower link's name.
+        tool: String,
+        /// The upper link's name.
+        base: String,
+    },
+    /// Nothing moves between base and tool.
+    #[error(
+        "no movable joint lies between base_link '{base}' and tool_link '{tool}': the arm needs at least one"
+    )]
+    NoMovableJoint {
+        /// The base link's name.
+        base: String,
+        /// The tool link's name.
+        tool: String,
+    },
+    /// `arm_joints` is not the chain's movable joints in order.
+    #[error("arm_joints must be the movable joints from base_link to tool_link, in order: [{}]", .expected.join(", "))]
+    ArmJoints {
+        /// The chain's movable joints, base first.
+        expected: Vec<String>,
+    },
+    /// An arm joint that mimics another.
+    #[error("arm joint '{name}' is a mimic joint")]
+    MimicArmJoint {
+        /// The joint.
+        name: String,
+    },
+    /// A list with the wrong number of values (`home`, `gripper.open`, `gripper.closed`).
+    #[error("{key} has {got} values for {want} {of} joints")]
+    Count {
+        /// The key.
+        key: &'static str,
+        /// How many it has.
+        got: usize,
+        /// How many joints there are.
+        want: usize,
+        /// `arm` or `finger`.
+        of: &'static str,
+    },
+    /// A `home` or gripper value that is not finite, or outside its joint's limits.
+    #[error("{what} value {value} of '{joint}' is outside its limits [{lower}, {upper}]")]
+    OutsideLimits {
+        /// `home` or `gripper`.
+        what: &'static str,
+        /// The value.
+        value: f64,
+        /// The joint.
+        joint: String,
+        /// Its lower limit.
+        lower: f64,
+        /// Its upper limit.
+        upper: f64,
+    },
+    /// A `tool_offset` value that is NaN or infinite.
+    #[error("tool_offset holds {value}: every value must be finite")]
+    ToolOffset {
+        /// The first such value.
+        value: f64,
+    },
+    /// `gripper.stroke` outside (0, 0.2] m.
+    #[error("gripper.stroke {value} must be within (0, 0.2] m")]
+    Stroke {
+        /// The stroke given (m).
+        value: f64,
+    },
+    /// `gripper.grip_force` not positive.
+    #[error("gripper.grip_force {value} must be positive")]
+    GripForce {
+        /// The force given (N).
+        value: f64,
+    },
+    /// Open or closed values with no finger joints to take them.
+    #[error(
+        "gripper.open and gripper.closed are given but finger_joints is empty (no finger joints: the arm runs reach-only, with neither)"
+    )]
+    ValuesWithoutFingers,
+    /// Open and closed the same.
+    #[error("gripper.open and gripper.closed are both {values:?}: the gripper would never move")]
+    GripperNeverMoves {
+        /// The values.
+        values: Vec<f64>,
+    },
+    /// A finger joint that cannot be one.
+    #[error("finger joint '{name}' {problem}")]
+    Finger {
+        /// The joint, as listed.
+        name: String,
+        /// Why not.
+        problem: FingerProblem,
+    },
+    /// A joint listed both as arm and as finger joint.
+    #[error("'{name}' is listed both as arm and as finger joint")]
+    ArmAndFinger {
+        /// The joint.
+        name: String,
+    },
+    /// A motor gain that is negative or not finite.
+    #[error("motors.{key} must be a finite, non-negative number, not {value}")]
+    Motor {
+        /// `arm_stiffness`, `arm_damping`, `finger_stiffness` or `finger_damping`.
+        key: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// No `tool_link`, and the fingers do not give a tool point.
+    #[error("no tool_link, and the tool point cannot be found from the fingers: {problem}")]
+    ToolPoint {
+        /// Why not.
+        problem: ToolPointProblem,
+    },
+}
+
+/// Why a listed finger joint cannot be one ([`ConfigProblem::Finger`] names it).
+#[derive(Debug, thiserror::Error)]
+pub enum FingerProblem {
+    /// No joint of the robot has the name.
+    #[error("is not a joint of the robot")]
+    NotAJoint,
+    /// The joint is fixed.
+    #[error("is fixed")]
+    Fixed,
+    /// Listed twice.
+    #[error("is listed twice")]
+    Twice,
+    /// A mimic: the joint it follows should be listed.
+    #[error("is a mimic of '{leader}': list the joint it follows instead")]
+    Mimic {
+        /// The joint it follows.
+        leader: String,
+    },
+}
+
+/// Why the tool point cannot be found from the fingers ([`ConfigProblem::ToolPoint`]).
+#[derive(Debug, thiserror::Error)]
+pub enum ToolPointProblem {
+    /// A listed finger joint the robot does not have.
+    #[error("no finger joint '{name}'")]
+    NoFinger {
+        /// The name listed.
+        name: String,
+    },
+    /// The fingers hang from different links.
+    #[error("the finger joints hang from different links; give tool_link")]
+    Palms,
+    /// Fewer than two fingers carry collision shapes.
+    #[error("{fingers} finger(s) with collision shapes under '{palm}' (two are needed)")]
+    Pads {
+        /// How many do.
+        fingers: usize,
+        /// The link they hang from.
+        palm: String,
     },
 }
 

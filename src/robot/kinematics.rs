@@ -3,9 +3,9 @@
 
 use nalgebra::{DMatrix, Unit, Vector3};
 
-use super::RobotError;
 use super::config::RobotConfig;
 use super::model::{JointKind, JointLimits, Pose, RobotModel};
+use super::{ConfigProblem, RobotError};
 
 #[derive(Clone, Debug)]
 struct Segment {
@@ -55,10 +55,10 @@ impl Chain {
             .chain_joints(base, tool)
             .ok_or_else(|| RobotError::Config {
                 origin: model.name.clone(),
-                message: format!(
-                    "link '{}' is not below link '{}'",
-                    model.links[tool].name, model.links[base].name
-                ),
+                problem: ConfigProblem::ChainNotBelow {
+                    tool: model.links[tool].name.clone(),
+                    base: model.links[base].name.clone(),
+                },
             })?;
         let mut segments = Vec::new();
         let mut names = Vec::new();

@@ -22,7 +22,10 @@ pub mod guard;
 pub mod tool_point;
 pub use config::{GripperConfig, MotorConfig, OriginConfig, RobotConfig};
 pub use controller::{ArmController, ControlOutput, GripperCommand};
-pub use error::{MeshProblem, RobotError};
+pub use error::{
+    ConfigProblem, FingerProblem, MeshProblem, RobotError, ToolPointProblem, UrdfProblem,
+    ValueProblem,
+};
 pub use ik::{IkMode, IkOptions, IkSolution, IkSolver, IkStatus, IkWeights};
 pub use kinematics::Chain;
 pub use model::{Joint, JointKind, JointLimits, Link, Mimic, Pose, RobotModel};
@@ -76,7 +79,7 @@ impl Robot {
             (None, None) => {
                 return Err(RobotError::Config {
                     origin: "command line".into(),
-                    message: "give a URDF, a config, or neither (for the default robot)".into(),
+                    problem: ConfigProblem::NothingGiven,
                 });
             }
         };
@@ -87,7 +90,7 @@ impl Robot {
             (None, None) => {
                 return Err(RobotError::Config {
                     origin: config_path.display().to_string(),
-                    message: "no `urdf` entry and no URDF given on the command line".into(),
+                    problem: ConfigProblem::NoUrdf,
                 });
             }
         };

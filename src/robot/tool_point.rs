@@ -12,7 +12,7 @@ use rapier3d_urdf::urdf_rs;
 
 use super::config::{OriginConfig, RobotConfig};
 use super::model::Pose;
-use super::{RobotError, Urdf};
+use super::{ConfigProblem, RobotError, ToolPointProblem, Urdf};
 
 /// The tool point found from the fingers, and how.
 #[derive(Clone, Debug, PartialEq)]
@@ -51,11 +51,9 @@ pub fn from_fingers(
     origin: &str,
 ) -> Result<DerivedTool, RobotError> {
     let model = &urdf.model;
-    let err = |message: String| RobotError::Config {
+    let err = |problem: ToolPointProblem| RobotError::Config {
         origin: origin.to_string(),
-        message: format!(
-            "no tool_link, and the tool point cannot be found from the fingers: {message}"
-        ),
+        problem: ConfigProblem::ToolPoint { problem },
     };
     let joints: Vec<usize> = config
         .finger_joints
@@ -63,14 +61,12 @@ pub fn from_fingers(
         .map(|n| {
             model
                 .joint_index(n)
-                .ok_or_else(|| err(format!("no finger joint '{n}'")))
+                .ok_or_else(|| err(ToolPointProblem::NoFinger { name: n.clone() }))
         })
         .collect::<Result<_, _>>()?;
     let palm = model.joints[joints[0]].parent_link;
     if joints.iter().any(|&j| model.joints[j].parent_link != palm) {
-        return Err(err(
-            "the finger joints hang from different links; give tool_link".into(),
-        ));
+        return Err(err(ToolPointProblem::Palms));
     }
     // Every finger joint at its closed value, the rest at zero; mimic joints follow.
     let mut q = vec![0.0; model.dofs.len()];
@@ -115,11 +111,10 @@ pub fn from_fingers(
         }
     }
     if centres.len() < 2 {
-        return Err(err(format!(
-            "{} finger(s) with collision shapes under '{}' (two are needed)",
-            centres.len(),
-            model.links[palm].name
-        )));
+        return Err(err(ToolPointProblem::Pads {
+            fingers: centres.len(),
+            palm: model.links[palm].name.clone(),
+        }));
     }
     let mid = centres.iter().sum::<Vector3<f64>>() / centres.len() as f64;
     Ok(DerivedTool {

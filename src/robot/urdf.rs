@@ -12,8 +12,8 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Translation3, Unit, UnitQuaternion, Vector3};
 use rapier3d_urdf::urdf_rs;
 
-use super::RobotError;
 use super::model::{Joint, JointKind, JointLimits, Link, Mimic, Pose, RobotModel};
+use super::{RobotError, UrdfProblem, ValueProblem};
 pub use meshes::Visuals;
 use meshes::resolve_meshes;
 
@@ -108,10 +108,10 @@ impl Urdf {
         if size > limits::MAX_URDF_BYTES {
             return Err(RobotError::Urdf {
                 origin: path.display().to_string(),
-                message: format!(
-                    "the file is {size} bytes, over the limit of {} for a URDF",
-                    limits::MAX_URDF_BYTES
-                ),
+                problem: UrdfProblem::TooBig {
+                    size,
+                    limit: limits::MAX_URDF_BYTES,
+                },
             });
         }
         std::fs::read_to_string(path).map_err(io)
@@ -139,7 +139,7 @@ impl Urdf {
         limits::precheck_xml(xml, origin)?;
         let mut description = urdf_rs::read_from_string(xml).map_err(|e| RobotError::Urdf {
             origin: origin.to_string(),
-            message: e.to_string(),
+            problem: UrdfProblem::Parse(e),
         })?;
         let model = build_model(&description, origin)?;
         let warnings = resolve_meshes(&mut description, origin, base_dir, packages, visuals)?;
@@ -199,16 +199,16 @@ impl Checker<'_> {
         };
         self.finite(element, "geometry size", &dims)?;
         if dims.iter().any(|&d| d < 0.0) {
-            return Err(self.bad(element, "geometry size is negative".into()));
+            return Err(self.bad(element, ValueProblem::NegativeSize));
         }
         Ok(())
     }
 
-    fn bad(&self, element: &str, message: String) -> RobotError {
+    fn bad(&self, element: &str, problem: ValueProblem) -> RobotError {
         RobotError::BadValue {
             origin: self.origin.to_string(),
             element: element.to_string(),
-            message,
+            problem,
         }
     }
 }
@@ -252,7 +252,7 @@ fn index_links<'r>(
     if robot.links.is_empty() {
         return Err(RobotError::Urdf {
             origin: origin.to_string(),
-            message: "the robot has no links".into(),
+            problem: UrdfProblem::NoLinks,
         });
     }
     Ok(link_ids)
@@ -273,7 +273,9 @@ fn check_link(check: &Checker, link: &urdf_rs::Link) -> Result<(), RobotError> {
     if inertial.mass.value < 0.0 {
         return Err(check.bad(
             &element,
-            format!("mass {} is negative", inertial.mass.value),
+            ValueProblem::NegativeMass {
+                mass: inertial.mass.value,
+            },
         ));
     }
     // A negative principal moment made the world blow up ("world UNSTABLE") a few ticks in.
@@ -281,7 +283,7 @@ fn check_link(check: &Checker, link: &urdf_rs::Link) -> Result<(), RobotError> {
         .into_iter()
         .find(|&(_, v)| v < 0.0)
     {
-        return Err(check.bad(&element, format!("inertia {axis} {v} is negative")));
+        return Err(check.bad(&element, ValueProblem::NegativeInertia { axis, value: v }));
     }
     for v in &link.visual {
         check.pose(&format!("{element} <visual>"), &v.origin)?;
@@ -421,13 +423,10 @@ fn joint_limits(
         &[limit.effort, limit.velocity],
     )?;
     if kind.is_movable() && lower > upper {
-        return Err(check.bad(
-            element,
-            format!("limit lower {lower} is above upper {upper}"),
-        ));
+        return Err(check.bad(element, ValueProblem::LimitOrder { lower, upper }));
     }
     if limit.effort < 0.0 || limit.velocity < 0.0 {
-        return Err(check.bad(element, "negative effort or velocity limit".into()));
+        return Err(check.bad(element, ValueProblem::NegativeLimit));
     }
     Ok(JointLimits {
         lower,
@@ -448,7 +447,7 @@ fn joint_axis(
     let axis = match Unit::try_new(axis, 1e-9) {
         Some(axis) => axis,
         None if !kind.is_movable() => Vector3::x_axis(),
-        None => return Err(check.bad(element, "axis is the zero vector".into())),
+        None => return Err(check.bad(element, ValueProblem::ZeroAxis)),
     };
     Ok(axis)
 }

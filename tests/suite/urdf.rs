@@ -4,7 +4,8 @@
 use std::path::{Path, PathBuf};
 
 use glovetwin::robot::{
-    DEFAULT_CONFIG, DEFAULT_URDF, PackagePaths, Robot, RobotConfig, RobotError, Urdf, Visuals,
+    DEFAULT_CONFIG, DEFAULT_URDF, PackagePaths, Robot, RobotConfig, RobotError, Urdf, ValueProblem,
+    Visuals,
 };
 
 fn fixtures() -> PathBuf {
@@ -389,7 +390,15 @@ fn broken_urdfs_get_errors_that_name_the_element() {
     let zero_axis = r#"<joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>"#;
     expect_err(
         &robot(format!("{LINKS}{zero_axis}")),
-        |e| matches!(e, RobotError::BadValue { message, .. } if message.contains("axis")),
+        |e| {
+            matches!(
+                e,
+                RobotError::BadValue {
+                    problem: ValueProblem::ZeroAxis,
+                    ..
+                }
+            )
+        },
         "zero axis",
     );
     let bad_mimic = joint("revolute", "a", "b", r#"<mimic joint="nobody"/>"#);

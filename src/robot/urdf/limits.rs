@@ -10,7 +10,7 @@
 
 use std::collections::HashMap;
 
-use crate::robot::RobotError;
+use crate::robot::{RobotError, UrdfProblem};
 
 /// Largest URDF read (bytes). Real descriptions are 10–500 KB (a Panda's is 13 KB).
 pub const MAX_URDF_BYTES: u64 = 64 * 1024 * 1024;
@@ -204,43 +204,39 @@ const URDF_JOINT_TYPES: [&str; 7] = [
 /// carry a line number and the joint's name (urdf-rs's serde errors name neither), and so
 /// urdf-rs's recursive parser is never handed more nesting than [`MAX_XML_DEPTH`].
 pub(super) fn precheck_xml(xml: &str, origin: &str) -> Result<(), RobotError> {
-    let too_big = |message: String| RobotError::Urdf {
+    let invalid = |problem: UrdfProblem| RobotError::Urdf {
         origin: origin.to_string(),
-        message,
+        problem,
     };
     if xml.len() as u64 > MAX_URDF_BYTES {
-        return Err(too_big(format!(
-            "{} bytes, over the limit of {} for a URDF",
-            xml.len(),
-            MAX_URDF_BYTES
-        )));
+        return Err(invalid(UrdfProblem::TooBig {
+            size: xml.len() as u64,
+            limit: MAX_URDF_BYTES,
+        }));
     }
     check_xml_depth(xml).map_err(|source| RobotError::Limit {
         origin: origin.to_string(),
         source,
     })?;
-    let doc = roxmltree::Document::parse(xml).map_err(|e| RobotError::Xml {
+    let doc = roxmltree::Document::parse(xml).map_err(|source| RobotError::Xml {
         origin: origin.to_string(),
-        message: e.to_string(),
+        source,
     })?;
     let root = doc.root_element();
     for tag in ["link", "joint"] {
         let n = root.children().filter(|c| c.has_tag_name(tag)).count();
         if n > MAX_LINKS {
-            return Err(too_big(format!(
-                "{n} <{tag}> elements, over the limit of {}",
-                MAX_LINKS
-            )));
+            return Err(invalid(UrdfProblem::TooMany {
+                tag,
+                count: n,
+                limit: MAX_LINKS,
+            }));
         }
     }
     if root.tag_name().name() != "robot" {
-        return Err(RobotError::Urdf {
-            origin: origin.to_string(),
-            message: format!(
-                "the root element is <{}>, expected <robot>",
-                root.tag_name().name()
-            ),
-        });
+        return Err(invalid(UrdfProblem::Root {
+            found: root.tag_name().name().to_string(),
+        }));
     }
     for joint in root.children().filter(|n| n.has_tag_name("joint")) {
         let name = joint.attribute("name").unwrap_or("<unnamed>");

@@ -14,7 +14,7 @@ use crate::record::{
     Recording, SafetyEdge, SafetyMsg,
 };
 use crate::session::safety::KindTotals;
-use crate::session::stats::{percentile, rms_max};
+use crate::session::{percentile, rms_max};
 use crate::world::{GraspEvent, GraspEventKind};
 
 /// The scores of one recorded session.

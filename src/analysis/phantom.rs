@@ -18,7 +18,7 @@ use nalgebra::Vector3;
 use serde::Serialize;
 
 use crate::record::{self, HandTruthMsg, Recording};
-use crate::session::description::InputDescription;
+use crate::session::InputDescription;
 
 use super::replay::{self, ReplayError};
 

@@ -12,14 +12,11 @@ use crate::robot::{PackagePaths, Robot, Urdf};
 use crate::world::{GraspEvent, GraspEventKind};
 
 use crate::serial::{LinkRecord, LiveFeed};
-use crate::session::attached::{self, MeshSource};
-use crate::session::description::{
-    DescriptionError, GloveDescription, InputDescription, RobotDescription, SessionDescription,
+use crate::session::{
+    self, DescriptionError, GloveDescription, GloveSettings, GuidedCalibration, InputDescription,
+    LiveSettings, MeshSource, RobotDescription, SessionDescription, SessionInput, SessionOptions,
+    SessionReport,
 };
-use crate::session::input::live::{GuidedCalibration, LiveSettings};
-use crate::session::input::{GloveSettings, SessionInput};
-use crate::session::pipeline::{self, SessionOptions};
-use crate::session::report::SessionReport;
 
 /// Why a recording cannot be summarised, replayed or re-run.
 #[derive(Debug, thiserror::Error)]
@@ -52,7 +49,7 @@ pub enum ReplayError {
     World(#[from] crate::world::WorldError),
     /// Its session options are out of range.
     #[error(transparent)]
-    Session(#[from] crate::session::pipeline::SessionError),
+    Session(#[from] crate::session::SessionError),
     /// The re-run would be recorded over its own input.
     #[error(transparent)]
     File(#[from] crate::files::FileError),
@@ -266,7 +263,7 @@ fn robot_of(rec: &Recording, robot: &RobotDescription) -> Result<(Robot, MeshSou
     let (urdf, source) = match Urdf::from_str(&urdf_text, &label, base_dir, &packages) {
         Ok(urdf) => (urdf, MeshSource::OriginalFiles),
         Err(missing @ crate::robot::RobotError::MissingMesh { .. }) => {
-            let extracted = attached::extract(&urdf_text, &rec.attachments).map_err(|e| {
+            let extracted = session::extract_meshes(&urdf_text, &rec.attachments).map_err(|e| {
                 ReplayError::Recording {
                     path: rec.path.clone(),
                     message: format!("cannot extract the attached meshes: {e}"),
@@ -458,7 +455,7 @@ pub fn resim(
         .unwrap_or_else(|| scratch.path().to_path_buf());
     options.record = Some(target.clone());
     options.note("resim_of", rec.path.clone());
-    let report = pipeline::run(robot, &options, input)?;
+    let report = session::run(robot, &options, input)?;
     let again = record::read(&target)?;
     let old: Vec<JointStateMsg> = rec.json(record::topics_names::JOINTS)?;
     let new: Vec<JointStateMsg> = again.json(record::topics_names::JOINTS)?;

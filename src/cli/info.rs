@@ -10,7 +10,7 @@ use serde::Serialize;
 
 use glovetwin::analysis::replay::{self, RecordingSummary};
 use glovetwin::record::{self, TopicInfo};
-use glovetwin::session::attached::MeshSource;
+use glovetwin::session::MeshSource;
 
 /// `glovetwin info` options.
 #[derive(Args)]

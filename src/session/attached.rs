@@ -31,7 +31,7 @@ pub enum MeshSource {
 
 /// The recording's meshes extracted into a temporary folder, and how to resolve the URDF's
 /// URIs into it.
-pub struct Extracted {
+pub struct ExtractedMeshes {
     /// The folder; the URDF's mesh paths point into it, so it lives as long as the URDF.
     pub dir: Arc<tempfile::TempDir>,
     /// `package://` names mapped to their copies.
@@ -42,10 +42,10 @@ pub struct Extracted {
 
 /// Extracts the `meshes…` attachments and maps `urdf_text`'s mesh URIs onto them; `None` when
 /// there is nothing to extract or the URDF does not parse.
-pub fn extract(
+pub fn extract_meshes(
     urdf_text: &str,
     attachments: &[(String, String, Vec<u8>)],
-) -> std::io::Result<Option<Extracted>> {
+) -> std::io::Result<Option<ExtractedMeshes>> {
     let meshes: Vec<(PathBuf, &[u8])> = attachments
         .iter()
         .filter_map(|(name, _, data)| {
@@ -95,7 +95,7 @@ pub fn extract(
             }
         }
     }
-    Ok(Some(Extracted {
+    Ok(Some(ExtractedMeshes {
         dir: Arc::new(dir),
         packages,
         base_dir,
@@ -231,7 +231,7 @@ mod tests {
             <collision><geometry><mesh filename="parts/c.stl"/></geometry></collision>
         </link></robot>"#;
         let attach = |p: &str| (format!("meshes{p}"), "model/stl".to_string(), b"x".to_vec());
-        let e = extract(
+        let e = extract_meshes(
             urdf,
             &[
                 attach("/ws/src/kit/meshes/v.stl"),
@@ -280,7 +280,7 @@ mod tests {
             .into_iter()
             .map(|n| (n, "model/stl".to_string(), b"x".to_vec()))
             .collect();
-        let e = extract(FOUR_MESHES, &attachments).unwrap().unwrap();
+        let e = extract_meshes(FOUR_MESHES, &attachments).unwrap().unwrap();
         assert_eq!(e.packages.packages["kit"], e.dir.path().join("kit"));
         // The URDF's folder stands one `_` below the root; both relative meshes resolve.
         assert_eq!(e.base_dir, e.dir.path().join("_"));
@@ -299,7 +299,7 @@ mod tests {
             String::new(),
             b"x".to_vec(),
         );
-        let e = extract(urdf, &[old]).unwrap().unwrap();
+        let e = extract_meshes(urdf, &[old]).unwrap().unwrap();
         assert_eq!(e.base_dir, e.dir.path().join("home/u/robot/_"));
         assert!(e.base_dir.join("../meshes/up.stl").is_file());
     }

@@ -2,9 +2,9 @@
 //! robot, input, rates — typed and versioned. The writer, `info`, `replay --resim` and `eval`
 //! share it; it travels in the recording's `glovetwin.session` metadata record.
 //!
-//! Layouts from version 2 on (this build writes [`VERSION`]) store the description as one JSON
+//! Layouts from version 2 on (this build writes [`DESCRIPTION_VERSION`]) store the description as one JSON
 //! entry, `description`, beside `version`: one serde type, no per-key encodings. Each later
-//! version added fields (listed at [`VERSION`]); a recording of an earlier one is read with the
+//! version added fields (listed at [`DESCRIPTION_VERSION`]); a recording of an earlier one is read with the
 //! values it was made with. Version 1 recordings (before the description had a type: about 18
 //! string keys mixing TOML, JSON and text, no `version`) are still read, by
 //! [`SessionDescription::from_v1`].
@@ -34,7 +34,7 @@ use crate::world::{FrictionCombine, SceneConfig};
 /// the glove mapping's `mode`, `rate`, `mode_gesture` and `hold_at_rest`; recordings before
 /// it had no mode gesture (two clutch taps were two clutches) and no hold at rests, and
 /// resimulate so.
-pub const VERSION: u32 = 7;
+pub const DESCRIPTION_VERSION: u32 = 7;
 
 /// Why a recording's description cannot be read or patched.
 #[derive(Debug, thiserror::Error)]
@@ -54,7 +54,9 @@ pub enum DescriptionError {
         message: String,
     },
     /// A layout newer than this build reads.
-    #[error("session description version {0} is newer than this glovetwin reads ({VERSION})")]
+    #[error(
+        "session description version {0} is newer than this glovetwin reads ({DESCRIPTION_VERSION})"
+    )]
     Version(u32),
     /// A `--param` override that does not fit.
     #[error("--param {key}: {message}")]
@@ -69,7 +71,7 @@ pub enum DescriptionError {
 /// Everything a replay needs to run a session again.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct SessionDescription {
-    /// Layout version ([`VERSION`]).
+    /// Layout version ([`DESCRIPTION_VERSION`]).
     pub version: u32,
     /// What kind of session: `demo`, `teleop`, a resim.
     pub session: String,
@@ -244,7 +246,7 @@ impl SessionDescription {
             key: "version".into(),
             message: format!("'{version}' is not a version number"),
         })?;
-        if version > VERSION {
+        if version > DESCRIPTION_VERSION {
             return Err(DescriptionError::Version(version));
         }
         let json = entries
@@ -442,7 +444,7 @@ mod tests {
     fn description() -> SessionDescription {
         let robot = crate::robot::Robot::default_arm().unwrap();
         SessionDescription {
-            version: VERSION,
+            version: DESCRIPTION_VERSION,
             session: "demo".into(),
             control_hz: 100.0,
             tail: 0.5,
@@ -489,7 +491,10 @@ mod tests {
     fn the_metadata_round_trips_exactly() {
         let d = description();
         let m = d.to_metadata();
-        assert_eq!(m.entries.get("version"), Some(&VERSION.to_string()));
+        assert_eq!(
+            m.entries.get("version"),
+            Some(&DESCRIPTION_VERSION.to_string())
+        );
         let back = SessionDescription::from_metadata(&m.entries).unwrap();
         assert_eq!(json(&back), json(&d));
         let InputDescription::Glove(g) = &back.input else {
@@ -560,10 +565,10 @@ mod tests {
     #[test]
     fn a_newer_layout_or_a_missing_entry_is_a_clear_error() {
         let mut m = description().to_metadata();
-        m.set("version", (VERSION + 1).to_string());
+        m.set("version", (DESCRIPTION_VERSION + 1).to_string());
         let e = SessionDescription::from_metadata(&m.entries).unwrap_err();
         assert!(
-            matches!(e, DescriptionError::Version(v) if v == VERSION + 1),
+            matches!(e, DescriptionError::Version(v) if v == DESCRIPTION_VERSION + 1),
             "{e}"
         );
         m.set("version", "two");

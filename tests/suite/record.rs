@@ -14,10 +14,10 @@ use glovetwin::glove::{RawSample, SensorProfile};
 use glovetwin::record::{self, JointStateMsg, topics_names as topic};
 use glovetwin::robot::Robot;
 use glovetwin::scenario::Scenario;
-use glovetwin::session::description::{InputDescription, SessionDescription};
 use glovetwin::session::{
     GloveSettings, SessionInput, SessionOptions, SessionReport, glove_session,
 };
+use glovetwin::session::{InputDescription, SessionDescription};
 use glovetwin::world::GraspEvent;
 
 fn manifest() -> &'static Path {
@@ -199,7 +199,7 @@ fn every_topic_round_trips_with_its_values() {
         assert!(session.contains_key(key), "metadata '{key}' missing");
     }
     let d = SessionDescription::from_metadata(&session).unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!(d.version, glovetwin::session::description::VERSION);
+    assert_eq!(d.version, glovetwin::session::DESCRIPTION_VERSION);
     assert_eq!(d.robot.name, "assist6");
     assert_eq!(d.scene.physics_hz, options.scene.physics_hz);
     let InputDescription::Glove(g) = &d.input else {

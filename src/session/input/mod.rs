@@ -1,9 +1,10 @@
 //! What drives the arm in a session: the [`Input`] trait the pipeline runs, one
-//! implementation per source — [`scripted`] (a scenario's targets), [`synthetic`] (a
-//! synthetic glove performing it), [`recorded`] (a recording's raw glove stream, for resim),
-//! [`live`] (a glove on a serial port, with its calibration, status line and latency
-//! stamps) — the three glove inputs sharing one [`glove_path`]; and [`SessionInput`], the
-//! plain-data choice of source that commands and tests hand to [`super::run`].
+//! implementation per source in a private module of its own — `scripted` (a scenario's
+//! targets), `synthetic` (a synthetic glove performing it), `recorded` (a recording's raw
+//! glove stream, for resim), [`live`] (a glove on a serial port, with its calibration, status
+//! line and latency stamps) — the three glove inputs sharing one [`GlovePath`]; and
+//! [`SessionInput`], the plain-data choice of source that commands and tests hand to
+//! [`super::run`].
 //!
 //! An input is built once the world exists ([`SessionStart`]): the scripted targets are
 //! anchored on the ball *as the physics placed it* (rapier stores f32), which is what keeps a
@@ -24,16 +25,19 @@ use crate::serial::{Haptic, LinkRecord, SerialRecord};
 use crate::teleop::{Intervention, MappingConfig, ModeChange};
 use crate::world::GraspEventKind;
 
-pub mod glove_path;
+mod glove_path;
 pub mod live;
-pub mod recorded;
-pub mod scripted;
-pub mod synthetic;
+mod recorded;
+mod scripted;
+mod synthetic;
+
+pub use glove_path::GlovePath;
+pub use synthetic::{glove_session, motion_session, worse_profile};
 
 use super::description::InputDescription;
 use super::pipeline::SessionError;
 use super::report::GloveReport;
-use live::latency::StageTimes;
+use live::StageTimes;
 use live::{LiveCounters, LiveSettings, LiveStatus};
 
 /// How the control ticks are keeping time, for a live input's status line.

@@ -24,13 +24,13 @@ mod physics;
 
 pub use error::SessionError;
 
-use super::description::{RobotDescription, SessionDescription, VERSION};
+use super::description::{DESCRIPTION_VERSION, RobotDescription, SessionDescription};
+use super::input::live::LatencyTracker;
 use super::input::live::LiveTiming;
-use super::input::live::latency::LatencyTracker;
 use super::input::{Command, Input, SessionInput, SessionStart, TickTiming};
 use super::outputs::{SessionOutputs, SessionRecord, TickRecord};
 use super::report::{ControlFigures, GripMeter, SessionReport, SlipMeter};
-use super::safety::{InterventionTracker, haptics, keep_worst};
+use super::safety::{InterventionTracker, haptics_from_grasp, haptics_from_safety, keep_worst};
 
 /// Longest time simulated after the script (s).
 pub const MAX_TAIL_S: f64 = 3600.0;
@@ -130,7 +130,7 @@ impl<'a> Session<'a> {
     fn describe(&self, input: &dyn Input) -> SessionDescription {
         let robot = self.world.robot();
         SessionDescription {
-            version: VERSION,
+            version: DESCRIPTION_VERSION,
             session: self.options.kind.clone(),
             control_hz: self.options.control_hz,
             tail: self.options.tail,
@@ -306,7 +306,7 @@ impl<'a> Session<'a> {
             overruns: ticks.overruns,
         };
         if let Some(hooks) = input.live() {
-            haptics::from_safety(&edges)
+            haptics_from_safety(&edges)
                 .into_iter()
                 .for_each(|h| hooks.feedback(h));
             hooks.status(t, last_event, timing, ticks.safety.active());
@@ -333,7 +333,7 @@ impl<'a> Session<'a> {
             let new = &events[ticks.events_recorded..];
             out.session_records(new.iter().cloned().map(SessionRecord::Grasp));
             if let Some(hooks) = input.live() {
-                haptics::from_grasp(new)
+                haptics_from_grasp(new)
                     .into_iter()
                     .for_each(|h| hooks.feedback(h));
             }

@@ -10,7 +10,7 @@ use crate::teleop::InterventionKind;
 use crate::world::{GraspEvent, GraspEventKind};
 
 /// The patterns the interventions starting or ending in `edges` call for.
-pub fn from_safety(edges: &[SafetyMsg]) -> Vec<Haptic> {
+pub fn haptics_from_safety(edges: &[SafetyMsg]) -> Vec<Haptic> {
     edges
         .iter()
         .filter_map(|m| match (m.kind, m.edge) {
@@ -25,7 +25,7 @@ pub fn from_safety(edges: &[SafetyMsg]) -> Vec<Haptic> {
 }
 
 /// The patterns the grasp events in `events` call for: contact, held.
-pub fn from_grasp(events: &[GraspEvent]) -> Vec<Haptic> {
+pub fn haptics_from_grasp(events: &[GraspEvent]) -> Vec<Haptic> {
     events
         .iter()
         .filter_map(|e| match e.kind {
@@ -61,7 +61,7 @@ mod tests {
             edge(InterventionKind::StaleGlove, SafetyEdge::End),
         ];
         assert_eq!(
-            from_safety(&edges),
+            haptics_from_safety(&edges),
             vec![Haptic::Lost, Haptic::Limited, Haptic::Regained]
         );
     }

@@ -7,7 +7,8 @@
 //! - episodes: each tick's interventions, from the input and the controller, turned into one
 //!   start and one end each for `/safety`, `/log`, the status line and the report
 //!   ([`InterventionTracker`], [`KindTotals`]);
-//! - [`haptics`]: episodes and grasp events as the glove's vibration patterns.
+//! - haptics: episodes and grasp events as the glove's vibration patterns
+//!   ([`haptics_from_safety`], [`haptics_from_grasp`]).
 //!
 //! The mechanisms themselves are the robot stage's (`robot::{guard, clearance,
 //! motion_limits, singularity}`), the glove-side limits (tool speed, stale glove, clutch) the
@@ -16,7 +17,8 @@
 
 mod controller;
 mod episodes;
-pub mod haptics;
+mod haptics;
 
 pub use controller::{controller_for, guard_for, limits_for, obstacles};
 pub use episodes::{END_AFTER, InterventionTracker, KindTotals, keep_worst};
+pub use haptics::{haptics_from_grasp, haptics_from_safety};

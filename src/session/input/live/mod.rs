@@ -3,9 +3,9 @@
 //! this input holds the arm while the glove is stale or lost, limits the tool target's
 //! speed, runs an optional grip calibration, and reports a status line.
 
-pub mod calibration;
-pub mod latency;
-pub mod status;
+mod calibration;
+mod latency;
+mod status;
 
 use std::collections::VecDeque;
 use std::sync::Arc;
@@ -31,7 +31,7 @@ use super::{
 };
 use crate::session::description::{GloveSource, InputDescription, LiveLinkDescription};
 use calibration::{LiveCalibration, Progress};
-use latency::StageTimes;
+pub(crate) use latency::{LatencyTracker, StageTimes};
 pub use status::{LiveStatus, LiveTiming};
 
 /// How long the tool's speed limits take to ramp in after a takeover (s): the arm starts from

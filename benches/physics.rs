@@ -59,8 +59,8 @@ fn bench(c: &mut Criterion) {
         bytes += std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
         let rec = glovetwin::record::read(&path).unwrap_or_else(|e| panic!("{e}"));
         let t0 = std::time::Instant::now();
-        let out = glovetwin::analysis::replay::resim(&rec, None, &[], None)
-            .unwrap_or_else(|e| panic!("{e}"));
+        let out =
+            glovetwin::analysis::resim(&rec, None, &[], None).unwrap_or_else(|e| panic!("{e}"));
         assert!(out.identical());
         resim_wall += t0.elapsed().as_secs_f64();
         resim_sim += out.report.sim_time;
@@ -86,7 +86,7 @@ fn bench(c: &mut Criterion) {
         .map(|seed| dir.path().join(format!("s{seed}.mcap")))
         .collect();
     let t0 = std::time::Instant::now();
-    let scores = glovetwin::analysis::eval::score_files(&files);
+    let scores = glovetwin::analysis::score_files(&files);
     assert!(scores.iter().all(|s| s.is_ok()));
     let eval_wall = t0.elapsed().as_secs_f64();
     println!(

@@ -10,8 +10,8 @@ use std::path::Path;
 use std::time::Instant;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use glovetwin::analysis;
 use glovetwin::analysis::frames::{self, FramesOptions, Timeline};
-use glovetwin::analysis::replay;
 use glovetwin::record;
 use glovetwin::render::{Camera, Gpu, RenderSettings, Renderer, SceneModel};
 
@@ -125,8 +125,8 @@ fn render_only(r: &mut Renderer, timeline: &Timeline, camera: &Camera, times: &[
 fn mesh_robot(dir: &Path) {
     set_backend("vulkan");
     let rec = record::read(&mesh_panda_recording(dir)).unwrap();
-    let robot = replay::recorded_robot(&rec).unwrap();
-    let scene = replay::recorded_scene(&rec).unwrap();
+    let robot = analysis::recorded_robot(&rec).unwrap();
+    let scene = analysis::recorded_scene(&rec).unwrap();
     let full: usize = robot
         .urdf
         .description
@@ -172,8 +172,8 @@ fn set_backend(name: &str) {
 fn bench(c: &mut Criterion) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(FIXTURE);
     let rec = record::read(&path).unwrap_or_else(|e| panic!("{e}"));
-    let robot = replay::recorded_robot(&rec).unwrap_or_else(|e| panic!("{e}"));
-    let scene = replay::recorded_scene(&rec).unwrap_or_else(|e| panic!("{e}"));
+    let robot = analysis::recorded_robot(&rec).unwrap_or_else(|e| panic!("{e}"));
+    let scene = analysis::recorded_scene(&rec).unwrap_or_else(|e| panic!("{e}"));
     let model = SceneModel::new(&robot, &scene).unwrap_or_else(|e| panic!("{e}"));
     let timeline = Timeline::new(&rec, &model, &scene.world_from_base(), 1.0)
         .unwrap_or_else(|e| panic!("{e}"));

@@ -91,7 +91,7 @@ fn session(load: bool) -> (LiveTiming, Vec<(String, [f64; 2])>) {
     }
     assert!(report.grasp.success, "live session did not grasp");
     let rec = glovetwin::record::read(&recording).unwrap_or_else(|e| panic!("{e}"));
-    let score = glovetwin::analysis::eval::score(&rec).unwrap_or_else(|e| panic!("{e}"));
+    let score = glovetwin::analysis::score_recording(&rec).unwrap_or_else(|e| panic!("{e}"));
     (report.live_timing.unwrap_or_default(), score.latency_stages)
 }
 

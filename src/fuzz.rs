@@ -10,7 +10,7 @@ use std::path::Path;
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-use crate::analysis::replay;
+use crate::analysis;
 use crate::estimate::EstimatorKind;
 use crate::estimate::evaluation::accuracy::Mode;
 use crate::estimate::evaluation::stream as stream_estimate;
@@ -32,9 +32,9 @@ pub fn recording(data: &[u8]) {
     let Ok(rec) = record::read_bytes(data, "fuzz.mcap") else {
         return;
     };
-    let _ = replay::summarise(&rec);
-    let _ = replay::playback(&rec);
-    if let Ok(rebuilt) = replay::rebuild(&rec, None, &[]) {
+    let _ = analysis::summarise(&rec);
+    let _ = analysis::playback(&rec);
+    if let Ok(rebuilt) = analysis::rebuild(&rec, None, &[]) {
         let _ = rebuilt.options.validate();
         let _ = rebuilt.input.validate();
     }

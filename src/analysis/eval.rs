@@ -80,7 +80,7 @@ pub struct RecordingScore {
     /// empty for a simulated session.
     pub latency_stages: Vec<(String, [f64; 2])>,
     /// Tool-target motion the true hand did not make, where a synthetic glove recorded its
-    /// truth ([`super::phantom`]).
+    /// truth ([`super::score_phantom`]).
     pub phantom: Option<super::phantom::Phantom>,
     /// Set when the file was truncated or a part could not be scored.
     pub warnings: Vec<String>,
@@ -110,7 +110,7 @@ fn normalised_jerk(t: &[f64], p: &[Vector3<f64>]) -> (f64, f64) {
 }
 
 /// Scores one recording.
-pub fn score(rec: &Recording) -> Result<RecordingScore, ReplayError> {
+pub fn score_recording(rec: &Recording) -> Result<RecordingScore, ReplayError> {
     let mut s = RecordingScore {
         file: rec.path.clone(),
         duration: rec.duration(),
@@ -140,7 +140,7 @@ pub fn score(rec: &Recording) -> Result<RecordingScore, ReplayError> {
         ]);
     }
     score_glove_stream(rec, &mut s)?;
-    match super::phantom::score(rec) {
+    match super::phantom::score_phantom(rec) {
         Ok(p) => s.phantom = p,
         Err(e) => s.warnings.push(format!("phantom motion not scored: {e}")),
     }
@@ -403,7 +403,10 @@ pub fn tool_targets(rec: &Recording) -> Vec<Vector3<f64>> {
 
 /// Scores many files in parallel; a file that cannot be read gets its error (which names it).
 pub fn score_files(paths: &[std::path::PathBuf]) -> Vec<Result<RecordingScore, ReplayError>> {
-    paths.par_iter().map(|p| score(&record::read(p)?)).collect()
+    paths
+        .par_iter()
+        .map(|p| score_recording(&record::read(p)?))
+        .collect()
 }
 
 /// Aggregate over scored sessions.
@@ -430,7 +433,7 @@ pub struct Aggregate {
 }
 
 /// Sums and means over the sessions that could be read.
-pub fn aggregate(scores: &[Result<RecordingScore, ReplayError>]) -> Aggregate {
+pub fn aggregate_scores(scores: &[Result<RecordingScore, ReplayError>]) -> Aggregate {
     let ok: Vec<&RecordingScore> = scores.iter().filter_map(|s| s.as_ref().ok()).collect();
     let n = ok.len().max(1) as f64;
     let ttg: Vec<f64> = ok.iter().filter_map(|s| s.time_to_grasp).collect();
@@ -463,7 +466,7 @@ fn mean(values: impl Iterator<Item = f64>) -> Option<f64> {
 }
 
 /// The Markdown table of `glovetwin eval`, then the warnings of each session.
-pub fn markdown(scores: &[Result<RecordingScore, ReplayError>], agg: &Aggregate) -> String {
+pub fn scores_markdown(scores: &[Result<RecordingScore, ReplayError>], agg: &Aggregate) -> String {
     let opt = |v: Option<f64>, scale: f64, unit: &str| {
         v.map(|x| format!("{:.1}{unit}", x * scale))
             .unwrap_or_else(|| "–".into())

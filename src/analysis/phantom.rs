@@ -62,7 +62,7 @@ pub(super) fn truth_and_scale(
     if truth.is_empty() {
         return Ok(None);
     }
-    match replay::description(rec)?.input {
+    match replay::recorded_description(rec)?.input {
         InputDescription::Glove(g) => Ok(Some((truth, g.mapping.translation_scale))),
         InputDescription::Direct { .. } => Ok(None),
     }
@@ -76,7 +76,7 @@ pub(super) fn hand_at(truth: &[HandTruthMsg], t: f64) -> Vector3<f64> {
 }
 
 /// The session's phantom motion; `None` without a recorded truth (not a synthetic glove).
-pub fn score(rec: &Recording) -> Result<Option<Phantom>, ReplayError> {
+pub fn score_phantom(rec: &Recording) -> Result<Option<Phantom>, ReplayError> {
     let Some((truth, scale)) = truth_and_scale(rec)? else {
         return Ok(None);
     };

@@ -81,7 +81,7 @@ pub struct RecordingSummary {
 }
 
 /// The recording's session description (either layout).
-pub fn description(rec: &Recording) -> Result<SessionDescription, ReplayError> {
+pub fn recorded_description(rec: &Recording) -> Result<SessionDescription, ReplayError> {
     SessionDescription::from_metadata(&rec.session()).map_err(|source| ReplayError::Description {
         path: rec.path.clone(),
         source,
@@ -90,7 +90,7 @@ pub fn description(rec: &Recording) -> Result<SessionDescription, ReplayError> {
 
 /// The summary `info` prints; a recording without a description still gets one.
 pub fn summarise(rec: &Recording) -> Result<RecordingSummary, ReplayError> {
-    let described = description(rec);
+    let described = recorded_description(rec);
     let events: Vec<GraspEvent> = rec.json(record::topics_names::GRASP)?;
     Ok(RecordingSummary {
         duration: rec.duration(),
@@ -228,13 +228,13 @@ impl ResimOutcome {
 
 /// The robot of a recording: its attached URDF with the recorded config.
 pub fn recorded_robot(rec: &Recording) -> Result<Robot, ReplayError> {
-    Ok(robot_of(rec, &description(rec)?.robot)?.0)
+    Ok(robot_of(rec, &recorded_description(rec)?.robot)?.0)
 }
 
 /// Where the robot's meshes come from when this recording is replayed: the original files, or
 /// the recording's own copies where those are gone.
 pub fn recorded_mesh_source(rec: &Recording) -> Result<MeshSource, ReplayError> {
-    Ok(robot_of(rec, &description(rec)?.robot)?.1)
+    Ok(robot_of(rec, &recorded_description(rec)?.robot)?.1)
 }
 
 /// The recorded robot, its meshes from the original files where they all still are, else from
@@ -288,7 +288,7 @@ fn robot_of(rec: &Recording, robot: &RobotDescription) -> Result<(Robot, MeshSou
 
 /// The scene config of a recording.
 pub fn recorded_scene(rec: &Recording) -> Result<crate::world::SceneConfig, ReplayError> {
-    Ok(description(rec)?.scene)
+    Ok(recorded_description(rec)?.scene)
 }
 
 /// A recorded session rebuilt: its robot, options and input.
@@ -311,7 +311,7 @@ pub fn rebuild(
     estimator: Option<EstimatorKind>,
     params: &[(String, String)],
 ) -> Result<Rebuilt, ReplayError> {
-    let recorded = description(rec)?;
+    let recorded = recorded_description(rec)?;
     let d = if params.is_empty() {
         recorded
     } else {

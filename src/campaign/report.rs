@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use super::trial::{Trial, TrialResult};
-use crate::analysis::plot::{PlotError, chart};
+use crate::analysis::{PlotError, chart};
 
 /// The success rate a parameter's value must keep for the grasp to count as holding there.
 pub const HOLDS_AT: f64 = 0.9;

@@ -327,7 +327,7 @@ fn recorded_robot_name(spec: &CampaignSpec, path: &str) -> Result<String, Campai
         source: Box::new(e),
     };
     let rec = crate::record::read(Path::new(path)).map_err(|e| setup(e.into()))?;
-    let summary = crate::analysis::replay::summarise(&rec).map_err(|e| setup(e.into()))?;
+    let summary = crate::analysis::summarise(&rec).map_err(|e| setup(e.into()))?;
     Ok(summary.robot)
 }
 

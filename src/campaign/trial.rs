@@ -5,8 +5,8 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use crate::analysis::replay;
-use crate::analysis::replay::ReplayError;
+use crate::analysis;
+use crate::analysis::ReplayError;
 use crate::estimate::EstimatorKind;
 use crate::estimate::calibrate::{self, FitError};
 use crate::glove::synthetic::SyntheticOptions;
@@ -288,7 +288,7 @@ fn recorded_session(trial: &Trial) -> Result<(Robot, SessionOptions, SessionInpu
             params.push((key.to_string(), format!("{v:?}")));
         }
     }
-    let rebuilt = replay::rebuild(&rec, None, &params)?;
+    let rebuilt = analysis::rebuild(&rec, None, &params)?;
     let mut options = rebuilt.options;
     options.record = None;
     Ok((rebuilt.robot, options, rebuilt.input))

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::Args;
 
-use glovetwin::analysis::{eval, plot};
+use glovetwin::analysis;
 use glovetwin::record;
 
 /// `glovetwin eval` options.
@@ -25,13 +25,13 @@ pub struct EvalArgs {
 /// Scores every recording named (directories: their `.mcap` files, sorted).
 pub fn run(args: EvalArgs) -> Result<()> {
     let files = recordings(&args.files)?;
-    let scores = eval::score_files(&files);
-    let agg = eval::aggregate(&scores);
+    let scores = analysis::score_files(&files);
+    let agg = analysis::aggregate_scores(&scores);
     if let Some(dir) = &args.plots {
         for file in &files {
             let drawn = record::read(file)
                 .map_err(anyhow::Error::from)
-                .and_then(|rec| Ok(plot::plot_session(&rec, dir)?));
+                .and_then(|rec| Ok(analysis::plot_session(&rec, dir)?));
             match drawn {
                 Ok(paths) => paths
                     .iter()
@@ -51,7 +51,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
         let out = serde_json::json!({ "sessions": sessions, "aggregate": agg });
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
-        print!("{}", eval::markdown(&scores, &agg));
+        print!("{}", analysis::scores_markdown(&scores, &agg));
     }
     Ok(())
 }

@@ -1,6 +1,7 @@
 //! `glovetwin info`: a short summary of a recording — duration, robot, input, outcome, and
 //! every topic with its message count, schema and encodings.
 
+use glovetwin::analysis;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
@@ -8,7 +9,7 @@ use anyhow::Result;
 use clap::Args;
 use serde::Serialize;
 
-use glovetwin::analysis::replay::{self, RecordingSummary};
+use glovetwin::analysis::RecordingSummary;
 use glovetwin::record::{self, TopicInfo};
 use glovetwin::session::MeshSource;
 
@@ -41,10 +42,10 @@ pub fn run(args: InfoArgs) -> Result<()> {
     let rec = record::read(&args.file)?;
     let info = Info {
         file: args.file.display().to_string(),
-        summary: replay::summarise(&rec)?,
+        summary: analysis::summarise(&rec)?,
         topic_list: &rec.topics,
         attachments: rec.attachments.iter().map(|a| a.0.as_str()).collect(),
-        meshes: match replay::recorded_mesh_source(&rec) {
+        meshes: match analysis::recorded_mesh_source(&rec) {
             Ok(MeshSource::OriginalFiles) => "original files".into(),
             Ok(MeshSource::Attachments) => {
                 "attachments (the original files are gone: replays use the recording's copies)"

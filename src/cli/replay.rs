@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use anyhow::{Result, bail};
 use clap::Args;
 
-use glovetwin::analysis::{frames, replay};
+use glovetwin::analysis::{self, frames};
 use glovetwin::estimate::EstimatorKind;
 use glovetwin::record;
 
@@ -75,12 +75,12 @@ pub fn run(args: ReplayArgs) -> Result<ExitCode> {
         return Ok(ExitCode::SUCCESS);
     }
     if !args.resim {
-        for line in replay::playback(&rec)? {
+        for line in analysis::playback(&rec)? {
             println!("{line}");
         }
         return Ok(ExitCode::SUCCESS);
     }
-    let outcome = replay::resim(&rec, args.estimator, &args.params, args.out.as_deref())?;
+    let outcome = analysis::resim(&rec, args.estimator, &args.params, args.out.as_deref())?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&outcome)?);
     } else {
@@ -95,7 +95,7 @@ pub fn run(args: ReplayArgs) -> Result<ExitCode> {
 
 /// What `replay --resim` prints: the counts, and where the re-run is not bit for bit the same,
 /// by how much each quantity differs at most.
-fn resim_line(file: &std::path::Path, outcome: &replay::ResimOutcome) -> String {
+fn resim_line(file: &std::path::Path, outcome: &analysis::ResimOutcome) -> String {
     let grasp = if outcome.report.grasp.success {
         "success"
     } else {

@@ -216,7 +216,7 @@ fn build(
         let frames = episode::sample(&rec, o.fps)?;
         same_joints(episodes.first().map(|e| &e.frames), &frames)?;
         if robot_type.is_empty() {
-            robot_type = crate::analysis::replay::description(&rec)
+            robot_type = crate::analysis::recorded_description(&rec)
                 .map(|d| d.robot.name)
                 .unwrap_or_else(|_| "unknown".into());
         }

@@ -254,7 +254,7 @@ fn at_the_hands_rests_the_target_holds_instead_of_playing_out_the_estimators_cor
             assert!(r.grasp.success, "seed {seed}, hold {hold}: no grasp");
             scripted.push(r.glove.as_ref().unwrap().target_error_rms.unwrap());
             let rec = glovetwin::record::read(&path).unwrap();
-            let p = glovetwin::analysis::phantom::score(&rec).unwrap().unwrap();
+            let p = glovetwin::analysis::score_phantom(&rec).unwrap().unwrap();
             assert!(p.rests >= 2, "{} rests", p.rests);
             scores.push(p);
         }

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use glovetwin::analysis::replay;
+use glovetwin::analysis;
 use glovetwin::estimate::EstimatorKind;
 use glovetwin::glove::synthetic::{SyntheticOptions, generate};
 use glovetwin::glove::{RawSample, SensorProfile};
@@ -373,7 +373,7 @@ fn resim_reproduces_the_session_bit_for_bit_twice() {
     let original = record_glove_session(&path, 6);
     let rec = record::read(&path).unwrap_or_else(|e| panic!("{e}"));
     for _ in 0..2 {
-        let out = replay::resim(&rec, None, &[], None).unwrap_or_else(|e| panic!("{e}"));
+        let out = analysis::resim(&rec, None, &[], None).unwrap_or_else(|e| panic!("{e}"));
         assert!(
             out.identical(),
             "{} of {} joint states differ; events same: {}",
@@ -387,8 +387,8 @@ fn resim_reproduces_the_session_bit_for_bit_twice() {
         assert_eq!(out.report.final_arm_q, original.final_arm_q);
     }
     // Another estimator on the same raw input: the seed estimator misses.
-    let seed =
-        replay::resim(&rec, Some(EstimatorKind::Seed), &[], None).unwrap_or_else(|e| panic!("{e}"));
+    let seed = analysis::resim(&rec, Some(EstimatorKind::Seed), &[], None)
+        .unwrap_or_else(|e| panic!("{e}"));
     assert!(!seed.report.grasp.success);
     assert!(!seed.identical());
 }
@@ -445,9 +445,9 @@ fn bad_files_get_clear_errors_and_no_panic() {
         w.finish().unwrap_or_else(|e| panic!("{e}"));
     }
     let rec = record::read(&other).unwrap_or_else(|e| panic!("{e}"));
-    let summary = replay::summarise(&rec).unwrap_or_else(|e| panic!("{e}"));
+    let summary = analysis::summarise(&rec).unwrap_or_else(|e| panic!("{e}"));
     assert!(summary.robot.contains("unknown"));
-    let err = replay::resim(&rec, None, &[], None)
+    let err = analysis::resim(&rec, None, &[], None)
         .err()
         .map(|e| e.to_string())
         .unwrap_or_default();
@@ -462,11 +462,11 @@ fn the_committed_recording_still_reads_and_replays_to_the_same_outcome() {
     let path: PathBuf = manifest().join("tests/fixtures/recordings/quick-grasp.mcap");
     let rec = record::read(&path).unwrap_or_else(|e| panic!("{e}"));
     assert!(rec.truncated.is_none());
-    let summary = replay::summarise(&rec).unwrap_or_else(|e| panic!("{e}"));
+    let summary = analysis::summarise(&rec).unwrap_or_else(|e| panic!("{e}"));
     assert!(summary.grasp_success);
     let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
     let rerun = dir.path().join("rerun.mcap");
-    let out = replay::resim(&rec, None, &[], Some(&rerun)).unwrap_or_else(|e| panic!("{e}"));
+    let out = analysis::resim(&rec, None, &[], Some(&rerun)).unwrap_or_else(|e| panic!("{e}"));
     assert!(
         out.report.grasp.success,
         "the committed session no longer grasps"
@@ -505,7 +505,7 @@ fn the_committed_recording_still_reads_and_replays_to_the_same_outcome() {
     let kinds = |e: &[GraspEvent]| e.iter().map(|x| x.kind).collect::<Vec<_>>();
     let recorded: Vec<GraspEvent> = rec.json(topic::GRASP).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(kinds(&out.report.grasp.events), kinds(&recorded));
-    assert!(!replay::playback(&rec).unwrap_or_default().is_empty());
+    assert!(!analysis::playback(&rec).unwrap_or_default().is_empty());
 }
 
 #[test]
@@ -516,7 +516,7 @@ fn eval_scores_recordings_in_parallel_and_reports_unreadable_ones() {
     let junk = dir.path().join("junk.mcap");
     std::fs::write(&junk, b"not an mcap file").unwrap_or_else(|e| panic!("{e}"));
     let committed = manifest().join("tests/fixtures/recordings/quick-grasp.mcap");
-    let scores = glovetwin::analysis::eval::score_files(&[good.clone(), junk, committed]);
+    let scores = glovetwin::analysis::score_files(&[good.clone(), junk, committed]);
     assert_eq!(scores.len(), 3);
     let s = scores[0].as_ref().unwrap_or_else(|e| panic!("{e}"));
     assert!(s.grasp_success);
@@ -542,10 +542,10 @@ fn eval_scores_recordings_in_parallel_and_reports_unreadable_ones() {
     assert!(scores[1].is_err());
     let direct = scores[2].as_ref().unwrap_or_else(|e| panic!("{e}"));
     assert!(direct.grasp_success && direct.hand_error_rms.is_none());
-    let agg = glovetwin::analysis::eval::aggregate(&scores);
+    let agg = glovetwin::analysis::aggregate_scores(&scores);
     assert_eq!((agg.sessions, agg.failed_to_read), (2, 1));
     assert!((agg.grasp_success_rate - 1.0).abs() < 1e-12);
-    assert!(glovetwin::analysis::eval::markdown(&scores, &agg).contains("| good.mcap | yes |"));
+    assert!(glovetwin::analysis::scores_markdown(&scores, &agg).contains("| good.mcap | yes |"));
 }
 
 #[test]
@@ -587,7 +587,7 @@ fn eval_plots_are_real_pngs() {
     let rec = record::read(&manifest().join("tests/fixtures/recordings/quick-grasp.mcap"))
         .unwrap_or_else(|e| panic!("{e}"));
     let paths =
-        glovetwin::analysis::plot::plot_session(&rec, dir.path()).unwrap_or_else(|e| panic!("{e}"));
+        glovetwin::analysis::plot_session(&rec, dir.path()).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(paths.len(), 2);
     for p in paths {
         let bytes = std::fs::read(&p).unwrap_or_else(|e| panic!("{e}"));
@@ -616,20 +616,20 @@ fn resim_takes_parameter_overrides() {
         .unwrap_or_else(|e| panic!("{e}"));
     // A slipperier ball: still grasped, but not the same trajectory.
     let params = [("scene.ball.friction".to_string(), "0.3".to_string())];
-    let out = replay::resim(&rec, None, &params, None).unwrap_or_else(|e| panic!("{e}"));
+    let out = analysis::resim(&rec, None, &params, None).unwrap_or_else(|e| panic!("{e}"));
     assert!(out.differing > 0, "a changed parameter must change the run");
     assert!(!out.identical());
     // By how much is reported, not only that it did.
     let d = &out.differences;
     assert!(d.joint_position > 0.0 && d.ball_position > 0.0, "{d:?}");
     let bad = [("scene.ball.colour".to_string(), "red".to_string())];
-    let err = replay::resim(&rec, None, &bad, None)
+    let err = analysis::resim(&rec, None, &bad, None)
         .err()
         .map(|e| e.to_string())
         .unwrap_or_default();
     assert!(err.contains("no 'colour'"), "{err}");
     let unknown = [("warp".to_string(), "9".to_string())];
-    assert!(replay::resim(&rec, None, &unknown, None).is_err());
+    assert!(analysis::resim(&rec, None, &unknown, None).is_err());
 }
 
 /// (start, end) of the top-level records with `opcode`, up to the data-end record.
@@ -827,7 +827,7 @@ fn resim_holds_a_recording_to_the_checks_a_command_is_held_to() {
         ("control_hz", "1e9", "control rate"),
     ] {
         let params = [(key.to_string(), value.to_string())];
-        let err = replay::resim(&rec, None, &params, None)
+        let err = analysis::resim(&rec, None, &params, None)
             .err()
             .map(|e| e.to_string())
             .unwrap_or_default();

@@ -9,7 +9,7 @@ use crate::common;
 use std::path::Path;
 use std::process::{Command, Stdio};
 
-use glovetwin::analysis::replay;
+use glovetwin::analysis;
 use glovetwin::record::{self, JointStateMsg};
 use glovetwin::teleop::InterventionKind;
 
@@ -89,9 +89,9 @@ fn a_glove_driving_the_tool_into_the_table_over_a_pty_stops_at_the_margin() {
     assert!(near.gripper > 0.0 && near.arm > 0.01, "{near:?}");
     // It was asked into the table: the tool target went below the table's top.
     let rec = record::read(&recording).unwrap();
-    let scene = replay::recorded_scene(&rec).unwrap();
+    let scene = analysis::recorded_scene(&rec).unwrap();
     let top = scene.table.center[2] + 0.5 * scene.table.size[2];
-    let lowest = glovetwin::analysis::eval::tool_targets(&rec)
+    let lowest = glovetwin::analysis::tool_targets(&rec)
         .into_iter()
         .map(|p| (scene.world_from_base() * nalgebra::Point3::from(p)).z)
         .fold(f64::INFINITY, f64::min);
@@ -135,8 +135,8 @@ fn a_glove_reaching_through_a_keep_out_box_over_a_pty_never_enters_it() {
     let recording = live(dir.path(), "keep-out", &[], &["--scene", &scene_path], 10.0);
     let near = nearest_to(&recording, "keep-out 'box'");
     let rec = record::read(&recording).unwrap();
-    let scene = replay::recorded_scene(&rec).unwrap();
-    let deepest = glovetwin::analysis::eval::tool_targets(&rec)
+    let scene = analysis::recorded_scene(&rec).unwrap();
+    let deepest = glovetwin::analysis::tool_targets(&rec)
         .into_iter()
         .map(|p| {
             outside_box(

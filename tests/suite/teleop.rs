@@ -389,8 +389,8 @@ pub(crate) fn assert_rerun_is_identical(rec: &std::path::Path) {
         recording.topics["/glove/link"].count > 0,
         "no /glove/link recorded"
     );
-    let out = glovetwin::analysis::replay::resim(&recording, None, &[], None)
-        .unwrap_or_else(|e| panic!("{e}"));
+    let out =
+        glovetwin::analysis::resim(&recording, None, &[], None).unwrap_or_else(|e| panic!("{e}"));
     assert!(
         out.identical() && out.compared == out.recorded_states && out.compared > 500,
         "{} of {} joint states differ ({} compared), events same: {}; {:?}",

@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::process::Command;
 
-use glovetwin::analysis::replay;
+use glovetwin::analysis;
 use glovetwin::record::{self, JointStateMsg, SafetyMsg};
 use glovetwin::robot::clearance::{ClearanceModel, MeshProxy};
 use glovetwin::session::safety;
@@ -49,8 +49,8 @@ pub struct Nearest {
 
 pub fn nearest_to(recording: &Path, obstacle: &str) -> Nearest {
     let rec = record::read(recording).unwrap_or_else(|e| panic!("{e}"));
-    let robot = replay::recorded_robot(&rec).unwrap();
-    let scene = replay::recorded_scene(&rec).unwrap();
+    let robot = analysis::recorded_robot(&rec).unwrap();
+    let scene = analysis::recorded_scene(&rec).unwrap();
     let table: Vec<_> = safety::obstacles(&scene)
         .into_iter()
         .filter(|o| o.name == obstacle)
@@ -146,8 +146,8 @@ pub fn interventions(recording: &Path, kind: InterventionKind) -> Vec<SafetyMsg>
 pub fn free_reach_tool_at(dir: &Path, t: f64) -> nalgebra::Point3<f64> {
     let free = demo(dir, "free", "", None);
     let rec = record::read(&free).unwrap();
-    let robot = replay::recorded_robot(&rec).unwrap();
-    let scene = replay::recorded_scene(&rec).unwrap();
+    let robot = analysis::recorded_robot(&rec).unwrap();
+    let scene = analysis::recorded_scene(&rec).unwrap();
     let joints: Vec<JointStateMsg> = rec.json(record::topics_names::JOINTS).unwrap();
     let j = joints.iter().find(|j| j.t >= t).unwrap();
     let base_from_tool = robot

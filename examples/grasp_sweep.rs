@@ -9,7 +9,7 @@ use glovetwin::robot::Robot;
 use glovetwin::scenario::Scenario;
 use glovetwin::session::{SessionInput, SessionOptions};
 use glovetwin::world::GraspEventKind;
-use glovetwin::world::placement::{CARRY_BACK, placement_for, random_ball_place};
+use glovetwin::world::{CARRY_BACK, placement_for, random_ball_place};
 
 fn main() -> Result<()> {
     let mut args = std::env::args().skip(1);

@@ -1,29 +1,33 @@
 //! Campaigns: many sessions as one experiment, run anywhere and scored together.
 //!
-//! - [`spec`]: a TOML spec expands into trials (robots × scene perturbations × glove
+//! Its parts are private modules whose API is re-exported here.
+//!
+//! - spec ([`plan`]): a TOML spec expands into trials (robots × scene perturbations × glove
 //!   conditions × ball places, or recorded sessions × perturbations: the same recorded glove
 //!   input re-run against varied physics).
-//! - [`trial`]: one trial, as plain data, and what it gave; a trial is deterministic on one
+//! - trial ([`run_trial`]): one trial, as plain data, and what it gave; a trial is deterministic on one
 //!   machine (the physics is bit-exact there), and its result carries a digest of the final
 //!   state to check that.
-//! - [`run`]: one shard of a manifest over the machine's cores, one JSON line per finished
+//! - run ([`run_shard`]): one shard of a manifest over the machine's cores, one JSON line per finished
 //!   trial, resumable (a rerun skips what is written) and never losing a written result when
 //!   killed: each line is written whole and synced before the next trial's result.
-//! - [`mod@report`]: success rates with Wilson intervals, per perturbed parameter, the range each
+//! - report ([`fn@report`]): success rates with Wilson intervals, per perturbed parameter, the range each
 //!   holds over, and the outcomes that flip between two result sets.
 //!
 //! The stage sits after the session: it builds sessions' options and inputs, runs them without
 //! recording, and reads their reports.
 
-pub mod report;
-pub mod run;
-pub mod spec;
-pub mod trial;
+mod report;
+mod run;
+mod spec;
+mod trial;
 
-pub use report::{CampaignReport, report};
-pub use run::{RunSummary, Shard, read_results, run_shard};
-pub use spec::{CampaignSpec, plan};
-pub use trial::{GloveTrial, Trial, TrialError, TrialInput, TrialResult, run_trial};
+pub use report::{CampaignReport, Flips, HOLDS_AT, Margin, ParameterRate, Rate, ValueRate, report};
+pub use run::{MAX_LINE, RunSummary, Shard, read_manifest, read_results, run_shard};
+pub use spec::{CampaignSpec, GloveDims, MAX_TRIALS, SceneDims, plan};
+pub use trial::{
+    DEFAULT_ROBOT, GloveTrial, Trial, TrialError, TrialInput, TrialResult, load_robot, run_trial,
+};
 
 /// Why a campaign step cannot go on; each names the file or the trial at fault.
 #[derive(Debug, thiserror::Error)]

@@ -38,7 +38,7 @@ use crate::estimate::EstimatorKind;
 use crate::scenario::Scenario;
 use crate::session::GloveConditions;
 use crate::world::SceneConfig;
-use crate::world::placement::{placement_for, random_ball_place};
+use crate::world::{placement_for, random_ball_place};
 
 /// Most trials one spec may expand to: a manifest line is ~400 bytes, so 10 MB of manifest.
 pub const MAX_TRIALS: usize = 25_000;

@@ -9,7 +9,7 @@ use clap::Args;
 
 use glovetwin::estimate::calibrate::{self, CalibrationFit, FitError, Hold};
 use glovetwin::files;
-use glovetwin::glove::procedure::MIN_FACE_HOLD_S;
+use glovetwin::glove::MIN_FACE_HOLD_S;
 
 use super::common;
 

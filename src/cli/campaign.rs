@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
 
-use glovetwin::campaign::{self, CampaignSpec, Shard, run::read_manifest};
+use glovetwin::campaign::{self, CampaignSpec, Shard, read_manifest};
 use glovetwin::files;
 
 use super::common;

@@ -14,7 +14,7 @@ use glovetwin::glove::synthetic::{SyntheticOptions, Tremor};
 use glovetwin::record;
 use glovetwin::session::{GloveSettings, SessionInput, SessionOptions, SessionReport};
 use glovetwin::teleop::{Prediction, TremorFilter};
-use glovetwin::world::placement;
+use glovetwin::world;
 
 use super::common::{self, RobotArgs, named, parse_xy};
 use super::render_args::{RenderArgs, print_frames};
@@ -328,10 +328,10 @@ fn place_ball(
     if args.seed.is_none() && args.scene.is_some() {
         return Ok(());
     }
-    let p = placement::placement_for(robot, scene, scenario)?;
+    let p = world::placement_for(robot, scene, scenario)?;
     if let Some(seed) = args.seed {
-        scene.ball.position = placement::random_ball_place(scene, &p, seed);
-    } else if !placement::is_valid_place(scene, &p, scene.ball.position) {
+        scene.ball.position = world::random_ball_place(scene, &p, seed);
+    } else if !world::is_valid_place(scene, &p, scene.ball.position) {
         let r = 0.5 * (p.min_radius + p.max_radius);
         scene.ball.position = [scene.base_xyz[0] + r, scene.base_xyz[1]];
         eprintln!(

@@ -12,8 +12,8 @@ use clap::Args;
 use serialport::SerialPort;
 
 use glovetwin::estimate::{EstimatorKind, seed_glove};
-use glovetwin::glove::procedure::{ProcedureOptions, six_face_motion};
 use glovetwin::glove::synthetic::{SyntheticOptions, generate};
+use glovetwin::glove::{ProcedureOptions, six_face_motion};
 use glovetwin::robot::Robot;
 use glovetwin::serial::{Frame, LineFramer, SeedSource, WireFormat, emulate, parse_feedback};
 use glovetwin::session::{GloveSettings, glove_session, motion_session};

@@ -1,12 +1,13 @@
 //! `glovetwin export`: recordings to other tools' formats (`export lerobot`).
 
+use glovetwin::export;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Result;
 use clap::{Args, Subcommand};
 
-use glovetwin::export::lerobot::{self, LeRobotOptions};
+use glovetwin::export::LeRobotOptions;
 use glovetwin::render::RenderSettings;
 
 use super::common::parse_size;
@@ -43,7 +44,7 @@ pub struct LerobotArgs {
     #[arg(long, default_value = "640x480", value_parser = parse_size)]
     size: (u32, u32),
     /// The task text of every episode.
-    #[arg(long, default_value = lerobot::DEFAULT_TASK)]
+    #[arg(long, default_value = export::DEFAULT_TASK)]
     task: String,
     /// Replace the directory if it exists.
     #[arg(long)]
@@ -72,7 +73,7 @@ fn run_lerobot(args: LerobotArgs) -> Result<ExitCode> {
         },
         replace: args.force,
     };
-    let report = lerobot::export(&args.recordings, &args.out, &options)?;
+    let report = export::export_lerobot(&args.recordings, &args.out, &options)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {

@@ -34,7 +34,7 @@ struct Info<'a> {
     /// originals are gone), or why the robot does not load.
     meshes: String,
     /// What was left out as damaged: byte offset and length, record kind, chunk time span.
-    damage: &'a [record::bounds::Damage],
+    damage: &'a [record::Damage],
 }
 
 /// Prints the summary.

@@ -239,7 +239,7 @@ fn reach(
         glovetwin::robot::Robot::new(urdf.clone(), config.clone(), &path.display().to_string())?;
     let scenario = glovetwin::scenario::Scenario::default_scenario()?;
     let scene = glovetwin::world::SceneConfig::default();
-    Ok(glovetwin::world::workspace::reachable_placement(
+    Ok(glovetwin::world::reachable_placement(
         &robot, &scene, &scenario,
     ))
 }

@@ -11,8 +11,8 @@ use clap::Args;
 
 use glovetwin::estimate::evaluation::accuracy;
 use glovetwin::files;
-use glovetwin::glove::procedure::{ProcedureOptions, six_face_motion};
 use glovetwin::glove::synthetic::{HandMotion, SyntheticOptions, SyntheticSession, generate};
+use glovetwin::glove::{ProcedureOptions, six_face_motion};
 use glovetwin::glove::{SensorCalibration, write_raw_csv};
 
 use super::common;

@@ -93,7 +93,7 @@ pub fn video_key(preset: &str) -> String {
 }
 
 /// Exports `inputs` (one episode each, in order) as a dataset at `out`.
-pub fn export(
+pub fn export_lerobot(
     inputs: &[PathBuf],
     out: &Path,
     o: &LeRobotOptions,
@@ -384,7 +384,7 @@ mod tests {
         let out = dir.path().join("ds");
         let inputs = vec![PathBuf::from("a.mcap")];
         let refuse = |o: LeRobotOptions, inputs: &[PathBuf]| {
-            export(inputs, &out, &o).unwrap_err().to_string()
+            export_lerobot(inputs, &out, &o).unwrap_err().to_string()
         };
         assert!(refuse(LeRobotOptions::default(), &[]).contains("no recordings"));
         let o = LeRobotOptions {
@@ -422,7 +422,7 @@ mod tests {
             replace: true,
             ..Default::default()
         };
-        let e = export(std::slice::from_ref(&input), &out, &o)
+        let e = export_lerobot(std::slice::from_ref(&input), &out, &o)
             .unwrap_err()
             .to_string();
         assert!(e.contains("holds the input"), "{e}");

@@ -1,14 +1,20 @@
-//! Recordings to the formats other tools train on: [`lerobot`] writes a LeRobot v3.0 dataset
+//! Recordings to the formats other tools train on: [`export_lerobot`] writes a LeRobot v3.0 dataset
 //! (parquet frames, metadata, one H.264 video per camera) from MCAP sessions.
 //!
 //! Downstream of every other stage: it reads recordings ([`crate::record`]) and renders them
 //! ([`crate::analysis::frames`]); nothing imports it but the command line.
 
-pub mod episode;
-pub mod lerobot;
+mod episode;
+mod lerobot;
 mod meta;
-pub mod stats;
-pub mod table;
+mod stats;
+mod table;
+pub use episode::{EpisodeFrames, MAX_EPISODE_FRAMES, TOOL_TARGET_NAMES, frame_grid, sample};
+pub use lerobot::{
+    DATASET_ENCODING, DEFAULT_TASK, ExportReport, LeRobotOptions, export_lerobot, video_key,
+};
+pub use stats::{ChannelHistogram, QUANTILES, Stats};
+pub use table::{Column, Table};
 
 use std::path::PathBuf;
 

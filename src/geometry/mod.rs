@@ -1,5 +1,5 @@
-//! Rigid transforms, shared by every stage, the convention for naming them, (in [`rapier`])
-//! their conversion to the f32 poses of rapier and parry, and (in [`boxes`]) the exact
+//! Rigid transforms, shared by every stage, the convention for naming them, ([`to_rapier`], [`from_rapier`])
+//! their conversion to the f32 poses of rapier and parry, and ([`box_box_distance`]) the exact
 //! distance between two boxes.
 //!
 //! A [`Pose`] variable is named for the frames it maps between, the way they compose:
@@ -9,8 +9,10 @@
 
 use nalgebra::Isometry3;
 
-pub mod boxes;
-pub mod rapier;
+mod boxes;
+mod rapier;
+pub use boxes::box_box_distance;
+pub use rapier::{from_rapier, to_rapier, vec_from_rapier};
 
 /// A rigid transform. Names say which way it goes: `parent_from_child * point_in_child`.
 pub type Pose = Isometry3<f64>;

@@ -7,13 +7,14 @@
 
 mod calibration;
 mod csv;
-pub mod procedure;
+mod procedure;
 mod profile;
 mod profile_file;
 pub mod synthetic;
 
 pub use calibration::{SensorCalibration, SensorCalibrationError, SensorCorrection};
 pub use csv::{CsvError, RawStream, read_raw_csv, read_raw_stream, write_raw_csv};
+pub use procedure::{Face, MIN_FACE_HOLD_S, ProcedureOptions, six_face_motion};
 pub use profile::{AxisCalibration, NoiseModel, SensorProfile};
 pub use profile_file::ProfileError;
 

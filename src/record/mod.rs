@@ -8,15 +8,15 @@
 //! at most that second: [`read`] reads a truncated file up to its last complete chunk, and
 //! [`recover`] rewrites it as a well-formed file.
 
-pub mod bounds;
-pub mod foxglove;
+mod bounds;
+mod foxglove;
 mod messages;
 mod read;
 mod safety;
 mod topics;
 mod write;
 
-pub mod live_view;
+mod live_view;
 
 pub use live_view::LiveServer;
 pub use messages::*;
@@ -33,6 +33,10 @@ pub mod topics_names {
         SAFETY, SCENE, TF, TOOL_TARGET, TOOL_TARGET_MARKER,
     };
 }
+pub use bounds::{
+    Damage, MAX_CHUNK_BYTES, MAX_COMPRESSION_RATIO, RATIO_FREE_BYTES, Sound, sound_records,
+};
+pub use foxglove::{pose_from_foxglove, pose_to_foxglove, quat_from_xyzw, quat_to_xyzw};
 pub use write::{Recorder, SessionMetadata};
 
 /// Why writing, reading, recovering or streaming a recording failed; the message names the file

@@ -28,8 +28,8 @@ use rapier3d::parry::shape::SharedShape;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfRobot};
 
 use super::{Pose, Robot, RobotError};
-use crate::geometry::boxes::box_box_distance;
-use crate::geometry::rapier::{from_rapier, to_rapier};
+use crate::geometry::box_box_distance;
+use crate::geometry::{from_rapier, to_rapier};
 
 /// Own pairs nearer than this at the home pose are not checked (m).
 pub const SELF_ALLOWED: f64 = 0.005;

@@ -13,7 +13,7 @@ use foxglove::messages::{
 };
 use rapier3d_urdf::urdf_rs;
 
-use crate::record::foxglove::pose_to_foxglove;
+use crate::record::pose_to_foxglove;
 use crate::robot::{OriginConfig, Pose, Robot};
 use crate::world::SceneConfig;
 

@@ -11,7 +11,7 @@ use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot, UrdfRobotHandles};
 
 use super::{SceneConfig, WorldError};
-use crate::geometry::rapier::to_rapier;
+use crate::geometry::to_rapier;
 use crate::robot::{JointKind, Pose, Robot, RobotModel};
 
 /// One driven joint of the physical arm.

@@ -1,6 +1,6 @@
 //! The physics stage: a rapier3d world with the arm on its mount, a table and a graspable
 //! ball, stepped at a fixed rate, and grasp detection on top; where the ball may be put
-//! ([`placement`]: random places within the arm's reach, which [`workspace`] probes by running
+//! ([`random_ball_place`]: random places within the arm's reach, which [`reachable_placement`] probes by running
 //! the scenario's IK at candidate places).
 //!
 //! What keeps a pinched ball still is tuned in [`SceneConfig`] (docs/architecture.md, "How it
@@ -12,22 +12,26 @@
 
 mod arm;
 mod error;
-pub mod grasp;
-pub mod keep_out;
-pub mod placement;
+mod grasp;
+mod keep_out;
+mod placement;
 mod scene;
-pub mod workspace;
+mod workspace;
 
-pub use crate::geometry::rapier::{from_rapier, to_rapier};
+pub use crate::geometry::{from_rapier, to_rapier};
 pub use arm::PhysicalArm;
 pub use error::{SceneProblem, WorldError};
 pub use grasp::{
     GraspCriteria, GraspEvent, GraspEventKind, GraspMonitor, GraspObservation, GraspSummary,
 };
-pub use keep_out::{KeepOut, SafetyConfig};
+pub use keep_out::{
+    KeepOut, MAX_KEEP_OUTS, MAX_SAFETY_DISTANCE, SINGULAR_HOLD, SINGULAR_SLOW, SafetyConfig,
+};
+pub use placement::{CARRY_BACK, corners, is_valid_place, placement_for, random_ball_place};
 pub use scene::{
     BallConfig, FrictionCombine, PEDESTAL_RADIUS, PlacementConfig, SceneConfig, TableConfig,
 };
+pub use workspace::reachable_placement;
 
 use nalgebra::Vector3;
 use rapier3d::prelude::*;
@@ -295,7 +299,7 @@ impl World {
             arm_qd,
             fingers_q: self.arm.finger_positions(&self.physics),
             world_from_ball: from_rapier(ball.position()),
-            ball_velocity: crate::geometry::rapier::vec_from_rapier(ball.linvel()),
+            ball_velocity: crate::geometry::vec_from_rapier(ball.linvel()),
             finger_forces: self.finger_forces(),
             finger_contacts: self.finger_contacts(),
         }

@@ -131,7 +131,7 @@ fn shipped_grasp(name: &str, mu: f64, mass: f64) -> SessionReport {
     let robot = shipped(name);
     let mut options = SessionOptions::default();
     let scenario = Scenario::default_scenario().unwrap();
-    let p = glovetwin::world::placement::placement_for(&robot, &options.scene, &scenario)
+    let p = glovetwin::world::placement_for(&robot, &options.scene, &scenario)
         .unwrap_or_else(|e| panic!("{e}"));
     options.scene.ball.position = [
         options.scene.base_xyz[0] + 0.5 * (p.min_radius + p.max_radius),

@@ -189,8 +189,8 @@ fn glove_logs() {
         .copied()
         .collect();
     // A six-face procedure (every 10th read, to keep cases quick), for the calibration fit.
-    use glovetwin::glove::procedure::{ProcedureOptions, six_face_motion};
     use glovetwin::glove::synthetic::{SyntheticOptions, generate};
+    use glovetwin::glove::{ProcedureOptions, six_face_motion};
     let profile = glovetwin::glove::SensorProfile::imu6_datasheet();
     let s = generate(
         &six_face_motion(ProcedureOptions::default()),

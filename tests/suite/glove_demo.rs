@@ -7,7 +7,7 @@ use glovetwin::glove::SensorProfile;
 use glovetwin::robot::Robot;
 use glovetwin::scenario::Scenario;
 use glovetwin::session::{GloveSettings, SessionInput, SessionOptions, SessionReport};
-use glovetwin::world::placement::{placement_for, random_ball_place};
+use glovetwin::world::{placement_for, random_ball_place};
 
 fn run(seed: u64, profile: SensorProfile, estimator: EstimatorKind) -> SessionReport {
     run_glove(seed, GloveSettings::new(profile, estimator, seed), None)

@@ -8,7 +8,7 @@ use glovetwin::scenario::Scenario;
 use glovetwin::session::{SessionInput, SessionOptions, SessionReport};
 use glovetwin::world::GraspEventKind;
 use glovetwin::world::PlacementConfig;
-use glovetwin::world::placement::{placement_for, random_ball_place};
+use glovetwin::world::{placement_for, random_ball_place};
 
 fn options() -> SessionOptions {
     SessionOptions::default()
@@ -274,8 +274,7 @@ fn a_gripper_whose_second_finger_is_a_mimic_grasps_with_the_rule_kept() {
 
 #[test]
 fn grasp_succeeds_at_the_corners_of_the_reachable_area() {
-    let corners =
-        glovetwin::world::placement::corners(&options().scene, &placement(&default_arm()));
+    let corners = glovetwin::world::corners(&options().scene, &placement(&default_arm()));
     assert_eq!(corners.len(), 4);
     for xy in corners {
         let mut o = options();

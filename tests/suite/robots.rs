@@ -16,7 +16,7 @@ use glovetwin::robot::Robot;
 use glovetwin::scenario::Scenario;
 use glovetwin::session::{GloveSettings, SessionInput, SessionOptions, SessionReport};
 use glovetwin::world::GraspEventKind;
-use glovetwin::world::placement::{CARRY_BACK, placement_for, random_ball_place};
+use glovetwin::world::{CARRY_BACK, placement_for, random_ball_place};
 
 /// A shipped robot: its directory name under robots/, and its mimic bound (m or rad).
 struct Shipped {

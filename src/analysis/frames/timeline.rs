@@ -5,8 +5,8 @@ use nalgebra::{Translation3, Vector3};
 use prost::Message;
 
 use super::{FramesError, OverlayFlags};
-use crate::record::foxglove::{pose_from_foxglove, quat_from_xyzw};
 use crate::record::{self, HandEstimateMsg, Recording};
+use crate::record::{pose_from_foxglove, quat_from_xyzw};
 use crate::render::{FrameState, Overlays, SceneModel};
 use crate::robot::Pose;
 

@@ -1,5 +1,5 @@
 //! The glove's own calibration, fitted from a recording of the six-face procedure
-//! ([`crate::glove::procedure`]): accelerometer offset, scale and cross-axis from the faces,
+//! ([`crate::glove::six_face_motion`]): accelerometer offset, scale and cross-axis from the faces,
 //! gyro offset from the holds, gyro scale and cross-axis from the turns between them.
 //!
 //! - Holds: runs where both sensors are quiet (standard deviation over a 0.3 s window under
@@ -22,8 +22,8 @@ use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
 
 use super::FullOptions;
-use crate::glove::procedure::{Face, MIN_FACE_HOLD_S, ProcedureOptions, six_face_motion};
 use crate::glove::synthetic::{SyntheticOptions, generate};
+use crate::glove::{Face, MIN_FACE_HOLD_S, ProcedureOptions, six_face_motion};
 use crate::glove::{
     G, GloveSample, SensorCalibration, SensorCalibrationError, SensorCorrection, SensorProfile,
 };

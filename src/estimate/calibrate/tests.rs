@@ -1,8 +1,8 @@
 use nalgebra::{Matrix3, Vector3};
 
 use super::*;
-use crate::glove::procedure::{ProcedureOptions, six_face_motion};
 use crate::glove::synthetic::{InjectedErrors, SyntheticOptions, SyntheticSession, generate};
+use crate::glove::{ProcedureOptions, six_face_motion};
 
 fn procedure(profile: &SensorProfile, seed: u64, o: ProcedureOptions) -> SyntheticSession {
     let options = SyntheticOptions {

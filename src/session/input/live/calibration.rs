@@ -14,7 +14,7 @@ use std::path::PathBuf;
 use crate::estimate::FullOptions;
 use crate::estimate::calibrate::{self, FitError};
 use crate::files::FileError;
-use crate::glove::procedure::Face;
+use crate::glove::Face;
 use crate::glove::{GloveSample, SensorCalibration, SensorProfile};
 
 /// How often the fit is tried (s).

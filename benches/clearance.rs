@@ -13,7 +13,7 @@ use common::robots;
 
 use std::time::Instant;
 
-use glovetwin::robot::clearance::{ClearanceModel, MeshProxy, Obstacle};
+use glovetwin::robot::{ClearanceModel, MeshProxy, Obstacle};
 use glovetwin::world::SceneConfig;
 use nalgebra::Translation3;
 use rand::{Rng, SeedableRng, rngs::SmallRng};

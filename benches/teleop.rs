@@ -13,8 +13,8 @@ use glovetwin::estimate::EstimatorKind;
 use glovetwin::glove::SensorProfile;
 use glovetwin::robot::Robot;
 use glovetwin::scenario::Scenario;
-use glovetwin::serial::emulate;
-use glovetwin::serial::link::{LinkOptions, read_link};
+use glovetwin::serial;
+use glovetwin::serial::{LinkOptions, read_link};
 use glovetwin::serial::{LiveFeed, WireFormat};
 use glovetwin::session::{
     GloveSettings, LiveSettings, LiveTiming, SessionInput, SessionOptions, glove_session,
@@ -35,7 +35,7 @@ fn session(load: bool) -> (LiveTiming, Vec<(String, [f64; 2])>) {
     let scenario = Scenario::default_scenario().unwrap_or_else(|e| panic!("{e}"));
     let glove = GloveSettings::new(SensorProfile::imu6(), EstimatorKind::Full, 1);
     let played = glove_session(&robot, &options.scene, &scenario, None, &glove);
-    let lines = emulate::raw_lines(&played, 115_200);
+    let lines = serial::raw_lines(&played, 115_200);
     let (mut master, slave) = serialport::TTYPort::pair().unwrap_or_else(|e| panic!("{e}"));
     let path = slave.name().unwrap_or_default();
     drop(slave);
@@ -67,7 +67,7 @@ fn session(load: bool) -> (LiveTiming, Vec<(String, [f64; 2])>) {
         .collect();
     let player = std::thread::spawn(move || {
         std::thread::sleep(Duration::from_millis(500));
-        emulate::play(&lines, &mut master, 115_200, Instant::now(), &|| false)
+        serial::play_lines(&lines, &mut master, 115_200, Instant::now(), &|| false)
     });
     let feed = LiveFeed::new(rx, WireFormat::Raw, SensorProfile::imu6(), Instant::now());
     let input = SessionInput::Live(Box::new(LiveSettings {

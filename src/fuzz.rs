@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 use crate::analysis;
 use crate::estimate::EstimatorKind;
 use crate::estimate::evaluation::accuracy::Mode;
-use crate::estimate::evaluation::stream as stream_estimate;
+use crate::estimate::evaluation::{estimate_stream, read_truth};
 use crate::glove::SensorProfile;
 use crate::record;
 use crate::robot::{PackagePaths, RobotConfig, Urdf};
@@ -79,21 +79,20 @@ pub fn glove_csv(data: &[u8]) {
         .and_then(SensorProfile::by_name)
         .unwrap_or_else(SensorProfile::imu6);
     let samples = &stream.samples[..stream.samples.len().min(MAX_ESTIMATED_SAMPLES)];
-    let _ =
-        stream_estimate::estimate_stream(samples, &profile, None, EstimatorKind::Full, Mode::Live);
+    let _ = estimate_stream(samples, &profile, None, EstimatorKind::Full, Mode::Live);
     let si: Vec<_> = samples.iter().map(|r| profile.to_si(r)).collect();
     let _ = crate::estimate::calibrate::fit(&si, &profile);
 }
 
 /// A truth file as `glove estimate --truth` reads it.
 pub fn truth_csv(data: &[u8]) {
-    let _ = stream_estimate::read_truth(data, "fuzz.truth.csv");
+    let _ = read_truth(data, "fuzz.truth.csv");
 }
 
 /// Bytes from a serial port, framed into lines and fed to the live feed in both wire formats
 /// (parse, range checks, device clock, sequence numbers).
 pub fn serial(data: &[u8]) {
-    let mut framer = LineFramer::new(crate::serial::raw_format::MAX_LINE);
+    let mut framer = LineFramer::new(crate::serial::MAX_LINE);
     let mut frames = Vec::new();
     framer.push(data, &mut frames);
     for format in [WireFormat::Raw, WireFormat::Seed] {
@@ -104,15 +103,15 @@ pub fn serial(data: &[u8]) {
             WireFormat::Seed => SensorProfile::seed2010(),
         };
         let mut feed = LiveFeed::new(rx, format, profile, start);
-        let _ = tx.send(crate::serial::link::LinkEvent::Connected { at: start });
+        let _ = tx.send(crate::serial::LinkEvent::Connected { at: start });
         for (k, frame) in frames.iter().enumerate() {
             let at = start + Duration::from_millis(k as u64 * 5);
             let event = match frame {
-                crate::serial::Frame::Line(text) => crate::serial::link::LinkEvent::Line {
+                crate::serial::Frame::Line(text) => crate::serial::LinkEvent::Line {
                     at,
                     text: text.clone(),
                 },
-                crate::serial::Frame::Bad(why) => crate::serial::link::LinkEvent::Bad {
+                crate::serial::Frame::Bad(why) => crate::serial::LinkEvent::Bad {
                     at,
                     why: why.clone(),
                 },

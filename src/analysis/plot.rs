@@ -12,7 +12,7 @@ use plotters::prelude::*;
 
 use super::replay;
 use crate::record::{self, HandEstimateMsg, HandTruthMsg, JointStateMsg, Recording};
-use crate::render::font;
+use crate::render;
 
 /// A plot that could not be drawn or written.
 #[derive(Debug, thiserror::Error)]
@@ -56,7 +56,7 @@ pub(crate) fn chart(
         path: path.display().to_string(),
         message: e.to_string(),
     };
-    let text = font::register();
+    let text = render::register_font();
     let root = BitMapBackend::new(path, (960, 640)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let ((x0, x1), (y0, y1)) = bounds(series.iter().flat_map(|s| s.2.iter().copied()));
@@ -64,7 +64,7 @@ pub(crate) fn chart(
     builder.margin(16);
     if text {
         builder
-            .caption(title, (font::FAMILY, 22))
+            .caption(title, (render::FAMILY, 22))
             .x_label_area_size(44)
             .y_label_area_size(64);
     }

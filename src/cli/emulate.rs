@@ -11,11 +11,11 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use serialport::SerialPort;
 
-use glovetwin::estimate::{EstimatorKind, seed_glove};
+use glovetwin::estimate::{EstimatorKind, wire_lines};
 use glovetwin::glove::synthetic::{SyntheticOptions, generate};
 use glovetwin::glove::{ProcedureOptions, six_face_motion};
 use glovetwin::robot::Robot;
-use glovetwin::serial::{Frame, LineFramer, SeedSource, WireFormat, emulate, parse_feedback};
+use glovetwin::serial::{Frame, LineFramer, SeedSource, WireFormat, parse_feedback, play_lines};
 use glovetwin::session::{GloveSettings, glove_session, motion_session};
 use glovetwin::world::SceneConfig;
 
@@ -127,7 +127,7 @@ pub fn run(args: EmulateArgs) -> Result<ExitCode> {
     } else {
         session
     };
-    let lines = seed_glove::lines_from(&session, args.format, baud, args.seed_source);
+    let lines = wire_lines(&session, args.format, baud, args.seed_source);
     let stop = common::stop_flag();
     let mut port = open_port(&args, baud)?;
     if args.format == WireFormat::Raw {
@@ -148,7 +148,7 @@ pub fn run(args: EmulateArgs) -> Result<ExitCode> {
         lines.last().map_or(0.0, |l| l.t)
     );
     std::thread::sleep(Duration::from_secs_f64(args.delay));
-    let report = emulate::play(&lines, &mut port, baud, Instant::now(), &|| {
+    let report = play_lines(&lines, &mut port, baud, Instant::now(), &|| {
         stop.load(Ordering::Relaxed)
     });
     eprintln!(

@@ -8,8 +8,8 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
 
 use glovetwin::estimate::EstimatorKind;
+use glovetwin::estimate::evaluation;
 use glovetwin::estimate::evaluation::accuracy::{self, Mode};
-use glovetwin::estimate::evaluation::stream as stream_estimate;
 use glovetwin::files;
 
 use super::common::{self, named};
@@ -146,7 +146,7 @@ fn estimate(args: EstimateArgs) -> Result<()> {
     let outputs = [&args.out, &args.serial_out].into_iter().flatten();
     args.overwrite.check(outputs.map(PathBuf::as_path))?;
     report_stream(&args.file, &stream.samples, &profile);
-    let rows = stream_estimate::estimate_stream(
+    let rows = evaluation::estimate_stream(
         &stream.samples,
         &profile,
         calibration.as_ref(),
@@ -154,10 +154,8 @@ fn estimate(args: EstimateArgs) -> Result<()> {
         args.mode,
     );
     match &args.out {
-        Some(path) => files::write_atomic(path, |w| stream_estimate::write_poses(w, &rows))?,
-        None if args.truth.is_none() => {
-            stream_estimate::write_poses(std::io::stdout().lock(), &rows)?
-        }
+        Some(path) => files::write_atomic(path, |w| evaluation::write_poses(w, &rows))?,
+        None if args.truth.is_none() => evaluation::write_poses(std::io::stdout().lock(), &rows)?,
         None => {}
     }
     report_unreliable(&rows);
@@ -169,8 +167,8 @@ fn estimate(args: EstimateArgs) -> Result<()> {
         let f =
             std::fs::File::open(path).with_context(|| format!("cannot read {}", path.display()))?;
         let truth =
-            stream_estimate::read_truth(std::io::BufReader::new(f), &path.display().to_string())?;
-        let c = stream_estimate::compare_truth(&rows, &truth);
+            evaluation::read_truth(std::io::BufReader::new(f), &path.display().to_string())?;
+        let c = evaluation::compare_truth(&rows, &truth);
         if c.rows == 0 {
             bail!(
                 "{}: no estimate to compare with the truth (the stream has no samples after calibration)",
@@ -198,7 +196,7 @@ fn report_stream(
     raw: &[glovetwin::glove::RawSample],
     profile: &glovetwin::glove::SensorProfile,
 ) {
-    let n = stream_estimate::saturation(raw, profile);
+    let n = evaluation::saturation(raw, profile);
     if n.gyro + n.accel > 0 {
         eprintln!(
             "warning: {}: {} samples with the accelerometer at its ±{:.1} g full scale and {} with the gyro at ±{:.0} °/s (profile {}): the estimate is wrong there; a part with a larger range, or a profile that says its range, is needed",
@@ -213,7 +211,7 @@ fn report_stream(
 }
 
 /// Warns where the position was not to be followed (a motion too long without a rest).
-fn report_unreliable(rows: &[stream_estimate::PoseRow]) {
+fn report_unreliable(rows: &[evaluation::PoseRow]) {
     let unreliable = rows
         .iter()
         .filter(|r| !r.estimate.position_reliable)

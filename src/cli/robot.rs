@@ -8,7 +8,8 @@ use clap::{Args, Subcommand};
 use serde::Serialize;
 
 use glovetwin::robot::{
-    Chain, JointKind, PackagePaths, Pose, RobotConfig, RobotModel, Visuals, read_urdf, tool_point,
+    Chain, JointKind, PackagePaths, Pose, RobotConfig, RobotModel, Visuals, fill_tool_point,
+    read_urdf,
 };
 
 use super::common::{Numbers, parse_numbers};
@@ -172,7 +173,7 @@ fn check_report(args: &CheckArgs) -> Result<CheckReport> {
     let mut derived_tool = None;
     if let (Some(c), Some(path)) = (&mut config, &args.config) {
         let origin = path.display().to_string();
-        derived_tool = tool_point::fill(&urdf, c, &origin)?;
+        derived_tool = fill_tool_point(&urdf, c, &origin)?;
         c.validate(model, &origin)?;
     }
     let (base, tool, tool_offset) = match &config {
@@ -432,7 +433,7 @@ fn init(args: InitArgs) -> Result<()> {
     }
     let out_dir = args.out.parent().filter(|d| !d.as_os_str().is_empty());
     let urdf_file = relative_to(&args.urdf, out_dir.unwrap_or(Path::new(".")));
-    let text = glovetwin::robot::draft::draft(&urdf, &urdf_file)?;
+    let text = glovetwin::robot::draft_config(&urdf, &urdf_file)?;
     glovetwin::files::write_atomic(&args.out, |w| w.write_all(text.as_bytes()))?;
     println!("{text}");
     eprintln!(

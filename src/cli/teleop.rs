@@ -12,7 +12,7 @@ use clap::Args;
 use glovetwin::estimate::EstimatorKind;
 use glovetwin::glove::SensorProfile;
 use glovetwin::record::LiveServer;
-use glovetwin::serial::link::LinkOptions;
+use glovetwin::serial::LinkOptions;
 use glovetwin::serial::{LiveFeed, WireFormat};
 use glovetwin::session::{
     GloveSettings, GuidedCalibration, LiveSettings, SessionInput, SessionOptions, SessionReport,

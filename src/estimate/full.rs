@@ -146,7 +146,7 @@ pub struct FullOptions {
     /// …and its magnitude (m/s²/rad): the offset's projection on gravity changes as the hand
     /// turns, and scale errors weigh the axes differently.
     pub norm_leak: f64,
-    /// The sizes of the causes a rest's error model weighs (see [`super::zupt`]).
+    /// The sizes of the causes a rest's error model weighs (see `zupt`).
     pub zupt_priors: ErrorPriors,
     /// How long the hand must seem stopped (rate near zero, force steady) before the shown
     /// position holds until a rest is found (s): `SEEMS_STOPPED_S` (0.12 s) without a full gyro, the

@@ -14,13 +14,14 @@ mod offline;
 mod offline_vqf;
 mod seed;
 pub mod seed_firmware;
-pub mod seed_glove;
-pub mod zupt;
+mod seed_glove;
+mod zupt;
 
 pub use full::{FullEstimator, FullOptions};
 pub use grip::{GripCalibration, GripCalibrationError, GripEstimate, GripEstimator};
 pub use offline::estimate_offline;
 pub use seed::SeedEstimator;
+pub use seed_glove::{printed_lines, wire_lines};
 
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::Serialize;

@@ -5,7 +5,7 @@
 //! This module recomputes those lines from the raw 10-bit ADC stream, step for step as
 //! described in `assets/seed-glove-2010.md` ("Firmware algorithm (per sample)", steps 1–10),
 //! in `f32` because the AVR's `double` is a 32-bit float.  The line itself is printed by the
-//! serial stage ([`crate::serial::seed_format`], "Serial format").  Against the
+//! serial stage (`seed_format`, "Serial format").  Against the
 //! `seed2010-reach-turn-grasp` fixture it reproduces all 128 printed lines byte for byte.
 //!
 //! Semantics the doc leaves open, settled by matching the fixture (every alternative
@@ -40,7 +40,7 @@
 //!   [`SeedOptions::zero_matrix_start`] the fixture's early reach (samples 14–30) never
 //!   reaches the output.  The identity start misses the fixture by metres.
 
-use crate::serial::seed_format::print_line;
+use crate::serial::print_line;
 
 /// One raw read of the 2010 glove: Arduino millis() and 10-bit ADC counts.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -407,7 +407,7 @@ fn mat_vec(m: &Mat3, v: [f32; 3]) -> [f32; 3] {
 }
 
 /// The firmware's serial line for an output: `angle,x,y,z,index,thumb\r\n`, printed as the
-/// AVR prints it ([`crate::serial::seed_format::print_line`]; assets/seed-glove-2010.md,
+/// AVR prints it ([`crate::serial::print_line`]; assets/seed-glove-2010.md,
 /// "Serial format").
 #[must_use]
 pub fn format_line(out: &SeedOutput) -> String {

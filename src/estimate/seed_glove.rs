@@ -4,15 +4,15 @@
 //! ([`crate::serial::seed_format`]) and timed as the 9600-baud line would leave the glove.
 //!
 //! This lives on the estimate side because the printed values are the firmware's estimate;
-//! the serial stage only knows how a line is printed and paced. [`lines_from`] is the one
+//! the serial stage only knows how a line is printed and paced. [`wire_lines`] is the one
 //! place that picks the lines of either format.
 
 use super::{Estimator, SeedEstimator};
 use crate::glove::synthetic::SyntheticSession;
 use crate::glove::{GloveSample, Phase};
-use crate::serial::emulate::{TimedLine, raw_lines};
-use crate::serial::seed_format::print_line;
+use crate::serial::print_line;
 use crate::serial::{SeedSource, WireFormat, wire_time};
+use crate::serial::{TimedLine, raw_lines};
 
 /// The loop's wait at the end of each pass (`delay(1)`), s.
 const LOOP_WAIT: f64 = 0.001;
@@ -21,7 +21,7 @@ const LOOP_WAIT: f64 = 0.001;
 /// picks what it prints (the firmware's estimate or the true pose).
 ///
 /// `raw`: [`raw_lines`]. `seed`: [`printed_lines`].
-pub fn lines_from(
+pub fn wire_lines(
     session: &SyntheticSession,
     format: WireFormat,
     baud: u32,
@@ -102,7 +102,7 @@ mod tests {
     #[test]
     fn seed_lines_come_at_the_2010_pace() {
         let s = session(SensorProfile::seed2010());
-        let lines = lines_from(&s, WireFormat::Seed, 9600, SeedSource::Firmware);
+        let lines = wire_lines(&s, WireFormat::Seed, 9600, SeedSource::Firmware);
         let span = lines.last().unwrap().t - lines[0].t;
         let rate = (lines.len() - 1) as f64 / span;
         assert!((12.0..18.0).contains(&rate), "{rate} lines/s");
@@ -127,7 +127,7 @@ mod tests {
     fn raw_goes_through_the_serial_emulator() {
         let s = session(SensorProfile::imu6());
         assert_eq!(
-            lines_from(&s, WireFormat::Raw, 115_200, SeedSource::Truth),
+            wire_lines(&s, WireFormat::Raw, 115_200, SeedSource::Truth),
             raw_lines(&s, 115_200)
         );
     }

@@ -21,7 +21,7 @@ use super::meta::{self, Dataset, Episode, VideoFeature};
 use super::stats::ChannelHistogram;
 use crate::analysis::frames::{self, CameraSpec};
 use crate::record;
-use crate::render::video::{Encoding, VideoWriter};
+use crate::render::{Encoding, VideoWriter};
 use crate::render::{Image, PRESETS, RenderSettings};
 
 /// The task text of an episode when none is given.

@@ -16,7 +16,7 @@ const FONT_PATHS: [&str; 2] = [
 ];
 
 /// Registers a font once; whether text can be drawn.
-pub fn register() -> bool {
+pub fn register_font() -> bool {
     static FONT: OnceLock<bool> = OnceLock::new();
     *FONT.get_or_init(|| {
         let candidates = std::env::var("GLOVETWIN_FONT")

@@ -153,7 +153,7 @@ pub fn contact_sheet(frames: &[(f64, Image)], max_width: u32) -> Result<Image, R
             }
         }
     }
-    if super::font::register() {
+    if super::font::register_font() {
         let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
         let size = (th / 9).clamp(10, 28);
         let style = TextStyle::from((super::font::FAMILY, size).into_font()).color(&BLACK);

@@ -6,24 +6,30 @@
 //! [`FrameState`] per frame (link and ball poses, overlays) + a [`Camera`] →
 //! [`Renderer::submit`] → [`Image`]s, read back through a ring of staging buffers.
 
-pub mod camera;
-pub mod font;
-pub mod gpu;
-pub mod image;
+mod camera;
+mod font;
+mod gpu;
+mod image;
 mod instances;
-pub mod mesh;
+mod mesh;
 mod pipelines;
 mod readback;
-pub mod renderer;
-pub mod scene_model;
+mod renderer;
+mod scene_model;
 mod targets;
-pub mod video;
+mod video;
 
 pub use camera::{Camera, PRESETS, Workspace};
+pub use font::{FAMILY, register_font};
 pub use gpu::Gpu;
 pub use image::{Image, contact_sheet};
+pub use mesh::{MAX_MESH_TRIANGLES, Mesh};
 pub use renderer::{RenderSettings, Renderer, TOWARDS_LIGHT};
-pub use scene_model::{FrameState, Group, Overlays, SceneModel};
+pub use scene_model::{
+    Anchor, BALL_COLOR, BOX, CYLINDER, DEFAULT_LINK_COLOR, FrameState, Group, Overlays, Part, QUAD,
+    SPHERE, SceneModel, TABLE_COLOR,
+};
+pub use video::{Encoding, VideoWriter};
 
 use std::path::PathBuf;
 

@@ -74,7 +74,7 @@ impl OriginConfig {
 
 /// Finger joint values for the two gripper commands; each within the URDF limits. Or, for an
 /// arm without a gripper, the project's own parallel gripper to mount on one of its links
-/// (see [`super::add_on`]): `finger_joints`, `open`, `closed` and `tool_link` then default to
+/// (see `add_on`): `finger_joints`, `open`, `closed` and `tool_link` then default to
 /// the mounted gripper's.
 #[derive(Clone, Debug, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]

@@ -37,7 +37,7 @@ pub struct ControlOutput {
     /// What the clearance guard did to this tick's step (with a guard only).
     pub guard: Option<GuardStep>,
     /// The inverse condition number at the new arm targets, for this tick's target weights
-    /// (1 far from a singularity, 0 at one; see [`singularity`]).
+    /// (1 far from a singularity, 0 at one; see `singularity`).
     pub inverse_condition: f64,
     /// Every limit that cut this tick's step noticeably.
     pub interventions: Vec<Intervention>,

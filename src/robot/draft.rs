@@ -27,7 +27,7 @@ use super::model::{JointKind, Pose, RobotModel};
 use super::{RobotError, Urdf, tool_point};
 
 /// The draft: the config's TOML, with comments on every guess.
-pub fn draft(urdf: &Urdf, urdf_file: &str) -> Result<String, RobotError> {
+pub fn draft_config(urdf: &Urdf, urdf_file: &str) -> Result<String, RobotError> {
     let model = &urdf.model;
     let palm = find_palm(model);
     let fingers: Vec<usize> = palm.map_or_else(Vec::new, |p| subtree_independent_joints(model, p));
@@ -42,7 +42,7 @@ pub fn draft(urdf: &Urdf, urdf_file: &str) -> Result<String, RobotError> {
     let derived = if fingers.is_empty() {
         None
     } else {
-        tool_point::from_fingers(urdf, &config, "draft").ok()
+        tool_point::tool_point_from_fingers(urdf, &config, "draft").ok()
     };
     let offset = derived.as_ref().map_or([0.0; 3], |d| d.offset);
     let tool_offset = Pose::from_parts(

@@ -36,14 +36,14 @@ pub enum RobotError {
         problem: UrdfProblem,
     },
     /// A URDF beyond what its parsers are given: nested deeper than
-    /// [`MAX_XML_DEPTH`](super::limits::MAX_XML_DEPTH).
+    /// [`MAX_XML_DEPTH`](super::MAX_XML_DEPTH).
     #[error("{origin}: invalid URDF: {source}")]
     Limit {
         /// The URDF at fault: its path, or the name of an embedded one.
         origin: String,
         /// The bound it passes.
         #[source]
-        source: super::limits::XmlLimitError,
+        source: super::XmlLimitError,
     },
     /// A `<joint>`'s `type` attribute is not a URDF joint type (or is missing).
     #[error(
@@ -222,7 +222,7 @@ pub enum RobotError {
 /// Why well-formed XML is not a URDF glovetwin can load ([`RobotError::Urdf`] names the file).
 #[derive(Debug, thiserror::Error)]
 pub enum UrdfProblem {
-    /// A file over [`MAX_URDF_BYTES`](super::limits::MAX_URDF_BYTES), refused before it is read.
+    /// A file over [`MAX_URDF_BYTES`](super::MAX_URDF_BYTES), refused before it is read.
     #[error("the file is {size} bytes, over the limit of {limit} for a URDF")]
     TooBig {
         /// Its size (bytes).
@@ -230,7 +230,7 @@ pub enum UrdfProblem {
         /// The limit.
         limit: u64,
     },
-    /// More `<link>` or `<joint>` elements than [`MAX_LINKS`](super::limits::MAX_LINKS).
+    /// More `<link>` or `<joint>` elements than [`MAX_LINKS`](super::MAX_LINKS).
     #[error("{count} <{tag}> elements, over the limit of {limit}")]
     TooMany {
         /// `link` or `joint`.
@@ -493,7 +493,7 @@ pub enum MeshProblem {
     /// The file could not be read, or the loader could not make sense of it.
     #[error(transparent)]
     Io(#[from] std::io::Error),
-    /// A file over [`MAX_MESH_BYTES`](super::limits::MAX_MESH_BYTES), refused before it is read.
+    /// A file over [`MAX_MESH_BYTES`](super::MAX_MESH_BYTES), refused before it is read.
     #[error("the file is {size} bytes, over the limit of {limit} for a mesh")]
     TooBig {
         /// The file's size (bytes).
@@ -506,7 +506,7 @@ pub enum MeshProblem {
     NotUtf8(#[source] std::str::Utf8Error),
     /// A COLLADA file beyond the loader's bounds (nesting, counts, indices) or not XML.
     #[error(transparent)]
-    Collada(#[from] super::limits::XmlLimitError),
+    Collada(#[from] super::XmlLimitError),
     /// The loader panicked on the file.
     #[error("the mesh loader failed on it (an internal panic)")]
     LoaderPanic,

@@ -1,7 +1,7 @@
 //! The robot stage: a URDF arm as data (kinematic tree, limits, config), forward kinematics,
 //! inverse kinematics, the clearance of its collision shapes, and the controller that turns
-//! tool targets into joint targets within the joints' limits ([`motion_limits`]), away from
-//! singularities ([`singularity`]) and obstacles ([`guard`]). Nothing here simulates: the
+//! tool targets into joint targets within the joints' limits (`motion_limits`), away from
+//! singularities (`singularity`) and obstacles (`guard`). Nothing here simulates: the
 //! world stage builds its bodies from the same description.
 
 mod config;
@@ -12,24 +12,34 @@ mod kinematics;
 mod model;
 mod urdf;
 
-pub mod motion_limits;
-pub mod singularity;
+mod motion_limits;
+mod singularity;
 
-pub mod add_on;
-pub mod clearance;
-pub mod draft;
-pub mod guard;
-pub mod tool_point;
+mod add_on;
+mod clearance;
+mod draft;
+mod guard;
+mod tool_point;
+pub use add_on::TCP;
+pub use clearance::{ClearanceModel, MeshProxy, Nearest, Obstacle, Pair};
 pub use config::{GripperConfig, MotorConfig, OriginConfig, RobotConfig};
 pub use controller::{ArmController, ControlOutput, GripperCommand};
+pub use draft::draft_config;
 pub use error::{
     ConfigProblem, FingerProblem, MeshProblem, RobotError, ToolPointProblem, UrdfProblem,
     ValueProblem,
 };
+pub use guard::{Guard, GuardConfig, MAX_SUBSTEP};
 pub use ik::{IkMode, IkOptions, IkSolution, IkSolver, IkStatus, IkWeights};
 pub use kinematics::Chain;
 pub use model::{Joint, JointKind, JointLimits, Link, Mimic, Pose, RobotModel};
-pub use urdf::{PackagePaths, Urdf, Visuals, limits};
+pub use motion_limits::MotionLimitsConfig;
+pub use singularity::{MAX_DAMPING, SingularityConfig, inverse_condition};
+pub use tool_point::{DerivedTool, fill_tool_point, tool_point_from_fingers};
+pub use urdf::{
+    MAX_LINKS, MAX_MESH_BYTES, MAX_URDF_BYTES, MAX_XML_DEPTH, PackagePaths, Urdf, Visuals,
+    XmlLimitError,
+};
 
 use std::path::{Path, PathBuf};
 
@@ -49,7 +59,7 @@ pub struct Robot {
     /// `arm_joints` order.
     pub chain: Chain,
     /// Where the tool point came from when the config named no tool link (see
-    /// [`tool_point`]).
+    /// `tool_point`).
     pub derived_tool: Option<tool_point::DerivedTool>,
 }
 
@@ -110,7 +120,7 @@ impl Robot {
         mut config: RobotConfig,
         config_origin: &str,
     ) -> Result<Self, RobotError> {
-        let derived_tool = tool_point::fill(&urdf, &mut config, config_origin)?;
+        let derived_tool = tool_point::fill_tool_point(&urdf, &mut config, config_origin)?;
         config.validate(&urdf.model, config_origin)?;
         let chain = Chain::from_config(&urdf.model, &config)?;
         Ok(Self {
@@ -146,7 +156,7 @@ impl Robot {
 }
 
 /// Reads a URDF file, with the project's gripper mounted into it where `gripper` says so
-/// ([`add_on`]).
+/// (`add_on`).
 pub fn read_urdf(
     path: &Path,
     packages: &PackagePaths,

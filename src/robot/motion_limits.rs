@@ -218,11 +218,6 @@ impl MotionLimiter {
             *s = (a - b) / dt;
         }
     }
-
-    /// The soft limits of arm joint `i` (rad or m).
-    pub fn soft_limits(&self, i: usize) -> Option<(f64, f64)> {
-        self.joints.get(i).map(|j| (j.lower, j.upper))
-    }
 }
 
 /// The fastest speed from which decelerating by at most `accel × dt` per tick of `dt` lands

@@ -27,7 +27,7 @@ pub struct DerivedTool {
 
 /// Fills `config`'s `tool_link` and `tool_offset` from its fingers when it names no tool link
 /// (and has fingers); returns what was derived.
-pub fn fill(
+pub fn fill_tool_point(
     urdf: &Urdf,
     config: &mut RobotConfig,
     origin: &str,
@@ -35,7 +35,7 @@ pub fn fill(
     if !config.tool_link.is_empty() || config.finger_joints.is_empty() {
         return Ok(None);
     }
-    let derived = from_fingers(urdf, config, origin)?;
+    let derived = tool_point_from_fingers(urdf, config, origin)?;
     config.tool_link = derived.link.clone();
     config.tool_offset = Some(OriginConfig {
         xyz: derived.offset,
@@ -45,7 +45,7 @@ pub fn fill(
 }
 
 /// The pads' mid-point with the gripper closed, in the frame of the link the fingers hang from.
-pub fn from_fingers(
+pub fn tool_point_from_fingers(
     urdf: &Urdf,
     config: &RobotConfig,
     origin: &str,

@@ -17,8 +17,9 @@ use super::{RobotError, UrdfProblem, ValueProblem};
 pub use meshes::Visuals;
 use meshes::resolve_meshes;
 
-pub mod limits;
+mod limits;
 mod meshes;
+pub use limits::{MAX_LINKS, MAX_MESH_BYTES, MAX_URDF_BYTES, MAX_XML_DEPTH, XmlLimitError};
 
 /// Where `package://NAME/...` mesh URIs are looked up.
 #[derive(Clone, Debug, Default)]

@@ -2,7 +2,7 @@
 //! would send, due at the times it would send them ([`raw_lines`]), and any timed lines played
 //! onto a port in real time ([`play`]). The `seed` format's lines come from the 2010 firmware,
 //! which lives downstream in `estimate::seed_glove` (with the one dispatcher over both
-//! formats, `estimate::seed_glove::lines_from`).
+//! formats, `estimate::seed_glove::wire_lines`).
 
 use std::io::Write;
 use std::time::{Duration, Instant};
@@ -59,7 +59,7 @@ pub struct PlayReport {
 /// Writes `lines` to `port` in real time from `start`: each line once its time has come and
 /// the line is free at `baud`. A write the port does not take in time (nobody reading) drops
 /// that line, as a glove streaming into nothing would. Stops early when `stop` returns true.
-pub fn play(
+pub fn play_lines(
     lines: &[TimedLine],
     port: &mut dyn Write,
     baud: u32,

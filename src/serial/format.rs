@@ -36,10 +36,10 @@ macro_rules! names_for_display_and_parsing {
 #[serde(rename_all = "lowercase")]
 pub enum WireFormat {
     /// The 2010 firmware's printed estimate: `angle,x,y,z,index,thumb` CRLF, 9600 baud
-    /// ([`super::seed_format`]).
+    /// (`seed_format`).
     Seed,
     /// glovetwin's checksummed sensor samples (assets/glove-raw-protocol.md), 115200 baud
-    /// ([`super::raw_format`]).
+    /// (`raw_format`).
     Raw,
 }
 

@@ -1,41 +1,43 @@
 //! Gloves on a serial port, the stage after `glove` and before `estimate`: it owns the wire.
 //!
-//! - [`link`]: a port read on its own thread, reopened with back-off when it goes away;
-//!   bytes → bounded lines ([`framing`]) → [`link::LinkEvent`]s with arrival times.
-//! - The two wire formats ([`WireFormat`], [`mod@format`]): `seed`, the line the 2010 firmware
-//!   prints ([`seed_format`], assets/seed-glove-2010.md), and `raw`, glovetwin's checksummed
-//!   sensor samples ([`raw_format`], assets/glove-raw-protocol.md); each with a typed error.
-//! - [`edge`]: the one place wall-clock arrival becomes session time ([`LinkRecord`], what
+//! - `link`: a port read on its own thread, reopened with back-off when it goes away;
+//!   bytes → bounded lines (`framing`) → [`link::LinkEvent`]s with arrival times.
+//! - The two wire formats ([`WireFormat`], `format`): `seed`, the line the 2010 firmware
+//!   prints (`seed_format`, assets/seed-glove-2010.md), and `raw`, glovetwin's checksummed
+//!   sensor samples (`raw_format`, assets/glove-raw-protocol.md); each with a typed error.
+//! - `edge`: the one place wall-clock arrival becomes session time ([`LinkRecord`], what
 //!   `/glove/link` records and a re-run replays).
 //! - [`feed`]: link records → what a session consumes ([`LiveItem`]): sensor samples timed by
 //!   the device clock, the glove's printed pose as plain data, every line as recorded, and
 //!   every fault counted by a typed [`BadReason`], none fatal.
-//! - [`feedback`]: the one line the other way, host to a `raw` glove: a vibration pattern.
-//! - [`emulate`]: `raw` lines from a synthetic session and real-time playing onto a port (the
+//! - `feedback`: the one line the other way, host to a `raw` glove: a vibration pattern.
+//! - `emulate`: `raw` lines from a synthetic session and real-time playing onto a port (the
 //!   `seed` lines come from the firmware reproduction in `estimate::seed_glove`).
 //! - What a port is ([`ports`]) and how fast it carries bytes ([`wire_time`], [`Pacer`]).
 //!
 //! This stage imports only `glove`; the estimate stage builds on it, never the reverse.
 
-pub mod edge;
-pub mod emulate;
+mod edge;
+mod emulate;
 pub mod feed;
-pub mod feedback;
-pub mod format;
-pub mod framing;
-pub mod link;
-pub mod raw_format;
-pub mod seed_format;
+mod feedback;
+mod format;
+mod framing;
+mod link;
+mod raw_format;
+mod seed_format;
 
 use std::time::{Duration, Instant};
 
 pub use edge::{LinkChange, LinkRecord};
+pub use emulate::{TimedLine, play_lines, raw_lines};
 pub use feed::{BadReason, LiveCounters, LiveFeed, LiveItem, MAX_CLOCK_STEP, SerialRecord};
 pub use feedback::{FeedbackError, Haptic, feedback_line, parse_feedback};
 pub use format::{SeedSource, UnknownName, WireFormat};
 pub use framing::{BadLine, Frame, LineFramer};
-pub use raw_format::{RawLine, RawLineError};
-pub use seed_format::{SeedLine, SeedLineError};
+pub use link::{LinkEvent, LinkOptions, read_link};
+pub use raw_format::{MAX_LINE, RawLine, RawLineError};
+pub use seed_format::{SeedLine, SeedLineError, print_float, print_line};
 
 /// Time on the wire of `bytes` at `baud` with 8N1 framing (10 bits a byte).
 pub fn wire_time(bytes: usize, baud: u32) -> Duration {

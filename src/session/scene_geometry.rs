@@ -50,7 +50,7 @@ pub fn entities(robot: &Robot, scene: &SceneConfig) -> Vec<SceneEntity> {
             let rgba = robot
                 .urdf
                 .visual_color(v)
-                .unwrap_or(crate::render::scene_model::DEFAULT_LINK_COLOR);
+                .unwrap_or(crate::render::DEFAULT_LINK_COLOR);
             let p = Some(pose(&v.origin));
             match &v.geometry {
                 urdf_rs::Geometry::Box { size } => e.cubes.push(CubePrimitive {
@@ -117,7 +117,7 @@ pub fn entities(robot: &Robot, scene: &SceneConfig) -> Vec<SceneEntity> {
                 y: t.size[1],
                 z: t.size[2],
             }),
-            color: color(crate::render::scene_model::TABLE_COLOR),
+            color: color(crate::render::TABLE_COLOR),
         }],
         ..Default::default()
     });
@@ -128,7 +128,7 @@ pub fn entities(robot: &Robot, scene: &SceneConfig) -> Vec<SceneEntity> {
         spheres: vec![SpherePrimitive {
             pose: Some(identity(0.0, 0.0, 0.0)),
             size: Some(Vector3 { x: d, y: d, z: d }),
-            color: color(crate::render::scene_model::BALL_COLOR),
+            color: color(crate::render::BALL_COLOR),
         }],
         ..Default::default()
     });

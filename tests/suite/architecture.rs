@@ -181,3 +181,43 @@ fn the_import_reader_sees_groups_and_paths() {
     let at = |s: &str| order.iter().position(|o| o == s).unwrap();
     assert!(at("glove") < at("serial") && at("robot") < at("world") && at("world") < at("session"));
 }
+
+/// The `pub mod NAME;` declarations in `file` whose module is a single file (a leaf, not a
+/// folder with curated re-exports of its own).
+fn public_leaves(file: &std::path::Path) -> Vec<String> {
+    let text = std::fs::read_to_string(file).unwrap();
+    let dir = if file.file_name().is_some_and(|n| n == "mod.rs") {
+        file.parent().unwrap().to_path_buf()
+    } else {
+        file.with_extension("")
+    };
+    text.lines()
+        .filter_map(|l| l.trim().strip_prefix("pub mod ")?.strip_suffix(';'))
+        .filter(|name| !dir.join(name).is_dir())
+        .map(String::from)
+        .collect()
+}
+
+#[test]
+fn a_stage_offers_its_api_by_re_export_with_its_files_private() {
+    // Inside a stage, a file is a private part; the stage (or a sub-folder of it) re-exports
+    // what it offers, so a newcomer reads the API at the stage and a part can move freely.
+    let mut public = Vec::new();
+    for stage in stage_order() {
+        for file in stage_files(&stage) {
+            for leaf in public_leaves(&file) {
+                public.push(format!("{}: pub mod {leaf}", file.display()));
+            }
+        }
+    }
+    assert!(public.is_empty(), "public file modules: {public:#?}");
+    // The check itself, on a stage file known to declare private parts and a public folder.
+    let session = src().join("session/mod.rs");
+    let text = std::fs::read_to_string(&session).unwrap();
+    assert!(text.contains("mod pipeline;") && text.contains("pub mod input;"));
+    assert!(public_leaves(&session).is_empty());
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("mod.rs"), "pub mod leaf;\npub mod folder;\n").unwrap();
+    std::fs::create_dir(dir.path().join("folder")).unwrap();
+    assert_eq!(public_leaves(&dir.path().join("mod.rs")), ["leaf"]);
+}

@@ -2,12 +2,13 @@
 //! fist learnt after the rest, and the six-face sensor calibration that `teleop --calibrate`
 //! guides on its status line, saves, and then drives the arm with.
 
+use glovetwin::serial;
 use std::sync::mpsc;
 use std::time::Instant;
 
+use glovetwin::serial::LinkEvent;
+use glovetwin::serial::TimedLine;
 use glovetwin::serial::WireFormat;
-use glovetwin::serial::emulate::{self, TimedLine};
-use glovetwin::serial::link::LinkEvent;
 
 use crate::common::pty::{bin, emulator, live_session, log_messages, outcome};
 
@@ -69,7 +70,7 @@ fn open_then_fist(fist_at: f64, end: f64) -> Vec<TimedLine> {
             quantise: true,
         },
     );
-    emulate::raw_lines(&session, 115_200)
+    serial::raw_lines(&session, 115_200)
 }
 
 /// Runs a live session over `lines` (all delivered at once: samples are timed by the device

@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use glovetwin::robot::Robot;
-use glovetwin::robot::clearance::{ClearanceModel, MeshProxy, Obstacle, Pair};
+use glovetwin::robot::{ClearanceModel, MeshProxy, Obstacle, Pair};
 use nalgebra::Point3;
 use rapier3d::math::Vector;
 use rapier3d::parry::shape::{Cuboid, SharedShape};

@@ -148,8 +148,7 @@ fn hostile_meshes_are_errors_that_name_the_file() {
     // A mesh over the size limit is refused before it is read (a sparse file: no disk used).
     let big = d.join("big.stl");
     let f = std::fs::File::create(&big).unwrap();
-    f.set_len(glovetwin::robot::limits::MAX_MESH_BYTES + 1)
-        .unwrap();
+    f.set_len(glovetwin::robot::MAX_MESH_BYTES + 1).unwrap();
     let urdf = urdf_with_mesh(d, "big.stl");
     refused(&["robot", "check", &urdf], "over the limit", d);
 }

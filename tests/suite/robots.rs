@@ -304,7 +304,7 @@ fn each_shipped_robot_reaches_its_own_sector_and_robot_init_finds_its_gripper() 
     )
     .unwrap_or_else(|e| panic!("{e}"));
     let draft =
-        glovetwin::robot::draft::draft(&urdf, "xarm6.urdf").unwrap_or_else(|e| panic!("{e}"));
+        glovetwin::robot::draft_config(&urdf, "xarm6.urdf").unwrap_or_else(|e| panic!("{e}"));
     assert!(
         draft.contains("finger_joints = [\"drive_joint\"]"),
         "{draft}"

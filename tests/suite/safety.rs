@@ -135,7 +135,7 @@ fn turn_the_wrist(safety_on: bool, miss: f64) -> WristRun {
 }
 
 fn turn_the_wrist_with(safety_on: bool, miss: f64, singular_slow: Option<f64>) -> WristRun {
-    use glovetwin::robot::{GripperCommand, IkMode, IkWeights, singularity};
+    use glovetwin::robot::{GripperCommand, IkMode, IkWeights, inverse_condition};
     let robot = common::shipped("xarm6");
     let mut scene = glovetwin::world::SceneConfig::default();
     scene.safety.enabled = safety_on;
@@ -175,9 +175,7 @@ fn turn_the_wrist_with(safety_on: bool, miss: f64, singular_slow: Option<f64>) -
             v_prev[i] = v;
         }
         q = out.arm.clone();
-        run.iota_min = run
-            .iota_min
-            .min(singularity::inverse_condition(&robot.chain, &q, &w));
+        run.iota_min = run.iota_min.min(inverse_condition(&robot.chain, &q, &w));
         run.joint4_turn = run.joint4_turn.max((q[3] - q0[3]).abs());
         run.singular_ticks += out
             .interventions

@@ -6,8 +6,8 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use glovetwin::serial::SeedLine;
+use glovetwin::serial::TimedLine;
 use glovetwin::serial::WireFormat;
-use glovetwin::serial::emulate::TimedLine;
 
 use crate::common::pty::{
     demo_glove, emulator, live_session, plug, send, spawn_teleop, tool_targets, wait_for_reader,
@@ -21,7 +21,7 @@ fn a_glove_unplugged_mid_reach_takes_over_where_the_arm_was_without_a_step() {
     let rec = dir.path().join("replug.mcap");
     // A glove printing its absolute pose (the seed format with the true pose): after the
     // outage its first line is wherever the hand went meanwhile.
-    let lines = glovetwin::estimate::seed_glove::lines_from(
+    let lines = glovetwin::estimate::wire_lines(
         &demo_glove(glovetwin::glove::SensorProfile::seed2010()),
         WireFormat::Seed,
         9600,

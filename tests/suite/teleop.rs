@@ -2,6 +2,7 @@
 //! `glovetwin teleop` on the other, in both formats; the 2010 format's pacing and values at
 //! 9600 baud; and a glove that misbehaves in every way a cable and a firmware can.
 
+use glovetwin::serial;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Stdio;
@@ -9,8 +10,8 @@ use std::sync::atomic::AtomicBool;
 use std::sync::{Arc, mpsc};
 use std::time::{Duration, Instant};
 
-use glovetwin::serial::emulate::{self, TimedLine};
-use glovetwin::serial::link::{LinkEvent, LinkOptions, read_link};
+use glovetwin::serial::TimedLine;
+use glovetwin::serial::{LinkEvent, LinkOptions, read_link};
 use glovetwin::serial::{RawLine, SeedLine, wire_time};
 use serialport::SerialPort;
 
@@ -185,7 +186,7 @@ fn seed_lines_at_9600_baud_read_back_as_sent() {
     // A line boundary first, so the reader's first line is whole.
     master.write_all(b"\r\n").unwrap();
     let start = Instant::now();
-    let report = emulate::play(&lines, &mut master, 9600, start, &|| false);
+    let report = serial::play_lines(&lines, &mut master, 9600, start, &|| false);
     assert_eq!(report.lines, sent.len());
     let mut got = Vec::new();
     let mut last_at = start;
@@ -217,7 +218,7 @@ fn seed_lines_at_9600_baud_read_back_as_sent() {
 }
 
 fn raw_lines() -> Vec<TimedLine> {
-    emulate::raw_lines(
+    serial::raw_lines(
         &demo_glove(glovetwin::glove::SensorProfile::imu6()),
         115_200,
     )

@@ -271,7 +271,7 @@ fn without_a_tool_link_the_tool_point_is_the_pads_mid_point() {
         "pads.toml",
     )
     .unwrap();
-    let d = glovetwin::robot::tool_point::from_fingers(&urdf, &config, "pads.toml")
+    let d = glovetwin::robot::tool_point_from_fingers(&urdf, &config, "pads.toml")
         .unwrap_or_else(|e| panic!("{e}"));
     let expected = [0.0, 0.0, 0.16];
     assert!(

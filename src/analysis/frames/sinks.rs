@@ -7,7 +7,7 @@ use std::sync::{Arc, Mutex, mpsc};
 
 use super::{FramesError, FramesOptions, TimedPng};
 use crate::record::{self, Recording};
-use crate::render::{Image, contact_sheet, video::VideoWriter};
+use crate::render::{Image, VideoWriter, contact_sheet};
 
 /// A frame for the PNG writers: its index among the rendered frames, time and image.
 type Job = (usize, f64, Image);

@@ -5,11 +5,11 @@ use nalgebra::{Point3, UnitQuaternion, Vector3};
 use rapier3d::math::Vector;
 use rapier3d::parry::shape::{Capsule, Cuboid, Cylinder, SharedShape};
 
-use crate::robot::clearance::Obstacle;
-use crate::robot::guard::{Guard, GuardConfig};
-use crate::robot::motion_limits::MotionLimitsConfig;
-use crate::robot::singularity::SingularityConfig;
+use crate::robot::MotionLimitsConfig;
+use crate::robot::Obstacle;
+use crate::robot::SingularityConfig;
 use crate::robot::{ArmController, IkOptions, Pose, Robot, RobotError};
+use crate::robot::{Guard, GuardConfig};
 use crate::world::{KeepOut, SceneConfig};
 
 /// The session's controller for `robot` in `scene`: IK with `ik`, and, unless the scene's

@@ -6,7 +6,7 @@ use std::process::Command;
 
 use glovetwin::analysis;
 use glovetwin::record::{self, JointStateMsg, SafetyMsg};
-use glovetwin::robot::clearance::{ClearanceModel, MeshProxy};
+use glovetwin::robot::{ClearanceModel, MeshProxy};
 use glovetwin::session::safety;
 use glovetwin::teleop::InterventionKind;
 

@@ -1,12 +1,13 @@
 //! Live sessions over real pseudo-terminals: the binary, the emulator, a pty pair the test
 //! plays lines onto (and unplugs), a `teleop` process, and what its recording holds.
 
+use glovetwin::serial;
 use std::io::Write;
 use std::path::Path;
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-use glovetwin::serial::emulate::{self, TimedLine};
+use glovetwin::serial::TimedLine;
 use serialport::{SerialPort, TTYPort};
 
 pub fn bin() -> Command {
@@ -124,7 +125,7 @@ pub fn send(port: &mut TTYPort, lines: &[TimedLine]) {
             text: l.text.clone(),
         })
         .collect();
-    let r = emulate::play(&shifted, port, 115_200, Instant::now(), &|| false);
+    let r = serial::play_lines(&shifted, port, 115_200, Instant::now(), &|| false);
     assert_eq!(r.not_taken, 0);
 }
 

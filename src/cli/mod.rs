@@ -1,22 +1,22 @@
 //! The command line: one file per subcommand (or group), the set-up they share in
 //! [`common`]. Each subcommand parses its own options, calls the library, and prints.
 
-pub mod calibrate;
-pub mod campaign;
-pub mod common;
-pub mod demo;
-pub mod emulate;
-pub mod eval;
-pub mod export;
-pub mod glove;
-pub mod info;
-pub mod ports;
-pub mod recover;
-pub mod render_args;
-pub mod replay;
-pub mod robot;
-pub mod synthesize;
-pub mod teleop;
+mod calibrate;
+mod campaign;
+mod common;
+mod demo;
+mod emulate;
+mod eval;
+mod export;
+mod glove;
+mod info;
+mod ports;
+mod recover;
+mod render_args;
+mod replay;
+mod robot;
+mod synthesize;
+mod teleop;
 
 use std::process::ExitCode;
 

@@ -8,7 +8,7 @@
 //! gives the same bits.
 
 use std::sync::atomic::Ordering;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use nalgebra::Vector3;
 
@@ -19,8 +19,11 @@ use crate::world::{GraspCriteria, GraspMonitor, JointTargets, World};
 
 pub use super::options::SessionOptions;
 
+mod clock;
 mod error;
 mod physics;
+
+use clock::Clock;
 
 pub use error::SessionError;
 
@@ -66,6 +69,18 @@ pub struct Session<'a> {
     /// What limited the commands made between ticks since the last tick, the worst of each
     /// kind: the next tick reports them with its own (a refusal between ticks is still one).
     between_ticks: Vec<Intervention>,
+    /// The tick under way: what its later physics steps and its end need.
+    tick: TickUnderWay,
+}
+
+/// What a tick's command leaves for the physics steps of its period.
+#[derive(Clone, Copy, Debug, Default)]
+struct TickUnderWay {
+    /// The physics step of the period that runs next (0: the tick itself).
+    step: usize,
+    gripper_closed: bool,
+    /// When the tick's messages were written (latency only).
+    recorded_at: Option<Instant>,
 }
 
 impl<'a> Session<'a> {
@@ -102,6 +117,7 @@ impl<'a> Session<'a> {
             steps_per_tick,
             last_command_t: 0.0,
             between_ticks: Vec::new(),
+            tick: TickUnderWay::default(),
         })
     }
 
@@ -149,10 +165,10 @@ impl<'a> Session<'a> {
 
     /// Runs the session to its end (or until stopped) and reports its outcome.
     ///
-    /// Two drivers share this loop, each with one clock: an input is stepped in session
-    /// time only, and for a live link the loop also waits for the wall clock before each
-    /// physics step (that wait is the only place the wall clock paces anything; the link's
-    /// arrival stamps were converted to session time at its edge).
+    /// The loop is the driver: it owns the one clock (`Clock`: none for a batch, the wall
+    /// clock for a live link) and hands `step` one physics step at a time, which sees
+    /// session time only (the link's arrival stamps were converted to session time at its
+    /// edge). A session ends, or stops, only between ticks.
     pub fn run(mut self, input: &mut dyn Input) -> Result<SessionReport, SessionError> {
         let options = self.options;
         let mut out = SessionOutputs::open(
@@ -167,45 +183,69 @@ impl<'a> Session<'a> {
             None => input.end(options.tail.max(0.0)).unwrap_or(f64::INFINITY),
         };
         // A live link never runs ahead of the wall clock.
-        let wall_clock = input.live().is_some_and(|h| h.wall_clock());
-        let pace =
-            if wall_clock { Some(1.0) } else { options.pace }.filter(|p| *p > 0.0 && p.is_finite());
-        let mut ticks = Ticks::new(options.criteria, self.joint_names(), pace, wall_clock);
+        let live = input.live().is_some_and(|h| h.wall_clock());
+        let clock = Clock::new(self.wall, options.pace, live);
+        let mut ticks = Ticks::new(options.criteria, self.joint_names(), clock.is_live());
         let mut interrupted = false;
-        while self.world.time() < end - 1e-9 {
-            if options
-                .stop
-                .as_ref()
-                .is_some_and(|s| s.load(Ordering::Relaxed))
-            {
-                interrupted = true;
-                break;
+        loop {
+            if self.tick.step == 0 {
+                if self.world.time() >= end - 1e-9 {
+                    break;
+                }
+                if options
+                    .stop
+                    .as_ref()
+                    .is_some_and(|s| s.load(Ordering::Relaxed))
+                {
+                    interrupted = true;
+                    break;
+                }
             }
-            self.wait_for_step(&mut ticks, true);
-            if !self.tick(input, &mut out, &mut ticks) {
+            let late_us = clock.wait_until(self.world.time());
+            if !self.step(late_us, input, &mut out, &mut ticks) {
                 break;
             }
         }
         Ok(self.report(input, out, ticks, interrupted))
     }
 
-    /// Waits until the next physics step is due at the session's pace, if it has one; at a
-    /// tick (`is_tick`) of a live link, measures how late it starts.
-    fn wait_for_step(&self, ticks: &mut Ticks, is_tick: bool) {
-        let Some(pace) = ticks.pace else {
-            return;
-        };
-        let due = Duration::from_secs_f64(self.world.time() / pace);
-        if let Some(wait) = due.checked_sub(self.wall.elapsed()) {
-            std::thread::sleep(wait);
+    /// One physics step of the session, in session time: at a tick (the period's first
+    /// step) the input's command becomes motor targets; between ticks a live input's news
+    /// is acted on at once; then the physics steps, and a period's last step closes its tick
+    /// (grasp events, slip). `late_us`: how late a live link's clock ran it. False when the
+    /// world became unstable.
+    fn step(
+        &mut self,
+        late_us: Option<f64>,
+        input: &mut dyn Input,
+        out: &mut SessionOutputs,
+        ticks: &mut Ticks,
+    ) -> bool {
+        let at = self.tick.step;
+        if at == 0 {
+            if let Some(late_us) = late_us {
+                ticks.started_late(late_us, 1e6 / self.options.control_hz);
+            }
+            self.tick(input, out, ticks);
+        } else {
+            self.react(input, out, ticks);
         }
-        if is_tick && ticks.wall_clock {
-            let late_us = self.wall.elapsed().saturating_sub(due).as_secs_f64() * 1e6;
-            let period_us = 1e6 / self.options.control_hz;
-            ticks.overruns += usize::from(LiveTiming::overran(late_us, period_us));
-            ticks.trace.tick_started(late_us);
-            ticks.late_us.push(late_us);
+        let sane = self.physics_step(self.tick.gripper_closed, ticks);
+        // At the first step the targets are this tick's, already recorded; later steps use
+        // targets the next tick records.
+        let recorded = if at == 0 { self.tick.recorded_at } else { None };
+        let traced = ticks
+            .trace
+            .stepped(self.world.time(), Instant::now(), recorded);
+        out.session_records(traced.into_iter().map(SessionRecord::Latency));
+        if !sane {
+            return false;
         }
+        self.tick.step = (at + 1) % self.steps_per_tick;
+        if self.tick.step == 0 {
+            self.end_tick(input, out, ticks);
+        }
+        true
     }
 
     /// Between ticks, before a physics step: an input that reacts to arrivals and has news by
@@ -273,7 +313,7 @@ impl<'a> Session<'a> {
 
     /// One control tick: command, IK, recording, motor targets, the physics steps of one
     /// control period, grasp events and slip. False when the world became unstable.
-    fn tick(&mut self, input: &mut dyn Input, out: &mut SessionOutputs, ticks: &mut Ticks) -> bool {
+    fn tick(&mut self, input: &mut dyn Input, out: &mut SessionOutputs, ticks: &mut Ticks) {
         let t = self.world.time();
         let tick_start = Instant::now();
         let state = self.world.state();
@@ -326,8 +366,13 @@ impl<'a> Session<'a> {
         if let Some(stages) = input.live().and_then(|h| h.take_trace()) {
             ticks.trace.commanded(stages, ik_at, Instant::now());
         }
-        let gripper_closed = command.gripper == crate::robot::GripperCommand::Closed;
-        let sane = self.step_physics(gripper_closed, recorded_at, input, out, ticks);
+        self.tick.gripper_closed = command.gripper == crate::robot::GripperCommand::Closed;
+        self.tick.recorded_at = recorded_at;
+    }
+
+    /// The end of a tick, after its period's physics steps: new grasp events recorded (and
+    /// felt, on a live glove), and the ball's slip in the fingers.
+    fn end_tick(&mut self, input: &mut dyn Input, out: &mut SessionOutputs, ticks: &mut Ticks) {
         let events = &ticks.monitor.summary().events;
         if events.len() > ticks.events_recorded {
             let new = &events[ticks.events_recorded..];
@@ -339,10 +384,7 @@ impl<'a> Session<'a> {
             }
             ticks.events_recorded = events.len();
         }
-        if sane {
-            self.measure_slip(ticks, gripper_closed);
-        }
-        sane
+        self.measure_slip(ticks, self.tick.gripper_closed);
     }
 
     /// The tick as the outputs record it.
@@ -476,8 +518,6 @@ struct Ticks {
     late_us: Vec<f64>,
     /// Live: ticks so far that started more than a control period late.
     overruns: usize,
-    /// The pace the physics steps wait for (1 for a live link); `None`: as fast as it can.
-    pace: Option<f64>,
     /// The input is a live link: ticks and latencies are timed against the wall clock.
     wall_clock: bool,
     safety: InterventionTracker,
@@ -485,12 +525,7 @@ struct Ticks {
 }
 
 impl Ticks {
-    fn new(
-        criteria: GraspCriteria,
-        joint_names: Vec<String>,
-        pace: Option<f64>,
-        wall_clock: bool,
-    ) -> Self {
+    fn new(criteria: GraspCriteria, joint_names: Vec<String>, wall_clock: bool) -> Self {
         Self {
             monitor: GraspMonitor::new(criteria),
             events_recorded: 0,
@@ -504,11 +539,17 @@ impl Ticks {
             latency_us: Vec::new(),
             late_us: Vec::new(),
             overruns: 0,
-            pace,
             wall_clock,
             safety: InterventionTracker::default(),
             trace: LatencyTracker::default(),
         }
+    }
+
+    /// A live tick that started `late_us` after it was due, with control period `period_us`.
+    fn started_late(&mut self, late_us: f64, period_us: f64) {
+        self.overruns += usize::from(LiveTiming::overran(late_us, period_us));
+        self.trace.tick_started(late_us);
+        self.late_us.push(late_us);
     }
 }
 

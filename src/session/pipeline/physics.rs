@@ -1,51 +1,13 @@
-//! The physics part of a control tick: its steps (paced one by one for a live input), the
-//! grasp monitor's observations, the latency traces they complete, and the ball's slip.
-
-use std::time::Instant;
+//! The physics part of a control tick: a step observed by the grasp monitor, and the
+//! ball's slip in the fingers at the tick's end.
 
 use crate::world::GraspObservation;
 
-use super::super::input::Input;
-use super::super::outputs::{SessionOutputs, SessionRecord};
 use super::{Session, Ticks};
 
 impl Session<'_> {
-    /// The physics steps of one control period; false as soon as the world is not sane. Each
-    /// step after the first waits for its time (at the session's pace) and acts on what
-    /// arrived by then, so a glove sample's motor targets are used by the next 2 ms step, not
-    /// the next 10 ms tick (the wait for the physics was 5.5-6.8 ms at the median when the
-    /// steps ran together). The latency traces complete at the step that first used their
-    /// targets; `recorded_at` is when this tick's messages were written.
-    pub(super) fn step_physics(
-        &mut self,
-        gripper_closed: bool,
-        recorded_at: Option<Instant>,
-        input: &mut dyn Input,
-        out: &mut SessionOutputs,
-        ticks: &mut Ticks,
-    ) -> bool {
-        for i in 0..self.steps_per_tick {
-            if i > 0 {
-                self.wait_for_step(ticks, false);
-                self.react(input, out, ticks);
-            }
-            let sane = self.physics_step(gripper_closed, ticks);
-            // At the first step the targets are this tick's, already recorded; later steps use
-            // targets the next tick records.
-            let recorded = if i == 0 { recorded_at } else { None };
-            let traced = ticks
-                .trace
-                .stepped(self.world.time(), Instant::now(), recorded);
-            out.session_records(traced.into_iter().map(SessionRecord::Latency));
-            if !sane {
-                return false;
-            }
-        }
-        true
-    }
-
     /// One physics step, observed by the grasp monitor; false when the world is not sane.
-    fn physics_step(&mut self, gripper_closed: bool, ticks: &mut Ticks) -> bool {
+    pub(super) fn physics_step(&mut self, gripper_closed: bool, ticks: &mut Ticks) -> bool {
         self.world.step();
         let contacts = self.world.finger_contacts();
         ticks.monitor.observe(&GraspObservation {

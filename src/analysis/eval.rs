@@ -63,6 +63,9 @@ pub struct RecordingScore {
     pub joint_limit_hits: Option<usize>,
     /// Ticks with a joint above 98 % of its velocity limit.
     pub velocity_limit_hits: Option<usize>,
+    /// The fastest an arm joint was measured to move, as a share of its velocity limit (1 at
+    /// the limit): what the physical arm did, where the safety layer holds only its targets.
+    pub joint_speed_ratio_max: Option<f64>,
     /// Glove stream: mean rate (Hz), longest gap (s), gaps longer than twice the mean period.
     pub glove_rate: Option<f64>,
     /// Longest gap between two glove samples of the loop (s).
@@ -271,7 +274,13 @@ fn score_tool(
     let times: Vec<f64> = path.iter().map(|(t, _)| *t).collect();
     let tool: Vec<Vector3<f64>> = path.iter().map(|(_, p)| *p).collect();
     let (mut limit_hits, mut velocity_hits) = (0, 0);
+    let mut speed_ratio: f64 = 0.0;
     for j in joints {
+        for (v, l) in j.velocity.iter().zip(&limits).take(n_arm) {
+            if l.velocity > 0.0 {
+                speed_ratio = speed_ratio.max(v.abs() / l.velocity);
+            }
+        }
         // Arm joints only: fingers rest against their open stop by design.
         let at_limit = j
             .position
@@ -289,6 +298,7 @@ fn score_tool(
     }
     s.joint_limit_hits = Some(limit_hits);
     s.velocity_limit_hits = Some(velocity_hits);
+    s.joint_speed_ratio_max = Some(speed_ratio);
     let (rms, max) = rms_max(&errors);
     (s.tracking_rms, s.tracking_max) = (Some(rms), Some(max));
     let (length, jerk) = normalised_jerk(&times, &tool);

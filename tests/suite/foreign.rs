@@ -168,14 +168,26 @@ fn the_mesh_arm_pressed_into_the_table_keeps_its_margin() {
     // and the fingers' 5 mm from the table, and the measured links their margin.
     let on = run(true);
     eprintln!("guard on: {on:?}");
+    // The measured joints stay within 1.05x their speed limits through the press (1.001x,
+    // 2026-12-24), where the targets run at the limits.
+    let rec = glovetwin::record::read(&dir.path().join("erd-true.mcap")).unwrap();
+    let score = glovetwin::analysis::score_recording(&rec).unwrap();
+    assert!(
+        score
+            .joint_speed_ratio_max
+            .is_some_and(|r| r > 0.9 && r <= 1.05),
+        "{:?}",
+        score.joint_speed_ratio_max
+    );
     assert!(
         on.arm_target >= 0.02 - 1e-4 && on.gripper_target >= 0.005 - 1e-4,
         "{on:?}"
     );
     assert!(on.arm >= 0.015, "{on:?}");
-    // The measured fingers are not held to their margin: this arm's heavier hand lags its
-    // targets by more than 5 mm and its pads come down onto the table top (measured 0 mm,
-    // 2026-12-23). Motors fed the targets' velocity would close that gap.
+    // The measured fingers are not held to their margin: this arm's heavier hand sags more than
+    // 5 mm below its targets and its pads come to rest on the table top (measured 0 mm for
+    // the 2 s hold, targets 5.1 mm, 2026-12-24). That is a steady sag, not lag: motors fed
+    // the targets' velocity were tried and left it at 0 mm (docs/safety.md).
     // Without it the same press drives the fingers into the table.
     let off = run(false);
     assert!(off.gripper_target < 0.001, "{off:?}");

@@ -539,6 +539,14 @@ fn eval_scores_recordings_in_parallel_and_reports_unreadable_ones() {
     assert!((s.glove_rate.unwrap_or(0.0) - 200.0).abs() < 0.1);
     assert_eq!(s.glove_gaps, Some(0));
     assert_eq!(s.joint_limit_hits, Some(0));
+    // The measured arm moved, and no joint came near its speed limit (which would be a hit).
+    assert!(
+        s.joint_speed_ratio_max
+            .is_some_and(|r| r > 0.05 && r < 0.98)
+            && s.velocity_limit_hits == Some(0),
+        "{:?}",
+        s.joint_speed_ratio_max
+    );
     assert!(scores[1].is_err());
     let direct = scores[2].as_ref().unwrap_or_else(|e| panic!("{e}"));
     assert!(direct.grasp_success && direct.hand_error_rms.is_none());

@@ -295,7 +295,7 @@ fn a_glove_turning_xarm6s_wrist_past_its_singularity_over_a_pty_never_spins_it()
         on.target_speed <= 1.0 + 1e-6,
         "a joint target too fast: {on:?}"
     );
-    assert!(on.speed <= 1.1, "a joint too fast: {on:?}");
+    assert!(on.speed <= 1.05, "a joint too fast: {on:?}");
     assert!(on.turn4 < 1.0 && on.turn6 < 1.0, "a wrist flip: {on:?}");
     assert!(on.final_error < 0.005, "{on:?}");
     assert!(

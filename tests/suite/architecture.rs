@@ -217,7 +217,11 @@ fn a_stage_offers_its_api_by_re_export_with_its_files_private() {
     assert!(text.contains("mod pipeline;") && text.contains("pub mod input;"));
     assert!(public_leaves(&session).is_empty());
     let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("mod.rs"), "pub mod leaf;\npub mod folder;\n").unwrap();
+    std::fs::write(
+        dir.path().join("mod.rs"),
+        "pub mod leaf;\npub mod folder;\n",
+    )
+    .unwrap();
     std::fs::create_dir(dir.path().join("folder")).unwrap();
     assert_eq!(public_leaves(&dir.path().join("mod.rs")), ["leaf"]);
 }

@@ -152,7 +152,8 @@ pub struct JointStateMsg {
     pub velocity: Vec<f64>,
     /// Motor position targets.
     pub target: Vec<f64>,
-    /// Estimated motor efforts (N·m or N).
+    /// Estimated motor efforts (N·m or N): the PD motors' share, without the torque of the
+    /// scene's gravity compensation.
     #[serde(default)]
     pub effort: Vec<f64>,
 }

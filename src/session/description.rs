@@ -33,8 +33,9 @@ use crate::world::{FrictionCombine, SceneConfig};
 /// singularity slow-down; recordings before it had none and resimulate without. Version 7:
 /// the glove mapping's `mode`, `rate`, `mode_gesture` and `hold_at_rest`; recordings before
 /// it had no mode gesture (two clutch taps were two clutches) and no hold at rests, and
-/// resimulate so.
-pub const DESCRIPTION_VERSION: u32 = 7;
+/// resimulate so. Version 8: the scene's `gravity_compensation`; recordings before it had
+/// none (the motors held the arm's weight), and resimulate so.
+pub const DESCRIPTION_VERSION: u32 = 8;
 
 /// Why a recording's description cannot be read or patched.
 #[derive(Debug, thiserror::Error)]
@@ -274,6 +275,9 @@ impl SessionDescription {
         if version < 7 {
             description.without_mode_gesture();
         }
+        if version < 8 {
+            description.scene.gravity_compensation = 0.0;
+        }
         Ok(description)
     }
 
@@ -331,9 +335,11 @@ impl SessionDescription {
             control_hz: v1.parse("control_hz")?,
             tail: v1.parse("tail")?,
             anchor: v1.json("anchor")?,
-            // Made with rapier's average friction rule, before the scene could say.
+            // Made with rapier's average friction rule and no gravity compensation, before the
+            // scene could say.
             scene: SceneConfig {
                 friction_combine: FrictionCombine::Average,
+                gravity_compensation: 0.0,
                 ..v1.toml("scene")?
             },
             robot: RobotDescription {
@@ -560,6 +566,24 @@ mod tests {
         m.set("version", "3");
         let old = SessionDescription::from_metadata(&m.entries).unwrap();
         assert_eq!(old.ik, IkMode::Restarts);
+    }
+
+    #[test]
+    fn recordings_before_version_8_resimulate_with_the_arms_weight_on_its_motors() {
+        let d = description();
+        let mut m = d.to_metadata();
+        let back = SessionDescription::from_metadata(&m.entries).unwrap();
+        assert_eq!(back.scene.gravity_compensation, 1.0);
+        // A version 7 description has no such field: its motors held the arm's weight.
+        let mut doc: serde_json::Value = serde_json::from_str(&m.entries["description"]).unwrap();
+        doc["scene"]
+            .as_object_mut()
+            .unwrap()
+            .remove("gravity_compensation");
+        m.set("description", doc.to_string());
+        m.set("version", "7");
+        let old = SessionDescription::from_metadata(&m.entries).unwrap();
+        assert_eq!(old.scene.gravity_compensation, 0.0);
     }
 
     #[test]

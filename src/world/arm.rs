@@ -403,7 +403,10 @@ fn urdf_bodies(robot: &Robot, world_from_root: &Pose, scene: &SceneConfig) -> Ur
     let options = UrdfLoaderOptions {
         make_roots_fixed: true,
         shift: to_rapier(world_from_root),
-        rigid_body_blueprint: RigidBodyBuilder::dynamic().can_sleep(false),
+        // The joint controllers' gravity compensation, as the links' weight taken off.
+        rigid_body_blueprint: RigidBodyBuilder::dynamic()
+            .can_sleep(false)
+            .gravity_scale((1.0 - scene.gravity_compensation) as f32),
         // Rubber-like pads and links; no bounce off the arm.
         collider_blueprint: ColliderBuilder::default()
             .density(0.0)

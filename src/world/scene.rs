@@ -56,6 +56,14 @@ pub struct SceneConfig {
     pub safety: SafetyConfig,
     /// Volumes the arm must stay out of (the person's body, a wheelchair); not simulated.
     pub keep_out: Vec<KeepOut>,
+    /// The share of the arm's own weight its joint controllers cancel, 0..=1. Real assistive
+    /// and collaborative arms (JACO, xArm, Panda) compensate gravity with their dynamic
+    /// model; 1 (the default) is that model exact, the arm's links weightless to its motors
+    /// (the ball and what it presses on still weigh). With 0 the PD motors alone hold the arm
+    /// up and sag under it: a heavy hand (the Panda's) then rests on the table 5 mm below
+    /// targets the clearance guard keeps 5 mm above it. Recordings before layout version 8
+    /// had none, and resimulate so.
+    pub gravity_compensation: f64,
 }
 
 /// The part of the table `demo --seed` draws ball places from: between two radii of the arm's
@@ -154,6 +162,7 @@ impl Default for SceneConfig {
             friction_combine: FrictionCombine::Min,
             safety: SafetyConfig::default(),
             keep_out: Vec::new(),
+            gravity_compensation: 1.0,
         }
     }
 }
@@ -235,6 +244,7 @@ impl SceneConfig {
             ("table.friction", self.table.friction),
             ("table.restitution", self.table.restitution),
             ("arm_friction", self.arm_friction),
+            ("gravity_compensation", self.gravity_compensation),
         ];
         for (name, v) in all {
             if !v.is_finite() {
@@ -301,6 +311,15 @@ impl SceneConfig {
             if v < 0.0 {
                 return bad(name, SceneProblem::Negative(v));
             }
+        }
+        if !(0.0..=1.0).contains(&self.gravity_compensation) {
+            return bad(
+                "gravity_compensation",
+                SceneProblem::OutOfRange {
+                    value: self.gravity_compensation,
+                    range: "0..=1 (0: none, 1: the arm's whole weight)",
+                },
+            );
         }
         if let Some(p) = &self.placement {
             p.validate()?;

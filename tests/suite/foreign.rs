@@ -153,24 +153,26 @@ fn the_mesh_arm_pressed_into_the_table_keeps_its_margin() {
     let dir = tempfile::tempdir().unwrap();
     let config = fixture().join("panda.toml");
     let config = config.to_str().unwrap();
-    let run = |on: bool| {
-        let scene = format!("[safety]\nenabled = {on}\n");
-        let out = demo_with(
-            dir.path(),
-            &format!("erd-{on}"),
-            &scene,
-            Some(PRESS),
-            &["--config", config],
-        );
-        nearest_to(&out, "table")
+    let run = |label: &str, scene: &str| {
+        let out = demo_with(dir.path(), label, scene, Some(PRESS), &["--config", config]);
+        (nearest_to(&out, "table"), out)
     };
     // Measured on the meshes: the guard, working on the hulls, keeps the links' targets 2 cm
-    // and the fingers' 5 mm from the table, and the measured links their margin.
-    let on = run(true);
+    // and the fingers' 5 mm from the table, and the measured arm, its weight compensated as
+    // a real arm's controllers do, keeps them too (5.07 mm measured, 2026-12-24).
+    let (on, recording) = run("on", "[safety]\nenabled = true\n");
     eprintln!("guard on: {on:?}");
-    // The measured joints stay within 1.05x their speed limits through the press (1.001x,
+    assert!(
+        on.arm_target >= 0.02 - 1e-4 && on.gripper_target >= 0.005 - 1e-4,
+        "{on:?}"
+    );
+    assert!(
+        on.arm >= 0.02 - 1e-4 && on.gripper >= 0.005 - 1e-4,
+        "{on:?}"
+    );
+    // The measured joints stay within 1.05x their speed limits through the press (0.998x,
     // 2026-12-24), where the targets run at the limits.
-    let rec = glovetwin::record::read(&dir.path().join("erd-true.mcap")).unwrap();
+    let rec = glovetwin::record::read(&recording).unwrap();
     let score = glovetwin::analysis::score_recording(&rec).unwrap();
     assert!(
         score
@@ -179,16 +181,18 @@ fn the_mesh_arm_pressed_into_the_table_keeps_its_margin() {
         "{:?}",
         score.joint_speed_ratio_max
     );
-    assert!(
-        on.arm_target >= 0.02 - 1e-4 && on.gripper_target >= 0.005 - 1e-4,
-        "{on:?}"
+    // Without the compensation this arm's heavy hand sags more than 5 mm below its targets
+    // and its pads rest on the table top for the whole hold (0 mm, targets 5.1 mm).
+    let (sags, _) = run(
+        "sags",
+        "gravity_compensation = 0.0\n[safety]\nenabled = true\n",
     );
-    assert!(on.arm >= 0.015, "{on:?}");
-    // The measured fingers are not held to their margin: this arm's heavier hand sags more than
-    // 5 mm below its targets and its pads come to rest on the table top (measured 0 mm for
-    // the 2 s hold, targets 5.1 mm, 2026-12-24). That is a steady sag, not lag: motors fed
-    // the targets' velocity were tried and left it at 0 mm (docs/safety.md).
-    // Without it the same press drives the fingers into the table.
-    let off = run(false);
+    eprintln!("no compensation: {sags:?}");
+    assert!(
+        sags.gripper_target >= 0.005 - 1e-4 && sags.gripper < 0.001,
+        "{sags:?}"
+    );
+    // Without the guard the same press drives the fingers' targets into the table.
+    let (off, _) = run("off", "[safety]\nenabled = false\n");
     assert!(off.gripper_target < 0.001, "{off:?}");
 }

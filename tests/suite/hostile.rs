@@ -233,6 +233,10 @@ fn silently_accepted_values_are_refused_by_name() {
             "solver_iterations 1000000000 is over the limit",
         ),
         ("physics_hz = 0.0\n", "physics_hz must be within"),
+        (
+            "gravity_compensation = 1.5\n",
+            "gravity_compensation 1.5 must be within 0..=1",
+        ),
     ];
     for (scene, needle) in scenes {
         let path = write(d, "scene.toml", scene);

@@ -126,7 +126,13 @@ fn every_topic_round_trips_with_its_values() {
         "finger effort {}",
         j.effort[6]
     );
-    assert!(j.effort[1].abs() > 2.0, "shoulder effort {}", j.effort[1]);
+    // The arm's own weight is compensated: the shoulder's motor holds the ball's (80 g, about
+    // 0.45 m out: 0.35 N·m), not the arm's (over 2 N·m uncompensated).
+    assert!(
+        j.effort[1].abs() > 0.1 && j.effort[1].abs() < 1.0,
+        "shoulder effort {}",
+        j.effort[1]
+    );
     // The scene: every link with visuals, the table and the ball, locked to their frames.
     {
         use prost::Message;

@@ -19,7 +19,10 @@ pub use eval::{
     Aggregate, RecordingScore, aggregate_scores, score_files, score_recording, scores_markdown,
     tool_path, tool_targets,
 };
-pub use phantom::{MIN_REST_S, MOTION_SHARE, MOTION_SLACK, Phantom, STILL_SPEED, score_phantom};
+pub use phantom::{
+    CORRECTION_WINDOW_S, MIN_REST_S, MOTION_SHARE, MOTION_SLACK, Phantom, STILL_SPEED,
+    score_phantom,
+};
 pub(crate) use plot::chart;
 pub use plot::{PlotError, plot_session};
 pub use replay::{

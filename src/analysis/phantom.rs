@@ -12,7 +12,11 @@
 //! - **motion match**: from the end of one rest to the end of the next — a reach as the user
 //!   sees it, the correction at its end included — how far the target's displacement is from
 //!   the hand's (mapped), against an allowance of [`MOTION_SHARE`] of the hand's plus
-//!   [`MOTION_SLACK`].
+//!   [`MOTION_SLACK`];
+//! - **largest correction**: the farthest the target moves in any [`CORRECTION_WINDOW_S`]
+//!   beyond what the hand explains (`|Δtarget − scale·Δhand|` over the window), rest or
+//!   motion: a rest's correction played out, a held one paid back, or drift. Slow drift
+//!   shows at its rate times the window; a correction played out at speed shows whole.
 
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -32,6 +36,9 @@ pub const MIN_REST_S: f64 = 0.3;
 pub const MOTION_SHARE: f64 = 0.15;
 /// What a motion's target may miss by whatever its length (m).
 pub const MOTION_SLACK: f64 = 0.01;
+/// The window a correction is measured over (s): about the time a person takes to see the
+/// arm move and react.
+pub const CORRECTION_WINDOW_S: f64 = 0.5;
 
 /// Phantom motion of one synthetic session.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
@@ -51,6 +58,10 @@ pub struct Phantom {
     /// Motions whose miss is within [`MOTION_SHARE`] of the hand's displacement plus
     /// [`MOTION_SLACK`].
     pub motions_within: usize,
+    /// The largest target motion the hand does not explain within [`CORRECTION_WINDOW_S`] (m).
+    pub correction_max: f64,
+    /// When that window ended (s).
+    pub correction_at: f64,
 }
 
 /// A synthetic glove's recorded truth and the mapping's translation scale; `None` for a
@@ -134,6 +145,7 @@ fn measure(truth: &[HandTruthMsg], targets: &[(f64, Vector3<f64>)], scale: f64) 
         out.rests += 1;
         rest_ends.push((t_end, p_end));
     }
+    (out.correction_max, out.correction_at) = largest_correction(targets, &hand_at, scale);
     for w in rest_ends.windows(2) {
         let ((ta, pa), (tb, pb)) = (w[0], w[1]);
         let hand = (hand_at(tb) - hand_at(ta)) * scale;
@@ -143,6 +155,36 @@ fn measure(truth: &[HandTruthMsg], targets: &[(f64, Vector3<f64>)], scale: f64) 
         out.motions_within += usize::from(miss <= MOTION_SHARE * hand.norm() + MOTION_SLACK);
     }
     out
+}
+
+/// The largest `|Δtarget − scale·Δhand|` over any [`CORRECTION_WINDOW_S`] of the ticks, and
+/// when its window ended.
+fn largest_correction(
+    targets: &[(f64, Vector3<f64>)],
+    hand_at: &impl Fn(f64) -> Vector3<f64>,
+    scale: f64,
+) -> (f64, f64) {
+    // What the hand does not explain, accumulated from the first tick.
+    let (t0, p0) = targets[0];
+    let h0 = hand_at(t0);
+    let unexplained: Vec<(f64, Vector3<f64>)> = targets
+        .iter()
+        .map(|&(t, p)| (t, (p - p0) - (hand_at(t) - h0) * scale))
+        .collect();
+    let (mut best, mut at) = (0.0, t0);
+    let mut start = 0;
+    for (i, &(t, u)) in unexplained.iter().enumerate() {
+        while unexplained[start].0 < t - CORRECTION_WINDOW_S {
+            start += 1;
+        }
+        for &(_, v) in &unexplained[start..i] {
+            let d = (u - v).norm();
+            if d > best {
+                (best, at) = (d, t);
+            }
+        }
+    }
+    (best, at)
 }
 
 #[cfg(test)]
@@ -195,6 +237,20 @@ mod tests {
         let c = measure(&hand, &corrected, 2.0);
         assert!((c.still_drift_max - 0.03).abs() < 1e-9, "{c:?}");
         assert!((c.path - 0.03).abs() < 1e-9, "{c:?}");
+        // The whole 3 cm fall within one window, which ends once the pull-back is done.
+        assert!(clean.correction_max < 1e-9, "{clean:?}");
+        assert!((c.correction_max - 0.03).abs() < 1e-9, "{c:?}");
+        assert!(
+            (2.09..=2.1 + CORRECTION_WINDOW_S).contains(&c.correction_at),
+            "{c:?}"
+        );
+        // The same 3 cm taken back over 3 s instead: a window sees a sixth of it.
+        let slow: Vec<(f64, Vector3<f64>)> = follow
+            .iter()
+            .map(|&(t, p)| (t, p - Vector3::new(0.01 * t, 0.0, 0.0)))
+            .collect();
+        let s = measure(&hand, &slow, 2.0);
+        assert!((s.correction_max - 0.005).abs() <= 1e-4 + 1e-9, "{s:?}");
     }
 
     #[test]

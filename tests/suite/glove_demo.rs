@@ -275,6 +275,13 @@ fn at_the_hands_rests_the_target_holds_instead_of_playing_out_the_estimators_cor
         assert!(held.path < played.path);
         assert!(held.motions >= 4, "{held:?}");
         assert_eq!(held.motions_within, held.motions, "{held:?}");
+        // The largest correction within half a second: 7-13 mm with the hold over seeds 0-7
+        // (7-17 mm without, 2026-12-24), where the aim is 5 mm; held from growing.
+        assert!(
+            held.correction_max > 0.0 && held.correction_max < 0.015,
+            "seed {seed}: {:.1} mm",
+            held.correction_max * 1e3
+        );
         assert!(
             scripted[0] < 0.007,
             "{:.1} mm from the script",

@@ -15,25 +15,26 @@ use nalgebra::Vector3;
 use crate::record::JointStateMsg;
 use crate::robot::{ArmController, ControlOutput, Pose, Robot};
 use crate::teleop::Intervention;
-use crate::world::{GraspCriteria, GraspMonitor, JointTargets, World};
+use crate::world::{JointTargets, World};
 
 pub use super::options::SessionOptions;
 
 mod clock;
 mod error;
 mod physics;
+mod ticks;
 
 use clock::Clock;
+use ticks::Ticks;
 
 pub use error::SessionError;
 
 use super::description::{DESCRIPTION_VERSION, RobotDescription, SessionDescription};
-use super::input::live::LatencyTracker;
 use super::input::live::LiveTiming;
 use super::input::{Command, Input, SessionInput, SessionStart, TickTiming};
 use super::outputs::{SessionOutputs, SessionRecord, TickRecord};
-use super::report::{ControlFigures, GripMeter, SessionReport, SlipMeter};
-use super::safety::{InterventionTracker, haptics_from_grasp, haptics_from_safety, keep_worst};
+use super::report::SessionReport;
+use super::safety::{haptics_from_grasp, haptics_from_safety, keep_worst};
 
 /// Longest time simulated after the script (s).
 pub const MAX_TAIL_S: f64 = 3600.0;
@@ -499,57 +500,6 @@ impl<'a> Session<'a> {
             recording,
             recording_error,
         }
-    }
-}
-
-/// What the ticks gather for the report.
-struct Ticks {
-    monitor: GraspMonitor,
-    events_recorded: usize,
-    figures: ControlFigures,
-    slip: SlipMeter,
-    grip: GripMeter,
-    max_penetration: f64,
-    max_mimic_error: f64,
-    sane: bool,
-    joint_names: Vec<String>,
-    /// Live: line arrival → motor targets (µs), and how late ticks started (µs).
-    latency_us: Vec<f64>,
-    late_us: Vec<f64>,
-    /// Live: ticks so far that started more than a control period late.
-    overruns: usize,
-    /// The input is a live link: ticks and latencies are timed against the wall clock.
-    wall_clock: bool,
-    safety: InterventionTracker,
-    trace: LatencyTracker,
-}
-
-impl Ticks {
-    fn new(criteria: GraspCriteria, joint_names: Vec<String>, wall_clock: bool) -> Self {
-        Self {
-            monitor: GraspMonitor::new(criteria),
-            events_recorded: 0,
-            figures: ControlFigures::default(),
-            slip: SlipMeter::default(),
-            grip: GripMeter::default(),
-            max_penetration: 0.0,
-            max_mimic_error: 0.0,
-            sane: true,
-            joint_names,
-            latency_us: Vec::new(),
-            late_us: Vec::new(),
-            overruns: 0,
-            wall_clock,
-            safety: InterventionTracker::default(),
-            trace: LatencyTracker::default(),
-        }
-    }
-
-    /// A live tick that started `late_us` after it was due, with control period `period_us`.
-    fn started_late(&mut self, late_us: f64, period_us: f64) {
-        self.overruns += usize::from(LiveTiming::overran(late_us, period_us));
-        self.trace.tick_started(late_us);
-        self.late_us.push(late_us);
     }
 }
 

@@ -535,54 +535,43 @@ mod tests {
         assert_eq!(gone.sensor_profile(), None);
     }
 
+    /// The test description, read back as it is and as `version` wrote it: without the
+    /// field at `path` (`["scene", "friction_combine"]`), which that version did not have.
+    fn now_and_at_version(path: &[&str], version: u32) -> (SessionDescription, SessionDescription) {
+        let mut m = description().to_metadata();
+        let now = SessionDescription::from_metadata(&m.entries).unwrap();
+        let mut doc: serde_json::Value = serde_json::from_str(&m.entries["description"]).unwrap();
+        let (field, parents) = path.split_last().unwrap();
+        let parent = parents.iter().fold(&mut doc, |v, key| &mut v[*key]);
+        assert!(
+            parent.as_object_mut().unwrap().remove(*field).is_some(),
+            "{path:?}"
+        );
+        m.set("description", doc.to_string());
+        m.set("version", version.to_string());
+        (now, SessionDescription::from_metadata(&m.entries).unwrap())
+    }
+
     #[test]
     fn recordings_before_version_3_resimulate_with_the_average_friction_rule() {
-        let d = description();
-        assert_eq!(d.scene.friction_combine, FrictionCombine::Min);
-        let mut m = d.to_metadata();
-        let back = SessionDescription::from_metadata(&m.entries).unwrap();
-        assert_eq!(back.scene.friction_combine, FrictionCombine::Min);
         // A version 2 description has no such field: it was made with rapier's average rule.
-        let mut doc: serde_json::Value = serde_json::from_str(&m.entries["description"]).unwrap();
-        doc["scene"]
-            .as_object_mut()
-            .unwrap()
-            .remove("friction_combine");
-        m.set("description", doc.to_string());
-        m.set("version", "2");
-        let old = SessionDescription::from_metadata(&m.entries).unwrap();
+        let (now, old) = now_and_at_version(&["scene", "friction_combine"], 2);
+        assert_eq!(now.scene.friction_combine, FrictionCombine::Min);
         assert_eq!(old.scene.friction_combine, FrictionCombine::Average);
     }
 
     #[test]
     fn recordings_before_version_4_resimulate_with_the_restarting_ik() {
-        let d = description();
-        let mut m = d.to_metadata();
-        let back = SessionDescription::from_metadata(&m.entries).unwrap();
-        assert_eq!(back.ik, IkMode::Tracking);
-        let mut doc: serde_json::Value = serde_json::from_str(&m.entries["description"]).unwrap();
-        doc.as_object_mut().unwrap().remove("ik");
-        m.set("description", doc.to_string());
-        m.set("version", "3");
-        let old = SessionDescription::from_metadata(&m.entries).unwrap();
+        let (now, old) = now_and_at_version(&["ik"], 3);
+        assert_eq!(now.ik, IkMode::Tracking);
         assert_eq!(old.ik, IkMode::Restarts);
     }
 
     #[test]
     fn recordings_before_version_8_resimulate_with_the_arms_weight_on_its_motors() {
-        let d = description();
-        let mut m = d.to_metadata();
-        let back = SessionDescription::from_metadata(&m.entries).unwrap();
-        assert_eq!(back.scene.gravity_compensation, 1.0);
         // A version 7 description has no such field: its motors held the arm's weight.
-        let mut doc: serde_json::Value = serde_json::from_str(&m.entries["description"]).unwrap();
-        doc["scene"]
-            .as_object_mut()
-            .unwrap()
-            .remove("gravity_compensation");
-        m.set("description", doc.to_string());
-        m.set("version", "7");
-        let old = SessionDescription::from_metadata(&m.entries).unwrap();
+        let (now, old) = now_and_at_version(&["scene", "gravity_compensation"], 7);
+        assert_eq!(now.scene.gravity_compensation, 1.0);
         assert_eq!(old.scene.gravity_compensation, 0.0);
     }
 

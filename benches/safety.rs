@@ -53,6 +53,7 @@ fn run(robot: &Robot, scene: &SceneConfig, mut controller: ArmController) -> Vec
             ball[1],
             scene.table.center[2] + 0.5 * scene.table.size[2],
         ),
+        goals: Vec::new(),
         wall: Instant::now(),
     };
     let driver = start.driver(&scenario);

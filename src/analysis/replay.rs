@@ -345,6 +345,7 @@ pub fn rebuild(
             glove.calibration = g.calibration.as_deref().cloned();
             glove.conditions = g.conditions;
             glove.tremor = g.tremor.as_deref().copied().unwrap_or_default();
+            glove.aim = g.aim.unwrap_or_default();
             if let Some((input, end)) = live_link(rec, g, &glove, d.control_hz)? {
                 options.duration = Some(end);
                 input

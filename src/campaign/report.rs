@@ -39,6 +39,9 @@ fn parameters(t: &Trial) -> Vec<(&'static str, Value)> {
     if let Some(r) = &t.recording {
         out.push(("recording", text(&r.display().to_string())));
     }
+    if let Some(n) = t.other_balls {
+        out.push(("other_balls", Value::Number(n as f64)));
+    }
     for (name, v) in [
         ("ball_radius", t.ball_radius),
         ("ball_mass", t.ball_mass),
@@ -57,6 +60,8 @@ fn parameters(t: &Trial) -> Vec<(&'static str, Value)> {
         out.push(("glove.error_scale", Value::Number(g.conditions.error_scale)));
         out.push(("glove.latency", Value::Number(g.conditions.latency)));
         out.push(("glove.sample_loss", Value::Number(g.conditions.sample_loss)));
+        out.push(("glove.user", text(g.user.name())));
+        out.push(("glove.assist", Value::Number(g.assist)));
     }
     out
 }
@@ -514,6 +519,9 @@ mod tests {
             noise_seed: seed,
             calibrated: true,
             conditions: crate::session::GloveConditions::default(),
+            user: Default::default(),
+            aim: None,
+            assist: 0.0,
         });
         TrialResult {
             id: t.id.clone(),
@@ -526,6 +534,7 @@ mod tests {
             drops: 0,
             max_slip: 0.0,
             world_sane: true,
+            assist_goal_at_grip: None,
             sim_time: 0.0,
             wall_time: 0.0,
             digest: String::new(),

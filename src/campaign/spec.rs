@@ -23,7 +23,12 @@
 //! error_scale = [1.0, 3.0]
 //! latency = [0.0, 0.05]     # s
 //! sample_loss = [0.0, 0.2]
+//! user = ["healthy", "imprecise"]   # healthy, essential_tremor, parkinsonian_tremor, imprecise
+//! assist = [0.0, 1.0]       # grasp assist authority (0 off)
 //! ```
+//!
+//! `[scene] other_balls = [0, 2]` adds that many balls beside the ball (see
+//! [`balls_beside`](crate::world::balls_beside)): the objects a grasp assist must tell apart.
 //!
 //! Trials are the product of every dimension, in a fixed order, numbered from 0; ball places
 //! are drawn at plan time, so the manifest alone says what each trial is.
@@ -35,6 +40,7 @@ use serde::Deserialize;
 use super::trial::{DEFAULT_ROBOT, GloveTrial, Trial, TrialError, TrialInput, load_robot};
 use super::{CampaignError, SpecProblem};
 use crate::estimate::EstimatorKind;
+use crate::glove::synthetic::UserModel;
 use crate::scenario::Scenario;
 use crate::session::GloveConditions;
 use crate::world::SceneConfig;
@@ -92,6 +98,8 @@ pub struct SceneDims {
     pub ball_friction: Vec<f64>,
     /// Table friction coefficients.
     pub table_friction: Vec<f64>,
+    /// How many other balls lie beside the ball.
+    pub other_balls: Vec<usize>,
 }
 
 /// The glove's dimensions.
@@ -114,6 +122,11 @@ pub struct GloveDims {
     pub latency: Vec<f64>,
     /// Shares of samples lost.
     pub sample_loss: Vec<f64>,
+    /// Who wears the glove (a tremor user's mapping cancels the tremor; an imprecise user's
+    /// aim is drawn per trial from its noise seed and ball place).
+    pub user: Vec<UserModel>,
+    /// Grasp assist authorities (0 off).
+    pub assist: Vec<f64>,
 }
 
 impl Default for GloveDims {
@@ -127,6 +140,8 @@ impl Default for GloveDims {
             error_scale: vec![1.0],
             latency: vec![0.0],
             sample_loss: vec![0.0],
+            user: vec![UserModel::Healthy],
+            assist: vec![0.0],
         }
     }
 }
@@ -182,7 +197,8 @@ impl CampaignSpec {
         let scene = len(s.ball_radius.len())
             * len(s.ball_mass.len())
             * len(s.ball_friction.len())
-            * len(s.table_friction.len());
+            * len(s.table_friction.len())
+            * len(s.other_balls.len());
         let g = &self.glove;
         let seeds = if g.noise_seed.is_empty() {
             g.noise_seeds.max(1) as u128
@@ -195,7 +211,9 @@ impl CampaignSpec {
             * len(g.calibrated.len())
             * len(g.error_scale.len())
             * len(g.latency.len())
-            * len(g.sample_loss.len());
+            * len(g.sample_loss.len())
+            * len(g.user.len())
+            * len(g.assist.len());
         let per_input = |i: &TrialInput| match i {
             TrialInput::Glove => glove,
             _ => 1,
@@ -215,8 +233,8 @@ fn dim<T: Clone>(values: &[T]) -> Vec<Option<T>> {
     }
 }
 
-/// One scene variation.
-type SceneCell = [Option<f64>; 4];
+/// One scene variation: ball radius, mass, friction, table friction; other balls.
+type SceneCell = ([Option<f64>; 4], Option<usize>);
 
 fn scene_cells(s: &SceneDims) -> Vec<SceneCell> {
     let mut out = Vec::new();
@@ -224,7 +242,9 @@ fn scene_cells(s: &SceneDims) -> Vec<SceneCell> {
         for m in dim(&s.ball_mass) {
             for f in dim(&s.ball_friction) {
                 for t in dim(&s.table_friction) {
-                    out.push([r, m, f, t]);
+                    for n in dim(&s.other_balls) {
+                        out.push(([r, m, f, t], n));
+                    }
                 }
             }
         }
@@ -238,24 +258,45 @@ fn glove_cells(g: &GloveDims) -> Vec<GloveTrial> {
     } else {
         g.noise_seed.clone()
     };
+    let mut conditions = Vec::new();
+    for &error_scale in &g.error_scale {
+        for &latency in &g.latency {
+            for &sample_loss in &g.sample_loss {
+                conditions.push(GloveConditions {
+                    error_scale,
+                    latency,
+                    sample_loss,
+                });
+            }
+        }
+    }
+    let users = if g.user.is_empty() {
+        vec![UserModel::Healthy]
+    } else {
+        g.user.clone()
+    };
+    let assists = if g.assist.is_empty() {
+        vec![0.0]
+    } else {
+        g.assist.clone()
+    };
     let mut out = Vec::new();
     for profile in &g.profile {
         for &estimator in &g.estimator {
             for &noise_seed in &seeds {
                 for &calibrated in &g.calibrated {
-                    for &error_scale in &g.error_scale {
-                        for &latency in &g.latency {
-                            for &sample_loss in &g.sample_loss {
+                    for &conditions in &conditions {
+                        for &user in &users {
+                            for &assist in &assists {
                                 out.push(GloveTrial {
                                     profile: profile.clone(),
                                     estimator,
                                     noise_seed,
                                     calibrated,
-                                    conditions: GloveConditions {
-                                        error_scale,
-                                        latency,
-                                        sample_loss,
-                                    },
+                                    conditions,
+                                    user,
+                                    aim: None,
+                                    assist,
                                 });
                             }
                         }
@@ -265,6 +306,15 @@ fn glove_cells(g: &GloveDims) -> Vec<GloveTrial> {
         }
     }
     out
+}
+
+/// `g` with its user's aim drawn for the ball place numbered `place`: each trial of an
+/// imprecise user aims afresh (seeded by the noise seed and the place), and the manifest says
+/// where.
+fn aimed(mut g: GloveTrial, place: usize) -> GloveTrial {
+    let seed = g.noise_seed.wrapping_mul(1_000_003) ^ place as u64;
+    g.aim = Some(g.user.aim(seed)).filter(|a| *a != [0.0; 2]);
+    g
 }
 
 /// Expands `spec` (read from `dir`, against which its paths resolve) into trials.
@@ -279,7 +329,8 @@ pub fn plan(spec: &CampaignSpec, dir: &Path) -> Result<Vec<Trial>, CampaignError
             t.ball_mass,
             t.ball_friction,
             t.table_friction,
-        ] = *cell;
+        ] = cell.0;
+        t.other_balls = cell.1;
         t.id = format!("{:06}", trials.len());
         trials.push(t);
     };
@@ -297,10 +348,10 @@ pub fn plan(spec: &CampaignSpec, dir: &Path) -> Result<Vec<Trial>, CampaignError
             };
             for cell in &scenes {
                 for glove in &glove_list {
-                    for ball in &places {
+                    for (place, ball) in places.iter().enumerate() {
                         let mut t = Trial::new("", robot_ref.clone(), *input);
                         t.ball = *ball;
-                        t.glove = glove.clone();
+                        t.glove = glove.clone().map(|g| aimed(g, place));
                         push(t, cell);
                     }
                 }
@@ -395,6 +446,45 @@ latency = [0.0, 0.05]
         );
         // The same spec plans the same trials (places included).
         assert_eq!(trials, plan(&spec, Path::new(".")).unwrap());
+    }
+
+    #[test]
+    fn users_assists_and_other_balls_are_dimensions_and_an_imprecise_aim_is_drawn_per_seed() {
+        let spec = CampaignSpec::from_toml(
+            r#"
+name = "assist"
+[scene]
+other_balls = [0, 2]
+[glove]
+noise_seeds = 3
+user = ["healthy", "imprecise"]
+assist = [0.0, 1.0]
+"#,
+            "a.toml",
+        )
+        .unwrap();
+        assert_eq!(spec.trial_count(), 2 * 3 * 2 * 2);
+        let trials = plan(&spec, Path::new(".")).unwrap();
+        assert_eq!(trials.len(), 24);
+        let glove = |t: &Trial| t.glove.clone().unwrap();
+        for t in &trials {
+            let g = glove(t);
+            assert_eq!(g.aim.is_some(), g.user == UserModel::Imprecise, "{t:?}");
+            // One place: the aim is drawn from the noise seed alone.
+            let seed = g.noise_seed.wrapping_mul(1_000_003);
+            assert_eq!(g.aim.unwrap_or_default(), g.user.aim(seed));
+        }
+        // Each seed has its own aim, the same for both assist settings of it.
+        let aims: std::collections::BTreeSet<String> = trials
+            .iter()
+            .filter_map(|t| glove(t).aim.map(|a| format!("{a:?}")))
+            .collect();
+        assert_eq!(aims.len(), 3);
+        assert!(trials.iter().any(|t| t.other_balls == Some(2)));
+        // The manifest line round-trips, the new fields included.
+        let line = serde_json::to_string(&trials[23]).unwrap();
+        let back: Trial = serde_json::from_str(&line).unwrap();
+        assert_eq!(back, trials[23]);
     }
 
     #[test]

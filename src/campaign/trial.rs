@@ -9,7 +9,7 @@ use crate::analysis;
 use crate::analysis::ReplayError;
 use crate::estimate::EstimatorKind;
 use crate::estimate::calibrate::{self, FitError};
-use crate::glove::synthetic::SyntheticOptions;
+use crate::glove::synthetic::{SyntheticOptions, UserModel};
 use crate::glove::{ProfileError, SensorProfile};
 use crate::record::{self, RecordError};
 use crate::robot::{Robot, RobotError};
@@ -18,6 +18,7 @@ use crate::session::{
     self, GloveConditions, GloveSettings, SessionError, SessionInput, SessionOptions,
     SessionReport, worse_profile,
 };
+use crate::teleop::TremorFilter;
 use crate::world::{SceneConfig, WorldError};
 
 /// The embedded default arm's name in a spec.
@@ -50,6 +51,23 @@ pub struct GloveTrial {
     pub calibrated: bool,
     /// Error scale, added latency and sample loss.
     pub conditions: GloveConditions,
+    /// Who wears the glove.
+    #[serde(default, skip_serializing_if = "is_healthy")]
+    pub user: UserModel,
+    /// An imprecise user's aim, as drawn at plan time (m, world x and y).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub aim: Option<[f64; 2]>,
+    /// Grasp assist authority (0 off).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub assist: f64,
+}
+
+fn is_healthy(u: &UserModel) -> bool {
+    *u == UserModel::Healthy
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 /// One trial: everything that makes it what it is, so that any node runs the same session.
@@ -81,6 +99,9 @@ pub struct Trial {
     /// Table friction coefficient.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub table_friction: Option<f64>,
+    /// How many other balls lie beside the ball ([`crate::world::balls_beside`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub other_balls: Option<usize>,
     /// The synthetic glove (`input = "glove"`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub glove: Option<GloveTrial>,
@@ -99,6 +120,7 @@ impl Trial {
             ball_mass: None,
             ball_friction: None,
             table_friction: None,
+            other_balls: None,
             glove: None,
         }
     }
@@ -170,6 +192,10 @@ pub struct TrialResult {
     pub max_slip: f64,
     /// Every body finite and bounded throughout.
     pub world_sane: bool,
+    /// The grasp assist's likeliest goal when the gripper first closed (0: the ball); `None`
+    /// without the assist, without a grip, or with no goal likelier than the rest.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub assist_goal_at_grip: Option<usize>,
     /// Session time simulated (s).
     pub sim_time: f64,
     /// Wall time of the whole trial, set-up included (s).
@@ -199,6 +225,7 @@ pub fn run_trial(trial: &Trial) -> TrialResult {
             drops: 0,
             max_slip: 0.0,
             world_sane: false,
+            assist_goal_at_grip: None,
             sim_time: 0.0,
             wall_time,
             digest: String::new(),
@@ -230,6 +257,7 @@ fn result_of(trial: &Trial, r: &SessionReport, wall_time: f64) -> TrialResult {
         drops: g.drops,
         max_slip: r.max_slip,
         world_sane: r.world_sane,
+        assist_goal_at_grip: r.glove.as_ref().and_then(|g| g.assist_goal_at_grip),
         sim_time: r.sim_time,
         wall_time,
         digest: format!("{:08x}", crc.finalize()),
@@ -246,6 +274,9 @@ fn session_of(trial: &Trial) -> Result<(Robot, SessionOptions, SessionInput), Tr
     perturb(&mut options.scene, trial);
     if let Some(xy) = trial.ball {
         options.scene.ball.position = xy;
+    }
+    if let Some(n) = trial.other_balls {
+        options.scene.other_balls = crate::world::balls_beside(&options.scene, n);
     }
     options.scene.validate()?;
     let scenario = Scenario::default_scenario()?;
@@ -323,6 +354,12 @@ fn glove_settings(g: &GloveTrial) -> Result<GloveSettings, TrialError> {
     };
     let mut glove = GloveSettings::new(profile, g.estimator, g.noise_seed);
     glove.conditions = g.conditions;
+    glove.tremor = g.user.tremor();
+    if glove.tremor.is_active() {
+        glove.mapping.tremor_filter = TremorFilter::TREMOR_BAND;
+    }
+    glove.aim = g.aim.unwrap_or_default();
+    glove.mapping.assist.authority = g.assist;
     glove.validate()?;
     if g.calibrated {
         let options = SyntheticOptions {
@@ -365,6 +402,9 @@ mod tests {
             noise_seed: 1,
             calibrated: false,
             conditions: GloveConditions::default(),
+            user: Default::default(),
+            aim: None,
+            assist: 0.0,
         };
         let g = glove_settings(&glove("assets/profiles/mpu6050.toml")).unwrap();
         assert_eq!(g.profile, SensorProfile::by_name("mpu6050").unwrap());

@@ -80,6 +80,21 @@ pub struct DemoArgs {
     /// Cancel a 4–12 Hz tremor from the hand's pose before the mapping.
     #[arg(long)]
     tremor_filter: bool,
+    /// Other balls beside the ball (0 to 8), alternately left and right of it along its arc
+    /// around the base, 12 cm apart: objects the hand might head for instead.
+    #[arg(long, default_value_t = 0)]
+    other_balls: usize,
+    /// Grasp assist: how strongly the target is drawn toward the object the hand heads for,
+    /// from 0 (off) to 1 (at the object when the goal is certain and near).
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
+    assist: f64,
+    /// An imprecise hand: where it aims off the script's places, `X,Y` in metres (world axes).
+    #[arg(long, value_parser = parse_xy, allow_hyphen_values = true, conflicts_with = "aim_scatter")]
+    aim: Option<[f64; 2]>,
+    /// An imprecise hand whose aim is off by a normal draw of this spread (m, each axis),
+    /// seeded by --noise-seed (or --seed).
+    #[arg(long, allow_negative_numbers = true)]
+    aim_scatter: Option<f64>,
     /// Follow the hand's estimate through its rests too, playing out what the estimator
     /// corrects there (by default the target holds at a rest and re-anchors after it).
     #[arg(long)]
@@ -142,6 +157,17 @@ pub fn run(args: DemoArgs) -> Result<ExitCode> {
         ..SessionOptions::default()
     };
     place_ball(&args, &robot, &scenario, &mut options.scene)?;
+    if args.other_balls > world::MAX_OTHER_BALLS {
+        bail!(
+            "--other-balls {}: at most {}",
+            args.other_balls,
+            world::MAX_OTHER_BALLS
+        );
+    }
+    options
+        .scene
+        .other_balls
+        .extend(world::balls_beside(&options.scene, args.other_balls));
     let input = if args.direct {
         SessionInput::Scripted(scenario)
     } else {
@@ -162,6 +188,15 @@ pub fn run(args: DemoArgs) -> Result<ExitCode> {
         if args.tremor_filter {
             glove.mapping.tremor_filter = TremorFilter::TREMOR_BAND;
         }
+        glove.mapping.assist.authority = args.assist;
+        glove.aim = match (args.aim, args.aim_scatter) {
+            (Some(aim), _) => aim,
+            (None, Some(spread)) => {
+                let spread = common::positive(spread, "--aim-scatter", " (m)")?;
+                glovetwin::glove::synthetic::aim_error(spread, seed)
+            }
+            (None, None) => [0.0; 2],
+        };
         SessionInput::SyntheticGlove { scenario, glove }
     };
     // Rendering works from the recording: without one, record to a temporary file.

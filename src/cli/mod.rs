@@ -41,7 +41,7 @@ pub struct Cli {
 #[derive(Subcommand)]
 pub enum Command {
     /// Scripted reach, grasp and lift of a ball; exit 0 when the grasp succeeds without a drop.
-    Demo(demo::DemoArgs),
+    Demo(Box<demo::DemoArgs>),
     /// Robot description tools.
     #[command(subcommand)]
     Robot(robot::RobotCommand),
@@ -72,7 +72,7 @@ pub enum Command {
 pub fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
     let ok = |r: anyhow::Result<()>| r.map(|()| ExitCode::SUCCESS);
     match command {
-        Command::Demo(args) => demo::run(args),
+        Command::Demo(args) => demo::run(*args),
         Command::Robot(command) => ok(robot::run(command)),
         Command::Glove(command) => glove::run(command),
         Command::Info(args) => ok(info::run(args)),

@@ -97,6 +97,10 @@ pub struct TeleopArgs {
     /// corrects there (by default the target holds at a rest and re-anchors after it).
     #[arg(long)]
     no_hold_at_rest: bool,
+    /// Grasp assist: how strongly the target is drawn toward the object the hand heads for
+    /// (the scene's ball and `other_balls`), from 0 (off) to 1.
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
+    assist: f64,
     #[command(flatten)]
     robot: RobotArgs,
     /// Scene TOML (table, ball, mount).
@@ -238,6 +242,7 @@ pub fn run(args: TeleopArgs) -> Result<ExitCode> {
     glove.mapping.predict = args.predict;
     glove.mapping.hold_at_rest = !args.no_hold_at_rest;
     glove.mapping.mode = args.mode;
+    glove.mapping.assist.authority = args.assist;
     if args.tremor_filter {
         glove.mapping.tremor_filter = glovetwin::teleop::TremorFilter::TREMOR_BAND;
     }

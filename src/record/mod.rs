@@ -8,6 +8,7 @@
 //! at most that second: [`read`] reads a truncated file up to its last complete chunk, and
 //! [`recover`] rewrites it as a well-formed file.
 
+mod assist;
 mod bounds;
 mod foxglove;
 mod messages;
@@ -28,16 +29,17 @@ pub use topics::{OPTIONAL_TOPICS, TOPICS, Topic};
 /// Topic names, for readers.
 pub mod topics_names {
     pub use super::topics::{
-        BALL, BALL_POSE, CAMERA_IMAGE, CONTACTS, GLOVE_CALIBRATION, GLOVE_LINK, GLOVE_RAW,
-        GLOVE_SERIAL, GLOVE_TRUTH, GRASP, GRIP, HAND_ESTIMATE, HAND_POSE, IK, JOINTS, LATENCY, LOG,
-        SAFETY, SCENE, TF, TOOL_TARGET, TOOL_TARGET_MARKER,
+        ASSIST, ASSIST_GOAL, ASSIST_GOAL_MARKER, BALL, BALL_POSE, CAMERA_IMAGE, CONTACTS,
+        GLOVE_CALIBRATION, GLOVE_LINK, GLOVE_RAW, GLOVE_SERIAL, GLOVE_TRUTH, GRASP, GRIP,
+        HAND_ESTIMATE, HAND_POSE, IK, JOINTS, LATENCY, LOG, SAFETY, SCENE, TF, TOOL_TARGET,
+        TOOL_TARGET_MARKER,
     };
 }
 pub use bounds::{
     Damage, MAX_CHUNK_BYTES, MAX_COMPRESSION_RATIO, RATIO_FREE_BYTES, Sound, sound_records,
 };
 pub use foxglove::{pose_from_foxglove, pose_to_foxglove, quat_from_xyzw, quat_to_xyzw};
-pub use write::{Recorder, SessionMetadata};
+pub use write::{Recorder, SessionMetadata, other_ball_frame};
 
 /// Why writing, reading, recovering or streaming a recording failed; the message names the file
 /// (or what was being encoded) so the user knows which one to look at.

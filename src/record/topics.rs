@@ -71,6 +71,12 @@ pub const GLOVE_CALIBRATION: &str = "/glove/calibration";
 /// `/assist` (`glovetwin.ModeChange`, JSON): the glove mapping's mode (position or rate) at the
 /// start of a glove session and at each switch by the gesture.
 pub const ASSIST: &str = "/assist";
+/// `/assist/goal` (`glovetwin.AssistState`, JSON): the grasp assist's belief over the goals,
+/// its likeliest goal and how far it drew the target toward it, each control tick.
+pub const ASSIST_GOAL: &str = "/assist/goal";
+/// `/assist/goal/marker` (`foxglove.SceneUpdate`): the grasp assist's goals as spheres sized by
+/// their probability, the likeliest green and as opaque as the blend toward it.
+pub const ASSIST_GOAL_MARKER: &str = "/assist/goal/marker";
 
 /// The topics a simulated session records, as docs/recordings.md lists them
 /// ([`OPTIONAL_TOPICS`] holds those only some sessions write).
@@ -240,6 +246,20 @@ pub const OPTIONAL_TOPICS: &[Topic] = &[
         encoding: "json",
         rate: "on event: the first glove sample, and each mode switch (glove sessions)",
         what: "the teleop mapping's mode from then on (`position` or `rate`) and why (`start`, or `gesture`: two clutch taps)",
+    },
+    Topic {
+        name: ASSIST_GOAL,
+        schema: "glovetwin.AssistState",
+        encoding: "json",
+        rate: "control rate (glove sessions with the grasp assist on)",
+        what: "the grasp assist's goals (the ball first, base frame), the probability of each, the likeliest, the blend toward it (0–1), the target's offset from the user's (m) and whether the gripper froze it",
+    },
+    Topic {
+        name: ASSIST_GOAL_MARKER,
+        schema: "foxglove.SceneUpdate",
+        encoding: "protobuf",
+        rate: "control rate (glove sessions with the grasp assist on)",
+        what: "a sphere on each of the grasp assist's goals, sized by its probability; the likeliest green, as opaque as the blend toward it",
     },
 ];
 

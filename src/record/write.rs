@@ -22,7 +22,6 @@ use crate::glove::RawSample;
 use crate::glove::synthetic::HandTruth;
 use crate::robot::{IkSolution, Pose};
 use crate::serial::{LinkRecord, SerialRecord};
-use crate::teleop::ModeChange;
 use crate::world::GraspEvent;
 
 /// What the `glovetwin.session` metadata record holds: version, git hash, command line and every
@@ -439,13 +438,15 @@ impl Recorder {
         self.json(topics::JOINTS, msg.t, msg)
     }
 
-    /// World → each link, world → ball, world → `hand_start` (the frame `/hand/pose` is in).
+    /// World → each link, world → ball, world → each other ball (`ball_1`, `ball_2`, …),
+    /// world → `hand_start` (the frame `/hand/pose` is in).
     pub fn tf(
         &mut self,
         t: f64,
         links: &[(String, Pose)],
         world_from_ball: &Pose,
         ball_velocity: [f64; 3],
+        world_from_other_balls: &[Pose],
         world_from_hand_start: &Pose,
     ) -> Result<(), RecordError> {
         let transform = |child: &str, p: &Pose| {
@@ -461,6 +462,9 @@ impl Recorder {
         let mut transforms: Vec<FrameTransform> =
             links.iter().map(|(name, p)| transform(name, p)).collect();
         transforms.push(transform("ball", world_from_ball));
+        for (i, p) in world_from_other_balls.iter().enumerate() {
+            transforms.push(transform(&other_ball_frame(i), p));
+        }
         transforms.push(transform(HAND_START_FRAME, world_from_hand_start));
         self.proto(topics::TF, t, &FrameTransforms { transforms })?;
         let b = world_from_ball.translation.vector;
@@ -517,11 +521,6 @@ impl Recorder {
     /// A glove link's record in session time (`/glove/link`).
     pub fn link_record(&mut self, record: &LinkRecord) -> Result<(), RecordError> {
         self.json(topics::GLOVE_LINK, record.t, record)
-    }
-
-    /// The teleop mapping's mode taking effect (`/assist`).
-    pub fn mode_change(&mut self, change: &ModeChange) -> Result<(), RecordError> {
-        self.json(topics::ASSIST, change.t, change)
     }
 
     /// A line from a live glove's serial port (`/glove/serial`).
@@ -641,6 +640,12 @@ impl Recorder {
 /// The frame `/hand/pose` is in: the hand's start frame (gravity-aligned, facing the way the
 /// arm's base faces), drawn at the home tool point, where the hand's start maps to.
 pub const HAND_START_FRAME: &str = "hand_start";
+
+/// The frame of the scene's `i`-th other ball (from 0): `ball_1`, `ball_2`, …; the ball
+/// itself is `ball`.
+pub fn other_ball_frame(i: usize) -> String {
+    format!("ball_{}", i + 1)
+}
 
 /// The JSON Schema of a JSON topic's messages, from the message type (fields, types, their doc
 /// comments as descriptions), titled with the topic's schema name and described as the topic

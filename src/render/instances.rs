@@ -69,6 +69,12 @@ pub(super) fn instances_of(model: &SceneModel, state: &FrameState) -> Vec<Vec<In
                 .flatten()
                 .map(|p| p.to_homogeneous()),
             Anchor::Ball => state.world_from_ball.map(|p| p.to_homogeneous()),
+            Anchor::OtherBall(i) => state
+                .world_from_other_balls
+                .get(i)
+                .copied()
+                .flatten()
+                .map(|p| p.to_homogeneous()),
         };
         if let Some(m) = world_from_anchor {
             by_mesh[part.mesh].push(instance(

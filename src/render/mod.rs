@@ -26,8 +26,8 @@ pub use image::{Image, contact_sheet};
 pub use mesh::{MAX_MESH_TRIANGLES, Mesh};
 pub use renderer::{RenderSettings, Renderer, TOWARDS_LIGHT};
 pub use scene_model::{
-    Anchor, BALL_COLOR, BOX, CYLINDER, DEFAULT_LINK_COLOR, FrameState, Group, Overlays, Part, QUAD,
-    SPHERE, SceneModel, TABLE_COLOR,
+    Anchor, BALL_COLOR, BOX, CYLINDER, DEFAULT_LINK_COLOR, FrameState, Group, OTHER_BALL_COLOR,
+    Overlays, Part, QUAD, SPHERE, SceneModel, TABLE_COLOR,
 };
 pub use video::{Encoding, VideoWriter};
 

@@ -12,6 +12,9 @@ use crate::world::SceneConfig;
 
 /// The ball's colour (sRGB), shared with the recording's `/scene`.
 pub const BALL_COLOR: [f64; 4] = [0.95, 0.35, 0.1, 1.0];
+/// The other balls' colour (sRGB), shared with the recording's `/scene`: the same rubber in
+/// blue, so the task's ball stands out.
+pub const OTHER_BALL_COLOR: [f64; 4] = [0.2, 0.45, 0.9, 1.0];
 /// The table top's and legs' colour (sRGB).
 pub const TABLE_COLOR: [f64; 4] = [0.55, 0.42, 0.3, 1.0];
 /// The floor's colour (sRGB); the floor material draws grid lines over it.
@@ -38,6 +41,8 @@ pub enum Anchor {
     Link(usize),
     /// The ball, placed by [`FrameState::world_from_ball`]; not drawn while that is `None`.
     Ball,
+    /// The scene's `i`-th other ball, placed by [`FrameState::world_from_other_balls`].
+    OtherBall(usize),
 }
 
 /// How a part is shaded.
@@ -241,6 +246,16 @@ impl SceneModel {
             material: Material::Lit,
             group: Group::Ball,
         });
+        for i in 0..scene.other_balls.len() {
+            self.parts.push(Part {
+                anchor: Anchor::OtherBall(i),
+                mesh: SPHERE,
+                anchor_from_mesh: Matrix4::new_scaling(r),
+                color: linear(OTHER_BALL_COLOR),
+                material: Material::Lit,
+                group: Group::Ball,
+            });
+        }
         // The workspace a camera frames: the table, the base and the space the arm reaches
         // above the table.
         let mut min = [
@@ -327,6 +342,8 @@ pub struct FrameState {
     pub world_from_link: Vec<Option<Pose>>,
     /// The ball's pose in the world; `None`: no ball drawn.
     pub world_from_ball: Option<Pose>,
+    /// The other balls' poses, in the scene's order; one missing or `None` is not drawn.
+    pub world_from_other_balls: Vec<Option<Pose>>,
     /// Target, hand and trail drawings on top of the scene.
     pub overlays: Overlays,
 }

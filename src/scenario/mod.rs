@@ -195,6 +195,15 @@ impl ScriptedDriver {
         }
     }
 
+    /// The same script anchored `offset` (m, world axes) away: where a hand that misjudges
+    /// the anchor goes (an imprecise user's aim).
+    pub fn shifted(&self, offset: Vector3<f64>) -> Self {
+        Self {
+            world_from_anchor: self.world_from_anchor + offset,
+            ..self.clone()
+        }
+    }
+
     /// The scenario being played.
     pub fn scenario(&self) -> &Scenario {
         &self.scenario

@@ -173,6 +173,10 @@ pub struct GloveDescription {
     /// anyway; `campaign` and `demo` re-generate from it).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tremor: Option<Box<Tremor>>,
+    /// A synthetic hand's aim off the script's places (m, world x and y), where it had one:
+    /// an imprecise user's endpoint error (`GloveSettings::aim`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub aim: Option<[f64; 2]>,
 }
 
 /// How a live session treated its glove's link (`teleop`'s flags).
@@ -317,6 +321,7 @@ impl SessionDescription {
                 sensor: None,
                 live: None,
                 tremor: None,
+                aim: None,
             })),
         };
         let notes = [
@@ -484,6 +489,7 @@ mod tests {
                 sensor: None,
                 live: None,
                 tremor: None,
+                aim: None,
             })),
             notes: [("command_line".to_string(), "glovetwin demo".to_string())].into(),
         }

@@ -41,6 +41,8 @@ pub struct TickRecord {
     pub world_from_ball: Pose,
     /// The ball's velocity (m/s).
     pub ball_velocity: [f64; 3],
+    /// The scene's other balls, in order (frames `ball_1`, `ball_2`, …).
+    pub world_from_other_balls: Vec<Pose>,
     /// The hand's start frame in the world.
     pub world_from_hand_start: Pose,
     /// Which fingers touch the ball.
@@ -71,6 +73,8 @@ pub struct SessionOutputs {
     live_view: Option<Arc<LiveServer>>,
     /// Why recording stopped, if it did.
     error: Option<String>,
+    /// The robot's base link: the frame the assist's marker is drawn in.
+    base_frame: String,
     /// Next session time the live view re-sends its latched topics (the scene), for clients
     /// that connect late.
     next_latch: f64,
@@ -84,6 +88,7 @@ impl SessionOutputs {
             path: None,
             live_view: None,
             error: None,
+            base_frame: String::new(),
             next_latch: 1.0,
         }
     }
@@ -101,6 +106,7 @@ impl SessionOutputs {
         let mut out = Self::none();
         out.path = path.map(Path::to_path_buf);
         out.live_view = live_view.clone();
+        out.base_frame = robot.config.base_link.clone();
         let created = match (path, live_view) {
             (Some(path), live) => {
                 let attachments = attachments(robot);
@@ -158,6 +164,8 @@ impl SessionOutputs {
         if records.is_empty() {
             return;
         }
+        let base_frame = self.base_frame.clone();
+        let base_frame = base_frame.as_str();
         self.record(|r| {
             records.iter().try_for_each(|record| match record {
                 InputRecord::GloveRaw(raw) => r.glove_raw(raw),
@@ -168,6 +176,7 @@ impl SessionOutputs {
                 InputRecord::Link(record) => r.link_record(record),
                 InputRecord::Calibration(applied) => r.glove_calibration(applied),
                 InputRecord::Mode(change) => r.mode_change(change),
+                InputRecord::Assist(state) => r.assist(state, base_frame),
                 InputRecord::Log {
                     t,
                     level,
@@ -239,6 +248,7 @@ fn write_tick(r: &mut Recorder, tick: &TickRecord) -> Result<(), RecordError> {
         &tick.links,
         &tick.world_from_ball,
         tick.ball_velocity,
+        &tick.world_from_other_balls,
         &tick.world_from_hand_start,
     )?;
     r.contacts(t, &tick.finger_contacts, &tick.finger_forces)

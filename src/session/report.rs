@@ -109,6 +109,13 @@ pub struct GloveReport {
     /// The mean lead the mapping extrapolated the hand by (ms), over the ticks it did;
     /// `None` with prediction off.
     pub predict_lead_ms: Option<f64>,
+    /// The grasp assist's likeliest goal when the gripper first closed (0: the ball, then the
+    /// scene's other objects in order); `None` without the assist, before a grip, or with no
+    /// goal likelier than the rest.
+    pub assist_goal_at_grip: Option<usize>,
+    /// How far the assist had drawn the target toward that goal then (0–1); `None` without
+    /// the assist or before a grip.
+    pub assist_blend_at_grip: Option<f64>,
 }
 
 /// The control figures gathered tick by tick.

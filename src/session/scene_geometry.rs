@@ -122,16 +122,23 @@ pub fn entities(robot: &Robot, scene: &SceneConfig) -> Vec<SceneEntity> {
         ..Default::default()
     });
     let d = 2.0 * scene.ball.radius;
-    out.push(SceneEntity {
-        frame_id: "ball".into(),
-        id: "ball".into(),
+    let ball = |frame: String, rgba| SceneEntity {
+        id: frame.clone(),
+        frame_id: frame,
         spheres: vec![SpherePrimitive {
             pose: Some(identity(0.0, 0.0, 0.0)),
             size: Some(Vector3 { x: d, y: d, z: d }),
-            color: color(crate::render::BALL_COLOR),
+            color: color(rgba),
         }],
         ..Default::default()
-    });
+    };
+    out.push(ball("ball".into(), crate::render::BALL_COLOR));
+    for i in 0..scene.other_balls.len() {
+        out.push(ball(
+            crate::record::other_ball_frame(i),
+            crate::render::OTHER_BALL_COLOR,
+        ));
+    }
     out
 }
 

@@ -25,6 +25,9 @@
 //!   sets the tool's velocity and no position estimate is used, so nothing drifts (see
 //!   [`RateConfig`]). Two short clutch taps switch between them with the tool held still
 //!   (see [`ModeGesture`]).
+//! - Grasp assist (off by default): the object the hand heads for is inferred from its motion
+//!   and the target drawn toward it by confidence × the user's authority; the grip and the
+//!   height stay the user's (see [`GraspAssist`]).
 
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
@@ -32,12 +35,14 @@ use serde::{Deserialize, Serialize};
 use crate::estimate::HandEstimate;
 use crate::geometry::Pose;
 
+mod assist;
 mod gesture;
 mod intervention;
 mod rate;
 mod speed;
 mod target;
 mod tremor;
+pub use assist::{AssistConfig, AssistState, GraspAssist, MAX_GOALS, PROXIMITY_WEIGHT};
 pub use gesture::{ModeGesture, TAP_GAP_S, TAP_MAX_S, TAP_MIN_S, clutch_gesture};
 pub use intervention::{Intervention, InterventionKind, NOTICEABLE};
 pub use rate::{ModeChange, ModeChangeCause, RateConfig, TeleopMode};
@@ -83,6 +88,9 @@ pub struct MappingConfig {
     /// the next motion, at most [`PAYBACK_SHARE`] of it. Recordings made before it existed read
     /// as `false`.
     pub hold_at_rest: bool,
+    /// Grasp assist: how strongly the target is drawn toward the object the hand heads for
+    /// (TOML `[assist]`, `authority = 0` off, the default; see [`GraspAssist`]).
+    pub assist: AssistConfig,
 }
 
 /// How far ahead the mapping extrapolates the hand: the target lags the hand by the
@@ -171,6 +179,7 @@ impl Default for MappingConfig {
             rate: RateConfig::default(),
             mode_gesture: true,
             hold_at_rest: true,
+            assist: AssistConfig::default(),
         }
     }
 }
@@ -242,6 +251,7 @@ impl MappingConfig {
         }
         self.predict.validate()?;
         self.rate.validate()?;
+        self.assist.validate()?;
         self.tremor_filter.check()
     }
 }

@@ -116,6 +116,14 @@ pub enum SceneProblem {
     /// A solver iteration count of zero.
     #[error("must be at least 1")]
     Zero,
+    /// Two balls closer than a diameter: they would start inside each other.
+    #[error("a ball at ({:.3}, {:.3}) is {apart:.3} m from another, under a diameter", at[0], at[1])]
+    Overlapping {
+        /// The place of the later ball of the two.
+        at: [f64; 2],
+        /// How far apart their centres are (m).
+        apart: f64,
+    },
     /// A count over its limit.
     #[error("{count} is over the limit of {limit}")]
     OverLimit {

@@ -27,9 +27,13 @@ pub use grasp::{
 pub use keep_out::{
     KeepOut, MAX_KEEP_OUTS, MAX_SAFETY_DISTANCE, SINGULAR_HOLD, SINGULAR_SLOW, SafetyConfig,
 };
-pub use placement::{CARRY_BACK, corners, is_valid_place, placement_for, random_ball_place};
+pub use placement::{
+    CARRY_BACK, OTHER_BALL_SPACING, balls_beside, corners, is_valid_place, placement_for,
+    random_ball_place,
+};
 pub use scene::{
-    BallConfig, FrictionCombine, PEDESTAL_RADIUS, PlacementConfig, SceneConfig, TableConfig,
+    BallConfig, FrictionCombine, MAX_OTHER_BALLS, PEDESTAL_RADIUS, PlacementConfig, SceneConfig,
+    TableConfig,
 };
 pub use workspace::reachable_placement;
 
@@ -67,6 +71,40 @@ pub struct WorldState {
     pub finger_contacts: Vec<bool>,
     /// Normal force of each finger on the ball (N).
     pub finger_forces: Vec<f64>,
+    /// The other balls' poses in the world frame ([`SceneConfig::other_balls`] order).
+    pub world_from_other_balls: Vec<Pose>,
+}
+
+/// A ball of the scene's ball's kind resting on the table at `xy`: its body and collider.
+fn insert_ball(
+    physics: &mut PhysicsWorld,
+    scene: &SceneConfig,
+    xy: [f64; 2],
+) -> (RigidBodyHandle, ColliderHandle) {
+    let b = &scene.ball;
+    let body = physics.bodies.insert(
+        RigidBodyBuilder::dynamic()
+            .translation(Vector::new(
+                xy[0] as f32,
+                xy[1] as f32,
+                scene.ball_rest_z() as f32,
+            ))
+            .ccd_enabled(true)
+            .can_sleep(false)
+            // A little rolling resistance, as a real rubber ball on a table has.
+            .angular_damping(0.5),
+    );
+    let collider = physics.colliders.insert_with_parent(
+        ColliderBuilder::ball(b.radius as f32)
+            .mass(b.mass as f32)
+            .friction(b.friction as f32)
+            .friction_combine_rule(scene.friction_rule())
+            .restitution(b.restitution as f32)
+            .restitution_combine_rule(CoefficientCombineRule::Min),
+        body,
+        &mut physics.bodies,
+    );
+    (body, collider)
 }
 
 /// The simulated world: rapier bodies for the arm, table, floor and ball, stepped at
@@ -78,6 +116,8 @@ pub struct World {
     robot: Robot,
     ball: RigidBodyHandle,
     ball_collider: ColliderHandle,
+    /// [`SceneConfig::other_balls`], in order.
+    other_balls: Vec<RigidBodyHandle>,
     world_from_base: Pose,
     scene: SceneConfig,
     steps: u64,
@@ -132,38 +172,22 @@ impl World {
                 .restitution(0.2),
         );
 
-        let b = &scene.ball;
-        let ball = physics.bodies.insert(
-            RigidBodyBuilder::dynamic()
-                .translation(Vector::new(
-                    b.position[0] as f32,
-                    b.position[1] as f32,
-                    scene.ball_rest_z() as f32,
-                ))
-                .ccd_enabled(true)
-                .can_sleep(false)
-                // A little rolling resistance, as a real rubber ball on a table has.
-                .angular_damping(0.5),
-        );
-        let ball_collider = physics.colliders.insert_with_parent(
-            ColliderBuilder::ball(b.radius as f32)
-                .mass(b.mass as f32)
-                .friction(b.friction as f32)
-                .friction_combine_rule(scene.friction_rule())
-                .restitution(b.restitution as f32)
-                .restitution_combine_rule(CoefficientCombineRule::Min),
-            ball,
-            &mut physics.bodies,
-        );
-
+        let (ball, ball_collider) = insert_ball(&mut physics, &scene, scene.ball.position);
         let world_from_base = scene.world_from_base();
         let arm = PhysicalArm::insert(&mut physics, &robot, &world_from_base, &scene)?;
+        // After the arm, so a scene without them builds body for body as before.
+        let other_balls = scene
+            .other_balls
+            .iter()
+            .map(|xy| insert_ball(&mut physics, &scene, *xy).0)
+            .collect();
         Ok(Self {
             physics,
             arm,
             robot,
             ball,
             ball_collider,
+            other_balls,
             world_from_base,
             scene,
             steps: 0,
@@ -302,7 +326,16 @@ impl World {
             ball_velocity: crate::geometry::vec_from_rapier(ball.linvel()),
             finger_forces: self.finger_forces(),
             finger_contacts: self.finger_contacts(),
+            world_from_other_balls: self.world_from_other_balls(),
         }
+    }
+
+    /// The other balls' poses in the world frame ([`SceneConfig::other_balls`] order).
+    pub fn world_from_other_balls(&self) -> Vec<Pose> {
+        self.other_balls
+            .iter()
+            .map(|h| from_rapier(self.physics.bodies[*h].position()))
+            .collect()
     }
 
     /// `world_from_link` of every arm link with a body.

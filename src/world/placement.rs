@@ -101,6 +101,30 @@ pub fn corners(scene: &SceneConfig, p: &PlacementConfig) -> Vec<[f64; 2]> {
     out
 }
 
+/// How far apart [`balls_beside`] puts the balls, along their arc (m): 5 cm between a 7 cm
+/// ball's surfaces, nearer than a pointing hand's scatter makes them easy to tell apart.
+pub const OTHER_BALL_SPACING: f64 = 0.12;
+
+/// `n` places for other balls beside the scene's ball, alternately on its left and right,
+/// each [`OTHER_BALL_SPACING`] further along the arc around the arm's base axis the ball lies
+/// on: as far from the base as the ball, so as reachable.
+pub fn balls_beside(scene: &SceneConfig, n: usize) -> Vec<[f64; 2]> {
+    let [bx, by] = scene.ball.position;
+    let (dx, dy) = (bx - scene.base_xyz[0], by - scene.base_xyz[1]);
+    let r = dx.hypot(dy).max(OTHER_BALL_SPACING);
+    let bearing = dy.atan2(dx);
+    (1..=n)
+        .map(|k| {
+            let side = if k % 2 == 1 { 1.0 } else { -1.0 };
+            let a = bearing + side * k.div_ceil(2) as f64 * OTHER_BALL_SPACING / r;
+            [
+                scene.base_xyz[0] + r * a.cos(),
+                scene.base_xyz[1] + r * a.sin(),
+            ]
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -159,5 +183,22 @@ mod tests {
             max_bearing: 0.2,
         });
         assert!(scene.validate().is_err());
+    }
+
+    #[test]
+    fn other_balls_lie_beside_the_ball_as_far_from_the_base_and_apart() {
+        let scene = SceneConfig::default();
+        let others = balls_beside(&scene, 3);
+        let r = |p: [f64; 2]| (p[0] - scene.base_xyz[0]).hypot(p[1] - scene.base_xyz[1]);
+        let all: Vec<[f64; 2]> = std::iter::once(scene.ball.position).chain(others).collect();
+        for (i, a) in all.iter().enumerate() {
+            assert!((r(*a) - r(scene.ball.position)).abs() < 1e-12);
+            for b in &all[i + 1..] {
+                assert!((a[0] - b[0]).hypot(a[1] - b[1]) > 0.1, "{a:?} {b:?}");
+            }
+        }
+        let mut with = scene.clone();
+        with.other_balls = all[1..].to_vec();
+        with.validate().unwrap();
     }
 }

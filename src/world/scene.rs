@@ -13,6 +13,8 @@ pub const PEDESTAL_RADIUS: f64 = 0.07;
 /// Most solver (and PGS) iterations per physics step accepted. The default is 1 and 4; each
 /// is a full pass over the contacts and the arm's joints, so 1e9 of them never finished.
 pub const MAX_ITERATIONS: usize = 1000;
+/// Most other balls a scene holds besides the ball.
+pub const MAX_OTHER_BALLS: usize = 8;
 
 /// The world's physics settings and layout; every field has a default (TOML sets only what it
 /// changes), and [`SceneConfig::validate`] rejects values the physics cannot run with.
@@ -43,6 +45,11 @@ pub struct SceneConfig {
     pub table: TableConfig,
     /// The ball to grasp.
     pub ball: BallConfig,
+    /// Other balls like the ball, resting on the table at these places (x, y in the world):
+    /// objects a user might head for instead, which the grasp assist must tell apart. They are
+    /// real, graspable bodies, but only the ball's grasp is the session's (at most
+    /// [`MAX_OTHER_BALLS`], none by default).
+    pub other_balls: Vec<[f64; 2]>,
     /// Where `demo --seed` may place the ball: an annulus sector around the arm's base. When
     /// the scene sets none, the session finds the robot's own (sampled with its IK over the
     /// scenario: `world::workspace`).
@@ -157,6 +164,7 @@ impl Default for SceneConfig {
             base_rpy: [0.0, 0.0, 0.0],
             table: TableConfig::default(),
             ball: BallConfig::default(),
+            other_balls: Vec::new(),
             placement: None,
             arm_friction: 1.0,
             friction_combine: FrictionCombine::Min,
@@ -324,6 +332,7 @@ impl SceneConfig {
         if let Some(p) = &self.placement {
             p.validate()?;
         }
+        self.validate_other_balls()?;
         for (name, v) in [
             ("ball.restitution", self.ball.restitution),
             ("table.restitution", self.table.restitution),
@@ -333,6 +342,39 @@ impl SceneConfig {
             }
         }
         self.validate_safety()
+    }
+
+    /// At most [`MAX_OTHER_BALLS`], finite, none overlapping the ball or another.
+    fn validate_other_balls(&self) -> Result<(), WorldError> {
+        let bad = |problem| Err(WorldError::scene("other_balls", problem));
+        if self.other_balls.len() > MAX_OTHER_BALLS {
+            return bad(SceneProblem::OverLimit {
+                count: self.other_balls.len(),
+                limit: MAX_OTHER_BALLS,
+            });
+        }
+        if self.other_balls.iter().flatten().any(|v| !v.is_finite()) {
+            return bad(SceneProblem::NumbersNotFinite);
+        }
+        let places: Vec<[f64; 2]> = std::iter::once(self.ball.position)
+            .chain(self.other_balls.iter().copied())
+            .collect();
+        for (i, a) in places.iter().enumerate() {
+            for b in &places[i + 1..] {
+                let apart = (a[0] - b[0]).hypot(a[1] - b[1]);
+                if apart < 2.0 * self.ball.radius {
+                    return bad(SceneProblem::Overlapping { at: *b, apart });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The places of every ball, the ball first, then [`SceneConfig::other_balls`].
+    pub fn ball_places(&self) -> Vec<[f64; 2]> {
+        std::iter::once(self.ball.position)
+            .chain(self.other_balls.iter().copied())
+            .collect()
     }
 
     /// The guard's distances and the keep-outs (at most [`MAX_KEEP_OUTS`]).

@@ -35,6 +35,7 @@ mod safety;
 mod safety_live;
 
 // Sessions through the binary: demo, teleop, prediction, recordings, rendering.
+mod assist;
 mod cli;
 mod glove_demo;
 mod prediction;

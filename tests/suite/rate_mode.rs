@@ -10,7 +10,7 @@ use glovetwin::glove::synthetic::{HandMotion, Tremor};
 use glovetwin::robot::Pose;
 use glovetwin::session::GlovePath;
 use glovetwin::session::InputRecord;
-use glovetwin::session::{GloveSettings, motion_session};
+use glovetwin::session::{GloveSettings, SessionStart, motion_session};
 use glovetwin::teleop::{ModeChangeCause, TeleopMode, TremorFilter};
 use nalgebra::Vector3;
 
@@ -42,7 +42,10 @@ fn settings(seed: u64, tremor: Tremor, mode: TeleopMode) -> GloveSettings {
 fn run(motion: &str, settings: &GloveSettings) -> (Vec<Tick>, Vec<(f64, TeleopMode)>) {
     let motion = HandMotion::from_toml(motion, "test motion").unwrap();
     let session = motion_session(&motion, settings);
-    let mut path = GlovePath::new(settings, &Pose::translation(0.4, 0.0, 0.2));
+    let mut path = GlovePath::new(
+        settings,
+        &SessionStart::at_home(Pose::translation(0.4, 0.0, 0.2)),
+    );
     let (mut ticks, mut changes, mut records) = (Vec::new(), Vec::new(), Vec::new());
     let mut next = 0;
     let end = session.samples.last().unwrap().t;
@@ -62,7 +65,7 @@ fn run(motion: &str, settings: &GloveSettings) -> (Vec<Tick>, Vec<(f64, TeleopMo
                 assert_eq!(change.cause == ModeChangeCause::Start, changes.len() == 1);
             }
         }
-        let (out, _) = path.map(t);
+        let (out, _) = path.map(t, &mut records);
         ticks.push(Tick {
             t,
             target: out.base_from_tool.translation.vector,

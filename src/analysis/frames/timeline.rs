@@ -14,6 +14,16 @@ struct Tick {
     t: f64,
     world_from_link: Vec<Option<Pose>>,
     world_from_ball: Option<Pose>,
+    world_from_other_balls: Vec<Option<Pose>>,
+}
+
+/// The index of an other ball's frame (`ball_1` → 0), as the recorder names them.
+fn other_ball_index(frame: &str) -> Option<usize> {
+    let n: usize = frame.strip_prefix("ball_")?.parse().ok()?;
+    // A recording names at most a scene's other balls; a larger number is not one.
+    (1..=crate::world::MAX_OTHER_BALLS)
+        .contains(&n)
+        .then(|| n - 1)
 }
 
 /// The recorded states of a session, ready to be sampled at any time.
@@ -63,6 +73,7 @@ fn tf_tick(t: f64, data: &[u8], model: &SceneModel) -> Option<Tick> {
         t,
         world_from_link: vec![None; model.links.len()],
         world_from_ball: None,
+        world_from_other_balls: Vec::new(),
     };
     for tf in &msg.transforms {
         let pose = pose_from_foxglove(&foxglove::messages::Pose {
@@ -71,6 +82,11 @@ fn tf_tick(t: f64, data: &[u8], model: &SceneModel) -> Option<Tick> {
         });
         if tf.child_frame_id == "ball" {
             tick.world_from_ball = pose;
+        } else if let Some(i) = other_ball_index(&tf.child_frame_id) {
+            if tick.world_from_other_balls.len() <= i {
+                tick.world_from_other_balls.resize(i + 1, None);
+            }
+            tick.world_from_other_balls[i] = pose;
         } else if let Some(i) = model.links.iter().position(|l| *l == tf.child_frame_id) {
             tick.world_from_link[i] = pose;
         }
@@ -207,6 +223,12 @@ impl Timeline {
                 .map(|(x, y)| pair(x, y))
                 .collect(),
             world_from_ball: pair(&ta.world_from_ball, &tb.world_from_ball),
+            world_from_other_balls: ta
+                .world_from_other_balls
+                .iter()
+                .zip(&tb.world_from_other_balls)
+                .map(|(x, y)| pair(x, y))
+                .collect(),
             overlays: Overlays {
                 world_from_target: overlays
                     .target
@@ -308,6 +330,7 @@ mod tests {
             t,
             world_from_link: Vec::new(),
             world_from_ball: None,
+            world_from_other_balls: Vec::new(),
         };
         let mut ticks: Vec<Tick> = (0..100).map(|k| tick(k as f64 * 0.01)).collect();
         ticks.push(tick(1e6));

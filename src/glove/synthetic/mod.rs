@@ -17,10 +17,12 @@ mod motion;
 mod overlay;
 mod sensor_errors;
 mod tremor;
+mod user;
 
 pub use motion::{HandKeyframe, HandMotion, HandTruth, MotionError};
 pub use overlay::SegmentOverlay;
 pub use tremor::{Tremor, TremorError};
+pub use user::{IMPRECISE_SPREAD_M, MAX_AIM_M, UserModel, aim_error};
 
 pub use sensor_errors::InjectedErrors;
 use sensor_errors::{SensorErrors, normal};

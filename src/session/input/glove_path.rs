@@ -7,11 +7,11 @@ use crate::glove::synthetic::HandTruth;
 use crate::glove::{GloveSample, SensorCalibration};
 use crate::robot::{GripperCommand, IkWeights, Pose};
 use crate::teleop::{
-    Intervention, InterventionKind, ModeChange, ModeChangeCause, ModeGesture, Teleop, TeleopMode,
-    TeleopOutput, TremorCanceller, TremorFilter, clutch_gesture,
+    GraspAssist, Intervention, InterventionKind, ModeChange, ModeChangeCause, ModeGesture, Teleop,
+    TeleopMode, TeleopOutput, TremorCanceller, TremorFilter, clutch_gesture,
 };
 
-use super::{Command, GloveSettings, InputRecord};
+use super::{Command, GloveSettings, InputRecord, SessionStart};
 use crate::session::report::GloveReport;
 
 /// IK weights for glove targets: a top-down grasp leaves the rotation about the tool's axis
@@ -42,6 +42,8 @@ pub struct GlovePath {
     mode_change: Option<TeleopMode>,
     /// The starting mode has been recorded.
     mode_recorded: bool,
+    /// The grasp assist (`mapping.assist` on), over the session's objects.
+    assist: Option<GraspAssist>,
     /// Per-channel grip of the newest sample (0 open – 1 closed).
     channels: Vec<f64>,
     /// The newest overall grip value, and whether it reads as closed.
@@ -65,11 +67,14 @@ struct Scores {
     clamped: usize,
     lead_sum: f64,
     mapped: usize,
+    /// The assist's goal and blend at the tick the gripper first closed.
+    assist_at_grip: Option<(Option<usize>, f64)>,
 }
 
 impl GlovePath {
-    /// A fresh path for `settings`, its mapping anchored on the tool's home pose.
-    pub fn new(settings: &GloveSettings, base_from_home_tool: &Pose) -> Self {
+    /// A fresh path for `settings`, its mapping anchored on the tool's home pose, its assist
+    /// (if on) weighing the session's objects.
+    pub fn new(settings: &GloveSettings, start: &SessionStart) -> Self {
         let calibration = GripCalibration {
             open: settings.profile.flex_open.clone(),
             closed: settings.profile.flex_closed.clone(),
@@ -92,7 +97,11 @@ impl GlovePath {
             gesture: mapping.mode_gesture.then(ModeGesture::default),
             mode_change: None,
             mode_recorded: false,
-            teleop: Teleop::new(mapping, *base_from_home_tool),
+            assist: mapping
+                .assist
+                .is_on()
+                .then(|| GraspAssist::new(mapping.assist, &start.goals)),
+            teleop: Teleop::new(mapping, start.base_from_home_tool),
             last: HandEstimate::at_start(0.0),
             channels: Vec::new(),
             grip_value: 0.0,
@@ -241,6 +250,9 @@ impl GlovePath {
     /// Restarts the mapping from `base_from_tool` (see [`Teleop::reanchor`]).
     pub fn reanchor(&mut self, base_from_tool: Pose) {
         self.teleop.reanchor(base_from_tool);
+        if let Some(a) = self.assist.as_mut() {
+            a.reanchor();
+        }
     }
 
     /// Replaces the grip detector's calibration (a live grip calibration).
@@ -249,11 +261,20 @@ impl GlovePath {
     }
 
     /// The tool target the newest hand estimate maps to at `now` (s of session time: the
-    /// estimate's age sets an `auto` prediction's lead), and whether the clutch is held.
-    pub fn map(&mut self, now: f64) -> (TeleopOutput, bool) {
+    /// estimate's age sets an `auto` prediction's lead), drawn toward the likely object by
+    /// the assist if it is on (recorded), and whether the clutch is held.
+    pub fn map(&mut self, now: f64, records: &mut Vec<InputRecord>) -> (TeleopOutput, bool) {
         let clutch = clutch_gesture(&self.channels, self.clutch_threshold);
         let hand = self.steady.as_ref().unwrap_or(&self.last);
-        let out = self.teleop.update_at(hand, clutch, now);
+        let mut out = self.teleop.update_at(hand, clutch, now);
+        if let Some(a) = self.assist.as_mut() {
+            out.base_from_tool = a.update(now, &out.base_from_tool, self.closed);
+            let state = a.state();
+            if self.closed && self.scores.assist_at_grip.is_none() {
+                self.scores.assist_at_grip = Some((state.goal, state.blend));
+            }
+            records.push(InputRecord::Assist(state.clone()));
+        }
         if out.lead > 0.0 {
             self.scores.lead_sum += out.lead;
             self.scores.mapped += 1;
@@ -320,6 +341,8 @@ impl GlovePath {
             target_error_max: scripted.then_some(s.target_max),
             clamped_ticks: s.clamped,
             predict_lead_ms: (s.mapped > 0).then(|| 1e3 * s.lead_sum / s.mapped as f64),
+            assist_goal_at_grip: s.assist_at_grip.and_then(|(goal, _)| goal),
+            assist_blend_at_grip: s.assist_at_grip.map(|(_, blend)| blend),
         }
     }
 }

@@ -16,13 +16,13 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use crate::estimate::{EstimatorKind, GripEstimate, HandEstimate};
-use crate::glove::synthetic::{HandTruth, Tremor};
+use crate::glove::synthetic::{HandTruth, MAX_AIM_M, Tremor};
 use crate::glove::{RawSample, SensorCalibration, SensorProfile};
 use crate::record::SensorCalibrationApplied;
 use crate::robot::{GripperCommand, IkWeights, Pose};
 use crate::scenario::{Scenario, ScriptedDriver};
 use crate::serial::{Haptic, LinkRecord, SerialRecord};
-use crate::teleop::{Intervention, MappingConfig, ModeChange};
+use crate::teleop::{AssistState, Intervention, MappingConfig, ModeChange};
 use crate::world::GraspEventKind;
 
 mod glove_path;
@@ -74,6 +74,8 @@ pub enum InputRecord {
     Link(LinkRecord),
     /// The teleop mapping's mode taking effect (`/assist`).
     Mode(ModeChange),
+    /// What the grasp assist believed and did at a control tick (`/assist/goal`).
+    Assist(AssistState),
     /// A sensor calibration the live glove fitted and applied (`/glove/calibration`).
     Calibration(SensorCalibrationApplied),
     /// A message for `/log`.
@@ -113,11 +115,26 @@ pub struct SessionStart {
     /// Where a scenario is anchored: the ball as placed (or the session's `anchor`), at the
     /// ball's height.
     pub anchor: Vector3<f64>,
+    /// The graspable objects' centres as the session starts, in the base frame (the ball
+    /// first): the goals a grasp assist weighs.
+    pub goals: Vec<Vector3<f64>>,
     /// The wall-clock instant session time 0 stands for (live inputs time arrivals by it).
     pub wall: Instant,
 }
 
 impl SessionStart {
+    /// A start with the tool home at `base_from_home_tool`, the base at the world's origin and
+    /// no objects: for driving a [`GlovePath`] on its own.
+    pub fn at_home(base_from_home_tool: Pose) -> Self {
+        Self {
+            world_from_base: Pose::identity(),
+            base_from_home_tool,
+            anchor: base_from_home_tool.translation.vector,
+            goals: Vec::new(),
+            wall: Instant::now(),
+        }
+    }
+
     /// The scenario's targets, anchored for this session.
     pub fn driver(&self, scenario: &Scenario) -> ScriptedDriver {
         ScriptedDriver::new(
@@ -224,6 +241,10 @@ pub struct GloveSettings {
     /// The tremor of the hand wearing a synthetic glove, from the end of the rest on; none by
     /// default.
     pub tremor: Tremor,
+    /// Where the hand wearing a synthetic glove aims, relative to where the script says (m,
+    /// world x and y): an imprecise user's endpoint error, the same at every waypoint but the
+    /// arm's home; `[0, 0]` (the default) aims true. At most [`MAX_AIM_M`] each way.
+    pub aim: [f64; 2],
 }
 
 /// A synthetic glove's departures from its profile, for robustness sweeps: its sensor errors
@@ -289,6 +310,13 @@ impl GloveSettings {
         self.mapping.validate()?;
         self.conditions.validate()?;
         self.tremor.check()?;
+        if !self
+            .aim
+            .iter()
+            .all(|a| a.is_finite() && a.abs() <= MAX_AIM_M)
+        {
+            return Err(SessionError::Aim { aim: self.aim });
+        }
         if let Some(c) = &self.calibration {
             c.validate()?;
             c.check_profile(&self.profile.name)?;
@@ -314,6 +342,7 @@ impl GloveSettings {
             calibration: None,
             conditions: GloveConditions::default(),
             tremor: Tremor::NONE,
+            aim: [0.0; 2],
         }
     }
 }

@@ -24,7 +24,7 @@ pub struct RecordedGloveInput {
     /// arm holds its first target until then, as it held for the live procedure.
     calibrated_at: Option<Box<SensorCalibrationApplied>>,
     held: Option<Pose>,
-    base_from_home_tool: Pose,
+    start: SessionStart,
 }
 
 impl RecordedGloveInput {
@@ -38,7 +38,7 @@ impl RecordedGloveInput {
         start: &SessionStart,
     ) -> Self {
         Self {
-            path: GlovePath::new(&settings, &start.base_from_home_tool),
+            path: GlovePath::new(&settings, start),
             samples: raw.iter().map(|r| settings.profile.to_si(r)).collect(),
             settings,
             driver,
@@ -46,7 +46,7 @@ impl RecordedGloveInput {
             next: 0,
             calibrated_at,
             held: None,
-            base_from_home_tool: start.base_from_home_tool,
+            start: start.clone(),
         }
     }
 
@@ -63,7 +63,7 @@ impl RecordedGloveInput {
             if let Some(applied) = self.calibrated_at.take_if(|a| s.t >= a.t) {
                 let mut settings = self.settings.clone();
                 settings.calibration = Some(applied.calibration);
-                self.path = GlovePath::new(&settings, &self.base_from_home_tool);
+                self.path = GlovePath::new(&settings, &self.start);
             }
             self.path.consume(s, None, records);
             self.next += 1;
@@ -96,7 +96,7 @@ impl Input for RecordedGloveInput {
             .driver
             .as_ref()
             .map(|d| self.base_from_world * d.sample(t - self.settings.rest).world_from_tool);
-        let (mapped, _) = self.path.map(t);
+        let (mapped, _) = self.path.map(t, records);
         let target = if self.calibrated_at.is_some() {
             *self.held.get_or_insert(mapped.base_from_tool)
         } else {

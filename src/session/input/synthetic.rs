@@ -39,7 +39,7 @@ impl SyntheticGloveInput {
         );
         let (samples, truth) = lose_samples(session, &settings);
         Self {
-            path: GlovePath::new(&settings, &start.base_from_home_tool),
+            path: GlovePath::new(&settings, start),
             settings,
             driver,
             base_from_world,
@@ -116,7 +116,7 @@ impl Input for SyntheticGloveInput {
         );
         let scripted =
             self.base_from_world * self.driver.sample(t - self.settings.rest).world_from_tool;
-        let (mapped, _) = self.path.map(t);
+        let (mapped, _) = self.path.map(t, records);
         self.path.command(
             mapped.base_from_tool,
             mapped.interventions(),
@@ -158,6 +158,7 @@ pub(super) fn describe_glove(
             .tremor
             .is_active()
             .then(|| Box::new(settings.tremor)),
+        aim: (settings.aim != [0.0; 2]).then_some(settings.aim),
     }))
 }
 
@@ -176,7 +177,9 @@ fn hand_session(
         1.0
     };
     let mut keyframes = vec![HandKeyframe::at_start(0.0, "rest")];
-    for (t, world_from_tool, gripper) in driver.waypoint_targets() {
+    // An imprecise hand goes for the script's places `aim` away (its home waypoints stay home).
+    let aim = nalgebra::Vector3::new(settings.aim[0], settings.aim[1], 0.0);
+    for (t, world_from_tool, gripper) in driver.shifted(aim).waypoint_targets() {
         let d = ((base_from_world * world_from_tool).translation.vector
             - base_from_home_tool.translation.vector)
             / scale;
@@ -227,6 +230,7 @@ pub fn glove_session(
         world_from_base,
         base_from_home_tool,
         anchor: nalgebra::Vector3::new(ball[0], ball[1], scene.ball_rest_z()),
+        goals: Vec::new(),
         wall: std::time::Instant::now(),
     };
     hand_session(

@@ -74,6 +74,12 @@ pub enum SessionError {
         /// The longest rest accepted (s).
         max: f64,
     },
+    /// A synthetic hand's aim that is not finite or too far off.
+    #[error("aim ({:.3}, {:.3}) m must be finite and within 0.2 m each way", aim[0], aim[1])]
+    Aim {
+        /// The aim given (m, world x and y).
+        aim: [f64; 2],
+    },
     /// A recorded calibration applied at a time that is not finite.
     #[error("a calibration applied at t = {t} s")]
     CalibrationTime {

@@ -136,10 +136,17 @@ impl<'a> Session<'a> {
             .options
             .anchor
             .unwrap_or([self.ball_start.x, self.ball_start.y]);
+        let base_from_world = self.world.world_from_base().inverse();
+        let others = self.world.world_from_other_balls();
+        let goals = std::iter::once(self.ball_start)
+            .chain(others.iter().map(|p| p.translation.vector))
+            .map(|p| base_from_world.transform_point(&p.into()).coords)
+            .collect();
         SessionStart {
             world_from_base: *self.world.world_from_base(),
             base_from_home_tool: self.base_from_home_tool,
             anchor: Vector3::new(xy[0], xy[1], self.ball_start.z),
+            goals,
             wall: self.wall,
         }
     }
@@ -436,6 +443,7 @@ impl<'a> Session<'a> {
             links: self.world.link_poses(),
             world_from_ball: state.world_from_ball,
             ball_velocity: [v.x, v.y, v.z],
+            world_from_other_balls: state.world_from_other_balls.clone(),
             world_from_hand_start: self.world_from_hand_start(),
             finger_contacts: state.finger_contacts.clone(),
             finger_forces: state.finger_forces.clone(),

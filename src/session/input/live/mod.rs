@@ -152,7 +152,7 @@ pub struct LiveGloveInput {
     first_sample: Option<f64>,
     grip_cal: Option<GripCal>,
     sensor_cal: Option<LiveCalibration>,
-    base_from_home_tool: Pose,
+    start: SessionStart,
     next_status: f64,
     last_status: Option<LiveStatus>,
     /// The stage times of the newest sample, until the pipeline takes them.
@@ -166,13 +166,13 @@ impl LiveGloveInput {
     pub fn new(mut settings: LiveSettings, start: &SessionStart) -> Self {
         settings.feed.restart_clock(start.wall);
         Self {
-            path: GlovePath::new(&settings.glove, &start.base_from_home_tool),
+            path: GlovePath::new(&settings.glove, start),
             grip_cal: settings.grip_calibration.map(GripCal::new),
             sensor_cal: settings
                 .sensor_calibration
                 .clone()
                 .map(|g| LiveCalibration::new(g.save_to, settings.glove.profile.clone())),
-            base_from_home_tool: start.base_from_home_tool,
+            start: start.clone(),
             settings,
             stale: true,
             hold: None,
@@ -242,7 +242,7 @@ impl LiveGloveInput {
                     text: "sensor calibration applied; estimating afresh from this rest".into(),
                 });
                 self.settings.glove.calibration = Some(c);
-                self.path = GlovePath::new(&self.settings.glove, &self.base_from_home_tool);
+                self.path = GlovePath::new(&self.settings.glove, &self.start);
                 self.sensor_cal = None;
             }
             Progress::Failed(why) => {
@@ -477,7 +477,7 @@ impl Input for LiveGloveInput {
             self.take_over(t);
         }
         self.was_holding = holding;
-        let (mapped, clutch) = self.path.map(t);
+        let (mapped, clutch) = self.path.map(t, records);
         self.clutched = clutch;
         let mut why = mapped.interventions();
         let target = self.target(t, mapped.base_from_tool, holding, &mut why);

@@ -1,0 +1,136 @@
+//! Grasp assist on the demo's session, through the synthetic glove: an imprecise hand that
+//! aims 3 cm off the ball, with two other balls beside it, misses alone and grasps the ball
+//! with the assist; the recording carries the other balls and the assist's belief, which an
+//! independent validator accepts, and re-runs bit for bit.
+
+use std::path::Path;
+
+use glovetwin::analysis;
+use glovetwin::estimate::EstimatorKind;
+use glovetwin::glove::SensorProfile;
+use glovetwin::record;
+use glovetwin::robot::Robot;
+use glovetwin::scenario::Scenario;
+use glovetwin::session::{GloveSettings, SessionInput, SessionOptions, SessionReport};
+use glovetwin::teleop::AssistState;
+use glovetwin::world::balls_beside;
+
+use super::common;
+
+/// The aim off the ball (m, world x and y): toward the first other ball, a quarter of the way.
+const AIM: [f64; 2] = [0.0, 0.03];
+
+/// The default demo's glove (datasheet part, self-calibrated) aiming `AIM` off, beside two
+/// other balls, with the assist at `authority`; recorded to `record` if given.
+fn session(authority: f64, record: Option<&Path>) -> SessionReport {
+    use glovetwin::glove::synthetic::SyntheticOptions;
+    let mut o = SessionOptions::default();
+    o.scene.other_balls = balls_beside(&o.scene, 2);
+    o.record = record.map(Path::to_path_buf);
+    let profile = SensorProfile::imu6_datasheet();
+    let options = SyntheticOptions {
+        seed: 0,
+        noise: true,
+        quantise: true,
+    };
+    let fit = glovetwin::estimate::calibrate::fit_synthetic(&profile, options).unwrap();
+    let mut glove = GloveSettings::new(profile, EstimatorKind::Full, 0);
+    glove.calibration = Some(fit.calibration);
+    glove.aim = AIM;
+    glove.mapping.assist.authority = authority;
+    let scenario = Scenario::default_scenario().unwrap();
+    let robot = Robot::default_arm().unwrap();
+    let input = SessionInput::SyntheticGlove { scenario, glove };
+    glovetwin::session::run(robot, &o, input).unwrap()
+}
+
+#[test]
+fn an_imprecise_hand_misses_beside_other_balls_and_the_assist_grasps_the_ball() {
+    let alone = session(0.0, None);
+    assert!(
+        !alone.grasp.success,
+        "3 cm off, the hand alone should miss: {:?}",
+        alone.grasp.events
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("assisted.mcap");
+    let assisted = session(1.0, Some(&path));
+    let g = &assisted.grasp;
+    assert!(
+        g.success && g.drops == 0 && g.max_lift >= 0.05,
+        "{:?}",
+        g.events
+    );
+    let glove = assisted.glove.as_ref().unwrap();
+    assert_eq!(
+        glove.assist_goal_at_grip,
+        Some(0),
+        "the ball, not a neighbour"
+    );
+    let blend = glove.assist_blend_at_grip.unwrap();
+    assert!(blend > 0.9, "blend at the grip {blend}");
+    // The other balls stayed where they were: the arm went for the ball only.
+    let start = balls_beside(&SessionOptions::default().scene, 2);
+    let rec = record::read(&path).unwrap();
+    let states: Vec<AssistState> = rec.json(record::topics_names::ASSIST_GOAL).unwrap();
+    assert_eq!(states.len(), 1700, "one per control tick");
+    for s in &states {
+        assert_eq!(s.goals.len(), 3);
+        assert!((s.belief.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+        assert!((0.0..=1.0).contains(&s.blend));
+    }
+    let grip = states.iter().position(|s| s.frozen).unwrap();
+    assert!(states[..grip].iter().all(|s| !s.frozen));
+    assert!(
+        states[grip..]
+            .iter()
+            .all(|s| s.frozen && s.offset == states[grip].offset)
+    );
+    // The offset never jumps: it changes only as the user's target moves (≤ 5 mm a tick).
+    for w in states.windows(2) {
+        let d = (0..2)
+            .map(|i| (w[1].offset[i] - w[0].offset[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        assert!(d < 0.005, "offset stepped {d} m at {}", w[1].t);
+    }
+    let [x, y, _] = assisted.ball_end;
+    let moved = start
+        .iter()
+        .map(|p| (p[0] - x).hypot(p[1] - y))
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        moved > 0.05,
+        "the ball ended {moved} m from another's place"
+    );
+    let validated = common::json_topics_validated(&path);
+    assert!(
+        validated.lines().any(|l| l.starts_with("/assist/goal ")),
+        "{validated}"
+    );
+}
+
+#[test]
+fn an_assisted_session_with_other_balls_re_runs_bit_for_bit_and_names_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("assisted.mcap");
+    session(1.0, Some(&path));
+    let rec = record::read(&path).unwrap();
+    let outcome = analysis::resim(&rec, None, &[], None).unwrap();
+    assert!(outcome.same_events, "{:?}", outcome.report.grasp.events);
+    assert_eq!(outcome.differing, 0, "of {}", outcome.compared);
+    // `/tf` and `/scene` carry the other balls as frames `ball_1`, `ball_2`.
+    use prost::Message;
+    let mut frames = std::collections::BTreeSet::new();
+    for (topic, _, data) in &rec.messages {
+        if topic == record::topics_names::TF {
+            let m = foxglove::messages::FrameTransforms::decode(data.as_slice()).unwrap();
+            frames.extend(m.transforms.into_iter().map(|t| t.child_frame_id));
+        } else if topic == record::topics_names::SCENE {
+            let m = foxglove::messages::SceneUpdate::decode(data.as_slice()).unwrap();
+            frames.extend(m.entities.into_iter().map(|e| e.frame_id));
+        }
+    }
+    let balls: Vec<_> = frames.iter().filter(|f| f.starts_with("ball")).collect();
+    assert_eq!(balls, ["ball", "ball_1", "ball_2"]);
+}

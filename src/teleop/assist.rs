@@ -149,8 +149,8 @@ pub struct AssistState {
 #[derive(Clone, Debug)]
 pub struct GraspAssist {
     config: AssistConfig,
-    goals: Vec<Vector2<f64>>,
-    goals_3d: Vec<[f64; 3]>,
+    /// The objects' centres (m, base frame).
+    goals: Vec<Vector3<f64>>,
     /// Per goal: the discounted sum of the changes of its distance from the user's target.
     cost: Vec<f64>,
     last_user: Option<Vector3<f64>>,
@@ -168,29 +168,27 @@ impl GraspAssist {
     /// An assist over `goals` (objects' centres, base frame; at most [`MAX_GOALS`] are
     /// weighed, the rest ignored).
     pub fn new(config: AssistConfig, goals: &[Vector3<f64>]) -> Self {
-        let goals_3d: Vec<[f64; 3]> = goals.iter().take(MAX_GOALS).map(|g| (*g).into()).collect();
-        let goals: Vec<_> = goals.iter().take(MAX_GOALS).map(|g| g.xy()).collect();
+        let goals: Vec<Vector3<f64>> = goals.iter().take(MAX_GOALS).copied().collect();
         let n = goals.len();
         Self {
             config,
             cost: vec![0.0; n],
-            goals,
-            goals_3d: goals_3d.clone(),
-            last_user: None,
-            carry: Vector2::zeros(),
-            // The session starts where the user's target is: a pull there would be a step.
-            reanchored: true,
-            pull: Vector2::zeros(),
-            frozen: false,
             state: AssistState {
                 t: 0.0,
-                goals: goals_3d,
+                goals: goals.iter().map(|g| (*g).into()).collect(),
                 belief: vec![1.0 / n.max(1) as f64; n],
                 goal: None,
                 blend: 0.0,
                 offset: [0.0; 3],
                 frozen: false,
             },
+            goals,
+            last_user: None,
+            carry: Vector2::zeros(),
+            // The session starts where the user's target is: a pull there would be a step.
+            reanchored: true,
+            pull: Vector2::zeros(),
+            frozen: false,
         }
     }
 
@@ -207,8 +205,7 @@ impl GraspAssist {
         let motion = self.last_user.map_or(0.0, |last| (here - last).norm());
         if let Some(last) = self.last_user.filter(|_| motion > 0.0) {
             let keep = (-motion / self.config.memory).exp();
-            for (c, g) in self.cost.iter_mut().zip(&self.goals_3d) {
-                let g = Vector3::from(*g);
+            for (c, g) in self.cost.iter_mut().zip(&self.goals) {
                 *c = keep * *c + (here - g).norm() - (last - g).norm();
             }
         }
@@ -233,7 +230,7 @@ impl GraspAssist {
         let offset = self.pull + self.carry;
         self.state = AssistState {
             t,
-            goals: self.goals_3d.clone(),
+            goals: std::mem::take(&mut self.state.goals),
             belief,
             goal,
             blend,
@@ -262,8 +259,8 @@ impl GraspAssist {
         let cost: Vec<f64> = self
             .cost
             .iter()
-            .zip(&self.goals_3d)
-            .map(|(c, g)| c + PROXIMITY_WEIGHT * (here - Vector3::from(*g)).norm())
+            .zip(&self.goals)
+            .map(|(c, g)| c + PROXIMITY_WEIGHT * (here - g).norm())
             .collect();
         let least = cost.iter().copied().fold(f64::INFINITY, f64::min);
         let w: Vec<f64> = cost.iter().map(|c| (-beta * (c - least)).exp()).collect();
@@ -291,7 +288,7 @@ impl GraspAssist {
         if confidence <= 0.0 {
             return (None, 0.0, Vector2::zeros());
         }
-        let to_goal = self.goals[i] - u;
+        let to_goal = self.goals[i].xy() - u;
         let c = &self.config;
         let x = ((c.reach - to_goal.norm()) / (c.reach - c.capture)).clamp(0.0, 1.0);
         // Smoothstep: no kink where the pull sets in or becomes whole.

@@ -16,14 +16,69 @@ pub const DEFAULT_SCENARIO: &str = include_str!("../../assets/scenarios/reach-gr
 /// Why a scenario cannot be used.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
-    /// The scenario TOML does not parse, or its waypoints are inconsistent: none, times not
-    /// finite or decreasing, neither or both of `at` and `home`, or `at` not finite.
-    #[error("scenario {origin}: {message}")]
+    /// The scenario TOML does not parse.
+    #[error("scenario {origin}: {source}")]
+    Parse {
+        /// The scenario at fault: its path, or the name of an embedded one.
+        origin: String,
+        /// The TOML reader's error, with its line and column.
+        source: toml::de::Error,
+    },
+    /// The waypoints are inconsistent.
+    #[error("scenario {origin}: {problem}")]
     Invalid {
         /// The scenario at fault: its path, or the name of an embedded one.
         origin: String,
-        /// What is wrong; waypoint problems name the waypoint by its `phase`.
-        message: String,
+        /// What is wrong.
+        problem: ScenarioProblem,
+    },
+}
+
+/// What is wrong with a scenario's waypoints; a waypoint's problem names it by its `phase`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ScenarioProblem {
+    /// No waypoint at all.
+    #[error("no waypoints")]
+    NoWaypoints,
+    /// More waypoints than [`MAX_WAYPOINTS`].
+    #[error("{count} waypoints, over the limit of {limit}")]
+    TooManyWaypoints {
+        /// Waypoints given.
+        count: usize,
+        /// [`MAX_WAYPOINTS`].
+        limit: usize,
+    },
+    /// The last waypoint is past [`MAX_DURATION_S`].
+    #[error("the last waypoint at {last} s is past the {limit} s a scenario may last")]
+    TooLong {
+        /// The last waypoint's time (s).
+        last: f64,
+        /// [`MAX_DURATION_S`].
+        limit: f64,
+    },
+    /// A time that is not finite, or earlier than the waypoint's before it.
+    #[error("waypoint '{phase}': times must be finite and non-decreasing")]
+    Time {
+        /// The waypoint's phase.
+        phase: String,
+    },
+    /// Both `home = true` and `at`.
+    #[error("waypoint '{phase}': both `home` and `at`")]
+    HomeAndAt {
+        /// The waypoint's phase.
+        phase: String,
+    },
+    /// Neither `home = true` nor `at`.
+    #[error("waypoint '{phase}': needs `at` or `home = true`")]
+    NoPlace {
+        /// The waypoint's phase.
+        phase: String,
+    },
+    /// An `at` with a number that is not finite.
+    #[error("waypoint '{phase}': `at` is not finite")]
+    AtNotFinite {
+        /// The waypoint's phase.
+        phase: String,
     },
 }
 
@@ -90,9 +145,9 @@ impl Scenario {
 
     /// Parses and validates scenario TOML; `origin` names it in errors.
     pub fn from_toml(text: &str, origin: &str) -> Result<Self, ScenarioError> {
-        let scenario: Self = toml::from_str(text).map_err(|e| ScenarioError::Invalid {
+        let scenario: Self = toml::from_str(text).map_err(|source| ScenarioError::Parse {
             origin: origin.to_string(),
-            message: e.to_string(),
+            source,
         })?;
         scenario.validate(origin)?;
         Ok(scenario)
@@ -103,46 +158,39 @@ impl Scenario {
     /// finite. Files are checked when loaded; a recorded scenario is checked again before a
     /// session runs it.
     pub fn validate(&self, origin: &str) -> Result<(), ScenarioError> {
-        let err = |message: String| ScenarioError::Invalid {
-            origin: origin.to_string(),
-            message,
+        let err = |problem| {
+            Err(ScenarioError::Invalid {
+                origin: origin.to_string(),
+                problem,
+            })
         };
         if self.waypoints.is_empty() {
-            return Err(err("no waypoints".into()));
+            return err(ScenarioProblem::NoWaypoints);
         }
         if self.waypoints.len() > MAX_WAYPOINTS {
-            return Err(err(format!(
-                "{} waypoints, over the limit of {MAX_WAYPOINTS}",
-                self.waypoints.len()
-            )));
+            return err(ScenarioProblem::TooManyWaypoints {
+                count: self.waypoints.len(),
+                limit: MAX_WAYPOINTS,
+            });
         }
         if self.duration() > MAX_DURATION_S {
-            return Err(err(format!(
-                "the last waypoint at {} s is past the {MAX_DURATION_S} s a scenario may last",
-                self.duration()
-            )));
+            return err(ScenarioProblem::TooLong {
+                last: self.duration(),
+                limit: MAX_DURATION_S,
+            });
         }
         let mut last = f64::NEG_INFINITY;
         for w in &self.waypoints {
+            let phase = || w.phase.clone();
             if !w.t.is_finite() || w.t < last {
-                return Err(err(format!(
-                    "waypoint '{}': times must be finite and non-decreasing",
-                    w.phase
-                )));
+                return err(ScenarioProblem::Time { phase: phase() });
             }
             last = w.t;
             match (w.home, w.at) {
-                (true, Some(_)) => {
-                    return Err(err(format!("waypoint '{}': both `home` and `at`", w.phase)));
-                }
-                (false, None) => {
-                    return Err(err(format!(
-                        "waypoint '{}': needs `at` or `home = true`",
-                        w.phase
-                    )));
-                }
+                (true, Some(_)) => return err(ScenarioProblem::HomeAndAt { phase: phase() }),
+                (false, None) => return err(ScenarioProblem::NoPlace { phase: phase() }),
                 (false, Some(at)) if at.iter().any(|v| !v.is_finite()) => {
-                    return Err(err(format!("waypoint '{}': `at` is not finite", w.phase)));
+                    return err(ScenarioProblem::AtNotFinite { phase: phase() });
                 }
                 _ => {}
             }
@@ -312,5 +360,18 @@ mod tests {
         .map(|e| e.to_string())
         .unwrap_or_default();
         assert!(err.contains("needs `at`"), "{err}");
+        let e = Scenario::from_toml(text, "t").err();
+        assert!(
+            matches!(
+                e,
+                Some(ScenarioError::Invalid {
+                    problem: ScenarioProblem::Time { ref phase },
+                    ..
+                }) if phase == "b"
+            ),
+            "{e:?}"
+        );
+        let e = Scenario::from_toml("name = 3", "t").err();
+        assert!(matches!(e, Some(ScenarioError::Parse { .. })), "{e:?}");
     }
 }

@@ -6,6 +6,7 @@
 //! - [`geometry`] — the [`geometry::Pose`] every stage shares and how frames are named;
 //!   [`files`] — outputs that never overwrite an input and are complete or absent;
 //!   [`lines`] — untrusted text read line by line with a bound on each line;
+//!   [`signal`] — fixed-rate digital filters (biquads, Butterworth cascades);
 //! - [`glove`] — what a glove's sensors read: raw counts and SI samples, sensor profiles,
 //!   logged streams (CSV), the synthetic glove with its sensor models;
 //! - [`serial`] — a glove on a serial port: bounded line framing, the `seed` (2010) and
@@ -52,5 +53,6 @@ pub mod robot;
 pub mod scenario;
 pub mod serial;
 pub mod session;
+pub mod signal;
 pub mod teleop;
 pub mod world;

@@ -35,6 +35,8 @@
 use std::f64::consts::PI;
 
 use nalgebra::{Complex, Matrix2, UnitQuaternion, Vector2, Vector3};
+
+use crate::signal::Butterworth;
 use serde::{Deserialize, Serialize};
 
 /// Whether and in which band the hand path's tremor is cancelled (TOML `"off"` or
@@ -76,64 +78,14 @@ const FREQUENCY_GAIN: f64 = 0.3;
 const CORNER_SHARE: f64 = 0.6;
 /// Time constant of the orientation's slowly following reference (s).
 const SLOW_TAU_S: f64 = 0.3;
-/// Butterworth 4th order as two biquads: their quality factors.
-const BUTTERWORTH_Q: [f64; 2] = [0.541_196_1, 1.306_563];
 /// Ridge on the 2 × 2 fit, relative to its scale.
 const RIDGE: f64 = 1e-6;
-
-/// A biquad section (direct form II transposed).
-#[derive(Clone, Copy, Debug)]
-struct Biquad {
-    b: [f64; 3],
-    a: [f64; 2],
-    z: [f64; 2],
-}
-
-impl Biquad {
-    /// A high-pass at `corner` Hz for samples at `rate` Hz (RBJ's cookbook).
-    fn high_pass(corner: f64, rate: f64, q: f64) -> Self {
-        let w0 = 2.0 * PI * corner / rate;
-        let (sin, cos) = w0.sin_cos();
-        let alpha = sin / (2.0 * q);
-        let a0 = 1.0 + alpha;
-        Self {
-            b: [
-                (1.0 + cos) / 2.0 / a0,
-                -(1.0 + cos) / a0,
-                (1.0 + cos) / 2.0 / a0,
-            ],
-            a: [-2.0 * cos / a0, (1.0 - alpha) / a0],
-            z: [0.0; 2],
-        }
-    }
-
-    fn step(&mut self, x: f64) -> f64 {
-        let y = self.b[0] * x + self.z[0];
-        self.z[0] = self.b[1] * x - self.a[0] * y + self.z[1];
-        self.z[1] = self.b[2] * x - self.a[1] * y;
-        y
-    }
-
-    /// The response at `omega` rad/sample.
-    fn response(&self, omega: f64) -> Complex<f64> {
-        let z1 = Complex::from_polar(1.0, -omega);
-        let z2 = z1 * z1;
-        let num = Complex::from(self.b[0]) + z1 * self.b[1] + z2 * self.b[2];
-        let den = Complex::from(1.0) + z1 * self.a[0] + z2 * self.a[1];
-        num / den
-    }
-
-    /// Starts the section as if `x` had always been its input (a high-pass then outputs 0).
-    fn settle(&mut self, x: f64) {
-        self.z[1] = self.b[2] * x;
-        self.z[0] = self.b[1] * x + self.z[1];
-    }
-}
 
 /// One signal's canceller: its high-pass, its part of the fit and its tremor's phasor.
 #[derive(Clone, Debug)]
 struct Channel {
-    high_pass: [Biquad; 2],
+    /// A 4th-order Butterworth high-pass.
+    high_pass: Butterworth<2>,
     started: bool,
     /// Correlation of the high-passed signal with the filtered references.
     cross: Vector2<f64>,
@@ -145,10 +97,10 @@ impl Channel {
     /// The high-passed `x`; the first sample settles the filter on it.
     fn high_pass(&mut self, x: f64) -> f64 {
         if !self.started {
-            self.high_pass.iter_mut().for_each(|b| b.settle(x));
+            self.high_pass.settle(x);
             self.started = true;
         }
-        self.high_pass.iter_mut().fold(x, |v, b| b.step(v))
+        self.high_pass.step(x)
     }
 
     /// The phase of this channel's tremor relative to the oscillator (rad).
@@ -182,9 +134,8 @@ impl TremorCanceller {
         if !(rate.is_finite() && rate >= 2.5 * hi && lo < hi) {
             return None;
         }
-        let sections = BUTTERWORTH_Q.map(|q| Biquad::high_pass(CORNER_SHARE * lo, rate, q));
         let channel = Channel {
-            high_pass: sections,
+            high_pass: Butterworth::high_pass(CORNER_SHARE * lo, rate),
             started: false,
             cross: Vector2::zeros(),
             weights: Vector2::zeros(),
@@ -223,8 +174,7 @@ impl TremorCanceller {
         // response at the oscillator's frequency then turns each fitted phasor back into the
         // raw signal's. (Fitting on references shifted by that response instead fed every
         // change of frequency back as a slip of phase, and the loop ran away.)
-        let response = self.channels[0].high_pass[0].response(self.omega / self.rate)
-            * self.channels[0].high_pass[1].response(self.omega / self.rate);
+        let response = self.channels[0].high_pass.response(self.omega / self.rate);
         let refs = Vector2::new(self.phase.sin(), self.phase.cos());
         let oscillator = Complex::from_polar(1.0, self.phase);
         self.r = self.r * self.forget + refs * refs.transpose();

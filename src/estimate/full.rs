@@ -57,6 +57,7 @@ use super::zupt::{ErrorPriors, MotionShape};
 mod attitude;
 mod noise;
 mod rest;
+mod tremor;
 mod uncertainty;
 use super::{Estimator, HandEstimate};
 use crate::glove::{G, GloveSample, SensorProfile};
@@ -165,6 +166,9 @@ pub struct FullOptions {
     /// position holds there and the next rest re-anchors it (see
     /// [`HandEstimate::position_reliable`]).
     pub max_motion_sigma: f64,
+    /// The glove's nominal sample rate (Hz), which the filters that find a rest under a
+    /// tremor are built for.
+    pub rate_hz: f64,
 }
 
 impl FullOptions {
@@ -233,6 +237,7 @@ impl FullOptions {
             },
             vqf: full_gyro,
             max_motion_sigma: MAX_MOTION_SIGMA_M,
+            rate_hz: p.rate_hz,
         }
     }
 }
@@ -314,6 +319,9 @@ pub struct FullEstimator {
     /// How much noisier than its profile the glove read in the start rest (≥ 1): its errors in
     /// motion are taken as that much larger until a rest measures them.
     noise_ratio: f64,
+    /// Rests under a tremor, which the window never finds still (none on a glove too slow to
+    /// see one).
+    tremor: Option<tremor::TremorRests>,
 }
 
 impl FullEstimator {
@@ -360,6 +368,7 @@ impl FullEstimator {
             start_gyro_offset: Vector3::zeros(),
             returning: false,
             observed_accel_error: 0.0,
+            tremor: tremor::TremorRests::for_rate(options.rate_hz),
         }
     }
 
@@ -571,6 +580,9 @@ impl Estimator for FullEstimator {
             self.last_accel = Vector3::zeros();
             self.last_omega = None;
             self.window.clear();
+            if let Some(t) = &mut self.tremor {
+                t.restart();
+            }
             return self.estimate(s.t, false, false);
         }
 
@@ -594,10 +606,14 @@ impl Estimator for FullEstimator {
         let p_before = self.p;
         let zupt = self.integrate_position(s, f, still, dt);
         self.hide_if_stopped(s.t, f, omega, still, self.p - p_before);
+        let hold = self.hold_under_tremor((s.t, dt), f, still);
         self.apply_pending(dt);
-        self.check_reliable(zupt, dt);
-        self.grow_sigma(still, zupt, dt);
+        // A hold under a tremor ends a motion as a rest does, for the position's σ and its
+        // reliability (inside the estimator the motion goes on); it is shown once it lasts.
+        let corrects = zupt || hold.onset.is_some();
+        self.check_reliable(corrects, dt);
+        self.grow_sigma(still || hold.holding, corrects, dt);
         self.was_still = still;
-        self.estimate(s.t, still, zupt)
+        self.estimate(s.t, still || hold.shown, corrects)
     }
 }

@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 
-use glovetwin::glove::synthetic::HandMotion;
+use glovetwin::glove::synthetic::{HandMotion, Tremor};
 use glovetwin::glove::{RawStream, SensorCalibration, SensorProfile, read_raw_stream};
 use glovetwin::robot::Robot;
 use glovetwin::scenario::Scenario;
@@ -300,5 +300,27 @@ mod tests {
         assert!(parse_size("0x480").is_err());
         assert!(parse_size("9000x10").is_err());
         assert!(parse_size("640").is_err());
+    }
+}
+
+/// The synthetic hand's tremors `--tremor` names.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum TremorKind {
+    /// A steady hand.
+    None,
+    /// Essential tremor (`Tremor::ESSENTIAL`).
+    Essential,
+    /// Parkinsonian tremor (`Tremor::PARKINSONIAN`).
+    Parkinsonian,
+}
+
+impl TremorKind {
+    /// The tremor this names.
+    pub fn tremor(self) -> Tremor {
+        match self {
+            Self::None => Tremor::NONE,
+            Self::Essential => Tremor::ESSENTIAL,
+            Self::Parkinsonian => Tremor::PARKINSONIAN,
+        }
     }
 }

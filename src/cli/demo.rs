@@ -10,7 +10,7 @@ use clap::Args;
 use glovetwin::analysis::frames;
 use glovetwin::estimate::{EstimatorKind, calibrate};
 use glovetwin::glove::SensorCalibration;
-use glovetwin::glove::synthetic::{SyntheticOptions, Tremor};
+use glovetwin::glove::synthetic::SyntheticOptions;
 use glovetwin::record;
 use glovetwin::session::{GloveSettings, SessionInput, SessionOptions, SessionReport};
 use glovetwin::teleop::{Prediction, TremorFilter};
@@ -75,8 +75,8 @@ pub struct DemoArgs {
     predict: Prediction,
     /// The synthetic hand's tremor from the end of its rest on: `none`, `essential`
     /// (8 ± 1.5 Hz, 1 cm, 3°) or `parkinsonian` (5 ± 0.8 Hz, 1.5 cm, 4°).
-    #[arg(long, value_enum, default_value_t = TremorKind::None)]
-    tremor: TremorKind,
+    #[arg(long, value_enum, default_value_t = common::TremorKind::None)]
+    tremor: common::TremorKind,
     /// Cancel a 4–12 Hz tremor from the hand's pose before the mapping.
     #[arg(long)]
     tremor_filter: bool,
@@ -119,17 +119,6 @@ pub struct DemoArgs {
     render: RenderArgs,
     #[command(flatten)]
     overwrite: common::Overwrite,
-}
-
-/// The synthetic hand's tremors `--tremor` names.
-#[derive(Clone, Copy, Debug, clap::ValueEnum)]
-enum TremorKind {
-    /// A steady hand.
-    None,
-    /// Essential tremor (`Tremor::ESSENTIAL`).
-    Essential,
-    /// Parkinsonian tremor (`Tremor::PARKINSONIAN`).
-    Parkinsonian,
 }
 
 /// Runs the demo; exit 0 on a successful grasp (or a reach-only session of a robot without a
@@ -180,11 +169,7 @@ pub fn run(args: DemoArgs) -> Result<ExitCode> {
         glove.mapping.translation_scale = scale;
         glove.mapping.predict = args.predict;
         glove.mapping.hold_at_rest = !args.no_hold_at_rest;
-        glove.tremor = match args.tremor {
-            TremorKind::None => Tremor::NONE,
-            TremorKind::Essential => Tremor::ESSENTIAL,
-            TremorKind::Parkinsonian => Tremor::PARKINSONIAN,
-        };
+        glove.tremor = args.tremor.tremor();
         if args.tremor_filter {
             glove.mapping.tremor_filter = TremorFilter::TREMOR_BAND;
         }

@@ -51,6 +51,10 @@ pub struct EmulateArgs {
     seed: u64,
     #[arg(long)]
     no_noise: bool,
+    /// The hand's tremor from the end of its rest on: `none`, `essential` (8 ± 1.5 Hz, 1 cm,
+    /// 3°) or `parkinsonian` (5 ± 0.8 Hz, 1.5 cm, 4°).
+    #[arg(long, value_enum, default_value_t = common::TremorKind::None)]
+    tremor: common::TremorKind,
     /// Write to this serial port.
     #[arg(long, conflicts_with = "pty")]
     port: Option<String>,
@@ -103,6 +107,7 @@ pub fn run(args: EmulateArgs) -> Result<ExitCode> {
     let mut glove = GloveSettings::new(profile, EstimatorKind::Full, args.seed);
     glove.noise = !args.no_noise;
     glove.rest = args.rest;
+    glove.tremor = args.tremor.tremor();
     let session = match &args.motion {
         Some(path) => motion_session(&common::load_motion(path)?, &glove),
         None => glove_session(&robot, &SceneConfig::default(), &scenario, None, &glove),

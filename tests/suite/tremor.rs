@@ -1,12 +1,13 @@
 //! A tremor through the whole glove path, as a user runs it: `demo --tremor` shakes the
 //! synthetic hand (its gyro and accelerometer read the shake), the estimator, the canceller
 //! (`--tremor-filter`) and the mapping make the tool target, and the recording's `/tool/target`
-//! is measured for what is left of the tremor in its band.
+//! is measured for what is left of the tremor in its band; and a tremor user through the real
+//! serial path, the emulator on a pseudo-terminal and `teleop` on the other end.
 
 use std::f64::consts::PI;
 use std::path::Path;
 
-use crate::common::pty::{bin, json, tool_targets};
+use crate::common::pty::{bin, emulator, json, live_session, outcome, tool_targets};
 
 /// `demo` with `args`, recorded to `dir/label.mcap`: its report and the tool targets.
 fn demo(
@@ -86,4 +87,62 @@ fn the_canceller_takes_20_db_of_tremor_out_of_the_tool_target() {
         assert!(less >= 20.0, "{tremor}: only {less:.1} dB less tremor");
         assert_eq!(filtered_report["world_sane"], true);
     }
+}
+
+/// Seconds of `report`'s safety episodes of `kind` (0 where there were none).
+fn held_for(report: &serde_json::Value, kind: &str) -> f64 {
+    report["safety"][kind]["seconds"].as_f64().unwrap_or(0.0)
+}
+
+#[test]
+fn a_tremor_user_in_position_mode_grasps_where_the_position_used_to_be_lost() {
+    // The estimator found no rest under the tremor, so the motion that began with it never
+    // ended: its σ passed the limit at 7.3 s and the target held to the end (9.7 s of
+    // `position_unreliable`, no grasp). Now the holds under the tremor end each motion.
+    let dir = tempfile::tempdir().unwrap();
+    for tremor in ["essential", "parkinsonian"] {
+        let (report, _) = demo(dir.path(), tremor, &["--tremor", tremor, "--tremor-filter"]);
+        assert_eq!(report["grasp"]["success"], true, "{tremor}: {report}");
+        let unreliable = held_for(&report, "position_unreliable");
+        assert!(
+            unreliable < 1.0,
+            "{tremor}: held {unreliable:.2} s: {report}"
+        );
+        let rec = glovetwin::record::read(&dir.path().join(format!("{tremor}.mcap"))).unwrap();
+        let estimates: Vec<serde_json::Value> = rec.json("/hand/estimate").unwrap();
+        // The tremor sets in at 3 s; the hand pauses over the ball and while it grips.
+        let held = estimates
+            .iter()
+            .filter(|e| e["t"].as_f64().unwrap() > 4.0 && e["still"] == true)
+            .count();
+        assert!(held > 400, "{tremor}: only {held} estimates held after 4 s");
+    }
+}
+
+#[test]
+fn a_tremor_user_on_a_serial_port_grasps_the_ball_beside_two_others_with_the_assist() {
+    let _one_at_a_time = live_session();
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("scene.toml");
+    let others = glovetwin::world::balls_beside(&glovetwin::world::SceneConfig::default(), 2);
+    let rows: Vec<String> = others.iter().map(|[x, y]| format!("[{x}, {y}]")).collect();
+    std::fs::write(&scene, format!("other_balls = [{}]\n", rows.join(", "))).unwrap();
+    let link = dir.path().join("glove");
+    let mut emu = emulator(
+        &["--format", "raw", "--delay", "1.5", "--tremor", "essential"],
+        &link,
+    );
+    let o = bin()
+        .args(["teleop", "--format", "raw", "--port"])
+        .arg(&link)
+        .args(["--duration", "20.5", "--json", "--quiet", "--no-foxglove"])
+        .args(["--no-record", "--tremor-filter", "--assist", "1", "--scene"])
+        .arg(&scene)
+        .output()
+        .unwrap();
+    let r = outcome(&o, &mut emu);
+    assert_eq!(r["grasp"]["success"], true, "no grasp: {r}");
+    assert_eq!(r["glove"]["assist_goal_at_grip"], 0, "{r}");
+    let unreliable = held_for(&r, "position_unreliable");
+    assert!(unreliable < 1.0, "held {unreliable:.2} s: {r}");
 }

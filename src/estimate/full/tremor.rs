@@ -219,8 +219,6 @@ pub(super) struct TremorRests {
     /// The reference the low-passed acceleration of a calm hand stays near (m/s²), and how
     /// many samples it is the mean of.
     steady: Option<(Vector3<f64>, f64)>,
-    /// The nominal sample period (s).
-    sample_s: f64,
     holding: bool,
     /// Since when it holds.
     held_since: Option<f64>,
@@ -259,7 +257,6 @@ impl TremorRests {
             calm_since: None,
             moved_on: None,
             steady: None,
-            sample_s: 1.0 / rate_hz,
             holding: false,
             held_since: None,
             correction: Vector3::zeros(),
@@ -437,7 +434,7 @@ impl TremorRests {
         // While a hold is awaited, the mean since the hand went calm (the low-pass leaves a
         // tremor's residue, 0.03 m/s² of a parkinsonian one, which a single sample would
         // carry); while it holds, following the levelling.
-        let share = (self.sample_s / STEADY_TAU_S).min(1.0);
+        let share = (1.0 / (STEADY_TAU_S * self.rate_hz)).min(1.0);
         let (reference, n) = match self.steady {
             Some((r, _)) if self.holding => (r + (slow.accel - r) * share, 1.0),
             Some((r, n)) if self.calm_since.is_some() => {

@@ -204,7 +204,8 @@ fn wrist_turn(robot: &glovetwin::robot::Robot) -> String {
 
 /// What the arm did over a live [`wrist_turn`]: the fastest joint target and measured joint
 /// speed as shares of the limits, how far joints 4 and 6 turned, the lowest inverse condition,
-/// where joint 5 ended and the position error left.
+/// where joint 5 ended and the position error left; and of the tool target, how far it moved
+/// once the hand had stopped and how far its displacement over the turn missed the hand's.
 #[derive(Debug)]
 struct WristLive {
     target_speed: f64,
@@ -214,9 +215,58 @@ struct WristLive {
     iota: f64,
     wrist_end: f64,
     final_error: f64,
+    rest_drift: f64,
+    displacement_miss: f64,
 }
 
-fn wrist_live(dir: &Path, robot: &glovetwin::robot::Robot, safety_on: bool) -> WristLive {
+/// The noise seed of the wrist test's glove: the same seed is the same glove, in the six-face
+/// procedure its calibration is fitted from and in the session.
+const WRIST_GLOVE_SEED: &str = "5";
+
+/// Calibrates the datasheet glove of seed [`WRIST_GLOVE_SEED`] as a user would at the desk: its
+/// six-face procedure synthesized, then fitted by `glove calibrate`; returns the calibration.
+fn calibrated_datasheet_glove(dir: &Path) -> String {
+    let procedure = dir.join("six-face.csv");
+    let calibration = dir.join("glove.toml");
+    for args in [
+        vec![
+            "glove",
+            "synthesize",
+            "six-face",
+            "--profile",
+            "imu6-datasheet",
+            "--seed",
+            WRIST_GLOVE_SEED,
+            "--out",
+            procedure.to_str().unwrap(),
+        ],
+        vec![
+            "glove",
+            "calibrate",
+            procedure.to_str().unwrap(),
+            "--out",
+            calibration.to_str().unwrap(),
+        ],
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_glovetwin"))
+            .args(&args)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    calibration.to_str().unwrap().to_owned()
+}
+
+fn wrist_live(
+    dir: &Path,
+    robot: &glovetwin::robot::Robot,
+    calibration: &str,
+    safety_on: bool,
+) -> WristLive {
     let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/xarm6/xarm6.urdf");
     let motion = file(dir, "wrist.toml", &wrist_turn(robot));
     let label = format!("wrist-{safety_on}");
@@ -225,14 +275,24 @@ fn wrist_live(dir: &Path, robot: &glovetwin::robot::Robot, safety_on: bool) -> W
         &format!("{label}.toml"),
         &format!("[safety]\nenabled = {safety_on}\n"),
     );
-    // A noise-free glove (quantised only): turning 80° in 3.5 s, the datasheet glove's scale
-    // errors leak gravity into its position estimate (18 cm by the end of the turn, taken back
-    // at the stop), and that, not the wrist, would decide the run.
+    // The datasheet glove, calibrated: turning 80° in 3.5 s, its scale and cross-axis errors
+    // as shipped would leak gravity into the position (30–115 cm by the end of the turn, seeds
+    // 0–7), the arm would follow the leak, and that, not the wrist, would decide the run.
+    let datasheet = ["--profile", "imu6-datasheet"];
     let recording = live(
         dir,
         &label,
-        &["--motion", &motion, "--no-noise"],
-        &["--robot", urdf.to_str().unwrap(), "--scene", &scene],
+        &[
+            &["--motion", &motion, "--seed", WRIST_GLOVE_SEED],
+            &datasheet[..],
+        ]
+        .concat(),
+        &[
+            &["--format", "raw", "--calibration", calibration][..],
+            &datasheet,
+            &["--robot", urdf.to_str().unwrap(), "--scene", &scene],
+        ]
+        .concat(),
         11.0,
     );
     let rec = record::read(&recording).unwrap();
@@ -264,7 +324,10 @@ fn wrist_live(dir: &Path, robot: &glovetwin::robot::Robot, safety_on: bool) -> W
             .fold(0.0, f64::max)
     };
     let iks: Vec<glovetwin::record::IkMsg> = rec.json(record::topics_names::IK).unwrap();
+    let (rest_drift, displacement_miss) = target_over_the_turn(&rec, robot);
     WristLive {
+        rest_drift,
+        displacement_miss,
         target_speed,
         speed,
         turn4: turn(3),
@@ -278,18 +341,56 @@ fn wrist_live(dir: &Path, robot: &glovetwin::robot::Robot, safety_on: bool) -> W
     }
 }
 
-/// The wrist turned just beside its singularity over the real path: no joint target faster
-/// than its limit, no measured joint much faster, no wrist flip (joints 4 and 6 stay near
-/// where they were), and the arm ends where the hand asked. Unguarded, joint 4 spins.
+/// Of the tool target over a live [`wrist_turn`] (the glove's 3 s rest, then its motion):
+/// how far it moved from the moment the hand stopped to the end, and how far its
+/// displacement from the rest before to the end missed the hand's. Times are the glove's own
+/// clock (`/glove/raw`), placed on session time by its first sample.
+fn target_over_the_turn(rec: &record::Recording, robot: &glovetwin::robot::Robot) -> (f64, f64) {
+    let raw: Vec<serde_json::Value> = rec.json("/glove/raw").unwrap();
+    let first = &raw[0];
+    let session_at = |glove_s: f64| {
+        first["t"].as_f64().unwrap() - first["clock_ms"].as_f64().unwrap() * 1e-3 + glove_s
+    };
+    let (moves, stops) = (session_at(3.0), session_at(6.5));
+    let targets = common::pty::tool_targets(rec);
+    let at = |t: f64| {
+        targets
+            .iter()
+            .find(|(s, _)| *s >= t)
+            .unwrap_or_else(|| panic!("no target after {t} s"))
+            .1
+    };
+    let settled = at(stops);
+    let rest_drift = targets
+        .iter()
+        .filter(|(s, _)| *s >= stops)
+        .map(|(_, p)| (p - settled).norm())
+        .fold(0.0, f64::max);
+    let mut q = robot.config.home.clone();
+    let home = robot.chain.forward(&q);
+    q[4] = -0.35;
+    let hand = robot.chain.forward(&q).translation.vector - home.translation.vector;
+    let target = targets.last().unwrap().1 - at(moves - 0.2);
+    (rest_drift, (target - hand).norm())
+}
+
+/// The wrist turned just beside its singularity over the real path, by a calibrated datasheet
+/// glove: no joint target faster than its limit, no measured joint much faster, no wrist flip
+/// (joints 4 and 6 stay near where they were), the arm ends where the hand asked, went where
+/// the hand went, and rests when it rests. Unguarded, joint 4 turns further and the joints
+/// overrun.
 #[test]
 fn a_glove_turning_xarm6s_wrist_past_its_singularity_over_a_pty_never_spins_it() {
     let dir = tempfile::tempdir().unwrap();
     let robot = common::shipped("xarm6");
-    let on = wrist_live(dir.path(), &robot, true);
-    let off = wrist_live(dir.path(), &robot, false);
+    let calibration = calibrated_datasheet_glove(dir.path());
+    let on = wrist_live(dir.path(), &robot, &calibration, true);
+    let off = wrist_live(dir.path(), &robot, &calibration, false);
     eprintln!("pty wrist: guard on {on:?}\n           guard off {off:?}");
-    // It went past: joint 5 crossed 0 and the arm came near the singularity.
-    assert!(on.wrist_end < -0.3, "{on:?}");
+    // It went past: joint 5 crossed 0 and the arm came near the singularity. (The glove's
+    // centimetre of position error moves the arm, and with it where joint 5 ends: −0.29 to
+    // −0.38 over seeds 1, 2, 3 and 5, for the −0.35 the hand's turn asks.)
+    assert!(on.wrist_end < -0.25, "{on:?}");
     assert!(on.iota < 0.01, "{on:?}");
     assert!(
         on.target_speed <= 1.0 + 1e-6,
@@ -298,8 +399,19 @@ fn a_glove_turning_xarm6s_wrist_past_its_singularity_over_a_pty_never_spins_it()
     assert!(on.speed <= 1.05, "a joint too fast: {on:?}");
     assert!(on.turn4 < 1.0 && on.turn6 < 1.0, "a wrist flip: {on:?}");
     assert!(on.final_error < 0.005, "{on:?}");
+    // The calibrated datasheet glove: the arm rests with the hand, and it went where the hand
+    // went (the allowance: 15 % of the 33 cm plus 1 cm).
+    for run in [&on, &off] {
+        assert!(run.rest_drift < 0.002, "the arm moved at rest: {run:?}");
+        assert!(run.displacement_miss < 0.059, "{run:?}");
+    }
+    // Unguarded, the same glove turns joint 4 further and drives the measured joints past
+    // their limits (1.18–1.49× over seeds 1, 2, 3 and 5, runs repeated; guarded, 0.51–0.99×).
+    // How far joint 4 spins depends on how close the estimate's path passes: 2.0 rad with a
+    // noise-free glove, 0.40–0.93 with these.
+    assert!(off.turn4 > on.turn4, "{off:?} against {on:?}");
     assert!(
-        off.turn4 > 2.0 * on.turn4.max(0.5),
-        "without the guard the wrist should spin: {off:?}"
+        off.speed > 1.1,
+        "without the guard a joint should overrun: {off:?}"
     );
 }

@@ -346,6 +346,7 @@ pub fn rebuild(
             glove.conditions = g.conditions;
             glove.tremor = g.tremor.as_deref().copied().unwrap_or_default();
             glove.aim = g.aim.unwrap_or_default();
+            glove.limits = g.limits.unwrap_or_default();
             if let Some((input, end)) = live_link(rec, g, &glove, d.control_hz)? {
                 options.duration = Some(end);
                 input

@@ -62,6 +62,9 @@ fn parameters(t: &Trial) -> Vec<(&'static str, Value)> {
         out.push(("glove.sample_loss", Value::Number(g.conditions.sample_loss)));
         out.push(("glove.user", text(g.user.name())));
         out.push(("glove.assist", Value::Number(g.assist)));
+        if let Some(scale) = g.scale {
+            out.push(("glove.scale", Value::Number(scale)));
+        }
     }
     out
 }
@@ -115,7 +118,7 @@ impl Rate {
     }
 }
 
-/// The success rate at one value of a parameter.
+/// The success rate at one value of a parameter, and how the trials there went.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ValueRate {
     /// The value as written.
@@ -124,6 +127,46 @@ pub struct ValueRate {
     pub number: Option<f64>,
     /// The rate there.
     pub rate: Rate,
+    /// Median time to grasp over the successful trials (s); `None` if none succeeded.
+    pub time_to_grasp_median: Option<f64>,
+    /// Median tool-target path length over the glove trials (m); `None` without any.
+    pub target_path_median: Option<f64>,
+    /// Safety interventions per trial, on average.
+    pub interventions_mean: f64,
+}
+
+/// What one trial contributes to a value's figures.
+#[derive(Clone, Copy, Debug)]
+struct Outcome {
+    success: bool,
+    time_to_grasp: Option<f64>,
+    target_path: Option<f64>,
+    interventions: usize,
+}
+
+impl Outcome {
+    fn of(r: &TrialResult) -> Self {
+        Self {
+            success: r.success,
+            time_to_grasp: r.time_to_grasp,
+            target_path: r.target_path,
+            interventions: r.interventions,
+        }
+    }
+}
+
+/// The median of `values` (`None` if empty).
+fn median(mut values: Vec<f64>) -> Option<f64> {
+    if values.is_empty() {
+        return None;
+    }
+    values.sort_by(f64::total_cmp);
+    let m = values.len() / 2;
+    Some(if values.len() % 2 == 1 {
+        values[m]
+    } else {
+        0.5 * (values[m - 1] + values[m])
+    })
 }
 
 /// One parameter that varied.
@@ -194,10 +237,10 @@ pub fn report(
     baseline: Option<&[TrialResult]>,
 ) -> CampaignReport {
     let n = results.len();
-    let mut by_param: BTreeMap<&str, Vec<(Value, bool)>> = BTreeMap::new();
+    let mut by_param: BTreeMap<&str, Vec<(Value, Outcome)>> = BTreeMap::new();
     for r in results {
         for (name, v) in parameters(&r.trial) {
-            by_param.entry(name).or_default().push((v, r.success));
+            by_param.entry(name).or_default().push((v, Outcome::of(r)));
         }
     }
     let parameters: Vec<ParameterRate> = by_param
@@ -229,7 +272,7 @@ fn margins(results: &[TrialResult], varied: &[ParameterRate]) -> Vec<Margin> {
     let names: Vec<&str> = varied.iter().map(|p| p.name.as_str()).collect();
     let mut out = Vec::new();
     for p in varied.iter().filter(|p| has_margin(p)) {
-        let mut groups: BTreeMap<Vec<String>, Vec<(Value, bool)>> = BTreeMap::new();
+        let mut groups: BTreeMap<Vec<String>, Vec<(Value, Outcome)>> = BTreeMap::new();
         for r in results {
             let params = parameters(&r.trial);
             let Some((_, v)) = params.iter().find(|(n, _)| *n == p.name) else {
@@ -243,7 +286,7 @@ fn margins(results: &[TrialResult], varied: &[ParameterRate]) -> Vec<Margin> {
             groups
                 .entry(given)
                 .or_default()
-                .push((v.clone(), r.success));
+                .push((v.clone(), Outcome::of(r)));
         }
         for (given, seen) in groups {
             if let Some(rate) = parameter_rate(&p.name, seen) {
@@ -260,21 +303,13 @@ fn margins(results: &[TrialResult], varied: &[ParameterRate]) -> Vec<Margin> {
 }
 
 /// The rates of one parameter, if it took more than one value.
-fn parameter_rate(name: &str, mut seen: Vec<(Value, bool)>) -> Option<ParameterRate> {
+fn parameter_rate(name: &str, mut seen: Vec<(Value, Outcome)>) -> Option<ParameterRate> {
     seen.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
     let mut values: Vec<ValueRate> = Vec::new();
     let mut i = 0;
     while i < seen.len() {
         let j = seen[i..].iter().take_while(|s| s.0 == seen[i].0).count() + i;
-        let ok = seen[i..j].iter().filter(|s| s.1).count();
-        values.push(ValueRate {
-            value: seen[i].0.label(),
-            number: match seen[i].0 {
-                Value::Number(v) => Some(v),
-                Value::Text(_) => None,
-            },
-            rate: Rate::new(ok, j - i),
-        });
+        values.push(value_rate(&seen[i].0, &seen[i..j]));
         i = j;
     }
     if values.len() < 2 {
@@ -287,6 +322,28 @@ fn parameter_rate(name: &str, mut seen: Vec<(Value, bool)>) -> Option<ParameterR
         values,
         holds_over,
     })
+}
+
+/// The rate and figures of the trials `at` one value.
+fn value_rate(value: &Value, at: &[(Value, Outcome)]) -> ValueRate {
+    let outcomes = || at.iter().map(|(_, o)| o);
+    ValueRate {
+        value: value.label(),
+        number: match value {
+            Value::Number(v) => Some(*v),
+            Value::Text(_) => None,
+        },
+        rate: Rate::new(outcomes().filter(|o| o.success).count(), at.len()),
+        time_to_grasp_median: median(
+            outcomes()
+                .filter(|o| o.success)
+                .filter_map(|o| o.time_to_grasp)
+                .collect(),
+        ),
+        target_path_median: median(outcomes().filter_map(|o| o.target_path).collect()),
+        interventions_mean: outcomes().map(|o| o.interventions as f64).sum::<f64>()
+            / at.len().max(1) as f64,
+    }
 }
 
 /// The contiguous run of values around the best rate that stays at or above [`HOLDS_AT`].
@@ -359,11 +416,20 @@ impl CampaignReport {
         );
         for p in &self.parameters {
             out.push_str(&format!(
-                "\n## {}\n\n| value | success |\n| --- | --- |\n",
+                "\n## {}\n\n| value | success | median time to grasp | median target path | interventions per trial |\n| --- | --- | --- | --- | --- |\n",
                 p.name
             ));
             for v in &p.values {
-                out.push_str(&format!("| {} | {} |\n", v.value, pct(&v.rate)));
+                out.push_str(&format!(
+                    "| {} | {} | {} | {} | {:.2} |\n",
+                    v.value,
+                    pct(&v.rate),
+                    v.time_to_grasp_median
+                        .map_or_else(|| "–".into(), |t| format!("{t:.2} s")),
+                    v.target_path_median
+                        .map_or_else(|| "–".into(), |m| format!("{m:.3} m")),
+                    v.interventions_mean
+                ));
             }
             if let Some([lo, hi]) = p.holds_over {
                 out.push_str(&format!(
@@ -381,12 +447,24 @@ impl CampaignReport {
             }
         }
         if !self.margins.is_empty() {
-            out.push_str("\n## Margins, the other parameters held\n\n| parameter | with | success per value | holds ≥ 90 % over |\n| --- | --- | --- | --- |\n");
+            out.push_str("\n## Margins, the other parameters held\n\nPer value: successes, then the median time to grasp, the median target path and the interventions per trial.\n\n| parameter | with | per value | holds ≥ 90 % over |\n| --- | --- | --- | --- |\n");
             for m in &self.margins {
                 let per: Vec<String> = m
                     .values
                     .iter()
-                    .map(|v| format!("{}: {}/{}", v.value, v.rate.succeeded, v.rate.trials))
+                    .map(|v| {
+                        format!(
+                            "{}: {}/{} ({}, {}, {:.2})",
+                            v.value,
+                            v.rate.succeeded,
+                            v.rate.trials,
+                            v.time_to_grasp_median
+                                .map_or_else(|| "–".into(), |t| format!("{t:.2} s")),
+                            v.target_path_median
+                                .map_or_else(|| "–".into(), |p| format!("{p:.3} m")),
+                            v.interventions_mean
+                        )
+                    })
                     .collect();
                 out.push_str(&format!(
                     "| {} | {} | {} | {} |\n",
@@ -462,116 +540,4 @@ impl CampaignReport {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_wilson_interval_matches_its_textbook_values() {
-        let r = Rate::new(10, 10);
-        assert!(
-            (r.ci95[0] - 0.7225).abs() < 1e-3 && r.ci95[1] == 1.0,
-            "{r:?}"
-        );
-        let r = Rate::new(0, 10);
-        assert!(
-            r.ci95[0] == 0.0 && (r.ci95[1] - 0.2775).abs() < 1e-3,
-            "{r:?}"
-        );
-        let r = Rate::new(50, 100);
-        assert!((r.ci95[0] - 0.4038).abs() < 1e-3 && (r.ci95[1] - 0.5962).abs() < 1e-3);
-        assert_eq!(Rate::new(0, 0).ci95, [0.0, 1.0]);
-    }
-
-    fn rate(number: f64, k: usize, n: usize) -> ValueRate {
-        ValueRate {
-            value: number.to_string(),
-            number: Some(number),
-            rate: Rate::new(k, n),
-        }
-    }
-
-    #[test]
-    fn the_margin_is_the_run_of_holding_values_around_the_best() {
-        let v = [
-            rate(0.1, 0, 10),
-            rate(0.2, 5, 10),
-            rate(0.4, 9, 10),
-            rate(0.6, 10, 10),
-            rate(0.8, 10, 10),
-        ];
-        assert_eq!(holds_over(&v), Some([0.4, 0.8]));
-        let v = [rate(0.1, 0, 10), rate(0.2, 5, 10)];
-        assert_eq!(holds_over(&v), None);
-    }
-
-    fn result(mass: f64, friction: f64, seed: u64, success: bool) -> TrialResult {
-        use crate::campaign::trial::{GloveTrial, TrialInput};
-        let mut t = Trial::new(
-            format!("{mass}-{friction}-{seed}"),
-            "assist6",
-            TrialInput::Glove,
-        );
-        t.ball_mass = Some(mass);
-        t.ball_friction = Some(friction);
-        t.glove = Some(GloveTrial {
-            profile: "imu6".into(),
-            estimator: crate::estimate::EstimatorKind::Full,
-            noise_seed: seed,
-            calibrated: true,
-            conditions: crate::session::GloveConditions::default(),
-            user: Default::default(),
-            aim: None,
-            assist: 0.0,
-        });
-        TrialResult {
-            id: t.id.clone(),
-            trial: t,
-            success,
-            error: None,
-            time_to_grasp: None,
-            max_lift: 0.0,
-            max_hold: 0.0,
-            drops: 0,
-            max_slip: 0.0,
-            world_sane: true,
-            assist_goal_at_grip: None,
-            sim_time: 0.0,
-            wall_time: 0.0,
-            digest: String::new(),
-        }
-    }
-
-    #[test]
-    fn margins_hold_the_other_parameters_and_pool_only_the_seeds() {
-        // A light ball holds at every friction; a heavy one only at the highest. Two seeds each.
-        let mut results = Vec::new();
-        for seed in 0..2 {
-            for f in [0.05, 0.3, 0.8] {
-                results.push(result(0.1, f, seed, true));
-                results.push(result(2.0, f, seed, f > 0.5));
-            }
-        }
-        let r = report(&results, 0, None);
-        let friction: Vec<&Margin> = r
-            .margins
-            .iter()
-            .filter(|m| m.parameter == "ball_friction")
-            .collect();
-        assert_eq!(friction.len(), 2, "{:?}", r.margins);
-        assert_eq!(friction[0].given, ["ball_mass=0.1"]);
-        assert_eq!(friction[0].holds_over, Some([0.05, 0.8]));
-        assert_eq!(friction[1].given, ["ball_mass=2"]);
-        assert_eq!(friction[1].holds_over, Some([0.8, 0.8]));
-        assert_eq!(friction[1].values[0].rate.trials, 2, "the seeds are pooled");
-        // Pooled over the masses, the low friction looks half as good as it is for light balls.
-        let pooled = r
-            .parameters
-            .iter()
-            .find(|p| p.name == "ball_friction")
-            .unwrap();
-        assert_eq!(pooled.values[0].rate.rate, 0.5);
-        assert!(r.to_markdown().contains(
-            "| ball_friction | ball_mass=2 | 0.05: 0/2, 0.3: 0/2, 0.8: 2/2 | 0.8 … 0.8 |"
-        ));
-    }
-}
+mod tests;

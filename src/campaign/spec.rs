@@ -23,8 +23,10 @@
 //! error_scale = [1.0, 3.0]
 //! latency = [0.0, 0.05]     # s
 //! sample_loss = [0.0, 0.2]
-//! user = ["healthy", "imprecise"]   # healthy, essential_tremor, parkinsonian_tremor, imprecise
+//! user = ["healthy", "imprecise"]   # healthy, essential_tremor, parkinsonian_tremor,
+//!                                   # imprecise, slow_weak
 //! assist = [0.0, 1.0]       # grasp assist authority (0 off)
+//! scale = [1.0, 1.43]       # the mapping's translation scale (left out: 1)
 //! ```
 //!
 //! `[scene] other_balls = [0, 2]` adds that many balls beside the ball (see
@@ -127,6 +129,8 @@ pub struct GloveDims {
     pub user: Vec<UserModel>,
     /// Grasp assist authorities (0 off).
     pub assist: Vec<f64>,
+    /// The mapping's translation scales (a weak user's gain); empty: the mapping's default.
+    pub scale: Vec<f64>,
 }
 
 impl Default for GloveDims {
@@ -142,6 +146,7 @@ impl Default for GloveDims {
             sample_loss: vec![0.0],
             user: vec![UserModel::Healthy],
             assist: vec![0.0],
+            scale: Vec::new(),
         }
     }
 }
@@ -213,7 +218,8 @@ impl CampaignSpec {
             * len(g.latency.len())
             * len(g.sample_loss.len())
             * len(g.user.len())
-            * len(g.assist.len());
+            * len(g.assist.len())
+            * len(g.scale.len());
         let per_input = |i: &TrialInput| match i {
             TrialInput::Glove => glove,
             _ => 1,
@@ -280,6 +286,7 @@ fn glove_cells(g: &GloveDims) -> Vec<GloveTrial> {
     } else {
         g.assist.clone()
     };
+    let scales = dim(&g.scale);
     let mut out = Vec::new();
     for profile in &g.profile {
         for &estimator in &g.estimator {
@@ -288,16 +295,19 @@ fn glove_cells(g: &GloveDims) -> Vec<GloveTrial> {
                     for &conditions in &conditions {
                         for &user in &users {
                             for &assist in &assists {
-                                out.push(GloveTrial {
-                                    profile: profile.clone(),
-                                    estimator,
-                                    noise_seed,
-                                    calibrated,
-                                    conditions,
-                                    user,
-                                    aim: None,
-                                    assist,
-                                });
+                                for &scale in &scales {
+                                    out.push(GloveTrial {
+                                        profile: profile.clone(),
+                                        estimator,
+                                        noise_seed,
+                                        calibrated,
+                                        conditions,
+                                        user,
+                                        aim: None,
+                                        assist,
+                                        scale,
+                                    });
+                                }
                             }
                         }
                     }
@@ -457,15 +467,27 @@ name = "assist"
 other_balls = [0, 2]
 [glove]
 noise_seeds = 3
-user = ["healthy", "imprecise"]
+user = ["healthy", "imprecise", "slow_weak"]
 assist = [0.0, 1.0]
+scale = [1.0, 1.4]
 "#,
             "a.toml",
         )
         .unwrap();
-        assert_eq!(spec.trial_count(), 2 * 3 * 2 * 2);
+        assert_eq!(spec.trial_count(), 2 * 3 * 3 * 2 * 2);
         let trials = plan(&spec, Path::new(".")).unwrap();
-        assert_eq!(trials.len(), 24);
+        assert_eq!(trials.len(), 72);
+        for (user, scale) in [(UserModel::SlowWeak, 1.4), (UserModel::Healthy, 1.0)] {
+            let n = trials
+                .iter()
+                .filter(|t| {
+                    t.glove
+                        .as_ref()
+                        .is_some_and(|g| g.user == user && g.scale == Some(scale))
+                })
+                .count();
+            assert_eq!(n, 2 * 3 * 2, "{user:?} at {scale}");
+        }
         let glove = |t: &Trial| t.glove.clone().unwrap();
         for t in &trials {
             let g = glove(t);
@@ -482,9 +504,13 @@ assist = [0.0, 1.0]
         assert_eq!(aims.len(), 3);
         assert!(trials.iter().any(|t| t.other_balls == Some(2)));
         // The manifest line round-trips, the new fields included.
-        let line = serde_json::to_string(&trials[23]).unwrap();
+        let line = serde_json::to_string(&trials[71]).unwrap();
         let back: Trial = serde_json::from_str(&line).unwrap();
-        assert_eq!(back, trials[23]);
+        assert_eq!(back, trials[71]);
+        assert!(
+            line.contains("\"scale\":1.4") && line.contains("slow_weak"),
+            "{line}"
+        );
     }
 
     #[test]

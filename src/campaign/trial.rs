@@ -60,6 +60,10 @@ pub struct GloveTrial {
     /// Grasp assist authority (0 off).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub assist: f64,
+    /// The mapping's translation scale (tool displacement per hand displacement), where the
+    /// trial sets one: a weak user's gain; `None` keeps the mapping's default (1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scale: Option<f64>,
 }
 
 fn is_healthy(u: &UserModel) -> bool {
@@ -196,6 +200,13 @@ pub struct TrialResult {
     /// without the assist, without a grip, or with no goal likelier than the rest.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub assist_goal_at_grip: Option<usize>,
+    /// The glove's tool target's path length (m): what the hand asked the arm to travel;
+    /// `None` without a glove.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target_path: Option<f64>,
+    /// How many times the safety layer stepped in (episodes of every kind).
+    #[serde(default)]
+    pub interventions: usize,
     /// Session time simulated (s).
     pub sim_time: f64,
     /// Wall time of the whole trial, set-up included (s).
@@ -226,6 +237,8 @@ pub fn run_trial(trial: &Trial) -> TrialResult {
             max_slip: 0.0,
             world_sane: false,
             assist_goal_at_grip: None,
+            target_path: None,
+            interventions: 0,
             sim_time: 0.0,
             wall_time,
             digest: String::new(),
@@ -258,6 +271,8 @@ fn result_of(trial: &Trial, r: &SessionReport, wall_time: f64) -> TrialResult {
         max_slip: r.max_slip,
         world_sane: r.world_sane,
         assist_goal_at_grip: r.glove.as_ref().and_then(|g| g.assist_goal_at_grip),
+        target_path: r.glove.as_ref().map(|g| g.target_path),
+        interventions: r.safety.values().map(|k| k.episodes).sum(),
         sim_time: r.sim_time,
         wall_time,
         digest: format!("{:08x}", crc.finalize()),
@@ -359,7 +374,11 @@ fn glove_settings(g: &GloveTrial) -> Result<GloveSettings, TrialError> {
         glove.mapping.tremor_filter = TremorFilter::TREMOR_BAND;
     }
     glove.aim = g.aim.unwrap_or_default();
+    glove.limits = g.user.limits();
     glove.mapping.assist.authority = g.assist;
+    if let Some(scale) = g.scale {
+        glove.mapping.translation_scale = scale;
+    }
     glove.validate()?;
     if g.calibrated {
         let options = SyntheticOptions {
@@ -404,6 +423,7 @@ mod tests {
             conditions: GloveConditions::default(),
             user: Default::default(),
             aim: None,
+            scale: None,
             assist: 0.0,
         };
         let g = glove_settings(&glove("assets/profiles/mpu6050.toml")).unwrap();
@@ -412,6 +432,39 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("/nonexistent/glove.toml"), "{e}");
+    }
+
+    #[test]
+    fn a_slow_weak_user_gets_their_limits_and_the_trial_its_gain() {
+        let g = GloveTrial {
+            profile: "imu6".into(),
+            estimator: EstimatorKind::Full,
+            noise_seed: 1,
+            calibrated: false,
+            conditions: GloveConditions::default(),
+            user: UserModel::SlowWeak,
+            aim: None,
+            scale: Some(1.4),
+            assist: 0.5,
+        };
+        let glove = glove_settings(&g).unwrap();
+        assert_eq!(glove.limits, crate::glove::synthetic::HandLimits::SLOW_WEAK);
+        assert_eq!(glove.mapping.translation_scale, 1.4);
+        assert_eq!(glove.mapping.assist.authority, 0.5);
+        let healthy = glove_settings(&GloveTrial {
+            user: UserModel::Healthy,
+            scale: None,
+            ..g.clone()
+        })
+        .unwrap();
+        assert!(healthy.limits.is_full());
+        assert_eq!(healthy.mapping.translation_scale, 1.0);
+        // A gain the mapping refuses is the trial's error.
+        let bad = GloveTrial {
+            scale: Some(f64::NAN),
+            ..g
+        };
+        assert!(glove_settings(&bad).is_err());
     }
 
     #[test]

@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 
-use glovetwin::glove::synthetic::{HandMotion, Tremor};
+use glovetwin::glove::synthetic::{HandLimits, HandMotion, Tremor};
 use glovetwin::glove::{RawStream, SensorCalibration, SensorProfile, read_raw_stream};
 use glovetwin::robot::Robot;
 use glovetwin::scenario::Scenario;
@@ -300,6 +300,40 @@ mod tests {
         assert!(parse_size("0x480").is_err());
         assert!(parse_size("9000x10").is_err());
         assert!(parse_size("640").is_err());
+    }
+}
+
+/// A weak synthetic hand's range and speed (`demo`, `glove emulate`).
+#[derive(Clone, Copy, Debug, Args)]
+pub struct HandLimitArgs {
+    /// A weak hand: the farthest it reaches from where it starts (m, 0.05 to 2; 0.25 for a
+    /// campaign's `slow_weak` user). Where the script sends it farther it stops on the way.
+    #[arg(long)]
+    pub reach: Option<f64>,
+    /// A slow hand: the seconds it takes per second of the script (1 to 4; 1.5 for a
+    /// campaign's `slow_weak` user).
+    #[arg(long, default_value_t = 1.0)]
+    pub slowdown: f64,
+}
+
+impl HandLimitArgs {
+    /// The limits the flags give, checked.
+    pub fn limits(&self) -> Result<HandLimits> {
+        let limits = HandLimits {
+            reach: self.reach,
+            slowdown: self.slowdown,
+        };
+        if !limits.is_valid() {
+            bail!(
+                "--reach must be within {} and {} m and --slowdown within 1 and {}, not {:?} and {}",
+                glovetwin::glove::synthetic::MIN_REACH_M,
+                glovetwin::glove::synthetic::MAX_REACH_M,
+                glovetwin::glove::synthetic::MAX_SLOWDOWN,
+                self.reach,
+                self.slowdown
+            );
+        }
+        Ok(limits)
     }
 }
 

@@ -95,6 +95,8 @@ pub struct DemoArgs {
     /// seeded by --noise-seed (or --seed).
     #[arg(long, allow_negative_numbers = true)]
     aim_scatter: Option<f64>,
+    #[command(flatten)]
+    hand: common::HandLimitArgs,
     /// Follow the hand's estimate through its rests too, playing out what the estimator
     /// corrects there (by default the target holds at a rest and re-anchors after it).
     #[arg(long)]
@@ -182,6 +184,7 @@ pub fn run(args: DemoArgs) -> Result<ExitCode> {
             }
             (None, None) => [0.0; 2],
         };
+        glove.limits = args.hand.limits()?;
         SessionInput::SyntheticGlove { scenario, glove }
     };
     // Rendering works from the recording: without one, record to a temporary file.

@@ -55,6 +55,8 @@ pub struct EmulateArgs {
     /// 3°) or `parkinsonian` (5 ± 0.8 Hz, 1.5 cm, 4°).
     #[arg(long, value_enum, default_value_t = common::TremorKind::None)]
     tremor: common::TremorKind,
+    #[command(flatten)]
+    hand: common::HandLimitArgs,
     /// Write to this serial port.
     #[arg(long, conflicts_with = "pty")]
     port: Option<String>,
@@ -108,6 +110,7 @@ pub fn run(args: EmulateArgs) -> Result<ExitCode> {
     glove.noise = !args.no_noise;
     glove.rest = args.rest;
     glove.tremor = args.tremor.tremor();
+    glove.limits = args.hand.limits()?;
     let session = match &args.motion {
         Some(path) => motion_session(&common::load_motion(path)?, &glove),
         None => glove_session(&robot, &SceneConfig::default(), &scenario, None, &glove),

@@ -14,7 +14,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use crate::estimate::EstimatorKind;
-use crate::glove::synthetic::Tremor;
+use crate::glove::synthetic::{HandLimits, Tremor};
 use crate::glove::{SensorCalibration, SensorProfile};
 use crate::record::SessionMetadata;
 use crate::robot::{IkMode, RobotConfig};
@@ -177,6 +177,10 @@ pub struct GloveDescription {
     /// an imprecise user's endpoint error (`GloveSettings::aim`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub aim: Option<[f64; 2]>,
+    /// A synthetic hand's range and speed against the script, where they were not its own: a
+    /// weak user's (`GloveSettings::limits`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub limits: Option<HandLimits>,
 }
 
 /// How a live session treated its glove's link (`teleop`'s flags).
@@ -322,6 +326,7 @@ impl SessionDescription {
                 live: None,
                 tremor: None,
                 aim: None,
+                limits: None,
             })),
         };
         let notes = [
@@ -490,6 +495,7 @@ mod tests {
                 live: None,
                 tremor: None,
                 aim: None,
+                limits: None,
             })),
             notes: [("command_line".to_string(), "glovetwin demo".to_string())].into(),
         }

@@ -116,6 +116,9 @@ pub struct GloveReport {
     /// How far the assist had drawn the target toward that goal then (0–1); `None` without
     /// the assist or before a grip.
     pub assist_blend_at_grip: Option<f64>,
+    /// The tool target's path length over the session (m): what the glove asked the arm to
+    /// travel, before the safety layer.
+    pub target_path: f64,
 }
 
 /// The control figures gathered tick by tick.

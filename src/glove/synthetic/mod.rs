@@ -22,7 +22,10 @@ mod user;
 pub use motion::{HandKeyframe, HandMotion, HandTruth, MotionError};
 pub use overlay::SegmentOverlay;
 pub use tremor::{Tremor, TremorError};
-pub use user::{IMPRECISE_SPREAD_M, MAX_AIM_M, UserModel, aim_error};
+pub use user::{
+    HandLimits, IMPRECISE_SPREAD_M, MAX_AIM_M, MAX_REACH_M, MAX_SLOWDOWN, MIN_REACH_M, UserModel,
+    aim_error,
+};
 
 pub use sensor_errors::InjectedErrors;
 use sensor_errors::{SensorErrors, normal};

@@ -1,5 +1,6 @@
-//! The users a synthetic glove is worn by ([`UserModel`]), and an imprecise user's aim: where
-//! the hand goes for, off where it means to. Endpoint scatter
+//! The users a synthetic glove is worn by ([`UserModel`]); an imprecise user's aim: where
+//! the hand goes for, off where it means to; and a weak user's [`HandLimits`]: how far and how
+//! fast the hand can go. Endpoint scatter
 //! in pointing grows with the distance and speed of the reach (Fitts, Meyer's stochastic
 //! optimised sub-movements); a hand that also undershoots or overshoots (a weak or
 //! uncoordinated one) has a bias on top. One draw per session is the simplest model that
@@ -28,6 +29,9 @@ pub enum UserModel {
     /// A steady hand whose aim is off by [`IMPRECISE_SPREAD_M`] on each axis, drawn per
     /// session.
     Imprecise,
+    /// A slow and weak hand ([`HandLimits::SLOW_WEAK`]): it reaches no farther than 25 cm
+    /// from where it starts, at two thirds of the script's speed.
+    SlowWeak,
 }
 
 /// An imprecise user's endpoint scatter (m, standard deviation on each axis): with a 7 cm
@@ -36,11 +40,12 @@ pub const IMPRECISE_SPREAD_M: f64 = 0.025;
 
 impl UserModel {
     /// Every model, in order.
-    pub const ALL: [Self; 4] = [
+    pub const ALL: [Self; 5] = [
         Self::Healthy,
         Self::EssentialTremor,
         Self::ParkinsonianTremor,
         Self::Imprecise,
+        Self::SlowWeak,
     ];
 
     /// Its name in a campaign spec.
@@ -50,6 +55,7 @@ impl UserModel {
             Self::EssentialTremor => "essential_tremor",
             Self::ParkinsonianTremor => "parkinsonian_tremor",
             Self::Imprecise => "imprecise",
+            Self::SlowWeak => "slow_weak",
         }
     }
 
@@ -58,7 +64,15 @@ impl UserModel {
         match self {
             Self::EssentialTremor => Tremor::ESSENTIAL,
             Self::ParkinsonianTremor => Tremor::PARKINSONIAN,
-            Self::Healthy | Self::Imprecise => Tremor::NONE,
+            Self::Healthy | Self::Imprecise | Self::SlowWeak => Tremor::NONE,
+        }
+    }
+
+    /// How far and how fast the user's hand can go.
+    pub fn limits(self) -> HandLimits {
+        match self {
+            Self::SlowWeak => HandLimits::SLOW_WEAK,
+            _ => HandLimits::FULL,
         }
     }
 
@@ -68,6 +82,74 @@ impl UserModel {
             Self::Imprecise => aim_error(IMPRECISE_SPREAD_M, seed),
             _ => [0.0; 2],
         }
+    }
+}
+
+/// How far and how fast a synthetic hand goes against its script: a weak hand's reduced
+/// range and speed. Plain data, recorded in a session's description.
+///
+/// A weak reach is modelled as a range: the hand goes where the script sends it as far as
+/// its reach from where it started, and stops on the way where the reach ends. People with a
+/// reduced active range of motion make small moves fully and fall short of far ones; a teleop
+/// mapping's gain (`translation_scale`) is the usual accommodation, since a hand that needs to
+/// move less then falls within reach. (A share of every displacement instead would leave
+/// the gain no effect: the hand would fall short by the same share of whatever it needs.)
+/// The whole script is slowed by one factor.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HandLimits {
+    /// The farthest the hand reaches from where it starts (m); `None`: no limit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reach: Option<f64>,
+    /// Time the hand takes per second of the script (1 … 4): 1.5 is two thirds of its speed.
+    pub slowdown: f64,
+}
+
+/// The shortest reach a hand may be given (m).
+pub const MIN_REACH_M: f64 = 0.05;
+/// The longest reach a hand may be given (m): more than an arm.
+pub const MAX_REACH_M: f64 = 2.0;
+/// The slowest a hand may be made (seconds per second of script).
+pub const MAX_SLOWDOWN: f64 = 4.0;
+
+impl HandLimits {
+    /// The script's own range and speed.
+    pub const FULL: Self = Self {
+        reach: None,
+        slowdown: 1.0,
+    };
+    /// A slow and weak hand: 25 cm of reach, two thirds of the speed. The demo's reaches
+    /// need 29–55 cm of hand travel from the start over 20 ball places (a median 39 cm).
+    pub const SLOW_WEAK: Self = Self {
+        reach: Some(0.25),
+        slowdown: 1.5,
+    };
+
+    /// The script's own range and speed.
+    pub fn is_full(&self) -> bool {
+        *self == Self::FULL
+    }
+
+    /// Whether the reach (if any) is within [`MIN_REACH_M`] … [`MAX_REACH_M`] and the
+    /// slowdown within 1 … [`MAX_SLOWDOWN`].
+    pub fn is_valid(&self) -> bool {
+        self.reach
+            .is_none_or(|r| (MIN_REACH_M..=MAX_REACH_M).contains(&r))
+            && (1.0..=MAX_SLOWDOWN).contains(&self.slowdown)
+    }
+
+    /// `displacement` from where the hand starts, as far as the hand reaches toward it.
+    pub fn within_reach(&self, displacement: nalgebra::Vector3<f64>) -> nalgebra::Vector3<f64> {
+        match self.reach {
+            Some(r) if displacement.norm() > r => displacement * (r / displacement.norm()),
+            _ => displacement,
+        }
+    }
+}
+
+impl Default for HandLimits {
+    fn default() -> Self {
+        Self::FULL
     }
 }
 

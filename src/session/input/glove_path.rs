@@ -69,6 +69,9 @@ struct Scores {
     mapped: usize,
     /// The assist's goal and blend at the tick the gripper first closed.
     assist_at_grip: Option<(Option<usize>, f64)>,
+    /// The tool target's path so far (m), and where it was last.
+    target_path: f64,
+    last_target: Option<nalgebra::Vector3<f64>>,
 }
 
 impl GlovePath {
@@ -294,6 +297,9 @@ impl GlovePath {
             .iter()
             .any(|i| i.kind == InterventionKind::Workspace);
         let s = &mut self.scores;
+        let p = target.translation.vector;
+        s.target_path += s.last_target.map_or(0.0, |last| (p - last).norm());
+        s.last_target = Some(p);
         if let Some(scripted) = scripted {
             let e = (target.translation.vector - scripted.translation.vector).norm();
             s.target_sq += e * e;
@@ -343,6 +349,7 @@ impl GlovePath {
             predict_lead_ms: (s.mapped > 0).then(|| 1e3 * s.lead_sum / s.mapped as f64),
             assist_goal_at_grip: s.assist_at_grip.and_then(|(goal, _)| goal),
             assist_blend_at_grip: s.assist_at_grip.map(|(_, blend)| blend),
+            target_path: s.target_path,
         }
     }
 }

@@ -16,7 +16,7 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use crate::estimate::{EstimatorKind, GripEstimate, HandEstimate};
-use crate::glove::synthetic::{HandTruth, MAX_AIM_M, Tremor};
+use crate::glove::synthetic::{HandLimits, HandTruth, MAX_AIM_M, Tremor};
 use crate::glove::{RawSample, SensorCalibration, SensorProfile};
 use crate::record::SensorCalibrationApplied;
 use crate::robot::{GripperCommand, IkWeights, Pose};
@@ -245,6 +245,9 @@ pub struct GloveSettings {
     /// world x and y): an imprecise user's endpoint error, the same at every waypoint but the
     /// arm's home; `[0, 0]` (the default) aims true. At most [`MAX_AIM_M`] each way.
     pub aim: [f64; 2],
+    /// How far and how fast the hand wearing a synthetic glove goes against the script: a
+    /// weak user's reduced range and speed; the script's own by default.
+    pub limits: HandLimits,
 }
 
 /// A synthetic glove's departures from its profile, for robustness sweeps: its sensor errors
@@ -317,6 +320,12 @@ impl GloveSettings {
         {
             return Err(SessionError::Aim { aim: self.aim });
         }
+        if !self.limits.is_valid() {
+            return Err(SessionError::HandLimits {
+                reach: self.limits.reach,
+                slowdown: self.limits.slowdown,
+            });
+        }
         if let Some(c) = &self.calibration {
             c.validate()?;
             c.check_profile(&self.profile.name)?;
@@ -328,6 +337,16 @@ impl GloveSettings {
             });
         }
         Ok(())
+    }
+
+    /// How long the hand takes over `script_s` seconds of the script (a slow hand longer).
+    pub fn script_time(&self, script_s: f64) -> f64 {
+        self.limits.slowdown * script_s
+    }
+
+    /// Where in the script the hand is at session time `t` (s): after its rest, slowed down.
+    pub fn script_at(&self, t: f64) -> f64 {
+        (t - self.rest) / self.limits.slowdown
     }
 
     /// A glove with the default mapping and 3 s of rest; `noise_seed` seeds its sensor noise.
@@ -343,6 +362,7 @@ impl GloveSettings {
             conditions: GloveConditions::default(),
             tremor: Tremor::NONE,
             aim: [0.0; 2],
+            limits: HandLimits::FULL,
         }
     }
 }

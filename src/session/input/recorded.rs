@@ -85,7 +85,9 @@ impl Input for RecordedGloveInput {
 
     fn end(&self, tail: f64) -> Option<f64> {
         Some(match &self.driver {
-            Some(d) => self.settings.rest + d.scenario().duration() + tail,
+            Some(d) => {
+                self.settings.rest + self.settings.script_time(d.scenario().duration()) + tail
+            }
             None => self.samples.last().map_or(0.0, |s| s.t) + tail,
         })
     }
@@ -95,7 +97,7 @@ impl Input for RecordedGloveInput {
         let scripted = self
             .driver
             .as_ref()
-            .map(|d| self.base_from_world * d.sample(t - self.settings.rest).world_from_tool);
+            .map(|d| self.base_from_world * d.sample(self.settings.script_at(t)).world_from_tool);
         let (mapped, _) = self.path.map(t, records);
         let target = if self.calibrated_at.is_some() {
             *self.held.get_or_insert(mapped.base_from_tool)

@@ -101,7 +101,11 @@ impl Input for SyntheticGloveInput {
     }
 
     fn end(&self, tail: f64) -> Option<f64> {
-        Some(self.settings.rest + self.driver.scenario().duration() + tail)
+        Some(
+            self.settings.rest
+                + self.settings.script_time(self.driver.scenario().duration())
+                + tail,
+        )
     }
 
     fn command(&mut self, t: f64, records: &mut Vec<InputRecord>) -> Command {
@@ -114,8 +118,11 @@ impl Input for SyntheticGloveInput {
             self.settings.conditions.latency,
             records,
         );
-        let scripted =
-            self.base_from_world * self.driver.sample(t - self.settings.rest).world_from_tool;
+        let scripted = self.base_from_world
+            * self
+                .driver
+                .sample(self.settings.script_at(t))
+                .world_from_tool;
         let (mapped, _) = self.path.map(t, records);
         self.path.command(
             mapped.base_from_tool,
@@ -159,12 +166,13 @@ pub(super) fn describe_glove(
             .is_active()
             .then(|| Box::new(settings.tremor)),
         aim: (settings.aim != [0.0; 2]).then_some(settings.aim),
+        limits: (!settings.limits.is_full()).then_some(settings.limits),
     }))
 }
 
 /// The hand motion that performs the scenario: each waypoint's tool displacement from home,
 /// divided by the mapping's scale, after `rest` seconds of rest; grip follows the gripper
-/// command of each waypoint.
+/// command of each waypoint. A weak hand (`limits`) stops where its reach ends, slowed down.
 fn hand_session(
     settings: &GloveSettings,
     driver: &ScriptedDriver,
@@ -183,8 +191,9 @@ fn hand_session(
         let d = ((base_from_world * world_from_tool).translation.vector
             - base_from_home_tool.translation.vector)
             / scale;
+        let d = settings.limits.within_reach(d);
         keyframes.push(HandKeyframe {
-            t: settings.rest + t,
+            t: settings.rest + settings.limits.slowdown * t,
             position: [d.x, d.y, d.z],
             yaw_deg: 0.0,
             pitch_deg: 0.0,
@@ -243,12 +252,16 @@ pub fn glove_session(
 
 /// The synthetic glove session of a hand performing `motion` (a motion file's keyframes,
 /// relative to where the hand starts) after `settings.rest` seconds at its first pose: what
-/// `glove emulate --motion` plays. Unlike a scenario, a motion says what the hand does, not
+/// `glove emulate --motion` plays (a weak hand stopping where its reach ends, slowed down). Unlike a scenario, a motion says what the hand does, not
 /// where the tool should go, so it can clutch, re-centre and turn the wrist.
 pub fn motion_session(motion: &HandMotion, settings: &GloveSettings) -> SyntheticSession {
     let mut motion = motion.clone();
     for k in &mut motion.keyframes {
-        k.t += settings.rest;
+        k.t = settings.rest + settings.script_time(k.t);
+        k.position = settings
+            .limits
+            .within_reach(nalgebra::Vector3::from(k.position))
+            .into();
     }
     generate_for(&motion, settings, &settings.profile)
 }
@@ -266,4 +279,76 @@ fn generate_for(
         quantise: true,
     };
     generate_shaking(motion, &settings.tremor, settings.rest, profile, options)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::estimate::EstimatorKind;
+    use crate::glove::synthetic::HandLimits;
+
+    fn session(limits: HandLimits) -> SyntheticSession {
+        let robot = Robot::default_arm().unwrap();
+        let mut glove = GloveSettings::new(SensorProfile::imu6_datasheet(), EstimatorKind::Full, 0);
+        glove.limits = limits;
+        glove_session(
+            &robot,
+            &SceneConfig::default(),
+            &Scenario::default_scenario().unwrap(),
+            None,
+            &glove,
+        )
+    }
+
+    /// The true hand's position at `t` (the truth sample nearest it).
+    fn at(s: &SyntheticSession, t: f64) -> nalgebra::Vector3<f64> {
+        let i = s.truth.partition_point(|h| h.t < t).min(s.truth.len() - 1);
+        s.truth[i].position
+    }
+
+    #[test]
+    fn a_slow_weak_hand_stops_where_its_reach_ends_slowed_down() {
+        let full = session(HandLimits::FULL);
+        let weak = session(HandLimits::SLOW_WEAK);
+        let reach = HandLimits::SLOW_WEAK.reach.unwrap();
+        let rest = 3.0;
+        let (last_full, last_weak) = (full.truth.last().unwrap().t, weak.truth.last().unwrap().t);
+        assert!(
+            (last_weak - rest - 1.5 * (last_full - rest)).abs() < 0.02,
+            "{last_full} {last_weak}"
+        );
+        // Script times 2 s (the hover) and 4 s (down at the ball): the full hand goes beyond
+        // the weak one's reach at the ball, and the weak one stops at it, the same way.
+        let (f, w) = (at(&full, rest + 2.0), at(&weak, rest + 3.0));
+        assert!(f.norm() < reach && (w - f).norm() < 1e-3, "{w} against {f}");
+        let (f, w) = (at(&full, rest + 4.0), at(&weak, rest + 6.0));
+        assert!(f.norm() > reach + 0.02, "{f}");
+        assert!(
+            (w - f * (reach / f.norm())).norm() < 1e-3,
+            "{w} against {f}"
+        );
+        let farthest = weak
+            .truth
+            .iter()
+            .map(|h| h.position.norm())
+            .fold(0.0, f64::max);
+        assert!(farthest <= reach + 1e-9, "{farthest}");
+    }
+
+    #[test]
+    fn a_hand_too_weak_or_too_slow_to_model_is_refused_by_name() {
+        let mut glove = GloveSettings::new(SensorProfile::imu6(), EstimatorKind::Full, 0);
+        assert!(glove.validate().is_ok());
+        for (reach, slowdown) in [
+            (Some(0.01), 1.0),
+            (Some(f64::INFINITY), 1.0),
+            (Some(0.3), 0.5),
+            (None, 5.0),
+            (Some(f64::NAN), 1.0),
+        ] {
+            glove.limits = HandLimits { reach, slowdown };
+            let e = glove.validate().unwrap_err().to_string();
+            assert!(e.contains("reach") && e.contains("slowdown"), "{e}");
+        }
+    }
 }

@@ -1,6 +1,7 @@
 //! Why a session cannot run: the world, the input, or one of the session's options, named.
 
 use super::{MAX_TAIL_S, PACE_RANGE};
+use crate::glove::synthetic::{MAX_REACH_M, MAX_SLOWDOWN, MIN_REACH_M};
 use crate::robot::RobotError;
 use crate::world::WorldError;
 
@@ -79,6 +80,16 @@ pub enum SessionError {
     Aim {
         /// The aim given (m, world x and y).
         aim: [f64; 2],
+    },
+    /// A synthetic hand's range or slowdown outside what the model allows.
+    #[error(
+        "a hand's reach {reach:?} must be within {MIN_REACH_M} … {MAX_REACH_M} m (or none) and its slowdown {slowdown} within 1 … {MAX_SLOWDOWN} (seconds per second of script)"
+    )]
+    HandLimits {
+        /// The reach given (m).
+        reach: Option<f64>,
+        /// The slowdown given.
+        slowdown: f64,
     },
     /// A recorded calibration applied at a time that is not finite.
     #[error("a calibration applied at t = {t} s")]

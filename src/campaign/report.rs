@@ -131,8 +131,25 @@ pub struct ValueRate {
     pub time_to_grasp_median: Option<f64>,
     /// Median tool-target path length over the glove trials (m); `None` without any.
     pub target_path_median: Option<f64>,
+    /// Median phantom path (target motion the true hand did not make) over the synthetic
+    /// glove trials (m); `None` without any.
+    pub phantom_path_median: Option<f64>,
     /// Safety interventions per trial, on average.
     pub interventions_mean: f64,
+}
+
+impl ValueRate {
+    /// The median time to grasp, target path and phantom path as the report prints them
+    /// (`–` for none).
+    fn figures(&self) -> (String, String, String) {
+        let metres = |m: Option<f64>| m.map_or_else(|| "–".into(), |m| format!("{m:.3} m"));
+        (
+            self.time_to_grasp_median
+                .map_or_else(|| "–".into(), |t| format!("{t:.2} s")),
+            metres(self.target_path_median),
+            metres(self.phantom_path_median),
+        )
+    }
 }
 
 /// What one trial contributes to a value's figures.
@@ -141,6 +158,7 @@ struct Outcome {
     success: bool,
     time_to_grasp: Option<f64>,
     target_path: Option<f64>,
+    phantom_path: Option<f64>,
     interventions: usize,
 }
 
@@ -150,6 +168,7 @@ impl Outcome {
             success: r.success,
             time_to_grasp: r.time_to_grasp,
             target_path: r.target_path,
+            phantom_path: r.phantom_path,
             interventions: r.interventions,
         }
     }
@@ -341,6 +360,7 @@ fn value_rate(value: &Value, at: &[(Value, Outcome)]) -> ValueRate {
                 .collect(),
         ),
         target_path_median: median(outcomes().filter_map(|o| o.target_path).collect()),
+        phantom_path_median: median(outcomes().filter_map(|o| o.phantom_path).collect()),
         interventions_mean: outcomes().map(|o| o.interventions as f64).sum::<f64>()
             / at.len().max(1) as f64,
     }
@@ -416,18 +436,15 @@ impl CampaignReport {
         );
         for p in &self.parameters {
             out.push_str(&format!(
-                "\n## {}\n\n| value | success | median time to grasp | median target path | interventions per trial |\n| --- | --- | --- | --- | --- |\n",
+                "\n## {}\n\n| value | success | median time to grasp | median target path | median phantom path | interventions per trial |\n| --- | --- | --- | --- | --- | --- |\n",
                 p.name
             ));
             for v in &p.values {
+                let (time, path, phantom) = v.figures();
                 out.push_str(&format!(
-                    "| {} | {} | {} | {} | {:.2} |\n",
+                    "| {} | {} | {time} | {path} | {phantom} | {:.2} |\n",
                     v.value,
                     pct(&v.rate),
-                    v.time_to_grasp_median
-                        .map_or_else(|| "–".into(), |t| format!("{t:.2} s")),
-                    v.target_path_median
-                        .map_or_else(|| "–".into(), |m| format!("{m:.3} m")),
                     v.interventions_mean
                 ));
             }
@@ -447,22 +464,16 @@ impl CampaignReport {
             }
         }
         if !self.margins.is_empty() {
-            out.push_str("\n## Margins, the other parameters held\n\nPer value: successes, then the median time to grasp, the median target path and the interventions per trial.\n\n| parameter | with | per value | holds ≥ 90 % over |\n| --- | --- | --- | --- |\n");
+            out.push_str("\n## Margins, the other parameters held\n\nPer value: successes, then the median time to grasp, the median target path, the median phantom path and the interventions per trial.\n\n| parameter | with | per value | holds ≥ 90 % over |\n| --- | --- | --- | --- |\n");
             for m in &self.margins {
                 let per: Vec<String> = m
                     .values
                     .iter()
                     .map(|v| {
+                        let (time, path, phantom) = v.figures();
                         format!(
-                            "{}: {}/{} ({}, {}, {:.2})",
-                            v.value,
-                            v.rate.succeeded,
-                            v.rate.trials,
-                            v.time_to_grasp_median
-                                .map_or_else(|| "–".into(), |t| format!("{t:.2} s")),
-                            v.target_path_median
-                                .map_or_else(|| "–".into(), |p| format!("{p:.3} m")),
-                            v.interventions_mean
+                            "{}: {}/{} ({time}, {path}, {phantom}, {:.2})",
+                            v.value, v.rate.succeeded, v.rate.trials, v.interventions_mean
                         )
                     })
                     .collect();

@@ -204,6 +204,10 @@ pub struct TrialResult {
     /// `None` without a glove.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub target_path: Option<f64>,
+    /// The part of that path the true hand does not explain (m): phantom motion, as `eval`
+    /// measures it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub phantom_path: Option<f64>,
     /// How many times the safety layer stepped in (episodes of every kind).
     #[serde(default)]
     pub interventions: usize,
@@ -238,6 +242,7 @@ pub fn run_trial(trial: &Trial) -> TrialResult {
             world_sane: false,
             assist_goal_at_grip: None,
             target_path: None,
+            phantom_path: None,
             interventions: 0,
             sim_time: 0.0,
             wall_time,
@@ -272,6 +277,7 @@ fn result_of(trial: &Trial, r: &SessionReport, wall_time: f64) -> TrialResult {
         world_sane: r.world_sane,
         assist_goal_at_grip: r.glove.as_ref().and_then(|g| g.assist_goal_at_grip),
         target_path: r.glove.as_ref().map(|g| g.target_path),
+        phantom_path: r.glove.as_ref().and_then(|g| g.phantom_path),
         interventions: r.safety.values().map(|k| k.episodes).sum(),
         sim_time: r.sim_time,
         wall_time,

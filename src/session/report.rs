@@ -119,6 +119,10 @@ pub struct GloveReport {
     /// The tool target's path length over the session (m): what the glove asked the arm to
     /// travel, before the safety layer.
     pub target_path: f64,
+    /// The part of that path the true hand does not explain (m): phantom motion, measured as
+    /// `eval` measures it (`Σ |Δtarget − scale·Δhand|` over the ticks); `None` without a
+    /// truth (a real glove). A tremor the canceller takes out counts in it.
+    pub phantom_path: Option<f64>,
 }
 
 /// The control figures gathered tick by tick.

@@ -239,7 +239,8 @@ fn glove_conditions_lose_delay_and_scale_as_asked() {
 /// 4 mm while the true hand rests (without the hold at rests: 4.3–12.7 mm on seeds 0–7), less
 /// of its path is not the hand's than the hold-less mapping of the same session plays out,
 /// every motion between rests moves it as the hand moved within 15 % + 1 cm, and it stays
-/// within 7 mm RMS of the scripted tool path (the correction kept for good: up to 13.6).
+/// within 7 mm RMS of the scripted tool path (the correction kept for good: up to 13.6). The
+/// session report's phantom and target paths are eval's from the recording, within 1 %.
 #[test]
 fn at_the_hands_rests_the_target_holds_instead_of_playing_out_the_estimators_corrections() {
     let dir = tempfile::tempdir().unwrap();
@@ -256,6 +257,14 @@ fn at_the_hands_rests_the_target_holds_instead_of_playing_out_the_estimators_cor
             let rec = glovetwin::record::read(&path).unwrap();
             let p = glovetwin::analysis::score_phantom(&rec).unwrap().unwrap();
             assert!(p.rests >= 2, "{} rests", p.rests);
+            // The session's own count (what a campaign reports) is eval's, from the recording.
+            let g = r.glove.as_ref().unwrap();
+            let phantom = g.phantom_path.unwrap();
+            assert!(
+                (phantom - p.path).abs() <= 0.01 * p.path,
+                "{phantom} against {p:?}"
+            );
+            assert!((g.target_path - p.target_path).abs() <= 0.01 * p.target_path);
             scores.push(p);
         }
         let (held, played) = (&scores[0], &scores[1]);

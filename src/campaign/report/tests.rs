@@ -24,6 +24,7 @@ fn rate(number: f64, k: usize, n: usize) -> ValueRate {
         rate: Rate::new(k, n),
         time_to_grasp_median: None,
         target_path_median: None,
+        phantom_path_median: None,
         interventions_mean: 0.0,
     }
 }
@@ -76,6 +77,7 @@ fn result(mass: f64, friction: f64, seed: u64, success: bool) -> TrialResult {
         world_sane: true,
         assist_goal_at_grip: None,
         target_path: Some(0.5 + friction + seed as f64),
+        phantom_path: Some(0.01 * (1 + seed) as f64),
         interventions: seed as usize,
         sim_time: 0.0,
         wall_time: 0.0,
@@ -113,7 +115,7 @@ fn margins_hold_the_other_parameters_and_pool_only_the_seeds() {
         .unwrap();
     assert_eq!(pooled.values[0].rate.rate, 0.5);
     assert!(r.to_markdown().contains(
-        "| ball_friction | ball_mass=2 | 0.05: 0/2 (–, 1.050 m, 0.50), 0.3: 0/2 (–, 1.300 m, 0.50), 0.8: 2/2 (12.00 s, 1.800 m, 0.50) | 0.8 … 0.8 |"
+        "| ball_friction | ball_mass=2 | 0.05: 0/2 (–, 1.050 m, 0.015 m, 0.50), 0.3: 0/2 (–, 1.300 m, 0.015 m, 0.50), 0.8: 2/2 (12.00 s, 1.800 m, 0.015 m, 0.50) | 0.8 … 0.8 |"
     ));
 }
 
@@ -142,7 +144,7 @@ fn each_value_reports_the_time_to_grasp_of_its_successes_its_path_and_interventi
     assert!((heavy.interventions_mean - 1.0).abs() < 1e-12, "{heavy:?}");
     let text = r.to_markdown();
     assert!(
-        text.contains("| 2 | 1/3 = 33.3 % [6.1, 79.2] | 12.00 s | 2.300 m | 1.00 |"),
+        text.contains("| 2 | 1/3 = 33.3 % [6.1, 79.2] | 12.00 s | 2.300 m | 0.020 m | 1.00 |"),
         "{text}"
     );
     let none = report(

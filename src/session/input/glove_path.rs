@@ -72,6 +72,13 @@ struct Scores {
     /// The tool target's path so far (m), and where it was last.
     target_path: f64,
     last_target: Option<nalgebra::Vector3<f64>>,
+    /// The target's path the true hand does not explain (m), as `eval` measures phantom
+    /// motion: `Σ |Δtarget − scale·Δhand|` tick by tick; the true hand's newest position and
+    /// where it was at the last tick; the mapping's translation scale.
+    phantom_path: f64,
+    true_hand: Option<nalgebra::Vector3<f64>>,
+    true_hand_last: Option<nalgebra::Vector3<f64>>,
+    scale: f64,
 }
 
 impl GlovePath {
@@ -109,7 +116,10 @@ impl GlovePath {
             channels: Vec::new(),
             grip_value: 0.0,
             closed: false,
-            scores: Scores::default(),
+            scores: Scores {
+                scale: settings.mapping.translation_scale,
+                ..Scores::default()
+            },
             profile: settings.profile.name.clone(),
             estimator_name: settings.estimator.name().to_string(),
         }
@@ -133,6 +143,7 @@ impl GlovePath {
         records.push(InputRecord::GloveRaw(s.raw.clone()));
         if let Some(truth) = truth {
             records.push(InputRecord::GloveTruth(truth.clone()));
+            self.scores.true_hand = Some(truth.position);
         }
         records.push(InputRecord::Hand(self.last.clone()));
         self.channels = g.channels.clone();
@@ -298,8 +309,14 @@ impl GlovePath {
             .any(|i| i.kind == InterventionKind::Workspace);
         let s = &mut self.scores;
         let p = target.translation.vector;
-        s.target_path += s.last_target.map_or(0.0, |last| (p - last).norm());
+        if let Some(last) = s.last_target {
+            s.target_path += (p - last).norm();
+            if let (Some(hand), Some(hand_last)) = (s.true_hand, s.true_hand_last) {
+                s.phantom_path += ((p - last) - (hand - hand_last) * s.scale).norm();
+            }
+        }
         s.last_target = Some(p);
+        s.true_hand_last = s.true_hand;
         if let Some(scripted) = scripted {
             let e = (target.translation.vector - scripted.translation.vector).norm();
             s.target_sq += e * e;
@@ -350,6 +367,7 @@ impl GlovePath {
             assist_goal_at_grip: s.assist_at_grip.and_then(|(goal, _)| goal),
             assist_blend_at_grip: s.assist_at_grip.map(|(_, blend)| blend),
             target_path: s.target_path,
+            phantom_path: s.true_hand.map(|_| s.phantom_path),
         }
     }
 }

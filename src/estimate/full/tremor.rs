@@ -73,6 +73,12 @@ pub const HOLD_S: f64 = 0.3;
 /// Largest low-passed linear acceleration of a held hand (m/s²): a parkinsonian 1.5 cm,
 /// 4.2 Hz tremor leaves 0.03 through the low-pass.
 pub const HOLD_ACCEL: f64 = 0.08;
+/// Low-passed speed (m/s) above which a calm hand is still taken to be moving (see `holds`):
+/// in the tremor demos the holds at the ends of motions read 0.003–0.08 m/s, those a short
+/// reach gave mid-way 0.15.
+pub const HOLD_SPEED: f64 = 0.1;
+/// How long a hand must stay calm for a hold whatever its low-passed speed (s).
+pub const HOLD_TRUST_S: f64 = 1.0;
 /// Largest low-passed rate of a held hand (rad/s): that tremor's 4° leave 0.3 °/s.
 pub const HOLD_RATE: f64 = 0.017_453_292_519_943_295;
 /// How long a hold lasts before the estimate shows it (s). (A 0.13 s hold at the start of
@@ -465,7 +471,15 @@ impl TremorRests {
         let long_calm = self.calm_since.is_some_and(|c| t - c >= HOLD_S);
         let tremor = self.band_power > TREMOR_RMS * TREMOR_RMS
             || self.turn_power > TREMOR_TURN_RMS * TREMOR_TURN_RMS;
-        self.holding || (settled && long_calm && tremor)
+        // A short reach's low-passed acceleration can read calm for a hold's 0.3 s around its
+        // middle, where it crosses zero, and as it slows, with the hand still going at up to
+        // 0.15 m/s: that low-passed velocity is the hand's, not drift, and taking it off as
+        // drift threw the reach away (a parkinsonian hand's estimate ended 17 cm off at a ball
+        // 0.37 m from the base). A hold waits for it to fall, unless calm so long that the
+        // velocity must be drift.
+        let coasting = (slow.velocity - self.correction).norm() > HOLD_SPEED
+            && !self.calm_since.is_some_and(|c| t - c >= HOLD_TRUST_S);
+        self.holding || (settled && long_calm && tremor && !coasting)
     }
 }
 

@@ -264,3 +264,35 @@ fn without_a_tremor_the_estimate_is_the_one_without_tremor_rests() {
         }
     }
 }
+
+#[test]
+fn a_short_reach_coasting_under_a_tremor_holds_only_once_it_stops() {
+    // 15 cm in 2 s as the tremor sets in (a 1.5 cm, 5 Hz shake): as it slows, the low-passed
+    // acceleration reads calm while the hand still moves (without the speed test a hold began
+    // at 1.89 s, 0.3 s before the reach's end).
+    let (start, length, span) = (0.2, 0.15, 2.0);
+    let reach = |t: f64| {
+        let (_, dm, ddm) = min_jerk(t, start, span);
+        let (v, a) = hand(t, 0.015, 5.0, None);
+        (
+            v + Vector3::x() * (length * dm),
+            a + Vector3::x() * (length * ddm),
+        )
+    };
+    let (mut early, mut found) = (None, None);
+    run(6.0, reach, Vector3::zeros(), |t, s, _, _| {
+        let speed = length * min_jerk(t, start, span).1;
+        if s.holding {
+            found.get_or_insert(t);
+            if speed > 0.05 {
+                early.get_or_insert((t, speed));
+            }
+        }
+    });
+    assert_eq!(early, None, "held while the hand still moved (t, m/s)");
+    let found = found.expect("no hold after the reach");
+    assert!(
+        found > start + span && found < 4.0,
+        "held from {found:.2} s"
+    );
+}

@@ -193,7 +193,7 @@ fn hand_session(
             / scale;
         let d = settings.limits.within_reach(d);
         keyframes.push(HandKeyframe {
-            t: settings.rest + settings.limits.slowdown * t,
+            t: settings.rest + settings.script_time(t),
             position: [d.x, d.y, d.z],
             yaw_deg: 0.0,
             pitch_deg: 0.0,
@@ -252,8 +252,9 @@ pub fn glove_session(
 
 /// The synthetic glove session of a hand performing `motion` (a motion file's keyframes,
 /// relative to where the hand starts) after `settings.rest` seconds at its first pose: what
-/// `glove emulate --motion` plays (a weak hand stopping where its reach ends, slowed down). Unlike a scenario, a motion says what the hand does, not
-/// where the tool should go, so it can clutch, re-centre and turn the wrist.
+/// `glove emulate --motion` plays (a weak hand stopping where its reach ends, slowed down).
+/// Unlike a scenario, a motion says what the hand does, not where the tool should go, so it
+/// can clutch, re-centre and turn the wrist.
 pub fn motion_session(motion: &HandMotion, settings: &GloveSettings) -> SyntheticSession {
     let mut motion = motion.clone();
     for k in &mut motion.keyframes {

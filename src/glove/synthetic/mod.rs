@@ -7,15 +7,13 @@
 //! noise, then clips to the sensor range and quantises to counts. Ground truth travels with
 //! every sample. Everything is deterministic for a seed.
 
-use nalgebra::Vector3;
-use rand::{SeedableRng, rngs::SmallRng};
-use rand_distr::Distribution;
-
-use super::{G, GloveSample, Phase, RawSample, SensorProfile};
+use super::{GloveSample, Phase, SensorProfile};
 
 mod motion;
 mod overlay;
+mod reader;
 mod sensor_errors;
+mod tilt_hand;
 mod tremor;
 mod user;
 
@@ -27,8 +25,9 @@ pub use user::{
     aim_error,
 };
 
+pub use reader::GloveReader;
 pub use sensor_errors::InjectedErrors;
-use sensor_errors::{SensorErrors, normal};
+pub use tilt_hand::TiltHand;
 
 /// How the synthetic glove reads: with the profile's noise or none, quantised or exact.
 #[derive(Clone, Copy, Debug)]
@@ -103,16 +102,7 @@ pub fn generate_shaking(
     profile: &SensorProfile,
     options: SyntheticOptions,
 ) -> SyntheticSession {
-    let mut rng = SmallRng::seed_from_u64(options.seed);
-    let mut extra = SmallRng::seed_from_u64(options.seed ^ 0x5EED_DA7A_5EED_DA7A);
-    let n = if options.noise {
-        profile.noise
-    } else {
-        super::NoiseModel::NONE
-    };
-    let mut errors = SensorErrors::draw(n, &mut rng, &mut extra);
-    let injected = errors.injected();
-    let gravity = Vector3::new(0.0, 0.0, -G);
+    let mut reader = GloveReader::new(profile, options);
     let mut samples = Vec::new();
     let mut truths = Vec::new();
 
@@ -127,57 +117,19 @@ pub fn generate_shaking(
     let motion_start = t;
     let steps = (motion.duration() * profile.rate_hz).floor() as usize;
     // Sample-time jitter: each read lands up to ± `time_jitter` off its nominal time.
-    let jitter = rand_distr::Uniform::new_inclusive(-n.time_jitter, n.time_jitter)
-        .unwrap_or_else(|_| unreachable!("a jitter range with min ≤ max is valid"));
     for i in 0..=steps {
         let nominal = motion_start + i as f64 / profile.rate_hz;
-        let off = if n.time_jitter > 0.0 && i > 0 {
-            jitter.sample(&mut extra)
-        } else {
-            0.0
-        };
+        let off = if i > 0 { reader.jitter() } else { 0.0 };
         times.push((nominal + off, Phase::Run));
     }
 
-    let flex_noise = normal(n.flex_noise);
-    let mut last_t: Option<f64> = None;
     for (t, phase) in times {
-        let dt = last_t.map(|l| t - l).unwrap_or(0.0);
-        last_t = Some(t);
         let mut truth = motion.truth((t - motion_start).max(0.0));
         truth.t = t;
         if tremor.is_active() {
             truth = tremor.shake_from(&truth, motion_start + onset);
         }
-        let specific_force = truth.orientation.inverse() * (truth.acceleration - gravity);
-        let (gyro, accel) = errors.read(&mut rng, t, dt, &truth.angular_velocity, &specific_force);
-        let (gyro_counts, accel_counts) = profile.quantise(&gyro, &accel);
-        // Channel 0 is the index, 1 the thumb (a third channel would bend with the thumb).
-        let flex: Vec<i32> = profile
-            .flex_open
-            .iter()
-            .zip(&profile.flex_closed)
-            .enumerate()
-            .map(|(i, (&o, &c))| {
-                let bend = truth.fingers[i.min(1)];
-                (o + (c - o) * bend + flex_noise.sample(&mut rng)).round() as i32
-            })
-            .collect();
-        let raw = RawSample {
-            t,
-            clock_ms: Some((t * 1000.0).floor() as u32),
-            phase,
-            gyro: gyro_counts,
-            accel: accel_counts,
-            flex,
-        };
-        let mut sample = profile.to_si(&raw);
-        if !options.quantise {
-            let axes = profile.gyro_axes();
-            sample.gyro = Vector3::from_fn(|i, _| if axes[i] { gyro[i] } else { 0.0 });
-            sample.accel = accel;
-        }
-        samples.push(sample);
+        samples.push(reader.read(&truth, phase));
         truths.push(truth);
     }
     SyntheticSession {
@@ -185,7 +137,7 @@ pub fn generate_shaking(
         samples,
         truth: truths,
         motion_start,
-        errors: injected,
+        errors: reader.errors().clone(),
     }
 }
 
@@ -209,6 +161,8 @@ pub(crate) fn reach_session(profile: &SensorProfile) -> SyntheticSession {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::glove::G;
+    use nalgebra::Vector3;
 
     fn motion() -> HandMotion {
         let k = |t: f64, x: f64, yaw: f64, pitch: f64, roll: f64| HandKeyframe {

@@ -2,8 +2,11 @@
 //! recorded its truth. It is what an estimator's bookkeeping plays out on the arm: drift, a
 //! correction at a rest taken back at speed, a tremor passed through.
 //!
-//! Two figures, both from `/tool/target` (what the arm is told, before its own lag) against
-//! `/glove/truth` mapped by the session's translation scale:
+//! The figures, all from `/tool/target` (what the arm is told, before its own lag) against
+//! `/glove/truth` mapped by the session's translation scale — or, for a session that starts
+//! in rate mode, against where the true hand's turns ask the tool to go (rate mode's law over
+//! the true hand's turn from its first pose, integrated: [`RateTrack`]), so that a tremor's
+//! shake inside the dead band is not counted as motion the hand made:
 //!
 //! - **phantom path**: the target's path length less what the hand explains, tick by tick
 //!   (`Σ |Δtarget − scale·Δhand|`);
@@ -23,6 +26,7 @@ use serde::Serialize;
 
 use crate::record::{self, HandTruthMsg, Recording};
 use crate::session::InputDescription;
+use crate::teleop::{RateTrack, TeleopMode};
 
 use super::replay::{self, ReplayError};
 
@@ -65,18 +69,28 @@ pub struct Phantom {
 }
 
 /// A synthetic glove's recorded truth and the mapping's translation scale; `None` for a
-/// session without a truth (a direct one, or a real glove's).
+/// session without a truth (a direct one, or a real glove's). In rate mode the truth's
+/// positions are where its turns ask the tool to go, at a scale of 1.
 pub(super) fn truth_and_scale(
     rec: &Recording,
 ) -> Result<Option<(Vec<HandTruthMsg>, f64)>, ReplayError> {
-    let truth: Vec<HandTruthMsg> = rec.json(record::topics_names::GLOVE_TRUTH)?;
+    let mut truth: Vec<HandTruthMsg> = rec.json(record::topics_names::GLOVE_TRUTH)?;
     if truth.is_empty() {
         return Ok(None);
     }
-    match replay::recorded_description(rec)?.input {
-        InputDescription::Glove(g) => Ok(Some((truth, g.mapping.translation_scale))),
-        InputDescription::Direct { .. } => Ok(None),
+    let InputDescription::Glove(g) = replay::recorded_description(rec)?.input else {
+        return Ok(None);
+    };
+    if g.mapping.mode != TeleopMode::Rate {
+        return Ok(Some((truth, g.mapping.translation_scale)));
     }
+    let mut track = RateTrack::default();
+    for h in &mut truth {
+        let [x, y, z, w] = h.orientation;
+        let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z));
+        h.position = track.add(&g.mapping.rate, h.t, &q).into();
+    }
+    Ok(Some((truth, 1.0)))
 }
 
 /// The true hand's position at `t`: the newest truth sample not after it (the first before

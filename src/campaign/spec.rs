@@ -26,6 +26,7 @@
 //! user = ["healthy", "imprecise"]   # healthy, essential_tremor, parkinsonian_tremor,
 //!                                   # imprecise, slow_weak
 //! assist = [0.0, 1.0]       # grasp assist authority (0 off)
+//! mode = ["position", "rate"]   # rate: a user who steers by tilting, watching the arm
 //! scale = [1.0, 1.43]       # the mapping's translation scale (left out: 1)
 //! ```
 //!
@@ -45,6 +46,7 @@ use crate::estimate::EstimatorKind;
 use crate::glove::synthetic::UserModel;
 use crate::scenario::Scenario;
 use crate::session::GloveConditions;
+use crate::teleop::TeleopMode;
 use crate::world::SceneConfig;
 use crate::world::{placement_for, random_ball_place};
 
@@ -131,6 +133,9 @@ pub struct GloveDims {
     pub assist: Vec<f64>,
     /// The mapping's translation scales (a weak user's gain); empty: the mapping's default.
     pub scale: Vec<f64>,
+    /// How the hand drives the tool: `position` (the hand performs the scenario) or `rate`
+    /// (a user who steers by tilting, watching the arm); empty: position.
+    pub mode: Vec<TeleopMode>,
 }
 
 impl Default for GloveDims {
@@ -147,6 +152,7 @@ impl Default for GloveDims {
             user: vec![UserModel::Healthy],
             assist: vec![0.0],
             scale: Vec::new(),
+            mode: Vec::new(),
         }
     }
 }
@@ -219,6 +225,7 @@ impl CampaignSpec {
             * len(g.sample_loss.len())
             * len(g.user.len())
             * len(g.assist.len())
+            * len(g.mode.len())
             * len(g.scale.len());
         let per_input = |i: &TrialInput| match i {
             TrialInput::Glove => glove,
@@ -286,33 +293,54 @@ fn glove_cells(g: &GloveDims) -> Vec<GloveTrial> {
     } else {
         g.assist.clone()
     };
-    let scales = dim(&g.scale);
+    let modes = if g.mode.is_empty() {
+        vec![TeleopMode::Position]
+    } else {
+        g.mode.clone()
+    };
     let mut out = Vec::new();
     for profile in &g.profile {
         for &estimator in &g.estimator {
             for &noise_seed in &seeds {
                 for &calibrated in &g.calibrated {
                     for &conditions in &conditions {
-                        for &user in &users {
-                            for &assist in &assists {
-                                for &scale in &scales {
-                                    out.push(GloveTrial {
-                                        profile: profile.clone(),
-                                        estimator,
-                                        noise_seed,
-                                        calibrated,
-                                        conditions,
-                                        user,
-                                        aim: None,
-                                        assist,
-                                        scale,
-                                    });
-                                }
-                            }
-                        }
+                        out.push(GloveTrial {
+                            profile: profile.clone(),
+                            estimator,
+                            noise_seed,
+                            calibrated,
+                            conditions,
+                            user: UserModel::Healthy,
+                            mode: TeleopMode::Position,
+                            aim: None,
+                            assist: 0.0,
+                            scale: None,
+                        });
                     }
                 }
             }
+        }
+    }
+    // The user's dimensions, innermost, in this order.
+    let out = times(out, &users, |t, &user| t.user = user);
+    let out = times(out, &modes, |t, &mode| t.mode = mode);
+    let out = times(out, &assists, |t, &assist| t.assist = assist);
+    times(out, &dim(&g.scale), |t, &scale| t.scale = scale)
+}
+
+/// Each trial of `cells` once per value of a dimension, set by `set` (the dimension varying
+/// fastest).
+fn times<T>(
+    cells: Vec<GloveTrial>,
+    values: &[T],
+    set: impl Fn(&mut GloveTrial, &T),
+) -> Vec<GloveTrial> {
+    let mut out = Vec::with_capacity(cells.len() * values.len());
+    for cell in cells {
+        for v in values {
+            let mut t = cell.clone();
+            set(&mut t, v);
+            out.push(t);
         }
     }
     out
@@ -526,5 +554,37 @@ scale = [1.0, 1.4]
         let huge = "name = \"x\"\nplaces = 100000\n[glove]\nnoise_seeds = 100000\n";
         assert!(err(huge).contains("more than"));
         assert!(err("name = \"x\"\ninputs = []\n").contains("nothing to run"));
+        assert!(err("name = \"x\"\n[glove]\nmode = [\"joystick\"]\n").contains("joystick"));
+    }
+
+    #[test]
+    fn the_mode_is_a_dimension_and_a_position_trial_s_line_is_as_before() {
+        let spec = |modes: &str| {
+            CampaignSpec::from_toml(
+                &format!("name = \"m\"\n[glove]\nuser = [\"healthy\", \"slow_weak\"]\n{modes}"),
+                "m.toml",
+            )
+            .unwrap()
+        };
+        let both = spec("mode = [\"position\", \"rate\"]\nassist = [0.0, 1.0]\n");
+        let trials = plan(&both, Path::new(".")).unwrap();
+        // Users × modes × assists.
+        assert_eq!(both.trial_count(), 2 * 2 * 2);
+        assert_eq!(trials.len(), 8);
+        let mode = |t: &Trial| t.glove.as_ref().unwrap().mode;
+        let rate = trials
+            .iter()
+            .filter(|t| mode(t) == TeleopMode::Rate)
+            .count();
+        assert_eq!(rate, 4);
+        // A mode left out is position, and its manifest line does not name it: a spec written
+        // before the mode existed plans the very same lines.
+        let before = plan(&spec(""), Path::new(".")).unwrap();
+        assert!(before.iter().all(|t| mode(t) == TeleopMode::Position));
+        let line = serde_json::to_string(&before[0]).unwrap();
+        assert!(!line.contains("mode"), "{line}");
+        // The mode varies inside the user, outside the assist: trial 2 is healthy, rate, off.
+        let line = serde_json::to_string(&trials[2]).unwrap();
+        assert!(line.contains("\"mode\":\"rate\""), "{line}");
     }
 }

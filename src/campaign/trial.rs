@@ -18,7 +18,7 @@ use crate::session::{
     self, GloveConditions, GloveSettings, SessionError, SessionInput, SessionOptions,
     SessionReport, worse_profile,
 };
-use crate::teleop::TremorFilter;
+use crate::teleop::{TeleopMode, TremorFilter};
 use crate::world::{SceneConfig, WorldError};
 
 /// The embedded default arm's name in a spec.
@@ -54,6 +54,9 @@ pub struct GloveTrial {
     /// Who wears the glove.
     #[serde(default, skip_serializing_if = "is_healthy")]
     pub user: UserModel,
+    /// How the hand drives the tool (rate: the steering user).
+    #[serde(default, skip_serializing_if = "is_position")]
+    pub mode: TeleopMode,
     /// An imprecise user's aim, as drawn at plan time (m, world x and y).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub aim: Option<[f64; 2]>,
@@ -68,6 +71,10 @@ pub struct GloveTrial {
 
 fn is_healthy(u: &UserModel) -> bool {
     *u == UserModel::Healthy
+}
+
+fn is_position(m: &TeleopMode) -> bool {
+    *m == TeleopMode::Position
 }
 
 fn is_zero(v: &f64) -> bool {
@@ -382,6 +389,7 @@ fn glove_settings(g: &GloveTrial) -> Result<GloveSettings, TrialError> {
     glove.aim = g.aim.unwrap_or_default();
     glove.limits = g.user.limits();
     glove.mapping.assist.authority = g.assist;
+    glove.mapping.mode = g.mode;
     if let Some(scale) = g.scale {
         glove.mapping.translation_scale = scale;
     }
@@ -428,6 +436,7 @@ mod tests {
             calibrated: false,
             conditions: GloveConditions::default(),
             user: Default::default(),
+            mode: Default::default(),
             aim: None,
             scale: None,
             assist: 0.0,
@@ -441,7 +450,7 @@ mod tests {
     }
 
     #[test]
-    fn a_slow_weak_user_gets_their_limits_and_the_trial_its_gain() {
+    fn a_slow_weak_user_gets_their_limits_and_the_trial_its_gain_and_mode() {
         let g = GloveTrial {
             profile: "imu6".into(),
             estimator: EstimatorKind::Full,
@@ -449,12 +458,14 @@ mod tests {
             calibrated: false,
             conditions: GloveConditions::default(),
             user: UserModel::SlowWeak,
+            mode: TeleopMode::Rate,
             aim: None,
             scale: Some(1.4),
             assist: 0.5,
         };
         let glove = glove_settings(&g).unwrap();
         assert_eq!(glove.limits, crate::glove::synthetic::HandLimits::SLOW_WEAK);
+        assert!(glove.steers() && glove.mapping.mode == TeleopMode::Rate);
         assert_eq!(glove.mapping.translation_scale, 1.4);
         assert_eq!(glove.mapping.assist.authority, 0.5);
         let healthy = glove_settings(&GloveTrial {

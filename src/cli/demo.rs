@@ -13,7 +13,7 @@ use glovetwin::glove::SensorCalibration;
 use glovetwin::glove::synthetic::SyntheticOptions;
 use glovetwin::record;
 use glovetwin::session::{GloveSettings, SessionInput, SessionOptions, SessionReport};
-use glovetwin::teleop::{Prediction, TremorFilter};
+use glovetwin::teleop::{Prediction, TeleopMode, TremorFilter};
 use glovetwin::world;
 
 use super::common::{self, RobotArgs, named, parse_xy};
@@ -69,6 +69,11 @@ pub struct DemoArgs {
     /// Translation scale of the teleop mapping (tool displacement per hand displacement).
     #[arg(long, allow_negative_numbers = true, default_value_t = 1.0)]
     scale: f64,
+    /// How the hand drives the tool: `position` (the hand performs the scenario's motion) or
+    /// `rate` (a user who steers by tilting, watching where the tool goes, through the
+    /// scenario's places).
+    #[arg(long, default_value = "position", value_parser = TeleopMode::parse)]
+    mode: TeleopMode,
     /// Extrapolate the hand ahead by its velocity: `off`, `auto` (the smoothing's lag plus the
     /// estimate's measured age each tick) or a lead in seconds (0 to 0.2). Position only.
     #[arg(long, default_value = "off", value_parser = Prediction::parse)]
@@ -170,6 +175,7 @@ pub fn run(args: DemoArgs) -> Result<ExitCode> {
         glove.calibration = glove_calibration(&args, &glove)?;
         glove.mapping.translation_scale = scale;
         glove.mapping.predict = args.predict;
+        glove.mapping.mode = args.mode;
         glove.mapping.hold_at_rest = !args.no_hold_at_rest;
         glove.tremor = args.tremor.tremor();
         if args.tremor_filter {

@@ -37,8 +37,9 @@ pub use description::{
 };
 pub use input::live::{GuidedCalibration, LiveSettings, LiveStatus, LiveTiming, StatusSink};
 pub use input::{
-    Command, GloveConditions, GlovePath, GloveSettings, Input, InputRecord, LiveHooks,
-    SessionInput, SessionStart, TickTiming, glove_session, motion_session, worse_profile,
+    ArmView, Command, GloveConditions, GlovePath, GloveSettings, Input, InputRecord, LiveHooks,
+    STEERING_TIME_FACTOR, SessionInput, SessionStart, TickTiming, glove_session, motion_session,
+    worse_profile,
 };
 pub use outputs::{SessionOutputs, SessionRecord, TickRecord};
 pub use pipeline::{MAX_TAIL_S, PACE_RANGE, Session, SessionError, SessionOptions, run};

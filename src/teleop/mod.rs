@@ -45,7 +45,7 @@ mod tremor;
 pub use assist::{AssistConfig, AssistState, GraspAssist, MAX_GOALS, PROXIMITY_WEIGHT};
 pub use gesture::{ModeGesture, TAP_GAP_S, TAP_MAX_S, TAP_MIN_S, clutch_gesture};
 pub use intervention::{Intervention, InterventionKind, NOTICEABLE};
-pub use rate::{ModeChange, ModeChangeCause, RateConfig, TeleopMode};
+pub use rate::{ModeChange, ModeChangeCause, RateConfig, RateTrack, TeleopMode};
 pub use speed::limit_tool_speed;
 pub use target::{GripperCommand, IkWeights};
 pub use tremor::{TremorCanceller, TremorFilter};

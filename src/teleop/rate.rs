@@ -176,6 +176,36 @@ impl RateConfig {
     }
 }
 
+/// Where a hand's turns ask the tool to go in rate mode: the law's velocity for the hand's
+/// turn from its first pose (the neutral), integrated over the hand's samples. It is what a
+/// hand "moved" the tool by, in rate mode, as its displacement (times the scale) is in
+/// position mode: phantom motion is the target's motion beyond it.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RateTrack {
+    neutral: Option<UnitQuaternion<f64>>,
+    last: Option<(f64, Vector3<f64>)>,
+    point: Vector3<f64>,
+}
+
+impl RateTrack {
+    /// The hand at `orientation` at time `t` (s, in order): the point so far, with the
+    /// velocity asked since the last sample held over the step.
+    pub fn add(
+        &mut self,
+        law: &RateConfig,
+        t: f64,
+        orientation: &UnitQuaternion<f64>,
+    ) -> Vector3<f64> {
+        let neutral = *self.neutral.get_or_insert(*orientation);
+        let velocity = law.velocity(&(orientation * neutral.inverse()));
+        if let Some((t0, v0)) = self.last {
+            self.point += v0 * (t - t0).max(0.0);
+        }
+        self.last = Some((t, velocity));
+        self.point
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -212,6 +242,32 @@ mod tests {
             let v = c.velocity(&turn(Vector3::y(), deg));
             assert!((v.x - speed).abs() < 1e-9, "{speed}: {v}");
         }
+    }
+
+    #[test]
+    fn a_track_integrates_what_the_turns_ask_and_a_turn_inside_the_band_asks_nothing() {
+        let law = RateConfig::default();
+        let mut track = RateTrack::default();
+        let tilted = turn(Vector3::new(0.0, 1.0, 0.0), 13.0) * turn(Vector3::z(), 30.0);
+        let neutral = turn(Vector3::z(), 30.0);
+        // 1 s at neutral (a heading of 30° is the neutral), 2 s at 13° pitch (5 cm/s), 1 s
+        // back inside the band: 10 cm forward.
+        for i in 0..=400 {
+            let t = i as f64 * 0.01;
+            let q = if (1.0..3.0).contains(&t) {
+                tilted
+            } else if t < 1.0 {
+                neutral
+            } else {
+                turn(Vector3::y(), 5.0) * neutral
+            };
+            track.add(&law, t, &q);
+        }
+        assert!(
+            (track.point - Vector3::new(0.1, 0.0, 0.0)).norm() < 1e-3,
+            "{}",
+            track.point
+        );
     }
 
     #[test]

@@ -42,6 +42,7 @@ mod prediction;
 mod rate_mode;
 mod record;
 mod render;
+mod steering;
 mod takeover;
 mod teleop;
 mod tremor;

@@ -59,6 +59,7 @@ fn result(mass: f64, friction: f64, seed: u64, success: bool) -> TrialResult {
         calibrated: true,
         conditions: crate::session::GloveConditions::default(),
         user: Default::default(),
+        mode: Default::default(),
         aim: None,
         scale: None,
         assist: 0.0,

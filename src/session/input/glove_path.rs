@@ -7,8 +7,9 @@ use crate::glove::synthetic::HandTruth;
 use crate::glove::{GloveSample, SensorCalibration};
 use crate::robot::{GripperCommand, IkWeights, Pose};
 use crate::teleop::{
-    GraspAssist, Intervention, InterventionKind, ModeChange, ModeChangeCause, ModeGesture, Teleop,
-    TeleopMode, TeleopOutput, TremorCanceller, TremorFilter, clutch_gesture,
+    GraspAssist, Intervention, InterventionKind, ModeChange, ModeChangeCause, ModeGesture,
+    RateConfig, RateTrack, Teleop, TeleopMode, TeleopOutput, TremorCanceller, TremorFilter,
+    clutch_gesture,
 };
 
 use super::{Command, GloveSettings, InputRecord, SessionStart};
@@ -78,6 +79,12 @@ struct Scores {
     phantom_path: f64,
     true_hand: Option<nalgebra::Vector3<f64>>,
     true_hand_last: Option<nalgebra::Vector3<f64>>,
+    /// In rate mode what the true hand's turns ask is the tool's motion instead: rate mode's
+    /// law over them, integrated (`true_asked`), and where that was at the last tick.
+    law: RateConfig,
+    asked: RateTrack,
+    true_asked: Option<nalgebra::Vector3<f64>>,
+    true_asked_last: Option<nalgebra::Vector3<f64>>,
     scale: f64,
 }
 
@@ -118,6 +125,7 @@ impl GlovePath {
             closed: false,
             scores: Scores {
                 scale: settings.mapping.translation_scale,
+                law: settings.mapping.rate,
                 ..Scores::default()
             },
             profile: settings.profile.name.clone(),
@@ -143,7 +151,9 @@ impl GlovePath {
         records.push(InputRecord::GloveRaw(s.raw.clone()));
         if let Some(truth) = truth {
             records.push(InputRecord::GloveTruth(truth.clone()));
-            self.scores.true_hand = Some(truth.position);
+            let s = &mut self.scores;
+            s.true_hand = Some(truth.position);
+            s.true_asked = Some(s.asked.add(&s.law, truth.t, &truth.orientation));
         }
         records.push(InputRecord::Hand(self.last.clone()));
         self.channels = g.channels.clone();
@@ -307,16 +317,25 @@ impl GlovePath {
         let clamped = interventions
             .iter()
             .any(|i| i.kind == InterventionKind::Workspace);
+        let rate = self.teleop.mode() == TeleopMode::Rate;
         let s = &mut self.scores;
         let p = target.translation.vector;
         if let Some(last) = s.last_target {
             s.target_path += (p - last).norm();
-            if let (Some(hand), Some(hand_last)) = (s.true_hand, s.true_hand_last) {
-                s.phantom_path += ((p - last) - (hand - hand_last) * s.scale).norm();
+            let explained = if rate {
+                s.true_asked.zip(s.true_asked_last).map(|(a, b)| a - b)
+            } else {
+                s.true_hand
+                    .zip(s.true_hand_last)
+                    .map(|(a, b)| (a - b) * s.scale)
+            };
+            if let Some(explained) = explained {
+                s.phantom_path += ((p - last) - explained).norm();
             }
         }
         s.last_target = Some(p);
         s.true_hand_last = s.true_hand;
+        s.true_asked_last = s.true_asked;
         if let Some(scripted) = scripted {
             let e = (target.translation.vector - scripted.translation.vector).norm();
             s.target_sq += e * e;

@@ -1,8 +1,9 @@
 //! What drives the arm in a session: the [`Input`] trait the pipeline runs, one
 //! implementation per source in a private module of its own — `scripted` (a scenario's
-//! targets), `synthetic` (a synthetic glove performing it), `recorded` (a recording's raw
-//! glove stream, for resim), [`live`] (a glove on a serial port, with its calibration, status
-//! line and latency stamps) — the three glove inputs sharing one [`GlovePath`]; and
+//! targets), `synthetic` (a synthetic glove performing it), `steering` (a synthetic glove
+//! whose user steers in rate mode, watching the tool through [`ArmView`]), `recorded` (a
+//! recording's raw glove stream, for resim), [`live`] (a glove on a serial port, with its
+//! calibration, status line and latency stamps) — the glove inputs sharing one [`GlovePath`]; and
 //! [`SessionInput`], the plain-data choice of source that commands and tests hand to
 //! [`super::run`].
 //!
@@ -29,9 +30,11 @@ mod glove_path;
 pub mod live;
 mod recorded;
 mod scripted;
+mod steering;
 mod synthetic;
 
 pub use glove_path::GlovePath;
+pub use steering::STEERING_TIME_FACTOR;
 pub use synthetic::{glove_session, motion_session, worse_profile};
 
 use super::description::InputDescription;
@@ -105,6 +108,17 @@ pub struct Command {
     pub interventions: Vec<Intervention>,
 }
 
+/// What the person at the glove sees of the arm as a control tick begins: the tool where the
+/// measured joints hold it. A user model that watches the arm acts on it; other inputs
+/// ignore it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ArmView {
+    /// Session time (s).
+    pub t: f64,
+    /// The tool at the measured joints, in the base frame.
+    pub base_from_tool: Pose,
+}
+
 /// Where the session starts, for inputs to anchor their targets on.
 #[derive(Clone, Debug)]
 pub struct SessionStart {
@@ -161,6 +175,10 @@ pub trait Input {
     /// The command at session time `t`; what the input consumed on the way (glove samples,
     /// estimates, serial lines) is pushed onto `records` for the session to record.
     fn command(&mut self, t: f64, records: &mut Vec<InputRecord>) -> Command;
+
+    /// What the arm looks like as the tick at `view.t` begins, before its [`Input::command`]:
+    /// only a user who watches the arm (the steering user) needs it.
+    fn observe(&mut self, _view: &ArmView) {}
 
     /// The input's part of the session report.
     fn report(&self) -> InputReport {
@@ -344,6 +362,24 @@ impl GloveSettings {
         self.limits.slowdown * script_s
     }
 
+    /// Whether a synthetic glove in these settings is worn by a user who steers in rate mode
+    /// (watching the arm) rather than one who performs the script.
+    pub fn steers(&self) -> bool {
+        self.mapping.mode == crate::teleop::TeleopMode::Rate
+    }
+
+    /// How long the hand's part of a session takes for a script of `script_s` seconds: the
+    /// script's time (slowed down) for a scripted hand, [`STEERING_TIME_FACTOR`] times that
+    /// for a steering user, who takes what they need.
+    pub fn hand_time(&self, script_s: f64) -> f64 {
+        let t = self.script_time(script_s);
+        if self.steers() {
+            t * STEERING_TIME_FACTOR
+        } else {
+            t
+        }
+    }
+
     /// Where in the script the hand is at session time `t` (s): after its rest, slowed down.
     pub fn script_at(&self, t: f64) -> f64 {
         (t - self.rest) / self.limits.slowdown
@@ -435,6 +471,11 @@ impl SessionInput {
             Self::Scripted(scenario) => {
                 Box::new(scripted::ScriptedInput::new(start.driver(&scenario), start))
             }
+            // Rate mode moves the tool by the hand's tilt, which no script can aim: its user
+            // watches the arm.
+            Self::SyntheticGlove { scenario, glove } if glove.steers() => Box::new(
+                steering::SteeringGloveInput::new(glove, start.driver(&scenario), start),
+            ),
             Self::SyntheticGlove { scenario, glove } => Box::new(
                 synthetic::SyntheticGloveInput::new(glove, start.driver(&scenario), start),
             ),

@@ -85,9 +85,7 @@ impl Input for RecordedGloveInput {
 
     fn end(&self, tail: f64) -> Option<f64> {
         Some(match &self.driver {
-            Some(d) => {
-                self.settings.rest + self.settings.script_time(d.scenario().duration()) + tail
-            }
+            Some(d) => self.settings.rest + self.settings.hand_time(d.scenario().duration()) + tail,
             None => self.samples.last().map_or(0.0, |s| s.t) + tail,
         })
     }

@@ -31,7 +31,7 @@ pub use error::SessionError;
 
 use super::description::{DESCRIPTION_VERSION, RobotDescription, SessionDescription};
 use super::input::live::LiveTiming;
-use super::input::{Command, Input, SessionInput, SessionStart, TickTiming};
+use super::input::{ArmView, Command, Input, SessionInput, SessionStart, TickTiming};
 use super::outputs::{SessionOutputs, SessionRecord, TickRecord};
 use super::report::SessionReport;
 use super::safety::{haptics_from_grasp, haptics_from_safety, keep_worst};
@@ -325,6 +325,11 @@ impl<'a> Session<'a> {
         let t = self.world.time();
         let tick_start = Instant::now();
         let state = self.world.state();
+        let achieved = self.controller.solver().chain().forward(&state.arm_q);
+        input.observe(&ArmView {
+            t,
+            base_from_tool: achieved,
+        });
         let mut records = Vec::new();
         let command = input.command(t, &mut records);
         let tick_dt = self.world.dt() * self.steps_per_tick as f64;
@@ -359,7 +364,6 @@ impl<'a> Session<'a> {
                 .for_each(|h| hooks.feedback(h));
             hooks.status(t, last_event, timing, ticks.safety.active());
         }
-        let achieved = self.controller.solver().chain().forward(&state.arm_q);
         ticks
             .figures
             .observe(t, &control, &achieved, &command.base_from_tool);

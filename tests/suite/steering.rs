@@ -1,0 +1,100 @@
+//! The steering user: a synthetic glove worn by someone who drives the arm in rate mode,
+//! watching the tool. A slow and weak hand whose reaches the estimator takes for rests misses
+//! in position mode and grasps this way; a parkinsonian tremor, with no canceller, moves the
+//! target nothing while the hand asks nothing (rate mode's dead band is wider than its roll); the session re-runs bit for bit from its raw
+//! stream, and `eval`'s phantom motion, computed from the recording, is the session's own.
+
+use std::path::Path;
+
+use glovetwin::analysis;
+use glovetwin::estimate::EstimatorKind;
+use glovetwin::glove::SensorProfile;
+use glovetwin::glove::synthetic::{HandLimits, SyntheticOptions, Tremor};
+use glovetwin::record;
+use glovetwin::robot::Robot;
+use glovetwin::scenario::Scenario;
+use glovetwin::session::{GloveSettings, SessionInput, SessionOptions, SessionReport};
+use glovetwin::teleop::TeleopMode;
+use glovetwin::world::balls_beside;
+
+/// The demo's glove (datasheet part, self-calibrated, noise seed `seed`) beside two other
+/// balls, in `mode`, worn by a hand with `limits` and `tremor` (no canceller); recorded to
+/// `record` if given.
+fn session(
+    seed: u64,
+    mode: TeleopMode,
+    limits: HandLimits,
+    tremor: Tremor,
+    record: Option<&Path>,
+) -> SessionReport {
+    let mut o = SessionOptions::default();
+    o.scene.other_balls = balls_beside(&o.scene, 2);
+    o.record = record.map(Path::to_path_buf);
+    let profile = SensorProfile::imu6_datasheet();
+    let options = SyntheticOptions {
+        seed,
+        noise: true,
+        quantise: true,
+    };
+    let fit = glovetwin::estimate::calibrate::fit_synthetic(&profile, options).unwrap();
+    let mut glove = GloveSettings::new(profile, EstimatorKind::Full, seed);
+    glove.calibration = Some(fit.calibration);
+    glove.mapping.mode = mode;
+    glove.limits = limits;
+    glove.tremor = tremor;
+    let scenario = Scenario::default_scenario().unwrap();
+    let input = SessionInput::SyntheticGlove { scenario, glove };
+    glovetwin::session::run(Robot::default_arm().unwrap(), &o, input).unwrap()
+}
+
+#[test]
+fn a_slow_weak_hand_that_misses_in_position_mode_grasps_steering_and_re_runs_bit_for_bit() {
+    let weak = HandLimits::SLOW_WEAK;
+    let scripted = session(7, TeleopMode::Position, weak, Tremor::NONE, None);
+    assert!(
+        !scripted.grasp.success,
+        "position mode: {:?}",
+        scripted.grasp.events
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("steering.mcap");
+    let steered = session(7, TeleopMode::Rate, weak, Tremor::NONE, Some(&path));
+    let g = &steered.grasp;
+    assert!(g.success && g.drops == 0, "rate mode: {:?}", g.events);
+    let rec = record::read(&path).unwrap();
+    let outcome = analysis::resim(&rec, None, &[], None).unwrap();
+    assert!(outcome.same_events, "{:?}", outcome.report.grasp.events);
+    assert_eq!(outcome.differing, 0, "of {}", outcome.compared);
+    // The recording's phantom motion (eval, from /tool/target against /glove/truth through
+    // rate mode's law) is what the session counted tick by tick.
+    let phantom = analysis::score_phantom(&rec).unwrap().unwrap();
+    let counted = steered.glove.as_ref().unwrap().phantom_path.unwrap();
+    assert!(
+        (phantom.path - counted).abs() <= 1e-9 * counted.max(1.0),
+        "eval {} vs session {counted}",
+        phantom.path
+    );
+    assert!(phantom.path < 0.2 * phantom.target_path, "{phantom:?}");
+}
+
+#[test]
+fn a_parkinsonian_tremor_steering_without_a_canceller_grasps_and_moves_nothing_at_neutral() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("tremor.mcap");
+    let report = session(
+        3,
+        TeleopMode::Rate,
+        HandLimits::FULL,
+        Tremor::PARKINSONIAN,
+        Some(&path),
+    );
+    assert!(report.grasp.success, "{:?}", report.grasp.events);
+    let rec = record::read(&path).unwrap();
+    let phantom = analysis::score_phantom(&rec).unwrap().unwrap();
+    // While the true hand asks for nothing (its turn inside the dead band: the tremor's 4°
+    // of roll is), the target stays within 3 mm; every motion between two such rests moves
+    // it by what the hand asked within 15 % + 1 cm.
+    assert!(phantom.rests >= 5, "{phantom:?}");
+    assert!(phantom.still_drift_max < 0.003, "{phantom:?}");
+    assert_eq!(phantom.motions_within, phantom.motions, "{phantom:?}");
+}

@@ -347,6 +347,7 @@ pub fn rebuild(
             glove.tremor = g.tremor.as_deref().copied().unwrap_or_default();
             glove.aim = g.aim.unwrap_or_default();
             glove.limits = g.limits.unwrap_or_default();
+            glove.closed_loop = g.closed_loop;
             if let Some((input, end)) = live_link(rec, g, &glove, d.control_hz)? {
                 options.duration = Some(end);
                 input

@@ -62,6 +62,7 @@ fn parameters(t: &Trial) -> Vec<(&'static str, Value)> {
         out.push(("glove.sample_loss", Value::Number(g.conditions.sample_loss)));
         out.push(("glove.user", text(g.user.name())));
         out.push(("glove.mode", text(g.mode.name())));
+        out.push(("glove.closed_loop", text(&g.closed_loop.to_string())));
         out.push(("glove.assist", Value::Number(g.assist)));
         if let Some(scale) = g.scale {
             out.push(("glove.scale", Value::Number(scale)));

@@ -27,6 +27,7 @@
 //!                                   # imprecise, slow_weak
 //! assist = [0.0, 1.0]       # grasp assist authority (0 off)
 //! mode = ["position", "rate"]   # rate: a user who steers by tilting, watching the arm
+//! closed_loop = [false, true]   # position: a user who watches the tool and corrects
 //! scale = [1.0, 1.43]       # the mapping's translation scale (left out: 1)
 //! ```
 //!
@@ -136,6 +137,9 @@ pub struct GloveDims {
     /// How the hand drives the tool: `position` (the hand performs the scenario) or `rate`
     /// (a user who steers by tilting, watching the arm); empty: position.
     pub mode: Vec<TeleopMode>,
+    /// Position mode: whether the user watches the tool and corrects (`true`) or performs
+    /// the script blind; empty: blind.
+    pub closed_loop: Vec<bool>,
 }
 
 impl Default for GloveDims {
@@ -153,6 +157,7 @@ impl Default for GloveDims {
             assist: vec![0.0],
             scale: Vec::new(),
             mode: Vec::new(),
+            closed_loop: Vec::new(),
         }
     }
 }
@@ -226,6 +231,7 @@ impl CampaignSpec {
             * len(g.user.len())
             * len(g.assist.len())
             * len(g.mode.len())
+            * len(g.closed_loop.len())
             * len(g.scale.len());
         let per_input = |i: &TrialInput| match i {
             TrialInput::Glove => glove,
@@ -312,6 +318,7 @@ fn glove_cells(g: &GloveDims) -> Vec<GloveTrial> {
                             conditions,
                             user: UserModel::Healthy,
                             mode: TeleopMode::Position,
+                            closed_loop: false,
                             aim: None,
                             assist: 0.0,
                             scale: None,
@@ -324,6 +331,12 @@ fn glove_cells(g: &GloveDims) -> Vec<GloveTrial> {
     // The user's dimensions, innermost, in this order.
     let out = times(out, &users, |t, &user| t.user = user);
     let out = times(out, &modes, |t, &mode| t.mode = mode);
+    let loops = if g.closed_loop.is_empty() {
+        vec![false]
+    } else {
+        g.closed_loop.clone()
+    };
+    let out = times(out, &loops, |t, &closed| t.closed_loop = closed);
     let out = times(out, &assists, |t, &assist| t.assist = assist);
     times(out, &dim(&g.scale), |t, &scale| t.scale = scale)
 }

@@ -57,6 +57,9 @@ pub struct GloveTrial {
     /// How the hand drives the tool (rate: the steering user).
     #[serde(default, skip_serializing_if = "is_position")]
     pub mode: TeleopMode,
+    /// Position mode: the user watches the tool and corrects (the reaching user).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub closed_loop: bool,
     /// An imprecise user's aim, as drawn at plan time (m, world x and y).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub aim: Option<[f64; 2]>,
@@ -390,6 +393,7 @@ fn glove_settings(g: &GloveTrial) -> Result<GloveSettings, TrialError> {
     glove.limits = g.user.limits();
     glove.mapping.assist.authority = g.assist;
     glove.mapping.mode = g.mode;
+    glove.closed_loop = g.closed_loop;
     if let Some(scale) = g.scale {
         glove.mapping.translation_scale = scale;
     }
@@ -437,6 +441,7 @@ mod tests {
             conditions: GloveConditions::default(),
             user: Default::default(),
             mode: Default::default(),
+            closed_loop: false,
             aim: None,
             scale: None,
             assist: 0.0,
@@ -459,6 +464,7 @@ mod tests {
             conditions: GloveConditions::default(),
             user: UserModel::SlowWeak,
             mode: TeleopMode::Rate,
+            closed_loop: false,
             aim: None,
             scale: Some(1.4),
             assist: 0.5,

@@ -74,6 +74,10 @@ pub struct DemoArgs {
     /// scenario's places).
     #[arg(long, default_value = "position", value_parser = TeleopMode::parse)]
     mode: TeleopMode,
+    /// Position mode: a user who watches the tool and corrects (a primary movement, then
+    /// corrective sub-movements) instead of a hand that performs the scenario blind.
+    #[arg(long)]
+    closed_loop: bool,
     /// Extrapolate the hand ahead by its velocity: `off`, `auto` (the smoothing's lag plus the
     /// estimate's measured age each tick) or a lead in seconds (0 to 0.2). Position only.
     #[arg(long, default_value = "off", value_parser = Prediction::parse)]
@@ -176,6 +180,7 @@ pub fn run(args: DemoArgs) -> Result<ExitCode> {
         glove.mapping.translation_scale = scale;
         glove.mapping.predict = args.predict;
         glove.mapping.mode = args.mode;
+        glove.closed_loop = args.closed_loop;
         glove.mapping.hold_at_rest = !args.no_hold_at_rest;
         glove.tremor = args.tremor.tremor();
         if args.tremor_filter {

@@ -181,6 +181,10 @@ pub struct GloveDescription {
     /// weak user's (`GloveSettings::limits`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub limits: Option<HandLimits>,
+    /// A synthetic glove's user watched the tool and corrected, in position mode
+    /// (`GloveSettings::closed_loop`); absent: performed the script.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub closed_loop: bool,
 }
 
 /// How a live session treated its glove's link (`teleop`'s flags).
@@ -327,6 +331,7 @@ impl SessionDescription {
                 tremor: None,
                 aim: None,
                 limits: None,
+                closed_loop: false,
             })),
         };
         let notes = [
@@ -496,6 +501,7 @@ mod tests {
                 tremor: None,
                 aim: None,
                 limits: None,
+                closed_loop: false,
             })),
             notes: [("command_line".to_string(), "glovetwin demo".to_string())].into(),
         }

@@ -42,10 +42,10 @@ mod prediction;
 mod rate_mode;
 mod record;
 mod render;
-mod steering;
 mod takeover;
 mod teleop;
 mod tremor;
+mod watching;
 
 // Work after the fact and beyond one machine.
 mod campaign;

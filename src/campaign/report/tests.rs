@@ -60,6 +60,7 @@ fn result(mass: f64, friction: f64, seed: u64, success: bool) -> TrialResult {
         conditions: crate::session::GloveConditions::default(),
         user: Default::default(),
         mode: Default::default(),
+        closed_loop: false,
         aim: None,
         scale: None,
         assist: 0.0,

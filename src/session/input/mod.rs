@@ -1,7 +1,8 @@
 //! What drives the arm in a session: the [`Input`] trait the pipeline runs, one
 //! implementation per source in a private module of its own — `scripted` (a scenario's
-//! targets), `synthetic` (a synthetic glove performing it), `steering` (a synthetic glove
-//! whose user steers in rate mode, watching the tool through [`ArmView`]), `recorded` (a
+//! targets), `synthetic` (a synthetic glove performing it), `steering` and `reaching`
+//! (synthetic gloves whose users watch the tool through [`ArmView`]: one steers in rate mode,
+//! one reaches and corrects in position mode), `recorded` (a
 //! recording's raw glove stream, for resim), [`live`] (a glove on a serial port, with its
 //! calibration, status line and latency stamps) — the glove inputs sharing one [`GlovePath`]; and
 //! [`SessionInput`], the plain-data choice of source that commands and tests hand to
@@ -28,10 +29,12 @@ use crate::world::GraspEventKind;
 
 mod glove_path;
 pub mod live;
+mod reaching;
 mod recorded;
 mod scripted;
 mod steering;
 mod synthetic;
+mod watching;
 
 pub use glove_path::GlovePath;
 pub use steering::STEERING_TIME_FACTOR;
@@ -109,7 +112,7 @@ pub struct Command {
 }
 
 /// What the person at the glove sees of the arm as a control tick begins: the tool where the
-/// measured joints hold it. A user model that watches the arm acts on it; other inputs
+/// measured joints hold it, and the ball. A user model that watches the arm acts on it; other inputs
 /// ignore it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ArmView {
@@ -117,6 +120,8 @@ pub struct ArmView {
     pub t: f64,
     /// The tool at the measured joints, in the base frame.
     pub base_from_tool: Pose,
+    /// The ball's centre where the physics has it, in the base frame.
+    pub ball: Vector3<f64>,
 }
 
 /// Where the session starts, for inputs to anchor their targets on.
@@ -177,7 +182,7 @@ pub trait Input {
     fn command(&mut self, t: f64, records: &mut Vec<InputRecord>) -> Command;
 
     /// What the arm looks like as the tick at `view.t` begins, before its [`Input::command`]:
-    /// only a user who watches the arm (the steering user) needs it.
+    /// only a user who watches the arm (the steering and the reaching users) needs it.
     fn observe(&mut self, _view: &ArmView) {}
 
     /// The input's part of the session report.
@@ -266,6 +271,10 @@ pub struct GloveSettings {
     /// How far and how fast the hand wearing a synthetic glove goes against the script: a
     /// weak user's reduced range and speed; the script's own by default.
     pub limits: HandLimits,
+    /// A synthetic glove in position mode is worn by a user who watches the tool and corrects
+    /// (the reaching user) rather than one who performs the script blind. (In rate mode the
+    /// user always watches.)
+    pub closed_loop: bool,
 }
 
 /// A synthetic glove's departures from its profile, for robustness sweeps: its sensor errors
@@ -370,10 +379,11 @@ impl GloveSettings {
 
     /// How long the hand's part of a session takes for a script of `script_s` seconds: the
     /// script's time (slowed down) for a scripted hand, [`STEERING_TIME_FACTOR`] times that
-    /// for a steering user, who takes what they need.
+    /// for a user who watches the arm (steering, or reaching with `closed_loop`), who takes
+    /// what they need.
     pub fn hand_time(&self, script_s: f64) -> f64 {
         let t = self.script_time(script_s);
-        if self.steers() {
+        if self.steers() || self.closed_loop {
             t * STEERING_TIME_FACTOR
         } else {
             t
@@ -399,6 +409,7 @@ impl GloveSettings {
             tremor: Tremor::NONE,
             aim: [0.0; 2],
             limits: HandLimits::FULL,
+            closed_loop: false,
         }
     }
 }
@@ -475,6 +486,9 @@ impl SessionInput {
             // watches the arm.
             Self::SyntheticGlove { scenario, glove } if glove.steers() => Box::new(
                 steering::SteeringGloveInput::new(glove, start.driver(&scenario), start),
+            ),
+            Self::SyntheticGlove { scenario, glove } if glove.closed_loop => Box::new(
+                reaching::ReachingGloveInput::new(glove, start.driver(&scenario), start),
             ),
             Self::SyntheticGlove { scenario, glove } => Box::new(
                 synthetic::SyntheticGloveInput::new(glove, start.driver(&scenario), start),

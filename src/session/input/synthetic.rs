@@ -167,6 +167,7 @@ pub(super) fn describe_glove(
             .then(|| Box::new(settings.tremor)),
         aim: (settings.aim != [0.0; 2]).then_some(settings.aim),
         limits: (!settings.limits.is_full()).then_some(settings.limits),
+        closed_loop: settings.closed_loop,
     }))
 }
 

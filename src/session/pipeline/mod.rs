@@ -326,9 +326,11 @@ impl<'a> Session<'a> {
         let tick_start = Instant::now();
         let state = self.world.state();
         let achieved = self.controller.solver().chain().forward(&state.arm_q);
+        let base_from_ball = self.world.world_from_base().inverse() * state.world_from_ball;
         input.observe(&ArmView {
             t,
             base_from_tool: achieved,
+            ball: base_from_ball.translation.vector,
         });
         let mut records = Vec::new();
         let command = input.command(t, &mut records);

@@ -1,8 +1,9 @@
-//! The steering user: a synthetic glove worn by someone who drives the arm in rate mode,
-//! watching the tool. A slow and weak hand whose reaches the estimator takes for rests misses
+//! The users who watch the arm. The steering user drives it in rate mode, watching the tool. A slow and weak hand whose reaches the estimator takes for rests misses
 //! in position mode and grasps this way; a parkinsonian tremor, with no canceller, moves the
 //! target nothing while the hand asks nothing (rate mode's dead band is wider than its roll); the session re-runs bit for bit from its raw
 //! stream, and `eval`'s phantom motion, computed from the recording, is the session's own.
+//! The reaching user, in position mode, corrects what they see: they grasp, in their own time
+//! rather than the script's, and that too re-runs bit for bit.
 
 use std::path::Path;
 
@@ -15,14 +16,22 @@ use glovetwin::robot::Robot;
 use glovetwin::scenario::Scenario;
 use glovetwin::session::{GloveSettings, SessionInput, SessionOptions, SessionReport};
 use glovetwin::teleop::TeleopMode;
-use glovetwin::world::balls_beside;
+use glovetwin::world::{GraspEventKind, balls_beside};
+
+/// How the hand drives the tool.
+#[derive(Clone, Copy, PartialEq)]
+enum Driving {
+    Scripted,
+    Reaching,
+    Steering,
+}
 
 /// The demo's glove (datasheet part, self-calibrated, noise seed `seed`) beside two other
-/// balls, in `mode`, worn by a hand with `limits` and `tremor` (no canceller); recorded to
-/// `record` if given.
+/// balls, driven as `driving`, worn by a hand with `limits` and `tremor` (no canceller);
+/// recorded to `record` if given.
 fn session(
     seed: u64,
-    mode: TeleopMode,
+    driving: Driving,
     limits: HandLimits,
     tremor: Tremor,
     record: Option<&Path>,
@@ -39,7 +48,10 @@ fn session(
     let fit = glovetwin::estimate::calibrate::fit_synthetic(&profile, options).unwrap();
     let mut glove = GloveSettings::new(profile, EstimatorKind::Full, seed);
     glove.calibration = Some(fit.calibration);
-    glove.mapping.mode = mode;
+    if driving == Driving::Steering {
+        glove.mapping.mode = TeleopMode::Rate;
+    }
+    glove.closed_loop = driving == Driving::Reaching;
     glove.limits = limits;
     glove.tremor = tremor;
     let scenario = Scenario::default_scenario().unwrap();
@@ -50,7 +62,7 @@ fn session(
 #[test]
 fn a_slow_weak_hand_that_misses_in_position_mode_grasps_steering_and_re_runs_bit_for_bit() {
     let weak = HandLimits::SLOW_WEAK;
-    let scripted = session(7, TeleopMode::Position, weak, Tremor::NONE, None);
+    let scripted = session(7, Driving::Scripted, weak, Tremor::NONE, None);
     assert!(
         !scripted.grasp.success,
         "position mode: {:?}",
@@ -58,7 +70,7 @@ fn a_slow_weak_hand_that_misses_in_position_mode_grasps_steering_and_re_runs_bit
     );
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("steering.mcap");
-    let steered = session(7, TeleopMode::Rate, weak, Tremor::NONE, Some(&path));
+    let steered = session(7, Driving::Steering, weak, Tremor::NONE, Some(&path));
     let g = &steered.grasp;
     assert!(g.success && g.drops == 0, "rate mode: {:?}", g.events);
     let rec = record::read(&path).unwrap();
@@ -83,7 +95,7 @@ fn a_parkinsonian_tremor_steering_without_a_canceller_grasps_and_moves_nothing_a
     let path = dir.path().join("tremor.mcap");
     let report = session(
         3,
-        TeleopMode::Rate,
+        Driving::Steering,
         HandLimits::FULL,
         Tremor::PARKINSONIAN,
         Some(&path),
@@ -97,4 +109,35 @@ fn a_parkinsonian_tremor_steering_without_a_canceller_grasps_and_moves_nothing_a
     assert!(phantom.rests >= 5, "{phantom:?}");
     assert!(phantom.still_drift_max < 0.003, "{phantom:?}");
     assert_eq!(phantom.motions_within, phantom.motions, "{phantom:?}");
+}
+
+#[test]
+fn a_reaching_user_corrects_grasps_in_their_own_time_and_re_runs_bit_for_bit() {
+    let held = |r: &SessionReport| {
+        r.grasp
+            .events
+            .iter()
+            .find(|e| e.kind == GraspEventKind::Held)
+            .map(|e| e.t)
+    };
+    let scripted = session(3, Driving::Scripted, HandLimits::FULL, Tremor::NONE, None);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("reaching.mcap");
+    let reaching = session(
+        3,
+        Driving::Reaching,
+        HandLimits::FULL,
+        Tremor::NONE,
+        Some(&path),
+    );
+    let (Some(script_t), Some(own_t)) = (held(&scripted), held(&reaching)) else {
+        panic!("{:?} / {:?}", scripted.grasp.events, reaching.grasp.events);
+    };
+    // The scripted hand keeps the script's time; the reaching one looks before each next
+    // movement, and is slower for it.
+    assert!(own_t > script_t + 0.5, "{own_t} vs the script's {script_t}");
+    let rec = record::read(&path).unwrap();
+    let outcome = analysis::resim(&rec, None, &[], None).unwrap();
+    assert!(outcome.same_events, "{:?}", outcome.report.grasp.events);
+    assert_eq!(outcome.differing, 0, "of {}", outcome.compared);
 }

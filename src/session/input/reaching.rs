@@ -1,0 +1,389 @@
+//! The reaching user: a synthetic glove in position mode worn by someone who watches the tool
+//! and corrects, as people reach (Meyer et al.'s stochastic optimised sub-movements): a
+//! primary movement toward where the tool should go, then, once they see where it went,
+//! corrective sub-movements until it is close enough. The scripted hand performs the script
+//! blind, at the script's pace, so its time to grasp is the script's whatever happens; this
+//! one takes as long as its corrections do, which is what a grasp assist can save.
+//!
+//! - **What they see:** the tool where the measured joints hold it, `REACTION_S` late, and the
+//!   scenario's places anchored on the ball.
+//! - **Each sub-movement** is a minimum-jerk move of the hand from rest to rest by what the tool
+//!   still lacks, divided by the mapping's scale, lasting `0.5 s + 4 s/m` (Fitts-like: a 35 cm
+//!   reach takes 1.9 s, a 2 cm correction 0.6 s). It lands off by a normal scatter of
+//!   [`HEALTHY_SCATTER`] of its length on each axis, [`IMPRECISE_SCATTER`] for an imprecise user.
+//! - **After each** they wait their reaction time and for the tool to settle, then look: a
+//!   place within `TOLERANCE_M` (an imprecise user: [`IMPRECISE_TOLERANCE_M`] horizontally) is
+//!   reached; a dwell (a waypoint followed by one at the same place) is held for the script's
+//!   time, the hand closing or opening as it begins.
+//! - **A grasp that failed** (holding, the ball seen over 5 cm from the tool) is retried, up to
+//!   twice: the hand opens and goes back above the ball where it now lies.
+//! - **An imprecise user's** first movement toward each place goes for it off by their aim
+//!   (`GloveSettings::aim`), as the scripted imprecise hand does at every place; what follows
+//!   corrects it.
+//! - **A slow and weak user** moves, reacts and dwells `slowdown` times slower, and their hand
+//!   goes no farther than its reach from where it started.
+//! - **A tremor** is laid over the hand as in the scripted glove.
+//!
+//! The session runs `STEERING_TIME_FACTOR` times the script's time, as the steering user's
+//! does, and re-runs bit for bit from its raw stream.
+
+use nalgebra::Vector3;
+use rand::SeedableRng;
+use rand::rngs::SmallRng;
+use rand_distr::{Distribution, Normal};
+
+use crate::glove::synthetic::{HandKeyframe, HandLimits, HandMotion, HandTruth};
+use crate::scenario::ScriptedDriver;
+
+use super::glove_path::GlovePath;
+use super::synthetic::describe_glove;
+use super::watching::{
+    OnlineGlove, REACTION_S, SETTLED_SPEED, SeenTool, Step, TOLERANCE_M, grip_for, plan,
+};
+use super::{ArmView, Command, GloveSettings, Input, InputRecord, InputReport, SessionStart};
+use crate::session::description::{GloveSource, InputDescription};
+
+/// How far a healthy user's sub-movement lands off, per axis, as a share of its length.
+pub const HEALTHY_SCATTER: f64 = 0.03;
+/// …and an imprecise user's.
+pub const IMPRECISE_SCATTER: f64 = 0.1;
+/// How far off a place, horizontally, an imprecise user takes as reached (m).
+pub const IMPRECISE_TOLERANCE_M: f64 = 0.015;
+/// A sub-movement's duration: this much (s)…
+const MOVE_BASE_S: f64 = 0.5;
+/// …plus this much per metre of hand travel (s/m).
+const MOVE_PER_M: f64 = 4.0;
+/// How long a dwell that changes the grip takes at least (s).
+const GRIP_S: f64 = 0.3;
+/// Holding, the ball farther than this from the tool (m) is a grasp that failed…
+const LOST_BALL_M: f64 = 0.05;
+/// …which they retry this many times at most.
+const RETRIES: usize = 2;
+
+/// A synthetic glove whose user reaches and corrects in position mode, generated as the session
+/// runs.
+pub struct ReachingGloveInput {
+    settings: GloveSettings,
+    driver: ScriptedDriver,
+    path: GlovePath,
+    glove: OnlineGlove,
+    user: Reacher,
+}
+
+/// What the hand is doing: a segment from `t0` (a sub-movement or a dwell), then waiting to see
+/// where the tool went.
+enum Doing {
+    Segment { t0: f64, motion: HandMotion },
+    Looking { since: f64 },
+}
+
+/// The user: where the hand is, what it is doing, what they have seen.
+struct Reacher {
+    steps: Vec<Step>,
+    step: usize,
+    /// The step's first movement has been made (an imprecise aim applies to it only).
+    aimed: bool,
+    /// Where the hand rests (start frame, m) and its grip.
+    hand: Vector3<f64>,
+    grip: f64,
+    doing: Doing,
+    seen: SeenTool,
+    scale: f64,
+    aim: Vector3<f64>,
+    scatter: f64,
+    tolerance_xy: f64,
+    limits: HandLimits,
+    rest: f64,
+    rng: SmallRng,
+    retries: usize,
+}
+
+impl ReachingGloveInput {
+    /// The user and their glove, at rest; nothing is read before the session runs.
+    pub fn new(settings: GloveSettings, driver: ScriptedDriver, start: &SessionStart) -> Self {
+        let imprecise = settings.aim != [0.0; 2];
+        let scale = if settings.mapping.translation_scale.abs() > 1e-9 {
+            settings.mapping.translation_scale
+        } else {
+            1.0
+        };
+        let user = Reacher {
+            steps: plan(&driver, start),
+            step: 0,
+            aimed: false,
+            hand: Vector3::zeros(),
+            grip: 0.0,
+            doing: Doing::Looking {
+                since: settings.rest,
+            },
+            seen: SeenTool::default(),
+            scale,
+            aim: Vector3::new(settings.aim[0], settings.aim[1], 0.0),
+            scatter: if imprecise {
+                IMPRECISE_SCATTER
+            } else {
+                HEALTHY_SCATTER
+            },
+            tolerance_xy: if imprecise {
+                IMPRECISE_TOLERANCE_M
+            } else {
+                TOLERANCE_M
+            },
+            limits: settings.limits,
+            rest: settings.rest,
+            rng: SmallRng::seed_from_u64(settings.noise_seed ^ 0x2EAC_4ED0_C0DE_0001),
+            retries: 0,
+        };
+        let at_rest = user.still(0.0, "calibration");
+        Self {
+            path: GlovePath::new(&settings, start),
+            glove: OnlineGlove::new(&settings, &at_rest),
+            user,
+            settings,
+            driver,
+        }
+    }
+}
+
+impl Reacher {
+    /// The hand at rest where it is, at `t`.
+    fn still(&self, t: f64, label: &str) -> HandTruth {
+        let mut k = HandKeyframe::at_start(0.0, label);
+        k.position = self.hand.into();
+        k.grip = self.grip;
+        let mut truth = HandMotion {
+            name: label.into(),
+            keyframes: vec![k],
+        }
+        .truth(0.0);
+        truth.t = t;
+        truth
+    }
+
+    /// The hand at `now`.
+    fn hand_at(&mut self, now: f64) -> HandTruth {
+        if now < self.rest {
+            return self.still(now, "rest");
+        }
+        if let Doing::Segment { t0, motion } = &self.doing {
+            let mut truth = motion.truth(now - t0);
+            truth.t = now;
+            if now - t0 < motion.duration() {
+                return truth;
+            }
+            // The segment is over: the hand rests where it ended.
+            self.hand = truth.position;
+            self.grip = truth.grip;
+            self.doing = Doing::Looking { since: now };
+        }
+        let label = self
+            .steps
+            .get(self.step)
+            .map_or("done".to_string(), |s| s.phase.clone());
+        if let Doing::Looking { since } = self.doing
+            && now - since >= REACTION_S * self.limits.slowdown
+        {
+            self.look(now);
+        }
+        self.still(now, &label)
+    }
+
+    /// Where the tool went, seen now: the next segment, if one is due.
+    fn look(&mut self, now: f64) {
+        let slow = self.limits.slowdown;
+        let Some((tool, velocity)) = self.seen.at(now - REACTION_S * slow) else {
+            return;
+        };
+        let Some(step) = self.steps.get(self.step).cloned() else {
+            return;
+        };
+        if velocity.norm() >= SETTLED_SPEED {
+            return;
+        }
+        if self.missed(now, &tool) {
+            return;
+        }
+        let left = step.at - tool;
+        let reached = left.xy().norm() < self.tolerance_xy && left.z.abs() < TOLERANCE_M;
+        if reached {
+            let grip = grip_for(step.gripper);
+            self.step += 1;
+            self.aimed = false;
+            if step.dwell > 0.0 || grip != self.grip {
+                let duration = (step.dwell * slow).max(GRIP_S * slow);
+                self.start(now, self.hand, grip, duration, &step.phase);
+            }
+            return;
+        }
+        let aim = if self.aimed {
+            Vector3::zeros()
+        } else {
+            self.aim
+        };
+        self.aimed = true;
+        let d = (left + aim) / self.scale;
+        let spread = Normal::new(0.0, self.scatter * d.norm())
+            .unwrap_or_else(|_| unreachable!("a scatter ≥ 0 is valid"));
+        let miss = Vector3::from_fn(|_, _| spread.sample(&mut self.rng));
+        let to = self.limits.within_reach(self.hand + d + miss);
+        let duration = (MOVE_BASE_S + MOVE_PER_M * (to - self.hand).norm()) * slow;
+        self.start(now, to, self.grip, duration, &step.phase);
+    }
+
+    /// Whether, holding, they see the ball was not taken (it stayed behind): then the hand
+    /// opens, and they go back to the place before the step that closed the grip, moved to
+    /// where the ball now lies, and grasp again, up to [`RETRIES`] times.
+    fn missed(&mut self, now: f64, tool: &Vector3<f64>) -> bool {
+        let slow = self.limits.slowdown;
+        let ball = self.seen.ball_at(now - REACTION_S * slow);
+        let closing = self
+            .steps
+            .iter()
+            .position(|s| s.gripper == crate::robot::GripperCommand::Closed);
+        let (Some(ball), Some(closing)) = (ball, closing) else {
+            return false;
+        };
+        if self.grip <= 0.5 || (ball - tool).norm() <= LOST_BALL_M || self.retries >= RETRIES {
+            return false;
+        }
+        // The grasp's places (and those after, relative to it) go where the ball now lies.
+        let moved = ball - self.steps[closing].at;
+        for s in &mut self.steps[closing.saturating_sub(1)..] {
+            s.at += moved;
+        }
+        self.retries += 1;
+        self.step = closing.saturating_sub(1);
+        self.aimed = true;
+        self.start(now, self.hand, 0.0, GRIP_S * slow, "retry");
+        true
+    }
+
+    /// A segment from the hand's rest to `to` with grip `grip`, over `duration` from `now`.
+    fn start(&mut self, now: f64, to: Vector3<f64>, grip: f64, duration: f64, label: &str) {
+        let mut from = HandKeyframe::at_start(0.0, label);
+        from.position = self.hand.into();
+        from.grip = self.grip;
+        let mut end = HandKeyframe::at_start(duration, label);
+        end.position = to.into();
+        end.grip = grip;
+        self.doing = Doing::Segment {
+            t0: now,
+            motion: HandMotion {
+                name: label.into(),
+                keyframes: vec![from, end],
+            },
+        };
+    }
+}
+
+impl Input for ReachingGloveInput {
+    fn describe(&self) -> InputDescription {
+        describe_glove(
+            &self.settings,
+            GloveSource::Synthetic,
+            Some(self.driver.scenario()),
+        )
+    }
+
+    fn label(&self) -> String {
+        format!("{} (reaching)", self.driver.scenario().name)
+    }
+
+    fn end(&self, tail: f64) -> Option<f64> {
+        Some(self.settings.rest + self.settings.hand_time(self.driver.scenario().duration()) + tail)
+    }
+
+    fn observe(&mut self, view: &ArmView) {
+        self.user
+            .seen
+            .add(view, REACTION_S * self.settings.limits.slowdown + 1.0);
+    }
+
+    fn command(&mut self, t: f64, records: &mut Vec<InputRecord>) -> Command {
+        let latency = self.settings.conditions.latency;
+        let user = &mut self.user;
+        self.glove
+            .read_until(t - latency, &self.settings, |now, _| user.hand_at(now));
+        self.glove.deliver(t, latency, &mut self.path, records);
+        let (mapped, _) = self.path.map(t, records);
+        self.path
+            .command(mapped.base_from_tool, mapped.interventions(), None)
+    }
+
+    fn report(&self) -> InputReport {
+        InputReport {
+            glove: Some(self.path.report(self.glove.read)),
+            ..InputReport::default()
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::estimate::EstimatorKind;
+    use crate::glove::SensorProfile;
+    use crate::robot::Pose;
+    use crate::scenario::Scenario;
+
+    /// The user's time to do every step with an arm that puts the tool exactly where the hand
+    /// says (scale 1, no lag), and the largest miss of a place they took as reached.
+    fn perform(aim: [f64; 2], seed: u64) -> (f64, f64) {
+        let home = Pose::from_parts(
+            nalgebra::Translation3::new(0.3, 0.0, 0.4),
+            nalgebra::UnitQuaternion::identity(),
+        );
+        let mut start = SessionStart::at_home(home);
+        start.anchor = Vector3::new(0.45, 0.05, 0.03);
+        let mut settings = GloveSettings::new(SensorProfile::imu6(), EstimatorKind::Full, seed);
+        settings.closed_loop = true;
+        settings.aim = aim;
+        let driver = start.driver(&Scenario::default_scenario().unwrap());
+        let input = ReachingGloveInput::new(settings, driver, &start);
+        let mut user = input.user;
+        let ball = user.steps.iter().find(|s| s.phase == "close").unwrap().at;
+        let mut worst: f64 = 0.0;
+        for i in 0..(60.0 * 200.0) as usize {
+            let t = i as f64 / 200.0;
+            let before = user.step;
+            let hand = user.hand_at(t);
+            let tool = home.translation.vector + hand.position;
+            if user.step > before {
+                let at = user.steps[before].at;
+                worst = worst.max((at - tool).xy().norm());
+            }
+            if i % 2 == 0 {
+                let view = ArmView {
+                    t,
+                    base_from_tool: Pose::from_parts(tool.into(), home.rotation),
+                    // Held, the ball goes with the tool.
+                    ball: if user.grip > 0.5 { tool } else { ball },
+                };
+                user.seen.add(&view, 1.5);
+            }
+            if user.step == user.steps.len() {
+                return (t, worst);
+            }
+        }
+        panic!(
+            "not done in 60 s: at step {} of {}",
+            user.step,
+            user.steps.len()
+        );
+    }
+
+    #[test]
+    fn a_user_who_looks_reaches_every_place_and_a_sloppy_aim_costs_corrections() {
+        let (healthy_t, healthy_miss) = perform([0.0; 2], 1);
+        // Each place to 6 mm; the script's 13.5 s plus the looking.
+        assert!(healthy_miss < TOLERANCE_M, "{healthy_miss}");
+        assert!((14.0..22.0).contains(&healthy_t), "{healthy_t}");
+        // Aiming 4 cm off, each place costs a correction or two, to within 1.5 cm.
+        let (imprecise_t, imprecise_miss) = perform([0.03, -0.027], 1);
+        assert!(imprecise_miss < IMPRECISE_TOLERANCE_M, "{imprecise_miss}");
+        assert!(
+            imprecise_t > healthy_t + 1.0,
+            "{imprecise_t} vs {healthy_t}"
+        );
+    }
+}

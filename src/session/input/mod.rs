@@ -484,12 +484,12 @@ impl SessionInput {
             }
             // Rate mode moves the tool by the hand's tilt, which no script can aim: its user
             // watches the arm.
-            Self::SyntheticGlove { scenario, glove } if glove.steers() => Box::new(
-                steering::SteeringGloveInput::new(glove, start.driver(&scenario), start),
-            ),
-            Self::SyntheticGlove { scenario, glove } if glove.closed_loop => Box::new(
-                reaching::ReachingGloveInput::new(glove, start.driver(&scenario), start),
-            ),
+            Self::SyntheticGlove { scenario, glove } if glove.steers() => {
+                Box::new(steering::steering(glove, start.driver(&scenario), start))
+            }
+            Self::SyntheticGlove { scenario, glove } if glove.closed_loop => {
+                Box::new(reaching::reaching(glove, start.driver(&scenario), start))
+            }
             Self::SyntheticGlove { scenario, glove } => Box::new(
                 synthetic::SyntheticGloveInput::new(glove, start.driver(&scenario), start),
             ),

@@ -35,13 +35,11 @@ use rand_distr::{Distribution, Normal};
 use crate::glove::synthetic::{HandKeyframe, HandLimits, HandMotion, HandTruth};
 use crate::scenario::ScriptedDriver;
 
-use super::glove_path::GlovePath;
-use super::synthetic::describe_glove;
 use super::watching::{
-    OnlineGlove, REACTION_S, SETTLED_SPEED, SeenTool, Step, TOLERANCE_M, grip_for, plan,
+    REACTION_S, SETTLED_SPEED, SeenTool, Step, TOLERANCE_M, WatchingGloveInput, WatchingUser,
+    grip_for, plan,
 };
-use super::{ArmView, Command, GloveSettings, Input, InputRecord, InputReport, SessionStart};
-use crate::session::description::{GloveSource, InputDescription};
+use super::{GloveSettings, SessionStart};
 
 /// How far a healthy user's sub-movement lands off, per axis, as a share of its length.
 pub const HEALTHY_SCATTER: f64 = 0.03;
@@ -62,13 +60,7 @@ const RETRIES: usize = 2;
 
 /// A synthetic glove whose user reaches and corrects in position mode, generated as the session
 /// runs.
-pub struct ReachingGloveInput {
-    settings: GloveSettings,
-    driver: ScriptedDriver,
-    path: GlovePath,
-    glove: OnlineGlove,
-    user: Reacher,
-}
+pub type ReachingGloveInput = WatchingGloveInput<Reacher>;
 
 /// What the hand is doing: a segment from `t0` (a sub-movement or a dwell), then waiting to see
 /// where the tool went.
@@ -78,7 +70,7 @@ enum Doing {
 }
 
 /// The user: where the hand is, what it is doing, what they have seen.
-struct Reacher {
+pub struct Reacher {
     steps: Vec<Step>,
     step: usize,
     /// The step's first movement has been made (an imprecise aim applies to it only).
@@ -98,50 +90,59 @@ struct Reacher {
     retries: usize,
 }
 
-impl ReachingGloveInput {
-    /// The user and their glove, at rest; nothing is read before the session runs.
-    pub fn new(settings: GloveSettings, driver: ScriptedDriver, start: &SessionStart) -> Self {
-        let imprecise = settings.aim != [0.0; 2];
-        let scale = if settings.mapping.translation_scale.abs() > 1e-9 {
-            settings.mapping.translation_scale
+/// The reaching user, at rest, wearing the glove of `settings`; nothing is read before the
+/// session runs.
+pub(super) fn reaching(
+    settings: GloveSettings,
+    driver: ScriptedDriver,
+    start: &SessionStart,
+) -> ReachingGloveInput {
+    let imprecise = settings.aim != [0.0; 2];
+    let scale = if settings.mapping.translation_scale.abs() > 1e-9 {
+        settings.mapping.translation_scale
+    } else {
+        1.0
+    };
+    let user = Reacher {
+        steps: plan(&driver, start),
+        step: 0,
+        aimed: false,
+        hand: Vector3::zeros(),
+        grip: 0.0,
+        doing: Doing::Looking {
+            since: settings.rest,
+        },
+        seen: SeenTool::default(),
+        scale,
+        aim: Vector3::new(settings.aim[0], settings.aim[1], 0.0),
+        scatter: if imprecise {
+            IMPRECISE_SCATTER
         } else {
-            1.0
-        };
-        let user = Reacher {
-            steps: plan(&driver, start),
-            step: 0,
-            aimed: false,
-            hand: Vector3::zeros(),
-            grip: 0.0,
-            doing: Doing::Looking {
-                since: settings.rest,
-            },
-            seen: SeenTool::default(),
-            scale,
-            aim: Vector3::new(settings.aim[0], settings.aim[1], 0.0),
-            scatter: if imprecise {
-                IMPRECISE_SCATTER
-            } else {
-                HEALTHY_SCATTER
-            },
-            tolerance_xy: if imprecise {
-                IMPRECISE_TOLERANCE_M
-            } else {
-                TOLERANCE_M
-            },
-            limits: settings.limits,
-            rest: settings.rest,
-            rng: SmallRng::seed_from_u64(settings.noise_seed ^ 0x2EAC_4ED0_C0DE_0001),
-            retries: 0,
-        };
-        let at_rest = user.still(0.0, "calibration");
-        Self {
-            path: GlovePath::new(&settings, start),
-            glove: OnlineGlove::new(&settings, &at_rest),
-            user,
-            settings,
-            driver,
-        }
+            HEALTHY_SCATTER
+        },
+        tolerance_xy: if imprecise {
+            IMPRECISE_TOLERANCE_M
+        } else {
+            TOLERANCE_M
+        },
+        limits: settings.limits,
+        rest: settings.rest,
+        rng: SmallRng::seed_from_u64(settings.noise_seed ^ 0x2EAC_4ED0_C0DE_0001),
+        retries: 0,
+    };
+    let at_rest = user.still(0.0, "calibration");
+    WatchingGloveInput::new(settings, driver, start, user, &at_rest)
+}
+
+impl WatchingUser for Reacher {
+    const KIND: &'static str = "reaching";
+
+    fn hand_at(&mut self, now: f64, _dt: f64) -> HandTruth {
+        Reacher::hand_at(self, now)
+    }
+
+    fn seen(&mut self) -> &mut SeenTool {
+        &mut self.seen
     }
 }
 
@@ -276,48 +277,6 @@ impl Reacher {
     }
 }
 
-impl Input for ReachingGloveInput {
-    fn describe(&self) -> InputDescription {
-        describe_glove(
-            &self.settings,
-            GloveSource::Synthetic,
-            Some(self.driver.scenario()),
-        )
-    }
-
-    fn label(&self) -> String {
-        format!("{} (reaching)", self.driver.scenario().name)
-    }
-
-    fn end(&self, tail: f64) -> Option<f64> {
-        Some(self.settings.rest + self.settings.hand_time(self.driver.scenario().duration()) + tail)
-    }
-
-    fn observe(&mut self, view: &ArmView) {
-        self.user
-            .seen
-            .add(view, REACTION_S * self.settings.limits.slowdown + 1.0);
-    }
-
-    fn command(&mut self, t: f64, records: &mut Vec<InputRecord>) -> Command {
-        let latency = self.settings.conditions.latency;
-        let user = &mut self.user;
-        self.glove
-            .read_until(t - latency, &self.settings, |now, _| user.hand_at(now));
-        self.glove.deliver(t, latency, &mut self.path, records);
-        let (mapped, _) = self.path.map(t, records);
-        self.path
-            .command(mapped.base_from_tool, mapped.interventions(), None)
-    }
-
-    fn report(&self) -> InputReport {
-        InputReport {
-            glove: Some(self.path.report(self.glove.read)),
-            ..InputReport::default()
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -325,6 +284,7 @@ mod tests {
     use crate::glove::SensorProfile;
     use crate::robot::Pose;
     use crate::scenario::Scenario;
+    use crate::session::input::ArmView;
 
     /// The user's time to do every step with an arm that puts the tool exactly where the hand
     /// says (scale 1, no lag), and the largest miss of a place they took as reached.
@@ -339,8 +299,7 @@ mod tests {
         settings.closed_loop = true;
         settings.aim = aim;
         let driver = start.driver(&Scenario::default_scenario().unwrap());
-        let input = ReachingGloveInput::new(settings, driver, &start);
-        let mut user = input.user;
+        let mut user = reaching(settings, driver, &start).user;
         let ball = user.steps.iter().find(|s| s.phase == "close").unwrap().at;
         let mut worst: f64 = 0.0;
         for i in 0..(60.0 * 200.0) as usize {

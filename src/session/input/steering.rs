@@ -34,13 +34,11 @@ use crate::glove::synthetic::{HandTruth, TiltHand};
 use crate::scenario::ScriptedDriver;
 use crate::teleop::RateConfig;
 
-use super::glove_path::GlovePath;
-use super::synthetic::describe_glove;
 use super::watching::{
-    OnlineGlove, REACTION_S, SETTLED_SPEED, SeenTool, Step, TOLERANCE_M, grip_for, plan,
+    REACTION_S, SETTLED_SPEED, SeenTool, Step, TOLERANCE_M, WatchingGloveInput, WatchingUser,
+    grip_for, plan,
 };
-use super::{ArmView, Command, GloveSettings, Input, InputRecord, InputReport, SessionStart};
-use crate::session::description::{GloveSource, InputDescription};
+use super::{GloveSettings, SessionStart};
 
 /// How many times the script's time a steering session runs.
 pub const STEERING_TIME_FACTOR: f64 = 3.0;
@@ -65,16 +63,10 @@ const MAX_PUSH_DEG: f64 = 8.0;
 const MIN_PUSH_DEG: f64 = -4.0;
 
 /// A synthetic glove whose user steers in rate mode, generated as the session runs.
-pub struct SteeringGloveInput {
-    settings: GloveSettings,
-    driver: ScriptedDriver,
-    path: GlovePath,
-    glove: OnlineGlove,
-    user: Steerer,
-}
+pub type SteeringGloveInput = WatchingGloveInput<Steerer>;
 
 /// The user: what they have seen, what they are doing, what they have learnt.
-struct Steerer {
+pub struct Steerer {
     hand: TiltHand,
     law: RateConfig,
     /// How far off a place horizontally they accept (m): an imprecise user's scatter.
@@ -93,31 +85,40 @@ struct Steerer {
     tilted_since: [Option<(f64, bool)>; 3],
 }
 
-impl SteeringGloveInput {
-    /// The user and their glove, at rest at neutral; nothing is read before the session runs.
-    pub fn new(settings: GloveSettings, driver: ScriptedDriver, start: &SessionStart) -> Self {
-        let slow = settings.limits.slowdown;
-        let hand = TiltHand::at_neutral(WRIST_OMEGA / slow);
-        let user = Steerer {
-            law: settings.mapping.rate,
-            slop: settings.aim[0].hypot(settings.aim[1]),
-            slow,
-            rest: settings.rest,
-            steps: plan(&driver, start),
-            step: 0,
-            dwell_since: None,
-            seen: SeenTool::default(),
-            push: [[0.0; 2]; 3],
-            tilted_since: [None; 3],
-            hand,
-        };
-        Self {
-            path: GlovePath::new(&settings, start),
-            glove: OnlineGlove::new(&settings, &user.hand.truth(0.0, "calibration")),
-            user,
-            settings,
-            driver,
-        }
+/// The steering user, at rest at neutral, wearing the glove of `settings`; nothing is read
+/// before the session runs.
+pub(super) fn steering(
+    settings: GloveSettings,
+    driver: ScriptedDriver,
+    start: &SessionStart,
+) -> SteeringGloveInput {
+    let slow = settings.limits.slowdown;
+    let user = Steerer {
+        hand: TiltHand::at_neutral(WRIST_OMEGA / slow),
+        law: settings.mapping.rate,
+        slop: settings.aim[0].hypot(settings.aim[1]),
+        slow,
+        rest: settings.rest,
+        steps: plan(&driver, start),
+        step: 0,
+        dwell_since: None,
+        seen: SeenTool::default(),
+        push: [[0.0; 2]; 3],
+        tilted_since: [None; 3],
+    };
+    let at_rest = user.hand.truth(0.0, "calibration");
+    WatchingGloveInput::new(settings, driver, start, user, &at_rest)
+}
+
+impl WatchingUser for Steerer {
+    const KIND: &'static str = "steering";
+
+    fn hand_at(&mut self, now: f64, dt: f64) -> HandTruth {
+        Steerer::hand_at(self, now, dt)
+    }
+
+    fn seen(&mut self) -> &mut SeenTool {
+        &mut self.seen
     }
 }
 
@@ -213,48 +214,5 @@ impl Steerer {
             tilt[turn] = (sign * deg).to_radians();
         }
         tilt
-    }
-}
-
-impl Input for SteeringGloveInput {
-    fn describe(&self) -> InputDescription {
-        describe_glove(
-            &self.settings,
-            GloveSource::Synthetic,
-            Some(self.driver.scenario()),
-        )
-    }
-
-    fn label(&self) -> String {
-        format!("{} (steering)", self.driver.scenario().name)
-    }
-
-    fn end(&self, tail: f64) -> Option<f64> {
-        Some(self.settings.rest + self.settings.hand_time(self.driver.scenario().duration()) + tail)
-    }
-
-    fn observe(&mut self, view: &ArmView) {
-        // Kept for the reaction delay and the speed's window.
-        self.user
-            .seen
-            .add(view, REACTION_S * self.settings.limits.slowdown + 1.0);
-    }
-
-    fn command(&mut self, t: f64, records: &mut Vec<InputRecord>) -> Command {
-        let latency = self.settings.conditions.latency;
-        let user = &mut self.user;
-        self.glove
-            .read_until(t - latency, &self.settings, |now, dt| user.hand_at(now, dt));
-        self.glove.deliver(t, latency, &mut self.path, records);
-        let (mapped, _) = self.path.map(t, records);
-        self.path
-            .command(mapped.base_from_tool, mapped.interventions(), None)
-    }
-
-    fn report(&self) -> InputReport {
-        InputReport {
-            glove: Some(self.path.report(self.glove.read)),
-            ..InputReport::default()
-        }
     }
 }

@@ -14,8 +14,9 @@ use crate::robot::GripperCommand;
 use crate::scenario::ScriptedDriver;
 
 use super::glove_path::GlovePath;
-use super::synthetic::worse_profile;
-use super::{ArmView, GloveSettings, InputRecord, SessionStart};
+use super::synthetic::{describe_glove, worse_profile};
+use super::{ArmView, Command, GloveSettings, Input, InputRecord, InputReport, SessionStart};
+use crate::session::description::{GloveSource, InputDescription};
 
 /// A place counts as reached within this (m)…
 pub(super) const TOLERANCE_M: f64 = 0.006;
@@ -70,6 +71,87 @@ pub(super) fn plan(driver: &ScriptedDriver, start: &SessionStart) -> Vec<Step> {
             }
         })
         .collect()
+}
+
+/// A user who watches the arm: what their hand does at each sample, from what they saw.
+pub(super) trait WatchingUser {
+    /// What they are, for the session's label (`steering`, `reaching`).
+    const KIND: &'static str;
+    /// The true hand at `now`, `dt` after the last sample.
+    fn hand_at(&mut self, now: f64, dt: f64) -> HandTruth;
+    /// What they have seen of the arm.
+    fn seen(&mut self) -> &mut SeenTool;
+}
+
+/// A synthetic glove worn by a user who watches the arm, generated as the session runs.
+pub struct WatchingGloveInput<U> {
+    settings: GloveSettings,
+    driver: ScriptedDriver,
+    path: GlovePath,
+    glove: OnlineGlove,
+    pub(super) user: U,
+}
+
+impl<U: WatchingUser> WatchingGloveInput<U> {
+    /// `user` wearing the glove of `settings`, its calibration burst (if any) read with the
+    /// hand `at_rest`.
+    pub(super) fn new(
+        settings: GloveSettings,
+        driver: ScriptedDriver,
+        start: &SessionStart,
+        user: U,
+        at_rest: &HandTruth,
+    ) -> Self {
+        Self {
+            path: GlovePath::new(&settings, start),
+            glove: OnlineGlove::new(&settings, at_rest),
+            user,
+            settings,
+            driver,
+        }
+    }
+}
+
+impl<U: WatchingUser> Input for WatchingGloveInput<U> {
+    fn describe(&self) -> InputDescription {
+        describe_glove(
+            &self.settings,
+            GloveSource::Synthetic,
+            Some(self.driver.scenario()),
+        )
+    }
+
+    fn label(&self) -> String {
+        format!("{} ({})", self.driver.scenario().name, U::KIND)
+    }
+
+    fn end(&self, tail: f64) -> Option<f64> {
+        Some(self.settings.rest + self.settings.hand_time(self.driver.scenario().duration()) + tail)
+    }
+
+    fn observe(&mut self, view: &ArmView) {
+        // Kept for the reaction delay and the speed's window.
+        let keep = REACTION_S * self.settings.limits.slowdown + 1.0;
+        self.user.seen().add(view, keep);
+    }
+
+    fn command(&mut self, t: f64, records: &mut Vec<InputRecord>) -> Command {
+        let latency = self.settings.conditions.latency;
+        let user = &mut self.user;
+        self.glove
+            .read_until(t - latency, &self.settings, |now, dt| user.hand_at(now, dt));
+        self.glove.deliver(t, latency, &mut self.path, records);
+        let (mapped, _) = self.path.map(t, records);
+        self.path
+            .command(mapped.base_from_tool, mapped.interventions(), None)
+    }
+
+    fn report(&self) -> InputReport {
+        InputReport {
+            glove: Some(self.path.report(self.glove.read)),
+            ..InputReport::default()
+        }
+    }
 }
 
 /// A synthetic glove read as the session runs: each sample's hand asked of the user at its

@@ -6,12 +6,10 @@
 use std::path::Path;
 
 use glovetwin::analysis;
-use glovetwin::estimate::EstimatorKind;
-use glovetwin::glove::SensorProfile;
 use glovetwin::record;
 use glovetwin::robot::Robot;
 use glovetwin::scenario::Scenario;
-use glovetwin::session::{GloveSettings, SessionInput, SessionOptions, SessionReport};
+use glovetwin::session::{SessionInput, SessionOptions, SessionReport};
 use glovetwin::teleop::AssistState;
 use glovetwin::world::balls_beside;
 
@@ -23,19 +21,10 @@ const AIM: [f64; 2] = [0.0, 0.03];
 /// The default demo's glove (datasheet part, self-calibrated) aiming `AIM` off, beside two
 /// other balls, with the assist at `authority`; recorded to `record` if given.
 fn session(authority: f64, record: Option<&Path>) -> SessionReport {
-    use glovetwin::glove::synthetic::SyntheticOptions;
     let mut o = SessionOptions::default();
     o.scene.other_balls = balls_beside(&o.scene, 2);
     o.record = record.map(Path::to_path_buf);
-    let profile = SensorProfile::imu6_datasheet();
-    let options = SyntheticOptions {
-        seed: 0,
-        noise: true,
-        quantise: true,
-    };
-    let fit = glovetwin::estimate::calibrate::fit_synthetic(&profile, options).unwrap();
-    let mut glove = GloveSettings::new(profile, EstimatorKind::Full, 0);
-    glove.calibration = Some(fit.calibration);
+    let mut glove = common::self_calibrated(0);
     glove.aim = AIM;
     glove.mapping.assist.authority = authority;
     let scenario = Scenario::default_scenario().unwrap();

@@ -9,6 +9,8 @@ use glovetwin::scenario::Scenario;
 use glovetwin::session::{GloveSettings, SessionInput, SessionOptions, SessionReport};
 use glovetwin::world::{placement_for, random_ball_place};
 
+use super::common;
+
 fn run(seed: u64, profile: SensorProfile, estimator: EstimatorKind) -> SessionReport {
     run_glove(seed, GloveSettings::new(profile, estimator, seed), None)
 }
@@ -23,22 +25,6 @@ fn run_glove(seed: u64, glove: GloveSettings, record: Option<std::path::PathBuf>
     o.record = record;
     let input = SessionInput::SyntheticGlove { scenario, glove };
     glovetwin::session::run(robot, &o, input).unwrap_or_else(|e| panic!("{e}"))
-}
-
-/// The demo's default glove for noise seed `seed`: the datasheet part, which performs the
-/// six-face procedure first and has its fit applied.
-fn self_calibrated(seed: u64) -> GloveSettings {
-    use glovetwin::glove::synthetic::SyntheticOptions;
-    let profile = SensorProfile::imu6_datasheet();
-    let options = SyntheticOptions {
-        seed,
-        noise: true,
-        quantise: true,
-    };
-    let fit = glovetwin::estimate::calibrate::fit_synthetic(&profile, options).unwrap();
-    let mut glove = GloveSettings::new(profile, EstimatorKind::Full, seed);
-    glove.calibration = Some(fit.calibration);
-    glove
 }
 
 fn glove_grasps(seeds: std::ops::Range<u64>) {
@@ -142,7 +128,7 @@ fn a_datasheet_glove_that_calibrated_itself_grasps_over_20_seeds_without_a_jump(
     let dir = tempfile::tempdir().unwrap();
     let (mut worst_rms, mut worst_step): (f64, f64) = (0.0, 0.0);
     for seed in 0..20 {
-        let glove = self_calibrated(seed);
+        let glove = common::self_calibrated(seed);
         let path = dir.path().join(format!("{seed}.mcap"));
         let r = run_glove(seed, glove, Some(path.clone()));
         let g = r.glove.as_ref().unwrap();
@@ -245,7 +231,7 @@ fn glove_conditions_lose_delay_and_scale_as_asked() {
 fn at_the_hands_rests_the_target_holds_instead_of_playing_out_the_estimators_corrections() {
     let dir = tempfile::tempdir().unwrap();
     for seed in 0..4 {
-        let calibrated = self_calibrated(seed);
+        let calibrated = common::self_calibrated(seed);
         let (mut scores, mut scripted) = (Vec::new(), Vec::new());
         for hold in [true, false] {
             let mut glove = calibrated.clone();

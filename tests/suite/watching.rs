@@ -8,15 +8,15 @@
 use std::path::Path;
 
 use glovetwin::analysis;
-use glovetwin::estimate::EstimatorKind;
-use glovetwin::glove::SensorProfile;
-use glovetwin::glove::synthetic::{HandLimits, SyntheticOptions, Tremor};
+use glovetwin::glove::synthetic::{HandLimits, Tremor};
 use glovetwin::record;
 use glovetwin::robot::Robot;
 use glovetwin::scenario::Scenario;
-use glovetwin::session::{GloveSettings, SessionInput, SessionOptions, SessionReport};
+use glovetwin::session::{SessionInput, SessionOptions, SessionReport};
 use glovetwin::teleop::TeleopMode;
 use glovetwin::world::{GraspEventKind, balls_beside};
+
+use super::common;
 
 /// How the hand drives the tool.
 #[derive(Clone, Copy, PartialEq)]
@@ -39,15 +39,7 @@ fn session(
     let mut o = SessionOptions::default();
     o.scene.other_balls = balls_beside(&o.scene, 2);
     o.record = record.map(Path::to_path_buf);
-    let profile = SensorProfile::imu6_datasheet();
-    let options = SyntheticOptions {
-        seed,
-        noise: true,
-        quantise: true,
-    };
-    let fit = glovetwin::estimate::calibrate::fit_synthetic(&profile, options).unwrap();
-    let mut glove = GloveSettings::new(profile, EstimatorKind::Full, seed);
-    glove.calibration = Some(fit.calibration);
+    let mut glove = common::self_calibrated(seed);
     if driving == Driving::Steering {
         glove.mapping.mode = TeleopMode::Rate;
     }

@@ -1,6 +1,7 @@
 //! What several end-to-end tests share: the robots shipped in `robots/`, the independent
 //! check of a recording's JSON topics, how near a recording came to an obstacle
-//! ([`clearance`]), and live sessions over pseudo-terminals ([`pty`]).
+//! ([`clearance`]), live sessions over pseudo-terminals ([`pty`]), and the demo's
+//! self-calibrated glove.
 //! (Each test module uses some of these.)
 
 pub mod campaign;
@@ -11,7 +12,10 @@ use std::ffi::OsStr;
 use std::path::Path;
 use std::process::{Command, Output};
 
+use glovetwin::estimate::EstimatorKind;
+use glovetwin::glove::SensorProfile;
 use glovetwin::robot::Robot;
+use glovetwin::session::GloveSettings;
 
 /// Runs the glovetwin binary as a user would, from the repository root, and waits for it.
 pub fn glovetwin(args: &[&str]) -> Output {
@@ -96,4 +100,20 @@ for topic, n in sorted(counts.items()):
         String::from_utf8_lossy(&out.stderr)
     );
     stdout
+}
+
+/// The demo's default glove for noise seed `seed`: the datasheet part, which performs the
+/// six-face procedure first and has its fit applied.
+pub fn self_calibrated(seed: u64) -> GloveSettings {
+    use glovetwin::glove::synthetic::SyntheticOptions;
+    let profile = SensorProfile::imu6_datasheet();
+    let options = SyntheticOptions {
+        seed,
+        noise: true,
+        quantise: true,
+    };
+    let fit = glovetwin::estimate::calibrate::fit_synthetic(&profile, options).unwrap();
+    let mut glove = GloveSettings::new(profile, EstimatorKind::Full, seed);
+    glove.calibration = Some(fit.calibration);
+    glove
 }

@@ -43,6 +43,10 @@
 //!   tilt the estimate, so gravity reads off where it is expected in magnitude and direction;
 //!   the tolerances grow with the angle turned since the last rest (`turn_leak`, `norm_leak`).
 //!   Pauses of 0.3 s or more found: 94.5 % → 99.7 % as shipped (14 seeds).
+//! - Rests audited (see `audit`): a strapdown on the gyro alone from the last rest, against
+//!   gravity as that rest read it, tells a slow reach from a rest; a rest it says moved is a
+//!   motion from where it began. (A 20 cm reach in 3 s was taken for a rest: 124–128 mm RMS
+//!   off; audited, 4–12.) Dormant on a glove far noisier than its profile, as BROAD's.
 //! - Missing gyro axes (the 2010 glove has only z): those rates are taken as zero; tilt then
 //!   comes from the accelerometer when still, yaw from the single gyro.
 //! - Gaps: a time step that is non-positive or longer than `max_gap` freezes the integration
@@ -55,6 +59,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 use super::zupt::{ErrorPriors, MotionShape};
 
 mod attitude;
+mod audit;
 mod noise;
 mod rest;
 mod tremor;
@@ -322,6 +327,8 @@ pub struct FullEstimator {
     /// Rests under a tremor, which the window never finds still (none on a glove too slow to
     /// see one).
     tremor: Option<tremor::TremorRests>,
+    /// Rests audited on the gyro alone (see `audit`).
+    audit: audit::Audit,
 }
 
 impl FullEstimator {
@@ -369,6 +376,7 @@ impl FullEstimator {
             returning: false,
             observed_accel_error: 0.0,
             tremor: tremor::TremorRests::for_rate(options.rate_hz),
+            audit: audit::Audit::default(),
         }
     }
 
@@ -469,6 +477,12 @@ impl FullEstimator {
         true
     }
 
+    /// Whether the motion has gone on for [`LONG_MOTION_S`] without a rest. A slow motion an
+    /// audit found is never long: its tilt is the gyro's, the force tilts with its push.
+    fn long_motion(&self, t: f64) -> bool {
+        t - self.moving_since > LONG_MOTION_S && self.audit.slow.is_none()
+    }
+
     /// The stillness thresholds for what this glove showed at rest (see `noise`).
     fn update_thresholds(&mut self) {
         self.o.still_accel = self.noise.accel_threshold(self.floors.0);
@@ -488,9 +502,7 @@ impl FullEstimator {
         let mut correction = Vector3::zeros();
         let kp = if still {
             self.o.kp_still
-        } else if (f_norm - self.g_ref).abs() < self.o.tilt_gate * G
-            && s.t - self.moving_since > LONG_MOTION_S
-        {
+        } else if (f_norm - self.g_ref).abs() < self.o.tilt_gate * G && self.long_motion(s.t) {
             self.o.kp_moving
         } else {
             0.0
@@ -529,10 +541,11 @@ impl FullEstimator {
         still: bool,
         dt: f64,
     ) -> bool {
-        let accel_world = if still {
-            Vector3::zeros()
-        } else {
-            self.q * f - Vector3::new(0.0, 0.0, self.g_ref) - self.accel_bias
+        let accel_world = match &self.audit.slow {
+            _ if still => Vector3::zeros(),
+            // Against the gravity the audit read, which its velocity was integrated with.
+            Some(slow) => self.q * f - slow.gravity,
+            None => self.q * f - Vector3::new(0.0, 0.0, self.g_ref) - self.accel_bias,
         };
         let v_before = self.v;
         self.v += (self.last_accel + accel_world) * 0.5 * dt;
@@ -587,7 +600,7 @@ impl Estimator for FullEstimator {
         }
 
         let f = s.accel - self.accel_offset;
-        let long_motion = !self.was_still && s.t - self.moving_since > LONG_MOTION_S;
+        let long_motion = !self.was_still && self.long_motion(s.t);
         if let Some(a) = &mut self.attitude {
             a.update(&s.gyro, &s.accel, dt);
             // In a long motion the bias VQF estimates in motion is newer than the last rest's.
@@ -598,6 +611,8 @@ impl Estimator for FullEstimator {
         let omega = s.gyro - self.gyro_bias;
         let f_norm = f.norm();
         let still = self.detect_still(s, f, omega, dt);
+        let broke = self.audit_rest(s.t, (f, omega), still, dt);
+        let still = still && !broke;
 
         // Orientation.
         self.integrate_orientation(s, f, omega, f_norm, still, dt);

@@ -93,8 +93,9 @@ impl FullEstimator {
         let long_quiet = self
             .quiet_since
             .is_some_and(|q| s.t - q > self.o.trust_quiet);
-        let still = self.steady_rest(s.t, full_window && steady, mean)
-            || (quiet && (upright || long_quiet));
+        let still = self.rest_allowed(s.t)
+            && (self.steady_rest(s.t, full_window && steady, mean)
+                || (quiet && (upright || long_quiet)));
         if still {
             self.noise.add_rest(&(f - mean), &omega, dt);
             self.update_thresholds();
@@ -129,6 +130,11 @@ impl FullEstimator {
     /// the motion up to the window. (Explaining the window with the motion, the 2010 board's
     /// 0.67 s window left the 2010 fixture 14.2 cm off live at the end.)
     pub(super) fn zupt_onset(&mut self, t: f64, dt: f64, v_before: Vector3<f64>) {
+        // A slow motion's velocity was the hand's, carried against gravity as a rest read it:
+        // what is left of it at the stop is the hand still gliding, not error.
+        if self.audit.slow.take().is_some() {
+            return;
+        }
         let (t_quiet, v_err, leaked) = self.quiet_since_window(t, dt, v_before);
         let t_move = (t_quiet - self.moving_since).max(dt);
         let n = self.window.len().max(1) as f64;
@@ -202,7 +208,8 @@ impl FullEstimator {
         if !keeps {
             self.quiet_anchor = quiet.then_some((t, f));
         }
-        if still {
+        // A slow motion the audit found is quiet and going: its displacement is the hand's.
+        if still || self.audit.slow.is_some() {
             return;
         }
         let stopped = self

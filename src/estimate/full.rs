@@ -62,6 +62,8 @@ mod attitude;
 mod audit;
 mod noise;
 mod rest;
+#[cfg(test)]
+mod test_streams;
 mod tremor;
 mod uncertainty;
 use super::{Estimator, HandEstimate};

@@ -1,7 +1,8 @@
 use nalgebra::Vector3;
 
 use crate::estimate::evaluation::accuracy::sessions;
-use crate::estimate::{Estimator, FullEstimator, FullOptions, HandEstimate};
+use crate::estimate::full::test_streams::{estimate_session, mean_over};
+use crate::estimate::{FullOptions, HandEstimate};
 use crate::glove::SensorProfile;
 use crate::glove::synthetic::{HandMotion, SyntheticOptions, generate};
 
@@ -35,13 +36,7 @@ fn run(
             ..SyntheticOptions::default()
         },
     );
-    let mut e = FullEstimator::new(FullOptions::for_profile(profile));
-    session
-        .samples
-        .iter()
-        .zip(&session.truth)
-        .map(|(s, truth)| (e.update(s), truth.position))
-        .collect()
+    estimate_session(&session, FullOptions::for_profile(profile))
 }
 
 fn rms(e: &[(HandEstimate, Vector3<f64>)]) -> f64 {
@@ -50,19 +45,6 @@ fn rms(e: &[(HandEstimate, Vector3<f64>)]) -> f64 {
         .sum::<f64>()
         / e.len() as f64)
         .sqrt()
-}
-
-/// The mean estimate and truth over `[a, b)` s.
-fn mean_over(
-    e: &[(HandEstimate, Vector3<f64>)],
-    (a, b): (f64, f64),
-) -> (Vector3<f64>, Vector3<f64>) {
-    let part: Vec<_> = e.iter().filter(|(h, _)| h.t >= a && h.t < b).collect();
-    let n = part.len().max(1) as f64;
-    (
-        part.iter().map(|(h, _)| h.position).sum::<Vector3<f64>>() / n,
-        part.iter().map(|(_, t)| *t).sum::<Vector3<f64>>() / n,
-    )
 }
 
 #[test]

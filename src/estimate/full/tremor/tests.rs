@@ -4,6 +4,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 
 use super::*;
 use crate::estimate::evaluation::accuracy::sessions;
+use crate::estimate::full::test_streams::{estimate_session, mean_over};
 use crate::estimate::{Estimator, FullEstimator, FullOptions, HandEstimate};
 use crate::glove::SensorProfile;
 use crate::glove::synthetic::{SyntheticOptions, Tremor, generate, generate_shaking};
@@ -188,25 +189,7 @@ fn estimates(
         ..SyntheticOptions::default()
     };
     let session = generate_shaking(&motion, tremor, 3.0, &profile, synthetic);
-    let mut e = FullEstimator::new(options);
-    session
-        .samples
-        .iter()
-        .zip(&session.truth)
-        .map(|(s, truth)| (e.update(s), truth.position))
-        .collect()
-}
-
-fn mean_over(
-    e: &[(HandEstimate, Vector3<f64>)],
-    (a, b): (f64, f64),
-) -> (Vector3<f64>, Vector3<f64>) {
-    let part: Vec<_> = e.iter().filter(|(h, _)| h.t >= a && h.t < b).collect();
-    let n = part.len() as f64;
-    (
-        part.iter().map(|(h, _)| h.position).sum::<Vector3<f64>>() / n,
-        part.iter().map(|(_, t)| *t).sum::<Vector3<f64>>() / n,
-    )
+    estimate_session(&session, options)
 }
 
 #[test]

@@ -26,17 +26,21 @@
 //!   the hand still gliding.
 //! - **Where it starts:** at the start rest, and at a rest after a motion once that has lasted
 //!   [`START_AFTER_S`] (its first window may hold the last of the deceleration, which would
-//!   read as gravity: a false motion at 2 cm/s). A clean rest renews it every [`RENEW_S`],
-//!   its gravity moved by the mean acceleration it read (from the window's mean instead, a reach
-//!   that had begun in the window pulled gravity with it: 7 cm off in 3 s).
+//!   read as gravity: a false motion at 2 cm/s). An audit carried through a motion into a rest
+//!   is renewed once the rest has lasted [`START_AFTER_S`], and a clean one every [`RENEW_S`]
+//!   of rest: its gravity is moved by the mean acceleration it read (from the window's mean
+//!   instead, a reach that had begun in the window pulled gravity with it: 7 cm off in 3 s).
 //! - **How long it is trusted:** [`HORIZON_S`] from where it started, and while the hand turns
 //!   less than [`MAX_TURN_RAD`]: the gyro's leftover bias and its scale and cross-axis errors
 //!   tilt the audit by their integrals. Past a turn the motion is an ordinary one again.
 //!
-//! Only gloves with a full gyro are audited. Measured (2026-12-24, datasheet glove, seeds 0–3):
-//! the evaluation set's `reach-20cm` and `reach-diagonal` slowed 2–3× (reaches of 2.4–4.5 s)
-//! are followed to 5–18 mm RMS, against 3–136 mm before; at their own speed nothing changes;
-//! reaches slowed 4× (4.8–6 s) still fail (docs/teleop.md, "Slow and weak").
+//! Only gloves with a full gyro are audited, and its thresholds grow with the square root of
+//! how much noisier than its profile the glove read at rest: on BROAD's real IMU (6.4–7.3×)
+//! it never breaks a rest. Measured (2026-12-24, datasheet glove, seeds 0–3, RMS over the
+//! session): the evaluation set's `reach-20cm` and `reach-diagonal` slowed 2–2.5× (reaches of
+//! 2.4–3.75 s) are followed to 2.4–15 mm, against up to 138 mm before; 3× slower the 20 cm
+//! reach to 6–15 mm and the diagonal only partly (51–201 mm); 4× slower both still fail; at
+//! their own pace nothing changes (docs/teleop.md, "Slow and weak").
 
 use nalgebra::{UnitQuaternion, Vector3};
 

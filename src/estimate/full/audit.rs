@@ -269,8 +269,7 @@ impl FullEstimator {
         if span < 0.9 * self.o.still_window {
             return;
         }
-        let n = self.window.len().max(1) as f64;
-        let mean = self.window.iter().map(|w| w.1).sum::<Vector3<f64>>() / n;
+        let mean = self.window_force_mean();
         let at = self.p - self.hidden + self.pending;
         self.audit.running = Some(RestAudit::new(t, at, self.q, self.q * mean));
     }

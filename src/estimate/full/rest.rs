@@ -32,6 +32,12 @@ impl FullEstimator {
         }
     }
 
+    /// The mean specific force (body) over the stillness window; zero while it is empty.
+    pub(super) fn window_force_mean(&self) -> Vector3<f64> {
+        let n = self.window.len().max(1) as f64;
+        self.window.iter().map(|w| w.1).sum::<Vector3<f64>>() / n
+    }
+
     /// Whether the hand is still at `s`, judged over the window `s` joins, not the orientation.
     pub(super) fn detect_still(
         &mut self,
@@ -55,7 +61,7 @@ impl FullEstimator {
             self.window.pop_front();
         }
         let span = self.window.front().map(|w| s.t - w.0).unwrap_or(0.0);
-        let mean = self.window.iter().map(|w| w.1).sum::<Vector3<f64>>() / self.window.len() as f64;
+        let mean = self.window_force_mean();
         let steady = self
             .window
             .iter()

@@ -474,7 +474,7 @@ impl Estimator for FullEstimator {
         // A hold under a tremor ends a motion as a rest does, for the position's σ and its
         // reliability (inside the estimator the motion goes on); it is shown once it lasts.
         let corrects = zupt || hold.onset.is_some();
-        self.check_reliable(corrects, dt);
+        self.check_reliable(corrects, (s.t, dt));
         self.grow_sigma(still || hold.holding, corrects, dt);
         self.was_still = still;
         self.estimate(s.t, still || hold.shown, corrects)

@@ -1,4 +1,4 @@
-//! The estimator on a real recorded IMU: two excerpts of BROAD (Laidig, Caruso, Cereatti, Seel,
+//! The estimator on a real recorded IMU: three excerpts of BROAD (Laidig, Caruso, Cereatti, Seel,
 //! *Data* 6(7):72, 2021; CC BY 4.0; see tests/fixtures/broad/README.md), with their optical
 //! ground truth, and VQF's reference implementation (Python `vqf` 2.1.2, C++ core) on the same
 //! samples as the independent oracle. `scripts/test` installs `vqf`; without it these fail.
@@ -264,6 +264,73 @@ fn on_a_real_imu_rests_are_found_and_the_position_comes_back_at_each_break() {
         );
         assert!(stderr.contains("position unreliable"), "{stderr}");
     }
+}
+
+/// A disturbed trial: a phone vibrating on the IMU through a two-minute motion.
+const VIBRATION: &str = "26_disturbed_phone_vibration_A";
+
+#[test]
+fn on_a_real_imu_the_rest_after_a_vibrating_motion_holds_near_the_start() {
+    // The motion is too long to follow, so its position is re-anchored where it began; the
+    // vibration is taken for a hold under a tremor, which re-anchors before the rest does. The
+    // rest must then explain only what came after: spanning the whole 2-minute motion, its
+    // error model read metres of error and the estimate ran off 6.6 m at correction speed.
+    let dir = tempfile::tempdir().unwrap();
+    let (raw, truth) = (fixture(VIBRATION, "raw"), fixture(VIBRATION, "truth"));
+    let poses = dir.path().join("poses.csv");
+    estimate_to(&raw, &poses, &[]);
+    let (p, t) = (table(&poses), table(&truth));
+    assert_eq!(p.len(), t.len());
+    let at = |k: usize| {
+        let r = &p[k];
+        Vector3::new(
+            num(r, "x").unwrap(),
+            num(r, "y").unwrap(),
+            num(r, "z").unwrap(),
+        )
+    };
+    let last_motion = t.iter().rposition(|tr| tr["movement"] == "1").unwrap();
+    // The final rest: from the end of BROAD's movement mask to the end of the excerpt (7 s).
+    let rest = last_motion + 1..p.len();
+    assert!(rest.len() > 1500, "a final rest of {} samples", rest.len());
+    let reliable = rest
+        .clone()
+        .find(|&k| p[k]["position_reliable"] == "1")
+        .expect("the position is never reliable again in the final rest");
+    let settle = num(&p[reliable], "t").unwrap() - num(&p[rest.start], "t").unwrap();
+    let from = at(reliable);
+    let wander = (reliable..p.len())
+        .map(|k| (at(k) - from).norm())
+        .fold(0.0, f64::max);
+    let unreliable_after = (reliable..p.len())
+        .filter(|&k| p[k]["position_reliable"] != "1")
+        .count();
+    // BROAD's IMU ends where it began: the distance from the start is frame-free.
+    let start = Vector3::new(
+        num(&t[0], "px").unwrap(),
+        num(&t[0], "py").unwrap(),
+        num(&t[0], "pz").unwrap(),
+    );
+    let end = p.len() - 1;
+    let truly = Vector3::new(
+        num(&t[end], "px").unwrap(),
+        num(&t[end], "py").unwrap(),
+        num(&t[end], "pz").unwrap(),
+    ) - start;
+    let off = (at(end).norm() - truly.norm()).abs();
+    println!(
+        "{VIBRATION}: reliable {settle:.2} s into the final rest, then within {:.1} mm; ends {:.1} cm off",
+        wander * 1e3,
+        off * 1e2
+    );
+    assert!(settle < 1.0, "reliable only {settle:.2} s into the rest");
+    assert_eq!(unreliable_after, 0, "unreliable again in the rest");
+    assert!(
+        wander < 0.02,
+        "the estimate wandered {:.1} mm at rest",
+        wander * 1e3
+    );
+    assert!(off < 0.10, "the rest ended {:.1} cm off", off * 1e2);
 }
 
 #[test]

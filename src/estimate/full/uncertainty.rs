@@ -4,6 +4,7 @@
 
 use nalgebra::Vector3;
 
+use super::MotionShape;
 use super::{FullEstimator, MAX_CORRECTION_SPEED, MAX_CORRECTION_STEP_M};
 
 /// What fraction of a motion's position uncertainty a zero-velocity update leaves: the error
@@ -55,7 +56,13 @@ impl FullEstimator {
     /// where it started). σ keeps the motion's share on its floor: where the hand is from the
     /// start is no longer known, though its motion from here on is. Without any of this,
     /// BROAD's breaks ended a median 673 m from the hand.
-    pub(super) fn check_reliable(&mut self, zupt: bool, dt: f64) {
+    ///
+    /// The motion the re-anchoring dropped is over for the error model too: a hold under a
+    /// tremor re-anchors while the estimator's motion goes on, and the rest that ends it must
+    /// explain only what was integrated since. (Spanning the dropped 90 s, a rest after a
+    /// phone-vibration hold on BROAD read a leftover acceleration of millimetres per s² as
+    /// metres of error, and played them out at correction speed: 545 and 743 cm RMS.)
+    pub(super) fn check_reliable(&mut self, zupt: bool, (t, dt): (f64, f64)) {
         let Some(held) = self.held else {
             if self.sigma.motion > self.o.max_motion_sigma {
                 self.held = Some(self.p - self.hidden);
@@ -67,6 +74,8 @@ impl FullEstimator {
             self.pending = Vector3::zeros();
             self.hidden = Vector3::zeros();
             self.returning = true;
+            self.moving_since = t;
+            self.shape = MotionShape::new(self.q.to_rotation_matrix().into_inner());
             let s = &mut self.sigma;
             s.floor = s.floor.hypot(s.motion);
             s.motion = 0.0;

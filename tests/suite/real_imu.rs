@@ -431,7 +431,8 @@ fn an_si_stream_reads_as_its_counts_do_and_a_bad_value_names_its_line() {
 
 /// Rate mode on the real IMU: at each rest (the truth's: the 4–11 s before the first motion,
 /// and the 8–9 s break after 30 s of rotating or translating, in whatever pose the IMU was
-/// left), a user re-takes the neutral 1 s in, as the clutch does; the tool target must then
+/// left; on the vibration trial its 5 s start and the 7 s after two minutes of vibrating
+/// motion), a user re-takes the neutral 1 s in, as the clutch does; the tool target must then
 /// hold within 2 mm for the rest of it. Neither trial tuned rate mode: its dead band was set
 /// from tremor amplitudes before it met this data.
 #[test]
@@ -439,7 +440,7 @@ fn on_a_real_imu_rate_mode_holds_the_tool_still_through_every_break() {
     use glovetwin::estimate::EstimatorKind;
     use glovetwin::robot::Pose;
     use glovetwin::teleop::{MappingConfig, Teleop, TeleopMode};
-    for trial in TRIALS {
+    for trial in TRIALS.into_iter().chain([VIBRATION]) {
         let samples = fixture_samples(&fixture(trial, "raw"));
         let truth = table(&fixture(trial, "truth"));
         assert_eq!(samples.len(), truth.len());

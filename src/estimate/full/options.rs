@@ -6,7 +6,7 @@ use super::FullEstimator;
 #[cfg(doc)]
 use crate::estimate::HandEstimate;
 use crate::estimate::zupt::ErrorPriors;
-use crate::glove::{G, SensorProfile};
+use crate::glove::{AxisCalibration, G, SensorProfile};
 
 /// How long the rate must stay near zero and the force steady before the shown position holds,
 /// ahead of the stillness window (s): two samples of the 2010 board. (At 0.2 s the estimate
@@ -96,18 +96,14 @@ pub struct FullOptions {
 impl FullOptions {
     /// Thresholds scaled to a sensor's noise and resolution.
     pub fn for_profile(p: &SensorProfile) -> Self {
-        let accel_step = p
-            .accel
-            .iter()
-            .flatten()
-            .map(|a| 1.0 / a.per_unit)
-            .fold(0.0, f64::max);
-        let gyro_step = p
-            .gyro
-            .iter()
-            .flatten()
-            .map(|a| 1.0 / a.per_unit)
-            .fold(0.0, f64::max);
+        // The coarsest count of a sensor's axes, in its unit.
+        let coarsest = |axes: &[Option<AxisCalibration>; 3]| {
+            axes.iter()
+                .flatten()
+                .map(|a| 1.0 / a.per_unit)
+                .fold(0.0, f64::max)
+        };
+        let (accel_step, gyro_step) = (coarsest(&p.accel), coarsest(&p.gyro));
         let full_gyro = p.gyro.iter().all(Option::is_some);
         // Long enough that a slow reach's nearly constant mid-course velocity still shows a
         // change of acceleration inside the window.

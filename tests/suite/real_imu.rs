@@ -99,6 +99,15 @@ fn num(row: &std::collections::HashMap<String, String>, key: &str) -> Option<f64
     row.get(key).and_then(|v| v.parse().ok())
 }
 
+/// The point a row gives in the columns `keys`, where all three are numbers.
+fn point(row: &std::collections::HashMap<String, String>, keys: [&str; 3]) -> Option<Vector3<f64>> {
+    Some(Vector3::new(
+        num(row, keys[0])?,
+        num(row, keys[1])?,
+        num(row, keys[2])?,
+    ))
+}
+
 #[test]
 fn the_vqf_port_matches_the_python_reference_sample_for_sample() {
     let dir = tempfile::tempdir().unwrap();
@@ -210,10 +219,9 @@ fn on_a_real_imu_rests_are_found_and_the_position_comes_back_at_each_break() {
         let false_still = called_still as f64 / moving as f64;
         // The breaks: where the truth rests after the first motion; the position there, against
         // where the IMU truly is relative to where it started (it goes back near its start).
-        let start = p
+        let start = t
             .iter()
-            .zip(&t)
-            .find_map(|(_, tr)| Some(Vector3::new(num(tr, "px")?, num(tr, "py")?, num(tr, "pz")?)))
+            .find_map(|tr| point(tr, ["px", "py", "pz"]))
             .unwrap();
         let first_motion = t.iter().position(|tr| tr["movement"] == "1").unwrap();
         let mut worst_break: f64 = 0.0;
@@ -222,17 +230,8 @@ fn on_a_real_imu_rests_are_found_and_the_position_comes_back_at_each_break() {
             if !ends_rest {
                 continue;
             }
-            let est = Vector3::new(
-                num(&p[k], "x").unwrap(),
-                num(&p[k], "y").unwrap(),
-                num(&p[k], "z").unwrap(),
-            );
-            let tr = &t[k];
-            let truly = Vector3::new(
-                num(tr, "px").unwrap(),
-                num(tr, "py").unwrap(),
-                num(tr, "pz").unwrap(),
-            ) - start;
+            let est = point(&p[k], ["x", "y", "z"]).unwrap();
+            let truly = point(&t[k], ["px", "py", "pz"]).unwrap() - start;
             // Headings differ between the frames; the distance from the start does not.
             worst_break = worst_break.max((est.norm() - truly.norm()).abs());
         }
@@ -281,14 +280,7 @@ fn on_a_real_imu_the_rest_after_a_vibrating_motion_holds_near_the_start() {
     estimate_to(&raw, &poses, &[]);
     let (p, t) = (table(&poses), table(&truth));
     assert_eq!(p.len(), t.len());
-    let at = |k: usize| {
-        let r = &p[k];
-        Vector3::new(
-            num(r, "x").unwrap(),
-            num(r, "y").unwrap(),
-            num(r, "z").unwrap(),
-        )
-    };
+    let at = |k: usize| point(&p[k], ["x", "y", "z"]).unwrap();
     let last_motion = t.iter().rposition(|tr| tr["movement"] == "1").unwrap();
     // The final rest: from the end of BROAD's movement mask to the end of the excerpt (7 s).
     let rest = last_motion + 1..p.len();
@@ -306,17 +298,9 @@ fn on_a_real_imu_the_rest_after_a_vibrating_motion_holds_near_the_start() {
         .filter(|&k| p[k]["position_reliable"] != "1")
         .count();
     // BROAD's IMU ends where it began: the distance from the start is frame-free.
-    let start = Vector3::new(
-        num(&t[0], "px").unwrap(),
-        num(&t[0], "py").unwrap(),
-        num(&t[0], "pz").unwrap(),
-    );
+    let optical = |k: usize| point(&t[k], ["px", "py", "pz"]).unwrap();
     let end = p.len() - 1;
-    let truly = Vector3::new(
-        num(&t[end], "px").unwrap(),
-        num(&t[end], "py").unwrap(),
-        num(&t[end], "pz").unwrap(),
-    ) - start;
+    let truly = optical(end) - optical(0);
     let off = (at(end).norm() - truly.norm()).abs();
     println!(
         "{VIBRATION}: reliable {settle:.2} s into the final rest, then within {:.1} mm; ends {:.1} cm off",
@@ -433,7 +417,7 @@ fn an_si_stream_reads_as_its_counts_do_and_a_bad_value_names_its_line() {
 /// and the 8–9 s break after 30 s of rotating or translating, in whatever pose the IMU was
 /// left; on the vibration trial its 5 s start and the 7 s after two minutes of vibrating
 /// motion), a user re-takes the neutral 1 s in, as the clutch does; the tool target must then
-/// hold within 2 mm for the rest of it. Neither trial tuned rate mode: its dead band was set
+/// hold within 2 mm for the rest of it. No trial tuned rate mode: its dead band was set
 /// from tremor amplitudes before it met this data.
 #[test]
 fn on_a_real_imu_rate_mode_holds_the_tool_still_through_every_break() {

@@ -111,7 +111,10 @@ pub struct FullEstimator {
     window: VecDeque<(f64, Vector3<f64>, bool, Vector3<f64>)>,
     was_still: bool,
     moving_since: f64,
-    /// The rotation integrals of the motion so far, for the error model at its end.
+    /// Since when the error model explains the motion's drift, and the rotation integrals
+    /// since then, for the rest that ends it: the motion's start, or where a re-anchoring or
+    /// the end of a hold under a tremor already took what came before.
+    error_since: f64,
     shape: MotionShape,
     // Initial alignment.
     aligned: bool,
@@ -195,6 +198,7 @@ impl FullEstimator {
             window: VecDeque::new(),
             was_still: true,
             moving_since: 0.0,
+            error_since: 0.0,
             shape: MotionShape::default(),
             aligned: false,
             rest_start: None,
@@ -323,6 +327,12 @@ impl FullEstimator {
         }
         self.aligned = true;
         true
+    }
+
+    /// Starts the error model's motion at `t`: the drift the next rest explains grows from here.
+    fn start_error_model(&mut self, t: f64) {
+        self.error_since = t;
+        self.shape = MotionShape::new(self.q.to_rotation_matrix().into_inner());
     }
 
     /// Whether the motion has gone on for [`LONG_MOTION_S`] without a rest. A slow motion an

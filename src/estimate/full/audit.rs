@@ -45,7 +45,6 @@
 use nalgebra::{UnitQuaternion, Vector3};
 
 use super::FullEstimator;
-use crate::estimate::zupt::MotionShape;
 
 /// Displacement (m) and velocity (m/s) the audit must both pass for a rest to be a motion:
 /// on a datasheet glove's rests it stays under a few millimetres and millimetres a second.
@@ -245,7 +244,7 @@ impl FullEstimator {
         self.hidden = Vector3::zeros();
         self.moving_since = audit.since;
         self.motion_start = audit.at;
-        self.shape = MotionShape::new(self.q.to_rotation_matrix().into_inner());
+        self.start_error_model(audit.since);
         self.was_still = false;
         // Carried on: the rest that ends the slow motion is audited against the same gravity.
         self.audit = Audit {

@@ -12,7 +12,7 @@ use super::{
     FullEstimator, MAX_CORRECTION_SPEED, MAX_CORRECTION_STEP_M, MAX_REST_SHIFT, REST_ADAPT_S,
     ZUPT_SPREAD_S,
 };
-use crate::estimate::zupt::{MotionDrift, MotionShape};
+use crate::estimate::zupt::MotionDrift;
 use crate::glove::{G, GloveSample};
 
 impl FullEstimator {
@@ -142,7 +142,7 @@ impl FullEstimator {
             return;
         }
         let (t_quiet, v_err, leaked) = self.quiet_since_window(t, dt, v_before);
-        let t_move = (t_quiet - self.moving_since).max(dt);
+        let t_move = (t_quiet - self.error_since).max(dt);
         let n = self.window.len().max(1) as f64;
         let a_end = self.window.iter().map(|w| w.3).sum::<Vector3<f64>>() / n;
         let shape = self.shape.held_back(t - dt - t_quiet);
@@ -178,7 +178,7 @@ impl FullEstimator {
         let mut t_quiet = t - dt;
         // The window's samples before this one, newest first, back to the motion's start.
         for &(tk, _, _, a) in self.window.iter().rev().skip(1) {
-            if tk < self.moving_since {
+            if tk < self.error_since {
                 break;
             }
             if let Some((tl, al)) = later {
@@ -257,7 +257,7 @@ impl FullEstimator {
         // looks still for a moment), so integrate them instead of starting from rest now.
         self.moving_since = self.window.front().map(|w| w.0).unwrap_or(t_now);
         self.motion_start = self.p - self.hidden + self.pending;
-        self.shape = MotionShape::new(self.q.to_rotation_matrix().into_inner());
+        self.start_error_model(self.moving_since);
         self.rest_orientation = self.q;
         let (mut v, mut p) = (Vector3::zeros(), self.p);
         let mut prev: Option<(f64, Vector3<f64>)> = None;

@@ -520,6 +520,8 @@ impl FullEstimator {
             self.pending += back.displacement;
             self.pending_rate = self.pending.norm() / ZUPT_SPREAD_S;
             self.motion_start = self.p - self.hidden + self.pending;
+            // The hold took the drift before it: the next rest explains what came after.
+            self.start_error_model(t);
         }
         step
     }

@@ -4,7 +4,6 @@
 
 use nalgebra::Vector3;
 
-use super::MotionShape;
 use super::{FullEstimator, MAX_CORRECTION_SPEED, MAX_CORRECTION_STEP_M};
 
 /// What fraction of a motion's position uncertainty a zero-velocity update leaves: the error
@@ -74,8 +73,7 @@ impl FullEstimator {
             self.pending = Vector3::zeros();
             self.hidden = Vector3::zeros();
             self.returning = true;
-            self.moving_since = t;
-            self.shape = MotionShape::new(self.q.to_rotation_matrix().into_inner());
+            self.start_error_model(t);
             let s = &mut self.sigma;
             s.floor = s.floor.hypot(s.motion);
             s.motion = 0.0;

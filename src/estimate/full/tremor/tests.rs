@@ -279,3 +279,42 @@ fn a_short_reach_coasting_under_a_tremor_holds_only_once_it_stops() {
         "held from {found:.2} s"
     );
 }
+
+#[test]
+fn a_hold_that_ends_starts_the_error_model_afresh() {
+    // reach-20cm under the essential tremor: the pause after the reach out holds, and the
+    // hold took the drift before it, so the motion that follows is what the next rest
+    // explains; the motion itself (for the in-motion tilt correction) goes on from the
+    // tremor's onset.
+    let profile = SensorProfile::imu6_datasheet();
+    let motion = sessions()
+        .into_iter()
+        .find(|m| m.name == "reach-20cm")
+        .expect("the evaluation set has reach-20cm");
+    let session = generate_shaking(
+        &motion,
+        &Tremor::ESSENTIAL,
+        3.0,
+        &profile,
+        SyntheticOptions::default(),
+    );
+    let mut e = FullEstimator::new(FullOptions::for_profile(&profile));
+    let mut restarts = Vec::new();
+    for s in &session.samples {
+        let before = e.error_since;
+        e.update(s);
+        if e.error_since != before && e.error_since > e.moving_since {
+            assert_eq!(e.error_since, s.t, "restarted at another time");
+            restarts.push(s.t);
+        }
+    }
+    assert!(
+        restarts.iter().any(|&t| (4.2..7.6).contains(&t)),
+        "the error model never restarted after the first pause: {restarts:?}"
+    );
+    assert!(
+        e.moving_since < 3.5,
+        "the motion restarted at {:.2} s",
+        e.moving_since
+    );
+}

@@ -17,7 +17,19 @@
 //! - **Blend** (predict-then-blend): the target's horizontal position moves toward the likely
 //!   goal by α = authority × confidence × pull, where confidence rescales the goal's probability
 //!   from chance (1/N) to certainty, and the pull is whole within `capture` of the goal and
-//!   falls smoothly to nothing at `reach`. The height is the user's, and so is the grip.
+//!   falls smoothly to nothing at `reach`. The grip is the user's.
+//! - **Over, not into** (`clearance`, `over`, `beside`): the height is the user's except
+//!   beside an object. An open gripper whose target is beside an object but not over it
+//!   (from twice `over` out to `beside`, faded smoothly at both edges) is kept `clearance`
+//!   above the object's centre, so that the pads pass above it; over any object, nothing
+//!   holds the target up.
+//! - **Down on one object:** once the open gripper's target has come down over an object
+//!   (within `over`, under its clearance), the pull is toward that object whatever the belief
+//!   says, its confidence growing to certainty within a centimetre of the hand's motion, until
+//!   the target rises above the clearance again (fading over the last 2 cm).
+//!   Without this, a reaching hand that came in low, or a pull that swung to the object the
+//!   hand turned to, swept a pad into the ball: most of the reaching users' misses knocked
+//!   the ball off the table before the grasp (docs/teleop.md).
 //!
 //! Trade-offs:
 //! - Javdani et al. (IJRR 2018) found hindsight optimisation over the goals better than
@@ -25,9 +37,17 @@
 //!   a position target without a model of the user does not have. Predict-then-blend is what
 //!   can be measured and explained here; the pull's gate by distance keeps it from acting far
 //!   from any object, where a wrong guess would cost most.
-//! - The blended target is a monotone function of the user's target (it moves the way the hand
-//!   moves, never back), and it changes only when the user's target does: a still hand keeps
-//!   the arm still, with or without the assist.
+//! - The blended target's horizontal position is a monotone function of the user's target (it
+//!   moves the way the hand moves, never back), and it changes only when the user's target
+//!   does: a still hand keeps the arm still, with or without the assist. The lift beside an
+//!   object is the one motion against the hand's: a hand going down beside a ball sees the
+//!   tool go up, as a virtual fixture pushes back.
+//! - Down on an object, the pull holds the tool over it, not a wall: a corridor that kept a
+//!   target that had come down over an object from leaving it sideways helped the imprecise
+//!   reaching user (87 → 94 of 100) and cost the parkinsonian one (70 → 58). It held the tool
+//!   at the corridor's edge while a drifting estimate took the hand away, and the user, seeing
+//!   the tool held 1.5 cm off the place, never closed the gripper. The pull lets go as the
+//!   hand goes beyond `reach`, so a hand that drifts away sees the tool follow.
 //! - When the gripper closes the pull freezes where it was: the object is held where the
 //!   assist put the tool, and the hand's motion from then on moves it as before (the offset is
 //!   kept, never paid back, so a held object is never dragged). The assist then stays off for
@@ -54,6 +74,21 @@ pub const PROXIMITY_WEIGHT: f64 = 0.5;
 /// Most goals an assist weighs (a scene's graspable objects).
 pub const MAX_GOALS: usize = 16;
 
+/// Largest `clearance` accepted (m): more would hold the gripper off the table it works on.
+pub const MAX_CLEARANCE: f64 = 0.3;
+
+/// Over how much horizontal distance (m) an object's clearance fades out beyond `beside`.
+const KEEP_FADE: f64 = 0.02;
+
+/// Over how much height (m) under an object's clearance the goal a gripper came down on fades
+/// back to the belief's.
+const DOWN_FADE: f64 = 0.02;
+
+/// How much of the user's motion (m) takes the goal a gripper came down on from the
+/// confidence it had to certainty (exponentially; only motion moves it, so a still hand keeps
+/// the arm still).
+const DOWN_SURE: f64 = 0.01;
+
 /// How strongly and how near the assist draws the target toward the likely object. Authority 0
 /// (the default) is off.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -71,6 +106,15 @@ pub struct AssistConfig {
     pub memory: f64,
     /// How sharply the belief tells goals apart (β, per metre of approach).
     pub rationality: f64,
+    /// Height (m) above an object's centre that the open gripper's target keeps while the
+    /// tool is beside the object but not over it, so that the fingers pass above it, not
+    /// into it; 0 turns this off (see [`GraspAssist`]).
+    pub clearance: f64,
+    /// Horizontal distance (m) from an object's centre within which the open gripper is over
+    /// it (its pads straddle it) and may go down to it…
+    pub over: f64,
+    /// …and beyond which it is clear of it, its pads passing beside it.
+    pub beside: f64,
 }
 
 impl Default for AssistConfig {
@@ -84,6 +128,17 @@ impl Default for AssistConfig {
             reach: 0.12,
             memory: 0.15,
             rationality: 100.0,
+            // assist6 and the 7 cm ball: the pads reach 2.5 cm below the tool point, so they
+            // clear the ball's top with the tool 6 cm above its centre; 1 cm more to spare.
+            clearance: 0.07,
+            // The open pads are 10 cm apart: a 7 cm ball fits between them within 1.5 cm of
+            // the middle.
+            over: 0.015,
+            // A pad's outer face is 6.2 cm from the tool's axis: 9.7 cm from the ball's centre,
+            // it passes clear of the ball. Whole to 10 cm and faded out at 12: an arm on its
+            // way down is some way behind its target, and ending the hold at 9.7 to 10.2 cm
+            // lost a fifth of the tremor and imprecise reaching users' grasps (seed 7).
+            beside: 0.10,
         }
     }
 }
@@ -121,6 +176,19 @@ impl AssistConfig {
         if !(self.rationality.is_finite() && self.rationality > 0.0) {
             return field("assist.rationality", self.rationality, "positive (1/m)");
         }
+        if !(self.clearance.is_finite() && (0.0..=MAX_CLEARANCE).contains(&self.clearance)) {
+            return field("assist.clearance", self.clearance, "in [0, 0.3] m");
+        }
+        if !(self.over.is_finite() && self.over > 0.0) {
+            return field("assist.over", self.over, "positive (m)");
+        }
+        if !(self.beside.is_finite() && self.beside > 2.0 * self.over && self.beside <= 1.0) {
+            return field(
+                "assist.beside",
+                self.beside,
+                "above twice assist.over, at most 1 m",
+            );
+        }
         Ok(())
     }
 }
@@ -139,7 +207,8 @@ pub struct AssistState {
     pub goal: Option<usize>,
     /// How far the target moved toward that goal (0 none … 1 at it).
     pub blend: f64,
-    /// The tool target minus the user's (m, base axes).
+    /// The tool target minus the user's (m, base axes): the pull, and up, the lift over an
+    /// object beside the tool.
     pub offset: [f64; 3],
     /// The gripper has closed: the pull is frozen and the assist is done.
     pub frozen: bool,
@@ -156,11 +225,16 @@ pub struct GraspAssist {
     last_user: Option<Vector3<f64>>,
     /// Cancels the offset a re-anchor took into the user's target; paid back as the hand
     /// moves. `reanchored` until the update after a re-anchor sets it.
-    carry: Vector2<f64>,
+    carry: Vector3<f64>,
     reanchored: bool,
-    /// The blend's offset at the last update, and whether the gripper froze it.
-    pull: Vector2<f64>,
+    /// The blend's offset at the last update (its height the lift over an object beside
+    /// the tool), and whether the gripper froze it.
+    pull: Vector3<f64>,
     frozen: bool,
+    /// The goal the open gripper's target came down on (within `over` of it, under its
+    /// clearance), and the confidence in it, from what it had then growing to certainty with
+    /// the user's motion; until the target rises above the clearance again.
+    down_on: Option<(usize, f64)>,
     state: AssistState,
 }
 
@@ -184,11 +258,12 @@ impl GraspAssist {
             },
             goals,
             last_user: None,
-            carry: Vector2::zeros(),
+            carry: Vector3::zeros(),
             // The session starts where the user's target is: a pull there would be a step.
             reanchored: true,
-            pull: Vector2::zeros(),
+            pull: Vector3::zeros(),
             frozen: false,
+            down_on: None,
         }
     }
 
@@ -201,7 +276,6 @@ impl GraspAssist {
     /// commanded closed (the pull freezes then, for good).
     pub fn update(&mut self, t: f64, user: &Pose, gripping: bool) -> Pose {
         let here = user.translation.vector;
-        let u = here.xy();
         let motion = self.last_user.map_or(0.0, |last| (here - last).norm());
         if let Some(last) = self.last_user.filter(|_| motion > 0.0) {
             let keep = (-motion / self.config.memory).exp();
@@ -220,8 +294,10 @@ impl GraspAssist {
         let (goal, blend) = if self.frozen {
             (self.state.goal, self.state.blend)
         } else {
-            let (goal, blend, pull) = self.blend(&u, &belief);
-            self.pull = pull;
+            let likely = self.likeliest(&belief);
+            let (goal, blend, pull) = self.steer(&here, likely, motion);
+            let lift = self.lift(&(here + pull.push(0.0) + self.carry));
+            self.pull = pull.push(lift);
             (goal, blend)
         };
         if std::mem::take(&mut self.reanchored) {
@@ -234,12 +310,10 @@ impl GraspAssist {
             belief,
             goal,
             blend,
-            offset: [offset.x, offset.y, 0.0],
+            offset: offset.into(),
             frozen: self.frozen,
         };
-        let mut p = user.translation.vector;
-        p.x += offset.x;
-        p.y += offset.y;
+        let p = user.translation.vector + offset;
         Pose::from_parts(Translation3::from(p), user.rotation)
     }
 
@@ -268,196 +342,117 @@ impl GraspAssist {
         w.iter().map(|w| w / sum).collect()
     }
 
-    /// The likeliest goal, the blend toward it and the offset that blend makes from `u`.
-    fn blend(&self, u: &Vector2<f64>, belief: &[f64]) -> (Option<usize>, f64, Vector2<f64>) {
+    /// How far (m) the open gripper's target at `p` must rise to pass above every object it
+    /// is beside but not over: `clearance` over the object's centre from twice `over` out to
+    /// `beside`, faded smoothly to nothing at `over` and [`KEEP_FADE`] beyond `beside`.
+    fn lift(&self, p: &Vector3<f64>) -> f64 {
+        let c = &self.config;
+        if c.clearance <= 0.0 {
+            return 0.0;
+        }
+        let smooth = |x: f64| {
+            let x = x.clamp(0.0, 1.0);
+            x * x * (3.0 - 2.0 * x)
+        };
+        let d = |g: &Vector3<f64>| (p.xy() - g.xy()).norm();
+        // Over any object the gripper may go down, whatever else is near: objects 12 cm
+        // apart have each other's centres inside their holds.
+        let free = self
+            .goals
+            .iter()
+            .map(|g| smooth((d(g) - c.over) / c.over))
+            .fold(1.0, f64::min);
+        self.goals
+            .iter()
+            .map(|g| {
+                let keep = free * smooth((c.beside + KEEP_FADE - d(g)) / KEEP_FADE);
+                g.z + c.clearance * keep - p.z
+            })
+            .fold(0.0, f64::max)
+    }
+
+    /// The likeliest goal and the confidence in it: its probability rescaled from chance
+    /// (1/N) to certainty; none while no goal is likelier than chance.
+    fn likeliest(&self, belief: &[f64]) -> Option<(usize, f64)> {
         let n = belief.len();
-        let Some((i, p)) = belief
+        let (i, p) = belief
             .iter()
             .copied()
             .enumerate()
-            .max_by(|a, b| a.1.total_cmp(&b.1))
-        else {
-            return (None, 0.0, Vector2::zeros());
-        };
+            .max_by(|a, b| a.1.total_cmp(&b.1))?;
         let chance = 1.0 / n as f64;
         let confidence = if n == 1 {
             1.0
         } else {
             ((p - chance) / (1.0 - chance)).clamp(0.0, 1.0)
         };
-        if confidence <= 0.0 {
-            return (None, 0.0, Vector2::zeros());
+        (confidence > 0.0).then_some((i, confidence))
+    }
+
+    /// The goal pulled toward, the blend and the offset it makes from the user's target at
+    /// `here`: toward the `likely` goal, but toward the one the open gripper came down on
+    /// while it is down there. (Under a tremor, and for an imprecise hand going on past the
+    /// ball, a centimetre or two of the hand's motion at the grasp height turned the belief to
+    /// a neighbour: the pull let go, the tool went sideways, and a pad pushed the ball away.)
+    fn steer(
+        &mut self,
+        here: &Vector3<f64>,
+        likely: Option<(usize, f64)>,
+        motion: f64,
+    ) -> (Option<usize>, f64, Vector2<f64>) {
+        let u = here.xy();
+        let (mut goal, mut blend, mut pull) = match likely {
+            Some((i, confidence)) => {
+                let (blend, pull) = self.pull_toward(i, confidence, &u);
+                (Some(i), blend, pull)
+            }
+            None => (None, 0.0, Vector2::zeros()),
+        };
+        let c = self.config;
+        if c.clearance <= 0.0 {
+            return (goal, blend, pull);
         }
+        let at = here + pull.push(0.0) + self.carry;
+        if self.down_on.is_none() {
+            self.down_on = likely.filter(|&(i, _)| {
+                let g = self.goals[i];
+                (at.xy() - g.xy()).norm() <= c.over && at.z < g.z + c.clearance
+            });
+        }
+        let Some((i, held)) = self.down_on else {
+            return (goal, blend, pull);
+        };
+        let top = self.goals[i].z + c.clearance;
+        if at.z >= top {
+            self.down_on = None;
+            return (goal, blend, pull);
+        }
+        let now = likely.filter(|l| l.0 == i).map_or(0.0, |l| l.1);
+        let sure = 1.0 - (1.0 - held.max(now)) * (-motion / DOWN_SURE).exp();
+        self.down_on = Some((i, sure));
+        let (down_blend, down_pull) = self.pull_toward(i, sure, &u);
+        let x = ((top - at.z) / DOWN_FADE).clamp(0.0, 1.0);
+        let w = x * x * (3.0 - 2.0 * x);
+        if goal != Some(i) {
+            blend = 0.0;
+        }
+        pull += (down_pull - pull) * w;
+        blend += (down_blend - blend) * w;
+        goal = Some(i);
+        (goal, blend, pull)
+    }
+
+    /// The blend toward goal `i` held with `confidence`, and the offset it makes from `u`.
+    fn pull_toward(&self, i: usize, confidence: f64, u: &Vector2<f64>) -> (f64, Vector2<f64>) {
         let to_goal = self.goals[i].xy() - u;
         let c = &self.config;
         let x = ((c.reach - to_goal.norm()) / (c.reach - c.capture)).clamp(0.0, 1.0);
         // Smoothstep: no kink where the pull sets in or becomes whole.
         let pull = x * x * (3.0 - 2.0 * x);
         let blend = c.authority * confidence * pull;
-        (Some(i), blend, to_goal * blend)
+        (blend, to_goal * blend)
     }
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn at(x: f64, y: f64, z: f64) -> Pose {
-        Pose::from_parts(Translation3::new(x, y, z), Default::default())
-    }
-
-    fn full() -> AssistConfig {
-        AssistConfig {
-            authority: 1.0,
-            ..AssistConfig::default()
-        }
-    }
-
-    /// Walks the user's target from `from` to `to` in 1 mm steps, returning the last output.
-    fn walk(a: &mut GraspAssist, from: [f64; 2], to: [f64; 2], z: f64) -> Pose {
-        let d = Vector2::new(to[0] - from[0], to[1] - from[1]);
-        let n = (d.norm() / 0.001).ceil().max(1.0) as usize;
-        let mut out = at(from[0], from[1], z);
-        for k in 0..=n {
-            let p = Vector2::new(from[0], from[1]) + d * (k as f64 / n as f64);
-            out = a.update(k as f64 * 0.01, &at(p.x, p.y, z), false);
-        }
-        out
-    }
-
-    #[test]
-    fn heading_for_one_of_two_objects_believes_it_and_lands_on_it() {
-        let goals = [Vector3::new(0.5, 0.0, 0.0), Vector3::new(0.5, 0.12, 0.0)];
-        let mut a = GraspAssist::new(full(), &goals);
-        // The hand comes from the side and stops 2.5 cm short of the first object.
-        let out = walk(&mut a, [0.2, -0.05], [0.475, 0.0], 0.1);
-        let s = a.state();
-        assert_eq!(s.goal, Some(0));
-        assert!(s.belief[0] > 0.95, "belief {:?}", s.belief);
-        let miss = (out.translation.vector.xy() - goals[0].xy()).norm();
-        assert!(miss < 0.003, "the target lands {miss} m from the object");
-        assert_eq!(out.translation.z, 0.1, "the height is the user's");
-    }
-
-    #[test]
-    fn an_object_near_the_start_does_not_pull_the_target_off_it() {
-        let goals = [Vector3::new(0.5, 0.0, 0.0)];
-        let mut a = GraspAssist::new(full(), &goals);
-        let first = a.update(0.0, &at(0.46, 0.0, 0.2), false);
-        assert_eq!(first.translation, at(0.46, 0.0, 0.2).translation);
-        // Moving on (here up and down over the object, 1 m in all), the pull comes in.
-        let mut out = first;
-        for k in 1..=1000 {
-            let z = 0.2 + 0.1 * (k as f64 * 0.0314).sin();
-            out = a.update(k as f64 * 0.01, &at(0.49, 0.0, z), false);
-        }
-        assert!((out.translation.x - 0.5).abs() < 1e-3, "{out:?}");
-    }
-
-    #[test]
-    fn without_authority_or_far_from_every_object_the_target_is_the_users() {
-        let goals = [Vector3::new(0.5, 0.0, 0.0)];
-        let mut off = GraspAssist::new(AssistConfig::default(), &goals);
-        let out = walk(&mut off, [0.2, 0.0], [0.49, 0.0], 0.1);
-        assert!((out.translation.x - 0.49).abs() < 1e-12);
-        let mut a = GraspAssist::new(full(), &goals);
-        let out = walk(&mut a, [0.2, 0.0], [0.37, 0.0], 0.1);
-        assert!(
-            (out.translation.x - 0.37).abs() < 1e-12,
-            "13 cm away is beyond the reach"
-        );
-    }
-
-    #[test]
-    fn a_still_hand_keeps_the_assisted_target_still() {
-        let goals = [Vector3::new(0.5, 0.0, 0.0), Vector3::new(0.5, 0.12, 0.0)];
-        let mut a = GraspAssist::new(full(), &goals);
-        walk(&mut a, [0.2, -0.05], [0.47, 0.01], 0.1);
-        let out = a.update(4.9, &at(0.47, 0.01, 0.1), false);
-        assert!(a.state().blend > 0.5, "{:?}", a.state());
-        for k in 0..200 {
-            let again = a.update(5.0 + k as f64 * 0.01, &at(0.47, 0.01, 0.1), false);
-            assert_eq!(again.translation, out.translation);
-        }
-    }
-
-    #[test]
-    fn turning_away_from_the_goal_cancels_the_pull_within_a_few_centimetres() {
-        let goals = [Vector3::new(0.5, 0.0, 0.0), Vector3::new(0.5, 0.12, 0.0)];
-        let mut a = GraspAssist::new(full(), &goals);
-        walk(&mut a, [0.2, -0.05], [0.48, 0.0], 0.1);
-        assert!(a.state().blend > 0.9);
-        // Heading for the other object: after 4 cm the first no longer pulls.
-        walk(&mut a, [0.48, 0.0], [0.48, 0.04], 0.1);
-        let s = a.state();
-        assert!(
-            s.goal != Some(0) || s.blend < 0.05,
-            "still pulled to the first: {s:?}"
-        );
-    }
-
-    #[test]
-    fn the_blend_never_turns_the_targets_motion_back() {
-        // Along a line through an object, the assisted target moves the way the user's does.
-        let goals = [Vector3::new(0.5, 0.0, 0.0)];
-        let mut a = GraspAssist::new(full(), &goals);
-        let mut last = f64::NEG_INFINITY;
-        for k in 0..=600 {
-            let x = 0.3 + k as f64 * 0.0005;
-            let out = a.update(k as f64 * 0.01, &at(x, 0.0, 0.1), false);
-            assert!(out.translation.x >= last - 1e-12, "backwards at x = {x}");
-            last = out.translation.x;
-        }
-    }
-
-    #[test]
-    fn closing_the_gripper_freezes_the_pull_and_the_hand_moves_the_held_object() {
-        let goals = [Vector3::new(0.5, 0.0, 0.0)];
-        let mut a = GraspAssist::new(full(), &goals);
-        let before = walk(&mut a, [0.3, 0.0], [0.48, 0.02], 0.0);
-        let held = a.update(10.0, &at(0.48, 0.02, 0.0), true);
-        assert_eq!(held.translation, before.translation);
-        // Lifting and carrying 8 cm: the target moves exactly as the hand does.
-        let moved = a.update(11.0, &at(0.40, 0.02, 0.12), true);
-        let d = moved.translation.vector - held.translation.vector;
-        assert!((d - Vector3::new(-0.08, 0.0, 0.12)).norm() < 1e-12, "{d}");
-        assert!(a.state().frozen);
-    }
-
-    #[test]
-    fn a_reanchor_carries_the_offset_without_a_step() {
-        let goals = [Vector3::new(0.5, 0.0, 0.0)];
-        let mut a = GraspAssist::new(full(), &goals);
-        let out = walk(&mut a, [0.3, 0.0], [0.48, 0.02], 0.1);
-        assert!(out.translation.x - 0.48 > 0.01, "pulled: {out:?}");
-        a.reanchor();
-        // The user's target restarts where the tool was.
-        let again = a.update(20.0, &out, false);
-        assert!((again.translation.vector - out.translation.vector).norm() < 1e-12);
-        // Moving on, the pull comes back in, a tenth of the motion at a time.
-        let mut last = again;
-        for k in 1..=100 {
-            let user = at(out.translation.x + k as f64 * 1e-4, 0.02, 0.1);
-            let next = a.update(20.0 + k as f64 * 0.01, &user, false);
-            let step = (next.translation.vector - last.translation.vector).norm();
-            // A step would be the whole offset, over a centimetre.
-            assert!(step < 1e-3, "a step of {step} m");
-            last = next;
-        }
-    }
-
-    #[test]
-    fn a_bad_setting_is_refused_by_name() {
-        let bad = AssistConfig {
-            authority: 1.5,
-            ..AssistConfig::default()
-        };
-        let e = bad.validate().unwrap_err().to_string();
-        assert!(e.contains("assist.authority"), "{e}");
-        let bad = AssistConfig {
-            reach: 0.01,
-            ..AssistConfig::default()
-        };
-        assert!(bad.validate().is_err());
-    }
-}
+mod tests;

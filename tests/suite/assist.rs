@@ -1,7 +1,8 @@
 //! Grasp assist on the demo's session, through the synthetic glove: an imprecise hand that
 //! aims 3 cm off the ball, with two other balls beside it, misses alone and grasps the ball
 //! with the assist; the recording carries the other balls and the assist's belief, which an
-//! independent validator accepts, and re-runs bit for bit.
+//! independent validator accepts, and re-runs bit for bit. A reaching hand that comes in low
+//! beside the ball knocks it off the table unless the assist keeps the open pads above it.
 
 use std::path::Path;
 
@@ -10,7 +11,7 @@ use glovetwin::record;
 use glovetwin::robot::Robot;
 use glovetwin::scenario::Scenario;
 use glovetwin::session::{SessionInput, SessionOptions, SessionReport};
-use glovetwin::teleop::AssistState;
+use glovetwin::teleop::{AssistConfig, AssistState};
 use glovetwin::world::balls_beside;
 
 use super::common;
@@ -96,6 +97,43 @@ fn an_imprecise_hand_misses_beside_other_balls_and_the_assist_grasps_the_ball() 
     assert!(
         validated.lines().any(|l| l.starts_with("/assist/goal ")),
         "{validated}"
+    );
+}
+
+/// A reaching user (the demo's glove, noise seed 0) aiming 1.4 cm off a ball far out on the
+/// table, beside two others, with the assist and `clearance` over the objects: campaign seed
+/// 7's trial at its worst place. Their first movement ends low, and the pull swings the tool
+/// from the neighbour it believed to the ball.
+fn reaching_low(clearance: f64) -> SessionReport {
+    let mut o = SessionOptions::default();
+    o.scene.ball.position = [0.330_555_008_575_266_8, 0.439_685_340_970_969_1];
+    o.scene.other_balls = balls_beside(&o.scene, 2);
+    let mut glove = common::self_calibrated(0);
+    glove.closed_loop = true;
+    glove.aim = [0.010_971_981_461_168_276, -0.008_703_587_085_749_703];
+    glove.mapping.assist.authority = 1.0;
+    glove.mapping.assist.clearance = clearance;
+    let scenario = Scenario::default_scenario().unwrap();
+    let input = SessionInput::SyntheticGlove { scenario, glove };
+    glovetwin::session::run(Robot::default_arm().unwrap(), &o, input).unwrap()
+}
+
+#[test]
+fn a_reaching_hand_coming_in_low_knocks_the_ball_off_unless_the_pads_are_kept_above_it() {
+    let table = SessionOptions::default().scene.table_top();
+    let flat = reaching_low(0.0);
+    assert!(!flat.grasp.success, "{:?}", flat.grasp.events);
+    assert!(
+        flat.ball_end[2] < table,
+        "without the clearance a pad knocked the ball off the table: it ended at {:?}",
+        flat.ball_end
+    );
+    let kept = reaching_low(AssistConfig::default().clearance);
+    let g = &kept.grasp;
+    assert!(
+        g.success && g.drops == 0 && g.max_lift >= 0.05,
+        "{:?}",
+        g.events
     );
 }
 

@@ -350,22 +350,18 @@ impl GraspAssist {
         if c.clearance <= 0.0 {
             return 0.0;
         }
-        let smooth = |x: f64| {
-            let x = x.clamp(0.0, 1.0);
-            x * x * (3.0 - 2.0 * x)
-        };
         let d = |g: &Vector3<f64>| (p.xy() - g.xy()).norm();
         // Over any object the gripper may go down, whatever else is near: objects 12 cm
         // apart have each other's centres inside their holds.
         let free = self
             .goals
             .iter()
-            .map(|g| smooth((d(g) - c.over) / c.over))
+            .map(|g| smoothstep((d(g) - c.over) / c.over))
             .fold(1.0, f64::min);
         self.goals
             .iter()
             .map(|g| {
-                let keep = free * smooth((c.beside + KEEP_FADE - d(g)) / KEEP_FADE);
+                let keep = free * smoothstep((c.beside + KEEP_FADE - d(g)) / KEEP_FADE);
                 g.z + c.clearance * keep - p.z
             })
             .fold(0.0, f64::max)
@@ -431,8 +427,7 @@ impl GraspAssist {
         let sure = 1.0 - (1.0 - held.max(now)) * (-motion / DOWN_SURE).exp();
         self.down_on = Some((i, sure));
         let (down_blend, down_pull) = self.pull_toward(i, sure, &u);
-        let x = ((top - at.z) / DOWN_FADE).clamp(0.0, 1.0);
-        let w = x * x * (3.0 - 2.0 * x);
+        let w = smoothstep((top - at.z) / DOWN_FADE);
         if goal != Some(i) {
             blend = 0.0;
         }
@@ -446,12 +441,17 @@ impl GraspAssist {
     fn pull_toward(&self, i: usize, confidence: f64, u: &Vector2<f64>) -> (f64, Vector2<f64>) {
         let to_goal = self.goals[i].xy() - u;
         let c = &self.config;
-        let x = ((c.reach - to_goal.norm()) / (c.reach - c.capture)).clamp(0.0, 1.0);
-        // Smoothstep: no kink where the pull sets in or becomes whole.
-        let pull = x * x * (3.0 - 2.0 * x);
+        // No kink where the pull sets in or becomes whole.
+        let pull = smoothstep((c.reach - to_goal.norm()) / (c.reach - c.capture));
         let blend = c.authority * confidence * pull;
         (blend, to_goal * blend)
     }
+}
+
+/// 0 below 0, 1 above 1, and between them 3x² − 2x³: a ramp without a kink at either end.
+fn smoothstep(x: f64) -> f64 {
+    let x = x.clamp(0.0, 1.0);
+    x * x * (3.0 - 2.0 * x)
 }
 
 #[cfg(test)]

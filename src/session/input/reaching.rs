@@ -14,7 +14,12 @@
 //! - **After each** they wait their reaction time and for the tool to settle, then look: a
 //!   place within `TOLERANCE_M` (an imprecise user: [`IMPRECISE_TOLERANCE_M`] horizontally) is
 //!   reached; a dwell (a waypoint followed by one at the same place) is held for the script's
-//!   time, the hand closing or opening as it begins.
+//!   time, the hand closing or opening as it begins. Holding the ball, the place a dwell
+//!   ends at is taken as reached: they go on from where they are.
+//! - **When the arm does not follow** (the tool went less than a third of their last
+//!   movement), they rest `WAIT_S` before the next: a target held while the position is
+//!   unreliable waits for a rest the estimator recognises, and a user correcting every
+//!   reaction time never made one (essential tremor, reaching, assisted: 85 → 100 of 100).
 //! - **A grasp that failed** (holding, the ball seen over 5 cm from the tool) is retried, up to
 //!   twice: the hand opens and goes back above the ball where it now lies.
 //! - **An imprecise user's** first movement toward each place goes for it off by their aim
@@ -47,6 +52,13 @@ pub const HEALTHY_SCATTER: f64 = 0.03;
 pub const IMPRECISE_SCATTER: f64 = 0.1;
 /// How far off a place, horizontally, an imprecise user takes as reached (m).
 pub const IMPRECISE_TOLERANCE_M: f64 = 0.015;
+/// A movement the tool followed by less than this share of its length (and at least
+/// [`MIN_EXPECTED_M`] long) was not followed…
+const UNFOLLOWED_SHARE: f64 = 1.0 / 3.0;
+/// …(m)…
+const MIN_EXPECTED_M: f64 = 0.01;
+/// …and they rest this long (s) before the next.
+const WAIT_S: f64 = 1.0;
 /// A sub-movement's duration: this much (s)…
 const MOVE_BASE_S: f64 = 0.5;
 /// …plus this much per metre of hand travel (s/m).
@@ -88,6 +100,8 @@ pub struct Reacher {
     rest: f64,
     rng: SmallRng,
     retries: usize,
+    /// Where the tool was as their last movement began, and how far it should have taken it.
+    expected: Option<(Vector3<f64>, f64)>,
 }
 
 /// The reaching user, at rest, wearing the glove of `settings`; nothing is read before the
@@ -129,6 +143,7 @@ pub(super) fn reaching(
         rest: settings.rest,
         rng: SmallRng::seed_from_u64(settings.noise_seed ^ 0x2EAC_4ED0_C0DE_0001),
         retries: 0,
+        expected: None,
     };
     let at_rest = user.still(0.0, "calibration");
     WatchingGloveInput::new(settings, driver, start, user, &at_rest)
@@ -201,11 +216,13 @@ impl Reacher {
         if velocity.norm() >= SETTLED_SPEED {
             return;
         }
+        let expected = self.expected.take();
         if self.missed(now, &tool) {
             return;
         }
         let left = step.at - tool;
-        let reached = left.xy().norm() < self.tolerance_xy && left.z.abs() < TOLERANCE_M;
+        let reached = self.holding_on(&step)
+            || (left.xy().norm() < self.tolerance_xy && left.z.abs() < TOLERANCE_M);
         if reached {
             let grip = grip_for(step.gripper);
             self.step += 1;
@@ -214,6 +231,13 @@ impl Reacher {
                 let duration = (step.dwell * slow).max(GRIP_S * slow);
                 self.start(now, self.hand, grip, duration, &step.phase);
             }
+            return;
+        }
+        // The arm did not follow their last movement: they rest a while before trying again.
+        if let Some((from, length)) = expected
+            && (tool - from).norm() < length * UNFOLLOWED_SHARE
+        {
+            self.start(now, self.hand, self.grip, WAIT_S * slow, &step.phase);
             return;
         }
         let aim = if self.aimed {
@@ -228,7 +252,19 @@ impl Reacher {
         let miss = Vector3::from_fn(|_, _| spread.sample(&mut self.rng));
         let to = self.limits.within_reach(self.hand + d + miss);
         let duration = (MOVE_BASE_S + MOVE_PER_M * (to - self.hand).norm()) * slow;
+        let length = (to - self.hand).norm() * self.scale;
+        self.expected = (length >= MIN_EXPECTED_M).then_some((tool, length));
         self.start(now, to, self.grip, duration, &step.phase);
+    }
+
+    /// Whether `step` only goes on holding the ball where the step before left it (the
+    /// settle after a close, the hold after a lift): a person with the ball in hand waits
+    /// there and goes on, and does not re-aim the tool to within [`TOLERANCE_M`] of a place
+    /// they were already at. (Re-aiming there, a user whose estimate wanders under a tremor
+    /// chased the tool for the rest of the session with the ball in the gripper.)
+    fn holding_on(&self, step: &Step) -> bool {
+        let before = self.step.checked_sub(1).and_then(|i| self.steps.get(i));
+        self.grip > 0.5 && before.is_some_and(|b| (b.at - step.at).norm() < 1e-3)
     }
 
     /// Whether, holding, they see the ball was not taken (it stayed behind): then the hand
@@ -289,6 +325,35 @@ mod tests {
     /// The user's time to do every step with an arm that puts the tool exactly where the hand
     /// says (scale 1, no lag), and the largest miss of a place they took as reached.
     fn perform(aim: [f64; 2], seed: u64) -> (f64, f64) {
+        let done = perform_with(aim, seed, &Arm::default());
+        (done.t, done.worst)
+    }
+
+    /// What the arm does beside putting the tool where the hand says.
+    #[derive(Default)]
+    struct Arm {
+        /// The tool this far off the hand's place while the hand holds (as a drifting
+        /// estimate puts it).
+        wander: Vector3<f64>,
+        /// Over this time (s) the tool stays where it was (as a target held while the
+        /// position is unreliable).
+        held: Option<(f64, f64)>,
+    }
+
+    /// How the user did.
+    struct Done {
+        /// The time to do every step (s).
+        t: f64,
+        /// The largest miss of a place they took as reached (m).
+        worst: f64,
+        /// The phases in which the hand moved while holding.
+        moved_holding: Vec<String>,
+        /// The longest the hand rested while the tool was held (s).
+        rest_held: f64,
+    }
+
+    /// The user doing every step with `arm`.
+    fn perform_with(aim: [f64; 2], seed: u64, arm: &Arm) -> Done {
         let home = Pose::from_parts(
             nalgebra::Translation3::new(0.3, 0.0, 0.4),
             nalgebra::UnitQuaternion::identity(),
@@ -301,15 +366,43 @@ mod tests {
         let driver = start.driver(&Scenario::default_scenario().unwrap());
         let mut user = reaching(settings, driver, &start).user;
         let ball = user.steps.iter().find(|s| s.phase == "close").unwrap().at;
-        let mut worst: f64 = 0.0;
+        let mut done = Done {
+            t: 0.0,
+            worst: 0.0,
+            moved_holding: Vec::new(),
+            rest_held: 0.0,
+        };
+        let mut last = Vector3::zeros();
+        let mut still_since = 0.0;
+        let mut held_tool = None;
         for i in 0..(60.0 * 200.0) as usize {
             let t = i as f64 / 200.0;
             let before = user.step;
             let hand = user.hand_at(t);
-            let tool = home.translation.vector + hand.position;
+            let holding = user.grip > 0.5;
+            let phase = user.steps.get(user.step).map(|s| s.phase.clone());
+            let moved = (hand.position - last).norm() > 1e-9;
+            if holding && moved {
+                let m = &mut done.moved_holding;
+                m.extend(phase.filter(|p| m.last() != Some(p)));
+            }
+            last = hand.position;
+            let off = if holding {
+                arm.wander
+            } else {
+                Vector3::zeros()
+            };
+            let mut tool = home.translation.vector + hand.position + off;
+            if let Some((from, _)) = arm.held.filter(|(a, b)| (*a..*b).contains(&t)) {
+                tool = *held_tool.get_or_insert(tool);
+                if moved {
+                    still_since = t;
+                }
+                done.rest_held = done.rest_held.max(t - still_since.max(from));
+            }
             if user.step > before {
                 let at = user.steps[before].at;
-                worst = worst.max((at - tool).xy().norm());
+                done.worst = done.worst.max((at - tool).xy().norm());
             }
             if i % 2 == 0 {
                 let view = ArmView {
@@ -321,7 +414,8 @@ mod tests {
                 user.seen.add(&view, 1.5);
             }
             if user.step == user.steps.len() {
-                return (t, worst);
+                done.t = t;
+                return done;
             }
         }
         panic!(
@@ -344,5 +438,33 @@ mod tests {
             imprecise_t > healthy_t + 1.0,
             "{imprecise_t} vs {healthy_t}"
         );
+    }
+
+    #[test]
+    fn holding_the_ball_they_go_on_from_where_the_tool_is_without_re_aiming_it() {
+        // The tool 1.2 cm above where the hand puts it once the hand holds: the settle after
+        // the close and the hold after the lift are at the place just reached, so the hand
+        // stays still there and next moves for the lift (by what the lift still lacks) and the
+        // carry; re-aiming at the settle would have moved it down first.
+        let arm = Arm {
+            wander: Vector3::new(0.0, 0.0, 0.012),
+            ..Arm::default()
+        };
+        let moved = perform_with([0.0; 2], 1, &arm).moved_holding;
+        assert_eq!(moved, ["lift", "carry", "lower"], "{moved:?}");
+    }
+
+    #[test]
+    fn when_the_arm_does_not_follow_they_rest_before_trying_again_and_go_on_after() {
+        // The tool held for 6 s from early in the reach: the user's corrections get nothing,
+        // and they rest a second between them (time for the estimator to see a rest, which is
+        // what ends such a hold), instead of correcting every reaction time.
+        let arm = Arm {
+            held: Some((2.5, 8.5)),
+            ..Arm::default()
+        };
+        let done = perform_with([0.0; 2], 1, &arm);
+        assert!(done.rest_held >= WAIT_S - 0.01, "{:.2} s", done.rest_held);
+        assert!(done.worst < TOLERANCE_M, "{}", done.worst);
     }
 }

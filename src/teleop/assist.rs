@@ -25,8 +25,9 @@
 //!   holds the target up.
 //! - **Down on one object:** once the open gripper's target has come down over an object
 //!   (within `over`, under its clearance), the pull is toward that object whatever the belief
-//!   says, its confidence growing to certainty within a centimetre of the hand's motion, until
-//!   the target rises above the clearance again (fading over the last 2 cm).
+//!   says, its confidence growing to certainty within a centimetre of the hand's motion, and
+//!   whole out to `DOWN_SPAN` (4) times as far as the pull's, until the target rises above the
+//!   clearance again (fading over the last 2 cm).
 //!   Without this, a reaching hand that came in low, or a pull that swung to the object the
 //!   hand turned to, swept a pad into the ball: most of the reaching users' misses knocked
 //!   the ball off the table before the grasp (docs/teleop.md).
@@ -46,8 +47,11 @@
 //!   target that had come down over an object from leaving it sideways helped the imprecise
 //!   reaching user (87 → 94 of 100) and cost the parkinsonian one (70 → 58). It held the tool
 //!   at the corridor's edge while a drifting estimate took the hand away, and the user, seeing
-//!   the tool held 1.5 cm off the place, never closed the gripper. The pull lets go as the
-//!   hand goes beyond `reach`, so a hand that drifts away sees the tool follow.
+//!   the tool held 1.5 cm off the place, never closed the gripper. The pull keeps the tool
+//!   over the ball's centre instead, out to 20 cm of the hand's drift: an estimate under a
+//!   parkinsonian tremor ran 6–7 cm in a second at the ball, and a pull that let go from
+//!   5 to 12 cm put a pad into it (72 → 94 of 100, seed 7). The cost is authority: down on
+//!   an object, the way off it sideways is up, or farther than 20 cm.
 //! - When the gripper closes the pull freezes where it was: the object is held where the
 //!   assist put the tool, and the hand's motion from then on moves it as before (the offset is
 //!   kept, never paid back, so a held object is never dragged). The assist then stays off for
@@ -83,6 +87,12 @@ const KEEP_FADE: f64 = 0.02;
 /// Over how much height (m) under an object's clearance the goal a gripper came down on fades
 /// back to the belief's.
 const DOWN_FADE: f64 = 0.02;
+
+/// How much farther the pull reaches, and is whole, toward the object the open gripper came
+/// down on: with assist6's defaults, whole to 20 cm and nothing beyond 48 cm. (At 2.4 times,
+/// 2 to 4 fewer tremor users' grasps of 100; at 1, the estimate's drift at the ball took the
+/// tool with it.)
+const DOWN_SPAN: f64 = 4.0;
 
 /// How much of the user's motion (m) takes the goal a gripper came down on from the
 /// confidence it had to certainty (exponentially; only motion moves it, so a still hand keeps
@@ -399,7 +409,7 @@ impl GraspAssist {
         let u = here.xy();
         let (mut goal, mut blend, mut pull) = match likely {
             Some((i, confidence)) => {
-                let (blend, pull) = self.pull_toward(i, confidence, &u);
+                let (blend, pull) = self.pull_toward(i, confidence, &u, 1.0);
                 (Some(i), blend, pull)
             }
             None => (None, 0.0, Vector2::zeros()),
@@ -426,7 +436,7 @@ impl GraspAssist {
         let now = likely.filter(|l| l.0 == i).map_or(0.0, |l| l.1);
         let sure = 1.0 - (1.0 - held.max(now)) * (-motion / DOWN_SURE).exp();
         self.down_on = Some((i, sure));
-        let (down_blend, down_pull) = self.pull_toward(i, sure, &u);
+        let (down_blend, down_pull) = self.pull_toward(i, sure, &u, DOWN_SPAN);
         let w = smoothstep((top - at.z) / DOWN_FADE);
         if goal != Some(i) {
             blend = 0.0;
@@ -438,11 +448,19 @@ impl GraspAssist {
     }
 
     /// The blend toward goal `i` held with `confidence`, and the offset it makes from `u`.
-    fn pull_toward(&self, i: usize, confidence: f64, u: &Vector2<f64>) -> (f64, Vector2<f64>) {
+    /// The pull is whole within `span` × `capture`, nothing beyond `span` × `reach`.
+    fn pull_toward(
+        &self,
+        i: usize,
+        confidence: f64,
+        u: &Vector2<f64>,
+        span: f64,
+    ) -> (f64, Vector2<f64>) {
         let to_goal = self.goals[i].xy() - u;
         let c = &self.config;
+        let (capture, reach) = (c.capture * span, c.reach * span);
         // No kink where the pull sets in or becomes whole.
-        let pull = smoothstep((c.reach - to_goal.norm()) / (c.reach - c.capture));
+        let pull = smoothstep((reach - to_goal.norm()) / (reach - capture));
         let blend = c.authority * confidence * pull;
         (blend, to_goal * blend)
     }

@@ -2,16 +2,19 @@
 //! aims 3 cm off the ball, with two other balls beside it, misses alone and grasps the ball
 //! with the assist; the recording carries the other balls and the assist's belief, which an
 //! independent validator accepts, and re-runs bit for bit. A reaching hand that comes in low
-//! beside the ball knocks it off the table unless the assist keeps the open pads above it.
+//! beside the ball knocks it off the table unless the assist keeps the open pads above it, and
+//! a tremor's estimate drifting with the gripper down over the ball takes the tool with it
+//! unless the assist holds it there.
 
 use std::path::Path;
 
 use glovetwin::analysis;
+use glovetwin::glove::synthetic::Tremor;
 use glovetwin::record;
 use glovetwin::robot::Robot;
 use glovetwin::scenario::Scenario;
 use glovetwin::session::{SessionInput, SessionOptions, SessionReport};
-use glovetwin::teleop::{AssistConfig, AssistState};
+use glovetwin::teleop::{AssistConfig, AssistState, TremorFilter};
 use glovetwin::world::balls_beside;
 
 use super::common;
@@ -135,6 +138,40 @@ fn a_reaching_hand_coming_in_low_knocks_the_ball_off_unless_the_pads_are_kept_ab
         "{:?}",
         g.events
     );
+}
+
+/// A reaching user with a parkinsonian tremor (the canceller on; the demo's glove, noise seed
+/// 5) beside two other balls, with the assist at `authority`: campaign seed 7's trial whose
+/// estimate ran 6–7 cm sideways in a second with the gripper down over the ball.
+fn drifting_at_the_ball(authority: f64) -> SessionReport {
+    let mut o = SessionOptions::default();
+    o.scene.ball.position = [0.315_728_399_350_186_65, 0.241_456_529_509_713_39];
+    o.scene.other_balls = balls_beside(&o.scene, 2);
+    let mut glove = common::self_calibrated(5);
+    glove.closed_loop = true;
+    glove.tremor = Tremor::PARKINSONIAN;
+    glove.mapping.tremor_filter = TremorFilter::TREMOR_BAND;
+    glove.mapping.assist.authority = authority;
+    let scenario = Scenario::default_scenario().unwrap();
+    let input = SessionInput::SyntheticGlove { scenario, glove };
+    glovetwin::session::run(Robot::default_arm().unwrap(), &o, input).unwrap()
+}
+
+#[test]
+fn down_over_the_ball_the_assist_holds_the_tool_there_while_a_tremors_estimate_drifts() {
+    let alone = drifting_at_the_ball(0.0);
+    assert!(!alone.grasp.success, "{:?}", alone.grasp.events);
+    let assisted = drifting_at_the_ball(1.0);
+    let g = &assisted.grasp;
+    assert!(
+        g.success && g.drops == 0 && g.max_lift >= 0.05,
+        "{:?}",
+        g.events
+    );
+    // The estimate did drift: the hand is centimetres off (the assist does not correct the
+    // estimate, it keeps the tool where the user means it).
+    let off = assisted.glove.as_ref().map(|r| r.hand_position_rms);
+    assert!(off.is_some_and(|m| m > 0.03), "hand RMS off {off:?} m");
 }
 
 #[test]

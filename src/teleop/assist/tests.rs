@@ -145,7 +145,9 @@ fn beside_an_object_the_open_gripper_passes_above_it_and_comes_down_over_it() {
             assert_eq!(out.translation.z, 0.0, "{d:.3} m off");
         }
     }
-    assert!(beside > 50, "the walk was beside the object {beside} times");
+    // (Beside it on the way in: the pull then takes the tool over it, and the hand at this
+    // height is down on it until it is 20 cm past.)
+    assert!(beside > 30, "the walk was beside the object {beside} times");
     // Straight down over it: nothing holds the target up.
     let mut a = GraspAssist::new(c, &goals);
     walk(&mut a, [0.3, 0.0], [0.5, 0.0], 0.12);
@@ -208,6 +210,45 @@ fn a_gripper_down_over_an_object_keeps_it_as_the_hand_wavers_and_rising_lets_go(
         last = out;
     }
     assert_eq!(a.state().goal, Some(1), "{:?}", a.state());
+}
+
+#[test]
+fn down_over_an_object_the_tool_stays_over_it_while_the_hand_drifts_and_lets_go_far_out() {
+    let goals = [Vector3::new(0.5, 0.0, 0.0), Vector3::new(0.5, 0.12, 0.0)];
+    let mut a = GraspAssist::new(full(), &goals);
+    walk(&mut a, [0.3, -0.02], [0.5, 0.0], 0.12);
+    for k in 0..=120 {
+        a.update(
+            1.0 + k as f64 * 0.01,
+            &at(0.5, 0.0, 0.12 - k as f64 * 0.001),
+            false,
+        );
+    }
+    // At the grasp height the hand drifts 12 cm away from the neighbour (as a drifting
+    // estimate under a tremor took it 6 to 7 cm in a second): the tool stays over the ball,
+    // where a pull that let go at `reach` put a pad into it.
+    let mut t = 3.0;
+    let mut last = 0.0;
+    for k in 0..=600 {
+        t += 0.01;
+        let user = at(0.5 - k as f64 * 0.001, -(k as f64) * 0.0002, 0.0);
+        let out = a.update(t, &user, false);
+        let off = (out.translation.vector.xy() - goals[0].xy()).norm();
+        let drift = (user.translation.vector.xy() - goals[0].xy()).norm();
+        if drift <= 0.12 {
+            assert!(off < 0.003, "{off:.4} m off the ball {drift:.3} m out");
+        }
+        // Farther out it lets go smoothly, the tool never going back toward the ball.
+        assert!(
+            off >= last - 1e-9 && off - last < 0.005,
+            "{last:.4} → {off:.4} m"
+        );
+        last = off;
+    }
+    let user = at(0.5 - 0.6, -0.12, 0.0);
+    let out = a.update(t + 0.01, &user, false);
+    let gap = (out.translation.vector - user.translation.vector).norm();
+    assert!(gap < 1e-9, "61 cm out the tool is the hand's: {gap} m off");
 }
 
 #[test]

@@ -50,7 +50,7 @@
 //!   the tool held 1.5 cm off the place, never closed the gripper. The pull keeps the tool
 //!   over the ball's centre instead, out to 20 cm of the hand's drift: an estimate under a
 //!   parkinsonian tremor ran 6–7 cm in a second at the ball, and a pull that let go from
-//!   5 to 12 cm put a pad into it (72 → 94 of 100, seed 7). The cost is authority: down on
+//!   5 to 12 cm put a pad into it (docs/teleop.md). The cost is authority: down on
 //!   an object, the way off it sideways is up, or farther than 20 cm.
 //! - When the gripper closes the pull freezes where it was: the object is held where the
 //!   assist put the tool, and the hand's motion from then on moves it as before (the offset is

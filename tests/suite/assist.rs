@@ -13,7 +13,7 @@ use glovetwin::glove::synthetic::Tremor;
 use glovetwin::record;
 use glovetwin::robot::Robot;
 use glovetwin::scenario::Scenario;
-use glovetwin::session::{SessionInput, SessionOptions, SessionReport};
+use glovetwin::session::{GloveSettings, SessionInput, SessionOptions, SessionReport};
 use glovetwin::teleop::{AssistConfig, AssistState, TremorFilter};
 use glovetwin::world::balls_beside;
 
@@ -103,22 +103,38 @@ fn an_imprecise_hand_misses_beside_other_balls_and_the_assist_grasps_the_ball() 
     );
 }
 
-/// A reaching user (the demo's glove, noise seed 0) aiming 1.4 cm off a ball far out on the
-/// table, beside two others, with the assist and `clearance` over the objects: campaign seed
-/// 7's trial at its worst place. Their first movement ends low, and the pull swings the tool
-/// from the neighbour it believed to the ball.
-fn reaching_low(clearance: f64) -> SessionReport {
+/// A reaching user (the demo's glove, noise seed `seed`) grasping the ball at `place`
+/// beside two other balls, their glove as `glove` sets it.
+fn reaching_at(
+    place: [f64; 2],
+    seed: u64,
+    glove: impl FnOnce(&mut GloveSettings),
+) -> SessionReport {
     let mut o = SessionOptions::default();
-    o.scene.ball.position = [0.330_555_008_575_266_8, 0.439_685_340_970_969_1];
+    o.scene.ball.position = place;
     o.scene.other_balls = balls_beside(&o.scene, 2);
-    let mut glove = common::self_calibrated(0);
-    glove.closed_loop = true;
-    glove.aim = [0.010_971_981_461_168_276, -0.008_703_587_085_749_703];
-    glove.mapping.assist.authority = 1.0;
-    glove.mapping.assist.clearance = clearance;
+    let mut settings = common::self_calibrated(seed);
+    settings.closed_loop = true;
+    glove(&mut settings);
     let scenario = Scenario::default_scenario().unwrap();
-    let input = SessionInput::SyntheticGlove { scenario, glove };
+    let input = SessionInput::SyntheticGlove {
+        scenario,
+        glove: settings,
+    };
     glovetwin::session::run(Robot::default_arm().unwrap(), &o, input).unwrap()
+}
+
+/// A reaching user (noise seed 0) aiming 1.4 cm off a ball far out on the table, with the
+/// assist and `clearance` over the objects: campaign seed 7's trial at its worst place. Their
+/// first movement ends low, and the pull swings the tool from the neighbour it believed to
+/// the ball.
+fn reaching_low(clearance: f64) -> SessionReport {
+    let place = [0.330_555_008_575_266_8, 0.439_685_340_970_969_1];
+    reaching_at(place, 0, |glove| {
+        glove.aim = [0.010_971_981_461_168_276, -0.008_703_587_085_749_703];
+        glove.mapping.assist.authority = 1.0;
+        glove.mapping.assist.clearance = clearance;
+    })
 }
 
 #[test]
@@ -140,21 +156,16 @@ fn a_reaching_hand_coming_in_low_knocks_the_ball_off_unless_the_pads_are_kept_ab
     );
 }
 
-/// A reaching user with a parkinsonian tremor (the canceller on; the demo's glove, noise seed
-/// 5) beside two other balls, with the assist at `authority`: campaign seed 7's trial whose
-/// estimate ran 6–7 cm sideways in a second with the gripper down over the ball.
+/// A reaching user with a parkinsonian tremor (the canceller on; noise seed 5), with the
+/// assist at `authority`: campaign seed 7's trial whose estimate ran 6–7 cm sideways in a
+/// second with the gripper down over the ball.
 fn drifting_at_the_ball(authority: f64) -> SessionReport {
-    let mut o = SessionOptions::default();
-    o.scene.ball.position = [0.315_728_399_350_186_65, 0.241_456_529_509_713_39];
-    o.scene.other_balls = balls_beside(&o.scene, 2);
-    let mut glove = common::self_calibrated(5);
-    glove.closed_loop = true;
-    glove.tremor = Tremor::PARKINSONIAN;
-    glove.mapping.tremor_filter = TremorFilter::TREMOR_BAND;
-    glove.mapping.assist.authority = authority;
-    let scenario = Scenario::default_scenario().unwrap();
-    let input = SessionInput::SyntheticGlove { scenario, glove };
-    glovetwin::session::run(Robot::default_arm().unwrap(), &o, input).unwrap()
+    let place = [0.315_728_399_350_186_65, 0.241_456_529_509_713_39];
+    reaching_at(place, 5, |glove| {
+        glove.tremor = Tremor::PARKINSONIAN;
+        glove.mapping.tremor_filter = TremorFilter::TREMOR_BAND;
+        glove.mapping.assist.authority = authority;
+    })
 }
 
 #[test]

@@ -19,7 +19,7 @@
 //! - **When the arm does not follow** (the tool went less than a third of their last
 //!   movement), they rest `WAIT_S` before the next: a target held while the position is
 //!   unreliable waits for a rest the estimator recognises, and a user correcting every
-//!   reaction time never made one (essential tremor, reaching, assisted: 85 → 100 of 100).
+//!   reaction time never made one (docs/teleop.md, "The drifting estimate at the ball").
 //! - **A grasp that failed** (holding, the ball seen over 5 cm from the tool) is retried, up to
 //!   twice: the hand opens and goes back above the ball where it now lies.
 //! - **An imprecise user's** first movement toward each place goes for it off by their aim
@@ -41,8 +41,8 @@ use crate::glove::synthetic::{HandKeyframe, HandLimits, HandMotion, HandTruth};
 use crate::scenario::ScriptedDriver;
 
 use super::watching::{
-    REACTION_S, SETTLED_SPEED, SeenTool, Step, TOLERANCE_M, WatchingGloveInput, WatchingUser,
-    grip_for, plan,
+    REACTION_S, SAME_PLACE_M, SETTLED_SPEED, SeenTool, Step, TOLERANCE_M, WatchingGloveInput,
+    WatchingUser, grip_for, plan,
 };
 use super::{GloveSettings, SessionStart};
 
@@ -264,7 +264,7 @@ impl Reacher {
     /// chased the tool for the rest of the session with the ball in the gripper.)
     fn holding_on(&self, step: &Step) -> bool {
         let before = self.step.checked_sub(1).and_then(|i| self.steps.get(i));
-        self.grip > 0.5 && before.is_some_and(|b| (b.at - step.at).norm() < 1e-3)
+        self.grip > 0.5 && before.is_some_and(|b| (b.at - step.at).norm() < SAME_PLACE_M)
     }
 
     /// Whether, holding, they see the ball was not taken (it stayed behind): then the hand

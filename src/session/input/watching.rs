@@ -24,6 +24,8 @@ pub(super) const TOLERANCE_M: f64 = 0.006;
 pub(super) const SETTLED_SPEED: f64 = 0.01;
 /// A healthy user's visuomotor delay (s).
 pub(super) const REACTION_S: f64 = 0.2;
+/// Two waypoints this near (m) are at the same place: the second continues a dwell.
+pub(super) const SAME_PLACE_M: f64 = 1e-3;
 
 /// One step of what the user does: go to a place, set the gripper, hold there a while.
 #[derive(Clone, Debug)]
@@ -58,7 +60,7 @@ pub(super) fn plan(driver: &ScriptedDriver, start: &SessionStart) -> Vec<Step> {
         .enumerate()
         .map(|(i, (t, _, gripper))| {
             let dwell = match (places.get(i + 1), targets.get(i + 1)) {
-                (Some(next), Some((t_next, _, _))) if (next - places[i]).norm() < 1e-3 => {
+                (Some(next), Some((t_next, _, _))) if (next - places[i]).norm() < SAME_PLACE_M => {
                     t_next - t
                 }
                 _ => 0.0,

@@ -36,8 +36,9 @@ use crate::world::{FrictionCombine, SceneConfig};
 /// resimulate so. Version 8: the scene's `gravity_compensation`; recordings before it had
 /// none (the motors held the arm's weight), and resimulate so. Version 9: the grasp assist's
 /// `clearance`, `over` and `beside`; recordings before it let the assisted gripper go down beside an
-/// object, and resimulate so.
-pub const DESCRIPTION_VERSION: u32 = 9;
+/// object, and resimulate so. Version 10: the ball's
+/// `rolling_resistance`; recordings before it rolled without, and resimulate so.
+pub const DESCRIPTION_VERSION: u32 = 10;
 
 /// Why a recording's description cannot be read or patched.
 #[derive(Debug, thiserror::Error)]
@@ -297,6 +298,9 @@ impl SessionDescription {
         {
             glove.mapping.assist.clearance = 0.0;
         }
+        if version < 10 {
+            description.scene.ball.rolling_resistance = 0.0;
+        }
         Ok(description)
     }
 
@@ -374,6 +378,7 @@ impl SessionDescription {
             ik: IkMode::Restarts,
         };
         description.without_mode_gesture();
+        description.scene.ball.rolling_resistance = 0.0;
         Ok(description)
     }
 

@@ -15,6 +15,7 @@ mod error;
 mod grasp;
 mod keep_out;
 mod placement;
+mod rolling;
 mod scene;
 mod workspace;
 
@@ -91,7 +92,8 @@ fn insert_ball(
             ))
             .ccd_enabled(true)
             .can_sleep(false)
-            // A little rolling resistance, as a real rubber ball on a table has.
+            // Air and the spin about the contact's normal; the roll is resisted in
+            // `rolling`.
             .angular_damping(0.5),
     );
     let collider = physics.colliders.insert_with_parent(
@@ -117,7 +119,9 @@ pub struct World {
     ball: RigidBodyHandle,
     ball_collider: ColliderHandle,
     /// [`SceneConfig::other_balls`], in order.
-    other_balls: Vec<RigidBodyHandle>,
+    other_balls: Vec<(RigidBodyHandle, ColliderHandle)>,
+    /// What the balls roll on: the table and the floor.
+    supports: [ColliderHandle; 2],
     world_from_base: Pose,
     scene: SceneConfig,
     steps: u64,
@@ -162,9 +166,9 @@ impl World {
         .friction(table.friction as f32)
         .friction_combine_rule(scene.friction_rule())
         .restitution(table.restitution as f32);
-        physics.colliders.insert(table_collider);
+        let table = physics.colliders.insert(table_collider);
         // The floor, so a dropped ball comes to rest instead of falling for ever.
-        physics.colliders.insert(
+        let floor = physics.colliders.insert(
             ColliderBuilder::cuboid(20.0, 20.0, 0.05)
                 .translation(Vector::new(0.0, 0.0, -0.05))
                 .friction(0.8)
@@ -179,7 +183,7 @@ impl World {
         let other_balls = scene
             .other_balls
             .iter()
-            .map(|xy| insert_ball(&mut physics, &scene, *xy).0)
+            .map(|xy| insert_ball(&mut physics, &scene, *xy))
             .collect();
         Ok(Self {
             physics,
@@ -188,6 +192,7 @@ impl World {
             ball,
             ball_collider,
             other_balls,
+            supports: [table, floor],
             world_from_base,
             scene,
             steps: 0,
@@ -234,6 +239,22 @@ impl World {
     /// Advances the physics by one step of [`World::dt`] and session time with it.
     pub fn step(&mut self) {
         self.physics.step();
+        let b = &self.scene.ball;
+        let balls = std::iter::once((self.ball, self.ball_collider))
+            .chain(self.other_balls.iter().copied());
+        for ball in balls {
+            rolling::resist_rolling(
+                &mut self.physics,
+                &rolling::Rolling {
+                    ball,
+                    supports: &self.supports,
+                    coefficient: b.rolling_resistance,
+                    radius: b.radius,
+                    // rapier's ball collider is a solid sphere.
+                    inertia: 0.4 * b.mass * b.radius * b.radius,
+                },
+            );
+        }
         self.steps += 1;
     }
 
@@ -334,7 +355,7 @@ impl World {
     pub fn world_from_other_balls(&self) -> Vec<Pose> {
         self.other_balls
             .iter()
-            .map(|h| from_rapier(self.physics.bodies[*h].position()))
+            .map(|(h, _)| from_rapier(self.physics.bodies[*h].position()))
             .collect()
     }
 
@@ -427,6 +448,58 @@ mod tests {
         assert!(w.ball_lift().abs() < 1e-3, "ball at lift {}", w.ball_lift());
         assert!(s.finger_contacts.iter().all(|c| !c));
         assert!(w.is_sane());
+    }
+
+    /// How far (m) the ball, launched rolling along x at `v0` (m/s) from its place, has gone
+    /// when it comes to rest (under 1 mm/s), within `seconds`; and its speed a second later.
+    fn roll(rolling_resistance: f64, v0: f64, seconds: f64) -> (f64, f64) {
+        let robot = Robot::default_arm().unwrap_or_else(|e| panic!("{e}"));
+        let mut scene = SceneConfig::default();
+        scene.ball.rolling_resistance = rolling_resistance;
+        let r = scene.ball.radius as f32;
+        let mut w = World::new(robot, scene).unwrap_or_else(|e| panic!("{e}"));
+        for _ in 0..100 {
+            w.step();
+        }
+        let start = w.state().world_from_ball.translation.vector;
+        let ball = &mut w.physics.bodies[w.ball];
+        ball.set_linvel(Vector::new(v0 as f32, 0.0, 0.0), true);
+        ball.set_angvel(Vector::new(0.0, v0 as f32 / r, 0.0), true);
+        let steps = (seconds * w.scene.physics_hz) as usize;
+        let mut gone = None;
+        for _ in 0..steps {
+            w.step();
+            let s = w.state();
+            if gone.is_none() && s.ball_velocity.norm() < 1e-3 {
+                gone = Some((s.world_from_ball.translation.vector - start).norm());
+            }
+        }
+        let s = w.state();
+        let gone = gone.unwrap_or((s.world_from_ball.translation.vector - start).norm());
+        (gone, s.ball_velocity.norm())
+    }
+
+    #[test]
+    fn a_rolling_ball_stops_where_rolling_resistance_and_damping_say() {
+        // The oracle: a solid sphere rolling without slip decelerates at μ·g/1.4 under a
+        // resisting couple μ·N·r, and the body's angular damping (0.5/s on ω) adds k·v with
+        // k = 0.5 · (2/5) / (7/5); the distance to rest is v0/k − (a/k²)·ln(1 + k·v0/a).
+        let (mu, v0) = (0.02, 0.1);
+        let a = mu * 9.81 / 1.4;
+        let k = 0.5 * 0.4 / 1.4;
+        let expected = v0 / k - a / (k * k) * (1.0 + k * v0 / a).ln();
+        let (gone, after) = roll(mu, v0, 3.0);
+        assert!(
+            (gone - expected).abs() < 0.05 * expected,
+            "rolled {gone:.4} m, the textbook says {expected:.4} m"
+        );
+        assert!(after < 1e-3, "still rolling at {after} m/s");
+        // Without it, the same ball is still rolling 3 s on, 5 times as far.
+        let (free, still) = roll(0.0, v0, 3.0);
+        assert!(
+            free > 5.0 * expected && still > 0.05,
+            "{free} m, {still} m/s"
+        );
     }
 
     #[test]

@@ -147,6 +147,11 @@ pub struct BallConfig {
     /// Restitution (bounciness, 0–1); a contact with the ball uses the lower of the two
     /// surfaces' restitutions.
     pub restitution: f64,
+    /// Coefficient of rolling resistance on the table and the floor (0–1; 0 turns it off),
+    /// which rapier does not have: a couple of this × the normal force × the radius opposes
+    /// the ball's roll, so a solid ball rolling at v stops within v² · 1.4 / (2 · this · g).
+    /// Without it a ball a pad nudged rolled on for more than 10 s.
+    pub rolling_resistance: f64,
     /// Where the ball rests on the table (x, y in the world).
     pub position: [f64; 2],
 }
@@ -196,6 +201,10 @@ impl Default for BallConfig {
             mass: 0.08,
             friction: 0.9,
             restitution: 0.5,
+            // Chosen, not measured: a soft ball loses energy to hysteresis where it touches,
+            // so its rolling resistance is high as rolling resistances go (a steel ball on
+            // steel is near 0.001). At 0.02, rolling at 10 cm/s it stops within 4 cm.
+            rolling_resistance: 0.02,
             position: [0.45, 0.0],
         }
     }
@@ -249,6 +258,7 @@ impl SceneConfig {
             ("ball.mass", self.ball.mass),
             ("ball.friction", self.ball.friction),
             ("ball.restitution", self.ball.restitution),
+            ("ball.rolling_resistance", self.ball.rolling_resistance),
             ("table.friction", self.table.friction),
             ("table.restitution", self.table.restitution),
             ("arm_friction", self.arm_friction),
@@ -319,6 +329,15 @@ impl SceneConfig {
             if v < 0.0 {
                 return bad(name, SceneProblem::Negative(v));
             }
+        }
+        if !(0.0..=1.0).contains(&self.ball.rolling_resistance) {
+            return bad(
+                "ball.rolling_resistance",
+                SceneProblem::OutOfRange {
+                    value: self.ball.rolling_resistance,
+                    range: "0..=1 (0: none; a soft ball on a table is about 0.02)",
+                },
+            );
         }
         if !(0.0..=1.0).contains(&self.gravity_compensation) {
             return bad(

@@ -145,6 +145,15 @@ fn recordings_before_version_9_resimulate_with_no_clearance_over_objects() {
 }
 
 #[test]
+fn recordings_before_version_10_resimulate_with_a_ball_that_rolls_freely() {
+    let (now, old) = now_and_at_version(&["scene", "ball", "rolling_resistance"], 9);
+    let shipped = crate::world::BallConfig::default().rolling_resistance;
+    assert_eq!(now.scene.ball.rolling_resistance, shipped);
+    assert!(shipped > 0.0);
+    assert_eq!(old.scene.ball.rolling_resistance, 0.0);
+}
+
+#[test]
 fn a_newer_layout_or_a_missing_entry_is_a_clear_error() {
     let mut m = description().to_metadata();
     m.set("version", (DESCRIPTION_VERSION + 1).to_string());

@@ -24,13 +24,19 @@
 //!   above the object's centre, so that the pads pass above it; over any object, nothing
 //!   holds the target up.
 //! - **Down on one object:** once the open gripper's target has come down over an object
-//!   (within `over`, under its clearance), the pull is toward that object whatever the belief
-//!   says, its confidence growing to certainty within a centimetre of the hand's motion, and
-//!   whole out to `DOWN_SPAN` (4) times as far as the pull's, until the target rises above the
-//!   clearance again (fading over the last 2 cm).
+//!   (within `over`, under its clearance), or goes down over it from up to `DOWN_FROM` (2)
+//!   times that height (going down at least twice as fast as sideways), the pull is toward
+//!   that object whatever the belief says, its confidence growing to certainty within a
+//!   centimetre of the hand's motion, and whole out to `DOWN_SPAN` (4) times as far as the
+//!   pull's, until the target rises above the height it was taken under, or above the
+//!   clearance once it has been under it (fading over the last 2 cm).
 //!   Without this, a reaching hand that came in low, or a pull that swung to the object the
 //!   hand turned to, swept a pad into the ball: most of the reaching users' misses knocked
-//!   the ball off the table before the grasp (docs/teleop.md).
+//!   the ball off the table before the grasp (docs/teleop.md). Taken only under the
+//!   clearance, an imprecise hand going down from over the ball, off by its aim toward the
+//!   neighbour, had the pull swing the tool to the neighbour on the way down (every assisted
+//!   imprecise reaching miss on seed 7); taken higher whatever the motion, a hand passing
+//!   over another ball on its way was caught by it.
 //!
 //! Trade-offs:
 //! - Javdani et al. (IJRR 2018) found hindsight optimisation over the goals better than
@@ -84,8 +90,8 @@ pub const MAX_CLEARANCE: f64 = 0.3;
 /// Over how much horizontal distance (m) an object's clearance fades out beyond `beside`.
 const KEEP_FADE: f64 = 0.02;
 
-/// Over how much height (m) under an object's clearance the goal a gripper came down on fades
-/// back to the belief's.
+/// Over how much height (m) under the height it lets go at the goal a gripper came down on
+/// fades back to the belief's.
 const DOWN_FADE: f64 = 0.02;
 
 /// How much farther the pull reaches, and is whole, toward the object the open gripper came
@@ -93,6 +99,12 @@ const DOWN_FADE: f64 = 0.02;
 /// 2 to 4 fewer tremor users' grasps of 100; at 1, the estimate's drift at the ball took the
 /// tool with it.)
 const DOWN_SPAN: f64 = 4.0;
+
+/// How many times the clearance above an object's centre an open gripper over it that goes
+/// down is taken as coming down on it…
+const DOWN_FROM: f64 = 2.0;
+/// …going down this many times as fast as it goes sideways.
+const DESCENT_SLOPE: f64 = 2.0;
 
 /// How much of the user's motion (m) takes the goal a gripper came down on from the
 /// confidence it had to certainty (exponentially; only motion moves it, so a still hand keeps
@@ -242,9 +254,10 @@ pub struct GraspAssist {
     pull: Vector3<f64>,
     frozen: bool,
     /// The goal the open gripper's target came down on (within `over` of it, under its
-    /// clearance), and the confidence in it, from what it had then growing to certainty with
-    /// the user's motion; until the target rises above the clearance again.
-    down_on: Option<(usize, f64)>,
+    /// clearance, or going down under [`DOWN_FROM`] times it), the confidence in it, from
+    /// what it had then growing to certainty with the user's motion, and the height over its
+    /// centre (m) at which it lets go, the one it was taken under.
+    down_on: Option<(usize, f64, f64)>,
     state: AssistState,
 }
 
@@ -286,7 +299,8 @@ impl GraspAssist {
     /// commanded closed (the pull freezes then, for good).
     pub fn update(&mut self, t: f64, user: &Pose, gripping: bool) -> Pose {
         let here = user.translation.vector;
-        let motion = self.last_user.map_or(0.0, |last| (here - last).norm());
+        let step = self.last_user.map_or(Vector3::zeros(), |last| here - last);
+        let motion = step.norm();
         if let Some(last) = self.last_user.filter(|_| motion > 0.0) {
             let keep = (-motion / self.config.memory).exp();
             for (c, g) in self.cost.iter_mut().zip(&self.goals) {
@@ -305,7 +319,7 @@ impl GraspAssist {
             (self.state.goal, self.state.blend)
         } else {
             let likely = self.likeliest(&belief);
-            let (goal, blend, pull) = self.steer(&here, likely, motion);
+            let (goal, blend, pull) = self.steer(&here, likely, &step);
             let lift = self.lift(&(here + pull.push(0.0) + self.carry));
             self.pull = pull.push(lift);
             (goal, blend)
@@ -404,8 +418,9 @@ impl GraspAssist {
         &mut self,
         here: &Vector3<f64>,
         likely: Option<(usize, f64)>,
-        motion: f64,
+        step: &Vector3<f64>,
     ) -> (Option<usize>, f64, Vector2<f64>) {
+        let motion = step.norm();
         let u = here.xy();
         let (mut goal, mut blend, mut pull) = match likely {
             Some((i, confidence)) => {
@@ -420,22 +435,33 @@ impl GraspAssist {
         }
         let at = here + pull.push(0.0) + self.carry;
         if self.down_on.is_none() {
-            self.down_on = likely.filter(|&(i, _)| {
-                let g = self.goals[i];
-                (at.xy() - g.xy()).norm() <= c.over && at.z < g.z + c.clearance
-            });
+            // Under the clearance, over it; up to DOWN_FROM times as high, going down to it.
+            let descending = -step.z > DESCENT_SLOPE * step.xy().norm();
+            let top = c.clearance * if descending { DOWN_FROM } else { 1.0 };
+            self.down_on = likely
+                .filter(|&(i, _)| {
+                    let g = self.goals[i];
+                    (at.xy() - g.xy()).norm() <= c.over && at.z < g.z + top
+                })
+                .map(|(i, confidence)| (i, confidence, top));
         }
-        let Some((i, held)) = self.down_on else {
+        let Some((i, held, top)) = self.down_on else {
             return (goal, blend, pull);
         };
-        let top = self.goals[i].z + c.clearance;
+        // Once down under the clearance, rising above it lets go, however high it was taken.
+        let top = self.goals[i].z + top;
+        let top = if at.z < self.goals[i].z + c.clearance {
+            top.min(self.goals[i].z + c.clearance)
+        } else {
+            top
+        };
         if at.z >= top {
             self.down_on = None;
             return (goal, blend, pull);
         }
         let now = likely.filter(|l| l.0 == i).map_or(0.0, |l| l.1);
         let sure = 1.0 - (1.0 - held.max(now)) * (-motion / DOWN_SURE).exp();
-        self.down_on = Some((i, sure));
+        self.down_on = Some((i, sure, top - self.goals[i].z));
         let (down_blend, down_pull) = self.pull_toward(i, sure, &u, DOWN_SPAN);
         let w = smoothstep((top - at.z) / DOWN_FADE);
         if goal != Some(i) {

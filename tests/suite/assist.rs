@@ -185,6 +185,29 @@ fn down_over_the_ball_the_assist_holds_the_tool_there_while_a_tremors_estimate_d
     assert!(off.is_some_and(|m| m > 0.03), "hand RMS off {off:?} m");
 }
 
+/// An imprecise reaching user (noise seed 0) whose every first movement goes 4.6 cm off,
+/// toward a neighbour 12 cm from the ball: campaign seed 7's trial at (0.392, −0.326). The
+/// pull puts the tool over the ball at the hover, hiding the first miss; the descent, off
+/// by the aim again, heads for the neighbour.
+#[test]
+fn an_imprecise_descent_from_over_the_ball_stays_on_it_with_the_assist() {
+    let place = [0.391_764_549_524_840_24, -0.326_139_893_407_132_1];
+    let r = reaching_at(place, 0, |glove| {
+        glove.aim = [0.021_080_200_769_871_674, 0.041_038_844_411_437_73];
+        glove.mapping.assist.authority = 1.0;
+    });
+    let g = &r.grasp;
+    assert!(
+        g.success && g.drops == 0 && g.max_lift >= 0.05,
+        "{:?}",
+        g.events
+    );
+    // Before the descent held the ball as the goal, the pull swung the tool to the
+    // neighbour on the way down, and the user, correcting, knocked the ball off the table.
+    let goal = r.glove.as_ref().and_then(|g| g.assist_goal_at_grip);
+    assert_eq!(goal, Some(0), "the gripper closed with the goal {goal:?}");
+}
+
 #[test]
 fn an_assisted_session_with_other_balls_re_runs_bit_for_bit_and_names_them() {
     let dir = tempfile::tempdir().unwrap();

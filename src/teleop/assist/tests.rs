@@ -198,9 +198,9 @@ fn a_gripper_down_over_an_object_keeps_it_as_the_hand_wavers_and_rising_lets_go(
         let off = (out.translation.vector.xy() - goals[0].xy()).norm();
         assert!(off < 0.003, "{off:.4} m off the ball at {:?}", a.state());
     }
-    // Risen above the clearance, it is the belief's again: heading on for the neighbour
-    // it lets go, and never steps sideways on the way (the lift beside the ball rises as
-    // steeply as its edge is).
+    // Risen above the clearance, it is the belief's again (though it went down from 12 cm,
+    // under twice the clearance): heading on for the neighbour it lets go, and never steps
+    // sideways on the way (the lift beside the ball rises as steeply as its edge is).
     let mut last = a.update(t, &at(0.5, 0.0, 0.0), false);
     for k in 1..=300 {
         let (y, z) = ((k as f64 * 0.0004).min(0.06), (k as f64 * 0.001).min(0.12));
@@ -209,6 +209,35 @@ fn a_gripper_down_over_an_object_keeps_it_as_the_hand_wavers_and_rising_lets_go(
         assert!(step < 0.005, "a step of {step} m at {:?}", a.state());
         last = out;
     }
+    assert_eq!(a.state().goal, Some(1), "{:?}", a.state());
+}
+
+#[test]
+fn going_down_from_over_an_object_the_tool_stays_over_it_as_the_hand_goes_off_toward_the_next() {
+    // The pull has put the tool over the first object, 13 cm above it; an imprecise hand
+    // then goes down 11 cm and 4.6 cm toward the neighbour, 12 cm off (an aim off at each
+    // movement, hidden at the first by the pull, adds up at the second).
+    let goals = [Vector3::new(0.5, 0.0, 0.0), Vector3::new(0.5, 0.12, 0.0)];
+    let descend = |a: &mut GraspAssist, from_y: f64| {
+        let mut out = at(0.49, from_y, 0.13);
+        for k in 0..=110 {
+            let s = k as f64 / 110.0;
+            let user = at(0.49, from_y + 0.046 * s, 0.13 - 0.11 * s);
+            out = a.update(2.0 + k as f64 * 0.01, &user, false);
+        }
+        out
+    };
+    let mut a = GraspAssist::new(full(), &goals);
+    walk(&mut a, [0.2, -0.05], [0.49, 0.01], 0.13);
+    assert_eq!(a.state().goal, Some(0), "{:?}", a.state());
+    let out = descend(&mut a, 0.01);
+    let off = (out.translation.vector.xy() - goals[0].xy()).norm();
+    assert!(off < 0.003, "{off:.4} m off the first at {:?}", a.state());
+    // The same motion with the tool not over it (5 cm off, the pull not whole) is not a
+    // descent onto it: the belief moves on to the neighbour.
+    let mut a = GraspAssist::new(full(), &goals);
+    walk(&mut a, [0.2, -0.05], [0.49, 0.04], 0.13);
+    descend(&mut a, 0.04);
     assert_eq!(a.state().goal, Some(1), "{:?}", a.state());
 }
 

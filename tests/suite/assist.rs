@@ -48,12 +48,7 @@ fn an_imprecise_hand_misses_beside_other_balls_and_the_assist_grasps_the_ball() 
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("assisted.mcap");
     let assisted = session(1.0, Some(&path));
-    let g = &assisted.grasp;
-    assert!(
-        g.success && g.drops == 0 && g.max_lift >= 0.05,
-        "{:?}",
-        g.events
-    );
+    assert_lifted_and_held(&assisted);
     let glove = assisted.glove.as_ref().unwrap();
     assert_eq!(
         glove.assist_goal_at_grip,
@@ -148,12 +143,7 @@ fn a_reaching_hand_coming_in_low_knocks_the_ball_off_unless_the_pads_are_kept_ab
         flat.ball_end
     );
     let kept = reaching_low(AssistConfig::default().clearance);
-    let g = &kept.grasp;
-    assert!(
-        g.success && g.drops == 0 && g.max_lift >= 0.05,
-        "{:?}",
-        g.events
-    );
+    assert_lifted_and_held(&kept);
 }
 
 /// A reaching user with a parkinsonian tremor (the canceller on; noise seed 5), with the
@@ -168,17 +158,22 @@ fn drifting_at_the_ball(authority: f64) -> SessionReport {
     })
 }
 
-#[test]
-fn down_over_the_ball_the_assist_holds_the_tool_there_while_a_tremors_estimate_drifts() {
-    let alone = drifting_at_the_ball(0.0);
-    assert!(!alone.grasp.success, "{:?}", alone.grasp.events);
-    let assisted = drifting_at_the_ball(1.0);
-    let g = &assisted.grasp;
+/// The ball was grasped, lifted 5 cm or more and never dropped.
+fn assert_lifted_and_held(r: &SessionReport) {
+    let g = &r.grasp;
     assert!(
         g.success && g.drops == 0 && g.max_lift >= 0.05,
         "{:?}",
         g.events
     );
+}
+
+#[test]
+fn down_over_the_ball_the_assist_holds_the_tool_there_while_a_tremors_estimate_drifts() {
+    let alone = drifting_at_the_ball(0.0);
+    assert!(!alone.grasp.success, "{:?}", alone.grasp.events);
+    let assisted = drifting_at_the_ball(1.0);
+    assert_lifted_and_held(&assisted);
     // The estimate did drift: the hand is centimetres off (the assist does not correct the
     // estimate, it keeps the tool where the user means it).
     let off = assisted.glove.as_ref().map(|r| r.hand_position_rms);
@@ -196,12 +191,7 @@ fn an_imprecise_descent_from_over_the_ball_stays_on_it_with_the_assist() {
         glove.aim = [0.021_080_200_769_871_674, 0.041_038_844_411_437_73];
         glove.mapping.assist.authority = 1.0;
     });
-    let g = &r.grasp;
-    assert!(
-        g.success && g.drops == 0 && g.max_lift >= 0.05,
-        "{:?}",
-        g.events
-    );
+    assert_lifted_and_held(&r);
     // Before the descent held the ball as the goal, the pull swung the tool to the
     // neighbour on the way down, and the user, correcting, knocked the ball off the table.
     let goal = r.glove.as_ref().and_then(|g| g.assist_goal_at_grip);

@@ -97,6 +97,8 @@ fn bench(c: &mut Criterion) {
         bytes as f64 / 1e6 / eval_wall
     );
 
+    rolling_resistance_cost(&robot);
+
     let mut group = c.benchmark_group("physics");
     // (substeps, PGS iterations): the default (1, 4) and the substep-heavy alternatives.
     for (substeps, pgs) in [(1usize, 4usize), (1, 1), (2, 2), (4, 1), (8, 1)] {
@@ -126,6 +128,42 @@ fn bench(c: &mut Criterion) {
         })
     });
     group.finish();
+}
+
+/// The step of the demo world with two other balls, with the balls' rolling resistance and
+/// without it (rapier's step alone), interleaved block by block so that the machine's drift
+/// falls on both alike.
+fn rolling_resistance_cost(robot: &Robot) {
+    let world = |rolling_resistance: f64| {
+        let mut scene = SceneConfig::default();
+        scene.ball.rolling_resistance = rolling_resistance;
+        scene.other_balls = glovetwin::world::balls_beside(&scene, 2);
+        let mut w = World::new(robot.clone(), scene).unwrap_or_else(|e| panic!("{e}"));
+        w.command(&JointTargets {
+            arm: robot.config.home.clone(),
+            fingers: robot.config.gripper.open.clone(),
+        });
+        w
+    };
+    let mut worlds = [world(0.02), world(0.0)];
+    let mut times = [Vec::new(), Vec::new()];
+    const STEPS: u32 = 2000;
+    for _ in 0..15 {
+        for (w, t) in worlds.iter_mut().zip(&mut times) {
+            let t0 = std::time::Instant::now();
+            for _ in 0..STEPS {
+                black_box(&mut *w).step();
+            }
+            t.push(t0.elapsed().as_secs_f64() / f64::from(STEPS) * 1e6);
+        }
+    }
+    for t in &mut times {
+        t.sort_by(f64::total_cmp);
+    }
+    println!(
+        "step with three balls, 15 interleaved blocks of {STEPS}: rolling resistance 0.02 median {:.2} µs (min {:.2}), none {:.2} µs (min {:.2})",
+        times[0][7], times[0][0], times[1][7], times[1][0]
+    );
 }
 
 criterion_group!(benches, bench);

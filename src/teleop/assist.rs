@@ -236,6 +236,19 @@ pub struct AssistState {
     pub frozen: bool,
 }
 
+/// The object the open gripper's target came down on (within `over` of it, under its
+/// clearance, or going down under [`DOWN_FROM`] times it).
+#[derive(Clone, Copy, Debug)]
+struct DownOn {
+    /// Which goal.
+    goal: usize,
+    /// The confidence in it: what it had then, growing to certainty with the user's motion.
+    sure: f64,
+    /// The height over its centre (m) at which it lets go: the one it was taken under, the
+    /// clearance once the target has been under that.
+    lets_go_at: f64,
+}
+
 /// The grasp assist's state: the goals, the belief's costs, and the offset it holds.
 #[derive(Clone, Debug)]
 pub struct GraspAssist {
@@ -253,11 +266,8 @@ pub struct GraspAssist {
     /// the tool), and whether the gripper froze it.
     pull: Vector3<f64>,
     frozen: bool,
-    /// The goal the open gripper's target came down on (within `over` of it, under its
-    /// clearance, or going down under [`DOWN_FROM`] times it), the confidence in it, from
-    /// what it had then growing to certainty with the user's motion, and the height over its
-    /// centre (m) at which it lets go, the one it was taken under.
-    down_on: Option<(usize, f64, f64)>,
+    /// The object the open gripper's target came down on, until it rises off it.
+    down_on: Option<DownOn>,
     state: AssistState,
 }
 
@@ -443,25 +453,34 @@ impl GraspAssist {
                     let g = self.goals[i];
                     (at.xy() - g.xy()).norm() <= c.over && at.z < g.z + top
                 })
-                .map(|(i, confidence)| (i, confidence, top));
+                .map(|(goal, sure)| DownOn {
+                    goal,
+                    sure,
+                    lets_go_at: top,
+                });
         }
-        let Some((i, held, top)) = self.down_on else {
+        let Some(down) = self.down_on else {
             return (goal, blend, pull);
         };
+        let (i, centre) = (down.goal, self.goals[down.goal].z);
         // Once down under the clearance, rising above it lets go, however high it was taken.
-        let top = self.goals[i].z + top;
-        let top = if at.z < self.goals[i].z + c.clearance {
-            top.min(self.goals[i].z + c.clearance)
+        let lets_go_at = if at.z < centre + c.clearance {
+            down.lets_go_at.min(c.clearance)
         } else {
-            top
+            down.lets_go_at
         };
+        let top = centre + lets_go_at;
         if at.z >= top {
             self.down_on = None;
             return (goal, blend, pull);
         }
         let now = likely.filter(|l| l.0 == i).map_or(0.0, |l| l.1);
-        let sure = 1.0 - (1.0 - held.max(now)) * (-motion / DOWN_SURE).exp();
-        self.down_on = Some((i, sure, top - self.goals[i].z));
+        let sure = 1.0 - (1.0 - down.sure.max(now)) * (-motion / DOWN_SURE).exp();
+        self.down_on = Some(DownOn {
+            goal: i,
+            sure,
+            lets_go_at,
+        });
         let (down_blend, down_pull) = self.pull_toward(i, sure, &u, DOWN_SPAN);
         let w = smoothstep((top - at.z) / DOWN_FADE);
         if goal != Some(i) {

@@ -24,7 +24,10 @@
 
 use std::collections::BTreeMap;
 
+use nalgebra::DVector;
+
 use super::clearance::{ClearanceModel, Obstacle, Pair, PairDistance};
+use super::slide::{HalfSpace, least_change};
 use super::{Robot, RobotError};
 
 /// The guard's distances (m).
@@ -41,6 +44,8 @@ pub struct GuardConfig {
     pub slow_zone: f64,
     /// The fastest any pair may come nearer, at the slow-down zone's outer edge (m/s).
     pub approach_speed: f64,
+    /// Whether a limited step slides along what limits it instead of only shrinking.
+    pub slide: bool,
 }
 
 impl Default for GuardConfig {
@@ -51,6 +56,7 @@ impl Default for GuardConfig {
             own_margin: 0.01,
             slow_zone: 0.05,
             approach_speed: 0.5,
+            slide: true,
         }
     }
 }
@@ -84,6 +90,11 @@ const HALVINGS: usize = 6;
 /// The longest joint motion (rad or m) guarded as one piece: about 1 cm at the tool of a
 /// 0.5 m arm. A session's steps are shorter (the slew limit: 2 rad/s × 10 ms = 0.02 rad).
 pub const MAX_SUBSTEP: f64 = 0.02;
+/// Within this of its margin (m) a pair limits the slide whichever way the step takes it.
+const SLIDE_NEAR: f64 = 0.01;
+/// The joint nudge (rad or m) of the distances' forward differences: 50 µm at the tool of a
+/// 0.5 m arm, well above the distances' rounding and well below their curvature.
+const GRADIENT_STEP: f64 = 1e-4;
 
 impl Guard {
     /// A guard for `robot` keeping clear of `obstacles` (in its base frame).
@@ -160,13 +171,17 @@ impl Guard {
         Ok((q, step))
     }
 
+    /// The independent joint values of joints `q` (arm then fingers).
+    fn dofs(&self, q: &[f64]) -> Vec<f64> {
+        let n_arm = self.robot.config.arm_joints.len().min(q.len());
+        self.robot.dof_vector(&q[..n_arm], &q[n_arm..])
+    }
+
     /// Each pair's distance at joints `q` (arm then fingers) within the slow-down cutoff.
     fn distances(&self, q: &[f64]) -> Result<Distances, RobotError> {
-        let n_arm = self.robot.config.arm_joints.len().min(q.len());
-        let dofs = self.robot.dof_vector(&q[..n_arm], &q[n_arm..]);
         let pairs = self
             .model
-            .pairs(&self.robot, &dofs, &self.obstacles, self.cutoff())?;
+            .pairs(&self.robot, &self.dofs(q), &self.obstacles, self.cutoff())?;
         Ok(pairs
             .into_iter()
             .map(|PairDistance { pair, distance }| (pair, distance))
@@ -175,6 +190,109 @@ impl Guard {
 
     fn cutoff(&self) -> f64 {
         self.config.margin.max(self.config.own_margin) + self.config.slow_zone
+    }
+
+    /// The least distance `pair` must keep from what it is near.
+    fn margin(&self, pair: Pair) -> f64 {
+        match pair {
+            Pair::Obstacle { obstacle, .. }
+                if self.model.is_gripper(pair) && self.obstacles[obstacle].work_surface =>
+            {
+                self.config.gripper_margin
+            }
+            Pair::Obstacle { .. } => self.config.margin,
+            Pair::Own(_) => self.config.own_margin,
+        }
+    }
+
+    /// How much nearer `pair`, `d0` apart, may come over a tick of `dt` (the damper, m).
+    fn allowed(&self, pair: Pair, d0: f64, dt: f64) -> f64 {
+        let c = &self.config;
+        let room = ((d0 - self.margin(pair)) / c.slow_zone).clamp(0.0, 1.0);
+        c.approach_speed * dt * room
+    }
+
+    /// The damper: the least share of the step from distances `before` to `after` that keeps
+    /// every pair's approach within its allowed speed (the distance taken as linear along the
+    /// step; the end check follows), and the pair that set it. Pairs in a fixed order, so that
+    /// the pair reported is the same on every run.
+    fn damper(&self, before: &Distances, after: &Distances, dt: f64) -> (f64, Option<(Pair, f64)>) {
+        let cutoff = self.cutoff();
+        let mut scale = 1.0_f64;
+        let mut limited_by = None;
+        for (&pair, &d1) in after {
+            let d0 = before.get(&pair).copied().unwrap_or(cutoff);
+            let allowed = self.allowed(pair, d0, dt);
+            if d0 - d1 <= allowed {
+                continue;
+            }
+            let share = allowed / (d0 - d1);
+            if share < scale {
+                scale = share;
+                limited_by = Some((pair, d0));
+            }
+        }
+        (scale, limited_by)
+    }
+
+    /// The step from `from` to `to` slid along what limits it: the nearest step that keeps
+    /// the damper's limit of every pair the step brings nearer (`before` to `after`), each
+    /// linearised at `from` (the distances' gradients by forward differences, those pairs
+    /// alone measured once per joint), with no joint moving farther, or the other way, than
+    /// it was asked to (so the slide never breaks the speed and acceleration limits the step
+    /// was already within). A pair more than [`SLIDE_NEAR`] from its margin that the step
+    /// takes away, or brings nearer at under half its allowed speed, is left out; should the
+    /// slid step bring it nearer faster, the damper, which measures the slid step again,
+    /// limits it.
+    fn slid(
+        &self,
+        from: &[f64],
+        to: &[f64],
+        dt: f64,
+        (before, after): (&Distances, &Distances),
+    ) -> Result<Vec<f64>, RobotError> {
+        let n = from.len();
+        // A pair near its margin may be the one a slide turns toward (the other finger, as
+        // the step turns the hand); farther out, a pair closing in at under half its allowed
+        // speed is far from limiting the step, and a slid step, never longer, rarely makes it.
+        let nearing: Vec<(Pair, f64)> = before
+            .iter()
+            .filter(|&(&pair, &d0)| {
+                d0 < self.margin(pair) + SLIDE_NEAR
+                    || after.get(&pair).is_some_and(|d1| {
+                        d0 - d1 > 0.0 && d0 - d1 >= 0.5 * self.allowed(pair, d0, dt)
+                    })
+            })
+            .map(|(&pair, &d0)| (pair, d0))
+            .collect();
+        let pairs: Vec<Pair> = nearing.iter().map(|&(pair, _)| pair).collect();
+        let step = DVector::from_iterator(n, from.iter().zip(to).map(|(a, b)| b - a));
+        let mut normals = vec![DVector::zeros(n); pairs.len()];
+        let mut q = from.to_vec();
+        // A joint the step does not move stays put in the slide (its box is 0 alone), so
+        // its gradient is not needed.
+        for j in (0..n).filter(|&j| step[j] != 0.0) {
+            q[j] = from[j] + GRADIENT_STEP;
+            let nudged =
+                self.model
+                    .distances_of(&self.robot, &self.dofs(&q), &self.obstacles, &pairs)?;
+            q[j] = from[j];
+            for ((normal, d1), &(_, d0)) in normals.iter_mut().zip(nudged).zip(&nearing) {
+                normal[j] = (d1.unwrap_or(d0) - d0) / GRADIENT_STEP;
+            }
+        }
+        let limits: Vec<HalfSpace> = normals
+            .into_iter()
+            .zip(&nearing)
+            .map(|(normal, &(pair, d0))| HalfSpace {
+                normal,
+                bound: -self.allowed(pair, d0, dt),
+            })
+            .collect();
+        let lo = step.map(|s| s.min(0.0));
+        let hi = step.map(|s| s.max(0.0));
+        let x = least_change(&step, &limits, &lo, &hi);
+        Ok(from.iter().zip(x.iter()).map(|(a, d)| a + d).collect())
     }
 
     /// One piece of a step (see [`Guard::step`]) from `from`, where the distances are
@@ -187,38 +305,31 @@ impl Guard {
         before: Distances,
     ) -> Result<(Vec<f64>, GuardStep, Distances), RobotError> {
         let cutoff = self.cutoff();
-        let at = |q: &[f64]| self.distances(q);
-        let after = at(to)?;
-        let margin = |pair: Pair| match pair {
-            Pair::Obstacle { obstacle, .. }
-                if self.model.is_gripper(pair) && self.obstacles[obstacle].work_surface =>
-            {
-                self.config.gripper_margin
-            }
-            Pair::Obstacle { .. } => self.config.margin,
-            Pair::Own(_) => self.config.own_margin,
-        };
-        // The damper: the least share of the step that keeps every pair's approach within its
-        // allowed speed (the distance taken as linear along the step; the end check follows).
-        // Pairs in a fixed order, so that the pair reported is the same on every run.
-        let mut scale = 1.0_f64;
-        let mut limited_by = None;
-        let c = &self.config;
-        for (&pair, &d1) in &after {
-            let d0 = before.get(&pair).copied().unwrap_or(cutoff);
-            let room = ((d0 - margin(pair)) / c.slow_zone).clamp(0.0, 1.0);
-            let allowed = c.approach_speed * dt * room;
-            if d0 - d1 <= allowed {
-                continue;
-            }
-            let share = allowed / (d0 - d1);
-            if share < scale {
-                scale = share;
-                limited_by = Some((pair, d0));
+        let mut after = self.distances(to)?;
+        let (mut scale, mut limited_by) = self.damper(&before, &after, dt);
+        let mut to = to.to_vec();
+        // How far the whole (slid) step goes along the one proposed, as a share of it.
+        let mut along = 1.0;
+        // Every limited step slides, not only a held one: an arm that slides from the first
+        // slowed step comes down along the table, where one scaled until held can end with
+        // both fingers at the margin and no joint motion asked for that keeps them there
+        // (only sliding below a quarter of the step, 3 of 11 traced trials the slide freed
+        // were trapped again).
+        if self.config.slide && scale < 1.0 {
+            let slid = self.slid(from, &to, dt, (&before, &after))?;
+            let at_slid = self.distances(&slid)?;
+            let (slid_scale, slid_by) = self.damper(&before, &at_slid, dt);
+            let slid_along = share_along(from, &to, &slid);
+            if slid_scale * slid_along > scale {
+                to = slid;
+                after = at_slid;
+                scale = slid_scale;
+                along = slid_along;
+                limited_by = slid_by.or(limited_by);
             }
         }
         let lerp =
-            |s: f64| -> Vec<f64> { from.iter().zip(to).map(|(a, b)| a + s * (b - a)).collect() };
+            |s: f64| -> Vec<f64> { from.iter().zip(&to).map(|(a, b)| a + s * (b - a)).collect() };
         // The end check: no pair the step brings nearer ends inside its margin (or, already
         // inside, nearer than it was).
         let mut end = None;
@@ -230,11 +341,11 @@ impl Guard {
             }
             let measured = match whole.take() {
                 Some(after) if scale == 1.0 => after,
-                _ => at(&lerp(scale))?,
+                _ => self.distances(&lerp(scale))?,
             };
             let inside = measured.iter().find(|&(&pair, &d)| {
                 let d0 = before.get(&pair).copied().unwrap_or(cutoff);
-                d < d0 && d < margin(pair).min(d0)
+                d < d0 && d < self.margin(pair).min(d0)
             });
             match inside {
                 None => {
@@ -250,7 +361,8 @@ impl Guard {
         if end.is_none() || scale < 1.0 / (1 << HALVINGS) as f64 {
             scale = 0.0;
         }
-        let limited_by = limited_by.filter(|_| scale < 1.0).map(|(pair, d0)| {
+        let taken = (scale * along).clamp(0.0, 1.0);
+        let limited_by = limited_by.filter(|_| taken < 1.0).map(|(pair, d0)| {
             let (a, b) = self.model.names(pair, &self.obstacles);
             (a.to_string(), b.to_string(), d0)
         });
@@ -259,8 +371,23 @@ impl Guard {
             Some(end) if scale > 0.0 => end,
             _ => before,
         };
-        Ok((lerp(scale), GuardStep { scale, limited_by }, end))
+        let step = GuardStep {
+            scale: taken,
+            limited_by,
+        };
+        Ok((lerp(scale), step, end))
     }
+}
+
+/// How far the step from `from` to `taken` goes along the one from `from` to `asked`, as a
+/// share of the latter's length.
+fn share_along(from: &[f64], asked: &[f64], taken: &[f64]) -> f64 {
+    let (mut dot, mut length2) = (0.0, 0.0);
+    for ((f, a), t) in from.iter().zip(asked).zip(taken) {
+        dot += (a - f) * (t - f);
+        length2 += (a - f) * (a - f);
+    }
+    dot / f64::max(length2, f64::MIN_POSITIVE)
 }
 
 #[cfg(test)]
@@ -300,13 +427,20 @@ mod tests {
         a.min(g)
     }
 
-    #[test]
-    fn driving_the_arm_down_stops_it_at_the_margin_and_lets_it_back_up() {
+    /// The default arm, its joints at home (fingers open), and the height of a slab top `gap`
+    /// below its lowest shape there.
+    fn over_a_slab(gap: f64) -> (Robot, Vec<f64>, f64) {
         let robot = Robot::default_arm().unwrap();
         let home = [robot.config.home.clone(), robot.config.gripper.open.clone()].concat();
-        // A slab 5 cm below the arm's lowest shape at home.
         let probe = Guard::new(&robot, vec![slab(-10.0)], GuardConfig::default()).unwrap();
-        let top = arm_distance(&probe, &home) - 10.0 - 0.05;
+        let top = arm_distance(&probe, &home) - 10.0 - gap;
+        (robot, home, top)
+    }
+
+    #[test]
+    fn driving_the_arm_down_stops_it_at_the_margin_and_lets_it_back_up() {
+        // A slab 5 cm below the arm's lowest shape at home.
+        let (robot, home, top) = over_a_slab(0.05);
         let mut guard = Guard::new(&robot, vec![slab(top)], GuardConfig::default()).unwrap();
         assert!((arm_distance(&guard, &home) - 0.05).abs() < 1e-3);
         // Each tick asks for the shoulder to pitch down by 0.01 rad (about 5 mm at the wrist).
@@ -363,10 +497,7 @@ mod tests {
 
     #[test]
     fn a_step_into_the_margin_in_one_tick_is_cut_short() {
-        let robot = Robot::default_arm().unwrap();
-        let home = [robot.config.home.clone(), robot.config.gripper.open.clone()].concat();
-        let probe = Guard::new(&robot, vec![slab(-10.0)], GuardConfig::default()).unwrap();
-        let top = arm_distance(&probe, &home) - 10.0 - 0.03;
+        let (robot, home, top) = over_a_slab(0.03);
         let mut guard = Guard::new(&robot, vec![slab(top)], GuardConfig::default()).unwrap();
         // One big step that would sink the arm 20 cm into the slab.
         let mut to = home.clone();
@@ -381,5 +512,67 @@ mod tests {
         let (link, other, _) = step.limited_by.unwrap();
         assert_eq!(other, "slab");
         assert!(!link.is_empty());
+    }
+
+    #[test]
+    fn held_at_the_margin_a_step_down_and_sideways_slides_sideways() {
+        let (robot, home, top) = over_a_slab(0.05);
+        let guard_with = |slide| {
+            let config = GuardConfig {
+                slide,
+                ..GuardConfig::default()
+            };
+            Guard::new(&robot, vec![slab(top)], config).unwrap()
+        };
+        // Pressed down until held at the margin.
+        let (shoulder_pan, shoulder) = (0, 1);
+        let mut guard = guard_with(true);
+        let mut q = home.clone();
+        for _ in 0..400 {
+            let mut to = q.clone();
+            to[shoulder] += 0.01;
+            q = guard.step(&q, &to, 0.01).unwrap().0;
+        }
+        let c = GuardConfig::default();
+        let pressed = distances(&guard, &q).1;
+        assert!(
+            pressed < c.gripper_margin + 1e-3,
+            "pressed to {pressed:.4} m"
+        );
+        // Then each tick asks for more of the same and a turn of the base: the turn is taken,
+        // the press is not.
+        let press_and_turn = |guard: &mut Guard| {
+            let mut at = q.clone();
+            let mut least = f64::INFINITY;
+            for _ in 0..100 {
+                let mut to = at.clone();
+                to[shoulder] += 0.01;
+                to[shoulder_pan] += 0.005;
+                at = guard.step(&at, &to, 0.01).unwrap().0;
+                least = least.min(distances(guard, &at).1);
+            }
+            (
+                at[shoulder_pan] - q[shoulder_pan],
+                at[shoulder] - q[shoulder],
+                least,
+            )
+        };
+        let (turned, pitched, least) = press_and_turn(&mut guard);
+        assert!(turned > 0.3, "the base turned {turned:.3} of 0.5 rad");
+        assert!(
+            pitched < 0.05,
+            "the shoulder pitched {pitched:.3} rad further down"
+        );
+        assert!(
+            least >= c.gripper_margin - 1e-4,
+            "the gripper came within {least:.4} m"
+        );
+        // Without the slide the whole step is scaled, so the arm stays held, turn and all.
+        let (turned, _, least) = press_and_turn(&mut guard_with(false));
+        assert!(
+            turned < 0.05,
+            "without the slide the base turned {turned:.3} rad"
+        );
+        assert!(least >= c.gripper_margin - 1e-4);
     }
 }

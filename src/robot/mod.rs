@@ -19,6 +19,7 @@ mod add_on;
 mod clearance;
 mod draft;
 mod guard;
+mod slide;
 mod tool_point;
 pub use add_on::TCP;
 pub use clearance::{ClearanceModel, MeshProxy, Nearest, Obstacle, Pair};

@@ -37,8 +37,10 @@ use crate::world::{FrictionCombine, SceneConfig};
 /// none (the motors held the arm's weight), and resimulate so. Version 9: the grasp assist's
 /// `clearance`, `over` and `beside`; recordings before it let the assisted gripper go down beside an
 /// object, and resimulate so. Version 10: the ball's
-/// `rolling_resistance`; recordings before it rolled without, and resimulate so.
-pub const DESCRIPTION_VERSION: u32 = 10;
+/// `rolling_resistance`; recordings before it rolled without, and resimulate so. Version 11: the
+/// safety layer's `slide`; recordings before it held a limited step's sideways part too, and
+/// resimulate so.
+pub const DESCRIPTION_VERSION: u32 = 11;
 
 /// Why a recording's description cannot be read or patched.
 #[derive(Debug, thiserror::Error)]
@@ -301,6 +303,9 @@ impl SessionDescription {
         if version < 10 {
             description.scene.ball.rolling_resistance = 0.0;
         }
+        if version < 11 {
+            description.scene.safety.slide = false;
+        }
         Ok(description)
     }
 
@@ -379,6 +384,7 @@ impl SessionDescription {
         };
         description.without_mode_gesture();
         description.scene.ball.rolling_resistance = 0.0;
+        description.scene.safety.slide = false;
         Ok(description)
     }
 

@@ -38,6 +38,10 @@ pub struct SafetyConfig {
     /// The fastest the arm may close in on anything, at the slow-down zone's outer edge (m/s);
     /// nearer, proportionally slower.
     pub approach_speed: f64,
+    /// Whether a step the guard limits slides along what limits it (the part that would close
+    /// in taken out) instead of only shrinking, so a target a little inside a margin and to
+    /// the side still moves the arm sideways (recordings made before it resimulate without).
+    pub slide: bool,
     /// Kept inside each joint's URDF position limit (rad or m); 0: none.
     pub joint_margin: f64,
     /// Joint acceleration limit as a multiple of the joint's URDF velocity limit (1/s): 8
@@ -61,6 +65,7 @@ impl Default for SafetyConfig {
             own_margin: 0.01,
             slow_zone: 0.05,
             approach_speed: 0.5,
+            slide: true,
             joint_margin: 0.05,
             joint_accel: 8.0,
             singular_slow: SINGULAR_SLOW,

@@ -198,6 +198,43 @@ fn an_imprecise_descent_from_over_the_ball_stays_on_it_with_the_assist() {
     assert_eq!(goal, Some(0), "the gripper closed with the goal {goal:?}");
 }
 
+/// An assisted reaching user with an essential tremor (noise seed 45), the guard's slide as
+/// given: campaign seed 9001's trial at (0.402, −0.379). Down over the ball, their hand turned
+/// 2° off level, so the pull's target at the ball put one finger inside the table's margin,
+/// diagonally from where the tool came down.
+fn tilted_at_the_table(slide: bool) -> SessionReport {
+    let place = [0.402_458_033_988_338_6, -0.378_970_599_293_453_84];
+    let mut o = SessionOptions::default();
+    o.scene.ball.position = place;
+    o.scene.other_balls = balls_beside(&o.scene, 2);
+    o.scene.safety.slide = slide;
+    let mut glove = common::self_calibrated(45);
+    glove.closed_loop = true;
+    glove.tremor = Tremor::ESSENTIAL;
+    glove.mapping.tremor_filter = TremorFilter::TREMOR_BAND;
+    glove.mapping.assist.authority = 1.0;
+    let input = SessionInput::SyntheticGlove {
+        scenario: Scenario::default_scenario().unwrap(),
+        glove,
+    };
+    glovetwin::session::run(Robot::default_arm().unwrap(), &o, input).unwrap()
+}
+
+#[test]
+fn a_finger_at_the_tables_margin_lets_the_tool_slide_on_to_the_ball() {
+    // A guard that only scales steps held the arm 1.2 cm short of its target, a finger 5 mm
+    // from the table, for 26 s: every step toward the target took the finger nearer, and the
+    // user, seeing the tool short of the ball, never closed the gripper.
+    let scaled = tilted_at_the_table(false);
+    assert!(!scaled.grasp.success, "{:?}", scaled.grasp.events);
+    let held = |r: &SessionReport| r.safety.get("collision").map_or(0.0, |k| k.seconds);
+    assert!(held(&scaled) > 10.0, "held {:.1} s", held(&scaled));
+    // Sliding, the step's part along the table is taken and the part into it is not.
+    let slid = tilted_at_the_table(true);
+    assert_lifted_and_held(&slid);
+    assert!(held(&slid) < 5.0, "held {:.1} s", held(&slid));
+}
+
 #[test]
 fn an_assisted_session_with_other_balls_re_runs_bit_for_bit_and_names_them() {
     let dir = tempfile::tempdir().unwrap();

@@ -59,6 +59,7 @@ pub fn guard_for(robot: &Robot, scene: &SceneConfig) -> Result<Option<Guard>, Ro
         own_margin: s.own_margin,
         slow_zone: s.slow_zone,
         approach_speed: s.approach_speed,
+        slide: s.slide,
     };
     Guard::new(robot, obstacles(scene), config).map(Some)
 }

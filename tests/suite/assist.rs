@@ -105,7 +105,16 @@ fn reaching_at(
     seed: u64,
     glove: impl FnOnce(&mut GloveSettings),
 ) -> SessionReport {
-    let mut o = SessionOptions::default();
+    reaching_in(SessionOptions::default(), place, seed, glove)
+}
+
+/// As [`reaching_at`], in the session options `o`.
+fn reaching_in(
+    mut o: SessionOptions,
+    place: [f64; 2],
+    seed: u64,
+    glove: impl FnOnce(&mut GloveSettings),
+) -> SessionReport {
     o.scene.ball.position = place;
     o.scene.other_balls = balls_beside(&o.scene, 2);
     let mut settings = common::self_calibrated(seed);
@@ -205,19 +214,12 @@ fn an_imprecise_descent_from_over_the_ball_stays_on_it_with_the_assist() {
 fn tilted_at_the_table(slide: bool) -> SessionReport {
     let place = [0.402_458_033_988_338_6, -0.378_970_599_293_453_84];
     let mut o = SessionOptions::default();
-    o.scene.ball.position = place;
-    o.scene.other_balls = balls_beside(&o.scene, 2);
     o.scene.safety.slide = slide;
-    let mut glove = common::self_calibrated(45);
-    glove.closed_loop = true;
-    glove.tremor = Tremor::ESSENTIAL;
-    glove.mapping.tremor_filter = TremorFilter::TREMOR_BAND;
-    glove.mapping.assist.authority = 1.0;
-    let input = SessionInput::SyntheticGlove {
-        scenario: Scenario::default_scenario().unwrap(),
-        glove,
-    };
-    glovetwin::session::run(Robot::default_arm().unwrap(), &o, input).unwrap()
+    reaching_in(o, place, 45, |glove| {
+        glove.tremor = Tremor::ESSENTIAL;
+        glove.mapping.tremor_filter = TremorFilter::TREMOR_BAND;
+        glove.mapping.assist.authority = 1.0;
+    })
 }
 
 #[test]

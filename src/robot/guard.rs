@@ -14,6 +14,14 @@
 //! step's middle is not the line between its ends in Cartesian space), the step is halved
 //! until none does, or not taken.
 //!
+//! With `slide` on (the default), a step the damper limits is first replaced by the nearest
+//! step that keeps the damper's limits, linearised at the step's start ([`super::slide`]),
+//! when that goes farther along the step asked for: the part of the step into a margin is
+//! taken out and the part along it kept, so a target a little inside a margin and to the side
+//! still moves the arm sideways. Scaling alone held such an arm still, sideways part and all.
+//! The slid step goes through the same damper and end check. The trade-off is cost on the
+//! ticks it runs: a measurement of the nearby pairs per joint the step moves (docs/safety.md).
+//!
 //! The gripper's shapes keep their own, smaller margin from a work surface (the table; 5 mm by
 //! default): the fingers grasp on it. From everything else (the floor, keep-outs around the
 //! person) the whole arm keeps the full margin.
@@ -64,7 +72,8 @@ impl Default for GuardConfig {
 /// What the guard did to one step.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GuardStep {
-    /// The share of the proposed step taken (1: all of it, 0: held).
+    /// How far the step taken went along the one proposed, as a share of it (1: all of it,
+    /// 0: held). A slid step can go most of the way along while turned off it.
     pub scale: f64,
     /// The pair that limited the step, its two sides' names and its distance at the step's
     /// start (m), when one did.

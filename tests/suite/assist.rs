@@ -207,15 +207,15 @@ fn an_imprecise_descent_from_over_the_ball_stays_on_it_with_the_assist() {
     assert_eq!(goal, Some(0), "the gripper closed with the goal {goal:?}");
 }
 
-/// An assisted reaching user with an essential tremor (noise seed 45), the guard's slide as
-/// given: campaign seed 9001's trial at (0.402, −0.379). Down over the ball, their hand turned
-/// 2° off level, so the pull's target at the ball put one finger inside the table's margin,
-/// diagonally from where the tool came down.
-fn tilted_at_the_table(slide: bool) -> SessionReport {
-    let place = [0.402_458_033_988_338_6, -0.378_970_599_293_453_84];
+/// An assisted reaching user with an essential tremor (noise seed 48), the guard's slide as
+/// given, reaching for a ball at (0.610, 0.091), 0.61 m out: one of the campaign trials a
+/// guard that only scales trapped. Coming down over the ball, a finger reaches the table's
+/// margin diagonally from where the tool is going.
+fn at_the_tables_margin(slide: bool) -> SessionReport {
+    let place = [0.610_076_177_173_128_9, 0.091_251_117_391_023_68];
     let mut o = SessionOptions::default();
     o.scene.safety.slide = slide;
-    reaching_in(o, place, 45, |glove| {
+    reaching_in(o, place, 48, |glove| {
         glove.tremor = Tremor::ESSENTIAL;
         glove.mapping.tremor_filter = TremorFilter::TREMOR_BAND;
         glove.mapping.assist.authority = 1.0;
@@ -224,17 +224,19 @@ fn tilted_at_the_table(slide: bool) -> SessionReport {
 
 #[test]
 fn a_finger_at_the_tables_margin_lets_the_tool_slide_on_to_the_ball() {
-    // A guard that only scales steps held the arm 1.2 cm short of its target, a finger 5 mm
-    // from the table, for 26 s: every step toward the target took the finger nearer, and the
-    // user, seeing the tool short of the ball, never closed the gripper.
-    let scaled = tilted_at_the_table(false);
+    // A guard that only scales steps holds the arm with a finger 5 mm from the table: every
+    // step toward the target takes the finger nearer, and the user, seeing the tool short of
+    // the ball, never closes the gripper (held 18.9 s; they re-centre under the clutch once,
+    // which does not free it).
+    let scaled = at_the_tables_margin(false);
     assert!(!scaled.grasp.success, "{:?}", scaled.grasp.events);
     let held = |r: &SessionReport| r.safety.get("collision").map_or(0.0, |k| k.seconds);
-    assert!(held(&scaled) > 10.0, "held {:.1} s", held(&scaled));
-    // Sliding, the step's part along the table is taken and the part into it is not.
-    let slid = tilted_at_the_table(true);
+    assert!(held(&scaled) > 12.0, "held {:.1} s", held(&scaled));
+    // Sliding, the step's part along the table is taken and the part into it is not (held
+    // 5.1 s in all).
+    let slid = at_the_tables_margin(true);
     assert_lifted_and_held(&slid);
-    assert!(held(&slid) < 5.0, "held {:.1} s", held(&slid));
+    assert!(held(&slid) < 8.0, "held {:.1} s", held(&slid));
 }
 
 #[test]

@@ -27,6 +27,11 @@
 //!   corrects it.
 //! - **A slow and weak user** moves, reacts and dwells `slowdown` times slower, and their hand
 //!   goes no farther than its reach from where it started.
+//! - **No hand goes farther than [`ARM_REACH_M`]** from where it started: a movement that
+//!   would, with the hand more than `RECENTRE_FROM_M` out and the ball not in hand, is made
+//!   as a teleoperator makes it, by re-centring under the clutch (see `recentre`); otherwise
+//!   it stops at the reach. (Unbounded, a user chasing a tool their drifting estimate led
+//!   away went up to 1.4 m.)
 //! - **A tremor** is laid over the hand as in the scripted glove.
 //!
 //! The session runs `STEERING_TIME_FACTOR` times the script's time, as the steering user's
@@ -65,6 +70,15 @@ const MOVE_BASE_S: f64 = 0.5;
 const MOVE_PER_M: f64 = 4.0;
 /// How long a dwell that changes the grip takes at least (s).
 const GRIP_S: f64 = 0.3;
+/// The farthest a hand goes from where it started (m): an adult's arm is 0.6–0.7 m from
+/// shoulder to grip, and the start is in front of the body. The demo's reaches need 29–55 cm.
+pub const ARM_REACH_M: f64 = 0.6;
+/// A move that would go past the reach re-centres the hand under the clutch when the hand is
+/// farther than this from the start (m); nearer, the move stops at the reach.
+const RECENTRE_FROM_M: f64 = 0.2;
+/// How long pressing or releasing the clutch takes (s): longer than a flex glitch, and the
+/// whole re-centre far longer than a mode-switch tap (`teleop::TAP_MAX_S`).
+const CLUTCH_S: f64 = 0.3;
 /// Holding, the ball farther than this from the tool (m) is a grasp that failed…
 const LOST_BALL_M: f64 = 0.05;
 /// …which they retry this many times at most.
@@ -250,7 +264,14 @@ impl Reacher {
         let spread = Normal::new(0.0, self.scatter * d.norm())
             .unwrap_or_else(|_| unreachable!("a scatter ≥ 0 is valid"));
         let miss = Vector3::from_fn(|_, _| spread.sample(&mut self.rng));
-        let to = self.limits.within_reach(self.hand + d + miss);
+        let mut to = self.limits.within_reach(self.hand + d + miss);
+        if to.norm() > ARM_REACH_M {
+            if self.grip <= 0.5 && self.hand.norm() > RECENTRE_FROM_M {
+                self.recentre(now, &step.phase);
+                return;
+            }
+            to *= ARM_REACH_M / to.norm();
+        }
         let duration = (MOVE_BASE_S + MOVE_PER_M * (to - self.hand).norm()) * slow;
         let length = (to - self.hand).norm() * self.scale;
         self.expected = (length >= MIN_EXPECTED_M).then_some((tool, length));
@@ -293,6 +314,41 @@ impl Reacher {
         self.aimed = true;
         self.start(now, self.hand, 0.0, GRIP_S * slow, "retry");
         true
+    }
+
+    /// Out of reach, they do as a teleoperator does: hold the clutch, bring the hand back to
+    /// where it started, let go. The arm holds meanwhile, and the mapping takes up from the
+    /// hand's new place at the release, so the tool is where it was and the hand has its reach
+    /// again; whatever the estimate had drifted by is left behind with it. (Without it, a
+    /// user chasing a tool their drifting estimate led away took their hand 1.4 m from where
+    /// it started, which no arm does.) Not while holding: the clutch straightens the index,
+    /// which opens the gripper.
+    fn recentre(&mut self, now: f64, label: &str) {
+        let slow = self.limits.slowdown;
+        let travel = (MOVE_BASE_S + MOVE_PER_M * self.hand.norm()) * slow;
+        let key = |t: f64, at: Vector3<f64>, clutch: bool| {
+            let mut k = HandKeyframe::at_start(t, label);
+            k.position = at.into();
+            k.grip = self.grip;
+            k.clutch = clutch;
+            k
+        };
+        let press = CLUTCH_S * slow;
+        let keyframes = vec![
+            key(0.0, self.hand, false),
+            key(press, self.hand, true),
+            key(press + travel, Vector3::zeros(), true),
+            key(2.0 * press + travel, Vector3::zeros(), false),
+        ];
+        // The tool is meant to stay: no movement it should have followed.
+        self.expected = None;
+        self.doing = Doing::Segment {
+            t0: now,
+            motion: HandMotion {
+                name: label.into(),
+                keyframes,
+            },
+        };
     }
 
     /// A segment from the hand's rest to `to` with grip `grip`, over `duration` from `now`.
@@ -338,6 +394,9 @@ mod tests {
         /// Over this time (s) the tool stays where it was (as a target held while the
         /// position is unreliable).
         held: Option<(f64, f64)>,
+        /// Over this time (s) the tool goes this fast (m/s) away from where the hand puts it
+        /// while the clutch is not held (as a drifting estimate takes it).
+        drift: Option<(f64, f64, Vector3<f64>)>,
     }
 
     /// How the user did.
@@ -350,6 +409,9 @@ mod tests {
         moved_holding: Vec<String>,
         /// The longest the hand rested while the tool was held (s).
         rest_held: f64,
+        /// How often the clutch was pressed, and the farthest the hand went from its start (m).
+        clutches: usize,
+        farthest: f64,
     }
 
     /// The user doing every step with `arm`.
@@ -371,7 +433,11 @@ mod tests {
             worst: 0.0,
             moved_holding: Vec::new(),
             rest_held: 0.0,
+            clutches: 0,
+            farthest: 0.0,
         };
+        // What the mapping adds to the hand's place: the drift, less what the clutch took up.
+        let (mut offset, mut clutched, mut last_tool) = (Vector3::zeros(), false, None);
         let mut last = Vector3::zeros();
         let mut still_since = 0.0;
         let mut held_tool = None;
@@ -392,7 +458,21 @@ mod tests {
             } else {
                 Vector3::zeros()
             };
-            let mut tool = home.translation.vector + hand.position + off;
+            done.farthest = done.farthest.max(hand.position.norm());
+            let clutch = hand.fingers[1] > 0.5 && hand.fingers[0] < 0.5;
+            done.clutches += usize::from(clutch && !clutched);
+            clutched = clutch;
+            match last_tool {
+                // Clutched, the tool stays where it was whatever the hand does.
+                Some(at) if clutch => offset = at - home.translation.vector - hand.position - off,
+                _ => {
+                    if let Some((_, _, v)) = arm.drift.filter(|(a, b, _)| (*a..*b).contains(&t)) {
+                        offset += v / 200.0;
+                    }
+                }
+            }
+            let mut tool = home.translation.vector + hand.position + off + offset;
+            last_tool = Some(tool);
             if let Some((from, _)) = arm.held.filter(|(a, b)| (*a..*b).contains(&t)) {
                 tool = *held_tool.get_or_insert(tool);
                 if moved {
@@ -452,6 +532,33 @@ mod tests {
         };
         let moved = perform_with([0.0; 2], 1, &arm).moved_holding;
         assert_eq!(moved, ["lift", "carry", "lower"], "{moved:?}");
+    }
+
+    #[test]
+    fn a_tool_that_drifts_away_is_chased_within_an_arms_reach_by_re_centring() {
+        // Without a drift the reaches need no clutch.
+        let done = perform_with([0.0; 2], 1, &Arm::default());
+        assert_eq!(done.clutches, 0);
+        assert!(done.farthest < ARM_REACH_M, "{:.2} m", done.farthest);
+        // The tool drifting 10 cm/s away along −y from early in the reach for 8 s: chasing
+        // it would take the hand 0.8 m beyond where the reach needs it; they re-centre under
+        // the clutch and finish.
+        let arm = Arm {
+            drift: Some((2.5, 10.5, Vector3::new(0.0, -0.1, 0.0))),
+            ..Arm::default()
+        };
+        let done = perform_with([0.0; 2], 1, &arm);
+        assert!(
+            done.clutches >= 1,
+            "never re-centred (the hand went {:.2} m)",
+            done.farthest
+        );
+        assert!(
+            done.farthest <= ARM_REACH_M + 1e-9,
+            "the hand went {:.2} m",
+            done.farthest
+        );
+        assert!(done.worst < TOLERANCE_M, "{}", done.worst);
     }
 
     #[test]

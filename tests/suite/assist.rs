@@ -10,7 +10,7 @@ use std::path::Path;
 
 use glovetwin::analysis;
 use glovetwin::glove::synthetic::Tremor;
-use glovetwin::record;
+use glovetwin::record::{self, HandTruthMsg};
 use glovetwin::robot::Robot;
 use glovetwin::scenario::Scenario;
 use glovetwin::session::{GloveSettings, SessionInput, SessionOptions, SessionReport};
@@ -237,6 +237,42 @@ fn a_finger_at_the_tables_margin_lets_the_tool_slide_on_to_the_ball() {
     let slid = at_the_tables_margin(true);
     assert_lifted_and_held(&slid);
     assert!(held(&slid) < 8.0, "held {:.1} s", held(&slid));
+}
+
+/// An assisted reaching user with an essential tremor (noise seed 49) reaching for a ball at
+/// (0.471, −0.306): a campaign trial in which, with no bound on the hand, the user chased the
+/// tool their drifting estimate led away and took their hand 1.22 m from its start.
+#[test]
+fn a_user_out_of_reach_re_centres_under_the_clutch_and_still_grasps() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("recentred.mcap");
+    let o = SessionOptions {
+        record: Some(path.clone()),
+        ..SessionOptions::default()
+    };
+    let place = [0.471_497_109_961_049_5, -0.305_656_525_861_222_9];
+    let r = reaching_in(o, place, 49, |glove| {
+        glove.tremor = Tremor::ESSENTIAL;
+        glove.mapping.tremor_filter = TremorFilter::TREMOR_BAND;
+        glove.mapping.assist.authority = 1.0;
+    });
+    assert_lifted_and_held(&r);
+    // The clutch held the arm (two re-centres, 5.7 s), through the glove's flex sensors.
+    let clutched = r.safety.get("clutch").map_or(0, |k| k.episodes);
+    assert!(clutched >= 1, "never clutched: {:?}", r.safety.keys());
+    let truth: Vec<HandTruthMsg> = record::read(&path)
+        .unwrap()
+        .json(record::topics_names::GLOVE_TRUTH)
+        .unwrap();
+    let farthest = truth
+        .iter()
+        .map(|t| t.position.iter().map(|x| x * x).sum::<f64>().sqrt())
+        .fold(0.0, f64::max);
+    // The reach, and the tremor's 1 cm on top of it.
+    assert!(
+        farthest < 0.612,
+        "the hand went {farthest:.3} m from its start"
+    );
 }
 
 #[test]

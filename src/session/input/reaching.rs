@@ -272,7 +272,7 @@ impl Reacher {
             }
             to *= ARM_REACH_M / to.norm();
         }
-        let duration = (MOVE_BASE_S + MOVE_PER_M * (to - self.hand).norm()) * slow;
+        let duration = self.move_time((to - self.hand).norm());
         let length = (to - self.hand).norm() * self.scale;
         self.expected = (length >= MIN_EXPECTED_M).then_some((tool, length));
         self.start(now, to, self.grip, duration, &step.phase);
@@ -324,8 +324,7 @@ impl Reacher {
     /// it started, which no arm does.) Not while holding: the clutch straightens the index,
     /// which opens the gripper.
     fn recentre(&mut self, now: f64, label: &str) {
-        let slow = self.limits.slowdown;
-        let travel = (MOVE_BASE_S + MOVE_PER_M * self.hand.norm()) * slow;
+        let travel = self.move_time(self.hand.norm());
         let key = |t: f64, at: Vector3<f64>, clutch: bool| {
             let mut k = HandKeyframe::at_start(t, label);
             k.position = at.into();
@@ -333,15 +332,14 @@ impl Reacher {
             k.clutch = clutch;
             k
         };
-        let press = CLUTCH_S * slow;
+        let press = CLUTCH_S * self.limits.slowdown;
         let keyframes = vec![
             key(0.0, self.hand, false),
             key(press, self.hand, true),
             key(press + travel, Vector3::zeros(), true),
             key(2.0 * press + travel, Vector3::zeros(), false),
         ];
-        // The tool is meant to stay: no movement it should have followed.
-        self.expected = None;
+        // `look` has taken `expected`: the tool is meant to stay, so nothing is expected of it.
         self.doing = Doing::Segment {
             t0: now,
             motion: HandMotion {
@@ -349,6 +347,11 @@ impl Reacher {
                 keyframes,
             },
         };
+    }
+
+    /// How long a movement of the hand by `distance` (m) takes them (s).
+    fn move_time(&self, distance: f64) -> f64 {
+        (MOVE_BASE_S + MOVE_PER_M * distance) * self.limits.slowdown
     }
 
     /// A segment from the hand's rest to `to` with grip `grip`, over `duration` from `now`.

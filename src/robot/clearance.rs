@@ -302,10 +302,7 @@ impl ClearanceModel {
         pairs: &[Pair],
     ) -> Result<Vec<Option<f64>>, RobotError> {
         let root_from_link = robot.model().link_poses(dofs)?;
-        let placed = |i: usize| {
-            let s = &self.shapes[i];
-            to_rapier(&(self.base_from_root * root_from_link[s.link] * s.link_from_shape))
-        };
+        let placed = |i: usize| self.shape_pose(&root_from_link, i);
         Ok(pairs
             .iter()
             .map(|&pair| match pair {
@@ -353,16 +350,18 @@ impl ClearanceModel {
         dofs: &[f64],
     ) -> Result<Vec<(RapierPose, rapier3d::parry::bounding_volume::Aabb)>, RobotError> {
         let root_from_link = robot.model().link_poses(dofs)?;
-        Ok(self
-            .shapes
-            .iter()
-            .map(|s| {
-                let pose =
-                    to_rapier(&(self.base_from_root * root_from_link[s.link] * s.link_from_shape));
-                let aabb = s.shape.compute_aabb(&pose);
-                (pose, aabb)
+        Ok((0..self.shapes.len())
+            .map(|i| {
+                let pose = self.shape_pose(&root_from_link, i);
+                (pose, self.shapes[i].shape.compute_aabb(&pose))
             })
             .collect())
+    }
+
+    /// Where shape `i` is in the base frame, with the links at `root_from_link`.
+    fn shape_pose(&self, root_from_link: &[Pose], i: usize) -> RapierPose {
+        let s = &self.shapes[i];
+        to_rapier(&(self.base_from_root * root_from_link[s.link] * s.link_from_shape))
     }
 
     /// Own pairs that count: see the module's doc.

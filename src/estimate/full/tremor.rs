@@ -73,9 +73,9 @@ pub const HOLD_S: f64 = 0.3;
 /// Largest low-passed linear acceleration of a held hand (m/s²): a parkinsonian 1.5 cm,
 /// 4.2 Hz tremor leaves 0.03 through the low-pass.
 pub const HOLD_ACCEL: f64 = 0.08;
-/// Low-passed speed (m/s) above which a calm hand is still taken to be moving (see `holds`):
-/// in the tremor demos the holds at the ends of motions read 0.003–0.08 m/s, those a short
-/// reach gave mid-way 0.15.
+/// Low-passed speed (m/s) above which a calm hand is still taken to be moving (see `holds`),
+/// unless the estimator's own velocity σ is larger: in the tremor demos the holds at the ends
+/// of motions read 0.003–0.08 m/s, those a short reach gave mid-way 0.15.
 pub const HOLD_SPEED: f64 = 0.1;
 /// How long a hand must stay calm for a hold whatever its low-passed speed (s).
 pub const HOLD_TRUST_S: f64 = 1.0;
@@ -173,6 +173,9 @@ pub(super) struct RestReference {
     pub accel: f64,
     pub rate: f64,
     pub gravity: f64,
+    /// The estimator's own velocity σ (m/s) since the last rest or hold: a low-passed velocity
+    /// within it is no evidence that the hand still moves.
+    pub velocity_sigma: f64,
 }
 
 impl RestReference {
@@ -476,8 +479,12 @@ impl TremorRests {
         // 0.15 m/s: that low-passed velocity is the hand's, not drift, and taking it off as
         // drift threw the reach away (a parkinsonian hand's estimate ended 17 cm off at a ball
         // 0.37 m from the base). A hold waits for it to fall, unless calm so long that the
-        // velocity must be drift.
-        let coasting = (slow.velocity - self.correction).norm() > HOLD_SPEED
+        // velocity must be drift, or the velocity is within what the estimator itself says its
+        // velocity may be off by. (Without that, an estimate that had run past the speed while
+        // the user's corrections broke every calm within the second was never corrected
+        // again: it ran off 11 m in a campaign trial.)
+        let coasting = (slow.velocity - self.correction).norm()
+            > HOLD_SPEED.max(rest.velocity_sigma)
             && !self.calm_since.is_some_and(|c| t - c >= HOLD_TRUST_S);
         self.holding || (settled && long_calm && tremor && !coasting)
     }
@@ -506,6 +513,7 @@ impl FullEstimator {
             accel: self.o.still_accel,
             rate: self.o.still_gyro,
             gravity: self.g_ref,
+            velocity_sigma: self.sigma.velocity,
         };
         let step = tremor.update((t, dt), &linear, &self.q, &mut self.v, &rest);
         if let Some(error) = step.onset {

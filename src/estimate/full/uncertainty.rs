@@ -17,8 +17,8 @@ const ZUPT_RESIDUAL: f64 = 0.1;
 pub(super) struct Sigma {
     /// Heading drift (rad): grows always; nothing in the sensors corrects yaw.
     heading: f64,
-    /// Velocity (m/s) since the last rest.
-    velocity: f64,
+    /// Velocity (m/s) since the last rest (or hold under a tremor).
+    pub(super) velocity: f64,
     /// Position (m) grown since the last rest…
     motion: f64,
     /// …and left over by the rests before it.

@@ -17,6 +17,7 @@ fn rest() -> RestReference {
         accel: 0.04,
         rate: 0.01,
         gravity: crate::glove::G,
+        velocity_sigma: 0.0,
     }
 }
 
@@ -57,6 +58,17 @@ fn run(
     seconds: f64,
     hand_at: impl Fn(f64) -> (Vector3<f64>, Vector3<f64>),
     error: Vector3<f64>,
+    each: impl FnMut(f64, &HoldStep, &Vector3<f64>, &TremorRests),
+) {
+    run_with(&rest(), seconds, hand_at, error, each);
+}
+
+/// [`run`] with the rest detector's reference `reference`.
+fn run_with(
+    reference: &RestReference,
+    seconds: f64,
+    hand_at: impl Fn(f64) -> (Vector3<f64>, Vector3<f64>),
+    error: Vector3<f64>,
     mut each: impl FnMut(f64, &HoldStep, &Vector3<f64>, &TremorRests),
 ) {
     let mut rests = TremorRests::new(RATE);
@@ -70,7 +82,7 @@ fn run(
             &a,
             &UnitQuaternion::identity(),
             &mut velocity,
-            &rest(),
+            reference,
         );
         each(t, &step, &velocity, &rests);
     }
@@ -278,6 +290,41 @@ fn a_short_reach_coasting_under_a_tremor_holds_only_once_it_stops() {
         found > start + span && found < 4.0,
         "held from {found:.2} s"
     );
+}
+
+#[test]
+fn a_velocity_within_the_estimators_own_uncertainty_is_drift_not_a_coasting_hand() {
+    // An estimate that ran off at 0.3 m/s under a 1 cm, 8 Hz tremor, while the hand makes a
+    // 2 cm correction there and back every 1.2 s: no calm lasts the second that a coasting
+    // hand's does, so a velocity taken for the hand's is never corrected (in a campaign trial
+    // the estimate ran off 11 m this way). Known to be 0.5 m/s uncertain, it is drift.
+    let corrections = |t: f64| {
+        let (v, a) = hand(t, 0.01, 8.0, None);
+        let k = (t / 1.2).floor();
+        let sign = if k as i64 % 2 == 0 { 1.0 } else { -1.0 };
+        let (_, dm, ddm) = min_jerk(t, k * 1.2, 0.5);
+        (
+            v + Vector3::y() * (sign * 0.02 * dm),
+            a + Vector3::y() * (sign * 0.02 * ddm),
+        )
+    };
+    let error = Vector3::new(0.3, 0.0, 0.0);
+    let first_hold = |velocity_sigma: f64| {
+        let reference = RestReference {
+            velocity_sigma,
+            ..rest()
+        };
+        let mut found = None;
+        run_with(&reference, 8.0, corrections, error, |t, s, _, _| {
+            if s.holding {
+                found.get_or_insert(t);
+            }
+        });
+        found
+    };
+    assert_eq!(first_hold(0.0), None, "a trusted 0.3 m/s coasts");
+    let found = first_hold(0.5).expect("an uncertain 0.3 m/s never held");
+    assert!(found < 4.0, "held from {found:.2} s");
 }
 
 #[test]

@@ -482,11 +482,11 @@ impl Estimator for FullEstimator {
         let hold = self.hold_under_tremor((s.t, dt), f, still);
         self.apply_pending(dt);
         // A hold under a tremor ends a motion as a rest does, for the position's σ and its
-        // reliability (inside the estimator the motion goes on); it is shown once it lasts.
+        // reliability (inside the estimator the motion goes on); it is not shown as a rest.
         let corrects = zupt || hold.onset.is_some();
         self.check_reliable(corrects, (s.t, dt));
         self.grow_sigma(still || hold.holding, corrects, dt);
         self.was_still = still;
-        self.estimate(s.t, still || hold.shown, corrects)
+        self.estimate(s.t, still, corrects)
     }
 }

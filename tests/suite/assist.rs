@@ -155,12 +155,13 @@ fn a_reaching_hand_coming_in_low_knocks_the_ball_off_unless_the_pads_are_kept_ab
     assert_lifted_and_held(&kept);
 }
 
-/// A reaching user with a parkinsonian tremor (the canceller on; noise seed 5), with the
-/// assist at `authority`: campaign seed 7's trial whose estimate ran 6–7 cm sideways in a
-/// second with the gripper down over the ball.
+/// A reaching user with a parkinsonian tremor (the canceller on; noise seed 6), with the
+/// assist at `authority`: campaign seed 7's trial at (0.429, −0.331) that fails alone. With the
+/// assist the pull holds the tool over the ball as the gripper goes down (from 7 s, whole),
+/// and the grip closes at 11 s, while the estimate is 11 cm RMS off the hand over the session.
 fn drifting_at_the_ball(authority: f64) -> SessionReport {
-    let place = [0.315_728_399_350_186_65, 0.241_456_529_509_713_39];
-    reaching_at(place, 5, |glove| {
+    let place = [0.429_426_680_821_311_14, -0.330_805_855_498_720_6];
+    reaching_at(place, 6, |glove| {
         glove.tremor = Tremor::PARKINSONIAN;
         glove.mapping.tremor_filter = TremorFilter::TREMOR_BAND;
         glove.mapping.assist.authority = authority;
@@ -207,15 +208,14 @@ fn an_imprecise_descent_from_over_the_ball_stays_on_it_with_the_assist() {
     assert_eq!(goal, Some(0), "the gripper closed with the goal {goal:?}");
 }
 
-/// An assisted reaching user with an essential tremor (noise seed 48), the guard's slide as
-/// given, reaching for a ball at (0.610, 0.091), 0.61 m out: one of the campaign trials a
-/// guard that only scales trapped. Coming down over the ball, a finger reaches the table's
-/// margin diagonally from where the tool is going.
+/// An assisted reaching user with an essential tremor (noise seed 2), the guard's slide as
+/// given, reaching for a ball at (0.317, 0.116): one of campaign seed 7's trials that a guard
+/// that only scales trapped, its collision layer holding the arm near the table.
 fn at_the_tables_margin(slide: bool) -> SessionReport {
-    let place = [0.610_076_177_173_128_9, 0.091_251_117_391_023_68];
+    let place = [0.316_652_740_603_683_26, 0.115_981_837_628_027_75];
     let mut o = SessionOptions::default();
     o.scene.safety.slide = slide;
-    reaching_in(o, place, 48, |glove| {
+    reaching_in(o, place, 2, |glove| {
         glove.tremor = Tremor::ESSENTIAL;
         glove.mapping.tremor_filter = TremorFilter::TREMOR_BAND;
         glove.mapping.assist.authority = 1.0;
@@ -224,24 +224,24 @@ fn at_the_tables_margin(slide: bool) -> SessionReport {
 
 #[test]
 fn a_finger_at_the_tables_margin_lets_the_tool_slide_on_to_the_ball() {
-    // A guard that only scales steps holds the arm with a finger 5 mm from the table: every
-    // step toward the target takes the finger nearer, and the user, seeing the tool short of
-    // the ball, never closes the gripper (held 18.9 s; they re-centre under the clutch once,
-    // which does not free it).
+    // A guard that only scales steps holds the arm near the table: every step toward the
+    // target takes a link nearer, and the user, seeing the tool short of the ball, never
+    // closes the gripper (held 21.0 s).
     let scaled = at_the_tables_margin(false);
     assert!(!scaled.grasp.success, "{:?}", scaled.grasp.events);
     let held = |r: &SessionReport| r.safety.get("collision").map_or(0.0, |k| k.seconds);
     assert!(held(&scaled) > 12.0, "held {:.1} s", held(&scaled));
     // Sliding, the step's part along the table is taken and the part into it is not (held
-    // 5.1 s in all).
+    // 4.4 s in all).
     let slid = at_the_tables_margin(true);
     assert_lifted_and_held(&slid);
     assert!(held(&slid) < 8.0, "held {:.1} s", held(&slid));
 }
 
-/// An assisted reaching user with an essential tremor (noise seed 49) reaching for a ball at
-/// (0.471, −0.306): a campaign trial in which, with no bound on the hand, the user chased the
-/// tool their drifting estimate led away and took their hand 1.22 m from its start.
+/// An assisted reaching user with an essential tremor (noise seed 40) reaching for a ball at
+/// (0.447, −0.432): a campaign seed 9001 trial in which the user, chasing the tool their
+/// drifting estimate led away, reaches the bound on the hand and re-centres under the clutch
+/// once (19.2 s to 22.3 s) before grasping at 27.1 s.
 #[test]
 fn a_user_out_of_reach_re_centres_under_the_clutch_and_still_grasps() {
     let dir = tempfile::tempdir().unwrap();
@@ -250,14 +250,14 @@ fn a_user_out_of_reach_re_centres_under_the_clutch_and_still_grasps() {
         record: Some(path.clone()),
         ..SessionOptions::default()
     };
-    let place = [0.471_497_109_961_049_5, -0.305_656_525_861_222_9];
-    let r = reaching_in(o, place, 49, |glove| {
+    let place = [0.447_166_083_759_752, -0.431_581_292_230_814_43];
+    let r = reaching_in(o, place, 40, |glove| {
         glove.tremor = Tremor::ESSENTIAL;
         glove.mapping.tremor_filter = TremorFilter::TREMOR_BAND;
         glove.mapping.assist.authority = 1.0;
     });
     assert_lifted_and_held(&r);
-    // The clutch held the arm (two re-centres, 5.7 s), through the glove's flex sensors.
+    // The clutch held the arm (3.1 s), read through the glove's flex sensors.
     let clutched = r.safety.get("clutch").map_or(0, |k| k.episodes);
     assert!(clutched >= 1, "never clutched: {:?}", r.safety.keys());
     let truth: Vec<HandTruthMsg> = record::read(&path)

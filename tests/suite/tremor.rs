@@ -110,12 +110,22 @@ fn a_tremor_user_in_position_mode_grasps_where_the_position_used_to_be_lost() {
         );
         let rec = glovetwin::record::read(&dir.path().join(format!("{tremor}.mcap"))).unwrap();
         let estimates: Vec<serde_json::Value> = rec.json("/hand/estimate").unwrap();
-        // The tremor sets in at 3 s; the hand pauses over the ball and while it grips.
-        let held = estimates
+        // The tremor sets in at 3 s; the hand pauses over the ball and while it grips, and
+        // each pause's hold ends the motion before it: the position σ falls back. (A hold is
+        // no rest to teleop, so the estimate never says `still` after the tremor sets in.)
+        let sigma = |e: &serde_json::Value| e["position_sigma"].as_f64().unwrap();
+        let after: Vec<&serde_json::Value> = estimates
             .iter()
-            .filter(|e| e["t"].as_f64().unwrap() > 4.0 && e["still"] == true)
+            .filter(|e| e["t"].as_f64().unwrap() > 4.0)
+            .collect();
+        let ends = after
+            .windows(2)
+            .filter(|w| sigma(w[1]) < 0.5 * sigma(w[0]))
             .count();
-        assert!(held > 400, "{tremor}: only {held} estimates held after 4 s");
+        assert!(
+            ends >= 3,
+            "{tremor}: only {ends} holds ended a motion after 4 s"
+        );
     }
 }
 

@@ -44,8 +44,9 @@
 //! essential tremor grasps 100 of 100 alone and assisted; parkinsonian 90 of 100 alone, 100 of
 //! 100 assisted (docs/teleop.md). A glove without a tremor, or slower than [`MIN_RATE_HZ`],
 //! estimates bit for bit as before. The trade-offs: a voluntary glide steadier than the calm
-//! threshold for [`HOLD_S`] is taken for a hold and its velocity taken off; a hold is shown
-//! only once it has lasted [`SHOWN_AFTER_S`]; and a held hand's
+//! threshold for [`HOLD_S`] is taken for a hold and its velocity taken off; a hold is not a
+//! rest to the estimate's consumers (it does not say `still`: what moves in it is the hand's), so
+//! the arm carries what the canceller leaves of the tremor while the hand holds; and a held hand's
 //! absolute position is known to a centimetre or so, a rest's to millimetres (20 cm reaches
 //! under a tremor ended 2.5–11.5 mm off).
 
@@ -81,10 +82,6 @@ pub const HOLD_SPEED: f64 = 0.1;
 pub const HOLD_TRUST_S: f64 = 1.0;
 /// Largest low-passed rate of a held hand (rad/s): that tremor's 4° leave 0.3 °/s.
 pub const HOLD_RATE: f64 = 0.017_453_292_519_943_295;
-/// How long a hold lasts before the estimate shows it (s). (A 0.13 s hold at the start of
-/// the demo's descent stopped and restarted the target: 6 dB more of the essential tremor's
-/// band in it.)
-const SHOWN_AFTER_S: f64 = 0.2;
 /// How fast the reference a held hand's low-passed acceleration stays near follows it (s):
 /// as fast as the levelling moves it.
 const STEADY_TAU_S: f64 = 0.5;
@@ -126,11 +123,12 @@ impl<const N: usize> Axes<N> {
 /// What one sample in motion found.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub(super) struct HoldStep {
-    /// The hand holds (its velocity was corrected)…
+    /// The hand holds (its velocity was corrected). The estimate does not say `still` then:
+    /// a held hand under a tremor still moves, by the user's slow corrections and, since a hold
+    /// ends about 0.35 s after the hand moves on, by the start of the next motion, and a
+    /// consumer that holds at a rest would swallow both (see `docs/teleop.md`, "What a shown
+    /// hold swallowed").
     pub holding: bool,
-    /// …and has for [`SHOWN_AFTER_S`], so the estimate says so: a hold found as the hand
-    /// moves on ends within a few samples, and shown, it stopped the arm dead for that long.
-    pub shown: bool,
     /// …and how the strapdown is trimmed toward the low-passed force: what is left of the
     /// low-passed acceleration of a held hand is error.
     pub trim: Trim,
@@ -229,8 +227,6 @@ pub(super) struct TremorRests {
     /// many samples it is the mean of.
     steady: Option<(Vector3<f64>, f64)>,
     holding: bool,
-    /// Since when it holds.
-    held_since: Option<f64>,
     /// The low-frequency velocity taken off the integrated one (m/s), and its values over the
     /// hold's last [`REVERT_S`] with their time steps.
     correction: Vector3<f64>,
@@ -267,7 +263,6 @@ impl TremorRests {
             moved_on: None,
             steady: None,
             holding: false,
-            held_since: None,
             correction: Vector3::zeros(),
             recent: VecDeque::new(),
             recent_s: 0.0,
@@ -295,14 +290,8 @@ impl TremorRests {
         let slow = self.low_passed(t, linear, orientation, &integrated);
         let was = self.holding;
         self.holding = self.holds(t, &slow, rest);
-        self.held_since = if self.holding {
-            self.held_since.or(Some(t))
-        } else {
-            None
-        };
         let mut step = HoldStep {
             holding: self.holding,
-            shown: self.holding && self.held_since.is_some_and(|h| t - h >= SHOWN_AFTER_S),
             ..HoldStep::default()
         };
         if self.holding && !was {

@@ -215,17 +215,18 @@ fn under_a_tremor_each_pause_holds_and_the_reach_is_measured() {
         for seed in 0..3 {
             let e = estimates(&tremor, seed, options);
             assert!(e.iter().all(|(h, _)| h.position_reliable), "{name} {seed}");
-            let held = |a: f64, b: f64| {
+            // A hold is no rest to the estimate's consumers, but its onset corrects as a
+            // rest's does, and says so.
+            let holds = |a: f64, b: f64| {
                 e.iter()
-                    .filter(|(h, _)| h.t >= a && h.t < b && h.still)
-                    .count() as f64
-                    / RATE
+                    .filter(|(h, _)| h.t >= a && h.t < b && h.zupt)
+                    .count()
             };
-            assert_eq!(held(3.3, 4.2), 0.0, "{name} {seed}: held mid-reach");
-            let (out, back) = (held(4.2, 6.4), held(7.4, 9.4));
+            assert_eq!(holds(3.3, 4.2), 0, "{name} {seed}: held mid-reach");
+            let (out, back) = (holds(4.2, 6.4), holds(7.4, 9.4));
             assert!(
-                out > 0.5 && back > 0.5,
-                "{name} {seed}: held {out:.2} s, {back:.2} s"
+                out >= 1 && back >= 1,
+                "{name} {seed}: {out} and {back} holds in the pauses"
             );
             // Over the reach, the estimate's displacement against the hand's: within 15 %
             // and 1 cm (mean positions, so that the shake averages out).

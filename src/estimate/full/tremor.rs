@@ -164,8 +164,9 @@ pub(super) struct Reverted {
     pub trim: Trim,
 }
 
-/// What the rest detector knows that a hold needs: its thresholds (force in m/s², rate in
-/// rad/s), under which a hold's never are, and gravity as the accelerometer reads it.
+/// What the rest detector and the error model know that a hold needs: the detector's
+/// thresholds (force in m/s², rate in rad/s), under which a hold's never are, gravity as the
+/// accelerometer reads it, and the velocity's σ.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct RestReference {
     pub accel: f64,

@@ -210,7 +210,7 @@ fn an_imprecise_descent_from_over_the_ball_stays_on_it_with_the_assist() {
 
 /// An assisted reaching user with an essential tremor (noise seed 2), the guard's slide as
 /// given, reaching for a ball at (0.317, 0.116): one of campaign seed 7's trials that a guard
-/// that only scales trapped, its collision layer holding the arm near the table.
+/// that only scales trapped, with a finger at the table's 5 mm margin.
 fn at_the_tables_margin(slide: bool) -> SessionReport {
     let place = [0.316_652_740_603_683_26, 0.115_981_837_628_027_75];
     let mut o = SessionOptions::default();
@@ -224,9 +224,9 @@ fn at_the_tables_margin(slide: bool) -> SessionReport {
 
 #[test]
 fn a_finger_at_the_tables_margin_lets_the_tool_slide_on_to_the_ball() {
-    // A guard that only scales steps holds the arm near the table: every step toward the
-    // target takes a link nearer, and the user, seeing the tool short of the ball, never
-    // closes the gripper (held 21.0 s).
+    // A guard that only scales steps holds the arm with a finger 5 mm from the table: every
+    // step toward the target takes the finger nearer, and the user, seeing the tool short of
+    // the ball, never closes the gripper (held 21.0 s, 20.7 s of it by the right finger).
     let scaled = at_the_tables_margin(false);
     assert!(!scaled.grasp.success, "{:?}", scaled.grasp.events);
     let held = |r: &SessionReport| r.safety.get("collision").map_or(0.0, |k| k.seconds);

@@ -30,6 +30,16 @@
 //!   is renewed once the rest has lasted [`START_AFTER_S`], and a clean one every [`RENEW_S`]
 //!   of rest: its gravity is moved by the mean acceleration it read (from the window's mean
 //!   instead, a reach that had begun in the window pulled gravity with it: 7 cm off in 3 s).
+//!   Renewing assumes the hand rests, so it waits until the audit's velocity has held, for
+//!   [`START_AFTER_S`], within [`FLAT_SPEED`] of the drift it has read at since it started; a
+//!   break in the window's rest shorter than [`FLICKER_S`] does not restart that wait.
+//! - **Where the hand settled:** an audit carried into a rest marks the first point where its
+//!   velocity has held for [`SETTLED_S`], and keeps the mark until it is renewed, through the
+//!   motions after it. Its velocity there is drift; what changes it since is the hand. So a
+//!   carried audit also breaks a rest by what it read since the mark, as an audit renewed there
+//!   would, and the motion it finds starts at the mark. Aged, its own thresholds
+//!   had grown past a 6 cm descent at 5 cm/s, which the window took for a rest where its speed
+//!   was steady: in the slow and weak user's campaign that was most of the assisted misses.
 //! - **How long it is trusted:** [`HORIZON_S`] from where it started, and while the hand turns
 //!   less than [`MAX_TURN_RAD`]: the gyro's leftover bias and its scale and cross-axis errors
 //!   tilt the audit by their integrals. Past a turn the motion is an ordinary one again.
@@ -41,6 +51,8 @@
 //! 2.4–3.75 s) are followed to 2.4–15 mm, against up to 138 mm before; 3× slower the 20 cm
 //! reach to 6–15 mm and the diagonal only partly (51–201 mm); 4× slower both still fail; at
 //! their own pace nothing changes (docs/teleop.md, "Slow and weak").
+
+use std::collections::VecDeque;
 
 use nalgebra::{UnitQuaternion, Vector3};
 
@@ -55,6 +67,22 @@ pub const BREAK_SPEED: f64 = 0.02;
 pub const BREAK_AGE_S: f64 = 2.0;
 /// How long a rest must have lasted, the audit clean, for it to start afresh there (s).
 pub const RENEW_S: f64 = 1.0;
+/// A rest the window breaks for no longer than this goes on for the audit (s): a datasheet
+/// glove's window drops out of a rest for a sample or two now and then (three times in 0.9 s
+/// of one traced rest), and each drop restarted the wait before a renewal, until the renewal
+/// fell into the next motion.
+pub const FLICKER_S: f64 = 0.05;
+/// How far an audit's velocity may stray over [`START_AFTER_S`] of rest from the drift it has
+/// read at since it started, for it to be renewed there (m/s): a resting hand's noise and
+/// leftover bias move it by a millimetre a second or so, a slow reach beginning by
+/// centimetres. Renewed while a 6 cm descent began, an audit took the descent's speed for
+/// drift, and read its end as a motion up. (Against no drift at all, BROAD's audits, which
+/// drift steadily at up to 3 cm/s², were never renewed, and broke its rests.)
+pub const FLAT_SPEED: f64 = 0.003;
+/// How long a carried audit's velocity must have held as [`FLAT_SPEED`] says for the hand to be
+/// marked as settled there (s): the first of a rest may hold a slow motion's last
+/// deceleration.
+pub const SETTLED_S: f64 = 0.2;
 /// How long an audit is trusted from where it started (s): the gyro's leftover bias tilts its
 /// gravity by its integral, and the leak grows with time squared…
 pub const HORIZON_S: f64 = 6.0;
@@ -90,6 +118,10 @@ pub(super) struct RestAudit {
     last_omega: Option<Vector3<f64>>,
     v: Vector3<f64>,
     p: Vector3<f64>,
+    /// Where, carried into a rest, it first read the hand settle since it started: kept
+    /// through the motions after it, so that a rest the window finds inside a slow motion is
+    /// judged against it.
+    settled: Option<RestMark>,
 }
 
 impl RestAudit {
@@ -106,6 +138,7 @@ impl RestAudit {
             last_omega: None,
             v: Vector3::zeros(),
             p: Vector3::zeros(),
+            settled: None,
         }
     }
 
@@ -132,6 +165,55 @@ impl RestAudit {
         self.v = Vector3::zeros();
         self.p = Vector3::zeros();
         self.last_accel = Vector3::zeros();
+        self.settled = None;
+    }
+
+    /// Marks where it is at `t` as where the hand settled, the estimate settling at `at`.
+    fn settle(&mut self, t: f64, at: Vector3<f64>) {
+        self.settled = Some(RestMark {
+            t,
+            v: self.v,
+            p: self.p,
+            at,
+            q: self.q,
+        });
+    }
+
+    /// What it would read at `t` had it been renewed where the hand settled: the gravity
+    /// error its velocity there says it read with (m/s²), and the velocity and displacement
+    /// since, that error taken off.
+    fn since_settled(&self, mark: &RestMark, t: f64) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+        let drift = mark.v / (mark.t - self.since).max(1e-3);
+        let dt = t - mark.t;
+        let v = self.v - mark.v - drift * dt;
+        let p = self.p - mark.p - mark.v * dt - drift * (0.5 * dt * dt);
+        (drift, v, p)
+    }
+
+    /// Starts afresh from where the hand settled, as if renewed there, at `t`: gravity moved
+    /// by the mean acceleration it read until then, and what it read since kept as the hand's.
+    fn renew_from_settled(&mut self, t: f64) {
+        let Some(mark) = self.settled.take() else {
+            return;
+        };
+        let (drift, v, p) = self.since_settled(&mark, t);
+        self.gravity += drift;
+        self.v = v;
+        self.p = p;
+        self.last_accel -= drift;
+        self.since = mark.t;
+        self.at = mark.at;
+        self.q0 = mark.q;
+    }
+
+    /// Whether what it integrated since the hand settled says the hand moved by `t`, by the
+    /// thresholds of an audit renewed there (`scale` times the datasheet's).
+    fn moved_since_settled(&self, t: f64, scale: f64) -> bool {
+        let Some(mark) = &self.settled else {
+            return false;
+        };
+        let (_, v, p) = self.since_settled(mark, t);
+        p.norm() > BREAK_M * scale && v.norm() > BREAK_SPEED * scale * allowance(t - mark.t)
     }
 
     /// Whether what it integrated by `t` says the hand moved, its thresholds `scale` times
@@ -152,6 +234,17 @@ impl RestAudit {
     }
 }
 
+/// A carried audit where a rest began, once its velocity had settled.
+#[derive(Clone, Copy, Debug)]
+struct RestMark {
+    t: f64,
+    v: Vector3<f64>,
+    p: Vector3<f64>,
+    /// Where the estimate was to end up then (m).
+    at: Vector3<f64>,
+    q: UnitQuaternion<f64>,
+}
+
 /// What the audit keeps: the audit running, since when the slow motion it found goes on, and
 /// since when the hand rests.
 #[derive(Clone, Debug, Default)]
@@ -159,8 +252,56 @@ pub(super) struct Audit {
     running: Option<RestAudit>,
     pub(super) slow: Option<SlowMotion>,
     rest_since: Option<f64>,
+    /// Since when the window has not called the hand still, in a rest that goes on.
+    broken_since: Option<f64>,
+    /// The running audit's velocity over the rest's last [`START_AFTER_S`].
+    recent: VecDeque<(f64, Vector3<f64>)>,
     /// The hand has moved since the start rest.
     moved: bool,
+}
+
+impl Audit {
+    /// The window does not call the hand still at `t`: the rest ends once that has lasted
+    /// [`FLICKER_S`].
+    fn unsteady(&mut self, t: f64) {
+        self.moved = true;
+        let since = *self.broken_since.get_or_insert(t);
+        if t - since >= FLICKER_S {
+            self.rest_since = None;
+            self.recent.clear();
+        }
+    }
+
+    /// Records the running audit's velocity at the rest's sample `t` (the rest began at
+    /// `rest_since`, the estimate settling at `at`); an audit carried into the rest whose
+    /// velocity has held (see [`FLAT_SPEED`]) for [`SETTLED_S`] is settled there, if it was not
+    /// before. Whether its velocity has held over the last [`START_AFTER_S`].
+    fn track(&mut self, t: f64, rest_since: f64, at: Vector3<f64>, scale: f64) -> bool {
+        let Some(a) = &mut self.running else {
+            return true;
+        };
+        let recent = &mut self.recent;
+        recent.push_back((t, a.v));
+        while recent.get(1).is_some_and(|w| t - w.0 >= START_AFTER_S) {
+            recent.pop_front();
+        }
+        // Held: changed since `w` by no more than the drift it has read at on the mean since it
+        // started (a gravity misread grows its velocity steadily; on BROAD's IMU at 3 cm/s²).
+        let (v, rate) = (a.v, a.v / (t - a.since).max(1e-3));
+        let held =
+            |w: &(f64, Vector3<f64>)| ((v - w.1) - rate * (t - w.0)).norm() < FLAT_SPEED * scale;
+        let settled = recent
+            .iter()
+            .rev()
+            .find(|w| t - w.0 >= SETTLED_S)
+            .is_some_and(held);
+        if a.settled.is_none() && a.since < rest_since && settled {
+            a.settle(t, at);
+        }
+        recent
+            .front()
+            .is_some_and(|w| t - w.0 >= 0.95 * START_AFTER_S && held(w))
+    }
 }
 
 /// A slow motion an audit found: since when, and the gravity (start frame) it is integrated
@@ -198,31 +339,44 @@ impl FullEstimator {
             }
         }
         if !still {
-            self.audit.rest_since = None;
-            self.audit.moved = true;
+            self.audit.unsteady(t);
             return false;
         }
+        self.audit.broken_since = None;
         let rest_since = *self.audit.rest_since.get_or_insert(t);
         let scale = self.audit_scale();
         let lasted = t - rest_since;
         let at = self.p - self.hidden + self.pending;
+        let flat = self.audit.track(t, rest_since, at, scale);
         match &mut self.audit.running {
             None if lasted >= START_AFTER_S || !self.audit.moved => self.start_audit(t),
             None => {}
             Some(a) if a.moved(t, scale) => return self.take_audit(t),
+            // An audit carried into the rest is also judged by what it read since the hand
+            // last settled, by the thresholds of an audit started there: aged, its own had grown
+            // past a 6 cm descent that began in a rest.
+            Some(a) if a.since < rest_since && a.moved_since_settled(t, scale) => {
+                a.renew_from_settled(t);
+                return self.take_audit(t);
+            }
             // Once the hand has rested a while, an audit carried from before this rest (through
             // the motion it ended) starts afresh, its gravity corrected by the mean acceleration
             // it read. Left to age, its thresholds grown, it missed the next slow reach (a 6 cm
             // descent); started from the window instead, it took a reach that had begun in the
             // window for gravity, and broke the rest the wrong way.
-            Some(a) if a.since < rest_since && lasted >= START_AFTER_S => a.renew(t, at),
+            Some(a) if a.since < rest_since && lasted >= START_AFTER_S && flat => {
+                self.audit.recent.clear();
+                a.renew(t, at)
+            }
             // In a rest it started in, a clean audit is renewed every so often; one that is not
             // clean may be seeing a slow reach begin, and goes on.
             Some(a)
                 if lasted >= RENEW_S
                     && t - a.since >= RENEW_S
-                    && a.v.norm() < BREAK_SPEED * scale / 2.0 =>
+                    && a.v.norm() < BREAK_SPEED * scale / 2.0
+                    && flat =>
             {
+                self.audit.recent.clear();
                 a.renew(t, at)
             }
             Some(_) => {}
@@ -233,7 +387,7 @@ impl FullEstimator {
     /// The rest was a motion from the audit's start: its orientation, velocity and
     /// displacement are the estimate's, and what the estimate corrected since is undone.
     fn take_audit(&mut self, t: f64) -> bool {
-        let Some(audit) = self.audit.running.take() else {
+        let Some(mut audit) = self.audit.running.take() else {
             return false;
         };
         self.q = audit.q;
@@ -246,6 +400,8 @@ impl FullEstimator {
         self.motion_start = audit.at;
         self.start_error_model(audit.since);
         self.was_still = false;
+        // From here the audit reads a motion: where the hand settles is to be found anew.
+        audit.settled = None;
         // Carried on: the rest that ends the slow motion is audited against the same gravity.
         self.audit = Audit {
             slow: Some(SlowMotion {
@@ -254,8 +410,8 @@ impl FullEstimator {
                 gravity: audit.gravity,
             }),
             running: Some(audit),
-            rest_since: None,
             moved: true,
+            ..Audit::default()
         };
         true
     }

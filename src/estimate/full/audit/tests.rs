@@ -4,7 +4,7 @@ use crate::estimate::evaluation::accuracy::sessions;
 use crate::estimate::full::test_streams::{estimate_session, mean_over};
 use crate::estimate::{FullOptions, HandEstimate};
 use crate::glove::SensorProfile;
-use crate::glove::synthetic::{HandMotion, SyntheticOptions, generate};
+use crate::glove::synthetic::{HandKeyframe, HandMotion, SyntheticOptions, generate};
 
 const RATE: f64 = 200.0;
 
@@ -119,5 +119,50 @@ fn at_their_own_pace_the_evaluation_reaches_stay_as_they_were() {
                 .fold(0.0, f64::max);
             assert!(worst < 0.012, "{name} {seed}: {:.1} mm", worst * 1e3);
         }
+    }
+}
+
+/// A slow and weak user's reach for a far ball, as their hand made it in the campaign: 22 cm
+/// out and down in 2.6 s, then, half a second after it ends, the 5.5 cm descent to the ball in
+/// 1.9 s.
+fn reach_pause_descend() -> HandMotion {
+    let at = |t: f64, position: [f64; 3]| HandKeyframe {
+        position,
+        ..HandKeyframe::at_start(t, "")
+    };
+    HandMotion {
+        name: "reach-pause-descend".into(),
+        keyframes: vec![
+            at(3.3, [0.0; 3]),
+            at(5.9, [-0.02, 0.22, -0.077]),
+            at(6.4, [-0.02, 0.22, -0.077]),
+            at(8.3, [-0.019, 0.212, -0.132]),
+            at(12.0, [-0.019, 0.212, -0.132]),
+        ],
+    }
+}
+
+#[test]
+fn a_slow_descent_that_begins_in_a_rest_is_followed() {
+    // The window finds a rest in the middle of the descent, where its speed is steady. Before
+    // an audit carried into a rest was judged against where the hand last settled, the
+    // estimate stopped there and missed the descent (55–61 mm off on these seeds).
+    let motion = reach_pause_descend();
+    let profile = SensorProfile::imu6_datasheet();
+    for seed in 0..6 {
+        let e = run(&motion, &profile, seed);
+        let (e0, t0) = mean_over(&e, (6.3, 6.4));
+        let (e1, t1) = mean_over(&e, (9.5, 10.5));
+        let off = ((e1 - e0) - (t1 - t0)).norm();
+        assert!(
+            off < 0.15 * (t1 - t0).norm() + 0.01,
+            "{seed}: the descent {:.1} mm off",
+            off * 1e3
+        );
+        let worst = e
+            .iter()
+            .map(|(h, t)| (h.position - t).norm())
+            .fold(0.0, f64::max);
+        assert!(worst < 0.05, "{seed}: {:.1} mm off at worst", worst * 1e3);
     }
 }

@@ -290,12 +290,15 @@ impl Audit {
         let (v, rate) = (a.v, a.v / (t - a.since).max(1e-3));
         let held =
             |w: &(f64, Vector3<f64>)| ((v - w.1) - rate * (t - w.0)).norm() < FLAT_SPEED * scale;
-        let settled = recent
-            .iter()
-            .rev()
-            .find(|w| t - w.0 >= SETTLED_S)
-            .is_some_and(held);
-        if a.settled.is_none() && a.since < rest_since && settled {
+        // Looked for only while there is none: the search runs back over the recent samples.
+        if a.settled.is_none()
+            && a.since < rest_since
+            && recent
+                .iter()
+                .rev()
+                .find(|w| t - w.0 >= SETTLED_S)
+                .is_some_and(held)
+        {
             a.settle(t, at);
         }
         recent

@@ -1,5 +1,5 @@
-//! The users who watch the arm. The steering user drives it in rate mode, watching the tool. A slow and weak hand whose reaches the estimator takes for rests misses
-//! in position mode and grasps this way; a parkinsonian tremor, with no canceller, moves the
+//! The users who watch the arm. The steering user drives it in rate mode, watching the tool. A slow and weak hand whose reach falls short of a far ball misses
+//! it in position mode and grasps it this way; a parkinsonian tremor, with no canceller, moves the
 //! target nothing while the hand asks nothing (rate mode's dead band is wider than its roll); the session re-runs bit for bit from its raw
 //! stream, and `eval`'s phantom motion, computed from the recording, is the session's own.
 //! The reaching user, in position mode, corrects what they see: they grasp, in their own time
@@ -26,17 +26,20 @@ enum Driving {
     Steering,
 }
 
-/// The demo's glove (datasheet part, self-calibrated, noise seed `seed`) beside two other
-/// balls, driven as `driving`, worn by a hand with `limits` and `tremor` (no canceller);
-/// recorded to `record` if given.
+/// The demo's glove (datasheet part, self-calibrated, noise seed `seed`) at the ball `at` (the
+/// demo's if `None`) beside two other balls, driven as `driving`, worn by a hand with
+/// `limits` and `tremor` (no canceller); recorded to `record` if given.
 fn session(
-    seed: u64,
+    (seed, at): (u64, Option<[f64; 2]>),
     driving: Driving,
     limits: HandLimits,
     tremor: Tremor,
     record: Option<&Path>,
 ) -> SessionReport {
     let mut o = SessionOptions::default();
+    if let Some(at) = at {
+        o.scene.ball.position = at;
+    }
     o.scene.other_balls = balls_beside(&o.scene, 2);
     o.record = record.map(Path::to_path_buf);
     let mut glove = common::self_calibrated(seed);
@@ -53,8 +56,12 @@ fn session(
 
 #[test]
 fn a_slow_weak_hand_that_misses_in_position_mode_grasps_steering_and_re_runs_bit_for_bit() {
+    // The campaign's farthest place: its reach needs 55 cm of tool travel, the hand has 25 cm.
+    // (At the demo's ball it now grasps in position mode too, since the estimator follows its
+    // slow descents.)
+    let far = (7, Some([0.331, 0.440]));
     let weak = HandLimits::SLOW_WEAK;
-    let scripted = session(7, Driving::Scripted, weak, Tremor::NONE, None);
+    let scripted = session(far, Driving::Scripted, weak, Tremor::NONE, None);
     assert!(
         !scripted.grasp.success,
         "position mode: {:?}",
@@ -62,7 +69,7 @@ fn a_slow_weak_hand_that_misses_in_position_mode_grasps_steering_and_re_runs_bit
     );
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("steering.mcap");
-    let steered = session(7, Driving::Steering, weak, Tremor::NONE, Some(&path));
+    let steered = session(far, Driving::Steering, weak, Tremor::NONE, Some(&path));
     let g = &steered.grasp;
     assert!(g.success && g.drops == 0, "rate mode: {:?}", g.events);
     let rec = record::read(&path).unwrap();
@@ -86,7 +93,7 @@ fn a_parkinsonian_tremor_steering_without_a_canceller_grasps_and_moves_nothing_a
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("tremor.mcap");
     let report = session(
-        3,
+        (3, None),
         Driving::Steering,
         HandLimits::FULL,
         Tremor::PARKINSONIAN,
@@ -112,11 +119,17 @@ fn a_reaching_user_corrects_grasps_in_their_own_time_and_re_runs_bit_for_bit() {
             .find(|e| e.kind == GraspEventKind::Held)
             .map(|e| e.t)
     };
-    let scripted = session(3, Driving::Scripted, HandLimits::FULL, Tremor::NONE, None);
+    let scripted = session(
+        (3, None),
+        Driving::Scripted,
+        HandLimits::FULL,
+        Tremor::NONE,
+        None,
+    );
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("reaching.mcap");
     let reaching = session(
-        3,
+        (3, None),
         Driving::Reaching,
         HandLimits::FULL,
         Tremor::NONE,

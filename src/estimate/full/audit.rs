@@ -366,18 +366,15 @@ impl FullEstimator {
             // the motion it ended) starts afresh, its gravity corrected by the mean acceleration
             // it read. Left to age, its thresholds grown, it missed the next slow reach (a 6 cm
             // descent); started from the window instead, it took a reach that had begun in the
-            // window for gravity, and broke the rest the wrong way.
-            Some(a) if a.since < rest_since && lasted >= START_AFTER_S && flat => {
-                self.audit.recent.clear();
-                a.renew(t, at)
-            }
-            // In a rest it started in, a clean audit is renewed every so often; one that is not
-            // clean may be seeing a slow reach begin, and goes on.
+            // window for gravity, and broke the rest the wrong way. In a rest it started in, a
+            // clean audit is renewed every so often; one that is not clean may be seeing a slow
+            // reach begin, and goes on. Either way only once its velocity has held.
             Some(a)
-                if lasted >= RENEW_S
-                    && t - a.since >= RENEW_S
-                    && a.v.norm() < BREAK_SPEED * scale / 2.0
-                    && flat =>
+                if flat
+                    && ((a.since < rest_since && lasted >= START_AFTER_S)
+                        || (lasted >= RENEW_S
+                            && t - a.since >= RENEW_S
+                            && a.v.norm() < BREAK_SPEED * scale / 2.0)) =>
             {
                 self.audit.recent.clear();
                 a.renew(t, at)
